@@ -1,0 +1,211 @@
+//! Typed errors, one small `#[non_exhaustive]` enum per kind of operation.
+//!
+//! Every fallible call in lingo-core returns one of these; none of them allocates, each
+//! implements `Display` and `core::error::Error`, and each derives `defmt::Format` under the
+//! `defmt` feature so firmware can log it.
+
+use core::fmt;
+
+/// Which value of a component, box or grid was rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
+pub enum Field {
+    /// A centre coordinate.
+    Center,
+    /// The log-weight of a component.
+    LogWeight,
+    /// The mean distance `mu_d`.
+    MuD,
+    /// The distance spread `sigma_d`.
+    SigmaD,
+    /// The mean angle `mu_phi`.
+    MuPhi,
+    /// The angular concentration `kappa`.
+    Kappa,
+    /// A box corner or size.
+    Extent,
+    /// A distance threshold or separation.
+    Distance,
+}
+
+impl fmt::Display for Field {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Field::Center => "center",
+            Field::LogWeight => "log_weight",
+            Field::MuD => "mu_d",
+            Field::SigmaD => "sigma_d",
+            Field::MuPhi => "mu_phi",
+            Field::Kappa => "kappa",
+            Field::Extent => "extent",
+            Field::Distance => "distance",
+        })
+    }
+}
+
+/// A numeric input that lingo-core refuses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum ValueError {
+    /// The value is NaN.
+    NaN(Field),
+    /// The value is +/- infinity where a finite value is needed.
+    Infinite(Field),
+    /// The value is finite but out of its domain (a negative spread, an inverted box, ...).
+    OutOfRange(Field),
+}
+
+impl fmt::Display for ValueError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ValueError::NaN(field) => write!(f, "{field} is NaN"),
+            ValueError::Infinite(field) => write!(f, "{field} is infinite"),
+            ValueError::OutOfRange(field) => write!(f, "{field} is out of range"),
+        }
+    }
+}
+
+impl core::error::Error for ValueError {}
+
+/// Checks that `v` is finite, naming `field` otherwise.
+pub(crate) fn finite(v: f32, field: Field) -> Result<f32, ValueError> {
+    if v.is_nan() {
+        Err(ValueError::NaN(field))
+    } else if v.is_infinite() {
+        Err(ValueError::Infinite(field))
+    } else {
+        Ok(v)
+    }
+}
+
+/// A fixed-capacity container is full; the rejected value is handed back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct CapacityError<T> {
+    /// The capacity that was exceeded.
+    pub capacity: usize,
+    /// The value that did not fit.
+    pub rejected: T,
+}
+
+impl<T> fmt::Display for CapacityError<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "capacity of {} exceeded", self.capacity)
+    }
+}
+
+impl<T: fmt::Debug> core::error::Error for CapacityError<T> {}
+
+/// Errors from building mixtures and their combination over relation steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum MixtureError {
+    /// More components than `MAX_COMPONENTS`, or more steps than `MAX_STEPS`.
+    CapacityExceeded {
+        /// The capacity that was exceeded.
+        capacity: usize,
+    },
+    /// A mixture with no component (its density is zero everywhere).
+    EmptyMixture {
+        /// The index of the empty step.
+        step: usize,
+    },
+    /// No relation step at all.
+    NoSteps,
+    /// A component value was rejected.
+    Value(ValueError),
+}
+
+impl fmt::Display for MixtureError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MixtureError::CapacityExceeded { capacity } => write!(f, "capacity of {capacity} exceeded"),
+            MixtureError::EmptyMixture { step } => write!(f, "relation step {step} has no component"),
+            MixtureError::NoSteps => f.write_str("no relation step"),
+            MixtureError::Value(e) => write!(f, "invalid component: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for MixtureError {}
+
+impl From<ValueError> for MixtureError {
+    fn from(e: ValueError) -> Self {
+        MixtureError::Value(e)
+    }
+}
+
+/// Errors from building a grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum GridError {
+    /// A grid with zero cells along an axis.
+    ZeroSized,
+    /// More cells than `MAX_GRID_CELLS`.
+    TooManyCells,
+    /// The workspace is not a finite box with positive area.
+    Workspace(ValueError),
+}
+
+impl fmt::Display for GridError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GridError::ZeroSized => f.write_str("grid has zero cells along an axis"),
+            GridError::TooManyCells => f.write_str("grid has too many cells"),
+            GridError::Workspace(e) => write!(f, "invalid workspace: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for GridError {}
+
+/// Errors from the argmax, top-k and entropy computations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum ArgmaxError {
+    /// The combination has no step or an empty step.
+    Mixture(MixtureError),
+    /// Every cell of the grid is masked out: the object fits nowhere.
+    NoFeasibleCell,
+    /// Every cell has density zero (log-density -inf), so no maximum is defined.
+    ZeroDensity,
+    /// A parameter such as the number of goals or the separation is invalid.
+    Value(ValueError),
+    /// More goals asked for than the fixed capacity.
+    CapacityExceeded {
+        /// The capacity that was exceeded.
+        capacity: usize,
+    },
+}
+
+impl fmt::Display for ArgmaxError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ArgmaxError::Mixture(e) => write!(f, "{e}"),
+            ArgmaxError::NoFeasibleCell => f.write_str("every grid cell is masked out"),
+            ArgmaxError::ZeroDensity => f.write_str("the density is zero on every allowed cell"),
+            ArgmaxError::Value(e) => write!(f, "{e}"),
+            ArgmaxError::CapacityExceeded { capacity } => write!(f, "capacity of {capacity} exceeded"),
+        }
+    }
+}
+
+impl core::error::Error for ArgmaxError {}
+
+impl From<MixtureError> for ArgmaxError {
+    fn from(e: MixtureError) -> Self {
+        ArgmaxError::Mixture(e)
+    }
+}
+
+impl From<ValueError> for ArgmaxError {
+    fn from(e: ValueError) -> Self {
+        ArgmaxError::Value(e)
+    }
+}

@@ -1,0 +1,186 @@
+//! The fixed evaluation grid over the workspace.
+//!
+//! Cell (ix, iy) covers `[min.x + ix dx, min.x + (ix+1) dx) x [min.y + iy dy, ...)` and is
+//! evaluated at its centre. Cells are ordered row-major from the workspace's minimum corner:
+//! index = iy * nx + ix, iy = 0 at the smallest y (the front edge of the table). "The first
+//! maximum wins" means the smallest index among equal maxima.
+
+use crate::error::GridError;
+use crate::geometry::{Aabb, Point};
+
+/// Largest number of cells a grid may have (2^24, so indices fit in u32 and cell centres are
+/// exact in f32 arithmetic).
+pub const MAX_GRID_CELLS: u32 = 1 << 24;
+
+/// The paper's grid: one cell per pixel of its 640 x 320 top-down image.
+pub const DEFAULT_NX: u16 = 640;
+/// See [`DEFAULT_NX`].
+pub const DEFAULT_NY: u16 = 320;
+
+/// A grid cell by column and row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Cell {
+    /// Column, 0 at `workspace.min.x`.
+    pub ix: u16,
+    /// Row, 0 at `workspace.min.y`.
+    pub iy: u16,
+}
+
+/// A regular grid of `nx * ny` cells over a workspace box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "RawGrid", into = "RawGrid"))]
+pub struct Grid {
+    workspace: Aabb,
+    nx: u16,
+    ny: u16,
+}
+
+/// The unchecked wire shape of [`Grid`]; deserialisation validates it.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RawGrid {
+    workspace: Aabb,
+    nx: u16,
+    ny: u16,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<RawGrid> for Grid {
+    type Error = GridError;
+    fn try_from(r: RawGrid) -> Result<Self, GridError> {
+        Grid::new(r.workspace, r.nx, r.ny)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl From<Grid> for RawGrid {
+    fn from(g: Grid) -> Self {
+        RawGrid { workspace: g.workspace, nx: g.nx, ny: g.ny }
+    }
+}
+
+impl Default for Grid {
+    /// 640 x 320 cells over the default 1.0 m x 0.5 m workspace.
+    fn default() -> Self {
+        Grid { workspace: default_workspace(), nx: DEFAULT_NX, ny: DEFAULT_NY }
+    }
+}
+
+/// The default workspace of DESIGN.md: x in [0, 1.0], y in [0, 0.5] metres.
+pub fn default_workspace() -> Aabb {
+    match Aabb::new(Point::new(0.0, 0.0), Point::new(1.0, 0.5)) {
+        Ok(b) => b,
+        Err(_) => unreachable!("constant box is valid"),
+    }
+}
+
+impl Grid {
+    /// A grid of `nx * ny` cells over `workspace`, which must have positive width and depth.
+    pub fn new(workspace: Aabb, nx: u16, ny: u16) -> Result<Self, GridError> {
+        if nx == 0 || ny == 0 {
+            return Err(GridError::ZeroSized);
+        }
+        if (nx as u32) * (ny as u32) > MAX_GRID_CELLS {
+            return Err(GridError::TooManyCells);
+        }
+        let s = workspace.size();
+        if !(s.x > 0.0 && s.y > 0.0) {
+            return Err(GridError::Workspace(crate::ValueError::OutOfRange(crate::Field::Extent)));
+        }
+        Ok(Grid { workspace, nx, ny })
+    }
+
+    /// The workspace box.
+    pub fn workspace(&self) -> Aabb {
+        self.workspace
+    }
+    /// Cells along x.
+    pub fn nx(&self) -> u16 {
+        self.nx
+    }
+    /// Cells along y.
+    pub fn ny(&self) -> u16 {
+        self.ny
+    }
+    /// Number of cells.
+    pub fn len(&self) -> u32 {
+        self.nx as u32 * self.ny as u32
+    }
+    /// Always false: a grid has at least one cell.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// Cell width (x) in metres.
+    pub fn dx(&self) -> f32 {
+        self.workspace.size().x / self.nx as f32
+    }
+    /// Cell depth (y) in metres.
+    pub fn dy(&self) -> f32 {
+        self.workspace.size().y / self.ny as f32
+    }
+
+    /// x of the centre of column `ix`.
+    #[inline]
+    pub fn x_of(&self, ix: u16) -> f32 {
+        self.workspace.min().x + (ix as f32 + 0.5) * self.dx()
+    }
+
+    /// y of the centre of row `iy`.
+    #[inline]
+    pub fn y_of(&self, iy: u16) -> f32 {
+        self.workspace.min().y + (iy as f32 + 0.5) * self.dy()
+    }
+
+    /// The centre of `cell`.
+    pub fn center(&self, cell: Cell) -> Point {
+        Point::new(self.x_of(cell.ix), self.y_of(cell.iy))
+    }
+
+    /// Row-major index of `cell`.
+    pub fn index(&self, cell: Cell) -> u32 {
+        cell.iy as u32 * self.nx as u32 + cell.ix as u32
+    }
+
+    /// The cell whose area contains `p`, clamped to the grid.
+    pub fn cell_at(&self, p: Point) -> Cell {
+        let fx = (p.x - self.workspace.min().x) / self.dx();
+        let fy = (p.y - self.workspace.min().y) / self.dy();
+        let clamp = |f: f32, n: u16| -> u16 {
+            if f.is_nan() || f < 0.0 {
+                0
+            } else if f >= n as f32 {
+                n - 1
+            } else {
+                f as u16
+            }
+        };
+        Cell { ix: clamp(fx, self.nx), iy: clamp(fy, self.ny) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_grid_is_the_papers_image() {
+        let g = Grid::default();
+        assert_eq!((g.nx(), g.ny(), g.len()), (640, 320, 204_800));
+        assert!((g.dx() - 0.0015625).abs() < 1e-9);
+        let c = Cell { ix: 639, iy: 319 };
+        assert_eq!(g.cell_at(g.center(c)), c);
+        assert_eq!(g.index(c), 204_799);
+    }
+
+    #[test]
+    fn rejects_degenerate_grids() {
+        let ws = default_workspace();
+        assert_eq!(Grid::new(ws, 0, 10), Err(GridError::ZeroSized));
+        let flat = Aabb::new(Point::new(0.0, 0.0), Point::new(1.0, 0.0)).unwrap();
+        assert!(matches!(Grid::new(flat, 10, 10), Err(GridError::Workspace(_))));
+    }
+}

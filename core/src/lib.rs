@@ -1,0 +1,24 @@
+#![cfg_attr(not(test), no_std)]
+#![doc = include_str!("../README.md")]
+
+// The logging shim must come first so its macros are visible to every other module.
+mod fmt;
+
+mod argmax;
+mod bessel;
+mod error;
+mod geometry;
+mod grid;
+pub mod mathf;
+mod mixture;
+mod polar;
+mod scene;
+
+pub use argmax::{Goal, MAX_GOALS, PlacementMask, argmax_dense};
+pub use bessel::{kappa_minus_log_i0, log_i0};
+pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
+pub use geometry::{Aabb, Point, Vector};
+pub use grid::{Cell, DEFAULT_NX, DEFAULT_NY, Grid, MAX_GRID_CELLS, default_workspace};
+pub use mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Mixture};
+pub use polar::PolarComponent;
+pub use scene::MAX_OBJECTS;

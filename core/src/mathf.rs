@@ -1,0 +1,111 @@
+//! Single-precision `exp` and `ln` for the hot kernels.
+//!
+//! libm's `expf`/`logf` do part of their work in f64, which a Cortex-M4F emulates in software
+//! (about 1,400 instructions a call). These stay in f32: Cody-Waite range reduction and a
+//! minimax-style polynomial, relative error below 3e-7 over the range the kernels use. Both the
+//! dense and the fast argmax call exactly these functions, so their results agree bit for bit.
+
+const LN2_HI: f32 = 0.693_145_75;
+const LN2_LO: f32 = 1.428_606_8e-6;
+const LOG2_E: f32 = core::f32::consts::LOG2_E;
+
+/// `e^x` in f32. Returns 0 below -87.3 (subnormals flushed), +inf above 88.7, NaN for NaN.
+#[inline]
+pub fn exp(x: f32) -> f32 {
+    if x.is_nan() {
+        return x;
+    }
+    if x < -87.33 {
+        return 0.0;
+    }
+    if x > 88.72 {
+        return f32::INFINITY;
+    }
+    // x = n ln2 + r, |r| <= ln2 / 2.
+    let n = libm::roundf(x * LOG2_E);
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    // Taylor to degree 7 on |r| <= 0.347: truncation error < 2e-8 relative.
+    let p = 1.0
+        + r * (1.0
+            + r * (0.5
+                + r * (1.0 / 6.0
+                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    // Scale by 2^n in two halves so that n = 128 or n = -126 do not overflow the exponent field.
+    let n = n as i32;
+    let h = n / 2;
+    let s1 = f32::from_bits(((h + 127) as u32) << 23);
+    let s2 = f32::from_bits(((n - h + 127) as u32) << 23);
+    p * s1 * s2
+}
+
+/// Natural logarithm in f32. `ln(0) = -inf`, negative or NaN input gives NaN, `ln(inf) = inf`.
+#[inline]
+pub fn ln(x: f32) -> f32 {
+    if x.is_nan() || x < 0.0 {
+        return f32::NAN;
+    }
+    if x == 0.0 {
+        return f32::NEG_INFINITY;
+    }
+    if x == f32::INFINITY {
+        return x;
+    }
+    let mut bits = x.to_bits();
+    let mut e: i32 = 0;
+    if bits < 0x0080_0000 {
+        // Subnormal: normalise first.
+        let y = x * 16_777_216.0; // 2^24
+        bits = y.to_bits();
+        e = -24;
+    }
+    e += ((bits >> 23) as i32) - 127;
+    // Mantissa m in [1, 2); move it to [sqrt(1/2), sqrt(2)) so that |s| below is small.
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > core::f32::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    // ln(m) = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716.
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let t = s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0 + s2 * (1.0 / 11.0)))));
+    let lnm = 2.0 * s + 2.0 * s * t;
+    let ef = e as f32;
+    ef * LN2_HI + (ef * LN2_LO + lnm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_is_accurate() {
+        let mut x = -87.0f32;
+        while x < 88.0 {
+            let want = (x as f64).exp();
+            let got = exp(x) as f64;
+            assert!(((got - want) / want).abs() < 3e-7, "exp({x}) = {got}, want {want}");
+            x += 0.0137;
+        }
+        assert_eq!(exp(-200.0), 0.0);
+        assert_eq!(exp(200.0), f32::INFINITY);
+        assert_eq!(exp(0.0), 1.0);
+        assert!(exp(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn ln_is_accurate() {
+        let mut x = 1e-30f32;
+        while x < 1e30 {
+            let want = (x as f64).ln();
+            let got = ln(x) as f64;
+            let err = (got - want).abs();
+            assert!(err < 3e-7 * want.abs().max(1.0), "ln({x}) = {got}, want {want}");
+            x *= 1.0173;
+        }
+        assert_eq!(ln(1.0), 0.0);
+        assert_eq!(ln(0.0), f32::NEG_INFINITY);
+        assert!(ln(-1.0).is_nan());
+        assert!((ln(1e-40) as f64 - (1e-40f64).ln()).abs() < 1e-4);
+    }
+}

@@ -1,0 +1,203 @@
+//! Mixtures of polar components (one per relation step) and their combination over steps.
+//!
+//! One relation step i gives `Z_i(x) = sum_j w_ij p_ij(x)`; several steps combine as the
+//! unnormalised product `prod_i Z_i(x)`, evaluated in log space as `sum_i logsumexp_j`.
+
+use crate::error::MixtureError;
+use crate::geometry::Point;
+use crate::polar::{Kernel, PolarComponent, log_sum_exp};
+
+/// Most components in one mixture (one per scene object, so the same as `MAX_OBJECTS`).
+pub const MAX_COMPONENTS: usize = 32;
+/// Most relation steps in one combination.
+pub const MAX_STEPS: usize = 8;
+
+/// A mixture of up to [`MAX_COMPONENTS`] polar components: one relation step.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Mixture {
+    components: heapless::Vec<PolarComponent, MAX_COMPONENTS>,
+}
+
+#[cfg(feature = "defmt")]
+impl defmt::Format for Mixture {
+    fn format(&self, f: defmt::Formatter<'_>) {
+        defmt::write!(f, "Mixture({=[?]})", self.components.as_slice())
+    }
+}
+
+impl Mixture {
+    /// An empty mixture (its density is zero everywhere until a component is pushed).
+    pub const fn new() -> Self {
+        Mixture { components: heapless::Vec::new() }
+    }
+
+    /// A mixture of the given components.
+    pub fn from_components(components: &[PolarComponent]) -> Result<Self, MixtureError> {
+        let components = heapless::Vec::from_slice(components)
+            .map_err(|_| MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS })?;
+        Ok(Mixture { components })
+    }
+
+    /// Appends a component; a full mixture hands it back.
+    pub fn push(&mut self, c: PolarComponent) -> Result<(), crate::CapacityError<PolarComponent>> {
+        self.components
+            .push(c)
+            .map_err(|rejected| crate::CapacityError { capacity: MAX_COMPONENTS, rejected })
+    }
+
+    /// The components.
+    pub fn components(&self) -> &[PolarComponent] {
+        &self.components
+    }
+
+    /// Number of components.
+    pub fn len(&self) -> usize {
+        self.components.len()
+    }
+
+    /// True when there is no component.
+    pub fn is_empty(&self) -> bool {
+        self.components.is_empty()
+    }
+
+    /// `log Z(x) = log sum_j w_j p_j(x)`; `-inf` for an empty mixture.
+    pub fn log_density(&self, x: Point) -> f32 {
+        let mut v = [0.0f32; MAX_COMPONENTS];
+        for (slot, c) in v.iter_mut().zip(self.components.iter()) {
+            *slot = c.log_density(x);
+        }
+        log_sum_exp(&v[..self.components.len()])
+    }
+}
+
+/// The combination of up to [`MAX_STEPS`] relation steps: the product of their mixtures.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Combination {
+    steps: heapless::Vec<Mixture, MAX_STEPS>,
+}
+
+#[cfg(feature = "defmt")]
+impl defmt::Format for Combination {
+    fn format(&self, f: defmt::Formatter<'_>) {
+        defmt::write!(f, "Combination({=[?]})", self.steps.as_slice())
+    }
+}
+
+impl Combination {
+    /// No steps yet.
+    pub const fn new() -> Self {
+        Combination { steps: heapless::Vec::new() }
+    }
+
+    /// A combination of the given steps.
+    pub fn from_steps(steps: &[Mixture]) -> Result<Self, MixtureError> {
+        let steps = heapless::Vec::from_slice(steps)
+            .map_err(|_| MixtureError::CapacityExceeded { capacity: MAX_STEPS })?;
+        Ok(Combination { steps })
+    }
+
+    /// Appends a step; a full combination hands it back.
+    pub fn push(&mut self, m: Mixture) -> Result<(), crate::CapacityError<Mixture>> {
+        self.steps.push(m).map_err(|rejected| crate::CapacityError { capacity: MAX_STEPS, rejected })
+    }
+
+    /// The steps.
+    pub fn steps(&self) -> &[Mixture] {
+        &self.steps
+    }
+
+    /// Checks that there is at least one step and that no step is empty.
+    pub fn validate(&self) -> Result<(), MixtureError> {
+        if self.steps.is_empty() {
+            return Err(MixtureError::NoSteps);
+        }
+        if let Some(step) = self.steps.iter().position(Mixture::is_empty) {
+            return Err(MixtureError::EmptyMixture { step });
+        }
+        Ok(())
+    }
+
+    /// `sum_i log Z_i(x)`, the log of the unnormalised product.
+    pub fn log_density(&self, x: Point) -> Result<f32, MixtureError> {
+        self.validate()?;
+        Ok(self.steps.iter().map(|m| m.log_density(x)).sum())
+    }
+
+    /// The combination with every per-component constant folded, for grid evaluation.
+    pub(crate) fn prepare(&self) -> Result<Prepared, MixtureError> {
+        self.validate()?;
+        let mut steps = heapless::Vec::new();
+        for m in self.steps.iter() {
+            let mut ks = heapless::Vec::new();
+            for c in m.components() {
+                // Capacities match those of `Mixture`, so these pushes cannot fail.
+                let _ = ks.push(Kernel::new(c));
+            }
+            let _ = steps.push(ks);
+        }
+        Ok(Prepared { steps })
+    }
+}
+
+/// Kernels of every component of every step (see [`Combination::prepare`]).
+#[derive(Clone, Debug)]
+pub(crate) struct Prepared {
+    pub(crate) steps: heapless::Vec<heapless::Vec<Kernel, MAX_COMPONENTS>, MAX_STEPS>,
+}
+
+impl Prepared {
+    /// `sum_i logsumexp_j` at (x, y): the one per-cell function every grid path calls.
+    #[inline]
+    pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
+        let mut total = 0.0f32;
+        let mut v = [0.0f32; MAX_COMPONENTS];
+        for ks in self.steps.iter() {
+            for (slot, k) in v.iter_mut().zip(ks.iter()) {
+                *slot = k.eval(x, y);
+            }
+            total += log_sum_exp(&v[..ks.len()]);
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(x: f32, w: f32) -> PolarComponent {
+        PolarComponent::new(Point::new(x, 0.25), w, 0.1, 0.03, 0.0, 4.0).unwrap()
+    }
+
+    #[test]
+    fn capacities_are_enforced() {
+        let many = [c(0.1, 0.0); MAX_COMPONENTS + 1];
+        assert_eq!(
+            Mixture::from_components(&many),
+            Err(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS })
+        );
+        let mut m = Mixture::from_components(&many[..MAX_COMPONENTS]).unwrap();
+        assert_eq!(m.push(c(0.2, 0.0)).unwrap_err().rejected, c(0.2, 0.0));
+        let steps = [Mixture::new(), Mixture::new()];
+        let comb = Combination::from_steps(&steps).unwrap();
+        assert_eq!(comb.validate(), Err(MixtureError::EmptyMixture { step: 0 }));
+        assert_eq!(Combination::new().validate(), Err(MixtureError::NoSteps));
+    }
+
+    #[test]
+    fn combination_is_sum_of_step_logs() {
+        let m1 = Mixture::from_components(&[c(0.2, -0.7), c(0.6, -0.7)]).unwrap();
+        let m2 = Mixture::from_components(&[c(0.4, 0.0)]).unwrap();
+        let comb = Combination::from_steps(&[m1.clone(), m2.clone()]).unwrap();
+        let p = Point::new(0.33, 0.27);
+        let want = m1.log_density(p) + m2.log_density(p);
+        assert_eq!(comb.log_density(p).unwrap(), want);
+        let prepared = comb.prepare().unwrap();
+        assert_eq!(prepared.eval(p.x, p.y), want);
+        // The mixture is the log of the sum of the component densities.
+        let direct = (libm::exp(m1.components()[0].log_density_f64(p)) + libm::exp(m1.components()[1].log_density_f64(p))).ln();
+        assert!((m1.log_density(p) as f64 - direct).abs() < 1e-4);
+    }
+}

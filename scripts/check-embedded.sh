@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Builds lingo-core for thumbv7em-none-eabihf with no features and with each feature alone, and
+# shows with `cargo tree` that no std crate is pulled in for that target.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target=thumbv7em-none-eabihf
+for features in "" serde defmt; do
+    flags=(--no-default-features)
+    [ -n "$features" ] && flags+=(--features "$features")
+    echo "-- lingo-core ${flags[*]}"
+    cargo build -p lingo-core --target "$target" "${flags[@]}"
+    tree=$(cargo tree -p lingo-core --target "$target" -e normal,no-proc-macro "${flags[@]}" --prefix none)
+    echo "$tree" | sort -u | sed 's/^/   /'
+    # No crate of the target's tree may have its "std" (or "alloc") feature switched on, and
+    # none may be a std-only crate. (The target has no std at all, so the build above already
+    # fails if one slips in; this makes the reason visible.)
+    feats=$(cargo tree -p lingo-core --target "$target" -e normal,no-proc-macro,features "${flags[@]}" --prefix none)
+    if echo "$feats" | grep -E 'feature "(std|alloc)"'; then
+        echo "error: a std/alloc feature is on in lingo-core's tree for $target" >&2
+        exit 1
+    fi
+    if echo "$tree" | grep -Eq '^(std|libc|getrandom|rand) '; then
+        echo "error: a std crate is in lingo-core's tree for $target" >&2
+        exit 1
+    fi
+done
+echo "lingo-core's tree for $target has no std crate and no std feature"

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The whole test suite: the README's second command, and what CI runs after installing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== lingo-core for the embedded target, no features and each feature alone"
+bash scripts/check-embedded.sh
+
+echo "== workspace tests"
+cargo test --workspace --all-targets
+cargo test --workspace --doc

@@ -1,0 +1,1 @@
+//! Shared helpers for lingo's integration tests (the tests themselves live in tests/tests/).
