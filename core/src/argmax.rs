@@ -125,3 +125,223 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
         None => Err(ArgmaxError::ZeroDensity),
     }
 }
+
+/// The fast exact argmax: the same goal as [`argmax_dense`], bit for bit, ties included.
+///
+/// For now this is the dense path; the branch-and-bound search replaces it.
+pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
+    argmax_dense(comb, grid, mask)
+}
+
+/// One of the top-k goals with its share of the grid distribution's probability mass: the
+/// normalised mass (over allowed cells) of the cells within `min_separation` of the goal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RankedGoal {
+    /// The goal.
+    pub goal: Goal,
+    /// Mass share in [0, 1].
+    pub mass_share: f32,
+}
+
+/// Up to `k` distinct goals, best first: each is the best allowed cell at least
+/// `min_separation` metres from every goal before it. Fewer than `k` come back when no cell is
+/// left. `k` must be at most [`MAX_GOALS`]; `min_separation` finite and non-negative.
+pub fn top_k(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    k: usize,
+    min_separation: f32,
+) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    if k > MAX_GOALS {
+        return Err(ArgmaxError::CapacityExceeded { capacity: MAX_GOALS });
+    }
+    finite(min_separation, Field::Distance)?;
+    if min_separation < 0.0 {
+        return Err(ValueError::OutOfRange(Field::Distance).into());
+    }
+    let prepared = comb.prepare()?;
+    let ws = grid.workspace();
+    let sep2 = min_separation * min_separation;
+    let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
+    while goals.len() < k {
+        let mut best: Option<Goal> = None;
+        let mut any_allowed = false;
+        for iy in 0..grid.ny() {
+            let y = grid.y_of(iy);
+            for ix in 0..grid.nx() {
+                let x = grid.x_of(ix);
+                let p = Point::new(x, y);
+                if mask.is_some_and(|m| !m.allows(&ws, p)) {
+                    continue;
+                }
+                any_allowed = true;
+                if goals.iter().any(|g| (g.point - p).norm_squared() < sep2) {
+                    continue;
+                }
+                let v = prepared.eval(x, y);
+                if v > f32::NEG_INFINITY && best.is_none_or(|b| v > b.log_density) {
+                    best = Some(Goal { cell: Cell { ix, iy }, point: p, log_density: v });
+                }
+            }
+        }
+        if !any_allowed {
+            return Err(ArgmaxError::NoFeasibleCell);
+        }
+        match best {
+            Some(g) => {
+                let _ = goals.push(g);
+            }
+            None if goals.is_empty() => return Err(ArgmaxError::ZeroDensity),
+            None => break,
+        }
+    }
+    // One pass for the normaliser and every goal's disc mass, with a running maximum.
+    let mut m = f32::NEG_INFINITY;
+    let mut total = 0.0f64;
+    let mut disc = [0.0f64; MAX_GOALS];
+    for iy in 0..grid.ny() {
+        let y = grid.y_of(iy);
+        for ix in 0..grid.nx() {
+            let x = grid.x_of(ix);
+            let p = Point::new(x, y);
+            if mask.is_some_and(|mk| !mk.allows(&ws, p)) {
+                continue;
+            }
+            let v = prepared.eval(x, y);
+            if v == f32::NEG_INFINITY {
+                continue;
+            }
+            if v > m {
+                let scale = libm::exp((m - v) as f64);
+                total *= scale;
+                disc.iter_mut().for_each(|d| *d *= scale);
+                m = v;
+            }
+            let w = libm::exp((v - m) as f64);
+            total += w;
+            for (d, g) in disc.iter_mut().zip(goals.iter()) {
+                if (g.point - p).norm_squared() <= sep2 {
+                    *d += w;
+                }
+            }
+        }
+    }
+    let mut out = heapless::Vec::new();
+    for (g, d) in goals.iter().zip(disc.iter()) {
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d / total) as f32 });
+    }
+    Ok(out)
+}
+
+/// The entropy (nats) of the grid distribution normalised over the allowed cells:
+/// 0 when all mass is on one cell, `ln(allowed cells)` when it is uniform.
+pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
+    let prepared = comb.prepare()?;
+    let ws = grid.workspace();
+    // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);
+    // H = ln S - T / S.
+    let mut m = f32::NEG_INFINITY;
+    let (mut s, mut t) = (0.0f64, 0.0f64);
+    let mut any_allowed = false;
+    for iy in 0..grid.ny() {
+        let y = grid.y_of(iy);
+        for ix in 0..grid.nx() {
+            let x = grid.x_of(ix);
+            if mask.is_some_and(|mk| !mk.allows(&ws, Point::new(x, y))) {
+                continue;
+            }
+            any_allowed = true;
+            let v = prepared.eval(x, y);
+            if v == f32::NEG_INFINITY {
+                continue;
+            }
+            if v > m {
+                if m > f32::NEG_INFINITY {
+                    // Re-centre: e^(v'-m) = e^(v'-v) e^(v-m) with shift delta = m - v < 0.
+                    let delta = (m - v) as f64;
+                    let scale = libm::exp(delta);
+                    t = scale * (t + delta * s);
+                    s *= scale;
+                }
+                m = v;
+            }
+            let d = (v - m) as f64;
+            let w = libm::exp(d);
+            s += w;
+            t += w * d;
+        }
+    }
+    if !any_allowed {
+        return Err(ArgmaxError::NoFeasibleCell);
+    }
+    if s == 0.0 {
+        return Err(ArgmaxError::ZeroDensity);
+    }
+    Ok((libm::log(s) - t / s).max(0.0) as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mixture::Mixture;
+    use crate::polar::PolarComponent;
+
+    fn one(center: Point, mu_d: f32, mu_phi: f32) -> Combination {
+        let c = PolarComponent::new(center, 0.0, mu_d, 0.03, mu_phi, 6.0).unwrap();
+        Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap()
+    }
+
+    #[test]
+    fn mask_moves_the_goal_off_an_obstacle() {
+        let comb = one(Point::new(0.3, 0.25), 0.12, 0.0);
+        let grid = Grid::default();
+        let free = argmax_dense(&comb, &grid, None).unwrap();
+        let obstacle = Aabb::from_center_size(free.point, Vector::new(0.05, 0.05)).unwrap();
+        let mask = PlacementMask::new(Vector::new(0.04, 0.04), true, &[obstacle]).unwrap();
+        let masked = argmax_dense(&comb, &grid, Some(&mask)).unwrap();
+        assert!(mask.allows(&grid.workspace(), masked.point));
+        assert!(!mask.allows(&grid.workspace(), free.point));
+        assert!(masked.log_density <= free.log_density);
+        let everything = PlacementMask::new(Vector::new(2.0, 2.0), true, &[]).unwrap();
+        assert_eq!(argmax_dense(&comb, &grid, Some(&everything)), Err(ArgmaxError::NoFeasibleCell));
+    }
+
+    #[test]
+    fn top_k_goals_are_separated_and_ranked() {
+        let comb = one(Point::new(0.5, 0.25), 0.15, 0.0);
+        let grid = Grid::new(default_ws(), 100, 50).unwrap();
+        let goals = top_k(&comb, &grid, None, 4, 0.05).unwrap();
+        assert_eq!(goals.len(), 4);
+        assert_eq!(goals[0].goal, argmax_dense(&comb, &grid, None).unwrap());
+        for (i, a) in goals.iter().enumerate() {
+            assert!(a.mass_share > 0.0 && a.mass_share <= 1.0);
+            for b in &goals[..i] {
+                assert!((a.goal.point - b.goal.point).norm() >= 0.05);
+                assert!(a.goal.log_density <= b.goal.log_density);
+            }
+        }
+        assert_eq!(top_k(&comb, &grid, None, MAX_GOALS + 1, 0.05).unwrap_err(), ArgmaxError::CapacityExceeded { capacity: MAX_GOALS });
+        assert!(top_k(&comb, &grid, None, 2, f32::NAN).is_err());
+    }
+
+    fn default_ws() -> Aabb {
+        crate::grid::default_workspace()
+    }
+
+    #[test]
+    fn entropy_bounds() {
+        let grid = Grid::new(default_ws(), 40, 20).unwrap();
+        // A flat density (kappa 0, huge sigma) is nearly uniform: entropy ~ ln(800).
+        let c = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.0, 1e4, 0.0, 0.0).unwrap();
+        let flat = Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap();
+        let h = entropy(&flat, &grid, None).unwrap();
+        assert!((h - 800f32.ln()).abs() < 1e-3, "{h}");
+        // A sharp one whose peak is a cell centre is near 0.
+        let c = PolarComponent::new(Point::new(0.5125, 0.2625), 0.0, 0.1, 1e-4, 0.0, 1e6).unwrap();
+        let sharp = Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap();
+        assert!(entropy(&sharp, &grid, None).unwrap() < 0.05);
+    }
+}

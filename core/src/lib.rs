@@ -14,7 +14,7 @@ mod mixture;
 mod polar;
 mod scene;
 
-pub use argmax::{Goal, MAX_GOALS, PlacementMask, argmax_dense};
+pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
 pub use geometry::{Aabb, Point, Vector};

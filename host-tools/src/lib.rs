@@ -1,2 +1,4 @@
 //! lingo-host-tools: what runs on the host around the runtime (parsers, encoders, scene files,
 //! the benchmark suite, plots, IPC clients) and the `lingo` binary.
+
+pub mod encoders;
