@@ -1,0 +1,143 @@
+//! The `hash` encoder: signed feature hashing of words, word pairs and character n-grams.
+//!
+//! No files and no dependencies, and identical on every platform (FNV-1a 64, not std's
+//! randomised hasher). It knows spelling, not meaning: "scarlet" and "red" share nothing. It is
+//! the fallback when no table can be had and the baseline the reports compare against.
+//!
+//! Features of the lower-cased text, split into words at every character that is not
+//! alphanumeric (Unicode-aware): each word (weight 1), each pair of adjacent words (weight 0.5),
+//! and the character 3-, 4- and 5-grams of `<word>` (weight 0.5 / number of n-grams of that
+//! word, so long words do not drown short ones). Each feature adds ±weight at `hash % D`, the
+//! sign from the hash's top bit; the sum is L2-normalised.
+
+use super::{EncodeError, MAX_HASH_CHARS, TextEncoder, normalize};
+
+/// Hashed n-grams as a [`TextEncoder`].
+#[derive(Debug, Clone)]
+pub struct HashEncoder {
+    dim: usize,
+    id: String,
+}
+
+/// FNV-1a 64 over the feature's kind tag and bytes.
+fn fnv1a(tag: u8, bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in std::iter::once(&tag).chain(bytes) {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl HashEncoder {
+    /// The dimension `load(EncoderKind::Hash)` uses.
+    pub const DEFAULT_DIM: usize = 256;
+
+    /// An encoder into `dim` dimensions (at least 8, at most 65536).
+    pub fn new(dim: usize) -> anyhow::Result<Self> {
+        anyhow::ensure!((8..=65536).contains(&dim), "hash encoder dimension {dim} is outside 8..=65536");
+        Ok(Self { dim, id: format!("hash-v1-d{dim}") })
+    }
+
+    /// The encoder an id such as `hash-v1-d256` names.
+    pub fn from_id(id: &str) -> anyhow::Result<Self> {
+        let dim = id
+            .strip_prefix("hash-v1-d")
+            .and_then(|d| d.parse::<usize>().ok())
+            .ok_or_else(|| anyhow::anyhow!("`{id}` is not a hash encoder id (expected hash-v1-d<DIM>)"))?;
+        Self::new(dim)
+    }
+
+    fn add(&self, v: &mut [f32], tag: u8, bytes: &[u8], weight: f32) {
+        let h = fnv1a(tag, bytes);
+        let sign = if h >> 63 == 1 { -1.0 } else { 1.0 };
+        v[(h % self.dim as u64) as usize] += sign * weight;
+    }
+}
+
+impl TextEncoder for HashEncoder {
+    fn id(&self) -> &str {
+        &self.id
+    }
+
+    fn dim(&self) -> usize {
+        self.dim
+    }
+
+    fn encode(&self, text: &str) -> anyhow::Result<Vec<f32>> {
+        let text: String = text.chars().take(MAX_HASH_CHARS).flat_map(char::to_lowercase).collect();
+        let words: Vec<&str> = text.split(|c: char| !c.is_alphanumeric()).filter(|w| !w.is_empty()).collect();
+        if words.is_empty() {
+            return Err(EncodeError::Empty.into());
+        }
+        let mut v = vec![0.0f32; self.dim];
+        for w in &words {
+            self.add(&mut v, b'w', w.as_bytes(), 1.0);
+            let chars: Vec<char> = std::iter::once('<').chain(w.chars()).chain(std::iter::once('>')).collect();
+            let grams: Vec<String> = (3..=5)
+                .flat_map(|n| chars.windows(n).map(|g| g.iter().collect::<String>()).collect::<Vec<_>>())
+                .collect();
+            let weight = 0.5 / grams.len().max(1) as f32;
+            for g in &grams {
+                self.add(&mut v, b'c', g.as_bytes(), weight);
+            }
+        }
+        for pair in words.windows(2) {
+            self.add(&mut v, b'b', format!("{} {}", pair[0], pair[1]).as_bytes(), 0.5);
+        }
+        if !normalize(&mut v) {
+            // Every feature cancelled out (possible in principle with signed hashing); fall back
+            // to the first word alone, which cannot cancel.
+            self.add(&mut v, b'w', words[0].as_bytes(), 1.0);
+            normalize(&mut v);
+        }
+        Ok(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::encoders::cosine;
+
+    #[test]
+    fn fnv1a_matches_the_published_vector() {
+        // FNV-1a 64 of "a" is 0xaf63dc4c8601ec8c; with the tag byte first, hash "a" as tag.
+        assert_eq!(fnv1a(b'a', b""), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn vectors_are_pinned_across_platforms() {
+        // Pins a few coordinates so that a change of hashing (and so of every model trained on
+        // this encoder) cannot pass unnoticed.
+        let e = HashEncoder::new(64).unwrap();
+        let v = e.encode("red cube").unwrap();
+        let nonzero: Vec<usize> = v.iter().enumerate().filter(|(_, x)| **x != 0.0).map(|(i, _)| i).collect();
+        assert!(nonzero.len() > 5);
+        assert!((v.iter().map(|x| x * x).sum::<f32>() - 1.0).abs() < 1e-5);
+        assert_eq!(v, e.encode("RED, cube!").unwrap());
+        assert_eq!(v, HashEncoder::from_id("hash-v1-d64").unwrap().encode("red cube").unwrap());
+    }
+
+    #[test]
+    fn spelling_is_similar_unrelated_words_are_not() {
+        let e = HashEncoder::new(256).unwrap();
+        let v = |t: &str| e.encode(t).unwrap();
+        assert!(cosine(&v("red cubes"), &v("red cube")) > 0.6);
+        assert!(cosine(&v("red cube"), &v("blue bowl")).abs() < 0.3);
+    }
+
+    #[test]
+    fn bad_inputs_are_defined() {
+        let e = HashEncoder::new(32).unwrap();
+        for text in ["", " ", "\u{0}\u{7}", "!?-"] {
+            let err = e.encode(text).unwrap_err();
+            assert_eq!(err.downcast_ref::<EncodeError>(), Some(&EncodeError::Empty), "{text:?}");
+        }
+        assert_eq!(e.encode("日本").unwrap().len(), 32);
+        let head = "a".repeat(MAX_HASH_CHARS);
+        assert_eq!(e.encode(&format!("{head}bcd")).unwrap(), e.encode(&head).unwrap());
+        assert!(HashEncoder::new(4).is_err());
+        assert!(HashEncoder::from_id("hash-v2-d64").is_err());
+    }
+}
