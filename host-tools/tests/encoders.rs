@@ -9,11 +9,12 @@ use std::process::Command;
 
 use lingo_host_tools::encoders::eval::{Pool, retrieval, retrieval_set};
 use lingo_host_tools::encoders::{
-    EncodeError, EncoderFiles, FileCheckError, HashEncoder, MAX_CONTENT_TOKENS, MiniLm, StaticEncoder, TextEncoder,
-    cosine, load_by_id,
+    EncodeError, EncoderFiles, FileCheckError, HashEncoder, MAX_CONTENT_TOKENS, MiniLm,
+    StaticEncoder, TextEncoder, cosine, load_by_id,
 };
 
-const SETUP: &str = "the minilm files are not installed: run `bash scripts/fetch-encoders.sh` first";
+const SETUP: &str =
+    "the minilm files are not installed: run `bash scripts/fetch-encoders.sh` first";
 
 fn minilm() -> MiniLm {
     MiniLm::load(&EncoderFiles::locate()).unwrap_or_else(|e| panic!("{SETUP}\n{e:#}"))
@@ -41,7 +42,15 @@ fn phrases() -> Vec<String> {
 fn json_list<T: std::fmt::Debug>(rows: &[Vec<T>]) -> String {
     let inner: Vec<String> = rows
         .iter()
-        .map(|r| format!("[{}]", r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",")))
+        .map(|r| {
+            format!(
+                "[{}]",
+                r.iter()
+                    .map(|x| format!("{x:?}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        })
         .collect();
     format!("[{}]", inner.join(","))
 }
@@ -52,18 +61,37 @@ fn minilm_matches_onnxruntime_on_the_same_ids() {
     let files = EncoderFiles::locate();
     let phrases = phrases();
     let ids: Vec<Vec<u32>> = phrases.iter().map(|p| m.token_ids(p).unwrap()).collect();
-    assert_eq!(ids.last().unwrap().len(), MAX_CONTENT_TOKENS + 2, "the long phrase is truncated");
-    let single: Vec<Vec<f32>> = ids.iter().map(|i| m.pooled_ids(std::slice::from_ref(i)).unwrap().remove(0)).collect();
+    assert_eq!(
+        ids.last().unwrap().len(),
+        MAX_CONTENT_TOKENS + 2,
+        "the long phrase is truncated"
+    );
+    let single: Vec<Vec<f32>> = ids
+        .iter()
+        .map(|i| m.pooled_ids(std::slice::from_ref(i)).unwrap().remove(0))
+        .collect();
 
     // A padded batch must give what each sequence gives alone (padding is masked).
     let batched = m.pooled_ids(&ids).unwrap();
     for (a, b) in single.iter().zip(&batched) {
-        let diff = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        let diff = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max);
         assert!(diff <= 1e-4, "batched and single runs differ by {diff}");
     }
 
     let cases = std::env::temp_dir().join(format!("lingo-ort-parity-{}.json", std::process::id()));
-    std::fs::write(&cases, format!("{{\"ids\": {}, \"tract\": {}}}", json_list(&ids), json_list(&single))).unwrap();
+    std::fs::write(
+        &cases,
+        format!(
+            "{{\"ids\": {}, \"tract\": {}}}",
+            json_list(&ids),
+            json_list(&single)
+        ),
+    )
+    .unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ort_parity.py");
     let out = Command::new("python3")
         .arg(&script)
@@ -75,8 +103,14 @@ fn minilm_matches_onnxruntime_on_the_same_ids() {
     let _ = std::fs::remove_file(&cases);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "onnxruntime parity failed ({SETUP} if onnxruntime is missing)\n{stdout}\n{stderr}");
-    assert!(stdout.starts_with("max_abs_diff "), "unexpected parity output: {stdout}");
+    assert!(
+        out.status.success(),
+        "onnxruntime parity failed ({SETUP} if onnxruntime is missing)\n{stdout}\n{stderr}"
+    );
+    assert!(
+        stdout.starts_with("max_abs_diff "),
+        "unexpected parity output: {stdout}"
+    );
     println!("{stdout}");
 }
 
@@ -106,10 +140,21 @@ fn static_retrieval_reaches_ninety_percent_of_minilm() {
         let rm = retrieval(&m, &set).unwrap().accuracy();
         let rs = retrieval(&s, &set).unwrap().accuracy();
         let rh = retrieval(&h, &set).unwrap().accuracy();
-        println!("{}: minilm {rm:.3} static {rs:.3} hash {rh:.3}", pool.name());
-        assert!(rs >= 0.9 * rm, "{}: static {rs:.3} is below 90% of minilm {rm:.3}", pool.name());
+        println!(
+            "{}: minilm {rm:.3} static {rs:.3} hash {rh:.3}",
+            pool.name()
+        );
+        assert!(
+            rs >= 0.9 * rm,
+            "{}: static {rs:.3} is below 90% of minilm {rm:.3}",
+            pool.name()
+        );
         // Meaning, not spelling: both model-based encoders beat the hash baseline.
-        assert!(rm > rh && rs > rh, "{}: minilm {rm:.3} / static {rs:.3} do not beat hash {rh:.3}", pool.name());
+        assert!(
+            rm > rh && rs > rh,
+            "{}: minilm {rm:.3} / static {rs:.3} do not beat hash {rh:.3}",
+            pool.name()
+        );
     }
 }
 
@@ -118,7 +163,11 @@ fn minilm_bad_inputs_are_defined() {
     let m = minilm();
     for text in ["", " \n\t", "\u{0}\u{8}\u{1b}"] {
         let err = m.encode(text).unwrap_err();
-        assert_eq!(err.downcast_ref::<EncodeError>(), Some(&EncodeError::Empty), "{text:?}");
+        assert_eq!(
+            err.downcast_ref::<EncodeError>(),
+            Some(&EncodeError::Empty),
+            "{text:?}"
+        );
     }
     let v = m.encode("\u{1F642}").unwrap();
     assert_eq!(v.len(), m.dim());
@@ -147,7 +196,10 @@ fn ids_reload_the_same_encoders() {
     assert_eq!(load_by_id(m.id()).unwrap().id(), m.id());
     let s = StaticEncoder::embedded().unwrap();
     let again = load_by_id(s.id()).unwrap();
-    assert_eq!(again.encode("red cube").unwrap(), s.encode("red cube").unwrap());
+    assert_eq!(
+        again.encode("red cube").unwrap(),
+        s.encode("red cube").unwrap()
+    );
 }
 
 #[test]
@@ -158,5 +210,11 @@ fn a_wrong_model_file_is_a_hash_mismatch() {
     std::fs::write(&onnx, b"not a model").unwrap();
     let err = MiniLm::load(&EncoderFiles::new(&dir)).unwrap_err();
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(matches!(err.downcast_ref::<FileCheckError>(), Some(FileCheckError::HashMismatch { .. })), "{err:#}");
+    assert!(
+        matches!(
+            err.downcast_ref::<FileCheckError>(),
+            Some(FileCheckError::HashMismatch { .. })
+        ),
+        "{err:#}"
+    );
 }

@@ -68,18 +68,37 @@ fn parse_weighting(s: &str) -> anyhow::Result<Weighting> {
 /// Runs one `lingo encoders` subcommand, printing to stdout.
 pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
     match command {
-        EncodersCommand::Eval { encoders, table, latency_ms, misses } => eval(&encoders, table, latency_ms, misses),
-        EncodersCommand::Distill { dims, weighting, compare, out } => distill(dims, parse_weighting(&weighting)?, &compare, &out),
+        EncodersCommand::Eval {
+            encoders,
+            table,
+            latency_ms,
+            misses,
+        } => eval(&encoders, table, latency_ms, misses),
+        EncodersCommand::Distill {
+            dims,
+            weighting,
+            compare,
+            out,
+        } => distill(dims, parse_weighting(&weighting)?, &compare, &out),
         EncodersCommand::Encode { encoder, text } => {
             let e = load(encoder)?;
             let v = e.encode(&text)?;
             let values: Vec<String> = v.iter().map(|x| format!("{x:.6}")).collect();
-            println!("{{\"id\": \"{}\", \"dim\": {}, \"vector\": [{}]}}", e.id(), e.dim(), values.join(", "));
+            println!(
+                "{{\"id\": \"{}\", \"dim\": {}, \"vector\": [{}]}}",
+                e.id(),
+                e.dim(),
+                values.join(", ")
+            );
             Ok(())
         }
         EncodersCommand::Check => {
             let files = EncoderFiles::locate();
-            for path in [files.checked_onnx()?, files.checked_tokenizer()?, files.checked_vocab()?] {
+            for path in [
+                files.checked_onnx()?,
+                files.checked_tokenizer()?,
+                files.checked_vocab()?,
+            ] {
                 println!("ok {}", path.display());
             }
             Ok(())
@@ -87,7 +106,12 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
     }
 }
 
-fn eval(kinds: &[EncoderKind], table: Option<PathBuf>, latency_ms: u64, misses: bool) -> anyhow::Result<()> {
+fn eval(
+    kinds: &[EncoderKind],
+    table: Option<PathBuf>,
+    latency_ms: u64,
+    misses: bool,
+) -> anyhow::Result<()> {
     let budget = (latency_ms > 0).then(|| Duration::from_millis(latency_ms));
     let mut reports: Vec<EncoderReport> = Vec::new();
     let mut reference = None;
@@ -95,12 +119,17 @@ fn eval(kinds: &[EncoderKind], table: Option<PathBuf>, latency_ms: u64, misses: 
         let t = Instant::now();
         let encoder: Box<dyn TextEncoder> = match (kind, &table) {
             (EncoderKind::Static, Some(path)) => {
-                let bytes = std::fs::read(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+                let bytes = std::fs::read(path)
+                    .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
                 Box::new(StaticEncoder::from_table(StaticTable::parse(bytes)?)?)
             }
             _ => load(kind)?,
         };
-        eprintln!("{}: loaded in {:.0} ms", encoder.id(), t.elapsed().as_secs_f64() * 1e3);
+        eprintln!(
+            "{}: loaded in {:.0} ms",
+            encoder.id(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
         if kind == EncoderKind::MiniLm {
             reference = Some(reports.len());
         }
@@ -110,7 +139,12 @@ fn eval(kinds: &[EncoderKind], table: Option<PathBuf>, latency_ms: u64, misses: 
     if misses {
         for r in &reports {
             for x in &r.retrieval {
-                println!("\n{} misses on `{}` ({}):", r.id, x.pool.name(), x.misses.len());
+                println!(
+                    "\n{} misses on `{}` ({}):",
+                    r.id,
+                    x.pool.name(),
+                    x.misses.len()
+                );
                 for (q, want, got) in &x.misses {
                     println!("  {q:<28} want {want:<16} got {got}");
                 }
@@ -120,7 +154,12 @@ fn eval(kinds: &[EncoderKind], table: Option<PathBuf>, latency_ms: u64, misses: 
     Ok(())
 }
 
-fn distill(dims: usize, weighting: Weighting, compare: &[usize], out: &std::path::Path) -> anyhow::Result<()> {
+fn distill(
+    dims: usize,
+    weighting: Weighting,
+    compare: &[usize],
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
     let minilm = MiniLm::load(&EncoderFiles::locate())?;
     let t = Instant::now();
     let tokens = embed_vocabulary(&minilm, |done, n| {
@@ -128,15 +167,22 @@ fn distill(dims: usize, weighting: Weighting, compare: &[usize], out: &std::path
             eprintln!("embedded {done} / {n} tokens");
         }
     })?;
-    eprintln!("embedding the vocabulary took {:.1} s", t.elapsed().as_secs_f64());
+    eprintln!(
+        "embedding the vocabulary took {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
     let chosen = build_table(&tokens, dims, weighting)?;
     if !compare.is_empty() {
         let sets: Vec<_> = Pool::ALL.iter().map(|&p| retrieval_set(p)).collect();
         let score = |e: &dyn TextEncoder| -> anyhow::Result<Vec<f64>> {
-            sets.iter().map(|s| Ok(retrieval(e, s)?.accuracy())).collect()
+            sets.iter()
+                .map(|s| Ok(retrieval(e, s)?.accuracy()))
+                .collect()
         };
         let base = score(&minilm)?;
-        println!("| table | bytes | all | shapes | words | all, vs minilm |\n|---|---|---|---|---|---|");
+        println!(
+            "| table | bytes | all | shapes | words | all, vs minilm |\n|---|---|---|---|---|---|"
+        );
         let row = |name: &str, bytes: usize, acc: &[f64]| {
             println!(
                 "| {name} | {bytes} | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
@@ -160,7 +206,8 @@ fn distill(dims: usize, weighting: Weighting, compare: &[usize], out: &std::path
             }
         }
     }
-    std::fs::write(out, chosen.to_bytes()).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    std::fs::write(out, chosen.to_bytes())
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     println!(
         "wrote {} ({} bytes, {} x {}, {weighting:?}, id static-v1-d{}-{})",
         out.display(),

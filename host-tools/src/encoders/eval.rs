@@ -81,12 +81,19 @@ pub fn retrieval_set(pool: Pool) -> RetrievalSet {
         Pool::Words => {
             labels.extend(all_colors().chain(SHAPES).map(str::to_owned));
             for (word, syns) in SYNONYMS {
-                let index = labels.iter().position(|l| l == word).expect("every synonym's word is a label");
+                let index = labels
+                    .iter()
+                    .position(|l| l == word)
+                    .expect("every synonym's word is a label");
                 queries.extend(syns.iter().map(|s| ((*s).to_owned(), index)));
             }
         }
     }
-    RetrievalSet { pool, labels, queries }
+    RetrievalSet {
+        pool,
+        labels,
+        queries,
+    }
 }
 
 /// The outcome of one retrieval run.
@@ -128,10 +135,19 @@ pub fn retrieval(encoder: &dyn TextEncoder, set: &RetrievalSet) -> anyhow::Resul
         if best.0 == *want {
             correct += 1;
         } else {
-            misses.push((query.clone(), set.labels[*want].clone(), set.labels[best.0].clone()));
+            misses.push((
+                query.clone(),
+                set.labels[*want].clone(),
+                set.labels[best.0].clone(),
+            ));
         }
     }
-    Ok(Retrieval { pool: set.pool, correct, total: set.queries.len(), misses })
+    Ok(Retrieval {
+        pool: set.pool,
+        correct,
+        total: set.queries.len(),
+        misses,
+    })
 }
 
 /// Pairs whose cosines the report tabulates: synonym swaps, near misses and unrelated words.
@@ -174,7 +190,11 @@ pub struct Latency {
 }
 
 /// Times `encoder` on `phrases`, repeating rounds until `budget` has passed (at least one).
-pub fn latency(encoder: &dyn TextEncoder, phrases: &[&str], budget: Duration) -> anyhow::Result<Latency> {
+pub fn latency(
+    encoder: &dyn TextEncoder,
+    phrases: &[&str],
+    budget: Duration,
+) -> anyhow::Result<Latency> {
     anyhow::ensure!(!phrases.is_empty(), "no phrases to time");
     // One untimed round warms caches and any lazily built state.
     encoder.encode_batch(phrases)?;
@@ -192,7 +212,12 @@ pub fn latency(encoder: &dyn TextEncoder, phrases: &[&str], budget: Duration) ->
         rounds += 1;
     }
     let n = (phrases.len() * rounds) as u32;
-    Ok(Latency { single: single / n, batched: batched / n, phrases: phrases.len(), rounds })
+    Ok(Latency {
+        single: single / n,
+        batched: batched / n,
+        phrases: phrases.len(),
+        rounds,
+    })
 }
 
 /// One encoder's figures for the report.
@@ -211,7 +236,10 @@ pub struct EncoderReport {
 }
 
 /// Measures retrieval on every pool, the cosine table and (with a budget) latency.
-pub fn report(encoder: &dyn TextEncoder, latency_budget: Option<Duration>) -> anyhow::Result<EncoderReport> {
+pub fn report(
+    encoder: &dyn TextEncoder,
+    latency_budget: Option<Duration>,
+) -> anyhow::Result<EncoderReport> {
     let retrieval = Pool::ALL
         .iter()
         .map(|&p| retrieval(encoder, &retrieval_set(p)))
@@ -220,19 +248,33 @@ pub fn report(encoder: &dyn TextEncoder, latency_budget: Option<Duration>) -> an
     let latency = match latency_budget {
         Some(budget) => {
             let set = retrieval_set(Pool::All);
-            let phrases: Vec<&str> = set.queries.iter().map(|(q, _)| q.as_str()).chain(set.labels.iter().map(String::as_str)).collect();
+            let phrases: Vec<&str> = set
+                .queries
+                .iter()
+                .map(|(q, _)| q.as_str())
+                .chain(set.labels.iter().map(String::as_str))
+                .collect();
             Some(latency(encoder, &phrases, budget)?)
         }
         None => None,
     };
-    Ok(EncoderReport { id: encoder.id().to_owned(), dim: encoder.dim(), retrieval, cosines, latency })
+    Ok(EncoderReport {
+        id: encoder.id().to_owned(),
+        dim: encoder.dim(),
+        retrieval,
+        cosines,
+        latency,
+    })
 }
 
 /// Formats reports as Markdown tables (retrieval, cosines, latency), with each encoder's
 /// retrieval also relative to `reference` (an index into `reports`, normally `minilm`).
 pub fn format_reports(reports: &[EncoderReport], reference: Option<usize>) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "Nearest-label retrieval under synonym swaps (correct / queries)\n");
+    let _ = writeln!(
+        out,
+        "Nearest-label retrieval under synonym swaps (correct / queries)\n"
+    );
     let mut header = String::from("| encoder | dim |");
     let mut rule = String::from("|---|---|");
     for p in Pool::ALL {
@@ -247,11 +289,21 @@ pub fn format_reports(reports: &[EncoderReport], reference: Option<usize>) -> St
     for r in reports {
         let _ = write!(out, "| {} | {} |", r.id, r.dim);
         for x in &r.retrieval {
-            let _ = write!(out, " {:.1}% ({}/{}) |", 100.0 * x.accuracy(), x.correct, x.total);
+            let _ = write!(
+                out,
+                " {:.1}% ({}/{}) |",
+                100.0 * x.accuracy(),
+                x.correct,
+                x.total
+            );
         }
         if let Some(i) = reference {
             let base = reports[i].retrieval[0].accuracy();
-            let _ = write!(out, " {:.1}% |", 100.0 * r.retrieval[0].accuracy() / base.max(1e-9));
+            let _ = write!(
+                out,
+                " {:.1}% |",
+                100.0 * r.retrieval[0].accuracy() / base.max(1e-9)
+            );
         }
         out.push('\n');
     }
@@ -269,8 +321,14 @@ pub fn format_reports(reports: &[EncoderReport], reference: Option<usize>) -> St
         out.push('\n');
     }
     if reports.iter().any(|r| r.latency.is_some()) {
-        let _ = writeln!(out, "\nEncode latency per phrase (mean over the retrieval phrases)\n");
-        let _ = writeln!(out, "| encoder | encode, one phrase | encode_batch, per phrase | phrases x rounds |\n|---|---|---|---|");
+        let _ = writeln!(
+            out,
+            "\nEncode latency per phrase (mean over the retrieval phrases)\n"
+        );
+        let _ = writeln!(
+            out,
+            "| encoder | encode, one phrase | encode_batch, per phrase | phrases x rounds |\n|---|---|---|---|"
+        );
         for r in reports {
             if let Some(l) = r.latency {
                 let _ = writeln!(
@@ -299,14 +357,24 @@ mod tests {
         assert_eq!(shapes.labels.len(), 44);
         // Per label: (1 + colour synonyms) x (1 + shape synonyms) - 1 queries.
         let expected: usize = all_colors()
-            .flat_map(|c| SHAPES.map(move |s| (1 + synonyms(c).len()) * (1 + synonyms(s).len()) - 1))
+            .flat_map(|c| {
+                SHAPES.map(move |s| (1 + synonyms(c).len()) * (1 + synonyms(s).len()) - 1)
+            })
             .sum();
         assert_eq!(shapes.queries.len(), expected);
-        assert!(shapes.queries.iter().any(|(q, i)| q == "scarlet hexahedron" && shapes.labels[*i] == "red cube"));
+        assert!(
+            shapes
+                .queries
+                .iter()
+                .any(|(q, i)| q == "scarlet hexahedron" && shapes.labels[*i] == "red cube")
+        );
         assert_eq!(retrieval_set(Pool::All).labels.len(), 100);
         let words = retrieval_set(Pool::Words);
         assert_eq!(words.labels.len(), 15);
-        assert_eq!(words.queries.len(), SYNONYMS.iter().map(|(_, s)| s.len()).sum::<usize>());
+        assert_eq!(
+            words.queries.len(),
+            SYNONYMS.iter().map(|(_, s)| s.len()).sum::<usize>()
+        );
     }
 
     #[test]
@@ -315,7 +383,12 @@ mod tests {
         // the hash encoder must do far worse than perfect yet better than nothing.
         let e = HashEncoder::new(256).unwrap();
         let r = retrieval(&e, &retrieval_set(Pool::Shapes)).unwrap();
-        assert!(r.correct > 0 && r.correct < r.total, "{} of {}", r.correct, r.total);
+        assert!(
+            r.correct > 0 && r.correct < r.total,
+            "{} of {}",
+            r.correct,
+            r.total
+        );
         assert_eq!(r.correct + r.misses.len(), r.total);
     }
 

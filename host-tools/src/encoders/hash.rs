@@ -6,8 +6,9 @@
 //!
 //! Features of the lower-cased text, split into words at every character that is not
 //! alphanumeric (Unicode-aware): each word (weight 1), each pair of adjacent words (weight 0.5),
-//! and the character 3-, 4- and 5-grams of `<word>` (weight 0.5 / number of n-grams of that
-//! word, so long words do not drown short ones). Each feature adds ±weight at `hash % D`, the
+//! and the character 3-, 4- and 5-grams of `<word>` (weight 1 / sqrt(number of n-grams of that
+//! word), so that each word's n-grams together weigh as much as the word itself and long words
+//! do not drown short ones). Each feature adds ±weight at `hash % D`, the
 //! sign from the hash's top bit; the sum is L2-normalised.
 
 use super::{EncodeError, MAX_HASH_CHARS, TextEncoder, normalize};
@@ -35,8 +36,14 @@ impl HashEncoder {
 
     /// An encoder into `dim` dimensions (at least 8, at most 65536).
     pub fn new(dim: usize) -> anyhow::Result<Self> {
-        anyhow::ensure!((8..=65536).contains(&dim), "hash encoder dimension {dim} is outside 8..=65536");
-        Ok(Self { dim, id: format!("hash-v1-d{dim}") })
+        anyhow::ensure!(
+            (8..=65536).contains(&dim),
+            "hash encoder dimension {dim} is outside 8..=65536"
+        );
+        Ok(Self {
+            dim,
+            id: format!("hash-v1-d{dim}"),
+        })
     }
 
     /// The encoder an id such as `hash-v1-d256` names.
@@ -44,7 +51,9 @@ impl HashEncoder {
         let dim = id
             .strip_prefix("hash-v1-d")
             .and_then(|d| d.parse::<usize>().ok())
-            .ok_or_else(|| anyhow::anyhow!("`{id}` is not a hash encoder id (expected hash-v1-d<DIM>)"))?;
+            .ok_or_else(|| {
+                anyhow::anyhow!("`{id}` is not a hash encoder id (expected hash-v1-d<DIM>)")
+            })?;
         Self::new(dim)
     }
 
@@ -65,25 +74,45 @@ impl TextEncoder for HashEncoder {
     }
 
     fn encode(&self, text: &str) -> anyhow::Result<Vec<f32>> {
-        let text: String = text.chars().take(MAX_HASH_CHARS).flat_map(char::to_lowercase).collect();
-        let words: Vec<&str> = text.split(|c: char| !c.is_alphanumeric()).filter(|w| !w.is_empty()).collect();
+        let text: String = text
+            .chars()
+            .take(MAX_HASH_CHARS)
+            .flat_map(char::to_lowercase)
+            .collect();
+        let words: Vec<&str> = text
+            .split(|c: char| !c.is_alphanumeric())
+            .filter(|w| !w.is_empty())
+            .collect();
         if words.is_empty() {
             return Err(EncodeError::Empty.into());
         }
         let mut v = vec![0.0f32; self.dim];
         for w in &words {
             self.add(&mut v, b'w', w.as_bytes(), 1.0);
-            let chars: Vec<char> = std::iter::once('<').chain(w.chars()).chain(std::iter::once('>')).collect();
-            let grams: Vec<String> = (3..=5)
-                .flat_map(|n| chars.windows(n).map(|g| g.iter().collect::<String>()).collect::<Vec<_>>())
+            let chars: Vec<char> = std::iter::once('<')
+                .chain(w.chars())
+                .chain(std::iter::once('>'))
                 .collect();
-            let weight = 0.5 / grams.len().max(1) as f32;
+            let grams: Vec<String> = (3..=5)
+                .flat_map(|n| {
+                    chars
+                        .windows(n)
+                        .map(|g| g.iter().collect::<String>())
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let weight = 1.0 / (grams.len().max(1) as f32).sqrt();
             for g in &grams {
                 self.add(&mut v, b'c', g.as_bytes(), weight);
             }
         }
         for pair in words.windows(2) {
-            self.add(&mut v, b'b', format!("{} {}", pair[0], pair[1]).as_bytes(), 0.5);
+            self.add(
+                &mut v,
+                b'b',
+                format!("{} {}", pair[0], pair[1]).as_bytes(),
+                0.5,
+            );
         }
         if !normalize(&mut v) {
             // Every feature cancelled out (possible in principle with signed hashing); fall back
@@ -108,23 +137,40 @@ mod tests {
 
     #[test]
     fn vectors_are_pinned_across_platforms() {
-        // Pins a few coordinates so that a change of hashing (and so of every model trained on
-        // this encoder) cannot pass unnoticed.
-        let e = HashEncoder::new(64).unwrap();
+        // Pins coordinates of one vector (values from the first build) so that any change of
+        // hashing, and so of every model trained on this encoder, fails here.
+        let e = HashEncoder::new(256).unwrap();
         let v = e.encode("red cube").unwrap();
-        let nonzero: Vec<usize> = v.iter().enumerate().filter(|(_, x)| **x != 0.0).map(|(i, _)| i).collect();
-        assert!(nonzero.len() > 5);
+        assert_eq!(v.iter().filter(|x| **x != 0.0).count(), 17);
+        for (i, want) in [
+            (0, -0.150329f32),
+            (1, 0.184115),
+            (13, -0.184115),
+            (35, -0.150329),
+        ] {
+            assert!((v[i] - want).abs() < 1e-5, "v[{i}] = {} not {want}", v[i]);
+        }
+        let moment: f32 = v.iter().enumerate().map(|(i, x)| i as f32 * x).sum();
+        assert!((moment - 63.86565).abs() < 1e-3, "{moment}");
         assert!((v.iter().map(|x| x * x).sum::<f32>() - 1.0).abs() < 1e-5);
         assert_eq!(v, e.encode("RED, cube!").unwrap());
-        assert_eq!(v, HashEncoder::from_id("hash-v1-d64").unwrap().encode("red cube").unwrap());
+        assert_eq!(
+            v,
+            HashEncoder::from_id("hash-v1-d256")
+                .unwrap()
+                .encode("red cube")
+                .unwrap()
+        );
     }
 
     #[test]
     fn spelling_is_similar_unrelated_words_are_not() {
         let e = HashEncoder::new(256).unwrap();
         let v = |t: &str| e.encode(t).unwrap();
-        assert!(cosine(&v("red cubes"), &v("red cube")) > 0.6);
-        assert!(cosine(&v("red cube"), &v("blue bowl")).abs() < 0.3);
+        assert!(cosine(&v("cube"), &v("cubes")) > 0.2);
+        assert!(cosine(&v("red cubes"), &v("red cube")) > 0.5);
+        assert!(cosine(&v("red cube"), &v("blue bowl")).abs() < 0.2);
+        assert!(cosine(&v("cube"), &v("hexahedron")).abs() < 0.2);
     }
 
     #[test]
@@ -132,11 +178,18 @@ mod tests {
         let e = HashEncoder::new(32).unwrap();
         for text in ["", " ", "\u{0}\u{7}", "!?-"] {
             let err = e.encode(text).unwrap_err();
-            assert_eq!(err.downcast_ref::<EncodeError>(), Some(&EncodeError::Empty), "{text:?}");
+            assert_eq!(
+                err.downcast_ref::<EncodeError>(),
+                Some(&EncodeError::Empty),
+                "{text:?}"
+            );
         }
         assert_eq!(e.encode("日本").unwrap().len(), 32);
         let head = "a".repeat(MAX_HASH_CHARS);
-        assert_eq!(e.encode(&format!("{head}bcd")).unwrap(), e.encode(&head).unwrap());
+        assert_eq!(
+            e.encode(&format!("{head}bcd")).unwrap(),
+            e.encode(&head).unwrap()
+        );
         assert!(HashEncoder::new(4).is_err());
         assert!(HashEncoder::from_id("hash-v2-d64").is_err());
     }

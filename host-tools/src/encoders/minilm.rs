@@ -37,7 +37,9 @@ pub struct MiniLm {
 
 impl std::fmt::Debug for MiniLm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MiniLm").field("id", &MINILM_ID).finish_non_exhaustive()
+        f.debug_struct("MiniLm")
+            .field("id", &MINILM_ID)
+            .finish_non_exhaustive()
     }
 }
 
@@ -46,13 +48,19 @@ impl MiniLm {
     pub fn load(files: &EncoderFiles) -> anyhow::Result<Self> {
         let onnx = files.checked_onnx()?;
         let tokenizer = wordpiece::from_tokenizer_json(&files.checked_tokenizer()?)?;
-        Ok(Self { tokenizer, plan: load_plan(&onnx)? })
+        Ok(Self {
+            tokenizer,
+            plan: load_plan(&onnx)?,
+        })
     }
 
     /// The model's input ids for `text`: `[CLS]`, at most `MAX_CONTENT_TOKENS` WordPiece ids,
     /// `[SEP]`.
     pub fn token_ids(&self, text: &str) -> Result<Vec<u32>, EncodeError> {
-        Ok(wordpiece::with_specials(&wordpiece::content_ids(&self.tokenizer, text)?))
+        Ok(wordpiece::with_specials(&wordpiece::content_ids(
+            &self.tokenizer,
+            text,
+        )?))
     }
 
     /// The mean-pooled, not normalised, output for each id sequence (padded together into one
@@ -82,7 +90,10 @@ impl MiniLm {
             .map_err(model_err)?;
         let hidden = out[0].to_plain_array_view::<f32>().map_err(model_err)?;
         if hidden.shape() != [rows, len, MINILM_DIM] {
-            return Err(EncodeError::Model(format!("unexpected output shape {:?}", hidden.shape())));
+            return Err(EncodeError::Model(format!(
+                "unexpected output shape {:?}",
+                hidden.shape()
+            )));
         }
         Ok(batch
             .iter()
@@ -106,7 +117,9 @@ impl MiniLm {
         let mut out = self.pooled_ids(batch)?;
         for v in &mut out {
             if !normalize(v) {
-                return Err(EncodeError::Model("the model gave a zero or non-finite vector".into()));
+                return Err(EncodeError::Model(
+                    "the model gave a zero or non-finite vector".into(),
+                ));
             }
         }
         Ok(out)
@@ -141,7 +154,10 @@ impl TextEncoder for MiniLm {
     fn encode_batch(&self, texts: &[&str]) -> anyhow::Result<Vec<Vec<f32>>> {
         let mut out = Vec::with_capacity(texts.len());
         for chunk in texts.chunks(BATCH) {
-            let ids = chunk.iter().map(|t| self.token_ids(t)).collect::<Result<Vec<_>, _>>()?;
+            let ids = chunk
+                .iter()
+                .map(|t| self.token_ids(t))
+                .collect::<Result<Vec<_>, _>>()?;
             out.extend(self.normalised(&ids)?);
         }
         Ok(out)
@@ -157,7 +173,9 @@ mod tests {
     fn loading_without_the_setup_step_says_what_to_run() {
         let dir = std::env::temp_dir().join(format!("lingo-minilm-none-{}", std::process::id()));
         let err = MiniLm::load(&EncoderFiles::new(&dir)).unwrap_err();
-        let check = err.downcast_ref::<FileCheckError>().expect("a file check error");
+        let check = err
+            .downcast_ref::<FileCheckError>()
+            .expect("a file check error");
         assert!(matches!(check, FileCheckError::Missing { .. }));
         assert!(err.to_string().contains("scripts/fetch-encoders.sh"));
     }

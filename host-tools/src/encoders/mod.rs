@@ -95,7 +95,9 @@ pub enum EncodeError {
 impl fmt::Display for EncodeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Empty => f.write_str("cannot encode text with no words (empty, whitespace or control characters only)"),
+            Self::Empty => f.write_str(
+                "cannot encode text with no words (empty, whitespace or control characters only)",
+            ),
             Self::Tokenizer(m) => write!(f, "tokenizer failed: {m}"),
             Self::Model(m) => write!(f, "text encoder model failed: {m}"),
         }
@@ -189,7 +191,11 @@ pub fn cosine(a: &[f32], b: &[f32]) -> f32 {
         aa += x * x;
         bb += y * y;
     }
-    if aa == 0.0 || bb == 0.0 { 0.0 } else { ab / (aa.sqrt() * bb.sqrt()) }
+    if aa == 0.0 || bb == 0.0 {
+        0.0
+    } else {
+        ab / (aa.sqrt() * bb.sqrt())
+    }
 }
 
 /// Scales `v` to unit L2 norm; returns false (and leaves `v` alone) when it is the zero vector
@@ -220,8 +226,14 @@ mod tests {
             assert_eq!(kind.name().parse::<EncoderKind>().unwrap(), kind);
         }
         assert_eq!(EncoderKind::of_id("hash-v1-d256"), Some(EncoderKind::Hash));
-        assert_eq!(EncoderKind::of_id("static-v1-d192-0123abcd"), Some(EncoderKind::Static));
-        assert_eq!(EncoderKind::of_id("minilm-l3-v2"), Some(EncoderKind::MiniLm));
+        assert_eq!(
+            EncoderKind::of_id("static-v1-d192-0123abcd"),
+            Some(EncoderKind::Static)
+        );
+        assert_eq!(
+            EncoderKind::of_id("minilm-l3-v2"),
+            Some(EncoderKind::MiniLm)
+        );
         assert_eq!(EncoderKind::of_id("clip-vit"), None);
         assert!("CLIP".parse::<EncoderKind>().is_err());
     }

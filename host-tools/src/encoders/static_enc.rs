@@ -27,7 +27,9 @@ pub struct StaticEncoder {
 
 impl std::fmt::Debug for StaticEncoder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StaticEncoder").field("id", &self.id).finish_non_exhaustive()
+        f.debug_struct("StaticEncoder")
+            .field("id", &self.id)
+            .finish_non_exhaustive()
     }
 }
 
@@ -56,7 +58,11 @@ impl StaticEncoder {
             tokenizer.get_vocab_size(false)
         );
         let id = format!("static-v1-d{}-{}", table.dims(), table.short_hash());
-        Ok(Self { tokenizer, table, id })
+        Ok(Self {
+            tokenizer,
+            table,
+            id,
+        })
     }
 
     /// The table behind the encoder.
@@ -85,7 +91,9 @@ impl TextEncoder for StaticEncoder {
         for id in ids {
             // Every id comes from the same vocabulary the table was checked against.
             if !self.table.add_row(id as usize, &mut v) {
-                return Err(EncodeError::Tokenizer(format!("token id {id} is outside the table")).into());
+                return Err(
+                    EncodeError::Tokenizer(format!("token id {id} is outside the table")).into(),
+                );
             }
         }
         // The mean and the sum have the same direction; only the direction is kept. A zero sum
@@ -129,7 +137,11 @@ mod tests {
         let e = enc();
         for text in ["", "  \t", "\u{0}\u{1}\u{1f}", "[PAD] [PAD]"] {
             let err = e.encode(text).unwrap_err();
-            assert_eq!(err.downcast_ref::<EncodeError>(), Some(&EncodeError::Empty), "{text:?}");
+            assert_eq!(
+                err.downcast_ref::<EncodeError>(),
+                Some(&EncodeError::Empty),
+                "{text:?}"
+            );
         }
         // Unknown characters give [UNK]'s vector; accents fold.
         assert_eq!(e.encode("\u{1F642}").unwrap().len(), e.dim());
@@ -142,9 +154,11 @@ mod tests {
 
     #[test]
     fn meaning_survives_distillation() {
+        // Synonyms the hash encoder cannot relate (no shared spelling) stay related here.
         let e = enc();
         let v = |t: &str| e.encode(t).unwrap();
-        assert!(cosine(&v("red cube"), &v("scarlet cube")) > cosine(&v("red cube"), &v("green cube")) - 0.3);
-        assert!(cosine(&v("cup"), &v("mug")) > cosine(&v("cup"), &v("weather")));
+        assert!(cosine(&v("red"), &v("scarlet")) > cosine(&v("red"), &v("weather")) + 0.2);
+        assert!(cosine(&v("cube"), &v("hexahedron")) > cosine(&v("cube"), &v("weather")) + 0.2);
+        assert!(cosine(&v("cup"), &v("mug")) > cosine(&v("cup"), &v("weather")) + 0.2);
     }
 }

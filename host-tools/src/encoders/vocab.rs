@@ -17,20 +17,62 @@ pub const SHAPES: [&str; 4] = ["ring", "cube", "cylinder", "bowl"];
 
 /// The CLIPort google-object names (packing-seen/unseen-google).
 pub const GOOGLE_OBJECTS: [&str; 56] = [
-    "alarm clock", "android toy", "ball puzzle", "black and blue sneakers",
-    "black boot with leopard print", "black fedora", "black razer mouse", "black sandal",
-    "black shoe with green stripes", "black shoe with orange stripes", "brown fedora",
-    "bull figure", "butterfinger chocolate", "c clamp", "can opener", "crayon box",
-    "dinosaur figure", "dog statue", "frypan", "green and white striped towel",
-    "grey soccer shoe with cleats", "hammer", "hard drive", "honey dipper",
-    "light brown boot with golden laces", "lion figure", "magnifying glass", "mario figure",
-    "nintendo 3ds", "nintendo cartridge", "office depot box", "orca plush toy",
-    "pepsi gold caffeine free box", "pepsi max box", "pepsi next box", "pepsi wild cherry box",
-    "porcelain cup", "porcelain salad plate", "porcelain spoon", "purple tape",
-    "red and white flashlight", "red and white striped towel", "red cup", "rhino figure",
-    "rocket racoon figure", "scissors", "screwdriver", "silver tape", "spatula with purple head",
-    "spiderman figure", "tablet", "toy school bus", "toy train", "unicorn toy",
-    "white razer mouse", "yoshi figure",
+    "alarm clock",
+    "android toy",
+    "ball puzzle",
+    "black and blue sneakers",
+    "black boot with leopard print",
+    "black fedora",
+    "black razer mouse",
+    "black sandal",
+    "black shoe with green stripes",
+    "black shoe with orange stripes",
+    "brown fedora",
+    "bull figure",
+    "butterfinger chocolate",
+    "c clamp",
+    "can opener",
+    "crayon box",
+    "dinosaur figure",
+    "dog statue",
+    "frypan",
+    "green and white striped towel",
+    "grey soccer shoe with cleats",
+    "hammer",
+    "hard drive",
+    "honey dipper",
+    "light brown boot with golden laces",
+    "lion figure",
+    "magnifying glass",
+    "mario figure",
+    "nintendo 3ds",
+    "nintendo cartridge",
+    "office depot box",
+    "orca plush toy",
+    "pepsi gold caffeine free box",
+    "pepsi max box",
+    "pepsi next box",
+    "pepsi wild cherry box",
+    "porcelain cup",
+    "porcelain salad plate",
+    "porcelain spoon",
+    "purple tape",
+    "red and white flashlight",
+    "red and white striped towel",
+    "red cup",
+    "rhino figure",
+    "rocket racoon figure",
+    "scissors",
+    "screwdriver",
+    "silver tape",
+    "spatula with purple head",
+    "spiderman figure",
+    "tablet",
+    "toy school bus",
+    "toy train",
+    "unicorn toy",
+    "white razer mouse",
+    "yoshi figure",
 ];
 
 /// The composite task's test-time synonyms (spelling as in the task generator, "coopery"
@@ -56,7 +98,10 @@ pub fn all_colors() -> impl Iterator<Item = &'static str> {
 
 /// The synonyms of `word` (empty when it has none).
 pub fn synonyms(word: &str) -> &'static [&'static str] {
-    SYNONYMS.iter().find(|(w, _)| *w == word).map_or(&[], |(_, s)| s)
+    SYNONYMS
+        .iter()
+        .find(|(w, _)| *w == word)
+        .map_or(&[], |(_, s)| s)
 }
 
 #[cfg(test)]
@@ -76,7 +121,10 @@ mod tests {
         assert_eq!(names.len(), GOOGLE_OBJECTS.len());
         // Every word with synonyms is a colour or a shape of the tasks.
         for (word, _) in SYNONYMS {
-            assert!(all_colors().any(|c| c == word) || SHAPES.contains(&word), "{word}");
+            assert!(
+                all_colors().any(|c| c == word) || SHAPES.contains(&word),
+                "{word}"
+            );
         }
     }
 }

@@ -24,9 +24,13 @@ const SPECIAL_TOKENS: [&str; 5] = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]"]
 
 /// Builds the BERT-uncased tokenizer from the lines of a `vocab.txt`.
 pub(crate) fn from_vocab(vocab_txt: &[u8]) -> anyhow::Result<Tokenizer> {
-    let vocab = WordPiece::read_bytes(vocab_txt).map_err(|e| anyhow::anyhow!("bad WordPiece vocabulary: {e}"))?;
+    let vocab = WordPiece::read_bytes(vocab_txt)
+        .map_err(|e| anyhow::anyhow!("bad WordPiece vocabulary: {e}"))?;
     for (token, id) in [("[PAD]", PAD_ID), ("[CLS]", CLS_ID), ("[SEP]", SEP_ID)] {
-        anyhow::ensure!(vocab.get(token) == Some(&id), "the vocabulary is not BERT-uncased ({token} is not id {id})");
+        anyhow::ensure!(
+            vocab.get(token) == Some(&id),
+            "the vocabulary is not BERT-uncased ({token} is not id {id})"
+        );
     }
     let model = WordPiece::builder()
         .vocab(vocab)
@@ -111,16 +115,25 @@ mod tests {
     #[test]
     fn accents_fold_and_unknown_characters_become_unk() {
         let t = tok();
-        assert_eq!(content_ids(&t, "Café").unwrap(), content_ids(&t, "cafe").unwrap());
+        assert_eq!(
+            content_ids(&t, "Café").unwrap(),
+            content_ids(&t, "cafe").unwrap()
+        );
         assert_eq!(content_ids(&t, "\u{1F642}").unwrap(), vec![100]);
         // Control characters inside a word are dropped, not turned into [UNK].
-        assert_eq!(content_ids(&t, "re\u{7}d").unwrap(), content_ids(&t, "red").unwrap());
+        assert_eq!(
+            content_ids(&t, "re\u{7}d").unwrap(),
+            content_ids(&t, "red").unwrap()
+        );
     }
 
     #[test]
     fn long_text_is_truncated_to_the_model_limit() {
         let text = "red ".repeat(1000);
-        assert_eq!(content_ids(&tok(), &text).unwrap().len(), MAX_CONTENT_TOKENS);
+        assert_eq!(
+            content_ids(&tok(), &text).unwrap().len(),
+            MAX_CONTENT_TOKENS
+        );
     }
 
     #[test]
