@@ -9,3 +9,6 @@ bash scripts/check-embedded.sh
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
+bash tests/firmware/run.sh

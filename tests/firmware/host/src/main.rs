@@ -1,0 +1,232 @@
+//! Writes the firmware's test vectors: seeded, realistic goal requests (postcard) and the
+//! replies that lingo-core computes for them on the host, which the firmware must reproduce
+//! bit for bit.
+//!
+//! `lingo-firmware-host DIR` writes `DIR/requests.bin` (records of u32 little-endian length
+//! and request bytes, in order) and `DIR/expected.txt` (one `VEC index reply-hex # what` line a
+//! request). run.sh writes them to a scratch folder and fails if they differ from the committed
+//! `vectors/`, so the committed vectors never go stale.
+
+#[path = "../../src/proto.rs"]
+mod proto;
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use lingo_core::{Aabb, Combination, Grid, Mixture, PlacementMask, Point, PolarComponent, Vector};
+
+/// SplitMix64: small, seeded, and the same on every platform.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
+        let u = (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+        lo + (hi - lo) * u
+    }
+    /// Uniform integer in [lo, hi].
+    fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
+    }
+}
+
+/// What kind of placement mask a case has.
+#[derive(Clone, Copy)]
+enum MaskKind {
+    None,
+    /// The footprint must stay inside the workspace; no obstacles.
+    Inside,
+    /// Obstacles (boxes of the scene's objects), inside or not.
+    Obstacles,
+    /// A footprint larger than the workspace: no cell is allowed (error case).
+    BlocksAll,
+}
+
+/// One case: grid size, relation steps, components per step and the options.
+struct Case {
+    name: &'static str,
+    nx: u16,
+    ny: u16,
+    steps: usize,
+    components: usize,
+    mask: MaskKind,
+    top_k: u8,
+    entropy: bool,
+    /// Every component has weight zero: the density is zero everywhere (error case).
+    zero_weights: bool,
+    /// A workspace other than the default one.
+    workspace: Option<([f32; 2], [f32; 2])>,
+}
+
+const fn case(name: &'static str, nx: u16, ny: u16, steps: usize, components: usize, mask: MaskKind, top_k: u8, entropy: bool) -> Case {
+    Case { name, nx, ny, steps, components, mask, top_k, entropy, zero_weights: false, workspace: None }
+}
+
+/// The cases, in order. The first is the single-goal benchmark that the firmware also times
+/// (160 x 80, 3 steps of 7 components, no mask): keep it first.
+fn cases() -> Vec<Case> {
+    use MaskKind::*;
+    vec![
+        case("bench-160x80-m3-n7", 160, 80, 3, 7, None, 0, false),
+        case("tiny-16x8-m1-n1", 16, 8, 1, 1, None, 0, false),
+        case("inside-32x16-m1-n2", 32, 16, 1, 2, Inside, 1, true),
+        case("obstacles-40x20-m2-n3", 40, 20, 2, 3, Obstacles, 2, true),
+        case("topk3-64x32-m2-n5", 64, 32, 2, 5, None, 3, true),
+        case("masked-80x40-m3-n4", 80, 40, 3, 4, Obstacles, 0, true),
+        case("m4-100x50-n6", 100, 50, 4, 6, None, 2, false),
+        case("m5-120x60-n8-masked", 120, 60, 5, 8, Obstacles, 1, true),
+        case("full-160x80-m6-n10", 160, 80, 6, 10, Obstacles, 3, true),
+        case("n10-48x24-m1", 48, 24, 1, 10, Inside, 3, true),
+        case("flat-24x12-m2-n2", 24, 12, 2, 2, None, 2, true),
+        case("single-160x80-m1-n1", 160, 80, 1, 1, None, 1, true),
+        case("obstacles-128x64-m3-n7", 128, 64, 3, 7, Obstacles, 2, false),
+        Case { workspace: Some(([0.2, 0.1], [0.8, 0.4])), ..case("workspace-30x15-m2-n4", 30, 15, 2, 4, Inside, 2, true) },
+        case("error-mask-blocks-all", 40, 20, 2, 3, BlocksAll, 2, true),
+        Case { zero_weights: true, ..case("error-zero-density", 32, 16, 1, 3, None, 1, true) },
+    ]
+}
+
+/// A seeded, realistic request for `c`: objects on the table, each step a mixture over some of
+/// them with softmax weights, distances of a few centimetres to a few decimetres.
+fn request(c: &Case, seed: u64) -> proto::Request {
+    let mut rng = Rng(seed);
+    let (lo, hi) = c.workspace.unwrap_or(([0.0, 0.0], [1.0, 0.5]));
+    let ws = Aabb::new(Point::new(lo[0], lo[1]), Point::new(hi[0], hi[1])).expect("valid workspace");
+    let objects: Vec<(Point, Vector)> = (0..c.components.max(3))
+        .map(|_| {
+            let size = Vector::new(rng.uniform(0.03, 0.08), rng.uniform(0.03, 0.08));
+            let p = Point::new(rng.uniform(lo[0] + 0.05, hi[0] - 0.05), rng.uniform(lo[1] + 0.05, hi[1] - 0.05));
+            (p, size)
+        })
+        .collect();
+    let flat = c.name.starts_with("flat");
+    let mut steps = Vec::new();
+    for _ in 0..c.steps {
+        let logits: Vec<f32> = (0..c.components).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let m = logits.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+        let lse = m + logits.iter().map(|l| (l - m).exp()).sum::<f32>().ln();
+        let comps: Vec<PolarComponent> = logits
+            .iter()
+            .enumerate()
+            .map(|(j, l)| {
+                let center = objects[j % objects.len()].0;
+                let log_weight = if c.zero_weights { f32::NEG_INFINITY } else { l - lse };
+                let (mu_d, sigma_d, kappa) = if flat {
+                    (0.0, rng.uniform(2.0, 5.0), 0.0)
+                } else {
+                    // Mostly moderate concentrations, now and then a very sharp one.
+                    let kappa = if rng.int(0, 5) == 0 { rng.uniform(100.0, 2000.0) } else { rng.uniform(0.0, 20.0) };
+                    (rng.uniform(0.05, 0.3), rng.uniform(0.01, 0.08), kappa)
+                };
+                let mu_phi = rng.uniform(-std::f32::consts::PI, std::f32::consts::PI);
+                PolarComponent::new(center, log_weight, mu_d, sigma_d, mu_phi, kappa).expect("valid component")
+            })
+            .collect();
+        steps.push(Mixture::from_components(&comps).expect("within capacity"));
+    }
+    let combination = Combination::from_steps(&steps).expect("within capacity");
+    let footprint = Vector::new(rng.uniform(0.03, 0.07), rng.uniform(0.03, 0.07));
+    let mask = match c.mask {
+        MaskKind::None => None,
+        MaskKind::Inside => Some(PlacementMask::new(footprint, true, &[]).expect("valid mask")),
+        MaskKind::Obstacles => {
+            let n = rng.int(1, objects.len().min(6));
+            let boxes: Vec<Aabb> = objects[..n]
+                .iter()
+                .map(|(p, s)| Aabb::from_center_size(*p, *s).expect("valid box"))
+                .collect();
+            let inside = rng.int(0, 1) == 1;
+            Some(PlacementMask::new(footprint, inside, &boxes).expect("valid mask"))
+        }
+        MaskKind::BlocksAll => Some(PlacementMask::new(ws.size() * 2.0, true, &[]).expect("valid mask")),
+    };
+    proto::Request {
+        combination,
+        grid: Grid::new(ws, c.nx, c.ny).expect("valid grid"),
+        mask,
+        top_k: c.top_k,
+        min_separation: rng.uniform(0.03, 0.1),
+        entropy: c.entropy,
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+fn main() -> ExitCode {
+    let Some(dir) = std::env::args_os().nth(1).map(PathBuf::from) else {
+        eprintln!("usage: lingo-firmware-host DIR (writes DIR/requests.bin and DIR/expected.txt)");
+        return ExitCode::from(2);
+    };
+    let mut requests = Vec::new();
+    let mut expected = String::from("# VEC index reply-hex # case: written by host/ (lingo-firmware-host); do not edit\n");
+    for (i, c) in cases().iter().enumerate() {
+        let req = request(c, 0x11C0_0000 + i as u64);
+        let bytes = postcard::to_stdvec(&req).expect("request encodes");
+        let mut out = [0u8; proto::MAX_REPLY];
+        let reply = proto::answer(&bytes, &mut out).expect("reply fits");
+        requests.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+        requests.extend_from_slice(&bytes);
+        let _ = writeln!(expected, "VEC {i} {} # {}", hex(reply), c.name);
+    }
+    if let Err(e) = std::fs::create_dir_all(&dir)
+        .and_then(|_| std::fs::write(dir.join("requests.bin"), &requests))
+        .and_then(|_| std::fs::write(dir.join("expected.txt"), &expected))
+    {
+        eprintln!("error: cannot write {}: {e}", dir.display());
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rng_is_seeded_and_in_range() {
+        let (mut a, mut b) = (Rng(7), Rng(7));
+        for _ in 0..1000 {
+            let x = a.uniform(-1.0, 2.0);
+            assert_eq!(x, b.uniform(-1.0, 2.0));
+            assert!((-1.0..2.0).contains(&x));
+            assert!((3..=5).contains(&a.int(3, 5)));
+            b.int(3, 5);
+        }
+    }
+
+    #[test]
+    fn requests_round_trip_and_the_bench_case_is_first() {
+        let all = cases();
+        let bench = &all[0];
+        assert_eq!((bench.nx, bench.ny, bench.steps, bench.components), (160, 80, 3, 7));
+        for (i, c) in all.iter().enumerate() {
+            let req = request(c, i as u64);
+            let bytes = postcard::to_stdvec(&req).unwrap();
+            assert_eq!(proto::decode(&bytes).unwrap(), req, "{}", c.name);
+            assert_eq!(req.combination.steps().len(), c.steps);
+        }
+    }
+
+    #[test]
+    fn error_cases_reply_with_errors() {
+        for c in cases().iter().filter(|c| c.name.starts_with("error")) {
+            let bytes = postcard::to_stdvec(&request(c, 1)).unwrap();
+            let mut out = [0u8; proto::MAX_REPLY];
+            let reply: proto::Reply = postcard::from_bytes(proto::answer(&bytes, &mut out).unwrap()).unwrap();
+            assert!(reply.goal.is_err(), "{}", c.name);
+        }
+    }
+}

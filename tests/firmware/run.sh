@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# The embedded proof: builds the firmware (lingo-core on a Cortex-M4F), runs it under QEMU
+# (mps2-an386) on the committed goal requests, and passes only when every reply equals the
+# host's bit for bit. Also checks that the committed vectors are current, that the argmax's
+# per-cell path has no soft-float double routine, and prints flash, RAM, stack and
+# instruction figures. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
+# arm-none-eabi-size/objdump (binutils-arm-none-eabi) and python3; .ci/run installs them.
+set -euo pipefail
+cd "$(dirname "$0")"
+start=$SECONDS
+target=thumbv7em-none-eabihf
+elf=target/$target/release/lingo-firmware
+qemu_timeout=${LINGO_FW_QEMU_TIMEOUT:-600}
+
+fail() {
+    echo "firmware check FAILED: $*" >&2
+    exit 1
+}
+
+missing=()
+command -v qemu-system-arm >/dev/null || missing+=("qemu-system-arm: apt-get install -y --no-install-recommends qemu-system-arm")
+rustup target list --installed 2>/dev/null | grep -qx "$target" || missing+=("the $target target: rustup target add $target")
+command -v arm-none-eabi-size >/dev/null && command -v arm-none-eabi-objdump >/dev/null \
+    || missing+=("arm-none-eabi-size/objdump: apt-get install -y --no-install-recommends binutils-arm-none-eabi")
+command -v python3 >/dev/null || missing+=("python3: apt-get install -y python3")
+command -v timeout >/dev/null || missing+=("timeout: apt-get install -y coreutils")
+if [ ${#missing[@]} -gt 0 ]; then
+    echo "firmware check cannot run; missing (CI's .ci/run installs these):" >&2
+    printf '  %s\n' "${missing[@]}" >&2
+    exit 1
+fi
+
+echo "-- host vector generator: unit tests, then regenerate and compare with vectors/"
+cargo test -q -p lingo-firmware-host
+cargo build -q --release -p lingo-firmware-host
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+target/release/lingo-firmware-host "$scratch/vectors"
+for f in requests.bin expected.txt; do
+    cmp -s "$scratch/vectors/$f" "vectors/$f" || fail "vectors/$f is stale: regenerate it with
+    (cd tests/firmware && cargo run --release -p lingo-firmware-host -- vectors) and commit it"
+done
+nvec=$(grep -c '^VEC ' vectors/expected.txt)
+echo "   $nvec vectors, current"
+
+echo "-- firmware build (release, $target)"
+cargo build -q --release --target "$target" -p lingo-firmware
+
+echo "-- QEMU mps2-an386, -cpu cortex-m4, -icount shift=0"
+log=$scratch/qemu.log
+status=0
+timeout "$qemu_timeout" qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
+    -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" >"$log" 2>&1 || status=$?
+if [ "$status" -ne 0 ] || ! grep -q '^DONE ' "$log"; then
+    tail -n 20 "$log" >&2
+    [ "$status" -eq 124 ] && fail "QEMU ran past ${qemu_timeout}s (a hang or a fault loop)"
+    fail "the firmware exited with status $status (see its last lines above: PANIC/HARDFAULT/BADVECTORS)"
+fi
+
+# Every vector's reply must equal the host's, and every vector must have been answered.
+if ! awk -v n="$nvec" '
+    NR == FNR { if ($1 == "VEC") { got[$2] = $5 } next }
+    $1 == "VEC" {
+        name = $0; sub(/.*# /, "", name)
+        if (!($2 in got)) { printf "vector %s (%s): no reply from the firmware\n", $2, name; bad++ }
+        else if (got[$2] != $3) { printf "vector %s (%s): reply differs\n  host:     %s\n  firmware: %s\n", $2, name, $3, got[$2]; bad++ }
+        seen++
+    }
+    END { if (seen != n) { print "expected.txt has " seen " vectors, not " n; bad++ } exit bad > 0 }
+' "$log" vectors/expected.txt >&2; then
+    fail "a firmware reply is not bit-identical to the host's (listed above)"
+fi
+echo "   all $nvec replies bit-identical to the host's"
+
+# The instruction-count method must hold on this QEMU: the calibration loop's count is exact.
+read -r cal_want cal_got < <(awk '$1 == "CAL" { print $2, $3 }' "$log")
+[ "$cal_want" = "$cal_got" ] || fail "instruction counting is off: a loop of $cal_want instructions measured $cal_got (SysTick x 40 under -icount shift=0)"
+
+echo "-- disassembly: soft-float double routines on the per-cell path"
+arm-none-eabi-objdump -d -C --no-show-raw-insn "$elf" >"$scratch/fw.dis"
+python3 hotpath.py --self-test
+python3 hotpath.py "$scratch/fw.dis" \
+    'lingo_firmware::bench::argmax|lingo_firmware::bench::argmax_dense' lingo_firmware::bench::argmax_dense \
+    --info lingo_firmware::bench::top_k lingo_firmware::bench::entropy \
+    || fail "the argmax's per-cell path calls a soft-float double routine (listed above)"
+
+echo "-- figures (Cortex-M4F, QEMU mps2-an386)"
+sec() { arm-none-eabi-size -A "$elf" | awk -v s="$1" '$1 == s { print $2; found = 1 } END { if (!found) print 0 }'; }
+vt=$(sec .vector_table); text=$(sec .text); ro=$(sec .rodata); data=$(sec .data); bss=$(sec .bss); un=$(sec .uninit)
+read -r deepest region main_depth < <(awk '$1 == "STACK" { print $2, $3, $4 }' "$log")
+bench() { awk -v n="$1" '$1 == "BENCH" && $2 == n { print $3, $4, $5, $6 }' "$log"; }
+read -r a_n a_s a_ix a_iy < <(bench argmax)
+read -r d_n d_s d_ix d_iy < <(bench argmax_dense)
+read -r k_n k_s _ _ < <(bench top_k3)
+read -r e_n e_s _ _ < <(bench entropy)
+[ "$a_ix $a_iy" = "$d_ix $d_iy" ] || fail "argmax and argmax_dense disagree on the benchmark: ($a_ix, $a_iy) vs ($d_ix, $d_iy)"
+cells=$((160 * 80))
+printf '  %-44s %12s\n' "flash: vector table + .text + .rodata + .data" "$((vt + text + ro + data)) B"
+printf '  %-44s %12s\n' "  of which .text / .rodata" "$text / $ro B"
+printf '  %-44s %12s\n' "static RAM: .data + .bss + .uninit" "$((data + bss + un)) B"
+printf '  %-44s %12s\n' "stack high-water (deepest of all runs)" "$deepest B"
+printf '  %-44s %12s\n' "  of it, main's own frame" "$main_depth B"
+echo "  one goal, 160 x 80 grid, 3 steps x 7 components (instructions = SysTick ticks x 40):"
+printf '  %-44s %12s %8s\n' "  call" "instructions" "per cell"
+printf '  %-44s %12s %8s\n' "  argmax (fast exact)" "$a_n" "$((a_n / cells))"
+printf '  %-44s %12s %8s\n' "  argmax_dense" "$d_n" "$((d_n / cells))"
+printf '  %-44s %12s %8s\n' "  top_k, k = 3 (for comparison)" "$k_n" "$((k_n / cells))"
+printf '  %-44s %12s %8s\n' "  entropy (for comparison)" "$e_n" "$((e_n / cells))"
+echo "firmware check passed: $nvec vectors bit-identical under QEMU ($((SECONDS - start)) s)"

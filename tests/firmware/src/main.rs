@@ -1,0 +1,129 @@
+//! lingo-core on a Cortex-M4F (QEMU mps2-an386): answers every embedded goal request and
+//! reports the reply bytes, then the stack high-water mark and instruction counts.
+//!
+//! Output, one line each (run.sh parses it): `LINGO-FW 1`; `CAL expected measured` (the
+//! instruction-count check); `VEC index instructions stack-bytes reply-hex` per request; `BENCH
+//! name instructions stack-bytes cell-ix cell-iy log-density-bits [entropy-bits]` for the calls
+//! timed on the first request (the 160 x 80, 3 x 7 benchmark); `STACK deepest region main-depth`; `DONE
+//! count`. A panic or a HardFault prints `PANIC`/`HARDFAULT` and exits non-zero.
+
+#![no_std]
+#![no_main]
+
+mod bench;
+mod icount;
+mod out;
+mod proto;
+mod stack;
+
+use cortex_m_rt::{ExceptionFrame, entry, exception};
+use lingo_core::Goal;
+use out::Line;
+
+/// The requests: a sequence of (u32 little-endian length, postcard bytes), written by host/.
+static REQUESTS: &[u8] = include_bytes!("../vectors/requests.bin");
+
+/// Splits the next length-prefixed record off `rest`.
+fn next_record<'a>(rest: &mut &'a [u8]) -> Option<&'a [u8]> {
+    let (len, tail) = rest.split_first_chunk::<4>()?;
+    let len = u32::from_le_bytes(*len) as usize;
+    if tail.len() < len {
+        return None;
+    }
+    let (rec, tail) = tail.split_at(len);
+    *rest = tail;
+    Some(rec)
+}
+
+/// Reports one timed call: its name, instructions, stack bytes and what it found.
+fn bench_line(name: &str, instructions: u64, stack: u32, goal: Option<Goal>, extra: Option<u32>) {
+    let mut l = Line::new("BENCH");
+    l.text(" ").text(name).dec(instructions).dec(stack as u64);
+    match goal {
+        Some(g) => l.dec(g.cell.ix as u64).dec(g.cell.iy as u64).bits(g.log_density.to_bits()),
+        None => l.text(" - - -"),
+    };
+    if let Some(bits) = extra {
+        l.bits(bits);
+    }
+    l.send();
+}
+
+/// Runs `f` with the stack freshly painted; returns its instructions, the stack high-water mark
+/// (bytes from the top of RAM) during it, and its result.
+#[inline(always)]
+fn timed<T>(f: impl FnOnce() -> T) -> (u64, u32, T) {
+    stack::paint();
+    let (n, r) = icount::measure(f);
+    (n, stack::high_water(), r)
+}
+
+#[entry]
+fn main() -> ! {
+    let region = stack::paint();
+    let Some(mut cp) = cortex_m::Peripherals::take() else { out::exit(false) };
+    icount::start(&mut cp.SYST);
+    Line::new("LINGO-FW 1").send();
+
+    const CAL_LOOPS: u32 = 1_000_000;
+    Line::new("CAL").dec(2 * CAL_LOOPS as u64).dec(icount::calibrate(CAL_LOOPS)).send();
+
+    let mut deepest = stack::high_water();
+    let mut rest = REQUESTS;
+    let mut count = 0u64;
+    let mut reply = [0u8; proto::MAX_REPLY];
+    let mut first: Option<&[u8]> = None;
+    while let Some(request) = next_record(&mut rest) {
+        first.get_or_insert(request);
+        let (instructions, used, answered) = timed(|| proto::answer(request, &mut reply).map(|r| r.len()));
+        deepest = deepest.max(used);
+        let mut l = Line::new("VEC");
+        l.dec(count).dec(instructions).dec(used as u64);
+        match answered {
+            Ok(n) => l.hex(&reply[..n]),
+            Err(_) => l.text(" undecodable"),
+        };
+        l.send();
+        count += 1;
+    }
+    if !rest.is_empty() {
+        Line::new("BADVECTORS").dec(rest.len() as u64).send();
+        out::exit(false);
+    }
+
+    // The single-goal benchmark is the first request (host/ puts it there).
+    let Some(Ok(b)) = first.map(proto::decode) else { out::exit(false) };
+    let (c, g, m) = (&b.combination, &b.grid, b.mask.as_ref());
+    let (n, s, r) = timed(|| bench::argmax(c, g, m));
+    bench_line("argmax", n, s, r.ok(), None);
+    deepest = deepest.max(s);
+    let (n, s, r) = timed(|| bench::argmax_dense(c, g, m));
+    bench_line("argmax_dense", n, s, r.ok(), None);
+    deepest = deepest.max(s);
+    let (n, s, r) = timed(|| bench::top_k(c, g, m, 3, 0.05));
+    bench_line("top_k3", n, s, r.ok().and_then(|v| v.first().map(|rg| rg.goal)), None);
+    deepest = deepest.max(s);
+    let (n, s, r) = timed(|| bench::entropy(c, g, m));
+    bench_line("entropy", n, s, None, r.ok().map(f32::to_bits));
+    deepest = deepest.max(s);
+
+    Line::new("STACK").dec(deepest as u64).dec(region as u64).dec(stack::depth() as u64).send();
+    Line::new("DONE").dec(count).send();
+    out::exit(true)
+}
+
+#[exception]
+unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+    Line::new("HARDFAULT pc").bits(frame.pc()).send();
+    out::exit(false)
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    let mut l = Line::new("PANIC");
+    if let Some(loc) = info.location() {
+        l.text(" ").text(loc.file()).dec(loc.line() as u64);
+    }
+    l.send();
+    out::exit(false)
+}
