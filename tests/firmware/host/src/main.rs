@@ -66,7 +66,9 @@ struct Case {
     workspace: Option<([f32; 2], [f32; 2])>,
 }
 
-const fn case(name: &'static str, nx: u16, ny: u16, steps: usize, components: usize, mask: MaskKind, top_k: u8, entropy: bool) -> Case {
+/// A case on the default workspace: `grid` is (nx, ny), `shape` (steps, components per step).
+const fn case(name: &'static str, grid: (u16, u16), shape: (usize, usize), mask: MaskKind, top_k: u8, entropy: bool) -> Case {
+    let ((nx, ny), (steps, components)) = (grid, shape);
     Case { name, nx, ny, steps, components, mask, top_k, entropy, zero_weights: false, workspace: None }
 }
 
@@ -75,22 +77,22 @@ const fn case(name: &'static str, nx: u16, ny: u16, steps: usize, components: us
 fn cases() -> Vec<Case> {
     use MaskKind::*;
     vec![
-        case("bench-160x80-m3-n7", 160, 80, 3, 7, None, 0, false),
-        case("tiny-16x8-m1-n1", 16, 8, 1, 1, None, 0, false),
-        case("inside-32x16-m1-n2", 32, 16, 1, 2, Inside, 1, true),
-        case("obstacles-40x20-m2-n3", 40, 20, 2, 3, Obstacles, 2, true),
-        case("topk3-64x32-m2-n5", 64, 32, 2, 5, None, 3, true),
-        case("masked-80x40-m3-n4", 80, 40, 3, 4, Obstacles, 0, true),
-        case("m4-100x50-n6", 100, 50, 4, 6, None, 2, false),
-        case("m5-120x60-n8-masked", 120, 60, 5, 8, Obstacles, 1, true),
-        case("full-160x80-m6-n10", 160, 80, 6, 10, Obstacles, 3, true),
-        case("n10-48x24-m1", 48, 24, 1, 10, Inside, 3, true),
-        case("flat-24x12-m2-n2", 24, 12, 2, 2, None, 2, true),
-        case("single-160x80-m1-n1", 160, 80, 1, 1, None, 1, true),
-        case("obstacles-128x64-m3-n7", 128, 64, 3, 7, Obstacles, 2, false),
-        Case { workspace: Some(([0.2, 0.1], [0.8, 0.4])), ..case("workspace-30x15-m2-n4", 30, 15, 2, 4, Inside, 2, true) },
-        case("error-mask-blocks-all", 40, 20, 2, 3, BlocksAll, 2, true),
-        Case { zero_weights: true, ..case("error-zero-density", 32, 16, 1, 3, None, 1, true) },
+        case("bench-160x80-m3-n7", (160, 80), (3, 7), None, 0, false),
+        case("tiny-16x8-m1-n1", (16, 8), (1, 1), None, 0, false),
+        case("inside-32x16-m1-n2", (32, 16), (1, 2), Inside, 1, true),
+        case("obstacles-40x20-m2-n3", (40, 20), (2, 3), Obstacles, 2, true),
+        case("topk3-64x32-m2-n5", (64, 32), (2, 5), None, 3, true),
+        case("masked-80x40-m3-n4", (80, 40), (3, 4), Obstacles, 0, true),
+        case("m4-100x50-n6", (100, 50), (4, 6), None, 2, false),
+        case("m5-120x60-n8-masked", (120, 60), (5, 8), Obstacles, 1, true),
+        case("full-160x80-m6-n10", (160, 80), (6, 10), Obstacles, 3, true),
+        case("n10-48x24-m1", (48, 24), (1, 10), Inside, 3, true),
+        case("flat-24x12-m2-n2", (24, 12), (2, 2), None, 2, true),
+        case("single-160x80-m1-n1", (160, 80), (1, 1), None, 1, true),
+        case("obstacles-128x64-m3-n7", (128, 64), (3, 7), Obstacles, 2, false),
+        Case { workspace: Some(([0.2, 0.1], [0.8, 0.4])), ..case("workspace-30x15-m2-n4", (30, 15), (2, 4), Inside, 2, true) },
+        case("error-mask-blocks-all", (40, 20), (2, 3), BlocksAll, 2, true),
+        Case { zero_weights: true, ..case("error-zero-density", (32, 16), (1, 3), None, 1, true) },
     ]
 }
 
