@@ -209,3 +209,57 @@ impl From<ValueError> for ArgmaxError {
         ArgmaxError::Value(e)
     }
 }
+
+/// Errors from building or extending a [`Scene`](crate::Scene).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The workspace has zero width or zero depth.
+    Workspace(ValueError),
+    /// Two objects share this id.
+    DuplicateId {
+        /// The id that appears twice.
+        id: u32,
+    },
+    /// More than `MAX_OBJECTS` objects; the first object that did not fit is handed back.
+    Full(CapacityError<crate::SceneObject>),
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Workspace(e) => write!(f, "invalid workspace: {e}"),
+            SceneError::DuplicateId { id } => write!(f, "object id {id} appears more than once"),
+            SceneError::Full(e) => write!(f, "too many objects: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for SceneError {}
+
+/// Errors from building the scene-graph edges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum EdgeError {
+    /// More boxes than `MAX_OBJECTS`, so the edges would not fit (and indices would not fit a `u8`).
+    TooManyObjects {
+        /// How many boxes were given.
+        count: usize,
+        /// The most boxes allowed.
+        capacity: usize,
+    },
+}
+
+impl fmt::Display for EdgeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EdgeError::TooManyObjects { count, capacity } => {
+                write!(f, "{count} objects given, at most {capacity} allowed")
+            }
+        }
+    }
+}
+
+impl core::error::Error for EdgeError {}

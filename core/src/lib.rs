@@ -6,19 +6,24 @@ mod fmt;
 
 mod argmax;
 mod bessel;
+mod edges;
 mod error;
 mod geometry;
 mod grid;
 pub mod mathf;
 mod mixture;
 mod polar;
+mod relation;
 mod scene;
 
 pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
 pub use bessel::{kappa_minus_log_i0, log_i0};
+pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
+pub use error::{EdgeError, SceneError};
 pub use geometry::{Aabb, Point, Vector};
 pub use grid::{Cell, DEFAULT_NX, DEFAULT_NY, Grid, MAX_GRID_CELLS, default_workspace};
 pub use mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Mixture};
 pub use polar::PolarComponent;
-pub use scene::MAX_OBJECTS;
+pub use relation::{Predicate, Thresholds, check_box, check_paragon, check_point};
+pub use scene::{MAX_OBJECTS, Scene, SceneObject};
