@@ -1,4 +1,5 @@
 //! lingo-host-tools: what runs on the host around the runtime (parsers, encoders, scene files,
 //! the benchmark suite, plots, IPC clients) and the `lingo` binary.
 
+pub mod bench;
 pub mod encoders;
