@@ -96,7 +96,7 @@ mod tests {
     fn kappa_minus_log_i0_is_stable_at_large_kappa() {
         // At 1e9, log I0 = 1e9 - 11.2805...; the difference must keep its digits.
         let d = kappa_minus_log_i0(1e9);
-        assert!((d - 11.280_571_451_552_878_3).abs() < 1e-9, "{d}");
+        assert!((d - 11.280_571_451_552_879).abs() < 1e-9, "{d}");
         assert_eq!(kappa_minus_log_i0(0.0), 0.0);
         assert!(log_i0(f64::NAN).is_nan());
         assert_eq!(log_i0(-2.0), log_i0(2.0));

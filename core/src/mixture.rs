@@ -99,6 +99,8 @@ impl Combination {
     }
 
     /// Appends a step; a full combination hands it back.
+    // Handing the rejected value back is the point of this error, so its size is accepted.
+    #[allow(clippy::result_large_err)]
     pub fn push(&mut self, m: Mixture) -> Result<(), crate::CapacityError<Mixture>> {
         self.steps.push(m).map_err(|rejected| crate::CapacityError { capacity: MAX_STEPS, rejected })
     }
