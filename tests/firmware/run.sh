@@ -9,7 +9,8 @@ set -euo pipefail
 cd "$(dirname "$0")"
 start=$SECONDS
 target=thumbv7em-none-eabihf
-elf=target/$target/release/lingo-firmware
+tdir=${CARGO_TARGET_DIR:-target}
+elf=$tdir/$target/release/lingo-firmware
 qemu_timeout=${LINGO_FW_QEMU_TIMEOUT:-600}
 
 fail() {
@@ -35,7 +36,7 @@ cargo test -q -p lingo-firmware-host
 cargo build -q --release -p lingo-firmware-host
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
-target/release/lingo-firmware-host "$scratch/vectors"
+"$tdir/release/lingo-firmware-host" "$scratch/vectors"
 for f in requests.bin expected.txt; do
     cmp -s "$scratch/vectors/$f" "vectors/$f" || fail "vectors/$f is stale: regenerate it with
     (cd tests/firmware && cargo run --release -p lingo-firmware-host -- vectors) and commit it"
@@ -72,9 +73,11 @@ if ! awk -v n="$nvec" '
 fi
 echo "   all $nvec replies bit-identical to the host's"
 
-# The instruction-count method must hold on this QEMU: the calibration loop's count is exact.
+# The instruction-count method must hold on this QEMU: the calibration loop's count must come
+# out within two ticks (80 instructions: the tick resolution and the reads' own instructions).
 read -r cal_want cal_got < <(awk '$1 == "CAL" { print $2, $3 }' "$log")
-[ "$cal_want" = "$cal_got" ] || fail "instruction counting is off: a loop of $cal_want instructions measured $cal_got (SysTick x 40 under -icount shift=0)"
+cal_err=$((cal_got - cal_want))
+[ "${cal_err#-}" -le 80 ] || fail "instruction counting is off: a loop of $cal_want instructions measured $cal_got (SysTick x 40 under -icount shift=0)"
 
 echo "-- disassembly: soft-float double routines on the per-cell path"
 arm-none-eabi-objdump -d -C --no-show-raw-insn "$elf" >"$scratch/fw.dis"

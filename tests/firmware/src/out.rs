@@ -13,8 +13,9 @@ use cortex_m_semihosting::{debug, hio};
 /// The host's stdout, opened on first use.
 static STDOUT: Mutex<Cell<Option<hio::HostStream>>> = Mutex::new(Cell::new(None));
 
-/// Longest line: a reply of up to 900 bytes in hex plus its keyword and counters.
-const LINE_CAPACITY: usize = 2048;
+/// Longest line: a reply of up to about 500 bytes in hex plus its keyword and counters (the
+/// largest reply, 8 ranked goals and the entropy, is under 200 bytes).
+const LINE_CAPACITY: usize = 1024;
 
 /// One output line under construction; too long a line is cut (and marked with `...`).
 pub(crate) struct Line {
