@@ -225,6 +225,7 @@ def main():
     roots = sys.argv[2:]
     info = roots[roots.index("--info") + 1 :] if "--info" in roots else []
     roots = [r for r in roots if r != "--info"]
+    checked = set()
     for wanted in roots:
         present = [r for r in wanted.split("|") if r in funcs]
         if not present:
@@ -233,6 +234,9 @@ def main():
         root = present[0]
         if root != wanted.split("|")[0]:
             print(f"{wanted.split('|')[0]}: not in the image; its code is identical to {root} (merged)")
+        if root in checked:
+            continue
+        checked.add(root)
         # Once-per-search functions: reachable from the root through calls outside loops.
         once, todo, per_cell_entries, notes = set(), [root], set(), set()
         while todo:
