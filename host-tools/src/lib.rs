@@ -3,3 +3,4 @@
 
 pub mod bench;
 pub mod encoders;
+pub mod scene_file;
