@@ -1,0 +1,309 @@
+//! Episode generators: one per task family, sharing the scene drafting, goal sampling and
+//! wording helpers of this file.
+
+mod composite;
+mod packing;
+mod paragon;
+mod srem;
+
+use anyhow::bail;
+use lingo_core::{Aabb, Point, Vector};
+
+use super::check::relation_value;
+use super::episode::{Check, Episode, Metric, ParseStep, Relation};
+use super::rng::Rng;
+use super::task::{Colors, Split, Task};
+use super::vocab::{EVAL_COLORS, SHAPES, TRAIN_COLORS};
+use crate::scene_file::{SceneFile, SceneObjectEntry, Workspace};
+
+/// Footprint of the primitive shapes (REFERENCE.md 9).
+pub(crate) const SHAPE_SIZE: f32 = 0.04;
+/// Free space kept between objects when a scene is drafted.
+const GAP: f32 = 0.01;
+/// How often a draft is started again before generation gives up (never reached in tests).
+const ATTEMPTS: usize = 2000;
+
+/// Generates episode `index` of `split` for `task` from `seed` (the episode's own seed).
+pub fn generate(task: Task, split: Split, index: u32, seed: u64) -> anyhow::Result<Episode> {
+    let mut rng = Rng::new(seed, task.name());
+    for _ in 0..ATTEMPTS {
+        let built = match task {
+            Task::Packing(p) => packing::build(&mut rng, p, split),
+            Task::Srem(rel, c) => {
+                srem::build_single(&mut rng, rel, colors(c, split), srem::SREM_BUFFER)
+            }
+            Task::Distance(rel, c) => {
+                srem::build_single(&mut rng, rel, colors(c, split), srem::DISTANCE_BUFFER)
+            }
+            Task::CompOneStep(c) => srem::build_comp_one_step(&mut rng, colors(c, split)),
+            Task::ParagonSimple => paragon::build_simple(&mut rng),
+            Task::ParagonCompositional => paragon::build_compositional(&mut rng),
+            Task::Composite => composite::build(&mut rng, split, index),
+        };
+        if let Some(b) = built {
+            return Ok(b.finish(&mut rng, task, split, index, seed));
+        }
+    }
+    bail!("{task}: no feasible episode for seed {seed} after {ATTEMPTS} drafts")
+}
+
+/// The colour list of a task on a split.
+fn colors(c: Colors, split: Split) -> &'static [&'static str] {
+    match (c, split) {
+        (Colors::Unseen, Split::Val | Split::Test) => &EVAL_COLORS,
+        _ => &TRAIN_COLORS,
+    }
+}
+
+/// A random "{colour} {shape}" label not in `taken` and whose shape is not in `avoid_shapes`.
+fn shape_label(
+    rng: &mut Rng,
+    colors: &[&str],
+    taken: &[String],
+    avoid_shapes: &[&str],
+) -> Option<String> {
+    let mut options: Vec<String> = Vec::new();
+    for c in colors {
+        for s in SHAPES.iter().filter(|s| !avoid_shapes.contains(s)) {
+            let l = format!("{c} {s}");
+            if !taken.contains(&l) {
+                options.push(l);
+            }
+        }
+    }
+    rng.choose(&options).cloned()
+}
+
+/// The shape word of a "{colour} {shape}" label.
+fn shape_of(label: &str) -> &str {
+    label.rsplit(' ').next().unwrap_or(label)
+}
+
+/// A scene under construction; objects keep draft indices until [`Built::finish`] gives ids.
+#[derive(Clone, Debug, Default)]
+struct Draft {
+    labels: Vec<String>,
+    boxes: Vec<Aabb>,
+}
+
+impl Draft {
+    fn workspace() -> Aabb {
+        lingo_core::default_workspace()
+    }
+
+    /// Places an object of `size` at a random free spot inside the workspace, keeping `GAP`
+    /// from every object and from `keep_clear`; `None` when no spot is found.
+    fn place(
+        &mut self,
+        rng: &mut Rng,
+        label: &str,
+        size: Vector,
+        keep_clear: &[Aabb],
+    ) -> Option<usize> {
+        let ws = Draft::workspace();
+        let h = size * 0.5;
+        for _ in 0..200 {
+            let c = Point::new(
+                rng.range(ws.min().x + h.x, ws.max().x - h.x),
+                rng.range(ws.min().y + h.y, ws.max().y - h.y),
+            );
+            let b = Aabb::from_center_size(c, size).ok()?;
+            let grown = b.inflate(Vector::new(GAP, GAP));
+            if self
+                .boxes
+                .iter()
+                .chain(keep_clear)
+                .all(|o| !grown.overlaps(o))
+            {
+                self.labels.push(label.to_string());
+                self.boxes.push(b);
+                return Some(self.boxes.len() - 1);
+            }
+        }
+        None
+    }
+
+    /// Samples a goal for object `moved` inside `region`: the whole footprint inside the
+    /// workspace, overlapping no object except `moved` itself and those in `may_overlap`, and
+    /// `accept`ed.
+    fn sample_goal(
+        &self,
+        rng: &mut Rng,
+        moved: usize,
+        region: Aabb,
+        may_overlap: &[usize],
+        accept: impl Fn(Point) -> bool,
+    ) -> Option<Point> {
+        let ws = Draft::workspace();
+        let size = self.boxes[moved].size();
+        let h = size * 0.5;
+        let (lo_x, hi_x) = (
+            region.min().x.max(ws.min().x + h.x),
+            region.max().x.min(ws.max().x - h.x),
+        );
+        let (lo_y, hi_y) = (
+            region.min().y.max(ws.min().y + h.y),
+            region.max().y.min(ws.max().y - h.y),
+        );
+        if lo_x >= hi_x || lo_y >= hi_y {
+            return None;
+        }
+        for _ in 0..300 {
+            let p = Point::new(rng.range(lo_x, hi_x), rng.range(lo_y, hi_y));
+            if self.goal_is_free(moved, p, may_overlap) && accept(p) {
+                return Some(p);
+            }
+        }
+        None
+    }
+
+    /// True when the moved object's footprint at `p` is inside the workspace and overlaps no
+    /// other object outside `may_overlap`.
+    fn goal_is_free(&self, moved: usize, p: Point, may_overlap: &[usize]) -> bool {
+        let Ok(b) = Aabb::from_center_size(p, self.boxes[moved].size()) else {
+            return false;
+        };
+        Draft::workspace().contains_box(&b)
+            && self
+                .boxes
+                .iter()
+                .enumerate()
+                .all(|(i, o)| i == moved || may_overlap.contains(&i) || !b.overlaps(o))
+    }
+
+    /// How much `rel` holds at `p` for the moved object against object `reference`.
+    fn holds(
+        &self,
+        metric: Metric,
+        rel: Relation,
+        moved: usize,
+        p: Point,
+        reference: usize,
+        margin: f32,
+    ) -> bool {
+        let fp = self.boxes[moved].size();
+        relation_value(metric, rel, p, fp, &self.boxes[reference], margin) >= 1.0
+    }
+}
+
+/// One parse step in draft indices.
+#[derive(Clone, Debug)]
+struct Step {
+    phrase: String,
+    reference: usize,
+    rel: Relation,
+    /// Draft indices the check accepts (the reference, or every identical object).
+    accepted: Vec<usize>,
+}
+
+/// A generated episode in draft indices.
+#[derive(Clone, Debug)]
+struct Built {
+    draft: Draft,
+    moved: usize,
+    moved_phrase: String,
+    steps: Vec<Step>,
+    goal: Point,
+    instruction: String,
+    metric: Metric,
+}
+
+impl Built {
+    /// Gives the objects ids in a random order (so that the file order says nothing about
+    /// the roles) and assembles the episode.
+    fn finish(self, rng: &mut Rng, task: Task, split: Split, index: u32, seed: u64) -> Episode {
+        let n = self.draft.boxes.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        rng.shuffle(&mut order);
+        // `order[k]` is the draft index of the object written k-th, with id k.
+        let mut id_of = vec![0u32; n];
+        for (k, &d) in order.iter().enumerate() {
+            id_of[d] = k as u32;
+        }
+        let objects = order
+            .iter()
+            .enumerate()
+            .map(|(k, &d)| {
+                let b = &self.draft.boxes[d];
+                SceneObjectEntry {
+                    id: k as u32,
+                    label: self.draft.labels[d].clone(),
+                    center: [b.center().x, b.center().y],
+                    size: [b.size().x, b.size().y],
+                    feature: None,
+                }
+            })
+            .collect();
+        let parse = self
+            .steps
+            .iter()
+            .map(|s| ParseStep {
+                reference: s.phrase.clone(),
+                reference_id: id_of[s.reference],
+                predicate: s.rel,
+            })
+            .collect();
+        let checks = self
+            .steps
+            .iter()
+            .map(|s| Check {
+                predicate: s.rel,
+                references: s.accepted.iter().map(|d| id_of[*d]).collect(),
+            })
+            .collect();
+        Episode {
+            task: task.name().to_string(),
+            split: split.name().to_string(),
+            index,
+            seed,
+            scene: SceneFile {
+                workspace: Workspace::default(),
+                objects,
+            },
+            instruction: self.instruction,
+            target: id_of[self.moved],
+            target_phrase: self.moved_phrase,
+            parse,
+            goal: [self.goal.x, self.goal.y],
+            metric: self.metric,
+            checks,
+        }
+    }
+}
+
+/// How an instruction words a relation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Wording {
+    /// SREM: "behind" and "in front of" for above and below.
+    Srem,
+    /// ParaGon and composite: "above" and "below".
+    Plain,
+}
+
+/// The words between the moved object and the reference, e.g. "to the left of".
+fn relation_words(w: Wording, rel: Relation) -> &'static str {
+    match (w, rel) {
+        (_, Relation::Left) => "to the left of",
+        (_, Relation::Right) => "to the right of",
+        (Wording::Srem, Relation::Above) => "behind",
+        (Wording::Srem, Relation::Below) => "in front of",
+        (Wording::Plain, Relation::Above) => "above",
+        (Wording::Plain, Relation::Below) => "below",
+        (_, Relation::AboveLeft) => "above and to the left of",
+        (_, Relation::AboveRight) => "above and to the right of",
+        (_, Relation::BelowLeft) => "below and to the left of",
+        (_, Relation::BelowRight) => "below and to the right of",
+        (_, Relation::In) => "in",
+        (_, Relation::Center) => "at the center of",
+        (_, Relation::Close) => "close to",
+        (_, Relation::Far) => "far away from",
+    }
+}
+
+/// "{relation words} the {reference}".
+fn clause(w: Wording, s: &Step) -> String {
+    format!("{} the {}", relation_words(w, s.rel), s.phrase)
+}
+
+#[cfg(test)]
+mod tests;

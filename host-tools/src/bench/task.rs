@@ -1,0 +1,281 @@
+//! The paper's 20 tasks: names, families, default split sizes and the paper's scores.
+
+use std::fmt;
+
+use super::episode::{Metric, Relation};
+
+/// Which colour list a task draws from on a split.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Colors {
+    /// The train colours on every split.
+    Seen,
+    /// Train colours on the train split, eval colours on val and test.
+    Unseen,
+}
+
+/// The packing variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Packing {
+    /// packing-seen-google.
+    SeenGoogle,
+    /// packing-unseen-google.
+    UnseenGoogle,
+    /// packing-unseen-shapes.
+    UnseenShapes,
+}
+
+/// A task of the suite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Task {
+    /// CLIPort packing.
+    Packing(Packing),
+    /// SREM single direction: left, right, behind (above) or front (below).
+    Srem(Relation, Colors),
+    /// LINGO close or far.
+    Distance(Relation, Colors),
+    /// ParaGon simple (one of nine relations).
+    ParagonSimple,
+    /// ParaGon compositional (two relations).
+    ParagonCompositional,
+    /// SREM comp-one-step (2-4 directions, different references).
+    CompOneStep(Colors),
+    /// LINGO composite (1-6 of ten relations, synonyms at test).
+    Composite,
+}
+
+/// A dataset split.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Split {
+    /// Training episodes (seeds 0, 2, 4, ...).
+    Train,
+    /// Validation episodes (seeds 1, 3, 5, ...).
+    Val,
+    /// Test episodes (seeds 10001, 10002, ...).
+    Test,
+}
+
+impl Split {
+    /// The split's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Val => "val",
+            Split::Test => "test",
+        }
+    }
+
+    /// The split with this name.
+    pub fn from_name(s: &str) -> Option<Split> {
+        [Split::Train, Split::Val, Split::Test]
+            .into_iter()
+            .find(|x| x.name() == s)
+    }
+
+    /// The seed of episode `index` when the split starts at `base` (REFERENCE.md 9: train even
+    /// from 0, val odd from 1, test from 10001). Each episode has its own seed, so `--n` only
+    /// changes how many there are.
+    pub fn seed(self, base: Option<u64>, index: u32) -> u64 {
+        let (default, step) = match self {
+            Split::Train => (0, 2),
+            Split::Val => (1, 2),
+            Split::Test => (10001, 1),
+        };
+        base.unwrap_or(default)
+            .wrapping_add(step * u64::from(index))
+    }
+}
+
+/// The paper's success scores (REFERENCE.md 10) for one task.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaperScores {
+    /// CLIPort.
+    pub cliport: f32,
+    /// ParaGon.
+    pub paragon: f32,
+    /// SREM.
+    pub srem: f32,
+    /// LINGO-Space.
+    pub lingo_space: f32,
+}
+
+const fn paper(cliport: f32, paragon: f32, srem: f32, lingo_space: f32) -> PaperScores {
+    PaperScores {
+        cliport,
+        paragon,
+        srem,
+        lingo_space,
+    }
+}
+
+impl Task {
+    /// All 20 tasks, in the order of the paper's tables.
+    pub const ALL: [Task; 20] = [
+        Task::Packing(Packing::SeenGoogle),
+        Task::Packing(Packing::UnseenGoogle),
+        Task::Packing(Packing::UnseenShapes),
+        Task::Srem(Relation::Left, Colors::Seen),
+        Task::Srem(Relation::Left, Colors::Unseen),
+        Task::Srem(Relation::Right, Colors::Seen),
+        Task::Srem(Relation::Right, Colors::Unseen),
+        Task::Srem(Relation::Above, Colors::Seen),
+        Task::Srem(Relation::Above, Colors::Unseen),
+        Task::Srem(Relation::Below, Colors::Seen),
+        Task::Srem(Relation::Below, Colors::Unseen),
+        Task::ParagonSimple,
+        Task::Distance(Relation::Close, Colors::Seen),
+        Task::Distance(Relation::Close, Colors::Unseen),
+        Task::Distance(Relation::Far, Colors::Seen),
+        Task::Distance(Relation::Far, Colors::Unseen),
+        Task::ParagonCompositional,
+        Task::CompOneStep(Colors::Seen),
+        Task::CompOneStep(Colors::Unseen),
+        Task::Composite,
+    ];
+
+    /// The task's name as used on the command line and in dataset files.
+    pub fn name(self) -> &'static str {
+        use Colors::{Seen, Unseen};
+        match self {
+            Task::Packing(Packing::SeenGoogle) => "packing-seen-google",
+            Task::Packing(Packing::UnseenGoogle) => "packing-unseen-google",
+            Task::Packing(Packing::UnseenShapes) => "packing-unseen-shapes",
+            Task::Srem(Relation::Left, Seen) => "left-seen-colors",
+            Task::Srem(Relation::Left, Unseen) => "left-unseen-colors",
+            Task::Srem(Relation::Right, Seen) => "right-seen-colors",
+            Task::Srem(Relation::Right, Unseen) => "right-unseen-colors",
+            Task::Srem(Relation::Above, Seen) => "behind-seen-colors",
+            Task::Srem(Relation::Above, Unseen) => "behind-unseen-colors",
+            Task::Srem(_, Seen) => "front-seen-colors",
+            Task::Srem(_, Unseen) => "front-unseen-colors",
+            Task::Distance(Relation::Close, Seen) => "close-seen-colors",
+            Task::Distance(Relation::Close, Unseen) => "close-unseen-colors",
+            Task::Distance(_, Seen) => "far-seen-colors",
+            Task::Distance(_, Unseen) => "far-unseen-colors",
+            Task::ParagonSimple => "paragon-simple",
+            Task::ParagonCompositional => "paragon-compositional",
+            Task::CompOneStep(Seen) => "comp-one-step-seen-colors",
+            Task::CompOneStep(Unseen) => "comp-one-step-unseen-colors",
+            Task::Composite => "composite",
+        }
+    }
+
+    /// The task with this name.
+    pub fn from_name(name: &str) -> Option<Task> {
+        Task::ALL.into_iter().find(|t| t.name() == name)
+    }
+
+    /// The error for an unknown task name: it lists the known ones.
+    pub fn unknown(name: &str) -> anyhow::Error {
+        let known: Vec<&str> = Task::ALL.iter().map(|t| t.name()).collect();
+        anyhow::anyhow!("unknown task '{name}'; known tasks: {}", known.join(", "))
+    }
+
+    /// The metric the task is scored with.
+    pub fn metric(self) -> Metric {
+        match self {
+            Task::Packing(_) => Metric::Packing,
+            Task::Srem(..) | Task::CompOneStep(_) => Metric::Box,
+            Task::Distance(..) | Task::Composite => Metric::Point,
+            Task::ParagonSimple | Task::ParagonCompositional => Metric::Paragon,
+        }
+    }
+
+    /// The default number of episodes of a split (REFERENCE.md 9; validation sizes are ours).
+    pub fn default_n(self, split: Split) -> u32 {
+        let (train, val, test) = match self {
+            Task::Packing(_) | Task::Srem(..) | Task::Distance(..) => (100, 50, 200),
+            Task::ParagonSimple | Task::ParagonCompositional => (400, 100, 200),
+            Task::CompOneStep(_) | Task::Composite => (200, 60, 300),
+        };
+        match split {
+            Split::Train => train,
+            Split::Val => val,
+            Split::Test => test,
+        }
+    }
+
+    /// Whether the paper reports the score per number of relations (Fig. 5) for this task.
+    pub fn has_depths(self) -> bool {
+        matches!(self, Task::CompOneStep(_) | Task::Composite)
+    }
+
+    /// The paper's success scores (REFERENCE.md 10).
+    pub fn paper(self) -> PaperScores {
+        use Colors::{Seen, Unseen};
+        match self {
+            Task::Packing(Packing::SeenGoogle) => paper(98.0, 98.1, 98.7, 99.2),
+            Task::Packing(Packing::UnseenGoogle) => paper(97.7, 98.0, 97.3, 98.0),
+            Task::Packing(Packing::UnseenShapes) => paper(95.5, 99.5, 100.0, 100.0),
+            Task::Srem(Relation::Left, Seen) => paper(88.0, 75.5, 93.0, 99.5),
+            Task::Srem(Relation::Left, Unseen) => paper(86.5, 61.5, 94.5, 97.5),
+            Task::Srem(Relation::Right, Seen) => paper(90.5, 87.5, 82.0, 99.5),
+            Task::Srem(Relation::Right, Unseen) => paper(98.5, 86.0, 81.5, 100.0),
+            Task::Srem(Relation::Above, Seen) => paper(99.5, 99.0, 99.0, 98.5),
+            Task::Srem(Relation::Above, Unseen) => paper(96.0, 97.5, 98.0, 98.5),
+            Task::Srem(_, Seen) => paper(98.5, 99.0, 99.0, 100.0),
+            Task::Srem(_, Unseen) => paper(99.0, 96.5, 100.0, 100.0),
+            Task::ParagonSimple => paper(38.5, 41.5, 42.5, 80.0),
+            Task::Distance(Relation::Close, Seen) => paper(38.5, 38.5, 91.0, 86.0),
+            Task::Distance(Relation::Close, Unseen) => paper(18.5, 41.5, 90.5, 81.0),
+            Task::Distance(_, Seen) => paper(59.5, 31.5, 45.0, 95.5),
+            Task::Distance(_, Unseen) => paper(60.0, 42.0, 44.5, 95.0),
+            Task::ParagonCompositional => paper(26.0, 28.5, 1.5, 90.5),
+            Task::CompOneStep(Seen) => paper(87.5, 76.4, 93.4, 97.5),
+            Task::CompOneStep(Unseen) => paper(84.8, 77.3, 92.1, 96.5),
+            Task::Composite => paper(54.4, 56.0, 42.2, 79.1),
+        }
+    }
+}
+
+impl fmt::Display for Task {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn twenty_distinct_names_that_round_trip() {
+        let mut names: Vec<&str> = Task::ALL.iter().map(|t| t.name()).collect();
+        for t in Task::ALL {
+            assert_eq!(Task::from_name(t.name()), Some(t));
+        }
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), 20);
+    }
+
+    #[test]
+    fn unknown_task_lists_the_known_ones() {
+        let e = Task::unknown("lefty").to_string();
+        assert!(
+            e.starts_with("unknown task 'lefty'; known tasks: packing-seen-google, "),
+            "{e}"
+        );
+        assert!(e.ends_with("composite"), "{e}");
+    }
+
+    #[test]
+    fn seeds_follow_the_split_rules() {
+        assert_eq!(
+            (0..3)
+                .map(|i| Split::Train.seed(None, i))
+                .collect::<Vec<_>>(),
+            [0, 2, 4]
+        );
+        assert_eq!(
+            (0..3).map(|i| Split::Val.seed(None, i)).collect::<Vec<_>>(),
+            [1, 3, 5]
+        );
+        assert_eq!(
+            (0..3)
+                .map(|i| Split::Test.seed(None, i))
+                .collect::<Vec<_>>(),
+            [10001, 10002, 10003]
+        );
+        assert_eq!(Split::Train.seed(Some(100), 1), 102);
+    }
+}
