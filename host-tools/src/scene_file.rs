@@ -21,7 +21,10 @@ pub struct Workspace {
 impl Default for Workspace {
     /// The default 1.0 m x 0.5 m table of DESIGN.md.
     fn default() -> Self {
-        Workspace { min: [0.0, 0.0], max: [1.0, 0.5] }
+        Workspace {
+            min: [0.0, 0.0],
+            max: [1.0, 0.5],
+        }
     }
 }
 
@@ -44,8 +47,11 @@ pub struct SceneObjectEntry {
 impl SceneObjectEntry {
     /// The object's footprint as a lingo-core box (valid once the file has been validated).
     pub fn bbox(&self) -> Result<Aabb, SceneFileError> {
-        Aabb::from_center_size(Point::new(self.center[0], self.center[1]), Vector::new(self.size[0], self.size[1]))
-            .map_err(|e| SceneFileError::invalid(Some(self.id), format!("invalid footprint: {e}")))
+        Aabb::from_center_size(
+            Point::new(self.center[0], self.center[1]),
+            Vector::new(self.size[0], self.size[1]),
+        )
+        .map_err(|e| SceneFileError::invalid(Some(self.id), format!("invalid footprint: {e}")))
     }
 }
 
@@ -90,11 +96,24 @@ impl SceneFileError {
 impl fmt::Display for SceneFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SceneFileError::Json { line, column, message } => {
-                write!(f, "invalid scene JSON at line {line}, column {column}: {message}")
+            SceneFileError::Json {
+                line,
+                column,
+                message,
+            } => {
+                write!(
+                    f,
+                    "invalid scene JSON at line {line}, column {column}: {message}"
+                )
             }
-            SceneFileError::Invalid { object: Some(id), message } => write!(f, "object {id}: {message}"),
-            SceneFileError::Invalid { object: None, message } => write!(f, "{message}"),
+            SceneFileError::Invalid {
+                object: Some(id),
+                message,
+            } => write!(f, "object {id}: {message}"),
+            SceneFileError::Invalid {
+                object: None,
+                message,
+            } => write!(f, "{message}"),
         }
     }
 }
@@ -109,7 +128,11 @@ impl From<serde_json::Error> for SceneFileError {
             Some(i) => full[..i].to_string(),
             None => full,
         };
-        SceneFileError::Json { line: e.line(), column: e.column(), message }
+        SceneFileError::Json {
+            line: e.line(),
+            column: e.column(),
+            message,
+        }
     }
 }
 
@@ -123,7 +146,8 @@ impl SceneFile {
 
     /// Reads, parses and validates a scene file; errors name the file.
     pub fn read(path: &std::path::Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         SceneFile::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
     }
 
@@ -131,25 +155,37 @@ impl SceneFile {
     pub fn validate(&self) -> Result<(), SceneFileError> {
         let ws = &self.workspace;
         if !ws.min.iter().chain(ws.max.iter()).all(|v| v.is_finite()) {
-            return Err(SceneFileError::invalid(None, "workspace corners must be finite".into()));
+            return Err(SceneFileError::invalid(
+                None,
+                "workspace corners must be finite".into(),
+            ));
         }
         if !(ws.min[0] < ws.max[0] && ws.min[1] < ws.max[1]) {
             return Err(SceneFileError::invalid(
                 None,
-                format!("workspace min {:?} must be below max {:?} on both axes", ws.min, ws.max),
+                format!(
+                    "workspace min {:?} must be below max {:?} on both axes",
+                    ws.min, ws.max
+                ),
             ));
         }
         if self.objects.len() > MAX_OBJECTS {
             return Err(SceneFileError::invalid(
                 None,
-                format!("{} objects, at most {MAX_OBJECTS} allowed", self.objects.len()),
+                format!(
+                    "{} objects, at most {MAX_OBJECTS} allowed",
+                    self.objects.len()
+                ),
             ));
         }
         let mut feature_len: Option<(u32, usize)> = None;
         for (i, o) in self.objects.iter().enumerate() {
             let id = Some(o.id);
             if self.objects[..i].iter().any(|p| p.id == o.id) {
-                return Err(SceneFileError::invalid(id, "id appears more than once".into()));
+                return Err(SceneFileError::invalid(
+                    id,
+                    "id appears more than once".into(),
+                ));
             }
             if o.label.trim().is_empty() {
                 return Err(SceneFileError::invalid(id, "label is empty".into()));
@@ -158,21 +194,33 @@ impl SceneFile {
                 return Err(SceneFileError::invalid(id, "center must be finite".into()));
             }
             if !o.size.iter().all(|v| v.is_finite() && *v > 0.0) {
-                return Err(SceneFileError::invalid(id, format!("size {:?} must be finite and positive", o.size)));
+                return Err(SceneFileError::invalid(
+                    id,
+                    format!("size {:?} must be finite and positive", o.size),
+                ));
             }
             let [x, y] = o.center;
             if x < ws.min[0] || x > ws.max[0] || y < ws.min[1] || y > ws.max[1] {
-                return Err(SceneFileError::invalid(id, format!("center {:?} lies outside the workspace", o.center)));
+                return Err(SceneFileError::invalid(
+                    id,
+                    format!("center {:?} lies outside the workspace", o.center),
+                ));
             }
             if let Some(f) = &o.feature {
                 if f.is_empty() || !f.iter().all(|v| v.is_finite()) {
-                    return Err(SceneFileError::invalid(id, "feature must be non-empty and finite".into()));
+                    return Err(SceneFileError::invalid(
+                        id,
+                        "feature must be non-empty and finite".into(),
+                    ));
                 }
                 match feature_len {
                     Some((first, n)) if n != f.len() => {
                         return Err(SceneFileError::invalid(
                             id,
-                            format!("feature has {} values but object {first}'s has {n}", f.len()),
+                            format!(
+                                "feature has {} values but object {first}'s has {n}",
+                                f.len()
+                            ),
                         ));
                     }
                     Some(_) => {}
@@ -186,8 +234,11 @@ impl SceneFile {
     /// The workspace as a lingo-core box.
     pub fn workspace_box(&self) -> Result<Aabb, SceneFileError> {
         let ws = &self.workspace;
-        Aabb::new(Point::new(ws.min[0], ws.min[1]), Point::new(ws.max[0], ws.max[1]))
-            .map_err(|e| SceneFileError::invalid(None, format!("invalid workspace: {e}")))
+        Aabb::new(
+            Point::new(ws.min[0], ws.min[1]),
+            Point::new(ws.max[0], ws.max[1]),
+        )
+        .map_err(|e| SceneFileError::invalid(None, format!("invalid workspace: {e}")))
     }
 
     /// The object with this id.
@@ -230,7 +281,10 @@ mod tests {
     fn design_example_parses_and_converts() {
         let s = SceneFile::parse(GOOD).unwrap();
         assert_eq!(s.objects.len(), 2);
-        assert_eq!(s.object(7).unwrap().feature.as_deref(), Some(&[0.01f32, -0.2][..]));
+        assert_eq!(
+            s.object(7).unwrap().feature.as_deref(),
+            Some(&[0.01f32, -0.2][..])
+        );
         let b = s.object(3).unwrap().bbox().unwrap();
         assert!((b.min().x - 0.40).abs() < 1e-6 && (b.max().y - 0.33).abs() < 1e-6);
         assert_eq!(s.workspace_box().unwrap(), lingo_core::default_workspace());
@@ -252,7 +306,11 @@ mod tests {
         let once = s.to_json();
         let twice = SceneFile::parse(&once).unwrap().to_json();
         assert_eq!(once, twice);
-        assert!(once.starts_with(r#"{"workspace":{"min":[0.0,0.0],"max":[1.0,0.5]},"objects":[{"id":3,"#));
+        assert!(
+            once.starts_with(
+                r#"{"workspace":{"min":[0.0,0.0],"max":[1.0,0.5]},"objects":[{"id":3,"#
+            )
+        );
     }
 
     #[test]
@@ -262,7 +320,11 @@ mod tests {
             SceneFileError::Json { line, column, .. } => assert_eq!((*line, *column), (3, 14)),
             other => panic!("{other:?}"),
         }
-        assert!(err.to_string().starts_with("invalid scene JSON at line 3, column 14: "), "{err}");
+        assert!(
+            err.to_string()
+                .starts_with("invalid scene JSON at line 3, column 14: "),
+            "{err}"
+        );
     }
 
     #[test]
@@ -274,7 +336,10 @@ mod tests {
             one(r#"{"id": 1, "label": "a", "center": [0.1, 0.1, 0.0], "size": [0.04, 0.04]}"#),
             r#"{"workspace": {"min": [0, 0]}, "objects": []}"#.to_string(),
         ] {
-            assert!(matches!(SceneFile::parse(&text), Err(SceneFileError::Json { .. })), "{text}");
+            assert!(
+                matches!(SceneFile::parse(&text), Err(SceneFileError::Json { .. })),
+                "{text}"
+            );
         }
     }
 
@@ -284,18 +349,39 @@ mod tests {
             {"id": 4, "label": "a", "center": [0.1, 0.1], "size": [0.04, 0.04]},
             {"id": 4, "label": "b", "center": [0.3, 0.1], "size": [0.04, 0.04]}]}"#;
         assert_eq!(invalid(text), (Some(4), "id appears more than once".into()));
-        assert_eq!(SceneFile::parse(text).unwrap_err().to_string(), "object 4: id appears more than once");
+        assert_eq!(
+            SceneFile::parse(text).unwrap_err().to_string(),
+            "object 4: id appears more than once"
+        );
     }
 
     #[test]
     fn bad_values_name_the_object() {
         let cases = [
-            (r#"{"id": 1, "label": " ", "center": [0.1, 0.1], "size": [0.04, 0.04]}"#, "label is empty"),
-            (r#"{"id": 2, "label": "a", "center": [1e39, 0.1], "size": [0.04, 0.04]}"#, "center must be finite"),
-            (r#"{"id": 3, "label": "a", "center": [0.1, 0.1], "size": [0.0, 0.04]}"#, "must be finite and positive"),
-            (r#"{"id": 4, "label": "a", "center": [0.1, 0.1], "size": [-0.1, 0.04]}"#, "must be finite and positive"),
-            (r#"{"id": 5, "label": "a", "center": [1.2, 0.1], "size": [0.04, 0.04]}"#, "outside the workspace"),
-            (r#"{"id": 6, "label": "a", "center": [0.1, 0.1], "size": [0.04, 0.04], "feature": []}"#, "non-empty"),
+            (
+                r#"{"id": 1, "label": " ", "center": [0.1, 0.1], "size": [0.04, 0.04]}"#,
+                "label is empty",
+            ),
+            (
+                r#"{"id": 2, "label": "a", "center": [1e39, 0.1], "size": [0.04, 0.04]}"#,
+                "center must be finite",
+            ),
+            (
+                r#"{"id": 3, "label": "a", "center": [0.1, 0.1], "size": [0.0, 0.04]}"#,
+                "must be finite and positive",
+            ),
+            (
+                r#"{"id": 4, "label": "a", "center": [0.1, 0.1], "size": [-0.1, 0.04]}"#,
+                "must be finite and positive",
+            ),
+            (
+                r#"{"id": 5, "label": "a", "center": [1.2, 0.1], "size": [0.04, 0.04]}"#,
+                "outside the workspace",
+            ),
+            (
+                r#"{"id": 6, "label": "a", "center": [0.1, 0.1], "size": [0.04, 0.04], "feature": []}"#,
+                "non-empty",
+            ),
         ];
         for (obj, want) in cases {
             let (id, message) = invalid(&one(obj));
@@ -309,7 +395,10 @@ mod tests {
             {"id": 1, "label": "a", "center": [0.1, 0.1], "size": [0.04, 0.04], "feature": [1, 2]},
             {"id": 2, "label": "b", "center": [0.3, 0.1], "size": [0.04, 0.04]},
             {"id": 9, "label": "c", "center": [0.5, 0.1], "size": [0.04, 0.04], "feature": [1, 2, 3]}]}"#;
-        assert_eq!(invalid(text), (Some(9), "feature has 3 values but object 1's has 2".into()));
+        assert_eq!(
+            invalid(text),
+            (Some(9), "feature has 3 values but object 1's has 2".into())
+        );
     }
 
     #[test]
@@ -317,9 +406,19 @@ mod tests {
         let (id, m) = invalid(r#"{"workspace": {"min": [0, 0], "max": [0, 1]}, "objects": []}"#);
         assert!(id.is_none() && m.contains("must be below max"), "{m}");
         let objects: Vec<String> = (0..=MAX_OBJECTS)
-            .map(|i| format!(r#"{{"id": {i}, "label": "a", "center": [0.5, 0.2], "size": [0.01, 0.01]}}"#))
+            .map(|i| {
+                format!(
+                    r#"{{"id": {i}, "label": "a", "center": [0.5, 0.2], "size": [0.01, 0.01]}}"#
+                )
+            })
             .collect();
         let (id, m) = invalid(&format!(r#"{{"objects": [{}]}}"#, objects.join(",")));
-        assert_eq!((id, m), (None, format!("{} objects, at most {MAX_OBJECTS} allowed", MAX_OBJECTS + 1)));
+        assert_eq!(
+            (id, m),
+            (
+                None,
+                format!("{} objects, at most {MAX_OBJECTS} allowed", MAX_OBJECTS + 1)
+            )
+        );
     }
 }
