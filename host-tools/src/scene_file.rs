@@ -6,7 +6,7 @@
 
 use std::fmt;
 
-use lingo_core::{Aabb, MAX_OBJECTS, Point, Vector};
+use lingo_core::{Aabb, MAX_OBJECTS, Point, Scene, SceneObject, Vector};
 use serde::{Deserialize, Serialize};
 
 /// The workspace rectangle, scene frame, metres.
@@ -241,6 +241,18 @@ impl SceneFile {
         .map_err(|e| SceneFileError::invalid(None, format!("invalid workspace: {e}")))
     }
 
+    /// The scene as lingo-core's [`Scene`] (ids and boxes, in file order).
+    pub fn to_scene(&self) -> Result<Scene, SceneFileError> {
+        let mut scene = Scene::new(self.workspace_box()?)
+            .map_err(|e| SceneFileError::invalid(None, format!("invalid workspace: {e}")))?;
+        for o in &self.objects {
+            scene
+                .push(SceneObject::new(o.id, o.bbox()?))
+                .map_err(|e| SceneFileError::invalid(Some(o.id), e.to_string()))?;
+        }
+        Ok(scene)
+    }
+
     /// The object with this id.
     pub fn object(&self, id: u32) -> Option<&SceneObjectEntry> {
         self.objects.iter().find(|o| o.id == id)
@@ -288,6 +300,10 @@ mod tests {
         let b = s.object(3).unwrap().bbox().unwrap();
         assert!((b.min().x - 0.40).abs() < 1e-6 && (b.max().y - 0.33).abs() < 1e-6);
         assert_eq!(s.workspace_box().unwrap(), lingo_core::default_workspace());
+        let scene = s.to_scene().unwrap();
+        assert_eq!(scene.len(), 2);
+        assert_eq!(scene.index_of(7), Some(1));
+        assert_eq!(scene.get(3).unwrap().bbox, b);
     }
 
     #[test]

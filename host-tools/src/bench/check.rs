@@ -1,19 +1,14 @@
 //! Scoring a placement against an episode's checks with the task's own metric (REFERENCE.md 8).
 //!
-//! The point and box tests are lingo-core's relation checkers; the task-specific metrics (the
-//! packing footprint fraction and ParaGon's direction vectors) live here with the tasks.
+//! The point, box (SREM) and ParaGon tests are lingo-core's relation checkers; the packing
+//! footprint fraction, the goal-region margins and the per-episode aggregation live here.
 
-use lingo_core::{Aabb, Point, Vector};
+use lingo_core::{
+    Aabb, Point, Predicate, Thresholds, Vector, check_box, check_paragon, check_point,
+};
 
-use super::episode::{Episode, Metric, Relation};
+use super::episode::{Episode, Metric};
 use crate::scene_file::SceneFile;
-
-/// "close": centre distance below 150 px of the reference image (0.234 m).
-pub const CLOSE: f32 = 0.234_375;
-/// "far": centre distance above 300 px (0.469 m).
-pub const FAR: f32 = 0.468_75;
-/// ParaGon "center": distance to the reference centre at most 40 px (0.0625 m).
-pub const PARAGON_CENTER: f32 = 0.0625;
 
 /// The score of one placement.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,27 +21,26 @@ pub struct EpisodeScore {
     pub success: bool,
 }
 
-/// How much relation `rel` holds for an object of size `footprint` centred at `p`, against
+/// How much predicate `pred` holds for an object of size `footprint` centred at `p`, against
 /// `reference` under `metric`, in [0, 1]. `margin` >= 0 tightens every test by that many
-/// metres (the generators' goal-region buffer); scoring uses 0.
+/// metres (the generators' goal-region buffer); scoring uses 0, i.e. lingo-core's checkers
+/// with their default thresholds.
 pub fn relation_value(
     metric: Metric,
-    rel: Relation,
+    pred: Predicate,
     p: Point,
     footprint: Vector,
     reference: &Aabb,
     margin: f32,
 ) -> f32 {
-    let placed = match Aabb::from_center_size(p, footprint) {
-        Ok(b) => b,
-        Err(_) => return 0.0,
+    let Ok(placed) = Aabb::from_center_size(p, footprint) else {
+        return 0.0;
     };
+    let t = tightened(margin);
     let grown = reference.inflate(Vector::new(margin, margin));
     let hit = |b: bool| if b { 1.0 } else { 0.0 };
-    match (metric, rel) {
-        (_, Relation::Close) => hit((p - reference.center()).norm() < CLOSE - margin),
-        (_, Relation::Far) => hit((p - reference.center()).norm() > FAR + margin),
-        (Metric::Packing, _) => {
+    match metric {
+        Metric::Packing => {
             let inner = reference.inflate(Vector::new(-margin, -margin));
             let area = placed.area();
             if area > 0.0 {
@@ -55,22 +49,53 @@ pub fn relation_value(
                 0.0
             }
         }
-        (Metric::Paragon, Relation::Center) => {
-            hit((p - reference.center()).norm() <= PARAGON_CENTER - margin)
+        Metric::Paragon => {
+            // ParaGon measures from the reference centre per axis, so the margin moves the
+            // point back towards the centre on each axis its direction uses.
+            let q = match pred.direction() {
+                Some(v) => {
+                    p - Vector::new(
+                        v.x.signum() * margin * f32::from(v.x != 0.0),
+                        v.y.signum() * margin * f32::from(v.y != 0.0),
+                    )
+                }
+                None => p,
+            };
+            hit(check_paragon(pred, q, reference, &t))
         }
-        (Metric::Paragon, r) => match r.direction() {
-            // Each non-zero axis of the direction vector must point away from the centre.
-            Some((vx, vy)) => {
-                let d = p - reference.center();
-                hit((vx == 0.0 || d.x * vx >= margin) && (vy == 0.0 || d.y * vy >= margin))
-            }
-            None => hit(reference
-                .inflate(Vector::new(-margin, -margin))
-                .contains_strict(p)),
-        },
-        (Metric::Box, r) => hit(core_checks::box_holds(r, &placed, &grown)),
-        (Metric::Point, r) => hit(core_checks::point_holds(r, p, &grown)),
+        Metric::Box => hit(check_box(
+            pred,
+            &placed,
+            if pred.is_directional() {
+                &grown
+            } else {
+                reference
+            },
+            &t,
+        )),
+        Metric::Point => hit(check_point(
+            pred,
+            p,
+            if pred.is_directional() {
+                &grown
+            } else {
+                reference
+            },
+            &t,
+        )),
     }
+}
+
+/// lingo-core's default thresholds, each tightened by `margin` (close and center shrink, far
+/// grows).
+fn tightened(margin: f32) -> Thresholds {
+    let d = Thresholds::default();
+    Thresholds::new(
+        (d.close() - margin).max(0.0),
+        d.far() + margin,
+        (d.center_radius() - margin).max(0.0),
+    )
+    .unwrap_or(d)
 }
 
 /// Scores the placement of the episode's target object at `p`.
@@ -113,59 +138,6 @@ pub fn footprint_of(scene: &SceneFile, id: u32) -> Vector {
         .map_or(Vector::zeros(), |o| Vector::new(o.size[0], o.size[1]))
 }
 
-/// The adapter onto lingo-core's checkers: the only place the suite calls them.
-mod core_checks {
-    use super::*;
-
-    /// lingo-core's point checker.
-    pub(super) fn point_holds(rel: Relation, p: Point, reference: &Aabb) -> bool {
-        interim::point(rel, p, reference)
-    }
-
-    /// lingo-core's box checker (SREM).
-    pub(super) fn box_holds(rel: Relation, placed: &Aabb, reference: &Aabb) -> bool {
-        interim::boxed(rel, placed, reference)
-    }
-
-    /// INTERIM until lingo-core's checkers land on main (branch `relations`); replaced by
-    /// calls into lingo-core, not kept.
-    mod interim {
-        use super::*;
-        pub(super) fn point(rel: Relation, p: Point, r: &Aabb) -> bool {
-            let (lo, hi) = (r.min(), r.max());
-            match rel {
-                Relation::Left => p.x < lo.x,
-                Relation::Right => p.x > hi.x,
-                Relation::Above => p.y > hi.y,
-                Relation::Below => p.y < lo.y,
-                Relation::AboveLeft => p.y > hi.y && p.x < lo.x,
-                Relation::AboveRight => p.y > hi.y && p.x > hi.x,
-                Relation::BelowLeft => p.y < lo.y && p.x < lo.x,
-                Relation::BelowRight => p.y < lo.y && p.x > hi.x,
-                Relation::In | Relation::Center => r.contains_strict(p),
-                Relation::Close => (p - r.center()).norm() < CLOSE,
-                Relation::Far => (p - r.center()).norm() > FAR,
-            }
-        }
-        pub(super) fn boxed(rel: Relation, b: &Aabb, r: &Aabb) -> bool {
-            let (lo, hi) = (r.min(), r.max());
-            match rel {
-                Relation::Left => b.max().x < lo.x,
-                Relation::Right => b.min().x > hi.x,
-                Relation::Above => b.min().y > hi.y,
-                Relation::Below => b.max().y < lo.y,
-                Relation::AboveLeft => b.min().y > hi.y && b.max().x < lo.x,
-                Relation::AboveRight => b.min().y > hi.y && b.min().x > hi.x,
-                Relation::BelowLeft => b.max().y < lo.y && b.max().x < lo.x,
-                Relation::BelowRight => b.max().y < lo.y && b.min().x > hi.x,
-                Relation::In | Relation::Center => r.contains_box_strict(b),
-                Relation::Close => (b.center() - r.center()).norm() < CLOSE,
-                Relation::Far => (b.center() - r.center()).norm() > FAR,
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,17 +155,17 @@ mod tests {
         // test does not.
         let p = Point::new(0.47, 0.25);
         assert_eq!(
-            relation_value(Metric::Point, Relation::Left, p, S, &r, 0.0),
+            relation_value(Metric::Point, Predicate::Left, p, S, &r, 0.0),
             1.0
         );
         assert_eq!(
-            relation_value(Metric::Box, Relation::Left, p, S, &r, 0.0),
+            relation_value(Metric::Box, Predicate::Left, p, S, &r, 0.0),
             0.0
         );
         assert_eq!(
             relation_value(
                 Metric::Box,
-                Relation::Left,
+                Predicate::Left,
                 Point::new(0.45, 0.25),
                 S,
                 &r,
@@ -205,7 +177,7 @@ mod tests {
         assert_eq!(
             relation_value(
                 Metric::Box,
-                Relation::Left,
+                Predicate::Left,
                 Point::new(0.45, 0.25),
                 S,
                 &r,
@@ -221,7 +193,7 @@ mod tests {
         assert_eq!(
             relation_value(
                 Metric::Packing,
-                Relation::In,
+                Predicate::In,
                 Point::new(0.5, 0.25),
                 S,
                 &c,
@@ -232,7 +204,7 @@ mod tests {
         // Half the footprint sticks out over the right edge at x = 0.6.
         let v = relation_value(
             Metric::Packing,
-            Relation::In,
+            Predicate::In,
             Point::new(0.6, 0.25),
             S,
             &c,
@@ -242,7 +214,7 @@ mod tests {
         assert_eq!(
             relation_value(
                 Metric::Packing,
-                Relation::In,
+                Predicate::In,
                 Point::new(0.9, 0.25),
                 S,
                 &c,
@@ -256,21 +228,21 @@ mod tests {
     fn paragon_directions_are_per_axis_from_the_centre() {
         let r = bx(0.5, 0.25, 0.04);
         let v = |rel, x, y| relation_value(Metric::Paragon, rel, Point::new(x, y), S, &r, 0.0);
-        assert_eq!(v(Relation::Left, 0.49, 0.4), 1.0);
-        assert_eq!(v(Relation::Left, 0.51, 0.25), 0.0);
-        assert_eq!(v(Relation::AboveLeft, 0.4, 0.3), 1.0);
-        assert_eq!(v(Relation::AboveLeft, 0.4, 0.2), 0.0);
-        assert_eq!(v(Relation::Center, 0.55, 0.25), 1.0);
-        assert_eq!(v(Relation::Center, 0.6, 0.25), 0.0);
+        assert_eq!(v(Predicate::Left, 0.49, 0.4), 1.0);
+        assert_eq!(v(Predicate::Left, 0.51, 0.25), 0.0);
+        assert_eq!(v(Predicate::AboveLeft, 0.4, 0.3), 1.0);
+        assert_eq!(v(Predicate::AboveLeft, 0.4, 0.2), 0.0);
+        assert_eq!(v(Predicate::Center, 0.55, 0.25), 1.0);
+        assert_eq!(v(Predicate::Center, 0.6, 0.25), 0.0);
     }
 
     #[test]
     fn close_and_far_use_centre_distance() {
         let r = bx(0.2, 0.25, 0.04);
         let v = |rel, x| relation_value(Metric::Point, rel, Point::new(x, 0.25), S, &r, 0.0);
-        assert_eq!(v(Relation::Close, 0.4), 1.0);
-        assert_eq!(v(Relation::Close, 0.5), 0.0);
-        assert_eq!(v(Relation::Far, 0.7), 1.0);
-        assert_eq!(v(Relation::Far, 0.6), 0.0);
+        assert_eq!(v(Predicate::Close, 0.4), 1.0);
+        assert_eq!(v(Predicate::Close, 0.5), 0.0);
+        assert_eq!(v(Predicate::Far, 0.7), 1.0);
+        assert_eq!(v(Predicate::Far, 0.6), 0.0);
     }
 }

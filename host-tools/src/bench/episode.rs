@@ -1,120 +1,34 @@
 //! One benchmark episode as stored in a dataset file (one JSON object per line), and the
-//! relation vocabulary the episodes use.
+//! predicate groups the tasks draw from (the predicates are lingo-core's).
 
+use lingo_core::Predicate;
 use serde::{Deserialize, Serialize};
 
 use crate::scene_file::SceneFile;
 
-/// A canonical relation predicate (the names of lingo-core's checkers).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Relation {
-    /// Smaller x.
-    Left,
-    /// Larger x.
-    Right,
-    /// Larger y ("behind").
-    Above,
-    /// Smaller y ("in front of").
-    Below,
-    /// Above and left.
-    AboveLeft,
-    /// Above and right.
-    AboveRight,
-    /// Below and left.
-    BelowLeft,
-    /// Below and right.
-    BelowRight,
-    /// Inside a container.
-    In,
-    /// At the centre of the reference.
-    Center,
-    /// Near the reference.
-    Close,
-    /// Far from the reference.
-    Far,
-}
+/// The four directions of the SREM tasks.
+pub const FOUR: [Predicate; 4] = [
+    Predicate::Left,
+    Predicate::Right,
+    Predicate::Above,
+    Predicate::Below,
+];
 
-impl Relation {
-    /// Every relation, in the order of the canonical list.
-    pub const ALL: [Relation; 12] = [
-        Relation::Left,
-        Relation::Right,
-        Relation::Above,
-        Relation::Below,
-        Relation::AboveLeft,
-        Relation::AboveRight,
-        Relation::BelowLeft,
-        Relation::BelowRight,
-        Relation::In,
-        Relation::Center,
-        Relation::Close,
-        Relation::Far,
-    ];
+/// The eight directions (four sides and four diagonals).
+pub const EIGHT: [Predicate; 8] = [
+    Predicate::Left,
+    Predicate::Right,
+    Predicate::Above,
+    Predicate::Below,
+    Predicate::AboveLeft,
+    Predicate::AboveRight,
+    Predicate::BelowLeft,
+    Predicate::BelowRight,
+];
 
-    /// The four directions of the SREM tasks.
-    pub const FOUR: [Relation; 4] = [
-        Relation::Left,
-        Relation::Right,
-        Relation::Above,
-        Relation::Below,
-    ];
-
-    /// The eight directions (four sides and four diagonals).
-    pub const EIGHT: [Relation; 8] = [
-        Relation::Left,
-        Relation::Right,
-        Relation::Above,
-        Relation::Below,
-        Relation::AboveLeft,
-        Relation::AboveRight,
-        Relation::BelowLeft,
-        Relation::BelowRight,
-    ];
-
-    /// The canonical name, e.g. `"above-left"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Relation::Left => "left",
-            Relation::Right => "right",
-            Relation::Above => "above",
-            Relation::Below => "below",
-            Relation::AboveLeft => "above-left",
-            Relation::AboveRight => "above-right",
-            Relation::BelowLeft => "below-left",
-            Relation::BelowRight => "below-right",
-            Relation::In => "in",
-            Relation::Center => "center",
-            Relation::Close => "close",
-            Relation::Far => "far",
-        }
-    }
-
-    /// The relation with this canonical name.
-    pub fn from_name(name: &str) -> Option<Relation> {
-        Relation::ALL.into_iter().find(|r| r.name() == name)
-    }
-
-    /// The unit direction `(dx, dy)` per axis of a directional relation (scene frame: above =
-    /// +y), or `None` for in, center, close and far.
-    pub fn direction(self) -> Option<(f32, f32)> {
-        Some(match self {
-            Relation::Left => (-1.0, 0.0),
-            Relation::Right => (1.0, 0.0),
-            Relation::Above => (0.0, 1.0),
-            Relation::Below => (0.0, -1.0),
-            Relation::AboveLeft => (-1.0, 1.0),
-            Relation::AboveRight => (1.0, 1.0),
-            Relation::BelowLeft => (-1.0, -1.0),
-            Relation::BelowRight => (1.0, -1.0),
-            Relation::In | Relation::Center | Relation::Close | Relation::Far => return None,
-        })
-    }
-
-    /// True when the placed object may overlap the reference (it goes in or on it).
-    pub fn enters_reference(self) -> bool {
-        matches!(self, Relation::In | Relation::Center)
-    }
+/// True when the placed object may overlap the reference because it goes in or on it.
+pub fn enters_reference(p: Predicate) -> bool {
+    matches!(p, Predicate::In | Predicate::Center)
 }
 
 /// Which test decides whether a relation holds (REFERENCE.md 8).
@@ -142,7 +56,7 @@ pub struct ParseStep {
     /// The id of the object the phrase refers to (the one the goal was built from).
     pub reference_id: u32,
     /// The canonical predicate.
-    pub predicate: Relation,
+    pub predicate: Predicate,
 }
 
 /// One checked relation: it holds when it holds for any of `references` (more than one only
@@ -150,7 +64,7 @@ pub struct ParseStep {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Check {
     /// The canonical predicate.
-    pub predicate: Relation,
+    pub predicate: Predicate,
     /// The reference ids.
     pub references: Vec<u32>,
 }
@@ -197,15 +111,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_round_trip_and_serialise_canonically() {
-        for r in Relation::ALL {
-            assert_eq!(Relation::from_name(r.name()), Some(r));
+    fn predicates_serialise_canonically() {
+        for p in Predicate::ALL {
             assert_eq!(
-                serde_json::to_string(&r).unwrap(),
-                format!("\"{}\"", r.name())
+                serde_json::to_string(&p).unwrap(),
+                format!("\"{}\"", p.name())
             );
         }
-        assert_eq!(Relation::from_name("behind"), None);
         assert_eq!(
             serde_json::to_string(&Metric::Packing).unwrap(),
             "\"packing\""
@@ -213,11 +125,13 @@ mod tests {
     }
 
     #[test]
-    fn directions_cover_exactly_the_eight() {
-        let with: Vec<Relation> = Relation::ALL
+    fn groups_are_the_directional_predicates() {
+        let dirs: Vec<Predicate> = Predicate::ALL
             .into_iter()
-            .filter(|r| r.direction().is_some())
+            .filter(|p| p.is_directional())
             .collect();
-        assert_eq!(with, Relation::EIGHT.to_vec());
+        assert_eq!(dirs, EIGHT.to_vec());
+        assert!(FOUR.iter().all(|p| EIGHT.contains(p)));
+        assert!(enters_reference(Predicate::In) && !enters_reference(Predicate::Close));
     }
 }

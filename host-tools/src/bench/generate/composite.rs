@@ -4,10 +4,11 @@
 use lingo_core::{Aabb, Vector};
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label};
-use crate::bench::episode::{Metric, Relation};
+use crate::bench::episode::Metric;
 use crate::bench::rng::Rng;
 use crate::bench::task::Split;
 use crate::bench::vocab::{TRAIN_COLORS, synonyms};
+use lingo_core::Predicate;
 
 /// Every relation holds with this margin at the generated goal (REFERENCE.md 9).
 const BUFFER: f32 = 0.04;
@@ -17,17 +18,17 @@ const SYNONYM_CHANCE: f64 = 0.5;
 const TWIN_CHANCE: f64 = 0.5;
 
 /// The ten relations of the composite task.
-const TEN: [Relation; 10] = [
-    Relation::Left,
-    Relation::Right,
-    Relation::Above,
-    Relation::Below,
-    Relation::AboveLeft,
-    Relation::AboveRight,
-    Relation::BelowLeft,
-    Relation::BelowRight,
-    Relation::Close,
-    Relation::Far,
+const TEN: [Predicate; 10] = [
+    Predicate::Left,
+    Predicate::Right,
+    Predicate::Above,
+    Predicate::Below,
+    Predicate::AboveLeft,
+    Predicate::AboveRight,
+    Predicate::BelowLeft,
+    Predicate::BelowRight,
+    Predicate::Close,
+    Predicate::Far,
 ];
 
 /// The number of relations of episode `index`: 1 + index mod 6 at test (so 300 episodes give
@@ -70,7 +71,7 @@ pub(super) fn build(rng: &mut Rng, split: Split, index: u32) -> Option<Built> {
     }
     let moved = rng.int(0, n - 1);
     let goal = d.sample_goal(rng, moved, Draft::workspace(), &[], |_| true)?;
-    let mut pairs: Vec<(usize, Relation)> = Vec::new();
+    let mut pairs: Vec<(usize, Predicate)> = Vec::new();
     for i in (0..n).filter(|&i| i != moved) {
         for rel in TEN {
             if d.holds(Metric::Point, rel, moved, goal, i, BUFFER) {
@@ -79,7 +80,7 @@ pub(super) fn build(rng: &mut Rng, split: Split, index: u32) -> Option<Built> {
         }
     }
     rng.shuffle(&mut pairs);
-    let mut chosen: Vec<(usize, Relation)> = Vec::new();
+    let mut chosen: Vec<(usize, Predicate)> = Vec::new();
     for (i, rel) in pairs {
         if chosen.len() == m {
             break;

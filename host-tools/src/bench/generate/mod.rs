@@ -10,11 +10,12 @@ use anyhow::bail;
 use lingo_core::{Aabb, Point, Vector};
 
 use super::check::relation_value;
-use super::episode::{Check, Episode, Metric, ParseStep, Relation};
+use super::episode::{Check, Episode, Metric, ParseStep};
 use super::rng::Rng;
 use super::task::{Colors, Split, Task};
 use super::vocab::{EVAL_COLORS, SHAPES, TRAIN_COLORS};
 use crate::scene_file::{SceneFile, SceneObjectEntry, Workspace};
+use lingo_core::Predicate;
 
 /// Footprint of the primitive shapes (REFERENCE.md 9).
 pub(crate) const SHAPE_SIZE: f32 = 0.04;
@@ -175,7 +176,7 @@ impl Draft {
     fn holds(
         &self,
         metric: Metric,
-        rel: Relation,
+        rel: Predicate,
         moved: usize,
         p: Point,
         reference: usize,
@@ -191,7 +192,7 @@ impl Draft {
 struct Step {
     phrase: String,
     reference: usize,
-    rel: Relation,
+    rel: Predicate,
     /// Draft indices the check accepts (the reference, or every identical object).
     accepted: Vec<usize>,
 }
@@ -281,22 +282,22 @@ enum Wording {
 }
 
 /// The words between the moved object and the reference, e.g. "to the left of".
-fn relation_words(w: Wording, rel: Relation) -> &'static str {
+fn relation_words(w: Wording, rel: Predicate) -> &'static str {
     match (w, rel) {
-        (_, Relation::Left) => "to the left of",
-        (_, Relation::Right) => "to the right of",
-        (Wording::Srem, Relation::Above) => "behind",
-        (Wording::Srem, Relation::Below) => "in front of",
-        (Wording::Plain, Relation::Above) => "above",
-        (Wording::Plain, Relation::Below) => "below",
-        (_, Relation::AboveLeft) => "above and to the left of",
-        (_, Relation::AboveRight) => "above and to the right of",
-        (_, Relation::BelowLeft) => "below and to the left of",
-        (_, Relation::BelowRight) => "below and to the right of",
-        (_, Relation::In) => "in",
-        (_, Relation::Center) => "at the center of",
-        (_, Relation::Close) => "close to",
-        (_, Relation::Far) => "far away from",
+        (_, Predicate::Left) => "to the left of",
+        (_, Predicate::Right) => "to the right of",
+        (Wording::Srem, Predicate::Above) => "behind",
+        (Wording::Srem, Predicate::Below) => "in front of",
+        (Wording::Plain, Predicate::Above) => "above",
+        (Wording::Plain, Predicate::Below) => "below",
+        (_, Predicate::AboveLeft) => "above and to the left of",
+        (_, Predicate::AboveRight) => "above and to the right of",
+        (_, Predicate::BelowLeft) => "below and to the left of",
+        (_, Predicate::BelowRight) => "below and to the right of",
+        (_, Predicate::In) => "in",
+        (_, Predicate::Center) => "at the center of",
+        (_, Predicate::Close) => "close to",
+        (_, Predicate::Far) => "far away from",
     }
 }
 

@@ -4,13 +4,14 @@
 use lingo_core::{Aabb, Vector};
 
 use super::{Built, Draft, Step};
-use crate::bench::episode::{Metric, Relation};
+use crate::bench::episode::Metric;
 use crate::bench::rng::Rng;
 use crate::bench::task::{Packing, Split};
 use crate::bench::vocab::{
     GOOGLE_SEEN, GOOGLE_UNSEEN_TEST, GOOGLE_UNSEEN_TRAIN, PACKING_CONTAINER, PACKING_SHAPES_TEST,
     PACKING_SHAPES_TRAIN,
 };
+use lingo_core::Predicate;
 
 /// The object names a variant draws from on a split (the unseen variants use disjoint lists).
 pub(crate) fn names(p: Packing, split: Split) -> &'static [&'static str] {
@@ -51,14 +52,14 @@ pub(super) fn build(rng: &mut Rng, p: Packing, split: Split) -> Option<Built> {
     let cbox = d.boxes[container];
     let region = Aabb::from_center_size(cbox.center(), cbox.size()).ok()?;
     let goal = d.sample_goal(rng, moved, region, &[container], |q| {
-        d.holds(Metric::Packing, Relation::In, moved, q, container, 0.0)
+        d.holds(Metric::Packing, Predicate::In, moved, q, container, 0.0)
     })?;
     let moved_label = d.labels[moved].clone();
     let instruction = format!("pack the {moved_label} in the {PACKING_CONTAINER}");
     let step = Step {
         phrase: PACKING_CONTAINER.to_string(),
         reference: container,
-        rel: Relation::In,
+        rel: Predicate::In,
         accepted: vec![container],
     };
     Some(Built {

@@ -7,24 +7,25 @@
 use lingo_core::Vector;
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label};
-use crate::bench::episode::{Metric, Relation};
+use crate::bench::episode::{EIGHT, Metric, enters_reference};
 use crate::bench::rng::Rng;
 use crate::bench::vocab::TRAIN_COLORS;
+use lingo_core::Predicate;
 
 /// Every relation holds with this margin at the generated goal (ours).
 const MARGIN: f32 = 0.02;
 
 /// The nine relations of ParaGon simple.
-const NINE: [Relation; 9] = [
-    Relation::Center,
-    Relation::Left,
-    Relation::Right,
-    Relation::Above,
-    Relation::Below,
-    Relation::AboveLeft,
-    Relation::AboveRight,
-    Relation::BelowLeft,
-    Relation::BelowRight,
+const NINE: [Predicate; 9] = [
+    Predicate::Center,
+    Predicate::Left,
+    Predicate::Right,
+    Predicate::Above,
+    Predicate::Below,
+    Predicate::AboveLeft,
+    Predicate::AboveRight,
+    Predicate::BelowLeft,
+    Predicate::BelowRight,
 ];
 
 /// A scene of 4-7 objects of which one to three are identical copies of another object.
@@ -60,7 +61,7 @@ pub(super) fn build_simple(rng: &mut Rng) -> Option<Built> {
         return None;
     }
     let rel = *rng.choose(&NINE)?;
-    let overlap: &[usize] = if rel.enters_reference() {
+    let overlap: &[usize] = if enters_reference(rel) {
         std::slice::from_ref(&reference)
     } else {
         &[]
@@ -99,7 +100,7 @@ pub(super) fn build_compositional(rng: &mut Rng) -> Option<Built> {
     let second = *refs.iter().find(|&&j| d.labels[j] != d.labels[first])?;
     let mut steps = Vec::new();
     for r in [first, second] {
-        let rels: Vec<Relation> = Relation::EIGHT
+        let rels: Vec<Predicate> = EIGHT
             .into_iter()
             .filter(|rel| d.holds(Metric::Paragon, *rel, moved, goal, r, MARGIN))
             .collect();

@@ -3,8 +3,9 @@
 use lingo_core::Vector;
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label, shape_of};
-use crate::bench::episode::{Metric, Relation};
+use crate::bench::episode::{FOUR, Metric};
 use crate::bench::rng::Rng;
+use lingo_core::Predicate;
 
 /// SREM: the goal's footprint clears the reference edge by this much (REFERENCE.md 9).
 pub(super) const SREM_BUFFER: f32 = 0.10;
@@ -22,11 +23,11 @@ fn square() -> Vector {
 /// reference's, scored with the box test (SREM directions) or the centre distance (close, far).
 pub(super) fn build_single(
     rng: &mut Rng,
-    rel: Relation,
+    rel: Predicate,
     colors: &[&str],
     buffer: f32,
 ) -> Option<Built> {
-    let metric = if matches!(rel, Relation::Close | Relation::Far) {
+    let metric = if matches!(rel, Predicate::Close | Predicate::Far) {
         Metric::Point
     } else {
         Metric::Box
@@ -75,13 +76,12 @@ pub(super) fn build_comp_one_step(rng: &mut Rng, colors: &[&str]) -> Option<Buil
     }
     let moved = rng.int(0, n - 1);
     let goal = d.sample_goal(rng, moved, Draft::workspace(), &[], |_| true)?;
-    let mut candidates: Vec<(usize, Vec<Relation>)> = (0..n)
+    let mut candidates: Vec<(usize, Vec<Predicate>)> = (0..n)
         .filter(|&i| i != moved)
         .map(|i| {
             (
                 i,
-                Relation::FOUR
-                    .into_iter()
+                FOUR.into_iter()
                     .filter(|r| d.holds(Metric::Box, *r, moved, goal, i, COMP_BUFFER))
                     .collect::<Vec<_>>(),
             )

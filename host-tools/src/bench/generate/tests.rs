@@ -6,9 +6,10 @@ use lingo_core::{Aabb, Point, Vector};
 
 use super::generate;
 use crate::bench::check::score_placement;
-use crate::bench::episode::{Episode, Relation};
+use crate::bench::episode::{Episode, enters_reference};
 use crate::bench::task::{Packing, Split, Task};
 use crate::bench::vocab::{EVAL_COLORS, TRAIN_COLORS, synonyms};
+use lingo_core::Predicate;
 
 fn episodes(task: Task, split: Split, n: u32) -> Vec<Episode> {
     (0..n)
@@ -47,7 +48,7 @@ fn every_goal_satisfies_every_check_and_overlaps_nothing() {
                 let allowed: Vec<u32> = ep
                     .checks
                     .iter()
-                    .filter(|c| c.predicate.enters_reference())
+                    .filter(|c| enters_reference(c.predicate))
                     .flat_map(|c| c.references.iter().copied())
                     .chain([ep.target])
                     .collect();
@@ -180,7 +181,7 @@ fn composite_depths_identical_objects_and_synonyms_follow_the_split() {
             "identical objects in train episode {}",
             e.index
         );
-        let preds: BTreeSet<Relation> = e.checks.iter().map(|c| c.predicate).collect();
+        let preds: BTreeSet<Predicate> = e.checks.iter().map(|c| c.predicate).collect();
         assert_eq!(
             preds.len(),
             e.depth(),
@@ -228,7 +229,7 @@ fn task_shapes_match_the_reference() {
         }
     }
     let ep = &episodes(
-        Task::Srem(Relation::Above, crate::bench::task::Colors::Seen),
+        Task::Srem(Predicate::Above, crate::bench::task::Colors::Seen),
         Split::Test,
         1,
     )[0];
