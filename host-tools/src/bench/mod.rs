@@ -1,8 +1,10 @@
 //! The benchmark suite: the paper's 20 tasks, their episode generators, grounders and scoring.
 
 pub mod check;
+pub mod dataset;
 pub mod episode;
 pub mod generate;
+pub mod grounder;
 pub mod rng;
 pub mod task;
 pub mod vocab;

@@ -97,7 +97,7 @@ pub(super) fn build(rng: &mut Rng, split: Split, index: u32) -> Option<Built> {
     if test && n < 7 && rng.chance(TWIN_CHANCE) {
         // A distractor that looks exactly like one of the references, kept clear of the goal.
         let twin_of = chosen[rng.int(0, m - 1)].0;
-        let keep = Aabb::from_center_size(goal, d.boxes[moved].size()).ok()?;
+        let keep = Aabb::from_center_size(goal, d.placed[moved].1).ok()?;
         let label = d.labels[twin_of].clone();
         d.place(rng, &label, size, &[keep])?;
     }

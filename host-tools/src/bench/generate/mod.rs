@@ -85,6 +85,9 @@ fn shape_of(label: &str) -> &str {
 struct Draft {
     labels: Vec<String>,
     boxes: Vec<Aabb>,
+    /// Centres and sizes as drawn, so the file holds them exactly (a box's corners would
+    /// round them).
+    placed: Vec<(Point, Vector)>,
 }
 
 impl Draft {
@@ -118,6 +121,7 @@ impl Draft {
             {
                 self.labels.push(label.to_string());
                 self.boxes.push(b);
+                self.placed.push((c, size));
                 return Some(self.boxes.len() - 1);
             }
         }
@@ -136,8 +140,7 @@ impl Draft {
         accept: impl Fn(Point) -> bool,
     ) -> Option<Point> {
         let ws = Draft::workspace();
-        let size = self.boxes[moved].size();
-        let h = size * 0.5;
+        let h = self.placed[moved].1 * 0.5;
         let (lo_x, hi_x) = (
             region.min().x.max(ws.min().x + h.x),
             region.max().x.min(ws.max().x - h.x),
@@ -161,7 +164,7 @@ impl Draft {
     /// True when the moved object's footprint at `p` is inside the workspace and overlaps no
     /// other object outside `may_overlap`.
     fn goal_is_free(&self, moved: usize, p: Point, may_overlap: &[usize]) -> bool {
-        let Ok(b) = Aabb::from_center_size(p, self.boxes[moved].size()) else {
+        let Ok(b) = Aabb::from_center_size(p, self.placed[moved].1) else {
             return false;
         };
         Draft::workspace().contains_box(&b)
@@ -182,7 +185,7 @@ impl Draft {
         reference: usize,
         margin: f32,
     ) -> bool {
-        let fp = self.boxes[moved].size();
+        let fp = self.placed[moved].1;
         relation_value(metric, rel, p, fp, &self.boxes[reference], margin) >= 1.0
     }
 }
@@ -225,12 +228,12 @@ impl Built {
             .iter()
             .enumerate()
             .map(|(k, &d)| {
-                let b = &self.draft.boxes[d];
+                let (c, size) = self.draft.placed[d];
                 SceneObjectEntry {
                     id: k as u32,
                     label: self.draft.labels[d].clone(),
-                    center: [b.center().x, b.center().y],
-                    size: [b.size().x, b.size().y],
+                    center: [c.x, c.y],
+                    size: [size.x, size.y],
                     feature: None,
                 }
             })
