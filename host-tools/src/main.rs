@@ -7,11 +7,16 @@ use clap::Parser;
 /// lingo: language-conditioned grounding of space.
 #[derive(Parser, Debug)]
 #[command(name = "lingo", version, about)]
-enum Cli {}
+enum Cli {
+    /// The benchmark suite: generate the paper's tasks, evaluate grounders.
+    Bench(lingo_host_tools::bench::cli::BenchArgs),
+}
 
 fn main() -> ExitCode {
     match Cli::try_parse() {
-        Ok(cli) => match cli {},
+        Ok(cli) => match cli {
+            Cli::Bench(args) => lingo_host_tools::bench::cli::run(args),
+        },
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();

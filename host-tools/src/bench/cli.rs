@@ -1,0 +1,192 @@
+//! `lingo bench generate|eval`: the command-line face of the suite.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::dataset;
+use super::eval::{TaskResult, depth_table, evaluate, table};
+use super::grounder::{BagOfWords, Grounder, Oracle, Rules, lingo_unavailable};
+use super::plot::plot_depths;
+use super::task::{Split, Task};
+use crate::encoders::TextEncoder;
+
+/// The benchmark suite: the paper's 20 tasks (docs/benchmark.md).
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    command: BenchCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum BenchCommand {
+    /// Writes a split of a task as JSON Lines: DIR/{task}-{split}.jsonl.
+    Generate(GenerateArgs),
+    /// Runs a grounder on test splits and scores it with each task's metric.
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct GenerateArgs {
+    /// A task name, or `all`.
+    #[arg(long)]
+    task: String,
+    /// train, val or test.
+    #[arg(long)]
+    split: String,
+    /// Number of episodes (default: the task's split size).
+    #[arg(long)]
+    n: Option<u32>,
+    /// First seed of the split (default: train 0, val 1, test 10001).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct EvalArgs {
+    /// A task name, or `all`.
+    #[arg(long)]
+    task: String,
+    /// oracle, rules or lingo.
+    #[arg(long)]
+    grounder: String,
+    /// The estimator model (lingo grounder only).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Text encoder of the rules grounder. Only `bow` (the suite's bag of words) exists until
+    /// the encoders of issue "Text encoders" land.
+    #[arg(long, default_value = "bow")]
+    encoder: String,
+    /// Read DATA/{task}-test.jsonl instead of generating the default test split.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Evaluate only the first N episodes of each split.
+    #[arg(long)]
+    n: Option<u32>,
+    /// Print {"tasks": [...]} on stdout instead of the tables.
+    #[arg(long)]
+    json: bool,
+    /// Write the score-per-number-of-relations plot (composite, comp-one-step) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs `lingo bench ...`; a failure is one line on stderr and exit status 2.
+pub fn run(args: BenchArgs) -> ExitCode {
+    let r = match args.command {
+        BenchCommand::Generate(a) => generate(a),
+        BenchCommand::Eval(a) => eval(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("lingo bench: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The tasks a `--task` value names.
+fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
+    if name == "all" {
+        return Ok(Task::ALL.to_vec());
+    }
+    Task::from_name(name).map(|t| vec![t]).ok_or_else(|| Task::unknown(name))
+}
+
+fn generate(a: GenerateArgs) -> anyhow::Result<()> {
+    let tasks = tasks(&a.task)?;
+    let split = Split::from_name(&a.split).with_context(|| format!("unknown split '{}'; use train, val or test", a.split))?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    for task in tasks {
+        let n = a.n.unwrap_or_else(|| task.default_n(split));
+        let episodes = dataset::generate_split(task, split, n, a.seed)?;
+        let path = dataset::file_name(&a.out, task, split);
+        dataset::write(&path, &episodes)?;
+        eprintln!("{}: {n} episodes", path.display());
+    }
+    Ok(())
+}
+
+/// The text encoder named on the command line.
+fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
+    match name {
+        "bow" => Ok(Box::new(BagOfWords::new(1024))),
+        other => bail!(
+            "unknown text encoder '{other}'; this build has: bow (static, hash and minilm come with the text-encoder issue)"
+        ),
+    }
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    let tasks = tasks(&a.task)?;
+    let enc;
+    let grounder: Box<dyn Grounder + '_> = match a.grounder.as_str() {
+        "oracle" => Box::new(Oracle),
+        "rules" => {
+            enc = encoder(&a.encoder)?;
+            Box::new(Rules::new(enc.as_ref()))
+        }
+        "lingo" => return Err(lingo_unavailable()),
+        other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+    };
+    if a.model.is_some() && a.grounder != "lingo" {
+        bail!("--model is only used by --grounder lingo");
+    }
+    let mut splits = Vec::new();
+    for &task in &tasks {
+        let mut episodes = match &a.data {
+            Some(dir) => dataset::read(&dataset::file_name(dir, task, Split::Test))?,
+            None => dataset::generate_split(task, Split::Test, a.n.unwrap_or_else(|| task.default_n(Split::Test)), None)?,
+        };
+        if let Some(n) = a.n {
+            episodes.truncate(n as usize);
+        }
+        if let Some(bad) = episodes.iter().find(|e| e.task != task.name()) {
+            bail!("the {task} test file holds an episode of task '{}'", bad.task);
+        }
+        splits.push((task, episodes));
+    }
+    let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum();
+    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "),
+    );
+    let mut results: Vec<TaskResult> = Vec::new();
+    for (task, episodes) in &splits {
+        bar.set_message(task.name());
+        results.push(evaluate(*task, episodes, grounder.as_ref(), &bar));
+    }
+    bar.finish_and_clear();
+    if let Some(path) = &a.plot {
+        plot_depths(path, grounder.name(), &results)?;
+    }
+    if a.json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            grounder: &'a str,
+            tasks: &'a [TaskResult],
+        }
+        println!("{}", serde_json::to_string(&Out { grounder: grounder.name(), tasks: &results })?);
+    } else {
+        print!("{}", table(grounder.name(), &results));
+        let depths = depth_table(&results);
+        if !depths.is_empty() {
+            print!("\n{depths}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,185 @@
+//! Evaluation: runs a grounder over a task's episodes, scores each with the task's metric and
+//! aggregates the success score, the binary success and the score per number of relations.
+
+use std::fmt::Write as _;
+
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::check::score_placement;
+use super::episode::Episode;
+use super::grounder::Grounder;
+use super::task::{PaperScores, Task};
+
+/// Scores of the episodes with one number of relations.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DepthRow {
+    /// Number of relations.
+    pub relations: usize,
+    /// Episodes with that many relations.
+    pub episodes: usize,
+    /// Success score, 0-100.
+    pub score: f64,
+    /// Binary success, 0-100.
+    pub success: f64,
+}
+
+/// The paper's scores, as printed beside ours.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PaperRow {
+    /// CLIPort.
+    pub cliport: f32,
+    /// ParaGon.
+    pub paragon: f32,
+    /// SREM.
+    pub srem: f32,
+    /// LINGO-Space.
+    pub lingo_space: f32,
+}
+
+impl From<PaperScores> for PaperRow {
+    fn from(p: PaperScores) -> Self {
+        PaperRow { cliport: p.cliport, paragon: p.paragon, srem: p.srem, lingo_space: p.lingo_space }
+    }
+}
+
+/// The result of one task.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TaskResult {
+    /// Task name.
+    pub task: String,
+    /// Success score: mean episode score, 0-100.
+    pub score: f64,
+    /// Binary success: share of episodes with every relation satisfied, 0-100.
+    pub success: f64,
+    /// Number of episodes.
+    pub episodes: usize,
+    /// Episodes where the grounder returned an error (scored 0).
+    pub failures: usize,
+    /// Per number of relations (composite and comp-one-step only; empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub by_relations: Vec<DepthRow>,
+    /// The paper's numbers for the task (REFERENCE.md 10).
+    pub paper: PaperRow,
+}
+
+/// Grounds and scores every episode (in parallel), ticking `progress` once per episode.
+pub fn evaluate(task: Task, episodes: &[Episode], grounder: &dyn Grounder, progress: &ProgressBar) -> TaskResult {
+    let scored: Vec<(usize, f64, bool, bool)> = episodes
+        .par_iter()
+        .map(|ep| {
+            let r = match grounder.ground(ep) {
+                Ok(p) => {
+                    let s = score_placement(ep, p);
+                    (ep.depth(), f64::from(s.score), s.success, false)
+                }
+                Err(_) => (ep.depth(), 0.0, false, true),
+            };
+            progress.inc(1);
+            r
+        })
+        .collect();
+    let mean = |rows: &[&(usize, f64, bool, bool)]| -> (f64, f64) {
+        let n = rows.len().max(1) as f64;
+        let score = rows.iter().map(|r| r.1).sum::<f64>() / n * 100.0;
+        let success = rows.iter().filter(|r| r.2).count() as f64 / n * 100.0;
+        (score, success)
+    };
+    let all: Vec<&(usize, f64, bool, bool)> = scored.iter().collect();
+    let (score, success) = mean(&all);
+    let mut by_relations = Vec::new();
+    if task.has_depths() {
+        let max = scored.iter().map(|r| r.0).max().unwrap_or(0);
+        for d in 1..=max {
+            let rows: Vec<&(usize, f64, bool, bool)> = scored.iter().filter(|r| r.0 == d).collect();
+            if !rows.is_empty() {
+                let (s, b) = mean(&rows);
+                by_relations.push(DepthRow { relations: d, episodes: rows.len(), score: s, success: b });
+            }
+        }
+    }
+    TaskResult {
+        task: task.name().to_string(),
+        score,
+        success,
+        episodes: scored.len(),
+        failures: scored.iter().filter(|r| r.3).count(),
+        by_relations,
+        paper: task.paper().into(),
+    }
+}
+
+/// The main table: ours beside the paper's (success score, 0-100).
+pub fn table(grounder: &str, results: &[TaskResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<28} {:>5} {:>7} {:>7}  | paper: {:>7} {:>7} {:>7} {:>7}",
+        "task", "n", "score", "success", "CLIPort", "ParaGon", "SREM", "LINGO"
+    );
+    let _ = writeln!(s, "{}", "-".repeat(94));
+    for r in results {
+        let fail = if r.failures > 0 { format!("  ({} failed)", r.failures) } else { String::new() };
+        let _ = writeln!(
+            s,
+            "{:<28} {:>5} {:>7.1} {:>7.1}  |        {:>7.1} {:>7.1} {:>7.1} {:>7.1}{fail}",
+            r.task, r.episodes, r.score, r.success, r.paper.cliport, r.paper.paragon, r.paper.srem, r.paper.lingo_space
+        );
+    }
+    let _ = writeln!(s, "(grounder: {grounder}; score = mean satisfied/relations, success = all satisfied)");
+    s
+}
+
+/// The per-relation-count table of the tasks that have one (the paper's Fig. 5).
+pub fn depth_table(results: &[TaskResult]) -> String {
+    let mut s = String::new();
+    for r in results.iter().filter(|r| !r.by_relations.is_empty()) {
+        let _ = writeln!(s, "{}: score (success) by number of relations", r.task);
+        for d in &r.by_relations {
+            let _ = writeln!(s, "  {:>2} relations  n={:<4} {:>6.1} ({:>5.1})", d.relations, d.episodes, d.score, d.success);
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::dataset::generate_split;
+    use crate::bench::grounder::Oracle;
+    use crate::bench::task::Split;
+    use lingo_core::Point;
+
+    /// A grounder that always answers the workspace corner, or fails.
+    struct Corner(bool);
+    impl Grounder for Corner {
+        fn name(&self) -> &str {
+            "corner"
+        }
+        fn ground(&self, _: &Episode) -> anyhow::Result<Point> {
+            if self.0 { Ok(Point::new(0.0, 0.0)) } else { anyhow::bail!("no") }
+        }
+    }
+
+    #[test]
+    fn oracle_scores_100_and_depths_are_split_out() {
+        let eps = generate_split(Task::Composite, Split::Test, 12, None).unwrap();
+        let r = evaluate(Task::Composite, &eps, &Oracle, &ProgressBar::hidden());
+        assert_eq!((r.score, r.success, r.episodes, r.failures), (100.0, 100.0, 12, 0));
+        assert_eq!(r.by_relations.iter().map(|d| (d.relations, d.episodes)).collect::<Vec<_>>(), (1..=6).map(|d| (d, 2)).collect::<Vec<_>>());
+        assert!(table("oracle", &[r.clone()]).contains("composite"));
+        assert!(depth_table(&[r]).contains(" 6 relations"));
+    }
+
+    #[test]
+    fn errors_score_zero_and_are_counted() {
+        let eps = generate_split(Task::ParagonSimple, Split::Test, 5, None).unwrap();
+        let r = evaluate(Task::ParagonSimple, &eps, &Corner(false), &ProgressBar::hidden());
+        assert_eq!((r.score, r.failures), (0.0, 5));
+        assert!(r.by_relations.is_empty());
+        let r = evaluate(Task::ParagonSimple, &eps, &Corner(true), &ProgressBar::hidden());
+        assert_eq!(r.failures, 0);
+        assert!(r.score < 100.0);
+    }
+}

@@ -1,0 +1,93 @@
+//! The PNG plot of the score per number of relations (the paper's Fig. 5).
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::anyhow;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+
+use super::eval::TaskResult;
+
+/// An ASCII subset of DejaVu Sans (Bitstream Vera licence, see host-tools/assets/README.md),
+/// committed so the plot needs no system fonts.
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-ascii.ttf");
+
+fn register() -> anyhow::Result<()> {
+    static ONCE: Once = Once::new();
+    let mut ok = true;
+    ONCE.call_once(|| ok = register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    if ok { Ok(()) } else { Err(anyhow!("the committed plot font is invalid")) }
+}
+
+/// Draws one line per task with per-relation scores; the x axis is the number of relations.
+pub fn plot_depths(path: &Path, grounder: &str, results: &[TaskResult]) -> anyhow::Result<()> {
+    register()?;
+    let series: Vec<&TaskResult> = results.iter().filter(|r| !r.by_relations.is_empty()).collect();
+    if series.is_empty() {
+        return Err(anyhow!("no task with several relations was evaluated, nothing to plot"));
+    }
+    let max_x = series.iter().flat_map(|r| r.by_relations.iter().map(|d| d.relations)).max().unwrap_or(1).max(2);
+    let err = |e: DrawingAreaErrorKind<_>| anyhow!("plot {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Success score by number of relations ({grounder})"), ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(52)
+        .build_cartesian_2d(0.5f64..max_x as f64 + 0.5, 0.0f64..105.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("number of relations")
+        .y_desc("success score")
+        .x_labels(max_x)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(err)?;
+    for (k, r) in series.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        let pts: Vec<(f64, f64)> = r.by_relations.iter().map(|d| (d.relations as f64, d.score)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
+            .map_err(err)?
+            .label(r.task.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled()))).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::dataset::generate_split;
+    use crate::bench::eval::evaluate;
+    use crate::bench::grounder::Oracle;
+    use crate::bench::task::{Split, Task};
+    use indicatif::ProgressBar;
+
+    #[test]
+    fn writes_a_png_and_refuses_an_empty_plot() {
+        let eps = generate_split(Task::Composite, Split::Test, 12, None).unwrap();
+        let r = evaluate(Task::Composite, &eps, &Oracle, &ProgressBar::hidden());
+        let path = std::env::temp_dir().join(format!("lingo-plot-{}.png", std::process::id()));
+        plot_depths(&path, "oracle", &[r]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        let eps = generate_split(Task::ParagonSimple, Split::Test, 2, None).unwrap();
+        let r = evaluate(Task::ParagonSimple, &eps, &Oracle, &ProgressBar::hidden());
+        assert!(plot_depths(&path, "oracle", &[r]).is_err());
+    }
+}
