@@ -78,6 +78,9 @@ struct EvalArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Fail (exit status 2) when any task's success score is below this (for CI).
+    #[arg(long)]
+    require_score: Option<f64>,
 }
 
 /// Runs `lingo bench ...`; a failure is one line on stderr and exit status 2.
@@ -100,13 +103,17 @@ fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
     if name == "all" {
         return Ok(Task::ALL.to_vec());
     }
-    Task::from_name(name).map(|t| vec![t]).ok_or_else(|| Task::unknown(name))
+    Task::from_name(name)
+        .map(|t| vec![t])
+        .ok_or_else(|| Task::unknown(name))
 }
 
 fn generate(a: GenerateArgs) -> anyhow::Result<()> {
     let tasks = tasks(&a.task)?;
-    let split = Split::from_name(&a.split).with_context(|| format!("unknown split '{}'; use train, val or test", a.split))?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let split = Split::from_name(&a.split)
+        .with_context(|| format!("unknown split '{}'; use train, val or test", a.split))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
     for task in tasks {
         let n = a.n.unwrap_or_else(|| task.default_n(split));
         let episodes = dataset::generate_split(task, split, n, a.seed)?;
@@ -146,13 +153,21 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     for &task in &tasks {
         let mut episodes = match &a.data {
             Some(dir) => dataset::read(&dataset::file_name(dir, task, Split::Test))?,
-            None => dataset::generate_split(task, Split::Test, a.n.unwrap_or_else(|| task.default_n(Split::Test)), None)?,
+            None => dataset::generate_split(
+                task,
+                Split::Test,
+                a.n.unwrap_or_else(|| task.default_n(Split::Test)),
+                None,
+            )?,
         };
         if let Some(n) = a.n {
             episodes.truncate(n as usize);
         }
         if let Some(bad) = episodes.iter().find(|e| e.task != task.name()) {
-            bail!("the {task} test file holds an episode of task '{}'", bad.task);
+            bail!(
+                "the {task} test file holds an episode of task '{}'",
+                bad.task
+            );
         }
         splits.push((task, episodes));
     }
@@ -163,7 +178,9 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     };
     bar.set_style(
-        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "),
+        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
     );
     let mut results: Vec<TaskResult> = Vec::new();
     for (task, episodes) in &splits {
@@ -180,12 +197,32 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             grounder: &'a str,
             tasks: &'a [TaskResult],
         }
-        println!("{}", serde_json::to_string(&Out { grounder: grounder.name(), tasks: &results })?);
+        println!(
+            "{}",
+            serde_json::to_string(&Out {
+                grounder: grounder.name(),
+                tasks: &results
+            })?
+        );
     } else {
         print!("{}", table(grounder.name(), &results));
         let depths = depth_table(&results);
         if !depths.is_empty() {
             print!("\n{depths}");
+        }
+    }
+    if let Some(min) = a.require_score {
+        let low: Vec<String> = results
+            .iter()
+            .filter(|r| r.score < min)
+            .map(|r| format!("{} {:.1}", r.task, r.score))
+            .collect();
+        if !low.is_empty() {
+            bail!(
+                "{} scored below {min} on: {}",
+                grounder.name(),
+                low.join(", ")
+            );
         }
     }
     Ok(())

@@ -40,7 +40,12 @@ pub struct PaperRow {
 
 impl From<PaperScores> for PaperRow {
     fn from(p: PaperScores) -> Self {
-        PaperRow { cliport: p.cliport, paragon: p.paragon, srem: p.srem, lingo_space: p.lingo_space }
+        PaperRow {
+            cliport: p.cliport,
+            paragon: p.paragon,
+            srem: p.srem,
+            lingo_space: p.lingo_space,
+        }
     }
 }
 
@@ -65,7 +70,12 @@ pub struct TaskResult {
 }
 
 /// Grounds and scores every episode (in parallel), ticking `progress` once per episode.
-pub fn evaluate(task: Task, episodes: &[Episode], grounder: &dyn Grounder, progress: &ProgressBar) -> TaskResult {
+pub fn evaluate(
+    task: Task,
+    episodes: &[Episode],
+    grounder: &dyn Grounder,
+    progress: &ProgressBar,
+) -> TaskResult {
     let scored: Vec<(usize, f64, bool, bool)> = episodes
         .par_iter()
         .map(|ep| {
@@ -95,7 +105,12 @@ pub fn evaluate(task: Task, episodes: &[Episode], grounder: &dyn Grounder, progr
             let rows: Vec<&(usize, f64, bool, bool)> = scored.iter().filter(|r| r.0 == d).collect();
             if !rows.is_empty() {
                 let (s, b) = mean(&rows);
-                by_relations.push(DepthRow { relations: d, episodes: rows.len(), score: s, success: b });
+                by_relations.push(DepthRow {
+                    relations: d,
+                    episodes: rows.len(),
+                    score: s,
+                    success: b,
+                });
             }
         }
     }
@@ -120,14 +135,28 @@ pub fn table(grounder: &str, results: &[TaskResult]) -> String {
     );
     let _ = writeln!(s, "{}", "-".repeat(94));
     for r in results {
-        let fail = if r.failures > 0 { format!("  ({} failed)", r.failures) } else { String::new() };
+        let fail = if r.failures > 0 {
+            format!("  ({} failed)", r.failures)
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
             "{:<28} {:>5} {:>7.1} {:>7.1}  |        {:>7.1} {:>7.1} {:>7.1} {:>7.1}{fail}",
-            r.task, r.episodes, r.score, r.success, r.paper.cliport, r.paper.paragon, r.paper.srem, r.paper.lingo_space
+            r.task,
+            r.episodes,
+            r.score,
+            r.success,
+            r.paper.cliport,
+            r.paper.paragon,
+            r.paper.srem,
+            r.paper.lingo_space
         );
     }
-    let _ = writeln!(s, "(grounder: {grounder}; score = mean satisfied/relations, success = all satisfied)");
+    let _ = writeln!(
+        s,
+        "(grounder: {grounder}; score = mean satisfied/relations, success = all satisfied)"
+    );
     s
 }
 
@@ -137,7 +166,11 @@ pub fn depth_table(results: &[TaskResult]) -> String {
     for r in results.iter().filter(|r| !r.by_relations.is_empty()) {
         let _ = writeln!(s, "{}: score (success) by number of relations", r.task);
         for d in &r.by_relations {
-            let _ = writeln!(s, "  {:>2} relations  n={:<4} {:>6.1} ({:>5.1})", d.relations, d.episodes, d.score, d.success);
+            let _ = writeln!(
+                s,
+                "  {:>2} relations  n={:<4} {:>6.1} ({:>5.1})",
+                d.relations, d.episodes, d.score, d.success
+            );
         }
     }
     s
@@ -158,7 +191,11 @@ mod tests {
             "corner"
         }
         fn ground(&self, _: &Episode) -> anyhow::Result<Point> {
-            if self.0 { Ok(Point::new(0.0, 0.0)) } else { anyhow::bail!("no") }
+            if self.0 {
+                Ok(Point::new(0.0, 0.0))
+            } else {
+                anyhow::bail!("no")
+            }
         }
     }
 
@@ -166,19 +203,38 @@ mod tests {
     fn oracle_scores_100_and_depths_are_split_out() {
         let eps = generate_split(Task::Composite, Split::Test, 12, None).unwrap();
         let r = evaluate(Task::Composite, &eps, &Oracle, &ProgressBar::hidden());
-        assert_eq!((r.score, r.success, r.episodes, r.failures), (100.0, 100.0, 12, 0));
-        assert_eq!(r.by_relations.iter().map(|d| (d.relations, d.episodes)).collect::<Vec<_>>(), (1..=6).map(|d| (d, 2)).collect::<Vec<_>>());
-        assert!(table("oracle", &[r.clone()]).contains("composite"));
+        assert_eq!(
+            (r.score, r.success, r.episodes, r.failures),
+            (100.0, 100.0, 12, 0)
+        );
+        assert_eq!(
+            r.by_relations
+                .iter()
+                .map(|d| (d.relations, d.episodes))
+                .collect::<Vec<_>>(),
+            (1..=6).map(|d| (d, 2)).collect::<Vec<_>>()
+        );
+        assert!(table("oracle", std::slice::from_ref(&r)).contains("composite"));
         assert!(depth_table(&[r]).contains(" 6 relations"));
     }
 
     #[test]
     fn errors_score_zero_and_are_counted() {
         let eps = generate_split(Task::ParagonSimple, Split::Test, 5, None).unwrap();
-        let r = evaluate(Task::ParagonSimple, &eps, &Corner(false), &ProgressBar::hidden());
+        let r = evaluate(
+            Task::ParagonSimple,
+            &eps,
+            &Corner(false),
+            &ProgressBar::hidden(),
+        );
         assert_eq!((r.score, r.failures), (0.0, 5));
         assert!(r.by_relations.is_empty());
-        let r = evaluate(Task::ParagonSimple, &eps, &Corner(true), &ProgressBar::hidden());
+        let r = evaluate(
+            Task::ParagonSimple,
+            &eps,
+            &Corner(true),
+            &ProgressBar::hidden(),
+        );
         assert_eq!(r.failures, 0);
         assert!(r.score < 100.0);
     }

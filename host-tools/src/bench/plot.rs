@@ -13,26 +13,52 @@ use super::eval::TaskResult;
 /// committed so the plot needs no system fonts.
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-ascii.ttf");
 
+/// Dark, distinct line colours that read on white.
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(200, 40, 40),
+    RGBColor(30, 90, 200),
+    RGBColor(20, 140, 60),
+    RGBColor(0, 0, 0),
+    RGBColor(150, 60, 170),
+];
+
 fn register() -> anyhow::Result<()> {
     static ONCE: Once = Once::new();
     let mut ok = true;
     ONCE.call_once(|| ok = register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
-    if ok { Ok(()) } else { Err(anyhow!("the committed plot font is invalid")) }
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the committed plot font is invalid"))
+    }
 }
 
 /// Draws one line per task with per-relation scores; the x axis is the number of relations.
 pub fn plot_depths(path: &Path, grounder: &str, results: &[TaskResult]) -> anyhow::Result<()> {
     register()?;
-    let series: Vec<&TaskResult> = results.iter().filter(|r| !r.by_relations.is_empty()).collect();
+    let series: Vec<&TaskResult> = results
+        .iter()
+        .filter(|r| !r.by_relations.is_empty())
+        .collect();
     if series.is_empty() {
-        return Err(anyhow!("no task with several relations was evaluated, nothing to plot"));
+        return Err(anyhow!(
+            "no task with several relations was evaluated, nothing to plot"
+        ));
     }
-    let max_x = series.iter().flat_map(|r| r.by_relations.iter().map(|d| d.relations)).max().unwrap_or(1).max(2);
+    let max_x = series
+        .iter()
+        .flat_map(|r| r.by_relations.iter().map(|d| d.relations))
+        .max()
+        .unwrap_or(1)
+        .max(2);
     let err = |e: DrawingAreaErrorKind<_>| anyhow!("plot {}: {e}", path.display());
     let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Success score by number of relations ({grounder})"), ("sans-serif", 24))
+        .caption(
+            format!("Success score by number of relations ({grounder})"),
+            ("sans-serif", 24),
+        )
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(52)
@@ -44,18 +70,27 @@ pub fn plot_depths(path: &Path, grounder: &str, results: &[TaskResult]) -> anyho
         .y_desc("success score")
         .x_labels(max_x)
         .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.0}"))
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(err)?;
     for (k, r) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let pts: Vec<(f64, f64)> = r.by_relations.iter().map(|d| (d.relations as f64, d.score)).collect();
+        let color = PALETTE[k % PALETTE.len()].to_rgba();
+        let pts: Vec<(f64, f64)> = r
+            .by_relations
+            .iter()
+            .map(|d| (d.relations as f64, d.score))
+            .collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
             .map_err(err)?
             .label(r.task.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-        chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled()))).map_err(err)?;
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled())))
+            .map_err(err)?;
     }
     chart
         .configure_series_labels()
