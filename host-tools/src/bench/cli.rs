@@ -114,13 +114,19 @@ fn generate(a: GenerateArgs) -> anyhow::Result<()> {
         .with_context(|| format!("unknown split '{}'; use train, val or test", a.split))?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let (mut files, mut total) = (0, 0);
     for task in tasks {
         let n = a.n.unwrap_or_else(|| task.default_n(split));
         let episodes = dataset::generate_split(task, split, n, a.seed)?;
-        let path = dataset::file_name(&a.out, task, split);
-        dataset::write(&path, &episodes)?;
-        eprintln!("{}: {n} episodes", path.display());
+        dataset::write(&dataset::file_name(&a.out, task, split), &episodes)?;
+        files += 1;
+        total += n;
     }
+    eprintln!(
+        "wrote {files} file(s), {total} {} episodes, to {}",
+        split.name(),
+        a.out.display()
+    );
     Ok(())
 }
 

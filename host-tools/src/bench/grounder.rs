@@ -54,13 +54,16 @@ pub struct RuleParams {
     pub kappa: f32,
 }
 
-/// The parameters the `rules` grounder uses for `pred` (chosen by hand, not fitted).
+/// The parameters the `rules` grounder uses for `pred`, set by hand. The directional sigma was
+/// picked from four settings (0.04, 0.15 and 0.25 m; kappa 2, 4, 8) on validation splits of
+/// composite, comp-one-step and paragon-compositional; a broad distance term lets several
+/// relations about references far apart agree, while the angle term keeps the direction.
 pub fn rule_params(pred: Predicate) -> RuleParams {
     match pred {
         p if p.is_directional() => RuleParams {
             clearance: 0.06,
-            sigma_d: 0.04,
-            kappa: 4.0,
+            sigma_d: 0.15,
+            kappa: 8.0,
         },
         Predicate::In | Predicate::Center => RuleParams {
             clearance: 0.0,
