@@ -209,3 +209,77 @@ impl From<ValueError> for ArgmaxError {
         ArgmaxError::Value(e)
     }
 }
+
+/// Errors from encoding and decoding the postcard wire messages (`wire` module).
+///
+/// Decoding checks the bytes in two stages: first the syntax of the whole message
+/// ([`Truncated`](WireError::Truncated), [`Malformed`](WireError::Malformed),
+/// [`Version`](WireError::Version), [`TrailingBytes`](WireError::TrailingBytes)), then every
+/// value in field order; the first failure is the one reported.
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum WireError {
+    /// The output buffer cannot hold the encoded message.
+    BufferTooSmall,
+    /// The input ended before the message did.
+    Truncated,
+    /// The bytes are not a postcard encoding of the message; the reason says what was wrong.
+    Malformed(&'static str),
+    /// The version byte is not `WIRE_VERSION`.
+    Version {
+        /// The version byte that was found.
+        found: u8,
+    },
+    /// Bytes are left over after the message.
+    TrailingBytes {
+        /// How many.
+        count: usize,
+    },
+    /// A number in a request is NaN, infinite or out of its domain; the field is named.
+    Invalid(ValueError),
+    /// The request's grid is rejected.
+    Grid(GridError),
+    /// The request's combination is rejected: too many steps or components, an empty step,
+    /// or no step at all.
+    Mixture(MixtureError),
+    /// The placement mask lists more obstacles than `MAX_OBJECTS`.
+    TooManyObstacles,
+    /// More goals than `MAX_GOALS` asked for (a request's `top_k`) or sent (a reply).
+    TooManyGoals,
+    /// A reply carries an error code this version does not define.
+    UnknownErrorCode(u8),
+    /// A reply carries a value no computation produces; the reason names it.
+    InvalidReply(&'static str),
+}
+
+#[cfg(feature = "serde")]
+impl fmt::Display for WireError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            WireError::BufferTooSmall => f.write_str("output buffer too small for the message"),
+            WireError::Truncated => f.write_str("message is truncated"),
+            WireError::Malformed(reason) => write!(f, "malformed message: {reason}"),
+            WireError::Version { found } => write!(f, "wire version {found} is not supported"),
+            WireError::TrailingBytes { count } => write!(f, "{count} bytes after the message"),
+            WireError::Invalid(e) => write!(f, "invalid request value: {e}"),
+            WireError::Grid(e) => write!(f, "invalid grid: {e}"),
+            WireError::Mixture(e) => write!(f, "invalid combination: {e}"),
+            WireError::TooManyObstacles => f.write_str("too many obstacles in the placement mask"),
+            WireError::TooManyGoals => f.write_str("too many goals"),
+            WireError::UnknownErrorCode(code) => write!(f, "unknown error code {code}"),
+            WireError::InvalidReply(reason) => write!(f, "invalid reply: {reason}"),
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl core::error::Error for WireError {}
+
+#[cfg(feature = "serde")]
+impl From<ValueError> for WireError {
+    fn from(e: ValueError) -> Self {
+        WireError::Invalid(e)
+    }
+}

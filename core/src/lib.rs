@@ -13,10 +13,14 @@ pub mod mathf;
 mod mixture;
 mod polar;
 mod scene;
+#[cfg(feature = "serde")]
+pub mod wire;
 
 pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
+#[cfg(feature = "serde")]
+pub use error::WireError;
 pub use geometry::{Aabb, Point, Vector};
 pub use grid::{Cell, DEFAULT_NX, DEFAULT_NY, Grid, MAX_GRID_CELLS, default_workspace};
 pub use mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Mixture};

@@ -1,0 +1,196 @@
+//! The stable one-byte error codes a reply carries, and the mapping of every core error to one.
+//!
+//! The numbers are part of the wire contract (docs/wire-format.md): a code is never renumbered
+//! or reused; a new one needs a new wire version.
+
+use crate::error::{ArgmaxError, MixtureError, WireError};
+use crate::mixture::{MAX_COMPONENTS, MAX_STEPS};
+
+// The mapping of a capacity error tells steps from components by the capacity alone.
+const _: () = assert!(MAX_COMPONENTS != MAX_STEPS);
+
+/// Why a request got no answer, as one stable byte on the wire.
+///
+/// Codes 1..=15 name a rejected request value, 16..=31 a computation with no goal, 32..=47 a
+/// request whose bytes could not be decoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(into = "u8", try_from = "u8")]
+#[repr(u8)]
+#[non_exhaustive]
+pub enum ErrorCode {
+    /// The combination has no relation step.
+    NoSteps = 1,
+    /// A relation step has no component.
+    EmptyStep = 2,
+    /// More than `MAX_STEPS` relation steps.
+    TooManySteps = 3,
+    /// More than `MAX_COMPONENTS` components in one step.
+    TooManyComponents = 4,
+    /// More than `MAX_OBJECTS` obstacles in the placement mask.
+    TooManyObstacles = 5,
+    /// `top_k` is larger than `MAX_GOALS`.
+    TooManyGoals = 6,
+    /// A number is NaN, infinite or out of its domain (a spread <= 0, a negative kappa,
+    /// separation or footprint, an inverted box).
+    InvalidValue = 7,
+    /// The grid has zero cells, too many cells, or a workspace without area.
+    InvalidGrid = 8,
+    /// Every grid cell is masked out: the object fits nowhere.
+    NoFeasibleCell = 16,
+    /// The density is zero (log-density -inf) on every allowed cell.
+    ZeroDensity = 17,
+    /// The request bytes ended early.
+    Truncated = 32,
+    /// The request bytes are not a postcard encoding of a request.
+    Malformed = 33,
+    /// The request's version byte is not this firmware's `WIRE_VERSION`.
+    VersionMismatch = 34,
+    /// Bytes were left after the request.
+    TrailingBytes = 35,
+    /// The reply did not fit the responder's buffer (never happens with `MAX_REPLY_BYTES`).
+    BufferTooSmall = 36,
+}
+
+impl ErrorCode {
+    /// Every code, in numeric order.
+    pub const ALL: [ErrorCode; 15] = [
+        ErrorCode::NoSteps,
+        ErrorCode::EmptyStep,
+        ErrorCode::TooManySteps,
+        ErrorCode::TooManyComponents,
+        ErrorCode::TooManyObstacles,
+        ErrorCode::TooManyGoals,
+        ErrorCode::InvalidValue,
+        ErrorCode::InvalidGrid,
+        ErrorCode::NoFeasibleCell,
+        ErrorCode::ZeroDensity,
+        ErrorCode::Truncated,
+        ErrorCode::Malformed,
+        ErrorCode::VersionMismatch,
+        ErrorCode::TrailingBytes,
+        ErrorCode::BufferTooSmall,
+    ];
+
+    /// The byte on the wire.
+    pub const fn as_u8(self) -> u8 {
+        self as u8
+    }
+
+    /// The code for `byte`, if this version defines one.
+    pub fn from_u8(byte: u8) -> Option<ErrorCode> {
+        ErrorCode::ALL.iter().copied().find(|c| c.as_u8() == byte)
+    }
+}
+
+impl From<ErrorCode> for u8 {
+    fn from(c: ErrorCode) -> u8 {
+        c.as_u8()
+    }
+}
+
+impl TryFrom<u8> for ErrorCode {
+    type Error = WireError;
+    fn try_from(byte: u8) -> Result<Self, WireError> {
+        ErrorCode::from_u8(byte).ok_or(WireError::UnknownErrorCode(byte))
+    }
+}
+
+impl From<MixtureError> for ErrorCode {
+    fn from(e: MixtureError) -> Self {
+        match e {
+            MixtureError::CapacityExceeded { capacity } if capacity == MAX_COMPONENTS => ErrorCode::TooManyComponents,
+            MixtureError::CapacityExceeded { .. } => ErrorCode::TooManySteps,
+            MixtureError::EmptyMixture { .. } => ErrorCode::EmptyStep,
+            MixtureError::NoSteps => ErrorCode::NoSteps,
+            MixtureError::Value(_) => ErrorCode::InvalidValue,
+        }
+    }
+}
+
+impl From<ArgmaxError> for ErrorCode {
+    fn from(e: ArgmaxError) -> Self {
+        match e {
+            ArgmaxError::Mixture(m) => m.into(),
+            ArgmaxError::NoFeasibleCell => ErrorCode::NoFeasibleCell,
+            ArgmaxError::ZeroDensity => ErrorCode::ZeroDensity,
+            ArgmaxError::Value(_) => ErrorCode::InvalidValue,
+            // `top_k` is the only computation with a capacity of its own: its number of goals.
+            ArgmaxError::CapacityExceeded { .. } => ErrorCode::TooManyGoals,
+        }
+    }
+}
+
+impl From<WireError> for ErrorCode {
+    fn from(e: WireError) -> Self {
+        match e {
+            WireError::BufferTooSmall => ErrorCode::BufferTooSmall,
+            WireError::Truncated => ErrorCode::Truncated,
+            // A reply's own defects cannot arise while decoding a request; they count as
+            // malformed bytes should a reply ever be sent where a request is expected.
+            WireError::Malformed(_) | WireError::UnknownErrorCode(_) | WireError::InvalidReply(_) => {
+                ErrorCode::Malformed
+            }
+            WireError::Version { .. } => ErrorCode::VersionMismatch,
+            WireError::TrailingBytes { .. } => ErrorCode::TrailingBytes,
+            WireError::Invalid(_) => ErrorCode::InvalidValue,
+            WireError::Grid(_) => ErrorCode::InvalidGrid,
+            WireError::Mixture(m) => m.into(),
+            WireError::TooManyObstacles => ErrorCode::TooManyObstacles,
+            WireError::TooManyGoals => ErrorCode::TooManyGoals,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::{Field, GridError, ValueError};
+
+    #[test]
+    fn codes_are_stable_and_round_trip() {
+        let numbers: [u8; 15] = [1, 2, 3, 4, 5, 6, 7, 8, 16, 17, 32, 33, 34, 35, 36];
+        for (code, n) in ErrorCode::ALL.iter().zip(numbers) {
+            assert_eq!(code.as_u8(), n, "{code:?}");
+            assert_eq!(ErrorCode::try_from(n), Ok(*code));
+        }
+        for byte in 0..=u8::MAX {
+            if !numbers.contains(&byte) {
+                assert_eq!(ErrorCode::try_from(byte), Err(WireError::UnknownErrorCode(byte)));
+            }
+        }
+    }
+
+    #[test]
+    fn every_core_error_has_its_code() {
+        use ErrorCode as C;
+        let cases: [(ArgmaxError, ErrorCode); 8] = [
+            (MixtureError::NoSteps.into(), C::NoSteps),
+            (MixtureError::EmptyMixture { step: 3 }.into(), C::EmptyStep),
+            (MixtureError::CapacityExceeded { capacity: MAX_STEPS }.into(), C::TooManySteps),
+            (MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }.into(), C::TooManyComponents),
+            (ArgmaxError::CapacityExceeded { capacity: crate::MAX_GOALS }, C::TooManyGoals),
+            (ValueError::NaN(Field::Distance).into(), C::InvalidValue),
+            (ArgmaxError::NoFeasibleCell, C::NoFeasibleCell),
+            (ArgmaxError::ZeroDensity, C::ZeroDensity),
+        ];
+        for (e, want) in cases {
+            assert_eq!(ErrorCode::from(e), want, "{e:?}");
+        }
+        let wire: [(WireError, ErrorCode); 9] = [
+            (WireError::Truncated, C::Truncated),
+            (WireError::Malformed("bad varint"), C::Malformed),
+            (WireError::Version { found: 9 }, C::VersionMismatch),
+            (WireError::TrailingBytes { count: 1 }, C::TrailingBytes),
+            (WireError::BufferTooSmall, C::BufferTooSmall),
+            (WireError::Grid(GridError::ZeroSized), C::InvalidGrid),
+            (WireError::Invalid(ValueError::OutOfRange(Field::SigmaD)), C::InvalidValue),
+            (WireError::TooManyObstacles, C::TooManyObstacles),
+            (WireError::TooManyGoals, C::TooManyGoals),
+        ];
+        for (e, want) in wire {
+            assert_eq!(ErrorCode::from(e), want, "{e:?}");
+        }
+    }
+}
