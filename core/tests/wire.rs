@@ -124,6 +124,18 @@ fn example_request_is_answered() {
     assert!(h > 0.0 && h < 8f32.ln(), "{h}");
 }
 
+#[test]
+fn non_minimal_varints_decode_to_the_same_value() {
+    // 300 as three varint bytes instead of two: postcard accepts it, and the re-encoding is
+    // minimal again.
+    let mut long = EXAMPLE_REQUEST.to_vec();
+    long.splice(1..3, [0xac, 0x82, 0x00]);
+    assert_eq!(wire::decode_request(&long), Ok(example_request()));
+    // A u32 varint of six bytes is too long for its type.
+    long.splice(1..4, [0xac, 0x82, 0x80, 0x80, 0x80, 0x00]);
+    assert_eq!(wire::decode_request(&long), Err(WireError::Malformed("varint too long for its type")));
+}
+
 fn aabb() -> impl Strategy<Value = Aabb> {
     (-1.0f32..1.0, -1.0f32..1.0, 0.0f32..0.5, 0.0f32..0.5)
         .prop_map(|(x, y, w, d)| Aabb::from_center_size(Point::new(x, y), Vector::new(w, d)).unwrap())

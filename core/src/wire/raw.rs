@@ -259,6 +259,9 @@ mod tests {
         }
     }
 
+    /// A change to a valid request and the error it must give.
+    type Case = (fn(&mut Loose), WireError);
+
     /// The reference decoder: the raw shapes and their checks alone, without the fast path.
     fn reference(bytes: &[u8]) -> Result<(), WireError> {
         let body = strip_version(bytes)?;
@@ -288,7 +291,7 @@ mod tests {
     #[test]
     fn every_invalid_grid_value_is_named() {
         use ValueError::*;
-        let cases: [(fn(&mut Loose), WireError); 7] = [
+        let cases: [Case; 7] = [
             (|l| l.grid.workspace.min[0] = f32::NAN, WireError::Grid(GridError::Workspace(NaN(Field::Extent)))),
             (|l| l.grid.workspace.max[1] = f32::INFINITY, WireError::Grid(GridError::Workspace(Infinite(Field::Extent)))),
             (|l| l.grid.workspace.max[0] = -1.0, WireError::Grid(GridError::Workspace(OutOfRange(Field::Extent)))),
@@ -303,7 +306,7 @@ mod tests {
     #[test]
     fn every_invalid_mask_value_is_named() {
         use ValueError::*;
-        let cases: [(fn(&mut Loose), WireError); 6] = [
+        let cases: [Case; 6] = [
             (|l| l.mask.as_mut().unwrap().0[0] = f32::NAN, WireError::Invalid(NaN(Field::Extent))),
             (|l| l.mask.as_mut().unwrap().0[1] = f32::NEG_INFINITY, WireError::Invalid(Infinite(Field::Extent))),
             (|l| l.mask.as_mut().unwrap().0[1] = -0.01, WireError::Invalid(OutOfRange(Field::Extent))),
@@ -317,7 +320,7 @@ mod tests {
     #[test]
     fn every_invalid_combination_value_is_named() {
         use ValueError::*;
-        let cases: [(fn(&mut Loose), WireError); 16] = [
+        let cases: [Case; 16] = [
             (|l| l.steps[1][0].center[1] = f32::NAN, WireError::Invalid(NaN(Field::Center))),
             (|l| l.steps[0][1].center[0] = f32::INFINITY, WireError::Invalid(Infinite(Field::Center))),
             (|l| l.steps[0][0].log_weight = f32::NAN, WireError::Invalid(NaN(Field::LogWeight))),
@@ -347,7 +350,7 @@ mod tests {
     #[test]
     fn every_invalid_scalar_is_named() {
         use ValueError::*;
-        let cases: [(fn(&mut Loose), WireError); 5] = [
+        let cases: [Case; 5] = [
             (|l| l.top_k = MAX_GOALS as u8 + 1, WireError::TooManyGoals),
             (|l| l.top_k = u8::MAX, WireError::TooManyGoals),
             (|l| l.sep = f32::NAN, WireError::Invalid(NaN(Field::Distance))),
@@ -357,7 +360,7 @@ mod tests {
         check_cases(&cases);
     }
 
-    fn check_cases(cases: &[(fn(&mut Loose), WireError)]) {
+    fn check_cases(cases: &[Case]) {
         for (i, (mutate, want)) in cases.iter().enumerate() {
             let mut l = valid();
             mutate(&mut l);
