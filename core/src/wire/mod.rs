@@ -307,7 +307,7 @@ fn ser_error(e: postcard::Error) -> WireError {
 
 fn de_error(e: postcard::Error) -> WireError {
     use postcard::Error as P;
-    WireError::Malformed(match e {
+    let reason = match e {
         P::DeserializeUnexpectedEnd => return WireError::Truncated,
         P::DeserializeBadVarint => "varint too long for its type",
         P::DeserializeBadBool => "bool byte neither 0 nor 1",
@@ -315,9 +315,9 @@ fn de_error(e: postcard::Error) -> WireError {
         P::DeserializeBadEnum => "enum tag not a u32 varint",
         P::SerdeDeCustom => "a value was rejected",
         _ => "not a postcard encoding of the message",
-    })
+    };
+    WireError::Malformed(reason)
 }
-
 
 #[cfg(test)]
 mod tests {

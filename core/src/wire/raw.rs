@@ -30,9 +30,9 @@ pub(super) struct Bounded<T, const N: usize> {
 }
 
 impl<T, const N: usize> Bounded<T, N> {
-    /// The items when they all fit, else `Err(())`.
-    fn fitting(&self) -> Result<&[T], ()> {
-        if self.len > N { Err(()) } else { Ok(&self.items) }
+    /// The items when they all fit.
+    fn fitting(&self) -> Option<&[T]> {
+        (self.len <= N).then_some(self.items.as_slice())
     }
 }
 
@@ -149,7 +149,7 @@ impl RawRequest {
         Grid::new(ws, self.grid.nx, self.grid.ny).map_err(WireError::Grid)?;
         if let Some(mask) = &self.mask {
             check_footprint(Vector::new(mask.footprint[0], mask.footprint[1]), mask.keep_inside)?;
-            let obstacles = mask.obstacles.fitting().map_err(|()| WireError::TooManyObstacles)?;
+            let obstacles = mask.obstacles.fitting().ok_or(WireError::TooManyObstacles)?;
             for o in obstacles {
                 o.check()?;
             }
@@ -157,14 +157,14 @@ impl RawRequest {
         let steps = self
             .combination
             .fitting()
-            .map_err(|()| WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_STEPS }))?;
+            .ok_or(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_STEPS }))?;
         if steps.is_empty() {
             return Err(WireError::Mixture(MixtureError::NoSteps));
         }
         for (step, mixture) in steps.iter().enumerate() {
             let components = mixture
                 .fitting()
-                .map_err(|()| WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }))?;
+                .ok_or(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }))?;
             for c in components {
                 let center = Point::new(c.center[0], c.center[1]);
                 PolarComponent::new(center, c.log_weight, c.mu_d, c.sigma_d, c.mu_phi, c.kappa)?;
@@ -201,7 +201,7 @@ impl RawReply {
     pub(super) fn into_reply(self) -> Result<GoalReply, WireError> {
         let result = match self.result {
             Ok(a) => {
-                let alternatives = a.alternatives.fitting().map_err(|()| WireError::TooManyGoals)?;
+                let alternatives = a.alternatives.fitting().ok_or(WireError::TooManyGoals)?;
                 // `fitting` guarantees the items fit the answer's vector of the same capacity.
                 let alternatives = heapless::Vec::from_slice(alternatives).map_err(|_| WireError::TooManyGoals)?;
                 Ok(Answer { goal: a.goal, alternatives, entropy: a.entropy })
@@ -469,7 +469,7 @@ mod tests {
         let (b, rest): (Bounded<u8, 3>, _) = postcard::take_from_bytes(&bytes).unwrap();
         assert!(rest.is_empty(), "every item was consumed");
         assert_eq!((b.items.as_slice(), b.len), (&[1u8, 2, 3][..], 5));
-        assert!(b.fitting().is_err());
+        assert!(b.fitting().is_none());
         // heapless itself rejects the same bytes with a reason-less error, which is why
         // `Bounded` exists.
         assert_eq!(postcard::from_bytes::<heapless::Vec<u8, 3>>(&bytes), Err(postcard::Error::SerdeDeCustom));
