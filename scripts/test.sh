@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 echo "== lingo-core for the embedded target, no features and each feature alone"
 bash scripts/check-embedded.sh
 
+echo "== lingo-core with every feature (the wire format needs serde)"
+cargo test -p lingo-core --all-features
+
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
