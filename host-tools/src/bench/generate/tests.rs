@@ -8,7 +8,7 @@ use super::generate;
 use crate::bench::check::score_placement;
 use crate::bench::episode::{Episode, enters_reference};
 use crate::bench::task::{Packing, Split, Task};
-use crate::bench::vocab::{EVAL_COLORS, TRAIN_COLORS, synonyms};
+use crate::bench::vocab::{EVAL_COLORS, TRAIN_COLORS, all_instruction_words};
 use lingo_core::Predicate;
 
 fn episodes(task: Task, split: Split, n: u32) -> Vec<Episode> {
@@ -162,14 +162,11 @@ fn composite_depths_identical_objects_and_synonyms_follow_the_split() {
         labels.len() < e.scene.objects.len()
     });
     assert!(twins.count() > 30);
+    let words = all_instruction_words();
     let synonym_used = test.iter().any(|e| {
-        e.parse.iter().any(|p| {
-            p.reference.split(' ').any(|w| {
-                synonyms(w).is_empty()
-                    && !w.is_empty()
-                    && !e.scene.objects.iter().any(|o| o.label.contains(w))
-            })
-        })
+        e.parse
+            .iter()
+            .any(|p| p.reference.split(' ').any(|w| words.contains(&w)))
     });
     assert!(synonym_used, "no synonym in 300 test instructions");
     for e in episodes(Task::Composite, Split::Train, 100) {
@@ -187,6 +184,11 @@ fn composite_depths_identical_objects_and_synonyms_follow_the_split() {
             e.depth(),
             "repeated predicate in train episode {}",
             e.index
+        );
+        assert!(
+            !e.instruction.split(' ').any(|w| words.contains(&w)),
+            "synonym in train: {}",
+            e.instruction
         );
         // Train phrases are the canonical labels.
         for p in &e.parse {
