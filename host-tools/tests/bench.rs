@@ -199,3 +199,10 @@ fn malformed_dataset_line_names_file_and_line() {
         "{e}"
     );
 }
+
+#[test]
+fn require_score_fails_when_a_task_is_below() {
+    let o = lingo(&["bench", "eval", "--task", "paragon-simple", "--grounder", "oracle", "--n", "3", "--require-score", "100.5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("oracle scored below 100.5 on: paragon-simple 100.0"), "{}", stderr(&o));
+}
