@@ -6,6 +6,7 @@ mod fmt;
 
 mod argmax;
 mod bessel;
+mod bound;
 mod error;
 mod geometry;
 mod grid;
@@ -15,6 +16,8 @@ mod polar;
 mod scene;
 
 pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
+#[doc(hidden)]
+pub use argmax::{entropy_dense, testkit, top_k_dense};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
 pub use geometry::{Aabb, Point, Vector};

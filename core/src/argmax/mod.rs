@@ -1,11 +1,32 @@
 //! The goal on the grid: the dense reference argmax, the fast exact argmax, placement masks,
 //! top-k distinct goals with their probability mass, and the entropy of the grid distribution.
+//!
+//! Each fast function has a dense twin (`argmax_dense`, `top_k_dense`, `entropy_dense`)
+//! that evaluates every cell in row-major order: the reference the fast ones are tested
+//! against. The fast ones search with exact block bounds (`search`, `crate::bound`) and fall
+//! back to the dense scan for problems whose magnitudes are outside `bound::tame`.
 
+mod search;
+pub mod testkit;
+
+use crate::bound;
 use crate::error::{ArgmaxError, Field, ValueError, finite};
 use crate::geometry::{Aabb, Point, Vector};
 use crate::grid::{Cell, Grid};
-use crate::mixture::Combination;
+use crate::mixture::{Combination, Prepared};
 use crate::scene::MAX_OBJECTS;
+use search::{Search, any_allowed, for_each_live_cell};
+
+/// How far (nats) below the maximum a cell's log-density must be for its term of a normaliser
+/// relative to the maximum to be exactly zero: f64 `exp` underflows to 0 below -745.2.
+const ZERO_MASS_GAP: f32 = 760.0;
+
+/// The threshold below which a cell's mass relative to the maximum `m` is exactly zero. The
+/// extra `|m| 2^-20` (at least 16 units in the last place of m) makes the f32 rounding of
+/// `m - gap` and of `v - m` harmless: a value below the threshold is more than 760 below m.
+fn zero_mass_threshold(m: f32) -> f32 {
+    m - (ZERO_MASS_GAP + m.abs() * (1.0 / 1_048_576.0))
+}
 
 /// Most goals `top_k` returns.
 pub const MAX_GOALS: usize = 8;
@@ -126,11 +147,27 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
     }
 }
 
-/// The fast exact argmax: the same goal as [`argmax_dense`], bit for bit, ties included.
+/// The fast exact argmax: the same goal as [`argmax_dense`], bit for bit, ties included, and
+/// the same errors.
 ///
-/// For now this is the dense path; the branch-and-bound search replaces it.
+/// A branch-and-bound search over blocks of cells: a block is skipped when a valid upper bound
+/// of its log-density (f32 rounding included) shows that it cannot hold the first maximum;
+/// the cells of the remaining blocks are evaluated with the dense path's per-cell function.
 pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
-    argmax_dense(comb, grid, mask)
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return argmax_dense(comb, grid, mask);
+    }
+    best_of(&prepared, grid, mask)
+}
+
+/// The search of [`argmax`] on a prepared tame problem, with the dense path's errors.
+fn best_of(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
+    match (Search { prepared, grid, mask, exclude: &[], sep2: 0.0 }).run() {
+        Some(g) => Ok(g),
+        None if any_allowed(grid, mask) => Err(ArgmaxError::ZeroDensity),
+        None => Err(ArgmaxError::NoFeasibleCell),
+    }
 }
 
 /// One of the top-k goals with its share of the grid distribution's probability mass: the
@@ -148,6 +185,12 @@ pub struct RankedGoal {
 /// Up to `k` distinct goals, best first: each is the best allowed cell at least
 /// `min_separation` metres from every goal before it. Fewer than `k` come back when no cell is
 /// left. `k` must be at most [`MAX_GOALS`]; `min_separation` finite and non-negative.
+///
+/// The goals are those of [`top_k_dense`], bit for bit: each is found by the branch-and-bound
+/// search of [`argmax`] with the earlier goals' discs excluded. The mass shares need the
+/// normaliser over every allowed cell, so they take one pass over the grid, computed exactly
+/// (in f64, relative to the maximum); the pass skips only blocks whose every term is exactly
+/// zero in f64, so it agrees with the dense pass to f64 rounding.
 pub fn top_k(
     comb: &Combination,
     grid: &Grid,
@@ -155,6 +198,49 @@ pub fn top_k(
     k: usize,
     min_separation: f32,
 ) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    let sep2 = top_k_args(k, min_separation)?;
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return top_k_dense(comb, grid, mask, k, min_separation);
+    }
+    let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
+    while goals.len() < k {
+        match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2 }).run() {
+            Some(g) => {
+                // `k <= MAX_GOALS`, so this push cannot fail.
+                let _ = goals.push(g);
+            }
+            None if !goals.is_empty() => break,
+            None if any_allowed(grid, mask) => return Err(ArgmaxError::ZeroDensity),
+            None => return Err(ArgmaxError::NoFeasibleCell),
+        }
+    }
+    let mut out = heapless::Vec::new();
+    let Some(first) = goals.first() else { return Ok(out) };
+    // goals[0] is the maximum over every allowed cell, so the pass needs no re-centring.
+    let m = first.log_density;
+    let mut total = 0.0f64;
+    let mut disc = [0.0f64; MAX_GOALS];
+    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |p, v| {
+        if v == f32::NEG_INFINITY {
+            return;
+        }
+        let w = libm::exp((v - m) as f64);
+        total += w;
+        for (d, g) in disc.iter_mut().zip(goals.iter()) {
+            if (g.point - p).norm_squared() <= sep2 {
+                *d += w;
+            }
+        }
+    });
+    for (g, d) in goals.iter().zip(disc.iter()) {
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d / total) as f32 });
+    }
+    Ok(out)
+}
+
+/// Checks `top_k`'s arguments and returns the squared separation.
+fn top_k_args(k: usize, min_separation: f32) -> Result<f32, ArgmaxError> {
     if k > MAX_GOALS {
         return Err(ArgmaxError::CapacityExceeded { capacity: MAX_GOALS });
     }
@@ -162,9 +248,21 @@ pub fn top_k(
     if min_separation < 0.0 {
         return Err(ValueError::OutOfRange(Field::Distance).into());
     }
+    Ok(min_separation * min_separation)
+}
+
+/// The dense reference of [`top_k`]: every round scans every cell in index order.
+#[doc(hidden)]
+pub fn top_k_dense(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    k: usize,
+    min_separation: f32,
+) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    let sep2 = top_k_args(k, min_separation)?;
     let prepared = comb.prepare()?;
     let ws = grid.workspace();
-    let sep2 = min_separation * min_separation;
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
         let mut best: Option<Goal> = None;
@@ -238,7 +336,35 @@ pub fn top_k(
 
 /// The entropy (nats) of the grid distribution normalised over the allowed cells:
 /// 0 when all mass is on one cell, `ln(allowed cells)` when it is uniform.
+///
+/// The maximum comes from the search of [`argmax`]; the sums `S = sum e^(v-m)` and
+/// `T = sum e^(v-m) (v-m)` relative to it take one exact pass (f64) that skips only blocks
+/// whose every term is exactly zero, so the result agrees with [`entropy_dense`] to f64
+/// rounding. The errors are those of [`entropy_dense`].
 pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return entropy_dense(comb, grid, mask);
+    }
+    let m = best_of(&prepared, grid, mask)?.log_density;
+    let (mut s, mut t) = (0.0f64, 0.0f64);
+    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |_, v| {
+        if v == f32::NEG_INFINITY {
+            return;
+        }
+        let d = (v - m) as f64;
+        let w = libm::exp(d);
+        s += w;
+        t += w * d;
+    });
+    // The maximum cell itself contributes e^0 = 1, so s >= 1.
+    Ok((libm::log(s) - t / s).max(0.0) as f32)
+}
+
+/// The dense reference of [`entropy`]: one streaming pass over every cell with a running
+/// maximum.
+#[doc(hidden)]
+pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     let prepared = comb.prepare()?;
     let ws = grid.workspace();
     // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);

@@ -1,0 +1,342 @@
+//! Upper bounds of the grid log-density over rectangles of cell centres, for the exact
+//! branch-and-bound argmax.
+//!
+//! A bound here is at least the value that `Prepared::eval` returns, f32 rounding included, at
+//! every point of the rectangle whose coordinates are f32 values. It is built per component
+//! from the kernel's two exponents, then combined exactly the way `eval` combines kernels
+//! (logsumexp per step, sum over steps), and finally widened by a slack that covers every
+//! rounding of `eval` and of the bound itself:
+//!
+//! * distance: `-0.5 ((r - mu_d) / sigma)^2` is largest at the radius of `[r_min, r_max]`
+//!   nearest `mu_d`, where `[r_min, r_max]` is the range of distances from the component's
+//!   centre to the rectangle (`Aabb::distance_range`), widened by a relative [`REL`] and an
+//!   absolute [`TINY`] so that the radius `eval` computes in f32 cannot leave it;
+//! * angle: the kernel's exponent is `-half_kappa |u - m|^2` (u the unit direction to the
+//!   point, m the kernel's rounded unit direction of `mu_phi`). Its largest value over the
+//!   rectangle is at the smallest chord `|u - m|`: zero when the ray from the centre along m
+//!   meets the rectangle (or the centre is in it or on its boundary), otherwise the chord to the
+//!   nearest of the four corners, since a convex polygon seen from outside subtends an arc whose
+//!   ends are vertices. Chords are compared in unit-vector space, so there is no atan2 and no
+//!   wrap-around at +-pi to get wrong; [`CHORD_SLACK`] covers the f32 error of the directions.
+//!
+//! Everything stays in f32 (the same code runs on a Cortex-M4F). The slack analysis assumes no
+//! overflow; [`tame`] checks the magnitudes that guarantee it, and the callers use the dense
+//! scan (exact by definition) for problems outside them.
+
+use crate::geometry::Aabb;
+use crate::mixture::{MAX_COMPONENTS, Prepared};
+use crate::polar::{Kernel, log_sum_exp};
+
+/// Relative slack of one kernel's bound. f32's unit roundoff is 2^-24 ~ 6e-8; the kernel
+/// and this bound each round a handful of times (fewer than 10 roundings on either side), so
+/// 2e-6 (about 33 units) leaves a wide margin.
+const REL: f32 = 2e-6;
+
+/// Relative slack of the sum over steps: `eval` rounds each partial sum (at most 8 steps) and
+/// so does the bound, at most 16 roundings of the magnitudes in all.
+const REL_TOTAL: f32 = 4e-6;
+
+/// Absolute slack per step for the logsumexp over components: `mathf::exp` and `mathf::ln`
+/// are accurate to 3e-7 relative, the shifted arguments carry up to 87 x 6e-8 of rounding,
+/// and 32 terms are summed, about 9e-6 on each of the two sides; 5e-5 covers both.
+const STEP_ABS: f32 = 5e-5;
+
+/// Absolute slack for radii, metres: below this squared distances may underflow, so the radius
+/// and the direction `eval` computes are not trusted.
+const TINY: f32 = 1e-15;
+
+/// Absolute slack on chords between unit vectors: the direction `eval` computes for a point
+/// and the one computed here for a corner are each within about 6 roundings (4e-7) of the
+/// exact one, and the chord itself rounds a few times; 1e-5 covers it many times over.
+const CHORD_SLACK: f32 = 1e-5;
+
+/// Largest coordinate magnitude (metres) of centres, workspace and `mu_d` for the fast path.
+const COORD_LIMIT: f32 = 1e6;
+/// Largest `1 / sigma_d` for the fast path (sigma_d >= 1e-10 m).
+const INV_SIGMA_LIMIT: f32 = 1e10;
+/// Largest `kappa / 2` for the fast path.
+const HALF_KAPPA_LIMIT: f32 = 1e12;
+/// Largest magnitude of a kernel's constant (log-weight and normalisers) for the fast path.
+const C0_LIMIT: f32 = 1e15;
+
+/// A closed rectangle of cell centres, metres: `x0 <= x1`, `y0 <= y1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Rect {
+    pub(crate) x0: f32,
+    pub(crate) x1: f32,
+    pub(crate) y0: f32,
+    pub(crate) y1: f32,
+}
+
+/// True when every magnitude of the problem is small enough that no f32 value in `eval` or in
+/// the bounds can overflow: |coordinates|, |mu_d| <= 1e6 m, sigma_d >= 1e-10 m,
+/// kappa <= 2e12 and |log-weight| (folded into the kernel constant) <= 1e15. Then squared
+/// distances stay below 1e34 and sums of 8 steps below 1e35, far from f32's 3.4e38, and
+/// the slack analysis of this module holds. Legal but wilder problems take the dense path.
+pub(crate) fn tame(prepared: &Prepared, workspace: &Aabb) -> bool {
+    let (lo, hi) = (workspace.min(), workspace.max());
+    let coord_ok = |v: f32| v.abs() <= COORD_LIMIT;
+    if ![lo.x, lo.y, hi.x, hi.y].into_iter().all(coord_ok) {
+        return false;
+    }
+    prepared.steps.iter().flat_map(|ks| ks.iter()).all(|k| {
+        coord_ok(k.cx)
+            && coord_ok(k.cy)
+            && coord_ok(k.mu_d)
+            && k.inv_sigma <= INV_SIGMA_LIMIT
+            && k.half_kappa <= HALF_KAPPA_LIMIT
+            && (k.c0 == f32::NEG_INFINITY || k.c0.abs() <= C0_LIMIT)
+    })
+}
+
+/// An upper bound of `prepared.eval(x, y)` over every f32 point (x, y) of `r`, for a tame
+/// problem (see [`tame`]). `-inf` only when some step has all its weights zero, in which case
+/// `eval` is `-inf` everywhere too.
+pub(crate) fn block_bound(prepared: &Prepared, r: &Rect) -> f32 {
+    let mut total = 0.0f32;
+    let mut magnitude = 0.0f32;
+    let mut v = [0.0f32; MAX_COMPONENTS];
+    for ks in prepared.steps.iter() {
+        for (slot, k) in v.iter_mut().zip(ks.iter()) {
+            *slot = kernel_bound(k, r);
+        }
+        let l = log_sum_exp(&v[..ks.len()]);
+        if l == f32::NEG_INFINITY {
+            return l;
+        }
+        total += l;
+        magnitude += l.abs();
+    }
+    let steps = prepared.steps.len() as f32;
+    total + (STEP_ABS * steps + REL_TOTAL * magnitude)
+}
+
+/// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs).
+#[inline]
+pub(crate) fn kernel_bound(k: &Kernel, r: &Rect) -> f32 {
+    if k.c0 == f32::NEG_INFINITY {
+        return f32::NEG_INFINITY;
+    }
+    // The same formula as `Aabb::distance_range`, inlined to skip building a box.
+    let near_x = (r.x0 - k.cx).max(0.0).max(k.cx - r.x1);
+    let near_y = (r.y0 - k.cy).max(0.0).max(k.cy - r.y1);
+    let far_x = (k.cx - r.x0).abs().max((r.x1 - k.cx).abs());
+    let far_y = (k.cy - r.y0).abs().max((r.y1 - k.cy).abs());
+    let near = libm::sqrtf(near_x * near_x + near_y * near_y);
+    let far = libm::sqrtf(far_x * far_x + far_y * far_y);
+    let lo = near * (1.0 - REL) - TINY;
+    let hi = far * (1.0 + REL) + TINY;
+    let gap = (lo - k.mu_d).max(k.mu_d - hi).max(0.0);
+    let z = gap * k.inv_sigma;
+    let dist = 0.5 * z * z;
+    let ang = if k.half_kappa > 0.0 {
+        let c = chord_lower(k, r, near);
+        k.half_kappa * c * c
+    } else {
+        0.0
+    };
+    // Shrinking the subtracted magnitude and adding a relative margin on everything keeps the
+    // bound above `c0 - dist - ang` as `eval` rounds it.
+    let s = (dist + ang) * (1.0 - REL);
+    k.c0 - s + REL * (k.c0.abs() + s)
+}
+
+/// A lower bound of `|u - m|` over the unit directions u from the kernel's centre to the points
+/// of `r` (m the kernel's direction), minus the slack for the directions `eval` computes.
+/// `near` is the computed distance from the centre to `r`.
+#[inline]
+fn chord_lower(k: &Kernel, r: &Rect, near: f32) -> f32 {
+    if near <= TINY {
+        // The centre is in the rectangle, on its boundary or too close for directions to mean
+        // anything (at the centre itself `eval` takes u = (1, 0)): every direction is possible.
+        return 0.0;
+    }
+    // Inflate the rectangle so that the rounding of the slab test below can only report a hit
+    // too many (which costs tightness), never one too few (which would break the bound).
+    let e = REL * (r.x0.abs() + r.x1.abs() + r.y0.abs() + r.y1.abs() + k.cx.abs() + k.cy.abs()) + TINY;
+    if ray_hits(k.cx, k.mx, r.x0 - e, r.x1 + e, k.cy, k.my, r.y0 - e, r.y1 + e) {
+        return 0.0;
+    }
+    let mut c2 = f32::INFINITY;
+    for (x, y) in [(r.x0, r.y0), (r.x1, r.y0), (r.x0, r.y1), (r.x1, r.y1)] {
+        let dx = x - k.cx;
+        let dy = y - k.cy;
+        let inv = 1.0 / libm::sqrtf(dx * dx + dy * dy);
+        let du = dx * inv - k.mx;
+        let dv = dy * inv - k.my;
+        c2 = c2.min(du * du + dv * dv);
+    }
+    (libm::sqrtf(c2) - CHORD_SLACK).max(0.0)
+}
+
+/// Whether the ray `c + t m`, `t >= 0`, meets the closed box `[x0, x1] x [y0, y1]` (slab test).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn ray_hits(cx: f32, mx: f32, x0: f32, x1: f32, cy: f32, my: f32, y0: f32, y1: f32) -> bool {
+    let mut t0 = 0.0f32;
+    let mut t1 = f32::INFINITY;
+    for (c, m, lo, hi) in [(cx, mx, x0, x1), (cy, my, y0, y1)] {
+        if m == 0.0 {
+            if c < lo || c > hi {
+                return false;
+            }
+        } else {
+            let a = (lo - c) / m;
+            let b = (hi - c) / m;
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+    }
+    t0 <= t1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Point;
+    use crate::grid::Grid;
+    use crate::mixture::{Combination, Mixture};
+    use crate::polar::PolarComponent;
+    use proptest::prelude::*;
+
+    fn kernel(cx: f32, cy: f32, logw: f32, mu_d: f32, sigma: f32, mu_phi: f32, kappa: f32) -> Kernel {
+        Kernel::new(&PolarComponent::new(Point::new(cx, cy), logw, mu_d, sigma, mu_phi, kappa).unwrap())
+    }
+
+    /// The largest `eval` over the cell centres of columns ix0..ix1, rows iy0..iy1 of `grid`,
+    /// next to the bound of their rectangle.
+    fn worst(grid: &Grid, ix: (u16, u16), iy: (u16, u16), f: impl Fn(f32, f32) -> f32) -> (f32, Rect) {
+        let r = Rect { x0: grid.x_of(ix.0), x1: grid.x_of(ix.1 - 1), y0: grid.y_of(iy.0), y1: grid.y_of(iy.1 - 1) };
+        let mut m = f32::NEG_INFINITY;
+        for j in iy.0..iy.1 {
+            for i in ix.0..ix.1 {
+                m = m.max(f(grid.x_of(i), grid.y_of(j)));
+            }
+        }
+        (m, r)
+    }
+
+    #[test]
+    fn bound_is_tight_at_a_single_point() {
+        // A one-point rectangle: the bound exceeds the value only by its slack.
+        let k = kernel(0.3, 0.2, -0.5, 0.1, 0.02, 0.4, 8.0);
+        let (x, y) = (0.41, 0.27);
+        let b = kernel_bound(&k, &Rect { x0: x, x1: x, y0: y, y1: y });
+        let v = k.eval(x, y);
+        assert!(b >= v && b - v < 1e-3 * v.abs().max(1.0), "{b} vs {v}");
+    }
+
+    #[test]
+    fn centre_on_the_boundary_and_wrap_around() {
+        // mu_phi = pi points along -x; a rectangle straddling the -x axis behind the centre
+        // subtends directions on both sides of +-pi and must get chord 0.
+        let k = kernel(0.5, 0.25, 0.0, 0.1, 0.05, core::f32::consts::PI, 1e6);
+        let straddle = Rect { x0: 0.2, x1: 0.3, y0: 0.2, y1: 0.3 };
+        assert_eq!(chord_lower(&k, &straddle, 0.2), 0.0);
+        let b = kernel_bound(&k, &straddle);
+        assert!(b >= k.eval(0.4, 0.25), "{b}");
+        // The centre on the rectangle's edge: every direction is possible.
+        let edge = Rect { x0: 0.5, x1: 0.6, y0: 0.1, y1: 0.2 };
+        let k2 = kernel(0.55, 0.2, 0.0, 0.0, 0.05, -1.0, 1e9);
+        assert!(kernel_bound(&k2, &edge) >= k2.eval(0.55, 0.2));
+        // A rectangle on the other side of the centre gets a large angular penalty.
+        let ahead = Rect { x0: 0.6, x1: 0.7, y0: 0.2, y1: 0.3 };
+        assert!(kernel_bound(&k, &ahead) < -1e5);
+    }
+
+    #[test]
+    fn tame_rejects_extreme_magnitudes() {
+        let ws = crate::grid::default_workspace();
+        let comb = |c: PolarComponent| Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap();
+        let ok = PolarComponent::new(Point::new(0.3, 0.2), 0.0, 0.1, 1e-4, 0.0, 1e9).unwrap();
+        assert!(tame(&comb(ok).prepare().unwrap(), &ws));
+        let far = PolarComponent::new(Point::new(3e7, 0.2), 0.0, 0.1, 0.1, 0.0, 1.0).unwrap();
+        assert!(!tame(&comb(far).prepare().unwrap(), &ws));
+        let thin = PolarComponent::new(Point::new(0.3, 0.2), 0.0, 0.1, 1e-12, 0.0, 1.0).unwrap();
+        assert!(!tame(&comb(thin).prepare().unwrap(), &ws));
+        let dead = PolarComponent::new(Point::new(0.3, 0.2), f32::NEG_INFINITY, 0.1, 0.1, 0.0, 1.0).unwrap();
+        assert!(tame(&comb(dead).prepare().unwrap(), &ws));
+    }
+
+    /// A component with adversarial parameters and a grid over a random offset workspace.
+    fn adversarial() -> impl Strategy<Value = (Grid, PolarComponent, (u16, u16), (u16, u16))> {
+        let ws = (-50.0f32..50.0, -50.0f32..50.0, 1e-3f32..20.0, 1e-3f32..20.0);
+        let dims = (1u16..40, 1u16..40);
+        let comp = (
+            -1.0f32..2.0,
+            -1.0f32..2.0,
+            prop_oneof![Just(0.0f32), -1e3f32..1e3],
+            prop_oneof![Just(0.0f32), -0.5f32..2.0],
+            prop_oneof![Just(1e-4f32), 1e-4f32..10.0],
+            prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), -7.0f32..7.0],
+            prop_oneof![Just(0.0f32), Just(1e9f32), 0.0f32..1e3, 0.0f32..1e9],
+            0usize..3,
+        );
+        (ws, dims, comp, 0u16..40, 0u16..40, 0u16..40, 0u16..40).prop_map(
+            |((x, y, w, h), (nx, ny), (fx, fy, logw, mu_d, sigma, mu_phi, kappa, snap), a, b, c, d)| {
+                let ws = Aabb::new(Point::new(x, y), Point::new(x + w, y + h)).unwrap();
+                let grid = Grid::new(ws, nx, ny).unwrap();
+                // The centre anywhere near the workspace, or exactly on a cell centre or
+                // on a row of centres, where the direction changes abruptly.
+                let mut cx = x + fx * w;
+                let mut cy = y + fy * h;
+                if snap >= 1 {
+                    cy = grid.y_of(((fy.abs() * ny as f32) as u16).min(ny - 1));
+                }
+                if snap == 2 {
+                    cx = grid.x_of(((fx.abs() * nx as f32) as u16).min(nx - 1));
+                }
+                let comp = PolarComponent::new(Point::new(cx, cy), logw, mu_d * w.max(h), sigma, mu_phi, kappa).unwrap();
+                let span = |p: u16, q: u16, n: u16| {
+                    let (p, q) = (p % n, q % n);
+                    (p.min(q), p.max(q) + 1)
+                };
+                (grid, comp, span(a, b, nx), span(c, d, ny))
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// The bound of a kernel is at least its f32 value at every cell centre of the block.
+        #[test]
+        fn kernel_bound_dominates_eval((grid, comp, ix, iy) in adversarial()) {
+            let k = Kernel::new(&comp);
+            let (m, r) = worst(&grid, ix, iy, |x, y| k.eval(x, y));
+            let b = kernel_bound(&k, &r);
+            prop_assert!(b >= m, "bound {} < value {} for {:?} over {:?}", b, m, comp, r);
+        }
+
+        /// The same for a whole combination of steps of such components.
+        #[test]
+        fn block_bound_dominates_eval(
+            (grid, c0, ix, iy) in adversarial(),
+            extra in proptest::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -5.0f32..5.0, 0.0f32..1e4), 0..6),
+            steps in 1usize..4,
+        ) {
+            let mut mixtures: heapless::Vec<Mixture, 4> = heapless::Vec::new();
+            for s in 0..steps {
+                let mut m = Mixture::from_components(&[c0]).unwrap();
+                for (i, &(dx, dy, w, kappa)) in extra.iter().enumerate() {
+                    let c = PolarComponent::new(
+                        Point::new(c0.center().x + dx * (s + 1) as f32, c0.center().y + dy),
+                        w + i as f32,
+                        c0.mu_d(),
+                        c0.sigma_d() * (1 + i) as f32,
+                        c0.mu_phi() + dx * 3.0,
+                        kappa,
+                    ).unwrap();
+                    m.push(c).unwrap();
+                }
+                mixtures.push(m).unwrap();
+            }
+            let comb = Combination::from_steps(&mixtures).unwrap();
+            let prepared = comb.prepare().unwrap();
+            prop_assume!(tame(&prepared, &grid.workspace()));
+            let (m, r) = worst(&grid, ix, iy, |x, y| prepared.eval(x, y));
+            let b = block_bound(&prepared, &r);
+            prop_assert!(b >= m, "bound {} < value {} over {:?}", b, m, r);
+        }
+    }
+}
