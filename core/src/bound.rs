@@ -234,7 +234,7 @@ mod tests {
         let straddle = Rect { x0: 0.2, x1: 0.3, y0: 0.2, y1: 0.3 };
         assert_eq!(chord_lower(&k, &straddle, 0.2), 0.0);
         let b = kernel_bound(&k, &straddle);
-        assert!(b >= k.eval(0.4, 0.25), "{b}");
+        assert!(b >= k.eval(0.25, 0.25) && b >= k.eval(0.3, 0.2), "{b}");
         // The centre on the rectangle's edge: every direction is possible.
         let edge = Rect { x0: 0.5, x1: 0.6, y0: 0.1, y1: 0.2 };
         let k2 = kernel(0.55, 0.2, 0.0, 0.0, 0.05, -1.0, 1e9);

@@ -1,0 +1,284 @@
+//! Property tests of the fast exact argmax, top-k and entropy against their dense references:
+//! a problem is generated at random (grid, combination, mask) and `check_*` compares the fast
+//! result with the dense one: the whole goal bit for bit (cell, centre, log-density) or the
+//! same error; the mass shares and the entropy, which sum over every cell, to f64 rounding.
+
+use lingo_core::testkit::{Realistic, SplitMix64};
+use lingo_core::{
+    Aabb, ArgmaxError, Combination, Goal, Grid, MAX_GOALS, Mixture, PlacementMask, Point, PolarComponent, RankedGoal,
+    Vector, argmax, argmax_dense, entropy, entropy_dense, top_k, top_k_dense,
+};
+use proptest::prelude::*;
+
+/// One random problem.
+#[derive(Clone, Debug)]
+struct Problem {
+    grid: Grid,
+    comb: Combination,
+    mask: Option<PlacementMask>,
+}
+
+/// Bit-level equality of two argmax results.
+fn same_goal(a: &Result<Goal, ArgmaxError>, b: &Result<Goal, ArgmaxError>) -> bool {
+    match (a, b) {
+        (Ok(a), Ok(b)) => {
+            a.cell == b.cell
+                && a.point.x.to_bits() == b.point.x.to_bits()
+                && a.point.y.to_bits() == b.point.y.to_bits()
+                && a.log_density.to_bits() == b.log_density.to_bits()
+        }
+        (Err(a), Err(b)) => a == b,
+        _ => false,
+    }
+}
+
+fn check_argmax(p: &Problem) -> Result<(), TestCaseError> {
+    let fast = argmax(&p.comb, &p.grid, p.mask.as_ref());
+    let dense = argmax_dense(&p.comb, &p.grid, p.mask.as_ref());
+    prop_assert!(same_goal(&fast, &dense), "fast {:?} != dense {:?}", fast, dense);
+    Ok(())
+}
+
+/// The goals bit for bit; the mass shares (f64 sums over every cell in another order and
+/// relative to the final instead of the running maximum) to 1e-5.
+fn check_top_k(p: &Problem, k: usize, sep: f32) -> Result<(), TestCaseError> {
+    let fast = top_k(&p.comb, &p.grid, p.mask.as_ref(), k, sep);
+    let dense = top_k_dense(&p.comb, &p.grid, p.mask.as_ref(), k, sep);
+    match (&fast, &dense) {
+        (Ok(f), Ok(d)) => {
+            prop_assert_eq!(f.len(), d.len(), "fast {:?} dense {:?}", f, d);
+            for (a, b) in f.iter().zip(d.iter()) {
+                prop_assert!(same_goal(&Ok(a.goal), &Ok(b.goal)), "fast {:?} != dense {:?}", f, d);
+                prop_assert!(share_close(a, b), "mass shares: fast {:?} dense {:?}", f, d);
+            }
+        }
+        (f, d) => prop_assert_eq!(f, d),
+    }
+    Ok(())
+}
+
+fn share_close(a: &RankedGoal, b: &RankedGoal) -> bool {
+    (a.mass_share - b.mass_share).abs() <= 1e-5 * b.mass_share.max(1e-2)
+}
+
+fn check_entropy(p: &Problem) -> Result<(), TestCaseError> {
+    let fast = entropy(&p.comb, &p.grid, p.mask.as_ref());
+    let dense = entropy_dense(&p.comb, &p.grid, p.mask.as_ref());
+    match (fast, dense) {
+        (Ok(f), Ok(d)) => prop_assert!((f - d).abs() <= 1e-4 * d.max(1.0), "entropy fast {} dense {}", f, d),
+        (f, d) => prop_assert_eq!(f, d),
+    }
+    Ok(())
+}
+
+fn workspace() -> impl Strategy<Value = Aabb> {
+    (-20.0f32..20.0, -20.0f32..20.0, prop_oneof![1e-2f32..3.0, 1e-3f32..30.0], prop_oneof![1e-2f32..3.0, 1e-3f32..30.0])
+        .prop_map(|(x, y, w, h)| Aabb::new(Point::new(x, y), Point::new(x + w, y + h)).unwrap())
+}
+
+fn grid() -> impl Strategy<Value = Grid> {
+    (workspace(), prop_oneof![1u16..8, 1u16..65], prop_oneof![1u16..8, 1u16..49])
+        .prop_map(|(ws, nx, ny)| Grid::new(ws, nx, ny).unwrap())
+}
+
+/// Unit-free draws of one component, scaled to the workspace by `component`.
+type RawComponent = (f32, f32, f32, f32, f32, f32, f32);
+
+fn raw_component() -> impl Strategy<Value = RawComponent> {
+    (
+        -0.3f32..1.3,
+        -0.3f32..1.3,
+        prop_oneof![4 => -30.0f32..5.0, 1 => Just(f32::NEG_INFINITY), 1 => Just(0.0f32)],
+        prop_oneof![Just(0.0f32), -0.2f32..1.5],
+        prop_oneof![Just(-4.0f32), Just(1.0f32), -4.0f32..1.0],
+        prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), Just(0.0f32), -7.0f32..7.0],
+        prop_oneof![Just(f32::NEG_INFINITY), Just(9.0f32), -3.0f32..9.0],
+    )
+}
+
+/// The component for `raw` in workspace `ws`: sigma in [1e-4, 10] and kappa in
+/// {0} + [1e-3, 1e9] from their decimal exponents, mu_d relative to the workspace size.
+fn component(ws: &Aabb, raw: RawComponent) -> PolarComponent {
+    let (fx, fy, logw, mu_d, sigma, mu_phi, kappa) = raw;
+    let s = ws.size();
+    let sigma = libm::powf(10.0, sigma);
+    let kappa = libm::powf(10.0, kappa);
+    let centre = Point::new(ws.min().x + fx * s.x, ws.min().y + fy * s.y);
+    PolarComponent::new(centre, logw, mu_d * s.x.max(s.y), sigma, mu_phi, kappa).unwrap()
+}
+
+/// Unit-free draws of a mask: footprint, keep-inside, obstacles, and a selector for masks
+/// that block everything.
+type RawMask = Option<(f32, f32, bool, Vec<(f32, f32, f32, f32)>, u8)>;
+
+fn raw_mask() -> impl Strategy<Value = RawMask> {
+    let obstacle = (-0.2f32..1.2, -0.2f32..1.2, 0.0f32..0.6, 0.0f32..0.6);
+    let some = (0.0f32..0.5, 0.0f32..0.5, any::<bool>(), proptest::collection::vec(obstacle, 0..6), 0u8..10);
+    prop_oneof![1 => Just(None), 3 => some.prop_map(Some)]
+}
+
+/// The mask for `raw` in workspace `ws`.
+fn mask(ws: &Aabb, raw: RawMask) -> Option<PlacementMask> {
+    let (fw, fh, inside, obs, special) = raw?;
+    let s = ws.size();
+    let mut boxes: Vec<Aabb> = obs
+        .iter()
+        .map(|&(x, y, w, h)| {
+            let c = Point::new(ws.min().x + x * s.x, ws.min().y + y * s.y);
+            Aabb::from_center_size(c, Vector::new(w * s.x, h * s.y)).unwrap()
+        })
+        .collect();
+    let footprint = match special {
+        // A footprint larger than the workspace: nothing fits inside.
+        0 => Vector::new(1.5 * s.x, 0.1 * s.y),
+        _ => Vector::new(fw * s.x, fh * s.y),
+    };
+    if special == 1 {
+        // An obstacle over the whole workspace: every cell is blocked.
+        boxes.push(ws.inflate(Vector::new(0.1 * s.x, 0.1 * s.y)));
+    }
+    Some(PlacementMask::new(footprint, inside || special == 0, &boxes).unwrap())
+}
+
+/// A random problem: random grid, 1 to 8 steps of 1 to 32 components, and a random mask.
+fn problem() -> impl Strategy<Value = Problem> {
+    let steps = proptest::collection::vec(proptest::collection::vec(raw_component(), 1..33), 1..9);
+    (grid(), steps, raw_mask()).prop_map(|(grid, steps, raw)| {
+        let ws = grid.workspace();
+        let mask = mask(&ws, raw);
+        let mixtures: Vec<Mixture> = steps
+            .into_iter()
+            .map(|cs| Mixture::from_components(&cs.into_iter().map(|r| component(&ws, r)).collect::<Vec<_>>()).unwrap())
+            .collect();
+        Problem { grid, comb: Combination::from_steps(&mixtures).unwrap(), mask }
+    })
+}
+
+/// Problems with many exactly equal cells: constant densities (kappa 0, huge sigma), mirror
+/// images of one component about a cell centre, and radially symmetric components at the
+/// workspace centre, so that the first index among equal maxima decides.
+fn tie_problem() -> impl Strategy<Value = Problem> {
+    (grid(), 0u8..4, 1usize..4, -3.0f32..3.0, 0.0f32..0.5, mask_or_none()).prop_map(
+        |(grid, kind, steps, logw, mu_d, mask)| {
+            let ws = grid.workspace();
+            let s = ws.size();
+            let mid = Point::new(grid.x_of(grid.nx() / 2), grid.y_of(grid.ny() / 2));
+            let comps: Vec<PolarComponent> = match kind {
+                // Flat: every cell has the same value in f32.
+                0 => vec![PolarComponent::new(mid, logw, 0.0, 1e6, 0.0, 0.0).unwrap()],
+                // Radially symmetric about the workspace centre.
+                1 => vec![PolarComponent::new(ws.center(), logw, mu_d * s.x, 0.05 * s.x, 0.0, 0.0).unwrap()],
+                // Two copies of the same component, and its mirror image about a cell centre.
+                2 => {
+                    let c = PolarComponent::new(mid, logw, mu_d * s.x, 0.1 * s.x, 0.3, 2.0).unwrap();
+                    let m = PolarComponent::new(mid, logw, mu_d * s.x, 0.1 * s.x, 0.3 - core::f32::consts::PI, 2.0).unwrap();
+                    vec![c, c, m]
+                }
+                // A flat component plus a dead one (weight zero).
+                _ => vec![
+                    PolarComponent::new(mid, f32::NEG_INFINITY, 0.1, 0.1, 0.0, 5.0).unwrap(),
+                    PolarComponent::new(mid, logw, 0.0, 1e5, 1.0, 0.0).unwrap(),
+                ],
+            };
+            let m = Mixture::from_components(&comps).unwrap();
+            let comb = Combination::from_steps(&vec![m; steps]).unwrap();
+            Problem { grid, comb, mask }
+        },
+    )
+}
+
+fn mask_or_none() -> impl Strategy<Value = Option<PlacementMask>> {
+    prop_oneof![Just(None), (0.0f32..0.3).prop_map(|f| Some(PlacementMask::new(Vector::new(f, f), true, &[]).unwrap()))]
+}
+
+/// A realistic problem from the shared generator on a random small grid of the default
+/// workspace, with an optional mask.
+fn realistic_problem() -> impl Strategy<Value = Problem> {
+    (1usize..9, 1usize..33, any::<u64>(), 1u16..65, 1u16..49, raw_mask()).prop_map(
+        |(steps, components, seed, nx, ny, raw)| {
+            let comb = Realistic::new(steps, components).combination(seed).unwrap();
+            let mask = mask(&lingo_core::default_workspace(), raw);
+            Problem { grid: Grid::new(lingo_core::default_workspace(), nx, ny).unwrap(), comb, mask }
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn argmax_equals_dense(p in problem()) {
+        check_argmax(&p)?;
+    }
+
+    #[test]
+    fn argmax_equals_dense_on_ties(p in tie_problem()) {
+        check_argmax(&p)?;
+    }
+
+    #[test]
+    fn argmax_equals_dense_on_realistic_problems(p in realistic_problem()) {
+        check_argmax(&p)?;
+    }
+
+    #[test]
+    fn top_k_equals_dense(p in prop_oneof![problem(), tie_problem(), realistic_problem()], k in 0usize..=MAX_GOALS, sep in prop_oneof![Just(0.0f32), 0.0f32..0.4]) {
+        let sep = sep * p.grid.workspace().size().x;
+        check_top_k(&p, k, sep)?;
+    }
+
+    #[test]
+    fn entropy_equals_dense(p in prop_oneof![problem(), tie_problem(), realistic_problem()]) {
+        check_entropy(&p)?;
+    }
+}
+
+#[test]
+fn full_grid_realistic_problems() {
+    // The default 640 x 320 grid with 6 steps of 7 components: two unmasked and one masked
+    // problem (the dense reference is slow in debug builds, so only three).
+    let grid = Grid::default();
+    let spec = Realistic::new(6, 7);
+    let mut rng = SplitMix64::new(99);
+    for seed in [1u64, 2] {
+        let comb = spec.combination(seed).unwrap();
+        let (f, d) = (argmax(&comb, &grid, None), argmax_dense(&comb, &grid, None));
+        assert!(same_goal(&f, &d), "seed {seed}: {f:?} vs {d:?}");
+    }
+    let comb = spec.combination(3).unwrap();
+    let obstacles: Vec<Aabb> = (0..8)
+        .map(|_| {
+            let c = Point::new(rng.uniform(0.0, 1.0), rng.uniform(0.0, 0.5));
+            Aabb::from_center_size(c, Vector::new(rng.uniform(0.02, 0.2), rng.uniform(0.02, 0.2))).unwrap()
+        })
+        .collect();
+    let mask = PlacementMask::new(Vector::new(0.06, 0.04), true, &obstacles).unwrap();
+    let (f, d) = (argmax(&comb, &grid, Some(&mask)), argmax_dense(&comb, &grid, Some(&mask)));
+    assert!(same_goal(&f, &d), "masked: {f:?} vs {d:?}");
+}
+
+#[test]
+fn errors_match_dense() {
+    let grid = Grid::new(lingo_core::default_workspace(), 20, 10).unwrap();
+    let live = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.1, 0.05, 0.0, 1.0).unwrap();
+    let dead = PolarComponent::new(Point::new(0.5, 0.25), f32::NEG_INFINITY, 0.1, 0.05, 0.0, 1.0).unwrap();
+    let comb = |cs: &[PolarComponent]| Combination::from_steps(&[Mixture::from_components(cs).unwrap()]).unwrap();
+    let everything = PlacementMask::new(Vector::new(2.0, 2.0), true, &[]).unwrap();
+    // Every cell masked; every cell of density zero; and both.
+    assert_eq!(argmax(&comb(&[live]), &grid, Some(&everything)), Err(ArgmaxError::NoFeasibleCell));
+    assert_eq!(argmax(&comb(&[dead]), &grid, None), Err(ArgmaxError::ZeroDensity));
+    assert_eq!(argmax(&comb(&[dead]), &grid, Some(&everything)), Err(ArgmaxError::NoFeasibleCell));
+    assert_eq!(entropy(&comb(&[dead]), &grid, None), entropy_dense(&comb(&[dead]), &grid, None));
+    assert_eq!(top_k(&comb(&[dead]), &grid, None, 3, 0.1), Err(ArgmaxError::ZeroDensity));
+    assert_eq!(argmax(&Combination::new(), &grid, None), argmax_dense(&Combination::new(), &grid, None));
+}
+
+#[test]
+fn extreme_magnitudes_fall_back_to_the_dense_scan() {
+    // Coordinates far beyond `bound::tame`: the fast path must still agree.
+    let ws = Aabb::new(Point::new(-1e8, -1e8), Point::new(1e8, 1e8)).unwrap();
+    let grid = Grid::new(ws, 16, 16).unwrap();
+    let c = PolarComponent::new(Point::new(3e7, -2e7), 1e20, 5e7, 1e-20, 1.0, 3e30).unwrap();
+    let comb = Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap();
+    assert!(same_goal(&argmax(&comb, &grid, None), &argmax_dense(&comb, &grid, None)));
+}
