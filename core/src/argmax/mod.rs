@@ -127,10 +127,10 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
         let y = grid.y_of(iy);
         for ix in 0..grid.nx() {
             let x = grid.x_of(ix);
-            if let Some(m) = mask {
-                if !m.allows(&ws, Point::new(x, y)) {
-                    continue;
-                }
+            if let Some(m) = mask
+                && !m.allows(&ws, Point::new(x, y))
+            {
+                continue;
             }
             any_allowed = true;
             let v = prepared.eval(x, y);

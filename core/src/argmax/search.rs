@@ -228,10 +228,10 @@ impl Search<'_> {
             for ix in n.block.ix0..n.block.ix1 {
                 let x = self.grid.x_of(ix);
                 let p = Point::new(x, y);
-                if let (Cover::Some, Some(m)) = (n.mask, self.mask) {
-                    if !m.allows(&ws, p) {
-                        continue;
-                    }
+                if let (Cover::Some, Some(m)) = (n.mask, self.mask)
+                    && !m.allows(&ws, p)
+                {
+                    continue;
                 }
                 if n.discs == Cover::Some && self.exclude.iter().any(|g| (g.point - p).norm_squared() < self.sep2) {
                     continue;
