@@ -24,7 +24,7 @@
 //! scan (exact by definition) for problems outside them.
 
 use crate::geometry::Aabb;
-use crate::mixture::{MAX_COMPONENTS, Prepared};
+use crate::mixture::{MAX_COMPONENTS, MAX_STEPS, Prepared};
 use crate::polar::{Kernel, log_sum_exp};
 
 /// Relative slack of one kernel's bound. f32's unit roundoff is 2^-24 ~ 6e-8; the kernel
@@ -33,7 +33,8 @@ use crate::polar::{Kernel, log_sum_exp};
 const REL: f32 = 2e-6;
 
 /// Relative slack of the sum over steps: `eval` rounds each partial sum (at most 8 steps) and
-/// so does the bound, at most 16 roundings of the magnitudes in all.
+/// so do the bound's sums and the early-exit test, at most about 20 roundings of the
+/// magnitudes in all; 4e-6 is about 67 units.
 const REL_TOTAL: f32 = 4e-6;
 
 /// Absolute slack per step for the logsumexp over components: `mathf::exp` and `mathf::ln`
@@ -49,6 +50,10 @@ const TINY: f32 = 1e-15;
 /// and the one computed here for a corner are each within about 6 roundings (4e-7) of the
 /// exact one, and the chord itself rounds a few times; 1e-5 covers it many times over.
 const CHORD_SLACK: f32 = 1e-5;
+
+/// Kernels whose distance-only bound is this far (nats) below the step's largest one keep
+/// that looser bound (see [`block_bound`]).
+const ANGLE_CUTOFF: f32 = 30.0;
 
 /// Largest coordinate magnitude (metres) of centres, workspace and `mu_d` for the fast path.
 const COORD_LIMIT: f32 = 1e6;
@@ -89,31 +94,75 @@ pub(crate) fn tame(prepared: &Prepared, workspace: &Aabb) -> bool {
     })
 }
 
+/// Upper bounds of the steps still to come in `eval`: entry i bounds what steps i.. add to a
+/// partial sum, rounding included; entry `steps` is 0.
+pub(crate) type Tails = [f32; MAX_STEPS + 1];
+
 /// An upper bound of `prepared.eval(x, y)` over every f32 point (x, y) of `r`, for a tame
-/// problem (see [`tame`]). `-inf` only when some step has all its weights zero, in which case
-/// `eval` is `-inf` everywhere too.
-pub(crate) fn block_bound(prepared: &Prepared, r: &Rect) -> f32 {
-    let mut total = 0.0f32;
-    let mut magnitude = 0.0f32;
+/// problem (see [`tame`]), and in `tails` the bounds of the remaining steps for
+/// [`eval_unless_below`]. `-inf` only when some step has all its weights zero, in which case
+/// `eval` is `-inf` everywhere too (and `tails` is not filled).
+pub(crate) fn block_bound(prepared: &Prepared, r: &Rect, tails: &mut Tails) -> f32 {
     let mut v = [0.0f32; MAX_COMPONENTS];
-    for ks in prepared.steps.iter() {
+    let mut steps = [0.0f32; MAX_STEPS];
+    for (ks, out) in prepared.steps.iter().zip(steps.iter_mut()) {
+        // The distance part alone first (cheap): a kernel far below the step's largest bound
+        // adds less than e^-ANGLE_CUTOFF to the logsumexp, so its angular part, which can only
+        // lower its bound, is not worth its cost. Both kinds of entries are valid bounds.
+        let mut top = f32::NEG_INFINITY;
         for (slot, k) in v.iter_mut().zip(ks.iter()) {
-            *slot = kernel_bound(k, r);
+            *slot = kernel_bound(k, r, false);
+            top = top.max(*slot);
+        }
+        for (slot, k) in v.iter_mut().zip(ks.iter()) {
+            if k.half_kappa > 0.0 && *slot >= top - ANGLE_CUTOFF {
+                *slot = kernel_bound(k, r, true);
+            }
         }
         let l = log_sum_exp(&v[..ks.len()]);
         if l == f32::NEG_INFINITY {
             return l;
         }
-        total += l;
-        magnitude += l.abs();
+        *out = l + STEP_ABS;
     }
-    let steps = prepared.steps.len() as f32;
-    total + (STEP_ABS * steps + REL_TOTAL * magnitude)
+    // `eval` rounds each of its partial sums, at most |partial| u each, and |partial| is at
+    // most the sum of the magnitudes of the terms; the relative margin on every term covers
+    // that and the rounding of these sums (see REL_TOTAL). Adding `REL_TOTAL |s|` keeps each
+    // term's bound monotone in the step's value, so very negative steps are covered as well.
+    let n = prepared.steps.len();
+    tails[n] = 0.0;
+    for i in (0..n).rev() {
+        let s = steps[i];
+        tails[i] = tails[i + 1] + (s + REL_TOTAL * s.abs());
+    }
+    tails[0]
 }
 
-/// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs).
+/// `prepared.eval(x, y)`, or `None` as soon as its partial sum over the first steps and the
+/// bounds `tails` of the others (from [`block_bound`] of a rectangle holding (x, y)) prove
+/// that the value is below `best`. When it returns a value, the value is `eval`'s bit for
+/// bit: the same kernels, the same logsumexp and the same order of the sum over steps (a unit
+/// test compares the two on random problems).
 #[inline]
-pub(crate) fn kernel_bound(k: &Kernel, r: &Rect) -> f32 {
+pub(crate) fn eval_unless_below(prepared: &Prepared, x: f32, y: f32, tails: &Tails, best: f32) -> Option<f32> {
+    let mut total = 0.0f32;
+    let mut v = [0.0f32; MAX_COMPONENTS];
+    for (i, ks) in prepared.steps.iter().enumerate() {
+        for (slot, k) in v.iter_mut().zip(ks.iter()) {
+            *slot = k.eval(x, y);
+        }
+        total += log_sum_exp(&v[..ks.len()]);
+        if total + REL_TOTAL * total.abs() + tails[i + 1] < best {
+            return None;
+        }
+    }
+    Some(total)
+}
+
+/// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs); with
+/// `angle` false the angular part is left out, which gives a looser bound that is cheaper.
+#[inline]
+pub(crate) fn kernel_bound(k: &Kernel, r: &Rect, angle: bool) -> f32 {
     if k.c0 == f32::NEG_INFINITY {
         return f32::NEG_INFINITY;
     }
@@ -129,7 +178,7 @@ pub(crate) fn kernel_bound(k: &Kernel, r: &Rect) -> f32 {
     let gap = (lo - k.mu_d).max(k.mu_d - hi).max(0.0);
     let z = gap * k.inv_sigma;
     let dist = 0.5 * z * z;
-    let ang = if k.half_kappa > 0.0 {
+    let ang = if angle && k.half_kappa > 0.0 {
         let c = chord_lower(k, r, near);
         k.half_kappa * c * c
     } else {
@@ -221,7 +270,7 @@ mod tests {
         // A one-point rectangle: the bound exceeds the value only by its slack.
         let k = kernel(0.3, 0.2, -0.5, 0.1, 0.02, 0.4, 8.0);
         let (x, y) = (0.41, 0.27);
-        let b = kernel_bound(&k, &Rect { x0: x, x1: x, y0: y, y1: y });
+        let b = kernel_bound(&k, &Rect { x0: x, x1: x, y0: y, y1: y }, true);
         let v = k.eval(x, y);
         assert!(b >= v && b - v < 1e-3 * v.abs().max(1.0), "{b} vs {v}");
     }
@@ -233,15 +282,15 @@ mod tests {
         let k = kernel(0.5, 0.25, 0.0, 0.1, 0.05, core::f32::consts::PI, 1e6);
         let straddle = Rect { x0: 0.2, x1: 0.3, y0: 0.2, y1: 0.3 };
         assert_eq!(chord_lower(&k, &straddle, 0.2), 0.0);
-        let b = kernel_bound(&k, &straddle);
+        let b = kernel_bound(&k, &straddle, true);
         assert!(b >= k.eval(0.25, 0.25) && b >= k.eval(0.3, 0.2), "{b}");
         // The centre on the rectangle's edge: every direction is possible.
         let edge = Rect { x0: 0.5, x1: 0.6, y0: 0.1, y1: 0.2 };
         let k2 = kernel(0.55, 0.2, 0.0, 0.0, 0.05, -1.0, 1e9);
-        assert!(kernel_bound(&k2, &edge) >= k2.eval(0.55, 0.2));
+        assert!(kernel_bound(&k2, &edge, true) >= k2.eval(0.55, 0.2));
         // A rectangle on the other side of the centre gets a large angular penalty.
         let ahead = Rect { x0: 0.6, x1: 0.7, y0: 0.2, y1: 0.3 };
-        assert!(kernel_bound(&k, &ahead) < -1e5);
+        assert!(kernel_bound(&k, &ahead, true) < -1e5);
     }
 
     #[test]
@@ -304,7 +353,7 @@ mod tests {
         fn kernel_bound_dominates_eval((grid, comp, ix, iy) in adversarial()) {
             let k = Kernel::new(&comp);
             let (m, r) = worst(&grid, ix, iy, |x, y| k.eval(x, y));
-            let b = kernel_bound(&k, &r);
+            let b = kernel_bound(&k, &r, true);
             prop_assert!(b >= m, "bound {} < value {} for {:?} over {:?}", b, m, comp, r);
         }
 
@@ -335,8 +384,23 @@ mod tests {
             let prepared = comb.prepare().unwrap();
             prop_assume!(tame(&prepared, &grid.workspace()));
             let (m, r) = worst(&grid, ix, iy, |x, y| prepared.eval(x, y));
-            let b = block_bound(&prepared, &r);
+            let mut tails = [0.0; MAX_STEPS + 1];
+            let b = block_bound(&prepared, &r, &mut tails);
             prop_assert!(b >= m, "bound {} < value {} over {:?}", b, m, r);
+            // Early exit: with the block's maximum as the incumbent, a cell is dropped only
+            // when it is below it, and a value that comes back is `eval`'s, bit for bit.
+            for j in iy.0..iy.1 {
+                for i in ix.0..ix.1 {
+                    let (x, y) = (grid.x_of(i), grid.y_of(j));
+                    let v = prepared.eval(x, y);
+                    match eval_unless_below(&prepared, x, y, &tails, m) {
+                        None => prop_assert!(v < m, "dropped {} at ({}, {}) with best {}", v, x, y, m),
+                        Some(w) => prop_assert_eq!(w.to_bits(), v.to_bits()),
+                    }
+                    let full = eval_unless_below(&prepared, x, y, &tails, f32::NEG_INFINITY);
+                    prop_assert_eq!(full.map(f32::to_bits), Some(v.to_bits()));
+                }
+            }
         }
     }
 }

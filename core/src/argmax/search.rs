@@ -13,7 +13,8 @@
 //! result is the largest value with the smallest index among its equals, as in the dense scan.
 
 use super::{Goal, PlacementMask};
-use crate::bound::{Rect, block_bound};
+use crate::bound::{Rect, Tails, block_bound, eval_unless_below};
+use crate::mixture::MAX_STEPS;
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
 use crate::mixture::Prepared;
@@ -133,6 +134,8 @@ fn disc_cover(goals: &[Goal], sep2: f32, r: &Rect) -> Cover {
 struct Node {
     block: Block,
     bound: f32,
+    /// The bounds of the steps still to come, for stopping a cell's evaluation early.
+    tails: Tails,
     mask: Cover,
     discs: Cover,
 }
@@ -169,7 +172,13 @@ impl Search<'_> {
         let nx = self.grid.nx() as u32;
         let mut best = Best { value: f32::NEG_INFINITY, index: u32::MAX, goal: None };
         let mut stack: heapless::Vec<Node, STACK> = heapless::Vec::new();
-        let top = Node { block: Block::whole(self.grid), bound: f32::INFINITY, mask: Cover::Some, discs: Cover::Some };
+        let top = Node {
+            block: Block::whole(self.grid),
+            bound: f32::INFINITY,
+            tails: [f32::INFINITY; MAX_STEPS + 1],
+            mask: Cover::Some,
+            discs: Cover::Some,
+        };
         if let Some(root) = self.node(Block::whole(self.grid), &top) {
             self.push_or_scan(&mut stack, root, &mut best);
         }
@@ -207,8 +216,9 @@ impl Search<'_> {
         if mask == Cover::None || discs == Cover::None {
             return None;
         }
-        let bound = block_bound(self.prepared, &r);
-        (bound > f32::NEG_INFINITY || bound.is_nan()).then_some(Node { block, bound, mask, discs })
+        let mut tails = [0.0; MAX_STEPS + 1];
+        let bound = block_bound(self.prepared, &r, &mut tails);
+        (bound > f32::NEG_INFINITY || bound.is_nan()).then_some(Node { block, bound, tails, mask, discs })
     }
 
     /// The stack cannot overflow (see [`STACK`]); should it ever, the block is scanned
@@ -219,7 +229,8 @@ impl Search<'_> {
         }
     }
 
-    /// Evaluates every candidate cell of a block, in row-major order.
+    /// Evaluates every candidate cell of a block, in row-major order, each only as far as
+/// needed to tell whether it can beat the incumbent.
     fn scan(&self, n: &Node, best: &mut Best) {
         let ws = self.grid.workspace();
         let nx = self.grid.nx() as u32;
@@ -236,7 +247,9 @@ impl Search<'_> {
                 if n.discs == Cover::Some && self.exclude.iter().any(|g| (g.point - p).norm_squared() < self.sep2) {
                     continue;
                 }
-                let v = self.prepared.eval(x, y);
+                // Cells that provably stay below the incumbent are dropped part way; the
+                // others get `eval`'s exact value.
+                let Some(v) = eval_unless_below(self.prepared, x, y, &n.tails, best.value) else { continue };
                 let index = iy as u32 * nx + ix as u32;
                 if v > f32::NEG_INFINITY && (v > best.value || (v == best.value && index < best.index)) {
                     best.value = v;
@@ -281,7 +294,7 @@ pub(crate) fn for_each_live_cell(
     while let Some((block, parent_mask)) = stack.pop() {
         let r = block.rect(grid);
         let cover = if parent_mask == Cover::All { Cover::All } else { mask_cover(mask, &ws, &r) };
-        if cover == Cover::None || block_bound(prepared, &r) < threshold {
+        if cover == Cover::None || block_bound(prepared, &r, &mut [0.0; MAX_STEPS + 1]) < threshold {
             continue;
         }
         if block.cells() > LEAF_CELLS * 4 && stack.len() + 2 <= STACK {
