@@ -335,7 +335,8 @@ mod tests {
                 if snap == 2 {
                     cx = grid.x_of(((fx.abs() * nx as f32) as u16).min(nx - 1));
                 }
-                let comp = PolarComponent::new(Point::new(cx, cy), logw, mu_d * w.max(h), sigma, mu_phi, kappa).unwrap();
+                let comp =
+                    PolarComponent::new(Point::new(cx, cy), logw, mu_d * w.max(h), sigma, mu_phi, kappa).unwrap();
                 let span = |p: u16, q: u16, n: u16| {
                     let (p, q) = (p % n, q % n);
                     (p.min(q), p.max(q) + 1)

@@ -171,7 +171,8 @@ fn tie_problem() -> impl Strategy<Value = Problem> {
                 // Two copies of the same component, and its mirror image about a cell centre.
                 2 => {
                     let c = PolarComponent::new(mid, logw, mu_d * s.x, 0.1 * s.x, 0.3, 2.0).unwrap();
-                    let m = PolarComponent::new(mid, logw, mu_d * s.x, 0.1 * s.x, 0.3 - core::f32::consts::PI, 2.0).unwrap();
+                    let m = PolarComponent::new(mid, logw, mu_d * s.x, 0.1 * s.x, 0.3 - core::f32::consts::PI, 2.0)
+                        .unwrap();
                     vec![c, c, m]
                 }
                 // A flat component plus a dead one (weight zero).

@@ -14,9 +14,9 @@
 
 use super::{Goal, PlacementMask};
 use crate::bound::{Rect, Tails, block_bound, eval_unless_below};
-use crate::mixture::MAX_STEPS;
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
+use crate::mixture::MAX_STEPS;
 use crate::mixture::Prepared;
 
 /// Blocks of at most this many cells are scanned cell by cell: a block bound costs about as
@@ -55,7 +55,12 @@ impl Block {
     /// sum and a product of non-negative terms, each rounded monotonically), so every centre
     /// of the block lies in it.
     fn rect(&self, grid: &Grid) -> Rect {
-        Rect { x0: grid.x_of(self.ix0), x1: grid.x_of(self.ix1 - 1), y0: grid.y_of(self.iy0), y1: grid.y_of(self.iy1 - 1) }
+        Rect {
+            x0: grid.x_of(self.ix0),
+            x1: grid.x_of(self.ix1 - 1),
+            y0: grid.y_of(self.iy0),
+            y1: grid.y_of(self.iy1 - 1),
+        }
     }
 
     /// The two halves of the longer side (in cells); the first holds the smaller indices.
@@ -230,7 +235,7 @@ impl Search<'_> {
     }
 
     /// Evaluates every candidate cell of a block, in row-major order, each only as far as
-/// needed to tell whether it can beat the incumbent.
+    /// needed to tell whether it can beat the incumbent.
     fn scan(&self, n: &Node, best: &mut Best) {
         let ws = self.grid.workspace();
         let nx = self.grid.nx() as u32;
