@@ -1,6 +1,34 @@
-//! lingo-export: trains the LINGO-Space estimator and writes it as ONNX.
+//! lingo-export: the LINGO-Space estimator in candle (for training) and its ONNX writer.
 //!
-//! Not written yet beyond this crate root: the network, training loop and ONNX writer are the
-//! subject of the estimator issue.
+//! - [`Estimator`] is the network of REFERENCE.md 2; [`Estimator::forward_step`] runs one
+//!   relation step.
+//! - [`step_loss`] is the objective of REFERENCE.md 5, [`Trainer`] the optimiser step.
+//! - [`onnx::write_model`] writes the evaluation-mode network as an ONNX file that
+//!   lingo-runtime runs through tract (the contract is docs/onnx-contract.md).
+
+mod bessel;
+mod config;
+mod error;
+mod estimator;
+mod frame;
+mod loss;
+mod nn;
+pub mod onnx;
+mod params;
+mod rng;
+mod train;
+
+#[cfg(test)]
+mod gradcheck;
+
+pub use config::EstimatorConfig;
+pub use error::{ConfigError, Error, InputError, Result};
+pub use estimator::{DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, HEAD_EPS, StepInputs, StepOutputs};
+pub use frame::Frame;
+pub use loss::{LossWeights, StepLoss, StepTarget, step_loss};
+pub use nn::DropoutRng;
+pub use params::ParamStore;
+pub use rng::SplitMix64;
+pub use train::{OptimConfig, StepReport, Trainer};
 
 pub use lingo_core as core;

@@ -1,0 +1,95 @@
+//! The `lingo-export` command: writes estimator ONNX files and inspects them.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use lingo_export::onnx::{self, ModelInfo};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator, EstimatorConfig, Frame};
+
+#[derive(Parser)]
+#[command(name = "lingo-export", about = "Write and inspect LINGO-Space estimator ONNX files")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write an untrained model with seeded weights (a stand-in until a trained model exists).
+    Init {
+        /// The text encoder's output dimension.
+        #[arg(long, default_value_t = 384)]
+        encoder_dim: usize,
+        /// The text encoder's identifier, recorded in the metadata.
+        #[arg(long, default_value = "paraphrase-MiniLM-L3-v2")]
+        encoder_id: String,
+        /// Hidden size D_H.
+        #[arg(long, default_value_t = 64)]
+        dh: usize,
+        /// Positional-encoding frequencies K.
+        #[arg(long, default_value_t = 4)]
+        k: usize,
+        /// GPS layers L.
+        #[arg(long, default_value_t = 2)]
+        layers: usize,
+        /// Attention heads (must divide 4 D_H + 2 (2K + 1)).
+        #[arg(long, default_value_t = 2)]
+        heads: usize,
+        /// Seed of the weights and of the placeholder edge-predicate embeddings.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Print a model's inputs, outputs, node count and metadata.
+    Inspect {
+        /// The ONNX file.
+        model: PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Init { encoder_dim, encoder_id, dh, k, layers, heads, seed, out } => {
+            let config = EstimatorConfig { k, layers, heads, ..EstimatorConfig::new(encoder_dim, dh) };
+            let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, encoder_dim, seed ^ 0x5eed);
+            let est = Estimator::seeded(config, table, seed)?;
+            let info = ModelInfo {
+                encoder_id,
+                frame: Frame::REFERENCE,
+                training_data_digest: None,
+                provenance: format!(
+                    "untrained: lingo-export init --encoder-dim {encoder_dim} --dh {dh} --k {k} --layers {layers} \
+                     --heads {heads} --seed {seed}; edge-predicate embeddings are seeded placeholders"
+                ),
+            };
+            onnx::write_model(&est, &info, &out).with_context(|| format!("writing {}", out.display()))?;
+            let size = std::fs::metadata(&out)?.len();
+            println!("wrote {} ({size} bytes, {} parameters)", out.display(), est.params().count());
+        }
+        Command::Inspect { model } => {
+            let bytes = std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
+            let s = onnx::summarize(&bytes)?;
+            println!("opset {}, {} nodes, {} initializers ({} values)", s.opset, s.nodes, s.initializers, s.constant_values);
+            println!("inputs:  {}", s.inputs.join(", "));
+            println!("outputs: {}", s.outputs.join(", "));
+            for (k, v) in &s.metadata {
+                println!("{k} = {v}");
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("lingo-export: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
