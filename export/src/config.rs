@@ -47,7 +47,7 @@ impl EstimatorConfig {
                 return Err(ConfigError::Zero(name));
             }
         }
-        if self.d_state() % self.heads != 0 {
+        if !self.d_state().is_multiple_of(self.heads) {
             return Err(ConfigError::HeadsDoNotDivide { d_state: self.d_state(), heads: self.heads });
         }
         for p in [self.dropout, self.attn_dropout] {

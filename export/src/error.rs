@@ -133,17 +133,9 @@ impl fmt::Display for Error {
     }
 }
 
-impl std::error::Error for Error {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Error::Config(e) => Some(e),
-            Error::Input(e) => Some(e),
-            Error::Candle(e) => Some(e),
-            Error::Io(e) => Some(e),
-            Error::Parameter { .. } | Error::Metadata { .. } => None,
-        }
-    }
-}
+/// Each variant's message already includes the wrapped error's, so no source is reported
+/// (a reporter that walks the chain would otherwise print it twice).
+impl std::error::Error for Error {}
 
 impl From<ConfigError> for Error {
     fn from(e: ConfigError) -> Self {

@@ -88,6 +88,8 @@ pub(crate) fn check(
 /// Runs [`check`] and fails the test when the worst relative mismatch exceeds `tol`.
 pub(crate) fn assert_gradients(vars: &[(String, Var)], f: &dyn Fn() -> Result<Tensor>, tol: f64) -> Result<()> {
     let r = check(vars, f, 12, 1e-5)?;
+    // Printed so that `cargo test -- --nocapture` shows the margins, not just pass / fail.
+    eprintln!("gradient check: worst {:.2e} over {} entries ({})", r.worst, r.checked, r.at);
     assert!(r.worst <= tol, "finite-difference mismatch {:.3e} at {} ({} entries checked)", r.worst, r.at, r.checked);
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! The `lingo-export` command: writes estimator ONNX files and inspects them.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -68,16 +69,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             onnx::write_model(&est, &info, &out).with_context(|| format!("writing {}", out.display()))?;
             let size = std::fs::metadata(&out)?.len();
-            println!("wrote {} ({size} bytes, {} parameters)", out.display(), est.params().count());
+            writeln!(std::io::stdout(), "wrote {} ({size} bytes, {} parameters)", out.display(), est.params().count())?;
         }
         Command::Inspect { model } => {
             let bytes = std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
             let s = onnx::summarize(&bytes)?;
-            println!("opset {}, {} nodes, {} initializers ({} values)", s.opset, s.nodes, s.initializers, s.constant_values);
-            println!("inputs:  {}", s.inputs.join(", "));
-            println!("outputs: {}", s.outputs.join(", "));
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "opset {}, {} nodes, {} initializers ({} values)", s.opset, s.nodes, s.initializers, s.constant_values)?;
+            writeln!(out, "inputs:  {}", s.inputs.join(", "))?;
+            writeln!(out, "outputs: {}", s.outputs.join(", "))?;
             for (k, v) in &s.metadata {
-                println!("{k} = {v}");
+                writeln!(out, "{k} = {v}")?;
             }
         }
     }
@@ -87,6 +89,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
+        // A closed pipe (`lingo-export inspect m.onnx | head`) is not a failure.
+        Err(e) if e.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) => {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("lingo-export: {e:#}");
             ExitCode::from(2)

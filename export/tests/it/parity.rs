@@ -74,7 +74,7 @@ fn temp_model(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-fn check(config: EstimatorConfig, seed: u64) -> TractResult<f32> {
+fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
     let d_in = config.d_in;
     let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, d_in, seed + 1);
     let est = Estimator::seeded(config, table, seed)?;
@@ -91,7 +91,7 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<f32> {
 
     // One optimised plan for every N and E: the symbolic dimensions must stay symbolic.
     let plan = tract_onnx::onnx().model_for_path(&path)?.into_optimized()?.into_runnable()?;
-    let mut worst = 0.0f32;
+    let mut worst = [0.0f32; 6];
     for (label, x) in scenes(d_in) {
         let mut state_c = est.zero_state()?;
         let mut state_t = vec![0.0f32; est.config().d_state()];
@@ -100,14 +100,14 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<f32> {
             let got = plan.run(inputs(&x, &state_t)?)?;
             assert_eq!(got.len(), OUTPUTS.len());
             let want = [&out.log_w, &out.mu_d, &out.sigma_d, &out.direction, &out.kappa, &out.state];
-            for ((name, w), g) in OUTPUTS.iter().zip(want).zip(got.iter()) {
+            for (o, ((name, w), g)) in OUTPUTS.iter().zip(want).zip(got.iter()).enumerate() {
                 let g = g.to_plain_array_view::<f32>()?;
                 assert_eq!(g.shape(), w.dims(), "{label}, step {step}: shape of {name}");
                 let w = flat(w);
                 let diff = w.iter().zip(g.iter()).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
                 assert!(w.iter().chain(g.iter()).all(|v| v.is_finite()), "{label}, step {step}: {name} not finite");
                 assert!(diff <= TOLERANCE, "{label}, step {step}: {name} differs by {diff:e}");
-                worst = worst.max(diff);
+                worst[o] = worst[o].max(diff);
             }
             // Each side feeds its own state forward, so differences would compound.
             state_t = got[5].to_plain_array_view::<f32>()?.iter().copied().collect();
@@ -115,7 +115,8 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<f32> {
         }
     }
     std::fs::remove_file(&path)?;
-    eprintln!("parity d_in={d_in} d_h={}: worst |candle - tract| = {worst:e}", est.config().d_h);
+    let per: Vec<String> = OUTPUTS.iter().zip(worst).map(|(n, w)| format!("{n} {w:.1e}")).collect();
+    eprintln!("parity d_in={d_in} d_h={}: worst |candle - tract|: {}", est.config().d_h, per.join(", "));
     Ok(worst)
 }
 
