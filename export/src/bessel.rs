@@ -66,25 +66,43 @@ impl CustomOp1 for KappaMinusLogI0 {
         "kappa-minus-log-i0"
     }
 
-    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        storage: &CpuStorage,
+        layout: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
         // The wrapper below makes the argument contiguous, so its values are one slice.
         let Some((start, end)) = layout.contiguous_offsets() else {
             candle_core::bail!("kappa-minus-log-i0 needs a contiguous argument")
         };
         let out = match storage {
             CpuStorage::F32(v) => CpuStorage::F32(
-                v[start..end].iter().map(|k| lingo_core::kappa_minus_log_i0(*k as f64) as f32).collect(),
+                v[start..end]
+                    .iter()
+                    .map(|k| lingo_core::kappa_minus_log_i0(*k as f64) as f32)
+                    .collect(),
             ),
-            CpuStorage::F64(v) => {
-                CpuStorage::F64(v[start..end].iter().map(|k| lingo_core::kappa_minus_log_i0(*k)).collect())
-            }
+            CpuStorage::F64(v) => CpuStorage::F64(
+                v[start..end]
+                    .iter()
+                    .map(|k| lingo_core::kappa_minus_log_i0(*k))
+                    .collect(),
+            ),
             _ => candle_core::bail!("kappa-minus-log-i0 needs f32 or f64"),
         };
         Ok((out, layout.shape().clone()))
     }
 
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad_res: &Tensor) -> candle_core::Result<Option<Tensor>> {
-        let k = arg.to_dtype(candle_core::DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
+    fn bwd(
+        &self,
+        arg: &Tensor,
+        _res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<Option<Tensor>> {
+        let k = arg
+            .to_dtype(candle_core::DType::F64)?
+            .flatten_all()?
+            .to_vec1::<f64>()?;
         let d: Vec<f64> = k.into_iter().map(one_minus_bessel_ratio).collect();
         let d = Tensor::from_vec(d, arg.dims(), arg.device())?.to_dtype(arg.dtype())?;
         Ok(Some(grad_res.mul(&d)?))
@@ -106,21 +124,32 @@ mod tests {
     fn derivative_matches_finite_differences_of_lingo_core() {
         for k in [1e-3f64, 0.3, 1.0, 5.0, 29.9, 30.1, 60.0, 1e3, 1e5, 1e8] {
             let h = 1e-5 * k.max(1e-2);
-            let fd = (lingo_core::kappa_minus_log_i0(k + h) - lingo_core::kappa_minus_log_i0(k - h)) / (2.0 * h);
+            let fd = (lingo_core::kappa_minus_log_i0(k + h)
+                - lingo_core::kappa_minus_log_i0(k - h))
+                / (2.0 * h);
             let d = one_minus_bessel_ratio(k);
-            assert!((d - fd).abs() <= 1e-6 * fd.abs() + 1e-12, "k = {k}: {d} vs finite difference {fd}");
+            assert!(
+                (d - fd).abs() <= 1e-6 * fd.abs() + 1e-12,
+                "k = {k}: {d} vs finite difference {fd}"
+            );
         }
     }
 
     #[test]
     fn known_values_and_limits() {
         // I1(1) / I0(1) = 0.565159103992485 / 1.266065877752008.
-        assert!((one_minus_bessel_ratio(1.0) - (1.0 - 0.565159103992485 / 1.266065877752008)).abs() < 1e-14);
+        assert!(
+            (one_minus_bessel_ratio(1.0) - (1.0 - 0.565159103992485 / 1.266065877752008)).abs()
+                < 1e-14
+        );
         assert!((one_minus_bessel_ratio(0.0) - 1.0).abs() < 1e-15);
         let k = 1e9;
         assert!((one_minus_bessel_ratio(k) * 2.0 * k - 1.0).abs() < 1e-8);
         // Continuity across the switch between series and expansion.
-        let (a, b) = (one_minus_bessel_ratio(30.0), one_minus_bessel_ratio(30.0 + 1e-9));
+        let (a, b) = (
+            one_minus_bessel_ratio(30.0),
+            one_minus_bessel_ratio(30.0 + 1e-9),
+        );
         assert!((a - b).abs() < 1e-12 * a.max(1.0) + 1e-10, "{a} vs {b}");
     }
 
@@ -130,6 +159,14 @@ mod tests {
         // step of assert_gradients would drown in rounding there.
         let k = Var::from_tensor(&Tensor::new(&[0.2f64, 3.0, 45.0, 400.0], &Device::Cpu)?)?;
         let vars = vec![("kappa".to_string(), k.clone())];
-        assert_gradients(&vars, &|| kappa_minus_log_i0(k.as_tensor())?.sum_all().map_err(Into::into), 1e-5)
+        assert_gradients(
+            &vars,
+            &|| {
+                kappa_minus_log_i0(k.as_tensor())?
+                    .sum_all()
+                    .map_err(Into::into)
+            },
+            1e-5,
+        )
     }
 }

@@ -26,7 +26,15 @@ impl EstimatorConfig {
     /// The single-predicate reference defaults (K = 4, L = 2, 2 heads, dropout 0.1) for the
     /// given encoder dimension and hidden size.
     pub fn new(d_in: usize, d_h: usize) -> Self {
-        EstimatorConfig { d_in, d_h, k: 4, layers: 2, heads: 2, dropout: 0.1, attn_dropout: 0.1 }
+        EstimatorConfig {
+            d_in,
+            d_h,
+            k: 4,
+            layers: 2,
+            heads: 2,
+            dropout: 0.1,
+            attn_dropout: 0.1,
+        }
     }
 
     /// Size of the positional encoding, 2 (2K + 1).
@@ -42,13 +50,21 @@ impl EstimatorConfig {
 
     /// Checks that every size is usable.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for (name, v) in [("d_in", self.d_in), ("d_h", self.d_h), ("layers", self.layers), ("heads", self.heads)] {
+        for (name, v) in [
+            ("d_in", self.d_in),
+            ("d_h", self.d_h),
+            ("layers", self.layers),
+            ("heads", self.heads),
+        ] {
             if v == 0 {
                 return Err(ConfigError::Zero(name));
             }
         }
         if !self.d_state().is_multiple_of(self.heads) {
-            return Err(ConfigError::HeadsDoNotDivide { d_state: self.d_state(), heads: self.heads });
+            return Err(ConfigError::HeadsDoNotDivide {
+                d_state: self.d_state(),
+                heads: self.heads,
+            });
         }
         for p in [self.dropout, self.attn_dropout] {
             if !(0.0..1.0).contains(&p) {
@@ -75,7 +91,13 @@ mod tests {
     fn bad_configs_are_typed_errors() {
         let mut c = EstimatorConfig::new(384, 64);
         c.heads = 4; // 274 is not a multiple of 4
-        assert_eq!(c.validate(), Err(ConfigError::HeadsDoNotDivide { d_state: 274, heads: 4 }));
+        assert_eq!(
+            c.validate(),
+            Err(ConfigError::HeadsDoNotDivide {
+                d_state: 274,
+                heads: 4
+            })
+        );
         let mut c = EstimatorConfig::new(0, 64);
         assert_eq!(c.validate(), Err(ConfigError::Zero("d_in")));
         c.d_in = 8;

@@ -41,7 +41,11 @@ impl EdgeTable {
             }
             .into());
         }
-        Ok(EdgeTable { names, embeddings, d_in })
+        Ok(EdgeTable {
+            names,
+            embeddings,
+            d_in,
+        })
     }
 
     /// A stand-in for an encoder's embeddings: one seeded random unit vector per name. Used by
@@ -54,7 +58,11 @@ impl EdgeTable {
             let norm = row.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-12);
             embeddings.extend(row.iter().map(|x| (x / norm) as f32));
         }
-        EdgeTable { names: names.iter().map(|s| s.to_string()).collect(), embeddings, d_in }
+        EdgeTable {
+            names: names.iter().map(|s| s.to_string()).collect(),
+            embeddings,
+            d_in,
+        }
     }
 
     /// Predicate names; a predicate's id is its position.
@@ -170,7 +178,17 @@ impl Estimator {
         let pred_proj = Linear::new(ps, "input.pred_proj", d_in, d_h, false)?;
         let state_proj = Linear::new(ps, "input.state_proj", d, d_h, false)?;
         let layers = (0..config.layers)
-            .map(|l| GpsLayer::new(ps, &format!("gps.{l}"), d, d_in, config.heads, config.dropout, config.attn_dropout))
+            .map(|l| {
+                GpsLayer::new(
+                    ps,
+                    &format!("gps.{l}"),
+                    d,
+                    d_in,
+                    config.heads,
+                    config.dropout,
+                    config.attn_dropout,
+                )
+            })
             .collect::<Result<Vec<_>>>()?;
         let heads = Heads::new(ps, "heads", d)?;
         params.check_all_used()?;
@@ -212,13 +230,25 @@ impl Estimator {
 
     /// The state before the first step: zeros of size D_H'.
     pub fn zero_state(&self) -> Result<Tensor> {
-        Ok(Tensor::zeros(self.config.d_state(), self.params.dtype(), &Device::Cpu)?)
+        Ok(Tensor::zeros(
+            self.config.d_state(),
+            self.params.dtype(),
+            &Device::Cpu,
+        )?)
     }
 
     fn check(&self, x: &StepInputs, state: &Tensor) -> Result<()> {
         let (n, d_in) = (x.node_xy.len(), self.config.d_in);
         let shape = |input, expected: Vec<usize>, got: Vec<usize>| -> Result<()> {
-            if expected == got { Ok(()) } else { Err(Error::Input(InputError::Shape { input, expected, got })) }
+            if expected == got {
+                Ok(())
+            } else {
+                Err(Error::Input(InputError::Shape {
+                    input,
+                    expected,
+                    got,
+                }))
+            }
         };
         if n == 0 {
             return Err(InputError::NoNodes.into());
@@ -230,11 +260,19 @@ impl Estimator {
         for (i, e) in x.edges.iter().enumerate() {
             for node in [e.src, e.dst] {
                 if node >= n {
-                    return Err(InputError::EdgeNode { edge: i, node: node as i64 }.into());
+                    return Err(InputError::EdgeNode {
+                        edge: i,
+                        node: node as i64,
+                    }
+                    .into());
                 }
             }
             if e.predicate >= self.table.len() {
-                return Err(InputError::EdgePredicate { edge: i, id: e.predicate as i64 }.into());
+                return Err(InputError::EdgePredicate {
+                    edge: i,
+                    id: e.predicate as i64,
+                }
+                .into());
             }
         }
         Ok(())
@@ -243,19 +281,38 @@ impl Estimator {
     /// One relation step. `state` is the previous step's [`StepOutputs::state`] (or
     /// [`Estimator::zero_state`]); a training loop detaches it between steps. `train` supplies
     /// dropout masks; `None` is evaluation mode, the network the ONNX file holds.
-    pub fn forward_step(&self, x: &StepInputs, state: &Tensor, train: Option<&DropoutRng>) -> Result<StepOutputs> {
+    pub fn forward_step(
+        &self,
+        x: &StepInputs,
+        state: &Tensor,
+        train: Option<&DropoutRng>,
+    ) -> Result<StepOutputs> {
         self.check(x, state)?;
         let (dev, dt) = (&Device::Cpu, self.params.dtype());
         let (n, d_in, d_h) = (x.node_xy.len(), self.config.d_in, self.config.d_h);
-        let f = |v: &[f32], shape: &[usize]| -> Result<Tensor> { Ok(Tensor::from_slice(v, shape, dev)?.to_dtype(dt)?) };
+        let f = |v: &[f32], shape: &[usize]| -> Result<Tensor> {
+            Ok(Tensor::from_slice(v, shape, dev)?.to_dtype(dt)?)
+        };
 
         let xy: Vec<f32> = x.node_xy.iter().flatten().copied().collect();
         let pe = positional_encoding(&f(&xy, &[n, 2])?, self.config.k)?;
-        let viz = self.viz_proj.forward(&self.viz_norm.forward(&f(&x.node_feat, &[n, d_in])?)?)?;
-        let broadcast = |t: Tensor| -> Result<Tensor> { Ok(t.broadcast_as((n, d_h))?.contiguous()?) };
-        let r = broadcast(self.ref_proj.forward(&self.ref_norm.forward(&f(&x.ref_emb, &[1, d_in])?)?)?)?;
-        let p = broadcast(self.pred_proj.forward(&self.pred_norm.forward(&f(&x.pred_emb, &[1, d_in])?)?)?)?;
-        let s = broadcast(self.state_proj.forward(&state.to_dtype(dt)?.unsqueeze(0)?)?)?;
+        let viz = self
+            .viz_proj
+            .forward(&self.viz_norm.forward(&f(&x.node_feat, &[n, d_in])?)?)?;
+        let broadcast =
+            |t: Tensor| -> Result<Tensor> { Ok(t.broadcast_as((n, d_h))?.contiguous()?) };
+        let r = broadcast(
+            self.ref_proj
+                .forward(&self.ref_norm.forward(&f(&x.ref_emb, &[1, d_in])?)?)?,
+        )?;
+        let p = broadcast(
+            self.pred_proj
+                .forward(&self.pred_norm.forward(&f(&x.pred_emb, &[1, d_in])?)?)?,
+        )?;
+        let s = broadcast(
+            self.state_proj
+                .forward(&state.to_dtype(dt)?.unsqueeze(0)?)?,
+        )?;
         let mut h = Tensor::cat(&[pe, viz, r, p, s], 1)?;
 
         let edges = self.edges(&x.edges)?;
@@ -272,7 +329,16 @@ impl Estimator {
         let inv_kappa = softplus(&flat(self.heads.inv_kappa.forward(&h)?)?)?;
         let kappa = (&inv_kappa + HEAD_EPS)?.recip()?;
         let state = h.max(0)?;
-        Ok(StepOutputs { log_w, mu_d, var_d, sigma_d, direction, inv_kappa, kappa, state })
+        Ok(StepOutputs {
+            log_w,
+            mu_d,
+            var_d,
+            sigma_d,
+            direction,
+            inv_kappa,
+            kappa,
+            state,
+        })
     }
 
     /// The edge list as index tensors plus the gathered predicate embeddings.
@@ -281,8 +347,12 @@ impl Estimator {
         let src: Vec<u32> = edges.iter().map(|e| e.src as u32).collect();
         let dst: Vec<u32> = edges.iter().map(|e| e.dst as u32).collect();
         let pred: Vec<u32> = edges.iter().map(|e| e.predicate as u32).collect();
-        let table = Tensor::from_slice(self.table.embeddings(), (self.table.len(), self.config.d_in), dev)?
-            .to_dtype(self.params.dtype())?;
+        let table = Tensor::from_slice(
+            self.table.embeddings(),
+            (self.table.len(), self.config.d_in),
+            dev,
+        )?
+        .to_dtype(self.params.dtype())?;
         let features = table.index_select(&Tensor::from_vec(pred, edges.len(), dev)?, 0)?;
         Ok(GraphEdges {
             src: Tensor::from_vec(src, edges.len(), dev)?,
@@ -300,16 +370,34 @@ pub(crate) mod tests {
 
     /// A random scene of `n` nodes with `e` random edges (self-loops and duplicate
     /// destinations allowed), in the model frame.
-    pub(crate) fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, e: usize, predicates: usize) -> StepInputs {
+    pub(crate) fn scene(
+        rng: &mut SplitMix64,
+        d_in: usize,
+        n: usize,
+        e: usize,
+        predicates: usize,
+    ) -> StepInputs {
         let mut vec = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
         let node_feat = vec(n * d_in);
         let ref_emb = vec(d_in);
         let pred_emb = vec(d_in);
-        let node_xy = (0..n).map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32]).collect();
-        let edges = (0..e)
-            .map(|_| Edge { src: rng.below(n), dst: rng.below(n), predicate: rng.below(predicates) })
+        let node_xy = (0..n)
+            .map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32])
             .collect();
-        StepInputs { node_xy, node_feat, ref_emb, pred_emb, edges }
+        let edges = (0..e)
+            .map(|_| Edge {
+                src: rng.below(n),
+                dst: rng.below(n),
+                predicate: rng.below(predicates),
+            })
+            .collect();
+        StepInputs {
+            node_xy,
+            node_feat,
+            ref_emb,
+            pred_emb,
+            edges,
+        }
     }
 
     pub(crate) fn small(dtype: DType, seed: u64) -> Result<Estimator> {
@@ -349,18 +437,44 @@ pub(crate) mod tests {
         let mut x = good.clone();
         x.node_xy.clear();
         x.node_feat.clear();
-        assert!(matches!(est.forward_step(&x, &s, None), Err(Error::Input(InputError::NoNodes))));
+        assert!(matches!(
+            est.forward_step(&x, &s, None),
+            Err(Error::Input(InputError::NoNodes))
+        ));
         let mut x = good.clone();
         x.ref_emb.pop();
-        assert!(matches!(est.forward_step(&x, &s, None), Err(Error::Input(InputError::Shape { input: "ref_emb", .. }))));
+        assert!(matches!(
+            est.forward_step(&x, &s, None),
+            Err(Error::Input(InputError::Shape {
+                input: "ref_emb",
+                ..
+            }))
+        ));
         let mut x = good.clone();
-        x.edges.push(Edge { src: 0, dst: 3, predicate: 0 });
-        assert!(matches!(est.forward_step(&x, &s, None), Err(Error::Input(InputError::EdgeNode { edge: 2, node: 3 }))));
+        x.edges.push(Edge {
+            src: 0,
+            dst: 3,
+            predicate: 0,
+        });
+        assert!(matches!(
+            est.forward_step(&x, &s, None),
+            Err(Error::Input(InputError::EdgeNode { edge: 2, node: 3 }))
+        ));
         let mut x = good.clone();
-        x.edges.push(Edge { src: 0, dst: 1, predicate: 2 });
-        assert!(matches!(est.forward_step(&x, &s, None), Err(Error::Input(InputError::EdgePredicate { edge: 2, id: 2 }))));
+        x.edges.push(Edge {
+            src: 0,
+            dst: 1,
+            predicate: 2,
+        });
+        assert!(matches!(
+            est.forward_step(&x, &s, None),
+            Err(Error::Input(InputError::EdgePredicate { edge: 2, id: 2 }))
+        ));
         let short = Tensor::zeros(3, DType::F32, &Device::Cpu)?;
-        assert!(matches!(est.forward_step(&good, &short, None), Err(Error::Input(InputError::Shape { input: "state", .. }))));
+        assert!(matches!(
+            est.forward_step(&good, &short, None),
+            Err(Error::Input(InputError::Shape { input: "state", .. }))
+        ));
         Ok(())
     }
 
@@ -370,7 +484,10 @@ pub(crate) mod tests {
         let mut rng = SplitMix64::new(5);
         let x = scene(&mut rng, 6, 4, 6, 2);
         // A non-zero previous state, so that the state projection receives a gradient.
-        let state = est.forward_step(&x, &est.zero_state()?, None)?.state.detach();
+        let state = est
+            .forward_step(&x, &est.zero_state()?, None)?
+            .state
+            .detach();
         let f = || {
             let o = est.forward_step(&x, &state, None)?;
             let parts = [

@@ -23,7 +23,9 @@ mod gradcheck;
 
 pub use config::EstimatorConfig;
 pub use error::{ConfigError, Error, InputError, Result};
-pub use estimator::{DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, HEAD_EPS, StepInputs, StepOutputs};
+pub use estimator::{
+    DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, HEAD_EPS, StepInputs, StepOutputs,
+};
 pub use frame::Frame;
 pub use loss::{LossWeights, StepLoss, StepTarget, step_loss};
 pub use nn::DropoutRng;

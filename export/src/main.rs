@@ -10,7 +10,10 @@ use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator, EstimatorConfig, Frame};
 
 #[derive(Parser)]
-#[command(name = "lingo-export", about = "Write and inspect LINGO-Space estimator ONNX files")]
+#[command(
+    name = "lingo-export",
+    about = "Write and inspect LINGO-Space estimator ONNX files"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -54,8 +57,22 @@ enum Command {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Init { encoder_dim, encoder_id, dh, k, layers, heads, seed, out } => {
-            let config = EstimatorConfig { k, layers, heads, ..EstimatorConfig::new(encoder_dim, dh) };
+        Command::Init {
+            encoder_dim,
+            encoder_id,
+            dh,
+            k,
+            layers,
+            heads,
+            seed,
+            out,
+        } => {
+            let config = EstimatorConfig {
+                k,
+                layers,
+                heads,
+                ..EstimatorConfig::new(encoder_dim, dh)
+            };
             let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, encoder_dim, seed ^ 0x5eed);
             let est = Estimator::seeded(config, table, seed)?;
             let info = ModelInfo {
@@ -67,15 +84,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                      --heads {heads} --seed {seed}; edge-predicate embeddings are seeded placeholders"
                 ),
             };
-            onnx::write_model(&est, &info, &out).with_context(|| format!("writing {}", out.display()))?;
+            onnx::write_model(&est, &info, &out)
+                .with_context(|| format!("writing {}", out.display()))?;
             let size = std::fs::metadata(&out)?.len();
-            writeln!(std::io::stdout(), "wrote {} ({size} bytes, {} parameters)", out.display(), est.params().count())?;
+            writeln!(
+                std::io::stdout(),
+                "wrote {} ({size} bytes, {} parameters)",
+                out.display(),
+                est.params().count()
+            )?;
         }
         Command::Inspect { model } => {
-            let bytes = std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
+            let bytes =
+                std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
             let s = onnx::summarize(&bytes)?;
             let mut out = std::io::stdout().lock();
-            writeln!(out, "opset {}, {} nodes, {} initializers ({} values)", s.opset, s.nodes, s.initializers, s.constant_values)?;
+            writeln!(
+                out,
+                "opset {}, {} nodes, {} initializers ({} values)",
+                s.opset, s.nodes, s.initializers, s.constant_values
+            )?;
             writeln!(out, "inputs:  {}", s.inputs.join(", "))?;
             writeln!(out, "outputs: {}", s.outputs.join(", "))?;
             for (k, v) in &s.metadata {
@@ -90,7 +118,10 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         // A closed pipe (`lingo-export inspect m.onnx | head`) is not a failure.
-        Err(e) if e.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) => {
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
             ExitCode::SUCCESS
         }
         Err(e) => {

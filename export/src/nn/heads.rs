@@ -16,7 +16,13 @@ pub(crate) struct Head {
 impl Head {
     /// `out_bias` is false for the weight head: a bias shared by all nodes cancels in the
     /// log-softmax over nodes, so it could never receive a gradient.
-    pub(crate) fn new(ps: &mut ParamStore, name: &str, d: usize, out: usize, out_bias: bool) -> Result<Self> {
+    pub(crate) fn new(
+        ps: &mut ParamStore,
+        name: &str,
+        d: usize,
+        out: usize,
+        out_bias: bool,
+    ) -> Result<Self> {
         Ok(Head {
             l1: Linear::new(ps, &format!("{name}.l1"), d, d / 2, true)?,
             l2: Linear::new(ps, &format!("{name}.l2"), d / 2, out, out_bias)?,

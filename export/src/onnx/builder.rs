@@ -6,7 +6,9 @@ use tract_onnx::pb::attribute_proto::AttributeType;
 use tract_onnx::pb::tensor_proto::DataType;
 use tract_onnx::pb::tensor_shape_proto::{Dimension, dimension};
 use tract_onnx::pb::type_proto::{self, Tensor as TensorType};
-use tract_onnx::pb::{AttributeProto, GraphProto, NodeProto, TensorProto, TensorShapeProto, TypeProto, ValueInfoProto};
+use tract_onnx::pb::{
+    AttributeProto, GraphProto, NodeProto, TensorProto, TensorShapeProto, TypeProto, ValueInfoProto,
+};
 
 /// One dimension of a graph input or output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,7 +66,11 @@ impl GraphBuilder {
 
     /// An f32 initializer of the given shape (row-major data).
     pub(crate) fn f32s(&mut self, hint: &str, dims: &[usize], data: &[f32]) -> String {
-        assert_eq!(dims.iter().product::<usize>(), data.len(), "initializer {hint}: shape and data disagree");
+        assert_eq!(
+            dims.iter().product::<usize>(),
+            data.len(),
+            "initializer {hint}: shape and data disagree"
+        );
         let name = self.fresh(hint);
         self.initializers.push(f32_tensor(&name, dims, data));
         name
@@ -77,7 +83,11 @@ impl GraphBuilder {
 
     /// An i64 initializer of the given shape.
     pub(crate) fn i64s(&mut self, hint: &str, dims: &[usize], data: &[i64]) -> String {
-        assert_eq!(dims.iter().product::<usize>(), data.len(), "initializer {hint}: shape and data disagree");
+        assert_eq!(
+            dims.iter().product::<usize>(),
+            data.len(),
+            "initializer {hint}: shape and data disagree"
+        );
         let name = self.fresh(hint);
         let raw = data.iter().flat_map(|x| x.to_le_bytes()).collect();
         self.initializers.push(TensorProto {
@@ -91,7 +101,13 @@ impl GraphBuilder {
     }
 
     /// A node with one output, named after the op unless `out` names it.
-    pub(crate) fn op(&mut self, op: &str, inputs: &[&str], attrs: Vec<AttributeProto>, out: Option<&str>) -> String {
+    pub(crate) fn op(
+        &mut self,
+        op: &str,
+        inputs: &[&str],
+        attrs: Vec<AttributeProto>,
+        out: Option<&str>,
+    ) -> String {
         let output = match out {
             Some(o) => o.to_string(),
             None => self.fresh(op),
@@ -158,27 +174,52 @@ fn value_info(name: &str, elem: Elem, dims: &[Dim]) -> ValueInfoProto {
 
 /// An integer attribute.
 pub(crate) fn int(name: &str, i: i64) -> AttributeProto {
-    AttributeProto { name: name.into(), r#type: AttributeType::Int as i32, i, ..Default::default() }
+    AttributeProto {
+        name: name.into(),
+        r#type: AttributeType::Int as i32,
+        i,
+        ..Default::default()
+    }
 }
 
 /// An integer-list attribute.
 pub(crate) fn ints(name: &str, v: &[i64]) -> AttributeProto {
-    AttributeProto { name: name.into(), r#type: AttributeType::Ints as i32, ints: v.to_vec(), ..Default::default() }
+    AttributeProto {
+        name: name.into(),
+        r#type: AttributeType::Ints as i32,
+        ints: v.to_vec(),
+        ..Default::default()
+    }
 }
 
 /// A float attribute.
 pub(crate) fn float(name: &str, f: f32) -> AttributeProto {
-    AttributeProto { name: name.into(), r#type: AttributeType::Float as i32, f, ..Default::default() }
+    AttributeProto {
+        name: name.into(),
+        r#type: AttributeType::Float as i32,
+        f,
+        ..Default::default()
+    }
 }
 
 /// A string attribute.
 pub(crate) fn string(name: &str, s: &str) -> AttributeProto {
-    AttributeProto { name: name.into(), r#type: AttributeType::String as i32, s: s.as_bytes().to_vec(), ..Default::default() }
+    AttributeProto {
+        name: name.into(),
+        r#type: AttributeType::String as i32,
+        s: s.as_bytes().to_vec(),
+        ..Default::default()
+    }
 }
 
 /// A tensor attribute.
 pub(crate) fn tensor(name: &str, t: TensorProto) -> AttributeProto {
-    AttributeProto { name: name.into(), r#type: AttributeType::Tensor as i32, t: Some(t), ..Default::default() }
+    AttributeProto {
+        name: name.into(),
+        r#type: AttributeType::Tensor as i32,
+        t: Some(t),
+        ..Default::default()
+    }
 }
 
 #[cfg(test)]
@@ -195,15 +236,26 @@ mod tests {
         let upd = b.input("updates", Elem::F32, &[Dim::Sym("E"), Dim::Fixed(2)]);
         b.output("out", Elem::F32, &[Dim::Fixed(3), Dim::Fixed(2)]);
         let zeros = b.f32s("zeros", &[3, 2], &[0.0; 6]);
-        b.op("ScatterND", &[&zeros, &idx, &upd], vec![string("reduction", "add")], Some("out"));
+        b.op(
+            "ScatterND",
+            &[&zeros, &idx, &upd],
+            vec![string("reduction", "add")],
+            Some("out"),
+        );
         let model = ModelProto {
             ir_version: 8,
-            opset_import: vec![OperatorSetIdProto { domain: String::new(), version: 17 }],
+            opset_import: vec![OperatorSetIdProto {
+                domain: String::new(),
+                version: 17,
+            }],
             graph: Some(b.finish("scatter")),
             ..Default::default()
         };
         let bytes = model.encode_to_vec();
-        tract_onnx::onnx().model_for_read(&mut &bytes[..])?.into_optimized()?.into_runnable()
+        tract_onnx::onnx()
+            .model_for_read(&mut &bytes[..])?
+            .into_optimized()?
+            .into_runnable()
     }
 
     #[test]
@@ -211,9 +263,16 @@ mod tests {
         // Regression guard: tract before 0.23 ignored reduction = "add" and overwrote.
         let plan = scatter_add_model()?;
         let idx = Tensor::from_shape(&[4, 1], &[0i64, 2, 0, 0])?;
-        let upd = Tensor::from_shape(&[4, 2], &[1.0f32, 2.0, 10.0, 20.0, 100.0, 200.0, 1000.0, 2000.0])?;
+        let upd = Tensor::from_shape(
+            &[4, 2],
+            &[1.0f32, 2.0, 10.0, 20.0, 100.0, 200.0, 1000.0, 2000.0],
+        )?;
         let out = plan.run(tvec!(idx.into(), upd.into()))?;
-        let got: Vec<f32> = out[0].to_plain_array_view::<f32>()?.iter().copied().collect();
+        let got: Vec<f32> = out[0]
+            .to_plain_array_view::<f32>()?
+            .iter()
+            .copied()
+            .collect();
         assert_eq!(got, [1101.0, 2202.0, 0.0, 0.0, 10.0, 20.0]);
         Ok(())
     }
@@ -224,7 +283,12 @@ mod tests {
         let idx = Tensor::from_shape(&[0, 1], &[] as &[i64])?;
         let upd = Tensor::from_shape(&[0, 2], &[] as &[f32])?;
         let out = plan.run(tvec!(idx.into(), upd.into()))?;
-        assert!(out[0].to_plain_array_view::<f32>()?.iter().all(|v| *v == 0.0));
+        assert!(
+            out[0]
+                .to_plain_array_view::<f32>()?
+                .iter()
+                .all(|v| *v == 0.0)
+        );
         Ok(())
     }
 }

@@ -15,9 +15,24 @@ use crate::nn::heads::Head;
 use crate::nn::{FeatureNorm, GraphNorm, LEAKY_SLOPE, LN_EPS, Linear};
 
 /// Names of the graph inputs, in order.
-pub const INPUTS: [&str; 7] = ["node_xy", "node_feat", "ref_emb", "pred_emb", "state_in", "edge_index", "edge_pred"];
+pub const INPUTS: [&str; 7] = [
+    "node_xy",
+    "node_feat",
+    "ref_emb",
+    "pred_emb",
+    "state_in",
+    "edge_index",
+    "edge_pred",
+];
 /// Names of the graph outputs, in order.
-pub const OUTPUTS: [&str; 6] = ["log_w", "mu_d", "sigma_d", "direction", "kappa", "state_out"];
+pub const OUTPUTS: [&str; 6] = [
+    "log_w",
+    "mu_d",
+    "sigma_d",
+    "direction",
+    "kappa",
+    "state_out",
+];
 
 fn values(t: &Tensor) -> Result<Vec<f32>> {
     Ok(t.to_dtype(DType::F32)?.flatten_all()?.to_vec1::<f32>()?)
@@ -73,18 +88,36 @@ pub(crate) fn build(est: &Estimator) -> Result<GraphProto> {
     let r = b.op("Expand", &[&r, &n_by_1], vec![], None);
     let p = b.op("Expand", &[&p, &n_by_1], vec![], None);
     let s = b.op("Expand", &[&s, &n_by_1], vec![], None);
-    let mut h = b.op("Concat", &[&pe, &viz, &r, &p, &s], vec![int("axis", 1)], None);
+    let mut h = b.op(
+        "Concat",
+        &[&pe, &viz, &r, &p, &s],
+        vec![int("axis", 1)],
+        None,
+    );
 
     // Edges: source and destination rows of edge_index, and the baked predicate embeddings.
     let zero_i = b.i64s("idx.zero", &[], &[0]);
     let one_i = b.i64s("idx.one", &[], &[1]);
-    let src = b.op("Gather", &[&edge_index, &zero_i], vec![int("axis", 0)], None);
+    let src = b.op(
+        "Gather",
+        &[&edge_index, &zero_i],
+        vec![int("axis", 0)],
+        None,
+    );
     let dst = b.op("Gather", &[&edge_index, &one_i], vec![int("axis", 0)], None);
     let axis1 = b.i64s("axes.one", &[1], &[1]);
     let dst = b.op("Unsqueeze", &[&dst, &axis1], vec![], None);
-    let table = b.f32s("edge_predicate_table", &[est.table().len(), d_in], est.table().embeddings());
+    let table = b.f32s(
+        "edge_predicate_table",
+        &[est.table().len(), d_in],
+        est.table().embeddings(),
+    );
     let edge_feat = b.op("Gather", &[&table, &edge_pred], vec![int("axis", 0)], None);
-    let edges = Edges { src, dst, feat: edge_feat };
+    let edges = Edges {
+        src,
+        dst,
+        feat: edge_feat,
+    };
 
     for layer in &est.layers {
         h = gps(&mut b, &h, &edges, layer, d)?;
@@ -110,7 +143,12 @@ pub(crate) fn build(est: &Estimator) -> Result<GraphProto> {
     let ik = softplus(&mut b, &ik, None);
     let ik = b.op("Add", &[&ik, &eps], vec![], None);
     b.op("Reciprocal", &[&ik], vec![], Some(OUTPUTS[4]));
-    b.op("ReduceMax", &[&h], vec![ints("axes", &[0]), int("keepdims", 0)], Some(OUTPUTS[5]));
+    b.op(
+        "ReduceMax",
+        &[&h],
+        vec![ints("axes", &[0]), int("keepdims", 0)],
+        Some(OUTPUTS[5]),
+    );
 
     Ok(b.finish("lingo_estimator"))
 }
@@ -135,7 +173,12 @@ fn linear(b: &mut GraphBuilder, x: &str, lin: &Linear, out: Option<&str>) -> Res
 }
 
 fn leaky(b: &mut GraphBuilder, x: &str) -> String {
-    b.op("LeakyRelu", &[x], vec![float("alpha", LEAKY_SLOPE as f32)], None)
+    b.op(
+        "LeakyRelu",
+        &[x],
+        vec![float("alpha", LEAKY_SLOPE as f32)],
+        None,
+    )
 }
 
 /// softplus as `relu(x) + log(u) - ((u - 1) - t) / u`, t = exp(-|x|), u = 1 + t: the formula
@@ -160,7 +203,12 @@ fn feature_norm(b: &mut GraphBuilder, x: &str, n: &FeatureNorm) -> Result<String
     let d = n.weight.dims()[0];
     let w = b.f32s("ln.weight", &[d], &values(&n.weight)?);
     let bias = b.f32s("ln.bias", &[d], &values(&n.bias)?);
-    Ok(b.op("LayerNormalization", &[x, &w, &bias], vec![int("axis", -1), float("epsilon", LN_EPS as f32)], None))
+    Ok(b.op(
+        "LayerNormalization",
+        &[x, &w, &bias],
+        vec![int("axis", -1), float("epsilon", LN_EPS as f32)],
+        None,
+    ))
 }
 
 /// One mean and one variance over the whole [N, d] tensor, then the per-channel affine.
@@ -189,8 +237,18 @@ fn gine(b: &mut GraphBuilder, x: &str, edges: &Edges, g: &Gine) -> Result<String
     let m = b.op("Add", &[&xs, &el], vec![], None);
     let m = b.op("Relu", &[&m], vec![], None);
     let shape = b.op("Shape", &[x], vec![], None);
-    let zeros = b.op("ConstantOfShape", &[&shape], vec![tensor("value", f32_tensor("zero", &[1], &[0.0]))], None);
-    let agg = b.op("ScatterND", &[&zeros, &edges.dst, &m], vec![string("reduction", "add")], None);
+    let zeros = b.op(
+        "ConstantOfShape",
+        &[&shape],
+        vec![tensor("value", f32_tensor("zero", &[1], &[0.0]))],
+        None,
+    );
+    let agg = b.op(
+        "ScatterND",
+        &[&zeros, &edges.dst, &m],
+        vec![string("reduction", "add")],
+        None,
+    );
     let h = b.op("Add", &[x, &agg], vec![], None);
     let h = linear(b, &h, &g.mlp1, None)?;
     let h = leaky(b, &h);

@@ -79,10 +79,16 @@ fn hex(bytes: &[u8]) -> String {
 /// The metadata entries, in key order.
 pub fn metadata(est: &Estimator, info: &ModelInfo) -> Result<BTreeMap<String, String>> {
     if !info.frame.is_valid() {
-        return Err(Error::Metadata { key: keys::FRAME_SCALE, problem: "the scale must be finite, positive and the same on both axes".into() });
+        return Err(Error::Metadata {
+            key: keys::FRAME_SCALE,
+            problem: "the scale must be finite, positive and the same on both axes".into(),
+        });
     }
     if info.encoder_id.is_empty() || info.encoder_id.contains(['\n', '\r']) {
-        return Err(Error::Metadata { key: keys::ENCODER_ID, problem: "must be one non-empty line".into() });
+        return Err(Error::Metadata {
+            key: keys::ENCODER_ID,
+            problem: "must be one non-empty line".into(),
+        });
     }
     for name in est.table().names() {
         if name.is_empty() || name.contains([',', '\n', '\r']) {
@@ -102,13 +108,20 @@ pub fn metadata(est: &Estimator, info: &ModelInfo) -> Result<BTreeMap<String, St
     put(keys::ENCODER_ID, info.encoder_id.clone());
     put(keys::ENCODER_DIM, c.d_in.to_string());
     put(keys::FRAME_SCALE, format!("{},{}", f.scale[0], f.scale[1]));
-    put(keys::FRAME_OFFSET, format!("{},{}", f.offset[0], f.offset[1]));
+    put(
+        keys::FRAME_OFFSET,
+        format!("{},{}", f.offset[0], f.offset[1]),
+    );
     put(keys::FRAME_METRES_PER_UNIT, f.metres_per_unit().to_string());
     put(keys::EDGE_PREDICATES, est.table().names().join(","));
-    put(keys::WEIGHTS_DIGEST, format!("sha256:{}", hex(&est.params().digest()?)));
+    put(
+        keys::WEIGHTS_DIGEST,
+        format!("sha256:{}", hex(&est.params().digest()?)),
+    );
     put(
         keys::TRAINING_DATA_DIGEST,
-        info.training_data_digest.map_or_else(|| "none".to_string(), |d| format!("sha256:{}", hex(&d))),
+        info.training_data_digest
+            .map_or_else(|| "none".to_string(), |d| format!("sha256:{}", hex(&d))),
     );
     put(keys::PROVENANCE, info.provenance.replace(['\n', '\r'], " "));
     put(keys::D_H, c.d_h.to_string());
@@ -124,12 +137,20 @@ pub fn model_proto(est: &Estimator, info: &ModelInfo) -> Result<ModelProto> {
     let meta = metadata(est, info)?;
     Ok(ModelProto {
         ir_version: IR_VERSION,
-        opset_import: vec![OperatorSetIdProto { domain: String::new(), version: OPSET }],
+        opset_import: vec![OperatorSetIdProto {
+            domain: String::new(),
+            version: OPSET,
+        }],
         producer_name: "lingo-export".into(),
         producer_version: env!("CARGO_PKG_VERSION").into(),
-        doc_string: "LINGO-Space spatial-distribution estimator, one relation step (docs/onnx-contract.md)".into(),
+        doc_string:
+            "LINGO-Space spatial-distribution estimator, one relation step (docs/onnx-contract.md)"
+                .into(),
         graph: Some(graph::build(est)?),
-        metadata_props: meta.into_iter().map(|(key, value)| StringStringEntryProto { key, value }).collect(),
+        metadata_props: meta
+            .into_iter()
+            .map(|(key, value)| StringStringEntryProto { key, value })
+            .collect(),
         ..Default::default()
     })
 }
@@ -167,18 +188,32 @@ pub struct ModelSummary {
 
 /// Decodes ONNX bytes into a [`ModelSummary`].
 pub fn summarize(bytes: &[u8]) -> Result<ModelSummary> {
-    let m = ModelProto::decode(bytes)
-        .map_err(|e| Error::Metadata { key: "model", problem: format!("not an ONNX model: {e}") })?;
+    let m = ModelProto::decode(bytes).map_err(|e| Error::Metadata {
+        key: "model",
+        problem: format!("not an ONNX model: {e}"),
+    })?;
     let g = m.graph.unwrap_or_default();
-    let constant_values = g.initializer.iter().map(|t| t.dims.iter().product::<i64>().max(1) as usize).sum();
+    let constant_values = g
+        .initializer
+        .iter()
+        .map(|t| t.dims.iter().product::<i64>().max(1) as usize)
+        .sum();
     Ok(ModelSummary {
         nodes: g.node.len(),
         initializers: g.initializer.len(),
         constant_values,
-        opset: m.opset_import.iter().find(|o| o.domain.is_empty()).map_or(0, |o| o.version),
+        opset: m
+            .opset_import
+            .iter()
+            .find(|o| o.domain.is_empty())
+            .map_or(0, |o| o.version),
         inputs: g.input.iter().map(|i| i.name.clone()).collect(),
         outputs: g.output.iter().map(|o| o.name.clone()).collect(),
-        metadata: m.metadata_props.into_iter().map(|e| (e.key, e.value)).collect(),
+        metadata: m
+            .metadata_props
+            .into_iter()
+            .map(|e| (e.key, e.value))
+            .collect(),
     })
 }
 
@@ -214,7 +249,10 @@ mod tests {
         assert_eq!(m[keys::EDGE_PREDICATES], "in,near");
         assert_eq!(m[keys::TRAINING_DATA_DIGEST], "none");
         assert_eq!(m[keys::D_STATE], "26");
-        assert!(m[keys::WEIGHTS_DIGEST].starts_with("sha256:") && m[keys::WEIGHTS_DIGEST].len() == 7 + 64);
+        assert!(
+            m[keys::WEIGHTS_DIGEST].starts_with("sha256:")
+                && m[keys::WEIGHTS_DIGEST].len() == 7 + 64
+        );
         // Every parameter value is in the file, plus the edge table and a few small constants.
         assert!(s.constant_values > est.params().count() + est.table().embeddings().len());
         Ok(())
@@ -224,11 +262,26 @@ mod tests {
     fn unwritable_metadata_is_a_typed_error() -> Result<()> {
         let est = small(DType::F32, 1)?;
         let mut bad = info();
-        bad.frame = Frame { scale: [2.0, 1.0], offset: [0.0, 0.0] };
-        assert!(matches!(metadata(&est, &bad), Err(Error::Metadata { key: keys::FRAME_SCALE, .. })));
+        bad.frame = Frame {
+            scale: [2.0, 1.0],
+            offset: [0.0, 0.0],
+        };
+        assert!(matches!(
+            metadata(&est, &bad),
+            Err(Error::Metadata {
+                key: keys::FRAME_SCALE,
+                ..
+            })
+        ));
         let mut bad = info();
         bad.encoder_id = String::new();
-        assert!(matches!(metadata(&est, &bad), Err(Error::Metadata { key: keys::ENCODER_ID, .. })));
+        assert!(matches!(
+            metadata(&est, &bad),
+            Err(Error::Metadata {
+                key: keys::ENCODER_ID,
+                ..
+            })
+        ));
         Ok(())
     }
 }

@@ -14,23 +14,44 @@ fn init_writes_a_reproducible_model_that_tract_runs() -> TractResult<()> {
     let (a, b) = (dir.join("a.onnx"), dir.join("b.onnx"));
     for path in [&a, &b] {
         let status = Command::new(BIN)
-            .args(["init", "--encoder-dim", "32", "--dh", "8", "--seed", "5", "--out"])
+            .args([
+                "init",
+                "--encoder-dim",
+                "32",
+                "--dh",
+                "8",
+                "--seed",
+                "5",
+                "--out",
+            ])
             .arg(path)
             .status()?;
         assert!(status.success());
     }
-    assert_eq!(std::fs::read(&a)?, std::fs::read(&b)?, "the same seed must give the same file");
+    assert_eq!(
+        std::fs::read(&a)?,
+        std::fs::read(&b)?,
+        "the same seed must give the same file"
+    );
 
     let out = Command::new(BIN).arg("inspect").arg(&a).output()?;
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout)?;
     assert!(text.contains("opset 17"), "{text}");
-    assert!(text.contains("inputs:  node_xy, node_feat, ref_emb, pred_emb, state_in, edge_index, edge_pred"), "{text}");
+    assert!(
+        text.contains(
+            "inputs:  node_xy, node_feat, ref_emb, pred_emb, state_in, edge_index, edge_pred"
+        ),
+        "{text}"
+    );
     assert!(text.contains("lingo.encoder.dim = 32"), "{text}");
     assert!(text.contains("lingo.d_state = 50"), "{text}");
 
     // One node, no edges, zero state: the smallest step the runtime can send.
-    let plan = tract_onnx::onnx().model_for_path(&a)?.into_optimized()?.into_runnable()?;
+    let plan = tract_onnx::onnx()
+        .model_for_path(&a)?
+        .into_optimized()?
+        .into_runnable()?;
     let inputs = tvec![
         Tensor::from_shape(&[1, 2], &[0.1f32, -0.2])?.into(),
         Tensor::from_shape(&[1, 32], &[0.5f32; 32])?.into(),
@@ -45,7 +66,11 @@ fn init_writes_a_reproducible_model_that_tract_runs() -> TractResult<()> {
     assert_eq!(log_w.shape(), &[1]);
     assert!(log_w[0].abs() < 1e-6, "one node has weight 1");
     for o in got.iter() {
-        assert!(o.to_plain_array_view::<f32>()?.iter().all(|v| v.is_finite()));
+        assert!(
+            o.to_plain_array_view::<f32>()?
+                .iter()
+                .all(|v| v.is_finite())
+        );
     }
     std::fs::remove_dir_all(&dir)?;
     Ok(())
@@ -53,13 +78,28 @@ fn init_writes_a_reproducible_model_that_tract_runs() -> TractResult<()> {
 
 #[test]
 fn bad_arguments_exit_with_status_2_and_one_line() -> TractResult<()> {
-    let out = Command::new(BIN).args(["init", "--dh", "64", "--heads", "4", "--out", "/nonexistent/x.onnx"]).output()?;
+    let out = Command::new(BIN)
+        .args([
+            "init",
+            "--dh",
+            "64",
+            "--heads",
+            "4",
+            "--out",
+            "/nonexistent/x.onnx",
+        ])
+        .output()?;
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr)?;
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("4 attention heads do not divide the state size 274"), "{err}");
+    assert!(
+        err.contains("4 attention heads do not divide the state size 274"),
+        "{err}"
+    );
 
-    let out = Command::new(BIN).args(["inspect", "/nonexistent/model.onnx"]).output()?;
+    let out = Command::new(BIN)
+        .args(["inspect", "/nonexistent/model.onnx"])
+        .output()?;
     assert_eq!(out.status.code(), Some(2));
     Ok(())
 }

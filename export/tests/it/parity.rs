@@ -6,7 +6,9 @@
 use std::path::PathBuf;
 
 use lingo_export::onnx::{self, INPUTS, ModelInfo, OUTPUTS};
-use lingo_export::{DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, EstimatorConfig, Frame, SplitMix64, StepInputs};
+use lingo_export::{
+    DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, EstimatorConfig, Frame, SplitMix64, StepInputs,
+};
 use tract_onnx::prelude::*;
 
 const TOLERANCE: f32 = 1e-4;
@@ -16,32 +18,81 @@ fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, edges: Vec<Edge>) -> StepI
     let node_feat = v(n * d_in);
     let ref_emb = v(d_in);
     let pred_emb = v(d_in);
-    let node_xy = (0..n).map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32]).collect();
-    StepInputs { node_xy, node_feat, ref_emb, pred_emb, edges }
+    let node_xy = (0..n)
+        .map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32])
+        .collect();
+    StepInputs {
+        node_xy,
+        node_feat,
+        ref_emb,
+        pred_emb,
+        edges,
+    }
 }
 
 fn random_edges(rng: &mut SplitMix64, n: usize, e: usize) -> Vec<Edge> {
-    (0..e).map(|_| Edge { src: rng.below(n), dst: rng.below(n), predicate: rng.below(2) }).collect()
+    (0..e)
+        .map(|_| Edge {
+            src: rng.below(n),
+            dst: rng.below(n),
+            predicate: rng.below(2),
+        })
+        .collect()
 }
 
 /// The scenes of the contract's parity check.
 fn scenes(d_in: usize) -> Vec<(&'static str, StepInputs)> {
     let mut rng = SplitMix64::new(2024);
     let dup = vec![
-        Edge { src: 1, dst: 0, predicate: 1 },
-        Edge { src: 2, dst: 0, predicate: 1 },
-        Edge { src: 3, dst: 0, predicate: 0 },
-        Edge { src: 0, dst: 1, predicate: 1 },
-        Edge { src: 4, dst: 5, predicate: 1 },
-        Edge { src: 6, dst: 5, predicate: 0 },
-        Edge { src: 6, dst: 5, predicate: 0 },
-        Edge { src: 5, dst: 6, predicate: 1 },
+        Edge {
+            src: 1,
+            dst: 0,
+            predicate: 1,
+        },
+        Edge {
+            src: 2,
+            dst: 0,
+            predicate: 1,
+        },
+        Edge {
+            src: 3,
+            dst: 0,
+            predicate: 0,
+        },
+        Edge {
+            src: 0,
+            dst: 1,
+            predicate: 1,
+        },
+        Edge {
+            src: 4,
+            dst: 5,
+            predicate: 1,
+        },
+        Edge {
+            src: 6,
+            dst: 5,
+            predicate: 0,
+        },
+        Edge {
+            src: 6,
+            dst: 5,
+            predicate: 0,
+        },
+        Edge {
+            src: 5,
+            dst: 6,
+            predicate: 1,
+        },
     ];
     let e20 = random_edges(&mut rng, 20, 45);
     vec![
         ("one node, no edges", scene(&mut rng, d_in, 1, vec![])),
         ("7 nodes, no edges", scene(&mut rng, d_in, 7, vec![])),
-        ("7 nodes, duplicate destinations", scene(&mut rng, d_in, 7, dup)),
+        (
+            "7 nodes, duplicate destinations",
+            scene(&mut rng, d_in, 7, dup),
+        ),
         ("20 nodes, 45 edges", scene(&mut rng, d_in, 20, e20)),
     ]
 }
@@ -65,7 +116,9 @@ fn inputs(x: &StepInputs, state: &[f32]) -> TractResult<TVec<TValue>> {
 }
 
 fn flat(t: &candle_core::Tensor) -> Vec<f32> {
-    t.flatten_all().and_then(|t| t.to_vec1::<f32>()).expect("candle output")
+    t.flatten_all()
+        .and_then(|t| t.to_vec1::<f32>())
+        .expect("candle output")
 }
 
 fn temp_model(name: &str) -> PathBuf {
@@ -90,7 +143,10 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
     onnx::write_model(&est, &info, &path)?;
 
     // One optimised plan for every N and E: the symbolic dimensions must stay symbolic.
-    let plan = tract_onnx::onnx().model_for_path(&path)?.into_optimized()?.into_runnable()?;
+    let plan = tract_onnx::onnx()
+        .model_for_path(&path)?
+        .into_optimized()?
+        .into_runnable()?;
     let mut worst = [0.0f32; 6];
     for (label, x) in scenes(d_in) {
         let mut state_c = est.zero_state()?;
@@ -99,24 +155,53 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
             let out = est.forward_step(&x, &state_c, None)?;
             let got = plan.run(inputs(&x, &state_t)?)?;
             assert_eq!(got.len(), OUTPUTS.len());
-            let want = [&out.log_w, &out.mu_d, &out.sigma_d, &out.direction, &out.kappa, &out.state];
+            let want = [
+                &out.log_w,
+                &out.mu_d,
+                &out.sigma_d,
+                &out.direction,
+                &out.kappa,
+                &out.state,
+            ];
             for (o, ((name, w), g)) in OUTPUTS.iter().zip(want).zip(got.iter()).enumerate() {
                 let g = g.to_plain_array_view::<f32>()?;
                 assert_eq!(g.shape(), w.dims(), "{label}, step {step}: shape of {name}");
                 let w = flat(w);
-                let diff = w.iter().zip(g.iter()).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-                assert!(w.iter().chain(g.iter()).all(|v| v.is_finite()), "{label}, step {step}: {name} not finite");
-                assert!(diff <= TOLERANCE, "{label}, step {step}: {name} differs by {diff:e}");
+                let diff = w
+                    .iter()
+                    .zip(g.iter())
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0f32, f32::max);
+                assert!(
+                    w.iter().chain(g.iter()).all(|v| v.is_finite()),
+                    "{label}, step {step}: {name} not finite"
+                );
+                assert!(
+                    diff <= TOLERANCE,
+                    "{label}, step {step}: {name} differs by {diff:e}"
+                );
                 worst[o] = worst[o].max(diff);
             }
             // Each side feeds its own state forward, so differences would compound.
-            state_t = got[5].to_plain_array_view::<f32>()?.iter().copied().collect();
+            state_t = got[5]
+                .to_plain_array_view::<f32>()?
+                .iter()
+                .copied()
+                .collect();
             state_c = out.state;
         }
     }
     std::fs::remove_file(&path)?;
-    let per: Vec<String> = OUTPUTS.iter().zip(worst).map(|(n, w)| format!("{n} {w:.1e}")).collect();
-    eprintln!("parity d_in={d_in} d_h={}: worst |candle - tract|: {}", est.config().d_h, per.join(", "));
+    let per: Vec<String> = OUTPUTS
+        .iter()
+        .zip(worst)
+        .map(|(n, w)| format!("{n} {w:.1e}"))
+        .collect();
+    eprintln!(
+        "parity d_in={d_in} d_h={}: worst |candle - tract|: {}",
+        est.config().d_h,
+        per.join(", ")
+    );
     Ok(worst)
 }
 
@@ -136,14 +221,35 @@ fn tract_matches_candle_at_the_default_sizes() -> TractResult<()> {
 
 #[test]
 fn written_inputs_carry_the_contract_names_and_symbolic_dims() -> TractResult<()> {
-    let est = Estimator::seeded(EstimatorConfig::new(16, 8), EdgeTable::placeholder(&DEFAULT_PREDICATES, 16, 1), 3)?;
-    let info = ModelInfo { encoder_id: "x".into(), frame: Frame::REFERENCE, training_data_digest: None, provenance: String::new() };
+    let est = Estimator::seeded(
+        EstimatorConfig::new(16, 8),
+        EdgeTable::placeholder(&DEFAULT_PREDICATES, 16, 1),
+        3,
+    )?;
+    let info = ModelInfo {
+        encoder_id: "x".into(),
+        frame: Frame::REFERENCE,
+        training_data_digest: None,
+        provenance: String::new(),
+    };
     let bytes = onnx::model_bytes(&est, &info)?;
-    let model = tract_onnx::onnx().model_for_read(&mut &bytes[..])?.into_typed()?;
-    let names: Vec<String> = model.input_outlets()?.iter().map(|o| model.node(o.node).name.clone()).collect();
+    let model = tract_onnx::onnx()
+        .model_for_read(&mut &bytes[..])?
+        .into_typed()?;
+    let names: Vec<String> = model
+        .input_outlets()?
+        .iter()
+        .map(|o| model.node(o.node).name.clone())
+        .collect();
     assert_eq!(names, INPUTS);
-    let shapes: Vec<String> =
-        model.input_outlets()?.iter().map(|o| format!("{:?}", model.outlet_fact(*o).map(|f| f.shape.clone()))).collect();
-    assert!(shapes[0].contains('N') && shapes[5].contains('E'), "symbolic dims lost: {shapes:?}");
+    let shapes: Vec<String> = model
+        .input_outlets()?
+        .iter()
+        .map(|o| format!("{:?}", model.outlet_fact(*o).map(|f| f.shape.clone())))
+        .collect();
+    assert!(
+        shapes[0].contains('N') && shapes[5].contains('E'),
+        "symbolic dims lost: {shapes:?}"
+    );
     Ok(())
 }
