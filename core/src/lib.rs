@@ -7,6 +7,7 @@ mod fmt;
 mod argmax;
 mod bessel;
 mod edges;
+mod bound;
 mod error;
 mod geometry;
 mod grid;
@@ -19,6 +20,8 @@ mod scene;
 pub mod wire;
 
 pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
+#[doc(hidden)]
+pub use argmax::{entropy_dense, testkit, top_k_dense};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
