@@ -171,8 +171,8 @@ pub(crate) fn kernel_bound(k: &Kernel, r: &Rect, angle: bool) -> f32 {
     let near_y = (r.y0 - k.cy).max(0.0).max(k.cy - r.y1);
     let far_x = (k.cx - r.x0).abs().max((r.x1 - k.cx).abs());
     let far_y = (k.cy - r.y0).abs().max((r.y1 - k.cy).abs());
-    let near = libm::sqrtf(near_x * near_x + near_y * near_y);
-    let far = libm::sqrtf(far_x * far_x + far_y * far_y);
+    let near = crate::mathf::sqrt(near_x * near_x + near_y * near_y);
+    let far = crate::mathf::sqrt(far_x * far_x + far_y * far_y);
     let lo = near * (1.0 - REL) - TINY;
     let hi = far * (1.0 + REL) + TINY;
     let gap = (lo - k.mu_d).max(k.mu_d - hi).max(0.0);
@@ -210,12 +210,12 @@ fn chord_lower(k: &Kernel, r: &Rect, near: f32) -> f32 {
     for (x, y) in [(r.x0, r.y0), (r.x1, r.y0), (r.x0, r.y1), (r.x1, r.y1)] {
         let dx = x - k.cx;
         let dy = y - k.cy;
-        let inv = 1.0 / libm::sqrtf(dx * dx + dy * dy);
+        let inv = 1.0 / crate::mathf::sqrt(dx * dx + dy * dy);
         let du = dx * inv - k.mx;
         let dv = dy * inv - k.my;
         c2 = c2.min(du * du + dv * dv);
     }
-    (libm::sqrtf(c2) - CHORD_SLACK).max(0.0)
+    (crate::mathf::sqrt(c2) - CHORD_SLACK).max(0.0)
 }
 
 /// Whether the ray `c + t m`, `t >= 0`, meets the closed box `[x0, x1] x [y0, y1]` (slab test).

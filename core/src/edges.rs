@@ -113,7 +113,7 @@ pub fn build_edges(boxes: &[Aabb]) -> Result<EdgeList, EdgeError> {
 /// Euclidean distance between the centres of two boxes.
 pub(crate) fn centre_distance(a: &Aabb, b: &Aabb) -> f32 {
     let d = a.center() - b.center();
-    libm::sqrtf(d.x * d.x + d.y * d.y)
+    crate::mathf::sqrt(d.x * d.x + d.y * d.y)
 }
 
 #[cfg(test)]

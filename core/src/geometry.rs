@@ -162,8 +162,8 @@ impl Aabb {
         let dx_far = (p.x - self.min.x).abs().max((self.max.x - p.x).abs());
         let dy_far = (p.y - self.min.y).abs().max((self.max.y - p.y).abs());
         (
-            libm::sqrtf(dx_near * dx_near + dy_near * dy_near),
-            libm::sqrtf(dx_far * dx_far + dy_far * dy_far),
+            crate::mathf::sqrt(dx_near * dx_near + dy_near * dy_near),
+            crate::mathf::sqrt(dx_far * dx_far + dy_far * dy_far),
         )
     }
 }

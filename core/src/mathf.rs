@@ -74,6 +74,60 @@ pub fn ln(x: f32) -> f32 {
     ef * LN2_HI + (ef * LN2_LO + lnm)
 }
 
+/// The square root in f32, correctly rounded. On an Arm core with a hardware FPU it is the
+/// single `VSQRT.F32` instruction (libm's `sqrtf` is an integer routine there, ~100
+/// instructions); elsewhere libm's. Both are IEEE correctly rounded, so results agree bit for bit.
+#[inline]
+pub fn sqrt(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_feature = "vfp2"))]
+    {
+        let r: f32;
+        // SAFETY: VSQRT.F32 reads one single-precision register and writes another; it has no
+        // memory or flag side effects beyond the FPSCR exception bits.
+        unsafe {
+            core::arch::asm!("vsqrt.f32 {r}, {x}", r = lateout(sreg) r, x = in(sreg) x, options(pure, nomem, nostack));
+        }
+        r
+    }
+    #[cfg(not(all(target_arch = "arm", target_feature = "vfp2")))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+/// A compensated (Neumaier) running sum in f32: the error stays near one rounding of the
+/// result instead of growing with the number of terms, so normalisers over a 640 x 320 grid
+/// keep about 1e-7 relative precision without f64.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompensatedSum {
+    sum: f32,
+    carry: f32,
+}
+
+impl CompensatedSum {
+    /// Zero.
+    pub const fn new() -> Self {
+        CompensatedSum { sum: 0.0, carry: 0.0 }
+    }
+
+    /// Adds one term.
+    #[inline]
+    pub fn add(&mut self, x: f32) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.carry += (self.sum - t) + x;
+        } else {
+            self.carry += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    /// The sum so far.
+    pub fn value(&self) -> f32 {
+        self.sum + self.carry
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,6 +145,29 @@ mod tests {
         assert_eq!(exp(200.0), f32::INFINITY);
         assert_eq!(exp(0.0), 1.0);
         assert!(exp(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn compensated_sum_keeps_precision() {
+        let mut s = CompensatedSum::new();
+        let mut naive = 0.0f32;
+        for i in 0..204_800u32 {
+            let x = 1.0 + (i % 7) as f32 * 1e-4;
+            s.add(x);
+            naive += x;
+        }
+        let want: f64 = (0..204_800u32).map(|i| 1.0 + (i % 7) as f64 * 1e-4).sum();
+        assert!(((s.value() as f64 - want) / want).abs() < 1e-7, "{} vs {want}", s.value());
+        // The naive f32 sum is far off: the check above is meaningful.
+        assert!(((naive as f64 - want) / want).abs() > 1e-6);
+    }
+
+    #[test]
+    fn sqrt_is_correctly_rounded() {
+        for &x in &[0.0f32, 1.0, 2.0, 1e-30, 3.3e30, 0.15625, 7.0] {
+            assert_eq!(sqrt(x), (x as f64).sqrt() as f32);
+        }
+        assert!(sqrt(-1.0).is_nan());
     }
 
     #[test]

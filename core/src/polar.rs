@@ -202,7 +202,7 @@ impl Kernel {
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
         let dx = x - self.cx;
         let dy = y - self.cy;
-        let r = libm::sqrtf(dx * dx + dy * dy);
+        let r = crate::mathf::sqrt(dx * dx + dy * dy);
         let (ux, uy) = if r > 0.0 { (dx / r, dy / r) } else { (1.0, 0.0) };
         let z = (r - self.mu_d) * self.inv_sigma;
         let du = ux - self.mx;

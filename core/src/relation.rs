@@ -247,7 +247,7 @@ fn check_non_directional(pred: Predicate, p: Point, reference: &Aabb, t: &Thresh
     let distance = || {
         let c = reference.center();
         let d = p - c;
-        libm::sqrtf(d.x * d.x + d.y * d.y)
+        crate::mathf::sqrt(d.x * d.x + d.y * d.y)
     };
     match pred {
         Predicate::Close => distance() < t.close,
@@ -312,7 +312,7 @@ pub fn check_paragon(pred: Predicate, p: Point, reference: &Aabb, t: &Thresholds
             };
             on_side(sx, d.x) && on_side(sy, d.y)
         }
-        None if pred == Predicate::Center => libm::sqrtf(d.x * d.x + d.y * d.y) <= t.center_radius,
+        None if pred == Predicate::Center => crate::mathf::sqrt(d.x * d.x + d.y * d.y) <= t.center_radius,
         None => check_non_directional(pred, p, reference, t),
     }
 }

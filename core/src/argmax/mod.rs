@@ -13,17 +13,18 @@ use crate::bound;
 use crate::error::{ArgmaxError, Field, ValueError, finite};
 use crate::geometry::{Aabb, Point, Vector};
 use crate::grid::{Cell, Grid};
+use crate::mathf::{self, CompensatedSum};
 use crate::mixture::{Combination, Prepared};
 use crate::scene::MAX_OBJECTS;
 use search::{Search, any_allowed, for_each_live_cell};
 
 /// How far (nats) below the maximum a cell's log-density must be for its term of a normaliser
-/// relative to the maximum to be exactly zero: f64 `exp` underflows to 0 below -745.2.
-const ZERO_MASS_GAP: f32 = 760.0;
+/// relative to the maximum to be exactly zero: the f32 `mathf::exp` returns 0 below -87.33.
+const ZERO_MASS_GAP: f32 = 88.0;
 
 /// The threshold below which a cell's mass relative to the maximum `m` is exactly zero. The
 /// extra `|m| 2^-20` (at least 16 units in the last place of m) makes the f32 rounding of
-/// `m - gap` and of `v - m` harmless: a value below the threshold is more than 760 below m.
+/// `m - gap` and of `v - m` harmless: a value below the threshold is more than 88 below m.
 fn zero_mass_threshold(m: f32) -> f32 {
     m - (ZERO_MASS_GAP + m.abs() * (1.0 / 1_048_576.0))
 }
@@ -188,9 +189,10 @@ pub struct RankedGoal {
 ///
 /// The goals are those of [`top_k_dense`], bit for bit: each is found by the branch-and-bound
 /// search of [`argmax`] with the earlier goals' discs excluded. The mass shares need the
-/// normaliser over every allowed cell, so they take one pass over the grid, computed exactly
-/// (in f64, relative to the maximum); the pass skips only blocks whose every term is exactly
-/// zero in f64, so it agrees with the dense pass to f64 rounding.
+/// normaliser over every allowed cell, so they take one pass over the grid relative to the
+/// maximum, in single precision (f32 `exp`, compensated sums, so that a Cortex-M4F does not
+/// emulate doubles per cell); the pass skips only blocks whose every term is exactly zero in
+/// f32, and agrees with the f64 dense pass to about 1e-6 relative.
 pub fn top_k(
     comb: &Combination,
     grid: &Grid,
@@ -219,22 +221,24 @@ pub fn top_k(
     let Some(first) = goals.first() else { return Ok(out) };
     // goals[0] is the maximum over every allowed cell, so the pass needs no re-centring.
     let m = first.log_density;
-    let mut total = 0.0f64;
-    let mut disc = [0.0f64; MAX_GOALS];
+    let mut total = CompensatedSum::new();
+    let mut disc = [CompensatedSum::new(); MAX_GOALS];
     for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
-        let w = libm::exp((v - m) as f64);
-        total += w;
+        let w = mathf::exp(v - m);
+        total.add(w);
         for (d, g) in disc.iter_mut().zip(goals.iter()) {
             if (g.point - p).norm_squared() <= sep2 {
-                *d += w;
+                d.add(w);
             }
         }
     });
+    // The maximum cell itself contributes e^0 = 1, so the total is at least 1.
+    let total = total.value();
     for (g, d) in goals.iter().zip(disc.iter()) {
-        let _ = out.push(RankedGoal { goal: *g, mass_share: (d / total) as f32 });
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d.value() / total).min(1.0) });
     }
     Ok(out)
 }
@@ -338,27 +342,29 @@ pub fn top_k_dense(
 /// 0 when all mass is on one cell, `ln(allowed cells)` when it is uniform.
 ///
 /// The maximum comes from the search of [`argmax`]; the sums `S = sum e^(v-m)` and
-/// `T = sum e^(v-m) (v-m)` relative to it take one exact pass (f64) that skips only blocks
-/// whose every term is exactly zero, so the result agrees with [`entropy_dense`] to f64
-/// rounding. The errors are those of [`entropy_dense`].
+/// `T = sum e^(v-m) (v-m)` relative to it take one pass in single precision (f32 `exp`,
+/// compensated sums) that skips only blocks whose every term is exactly zero in f32; the
+/// result agrees with the f64 [`entropy_dense`] to about 1e-5 nats. The errors are those of
+/// [`entropy_dense`].
 pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     let prepared = comb.prepare()?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return entropy_dense(comb, grid, mask);
     }
     let m = best_of(&prepared, grid, mask)?.log_density;
-    let (mut s, mut t) = (0.0f64, 0.0f64);
+    let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |_, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
-        let d = (v - m) as f64;
-        let w = libm::exp(d);
-        s += w;
-        t += w * d;
+        let d = v - m;
+        let w = mathf::exp(d);
+        s.add(w);
+        t.add(w * d);
     });
     // The maximum cell itself contributes e^0 = 1, so s >= 1.
-    Ok((libm::log(s) - t / s).max(0.0) as f32)
+    let (s, t) = (s.value(), t.value());
+    Ok((mathf::ln(s) - t / s).max(0.0))
 }
 
 /// The dense reference of [`entropy`]: one streaming pass over every cell with a running
