@@ -74,12 +74,12 @@ pub fn ln(x: f32) -> f32 {
     ef * LN2_HI + (ef * LN2_LO + lnm)
 }
 
-/// The square root in f32, correctly rounded. On an Arm core with a hardware FPU it is the
+/// The square root in f32, correctly rounded. On an Arm hard-float target (eabihf: an FPU) it is the
 /// single `VSQRT.F32` instruction (libm's `sqrtf` is an integer routine there, ~100
 /// instructions); elsewhere libm's. Both are IEEE correctly rounded, so results agree bit for bit.
 #[inline]
 pub fn sqrt(x: f32) -> f32 {
-    #[cfg(all(target_arch = "arm", target_feature = "vfp2"))]
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
     {
         let r: f32;
         // SAFETY: VSQRT.F32 reads one single-precision register and writes another; it has no
@@ -89,7 +89,7 @@ pub fn sqrt(x: f32) -> f32 {
         }
         r
     }
-    #[cfg(not(all(target_arch = "arm", target_feature = "vfp2")))]
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
     {
         libm::sqrtf(x)
     }
