@@ -81,13 +81,23 @@ pub fn ln(x: f32) -> f32 {
 pub fn sqrt(x: f32) -> f32 {
     #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
     {
-        let r: f32;
-        // SAFETY: VSQRT.F32 reads one single-precision register and writes another; it has no
-        // memory or flag side effects beyond the FPSCR exception bits.
+        let r: u32;
+        // SAFETY: VSQRT.F32 on one single-precision register. rustc's `sreg` operand class
+        // needs the `vfp2` feature, which single-precision-only FPUs (vfp4d16sp) lack, so the
+        // value travels through a core register and s0 is saved and restored on the stack.
         unsafe {
-            core::arch::asm!("vsqrt.f32 {r}, {x}", r = lateout(sreg) r, x = in(sreg) x, options(pure, nomem, nostack));
+            core::arch::asm!(
+                "vpush {{s0}}",
+                "vmov s0, {x}",
+                "vsqrt.f32 s0, s0",
+                "vmov {r}, s0",
+                "vpop {{s0}}",
+                x = in(reg) x.to_bits(),
+                r = lateout(reg) r,
+                options(preserves_flags),
+            );
         }
-        r
+        f32::from_bits(r)
     }
     #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
     {
