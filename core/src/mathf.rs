@@ -114,6 +114,12 @@ pub struct CompensatedSum {
     carry: f32,
 }
 
+impl From<f32> for CompensatedSum {
+    fn from(x: f32) -> Self {
+        CompensatedSum { sum: x, carry: 0.0 }
+    }
+}
+
 impl CompensatedSum {
     /// Zero.
     pub const fn new() -> Self {
@@ -130,6 +136,13 @@ impl CompensatedSum {
             self.carry += (x - t) + self.sum;
         }
         self.sum = t;
+    }
+
+    /// Multiplies the sum so far by `k` (re-centring a sum of exponentials).
+    #[inline]
+    pub fn scale(&mut self, k: f32) {
+        self.sum *= k;
+        self.carry *= k;
     }
 
     /// The sum so far.

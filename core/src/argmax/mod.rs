@@ -192,7 +192,7 @@ pub struct RankedGoal {
 /// normaliser over every allowed cell, so they take one pass over the grid relative to the
 /// maximum, in single precision (f32 `exp`, compensated sums, so that a Cortex-M4F does not
 /// emulate doubles per cell); the pass skips only blocks whose every term is exactly zero in
-/// f32, and agrees with the f64 dense pass to about 1e-6 relative.
+/// f32, and agrees with the dense pass to about 1e-6 relative.
 pub fn top_k(
     comb: &Combination,
     grid: &Grid,
@@ -300,10 +300,11 @@ pub fn top_k_dense(
             None => break,
         }
     }
-    // One pass for the normaliser and every goal's disc mass, with a running maximum.
+    // One pass for the normaliser and every goal's disc mass, with a running maximum; single
+    // precision with compensated sums, like the fast pass, so no f64 is emulated on an M4F.
     let mut m = f32::NEG_INFINITY;
-    let mut total = 0.0f64;
-    let mut disc = [0.0f64; MAX_GOALS];
+    let mut total = CompensatedSum::new();
+    let mut disc = [CompensatedSum::new(); MAX_GOALS];
     for iy in 0..grid.ny() {
         let y = grid.y_of(iy);
         for ix in 0..grid.nx() {
@@ -317,23 +318,24 @@ pub fn top_k_dense(
                 continue;
             }
             if v > m {
-                let scale = libm::exp((m - v) as f64);
-                total *= scale;
-                disc.iter_mut().for_each(|d| *d *= scale);
+                let scale = mathf::exp(m - v);
+                total.scale(scale);
+                disc.iter_mut().for_each(|d| d.scale(scale));
                 m = v;
             }
-            let w = libm::exp((v - m) as f64);
-            total += w;
+            let w = mathf::exp(v - m);
+            total.add(w);
             for (d, g) in disc.iter_mut().zip(goals.iter()) {
                 if (g.point - p).norm_squared() <= sep2 {
-                    *d += w;
+                    d.add(w);
                 }
             }
         }
     }
+    let total = total.value();
     let mut out = heapless::Vec::new();
     for (g, d) in goals.iter().zip(disc.iter()) {
-        let _ = out.push(RankedGoal { goal: *g, mass_share: (d / total) as f32 });
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d.value() / total).min(1.0) });
     }
     Ok(out)
 }
@@ -344,7 +346,7 @@ pub fn top_k_dense(
 /// The maximum comes from the search of [`argmax`]; the sums `S = sum e^(v-m)` and
 /// `T = sum e^(v-m) (v-m)` relative to it take one pass in single precision (f32 `exp`,
 /// compensated sums) that skips only blocks whose every term is exactly zero in f32; the
-/// result agrees with the f64 [`entropy_dense`] to about 1e-5 nats. The errors are those of
+/// result agrees with [`entropy_dense`] to about 1e-5 nats. The errors are those of
 /// [`entropy_dense`].
 pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     let prepared = comb.prepare()?;
@@ -376,7 +378,7 @@ pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMas
     // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);
     // H = ln S - T / S.
     let mut m = f32::NEG_INFINITY;
-    let (mut s, mut t) = (0.0f64, 0.0f64);
+    let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let mut any_allowed = false;
     for iy in 0..grid.ny() {
         let y = grid.y_of(iy);
@@ -392,27 +394,30 @@ pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMas
             }
             if v > m {
                 if m > f32::NEG_INFINITY {
-                    // Re-centre: e^(v'-m) = e^(v'-v) e^(v-m) with shift delta = m - v < 0.
-                    let delta = (m - v) as f64;
-                    let scale = libm::exp(delta);
-                    t = scale * (t + delta * s);
-                    s *= scale;
+                    // Re-centre: e^(v'-m) = e^(v'-v) e^(v-m) with shift delta = m - v < 0, so
+                    // T' = scale (T + delta S) and S' = scale S.
+                    let delta = m - v;
+                    let scale = mathf::exp(delta);
+                    let (sv, tv) = (s.value(), t.value());
+                    t = CompensatedSum::from(scale * (tv + delta * sv));
+                    s = CompensatedSum::from(scale * sv);
                 }
                 m = v;
             }
-            let d = (v - m) as f64;
-            let w = libm::exp(d);
-            s += w;
-            t += w * d;
+            let d = v - m;
+            let w = mathf::exp(d);
+            s.add(w);
+            t.add(w * d);
         }
     }
     if !any_allowed {
         return Err(ArgmaxError::NoFeasibleCell);
     }
+    let (s, t) = (s.value(), t.value());
     if s == 0.0 {
         return Err(ArgmaxError::ZeroDensity);
     }
-    Ok((libm::log(s) - t / s).max(0.0) as f32)
+    Ok((mathf::ln(s) - t / s).max(0.0))
 }
 
 #[cfg(test)]
