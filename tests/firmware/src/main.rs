@@ -13,14 +13,15 @@
 mod bench;
 mod icount;
 mod out;
-mod proto;
 mod stack;
 
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use lingo_core::Goal;
+use lingo_core::wire::{self, MAX_REPLY_BYTES};
 use out::Line;
 
-/// The requests: a sequence of (u32 little-endian length, postcard bytes), written by host/.
+/// The requests: a sequence of (u32 little-endian length, wire-format request), written by
+/// host/.
 static REQUESTS: &[u8] = include_bytes!("../vectors/requests.bin");
 
 /// Splits the next length-prefixed record off `rest`.
@@ -71,17 +72,18 @@ fn main() -> ! {
     let mut deepest = stack::high_water();
     let mut rest = REQUESTS;
     let mut count = 0u64;
-    let mut reply = [0u8; proto::MAX_REPLY];
+    let mut reply = [0u8; MAX_REPLY_BYTES];
     let mut first: Option<&[u8]> = None;
     while let Some(request) = next_record(&mut rest) {
         first.get_or_insert(request);
-        let (instructions, used, answered) = timed(|| proto::answer(request, &mut reply).map(|r| r.len()));
+        // Decode, compute, encode: `serve` is the firmware's whole job.
+        let (instructions, used, answered) = timed(|| wire::serve(request, &mut reply).map(|r| r.len()));
         deepest = deepest.max(used);
         let mut l = Line::new("VEC");
         l.dec(count).dec(instructions).dec(used as u64);
         match answered {
             Ok(n) => l.hex(&reply[..n]),
-            Err(_) => l.text(" undecodable"),
+            Err(_) => l.text(" reply-too-large"),
         };
         l.send();
         count += 1;
@@ -92,7 +94,7 @@ fn main() -> ! {
     }
 
     // The single-goal benchmark is the first request (host/ puts it there).
-    let Some(Ok(b)) = first.map(proto::decode) else { out::exit(false) };
+    let Some(Ok(b)) = first.map(wire::decode_request) else { out::exit(false) };
     let (c, g, m) = (&b.combination, &b.grid, b.mask.as_ref());
     let (n, s, r) = timed(|| bench::argmax(c, g, m));
     bench_line("argmax", n, s, r.ok(), None);

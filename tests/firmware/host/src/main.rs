@@ -1,19 +1,17 @@
-//! Writes the firmware's test vectors: seeded, realistic goal requests (postcard) and the
-//! replies that lingo-core computes for them on the host, which the firmware must reproduce
-//! bit for bit.
+//! Writes the firmware's test vectors: seeded, realistic goal requests in lingo-core's wire
+//! format and the replies that `lingo_core::wire::serve` computes for them on the host, which
+//! the firmware must reproduce bit for bit.
 //!
 //! `lingo-firmware-host DIR` writes `DIR/requests.bin` (records of u32 little-endian length
 //! and request bytes, in order) and `DIR/expected.txt` (one `VEC index reply-hex # what` line a
 //! request). run.sh writes them to a scratch folder and fails if they differ from the committed
 //! `vectors/`, so the committed vectors never go stale.
 
-#[path = "../../src/proto.rs"]
-mod proto;
-
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use lingo_core::wire::{self, GoalRequest, MAX_REPLY_BYTES, MAX_REQUEST_BYTES};
 use lingo_core::{Aabb, Combination, Grid, Mixture, PlacementMask, Point, PolarComponent, Vector};
 
 /// SplitMix64: small, seeded, and the same on every platform.
@@ -50,6 +48,20 @@ enum MaskKind {
     BlocksAll,
 }
 
+/// How a case's encoded request is broken on purpose (the decoder's error paths).
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Damage {
+    None,
+    /// The version byte is not `WIRE_VERSION`.
+    Version,
+    /// The last bytes are cut off.
+    Truncated,
+    /// A byte is appended.
+    Trailing,
+    /// `top_k` (the byte before the separation and the entropy flag) is above `MAX_GOALS`.
+    TooManyGoals,
+}
+
 /// One case: grid size, relation steps, components per step and the options.
 struct Case {
     name: &'static str,
@@ -64,12 +76,14 @@ struct Case {
     zero_weights: bool,
     /// A workspace other than the default one.
     workspace: Option<([f32; 2], [f32; 2])>,
+    /// How the encoded request is broken, if at all.
+    damage: Damage,
 }
 
 /// A case on the default workspace: `grid` is (nx, ny), `shape` (steps, components per step).
 const fn case(name: &'static str, grid: (u16, u16), shape: (usize, usize), mask: MaskKind, top_k: u8, entropy: bool) -> Case {
     let ((nx, ny), (steps, components)) = (grid, shape);
-    Case { name, nx, ny, steps, components, mask, top_k, entropy, zero_weights: false, workspace: None }
+    Case { name, nx, ny, steps, components, mask, top_k, entropy, zero_weights: false, workspace: None, damage: Damage::None }
 }
 
 /// The cases, in order. The first is the single-goal benchmark that the firmware also times
@@ -93,12 +107,16 @@ fn cases() -> Vec<Case> {
         Case { workspace: Some(([0.2, 0.1], [0.8, 0.4])), ..case("workspace-30x15-m2-n4", (30, 15), (2, 4), Inside, 2, true) },
         case("error-mask-blocks-all", (40, 20), (2, 3), BlocksAll, 2, true),
         Case { zero_weights: true, ..case("error-zero-density", (32, 16), (1, 3), None, 1, true) },
+        Case { damage: Damage::Version, ..case("error-wire-version", (16, 8), (1, 2), None, 0, false) },
+        Case { damage: Damage::Truncated, ..case("error-truncated", (16, 8), (2, 2), Obstacles, 1, true) },
+        Case { damage: Damage::Trailing, ..case("error-trailing-byte", (16, 8), (1, 2), None, 0, true) },
+        Case { damage: Damage::TooManyGoals, ..case("error-top-k-9", (16, 8), (1, 2), None, 3, false) },
     ]
 }
 
 /// A seeded, realistic request for `c`: objects on the table, each step a mixture over some of
 /// them with softmax weights, distances of a few centimetres to a few decimetres.
-fn request(c: &Case, seed: u64) -> proto::Request {
+fn request(c: &Case, id: u32, seed: u64) -> GoalRequest {
     let mut rng = Rng(seed);
     let (lo, hi) = c.workspace.unwrap_or(([0.0, 0.0], [1.0, 0.5]));
     let ws = Aabb::new(Point::new(lo[0], lo[1]), Point::new(hi[0], hi[1])).expect("valid workspace");
@@ -150,14 +168,40 @@ fn request(c: &Case, seed: u64) -> proto::Request {
         }
         MaskKind::BlocksAll => Some(PlacementMask::new(ws.size() * 2.0, true, &[]).expect("valid mask")),
     };
-    proto::Request {
-        combination,
+    GoalRequest {
+        request_id: id,
         grid: Grid::new(ws, c.nx, c.ny).expect("valid grid"),
         mask,
+        combination,
         top_k: c.top_k,
         min_separation: rng.uniform(0.03, 0.1),
-        entropy: c.entropy,
+        with_entropy: c.entropy,
     }
+}
+
+/// The wire bytes of case `c`'s request, broken as the case says.
+fn encode(c: &Case, req: &GoalRequest) -> Vec<u8> {
+    let mut buf = vec![0u8; MAX_REQUEST_BYTES];
+    let mut bytes = wire::encode_request(req, &mut buf).expect("valid request encodes").to_vec();
+    match c.damage {
+        Damage::None => {}
+        Damage::Version => bytes[0] = wire::WIRE_VERSION + 1,
+        Damage::Truncated => bytes.truncate(bytes.len() - 5),
+        Damage::Trailing => bytes.push(0),
+        Damage::TooManyGoals => {
+            // The request ends with top_k (one byte), the separation (f32) and the flag.
+            let at = bytes.len() - 6;
+            assert_eq!(bytes[at], c.top_k, "top_k sits before the separation and the flag");
+            bytes[at] = 9;
+        }
+    }
+    bytes
+}
+
+/// The reply bytes that `wire::serve` gives for `request` on the host.
+fn serve(request: &[u8]) -> Vec<u8> {
+    let mut out = [0u8; MAX_REPLY_BYTES];
+    wire::serve(request, &mut out).expect("MAX_REPLY_BYTES holds every reply").to_vec()
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -175,13 +219,10 @@ fn main() -> ExitCode {
     let mut requests = Vec::new();
     let mut expected = String::from("# VEC index reply-hex # case: written by host/ (lingo-firmware-host); do not edit\n");
     for (i, c) in cases().iter().enumerate() {
-        let req = request(c, 0x11C0_0000 + i as u64);
-        let bytes = postcard::to_stdvec(&req).expect("request encodes");
-        let mut out = [0u8; proto::MAX_REPLY];
-        let reply = proto::answer(&bytes, &mut out).expect("reply fits");
+        let bytes = encode(c, &request(c, i as u32, 0x11C0_0000 + i as u64));
         requests.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
         requests.extend_from_slice(&bytes);
-        let _ = writeln!(expected, "VEC {i} {} # {}", hex(reply), c.name);
+        let _ = writeln!(expected, "VEC {i} {} # {}", hex(&serve(&bytes)), c.name);
     }
     if let Err(e) = std::fs::create_dir_all(&dir)
         .and_then(|_| std::fs::write(dir.join("requests.bin"), &requests))
@@ -214,21 +255,35 @@ mod tests {
         let all = cases();
         let bench = &all[0];
         assert_eq!((bench.nx, bench.ny, bench.steps, bench.components), (160, 80, 3, 7));
-        for (i, c) in all.iter().enumerate() {
-            let req = request(c, i as u64);
-            let bytes = postcard::to_stdvec(&req).unwrap();
-            assert_eq!(proto::decode(&bytes).unwrap(), req, "{}", c.name);
+        assert!(matches!(bench.mask, MaskKind::None) && bench.damage == Damage::None);
+        for (i, c) in all.iter().enumerate().filter(|(_, c)| c.damage == Damage::None) {
+            let req = request(c, i as u32, i as u64);
+            assert_eq!(wire::decode_request(&encode(c, &req)).unwrap(), req, "{}", c.name);
             assert_eq!(req.combination.steps().len(), c.steps);
         }
     }
 
     #[test]
-    fn error_cases_reply_with_errors() {
-        for c in cases().iter().filter(|c| c.name.starts_with("error")) {
-            let bytes = postcard::to_stdvec(&request(c, 1)).unwrap();
-            let mut out = [0u8; proto::MAX_REPLY];
-            let reply: proto::Reply = postcard::from_bytes(proto::answer(&bytes, &mut out).unwrap()).unwrap();
-            assert!(reply.goal.is_err(), "{}", c.name);
+    fn error_cases_reply_with_their_codes() {
+        use wire::ErrorCode as E;
+        let want = [
+            ("error-mask-blocks-all", E::NoFeasibleCell),
+            ("error-zero-density", E::ZeroDensity),
+            ("error-wire-version", E::VersionMismatch),
+            ("error-truncated", E::Truncated),
+            ("error-trailing-byte", E::TrailingBytes),
+            ("error-top-k-9", E::TooManyGoals),
+        ];
+        let all = cases();
+        for (name, code) in want {
+            let c = all.iter().find(|c| c.name == name).unwrap();
+            let reply = wire::decode_reply(&serve(&encode(c, &request(c, 5, 1)))).unwrap();
+            assert_eq!(reply.result.map(|_| ()), Err(code), "{name}");
+        }
+        // Every other case gets an answer.
+        for c in all.iter().filter(|c| !c.name.starts_with("error")) {
+            let reply = wire::decode_reply(&serve(&encode(c, &request(c, 5, 1)))).unwrap();
+            assert!(reply.result.is_ok(), "{}", c.name);
         }
     }
 }
