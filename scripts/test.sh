@@ -12,3 +12,6 @@ cargo test -p lingo-core --all-features
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
+bash tests/firmware/run.sh
