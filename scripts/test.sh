@@ -13,5 +13,9 @@ echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
 
+echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
+# The debug build is the one the tests above already made, so no release build is needed.
+PROFILE=dev bash scripts/bench-smoke.sh
+
 echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
 bash tests/firmware/run.sh
