@@ -6,6 +6,16 @@ cd "$(dirname "$0")/.."
 echo "== lingo-core for the embedded target, no features and each feature alone"
 bash scripts/check-embedded.sh
 
+echo "== lingo-core with every feature (the wire format needs serde)"
+cargo test -p lingo-core --all-features
+
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
+# The debug build is the one the tests above already made, so no release build is needed.
+PROFILE=dev bash scripts/bench-smoke.sh
+
+echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
+bash tests/firmware/run.sh

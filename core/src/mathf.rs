@@ -74,6 +74,83 @@ pub fn ln(x: f32) -> f32 {
     ef * LN2_HI + (ef * LN2_LO + lnm)
 }
 
+/// The square root in f32, correctly rounded. On an Arm hard-float target (eabihf: an FPU) it is the
+/// single `VSQRT.F32` instruction (libm's `sqrtf` is an integer routine there, ~100
+/// instructions); elsewhere libm's. Both are IEEE correctly rounded, so results agree bit for bit.
+#[inline]
+pub fn sqrt(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        let r: u32;
+        // SAFETY: VSQRT.F32 on one single-precision register. rustc's `sreg` operand class
+        // needs the `vfp2` feature, which single-precision-only FPUs (vfp4d16sp) lack, so the
+        // value travels through a core register and s0 is saved and restored on the stack.
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s0}}",
+                "vmov s0, {x}",
+                "vsqrt.f32 s0, s0",
+                "vmov {r}, s0",
+                "vpop {{s0}}",
+                x = in(reg) x.to_bits(),
+                r = lateout(reg) r,
+                options(preserves_flags),
+            );
+        }
+        f32::from_bits(r)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+/// A compensated (Neumaier) running sum in f32: the error stays near one rounding of the
+/// result instead of growing with the number of terms, so normalisers over a 640 x 320 grid
+/// keep about 1e-7 relative precision without f64.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompensatedSum {
+    sum: f32,
+    carry: f32,
+}
+
+impl From<f32> for CompensatedSum {
+    fn from(x: f32) -> Self {
+        CompensatedSum { sum: x, carry: 0.0 }
+    }
+}
+
+impl CompensatedSum {
+    /// Zero.
+    pub const fn new() -> Self {
+        CompensatedSum { sum: 0.0, carry: 0.0 }
+    }
+
+    /// Adds one term.
+    #[inline]
+    pub fn add(&mut self, x: f32) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.carry += (self.sum - t) + x;
+        } else {
+            self.carry += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    /// Multiplies the sum so far by `k` (re-centring a sum of exponentials).
+    #[inline]
+    pub fn scale(&mut self, k: f32) {
+        self.sum *= k;
+        self.carry *= k;
+    }
+
+    /// The sum so far.
+    pub fn value(&self) -> f32 {
+        self.sum + self.carry
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,6 +168,29 @@ mod tests {
         assert_eq!(exp(200.0), f32::INFINITY);
         assert_eq!(exp(0.0), 1.0);
         assert!(exp(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn compensated_sum_keeps_precision() {
+        let mut s = CompensatedSum::new();
+        let mut naive = 0.0f32;
+        for i in 0..204_800u32 {
+            let x = 1.0 + (i % 7) as f32 * 1e-4;
+            s.add(x);
+            naive += x;
+        }
+        let want: f64 = (0..204_800u32).map(|i| 1.0 + (i % 7) as f64 * 1e-4).sum();
+        assert!(((s.value() as f64 - want) / want).abs() < 1e-7, "{} vs {want}", s.value());
+        // The naive f32 sum is far off: the check above is meaningful.
+        assert!(((naive as f64 - want) / want).abs() > 1e-6);
+    }
+
+    #[test]
+    fn sqrt_is_correctly_rounded() {
+        for &x in &[0.0f32, 1.0, 2.0, 1e-30, 3.3e30, 0.15625, 7.0] {
+            assert_eq!(sqrt(x), (x as f64).sqrt() as f32);
+        }
+        assert!(sqrt(-1.0).is_nan());
     }
 
     #[test]

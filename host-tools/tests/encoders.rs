@@ -135,7 +135,7 @@ fn static_retrieval_reaches_ninety_percent_of_minilm() {
     let m = minilm();
     let s = StaticEncoder::embedded().unwrap();
     let h = HashEncoder::new(HashEncoder::DEFAULT_DIM).unwrap();
-    for pool in [Pool::All, Pool::Shapes] {
+    for pool in [Pool::All, Pool::Shapes, Pool::PaperAll] {
         let set = retrieval_set(pool);
         let rm = retrieval(&m, &set).unwrap().accuracy();
         let rs = retrieval(&s, &set).unwrap().accuracy();

@@ -35,7 +35,7 @@ pub enum EncodersCommand {
         #[arg(long, default_value_t = 192)]
         dims: usize,
         /// Row weighting: zipf or none.
-        #[arg(long, default_value = "zipf")]
+        #[arg(long, default_value = "none")]
         weighting: String,
         /// Also measure tables of these dimensions (each with both weightings) and print a
         /// comparison; only the `--dims` table is written.
@@ -181,14 +181,15 @@ fn distill(
         };
         let base = score(&minilm)?;
         println!(
-            "| table | bytes | all | shapes | words | all, vs minilm |\n|---|---|---|---|---|---|"
+            "| table | bytes | all | shapes | words | paper-all | all, vs minilm |\n|---|---|---|---|---|---|---|"
         );
         let row = |name: &str, bytes: usize, acc: &[f64]| {
             println!(
-                "| {name} | {bytes} | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
+                "| {name} | {bytes} | {:.1}% | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
                 100.0 * acc[0],
                 100.0 * acc[1],
                 100.0 * acc[2],
+                100.0 * acc[3],
                 100.0 * acc[0] / base[0].max(1e-9)
             );
         };

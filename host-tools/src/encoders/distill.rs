@@ -6,8 +6,9 @@
 //!    vectors to D dimensions. A prototype with centring retrieved slightly worse
 //!    (models/static-encoder.md): the mean direction is shared by all tokens, and dropping it
 //!    changes the mean of a phrase's tokens.
-//! 3. Zipf weighting: row `id` is scaled by `ln(1 + id)` (BERT's ids are roughly in frequency
-//!    order), so frequent tokens weigh less in a phrase's mean.
+//! 3. Optional Zipf weighting (`--weighting zipf`): row `id` is scaled by `ln(1 + id)` (BERT's
+//!    ids are roughly in frequency order), so frequent tokens weigh less in a phrase's mean. It
+//!    helped on the paper's synonym lists and hurt on the suite's; the committed table has none.
 //! 4. int8 quantisation with one scale per row.
 //!
 //! `lingo encoders distill` runs this and writes models/static-encoder.bin.

@@ -4,18 +4,21 @@
 //!
 //! Retrieval: every label of a pool is encoded; every query is a label with its colour and/or
 //! shape swapped for a synonym ("scarlet hexahedron" for "red cube"; queries equal to their
-//! label are left out). A query is correct when its own label is the nearest by cosine (ties go
+//! label are left out). Synonyms are the benchmark suite's (crate::bench::vocab) except in
+//! `paper-all`, which uses the original LINGO-Space generator's lists (super::vocab). A query is correct when its own label is the nearest by cosine (ties go
 //! to the earlier label, so a tie never counts in the encoder's favour unless the own label comes
 //! first). Pools:
 //! - `shapes`: the 44 "{colour} {shape}" labels (11 colours x 4 shapes);
 //! - `all`: those plus the 56 google object names (100 labels; same queries);
-//! - `words`: the 15 bare colours and shapes, queried by each single-word or two-word synonym.
+//! - `words`: the 15 bare colours and shapes, queried by each single-word or two-word synonym;
+//! - `paper-all`: the `all` labels, queried with the paper's synonym lists.
 
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use super::vocab::{GOOGLE_OBJECTS, SHAPES, SYNONYMS, all_colors, synonyms};
+use super::vocab::paper_synonyms;
 use super::{TextEncoder, cosine};
+use crate::bench::vocab::{GOOGLE_SEEN, SHAPES, SYNONYMS, all_colors, synonyms};
 
 /// The label pools retrieval is measured on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,11 +29,13 @@ pub enum Pool {
     All,
     /// Bare colour and shape words.
     Words,
+    /// The `All` labels with the paper's synonym lists.
+    PaperAll,
 }
 
 impl Pool {
     /// All pools, in report order.
-    pub const ALL: [Pool; 3] = [Pool::All, Pool::Shapes, Pool::Words];
+    pub const ALL: [Pool; 4] = [Pool::All, Pool::Shapes, Pool::Words, Pool::PaperAll];
 
     /// The pool's name in reports.
     pub fn name(self) -> &'static str {
@@ -38,6 +43,7 @@ impl Pool {
             Self::Shapes => "shapes",
             Self::All => "all",
             Self::Words => "words",
+            Self::PaperAll => "paper-all",
         }
     }
 }
@@ -58,7 +64,12 @@ pub fn retrieval_set(pool: Pool) -> RetrievalSet {
     let mut labels = Vec::new();
     let mut queries = Vec::new();
     match pool {
-        Pool::Shapes | Pool::All => {
+        Pool::Shapes | Pool::All | Pool::PaperAll => {
+            let synonyms: fn(&str) -> &'static [&'static str] = if pool == Pool::PaperAll {
+                paper_synonyms
+            } else {
+                synonyms
+            };
             for color in all_colors() {
                 for shape in SHAPES {
                     let index = labels.len();
@@ -74,12 +85,12 @@ pub fn retrieval_set(pool: Pool) -> RetrievalSet {
                     }
                 }
             }
-            if pool == Pool::All {
-                labels.extend(GOOGLE_OBJECTS.iter().map(|s| (*s).to_owned()));
+            if pool != Pool::Shapes {
+                labels.extend(GOOGLE_SEEN.iter().map(|s| (*s).to_owned()));
             }
         }
         Pool::Words => {
-            labels.extend(all_colors().chain(SHAPES).map(str::to_owned));
+            labels.extend(all_colors().into_iter().chain(SHAPES).map(str::to_owned));
             for (word, syns) in SYNONYMS {
                 let index = labels
                     .iter()
@@ -357,6 +368,7 @@ mod tests {
         assert_eq!(shapes.labels.len(), 44);
         // Per label: (1 + colour synonyms) x (1 + shape synonyms) - 1 queries.
         let expected: usize = all_colors()
+            .into_iter()
             .flat_map(|c| {
                 SHAPES.map(move |s| (1 + synonyms(c).len()) * (1 + synonyms(s).len()) - 1)
             })

@@ -1,11 +1,33 @@
 //! The goal on the grid: the dense reference argmax, the fast exact argmax, placement masks,
 //! top-k distinct goals with their probability mass, and the entropy of the grid distribution.
+//!
+//! Each fast function has a dense twin (`argmax_dense`, `top_k_dense`, `entropy_dense`)
+//! that evaluates every cell in row-major order: the reference the fast ones are tested
+//! against. The fast ones search with exact block bounds (`search`, `crate::bound`) and fall
+//! back to the dense scan for problems whose magnitudes are outside `bound::tame`.
 
+mod search;
+pub mod testkit;
+
+use crate::bound;
 use crate::error::{ArgmaxError, Field, ValueError, finite};
 use crate::geometry::{Aabb, Point, Vector};
 use crate::grid::{Cell, Grid};
-use crate::mixture::Combination;
+use crate::mathf::{self, CompensatedSum};
+use crate::mixture::{Combination, Prepared};
 use crate::scene::MAX_OBJECTS;
+use search::{Search, any_allowed, for_each_live_cell};
+
+/// How far (nats) below the maximum a cell's log-density must be for its term of a normaliser
+/// relative to the maximum to be exactly zero: the f32 `mathf::exp` returns 0 below -87.33.
+const ZERO_MASS_GAP: f32 = 88.0;
+
+/// The threshold below which a cell's mass relative to the maximum `m` is exactly zero. The
+/// extra `|m| 2^-20` (at least 16 units in the last place of m) makes the f32 rounding of
+/// `m - gap` and of `v - m` harmless: a value below the threshold is more than 88 below m.
+fn zero_mass_threshold(m: f32) -> f32 {
+    m - (ZERO_MASS_GAP + m.abs() * (1.0 / 1_048_576.0))
+}
 
 /// Most goals `top_k` returns.
 pub const MAX_GOALS: usize = 8;
@@ -106,10 +128,10 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
         let y = grid.y_of(iy);
         for ix in 0..grid.nx() {
             let x = grid.x_of(ix);
-            if let Some(m) = mask {
-                if !m.allows(&ws, Point::new(x, y)) {
-                    continue;
-                }
+            if let Some(m) = mask
+                && !m.allows(&ws, Point::new(x, y))
+            {
+                continue;
             }
             any_allowed = true;
             let v = prepared.eval(x, y);
@@ -126,11 +148,27 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
     }
 }
 
-/// The fast exact argmax: the same goal as [`argmax_dense`], bit for bit, ties included.
+/// The fast exact argmax: the same goal as [`argmax_dense`], bit for bit, ties included, and
+/// the same errors.
 ///
-/// For now this is the dense path; the branch-and-bound search replaces it.
+/// A branch-and-bound search over blocks of cells: a block is skipped when a valid upper bound
+/// of its log-density (f32 rounding included) shows that it cannot hold the first maximum;
+/// the cells of the remaining blocks are evaluated with the dense path's per-cell function.
 pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
-    argmax_dense(comb, grid, mask)
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return argmax_dense(comb, grid, mask);
+    }
+    best_of(&prepared, grid, mask)
+}
+
+/// The search of [`argmax`] on a prepared tame problem, with the dense path's errors.
+fn best_of(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
+    match (Search { prepared, grid, mask, exclude: &[], sep2: 0.0 }).run() {
+        Some(g) => Ok(g),
+        None if any_allowed(grid, mask) => Err(ArgmaxError::ZeroDensity),
+        None => Err(ArgmaxError::NoFeasibleCell),
+    }
 }
 
 /// One of the top-k goals with its share of the grid distribution's probability mass: the
@@ -148,6 +186,13 @@ pub struct RankedGoal {
 /// Up to `k` distinct goals, best first: each is the best allowed cell at least
 /// `min_separation` metres from every goal before it. Fewer than `k` come back when no cell is
 /// left. `k` must be at most [`MAX_GOALS`]; `min_separation` finite and non-negative.
+///
+/// The goals are those of [`top_k_dense`], bit for bit: each is found by the branch-and-bound
+/// search of [`argmax`] with the earlier goals' discs excluded. The mass shares need the
+/// normaliser over every allowed cell, so they take one pass over the grid relative to the
+/// maximum, in single precision (f32 `exp`, compensated sums, so that a Cortex-M4F does not
+/// emulate doubles per cell); the pass skips only blocks whose every term is exactly zero in
+/// f32, and agrees with the dense pass to about 1e-6 relative.
 pub fn top_k(
     comb: &Combination,
     grid: &Grid,
@@ -155,6 +200,51 @@ pub fn top_k(
     k: usize,
     min_separation: f32,
 ) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    let sep2 = top_k_args(k, min_separation)?;
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return top_k_dense(comb, grid, mask, k, min_separation);
+    }
+    let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
+    while goals.len() < k {
+        match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2 }).run() {
+            Some(g) => {
+                // `k <= MAX_GOALS`, so this push cannot fail.
+                let _ = goals.push(g);
+            }
+            None if !goals.is_empty() => break,
+            None if any_allowed(grid, mask) => return Err(ArgmaxError::ZeroDensity),
+            None => return Err(ArgmaxError::NoFeasibleCell),
+        }
+    }
+    let mut out = heapless::Vec::new();
+    let Some(first) = goals.first() else { return Ok(out) };
+    // goals[0] is the maximum over every allowed cell, so the pass needs no re-centring.
+    let m = first.log_density;
+    let mut total = CompensatedSum::new();
+    let mut disc = [CompensatedSum::new(); MAX_GOALS];
+    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |p, v| {
+        if v == f32::NEG_INFINITY {
+            return;
+        }
+        let w = mathf::exp(v - m);
+        total.add(w);
+        for (d, g) in disc.iter_mut().zip(goals.iter()) {
+            if (g.point - p).norm_squared() <= sep2 {
+                d.add(w);
+            }
+        }
+    });
+    // The maximum cell itself contributes e^0 = 1, so the total is at least 1.
+    let total = total.value();
+    for (g, d) in goals.iter().zip(disc.iter()) {
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d.value() / total).min(1.0) });
+    }
+    Ok(out)
+}
+
+/// Checks `top_k`'s arguments and returns the squared separation.
+fn top_k_args(k: usize, min_separation: f32) -> Result<f32, ArgmaxError> {
     if k > MAX_GOALS {
         return Err(ArgmaxError::CapacityExceeded { capacity: MAX_GOALS });
     }
@@ -162,9 +252,21 @@ pub fn top_k(
     if min_separation < 0.0 {
         return Err(ValueError::OutOfRange(Field::Distance).into());
     }
+    Ok(min_separation * min_separation)
+}
+
+/// The dense reference of [`top_k`]: every round scans every cell in index order.
+#[doc(hidden)]
+pub fn top_k_dense(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    k: usize,
+    min_separation: f32,
+) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    let sep2 = top_k_args(k, min_separation)?;
     let prepared = comb.prepare()?;
     let ws = grid.workspace();
-    let sep2 = min_separation * min_separation;
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
         let mut best: Option<Goal> = None;
@@ -198,10 +300,11 @@ pub fn top_k(
             None => break,
         }
     }
-    // One pass for the normaliser and every goal's disc mass, with a running maximum.
+    // One pass for the normaliser and every goal's disc mass, with a running maximum; single
+    // precision with compensated sums, like the fast pass, so no f64 is emulated on an M4F.
     let mut m = f32::NEG_INFINITY;
-    let mut total = 0.0f64;
-    let mut disc = [0.0f64; MAX_GOALS];
+    let mut total = CompensatedSum::new();
+    let mut disc = [CompensatedSum::new(); MAX_GOALS];
     for iy in 0..grid.ny() {
         let y = grid.y_of(iy);
         for ix in 0..grid.nx() {
@@ -215,36 +318,67 @@ pub fn top_k(
                 continue;
             }
             if v > m {
-                let scale = libm::exp((m - v) as f64);
-                total *= scale;
-                disc.iter_mut().for_each(|d| *d *= scale);
+                let scale = mathf::exp(m - v);
+                total.scale(scale);
+                disc.iter_mut().for_each(|d| d.scale(scale));
                 m = v;
             }
-            let w = libm::exp((v - m) as f64);
-            total += w;
+            let w = mathf::exp(v - m);
+            total.add(w);
             for (d, g) in disc.iter_mut().zip(goals.iter()) {
                 if (g.point - p).norm_squared() <= sep2 {
-                    *d += w;
+                    d.add(w);
                 }
             }
         }
     }
+    let total = total.value();
     let mut out = heapless::Vec::new();
     for (g, d) in goals.iter().zip(disc.iter()) {
-        let _ = out.push(RankedGoal { goal: *g, mass_share: (d / total) as f32 });
+        let _ = out.push(RankedGoal { goal: *g, mass_share: (d.value() / total).min(1.0) });
     }
     Ok(out)
 }
 
 /// The entropy (nats) of the grid distribution normalised over the allowed cells:
 /// 0 when all mass is on one cell, `ln(allowed cells)` when it is uniform.
+///
+/// The maximum comes from the search of [`argmax`]; the sums `S = sum e^(v-m)` and
+/// `T = sum e^(v-m) (v-m)` relative to it take one pass in single precision (f32 `exp`,
+/// compensated sums) that skips only blocks whose every term is exactly zero in f32; the
+/// result agrees with [`entropy_dense`] to about 1e-5 nats. The errors are those of
+/// [`entropy_dense`].
 pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return entropy_dense(comb, grid, mask);
+    }
+    let m = best_of(&prepared, grid, mask)?.log_density;
+    let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
+    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |_, v| {
+        if v == f32::NEG_INFINITY {
+            return;
+        }
+        let d = v - m;
+        let w = mathf::exp(d);
+        s.add(w);
+        t.add(w * d);
+    });
+    // The maximum cell itself contributes e^0 = 1, so s >= 1.
+    let (s, t) = (s.value(), t.value());
+    Ok((mathf::ln(s) - t / s).max(0.0))
+}
+
+/// The dense reference of [`entropy`]: one streaming pass over every cell with a running
+/// maximum.
+#[doc(hidden)]
+pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     let prepared = comb.prepare()?;
     let ws = grid.workspace();
     // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);
     // H = ln S - T / S.
     let mut m = f32::NEG_INFINITY;
-    let (mut s, mut t) = (0.0f64, 0.0f64);
+    let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let mut any_allowed = false;
     for iy in 0..grid.ny() {
         let y = grid.y_of(iy);
@@ -260,27 +394,30 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
             }
             if v > m {
                 if m > f32::NEG_INFINITY {
-                    // Re-centre: e^(v'-m) = e^(v'-v) e^(v-m) with shift delta = m - v < 0.
-                    let delta = (m - v) as f64;
-                    let scale = libm::exp(delta);
-                    t = scale * (t + delta * s);
-                    s *= scale;
+                    // Re-centre: e^(v'-m) = e^(v'-v) e^(v-m) with shift delta = m - v < 0, so
+                    // T' = scale (T + delta S) and S' = scale S.
+                    let delta = m - v;
+                    let scale = mathf::exp(delta);
+                    let (sv, tv) = (s.value(), t.value());
+                    t = CompensatedSum::from(scale * (tv + delta * sv));
+                    s = CompensatedSum::from(scale * sv);
                 }
                 m = v;
             }
-            let d = (v - m) as f64;
-            let w = libm::exp(d);
-            s += w;
-            t += w * d;
+            let d = v - m;
+            let w = mathf::exp(d);
+            s.add(w);
+            t.add(w * d);
         }
     }
     if !any_allowed {
         return Err(ArgmaxError::NoFeasibleCell);
     }
+    let (s, t) = (s.value(), t.value());
     if s == 0.0 {
         return Err(ArgmaxError::ZeroDensity);
     }
-    Ok((libm::log(s) - t / s).max(0.0) as f32)
+    Ok((mathf::ln(s) - t / s).max(0.0))
 }
 
 #[cfg(test)]
