@@ -59,9 +59,9 @@ struct EvalArgs {
     /// The estimator model (lingo grounder only).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Text encoder of the rules grounder. Only `bow` (the suite's bag of words) exists until
-    /// the encoders of issue "Text encoders" land.
-    #[arg(long, default_value = "bow")]
+    /// Text encoder of the rules grounder: static (the embedded default), minilm (needs
+    /// scripts/fetch-encoders.sh), hash, or bow (the suite's plain bag of words).
+    #[arg(long, default_value = "static")]
     encoder: String,
     /// Read DATA/{task}-test.jsonl instead of generating the default test split.
     #[arg(long)]
@@ -134,9 +134,10 @@ fn generate(a: GenerateArgs) -> anyhow::Result<()> {
 fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
     match name {
         "bow" => Ok(Box::new(BagOfWords::new(1024))),
-        other => bail!(
-            "unknown text encoder '{other}'; this build has: bow (static, hash and minilm come with the text-encoder issue)"
-        ),
+        other => match other.parse::<crate::encoders::EncoderKind>() {
+            Ok(kind) => crate::encoders::load(kind),
+            Err(_) => bail!("unknown text encoder '{other}'; known: static, minilm, hash, bow"),
+        },
     }
 }
 
