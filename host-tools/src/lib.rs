@@ -3,4 +3,5 @@
 
 pub mod bench;
 pub mod encoders;
+pub mod parse;
 pub mod scene_file;

@@ -1,0 +1,291 @@
+//! The word lists of the rules parser: action verbs, articles and the relation phrases with the
+//! canonical predicate each one maps to (docs/parsing.md explains every choice).
+
+use std::sync::OnceLock;
+
+use lingo_core::Predicate;
+
+/// Verbs that may open an instruction; the parser returns the one used as the action.
+pub(crate) const VERBS: [&str; 24] = [
+    "put", "place", "move", "pack", "push", "set", "drop", "bring", "position", "slide", "shift",
+    "lay", "stick", "get", "carry", "transfer", "relocate", "leave", "insert", "go", "drive",
+    "navigate", "head", "come",
+];
+
+/// Verbs that may have no object: "move to the front of the table" moves the robot itself.
+pub(crate) const SELF_MOTION_VERBS: [&str; 6] = ["move", "go", "drive", "navigate", "head", "come"];
+
+/// The source returned when a self-motion verb has no object (REFERENCE.md 6's demonstration).
+pub(crate) const ROBOT: &str = "robot";
+
+/// Articles and determiners dropped from the front of a reference or source phrase.
+pub(crate) const ARTICLES: [&str; 4] = ["the", "a", "an", "some"];
+
+/// Words that stand for the object already named ("and put it behind the ring").
+pub(crate) const PRONOUNS: [&str; 2] = ["it", "them"];
+
+/// Words skipped where they open or close an instruction or a clause.
+pub(crate) const FILLERS: [&str; 2] = ["please", "then"];
+
+/// One relation phrase as tokens, with its predicate.
+pub(crate) type Phrase = (Vec<&'static str>, Predicate);
+
+/// Every relation phrase, longest first so that the first match at a position is the longest.
+pub(crate) fn relation_phrases() -> &'static [Phrase] {
+    static PHRASES: OnceLock<Vec<Phrase>> = OnceLock::new();
+    PHRASES.get_or_init(build)
+}
+
+/// Sides "X of": left, right, behind-like and front-like words usable after "to the", "on the",
+/// "at the" (and "on the X side of").
+fn sides() -> [(&'static str, Predicate); 8] {
+    use Predicate::*;
+    [
+        ("left", Left),
+        ("right", Right),
+        ("back", Above),
+        ("rear", Above),
+        ("far", Above),
+        ("front", Below),
+        ("near", Below),
+        ("top", Above),
+    ]
+}
+
+/// The diagonal words ("upper left", "top-right", "above-left", ...) with their predicate.
+fn diagonals() -> Vec<(Vec<&'static str>, Predicate)> {
+    use Predicate::*;
+    let mut out = Vec::new();
+    let vertical: [(&str, bool); 6] = [
+        ("upper", true),
+        ("top", true),
+        ("above", true),
+        ("lower", false),
+        ("bottom", false),
+        ("below", false),
+    ];
+    let hyphenated = [
+        ("upper-left", AboveLeft),
+        ("upper-right", AboveRight),
+        ("top-left", AboveLeft),
+        ("top-right", AboveRight),
+        ("above-left", AboveLeft),
+        ("above-right", AboveRight),
+        ("lower-left", BelowLeft),
+        ("lower-right", BelowRight),
+        ("bottom-left", BelowLeft),
+        ("bottom-right", BelowRight),
+        ("below-left", BelowLeft),
+        ("below-right", BelowRight),
+    ];
+    for (v, up) in vertical {
+        for (h, left) in [("left", true), ("right", false)] {
+            out.push((vec![v, h], diagonal(up, left)));
+        }
+    }
+    for (w, p) in hyphenated {
+        out.push((vec![w], p));
+    }
+    out
+}
+
+/// The diagonal predicate for a vertical and a horizontal half.
+fn diagonal(up: bool, left: bool) -> Predicate {
+    match (up, left) {
+        (true, true) => Predicate::AboveLeft,
+        (true, false) => Predicate::AboveRight,
+        (false, true) => Predicate::BelowLeft,
+        (false, false) => Predicate::BelowRight,
+    }
+}
+
+fn build() -> Vec<Phrase> {
+    use Predicate::*;
+    let mut out: Vec<Phrase> = Vec::new();
+    let mut add = |words: &[&'static str], p: Predicate| out.push((words.to_vec(), p));
+
+    // Sides: "left of", "to the left of", "on the left of", "at the left side of", ...
+    for (side, p) in sides() {
+        // "far of", "near of" and "top of" alone are not English; "front of" is kept only
+        // after a preposition because "in front of" is the usual form.
+        if matches!(side, "left" | "right") {
+            add(&[side, "of"], p);
+        }
+        for prep in ["to", "on", "at", "in", "towards", "toward"] {
+            // "on top of" and "in the top of" mean in/on, handled below.
+            if side == "top" {
+                continue;
+            }
+            add(&[prep, "the", side, "of"], p);
+            add(&[prep, "the", side, "side", "of"], p);
+            add(&[prep, "the", side, "hand", "side", "of"], p);
+            let hand: &'static str = match side {
+                "left" => "left-hand",
+                "right" => "right-hand",
+                _ => continue,
+            };
+            add(&[prep, "the", hand, "side", "of"], p);
+        }
+    }
+    // Vertical words (the image frame: behind is up, in front is down, REFERENCE.md 8).
+    for (words, p) in [
+        (&["above"][..], Above),
+        (&["behind"], Above),
+        (&["in", "back", "of"], Above),
+        (&["beyond"], Above),
+        (&["below"], Below),
+        (&["in", "front", "of"], Below),
+        (&["before"], Below),
+    ] {
+        add(words, p);
+    }
+    // Diagonals: "upper left of", "to the upper left of", "at the top-right corner of", ...
+    for (d, p) in diagonals() {
+        let mut bare = d.clone();
+        bare.push("of");
+        add(&bare, p);
+        for prep in ["to", "on", "at", "in", "towards", "toward"] {
+            for tail in [&["of"][..], &["side", "of"], &["corner", "of"]] {
+                let mut w = vec![prep, "the"];
+                w.extend_from_slice(&d);
+                w.extend_from_slice(tail);
+                add(&w, p);
+            }
+        }
+    }
+    // Compound diagonals: "above and to the left of", "behind and left of", "in front and to
+    // the right of", "to the left of and above", "left and behind", ...
+    let vertical: [(&[&'static str], bool); 5] = [
+        (&["above"], true),
+        (&["behind"], true),
+        (&["below"], false),
+        (&["in", "front"], false),
+        (&["in", "front", "of"], false),
+    ];
+    let horizontal_of: [(&[&'static str], bool); 4] = [
+        (&["to", "the", "left", "of"], true),
+        (&["left", "of"], true),
+        (&["to", "the", "right", "of"], false),
+        (&["right", "of"], false),
+    ];
+    let horizontal_bare: [(&[&'static str], bool); 6] = [
+        (&["to", "the", "left", "of"], true),
+        (&["to", "the", "left"], true),
+        (&["left", "of"], true),
+        (&["to", "the", "right", "of"], false),
+        (&["to", "the", "right"], false),
+        (&["right", "of"], false),
+    ];
+    let vertical_last: [(&[&'static str], bool); 4] = [
+        (&["above"], true),
+        (&["behind"], true),
+        (&["below"], false),
+        (&["in", "front", "of"], false),
+    ];
+    for (v, up) in vertical {
+        for (h, left) in horizontal_of {
+            let mut w = v.to_vec();
+            w.push("and");
+            w.extend_from_slice(h);
+            add(&w, diagonal(up, left));
+        }
+    }
+    for (h, left) in horizontal_bare {
+        for (v, up) in vertical_last {
+            let mut w = h.to_vec();
+            w.push("and");
+            w.extend_from_slice(v);
+            add(&w, diagonal(up, left));
+        }
+    }
+    // In: containment and "on" (a top-down tabletop view cannot tell on from in).
+    for words in [
+        &["in"][..],
+        &["into"],
+        &["inside"],
+        &["inside", "of"],
+        &["within"],
+        &["on"],
+        &["onto"],
+        &["on", "to"],
+        &["on", "top", "of"],
+        &["atop"],
+        &["in", "the", "inside", "of"],
+    ] {
+        add(words, In);
+    }
+    // Center.
+    for prep in ["at", "in", "to", "on", "into"] {
+        for mid in ["center", "centre", "middle"] {
+            add(&[prep, "the", mid, "of"], Center);
+            add(&[prep, "the", "very", mid, "of"], Center);
+        }
+    }
+    for words in [&["centered", "on"][..], &["centred", "on"], &["centered", "in"]] {
+        add(words, Center);
+    }
+    // Close.
+    for words in [
+        &["close", "to"][..],
+        &["closer", "to"],
+        &["close", "by"],
+        &["next", "to"],
+        &["right", "next", "to"],
+        &["near"],
+        &["near", "to"],
+        &["nearer", "to"],
+        &["nearby"],
+        &["beside"],
+        &["besides"],
+        &["alongside"],
+        &["by"],
+        &["by", "the", "side", "of"],
+        &["adjacent", "to"],
+    ] {
+        add(words, Close);
+    }
+    // Far.
+    for words in [
+        &["far", "from"][..],
+        &["far", "away", "from"],
+        &["away", "from"],
+        &["far", "off", "from"],
+        &["farther", "from"],
+        &["further", "from"],
+        &["farther", "away", "from"],
+        &["further", "away", "from"],
+        &["distant", "from"],
+        &["a", "long", "way", "from"],
+        &["well", "away", "from"],
+    ] {
+        add(words, Far);
+    }
+    out.sort_by(|a, b| b.0.len().cmp(&a.0.len()));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phrases_are_longest_first_and_unambiguous() {
+        let p = relation_phrases();
+        assert!(p.windows(2).all(|w| w[0].0.len() >= w[1].0.len()));
+        for (i, a) in p.iter().enumerate() {
+            for b in &p[i + 1..] {
+                assert!(a.0 != b.0 || a.1 == b.1, "{:?} maps to two predicates", a.0);
+            }
+        }
+    }
+
+    #[test]
+    fn every_predicate_has_a_phrase() {
+        for pred in Predicate::ALL {
+            assert!(
+                relation_phrases().iter().any(|(_, p)| *p == pred),
+                "{pred}"
+            );
+        }
+    }
+}

@@ -1,0 +1,352 @@
+//! The offline rules parser: a verb, the object phrase up to the first relation phrase, then
+//! relation phrases each followed by a reference phrase, joined by commas, "and" or repeated
+//! "and put the X ..." clauses. Deterministic and table-driven (see `lexicon`).
+
+use lingo_core::Predicate;
+
+use super::lexicon::{
+    ARTICLES, FILLERS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, VERBS, relation_phrases,
+};
+use super::{Parse, ParseError, Parser, Relation};
+
+/// The rules parser; stateless, so one value serves every instruction.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RulesParser;
+
+impl Parser for RulesParser {
+    fn name(&self) -> &'static str {
+        "rules"
+    }
+
+    fn parse(&self, instruction: &str) -> Result<Parse, ParseError> {
+        let tokens = tokenize(instruction);
+        Reader::new(&tokens).instruction()
+    }
+}
+
+/// Lower-cases, makes commas and semicolons tokens of their own, drops other punctuation
+/// except hyphens and apostrophes inside words, and splits on whitespace.
+fn tokenize(text: &str) -> Vec<String> {
+    let mut spaced = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        match c {
+            ',' | ';' => spaced.push_str(" , "),
+            '.' | '!' | '?' | '"' | ':' | '(' | ')' => spaced.push(' '),
+            _ => spaced.extend(c.to_lowercase()),
+        }
+    }
+    spaced.split_whitespace().map(str::to_string).collect()
+}
+
+/// The words of a phrase without leading articles, joined by single spaces.
+fn phrase(words: &[String]) -> String {
+    let mut w = words;
+    while let Some((first, rest)) = w.split_first() {
+        if ARTICLES.contains(&first.as_str()) {
+            w = rest;
+        } else {
+            break;
+        }
+    }
+    w.join(" ")
+}
+
+/// A cursor over the tokens of one instruction.
+struct Reader<'a> {
+    t: &'a [String],
+    /// The instruction as normalised words, for error messages.
+    text: String,
+    i: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn new(t: &'a [String]) -> Self {
+        Reader {
+            t,
+            text: t.join(" "),
+            i: 0,
+        }
+    }
+
+    fn word(&self, i: usize) -> Option<&str> {
+        self.t.get(i).map(String::as_str)
+    }
+
+    /// The longest relation phrase starting at token `i`: (predicate, number of tokens).
+    fn relation_at(&self, i: usize) -> Option<(Predicate, usize)> {
+        let rest = self.t.get(i..)?;
+        relation_phrases()
+            .iter()
+            .find(|(words, _)| {
+                words.len() <= rest.len() && words.iter().zip(rest).all(|(w, t)| w == t)
+            })
+            .map(|(words, p)| (*p, words.len()))
+    }
+
+    fn is_verb(&self, i: usize) -> bool {
+        self.word(i).is_some_and(|w| VERBS.contains(&w))
+    }
+
+    fn is_article(&self, i: usize) -> bool {
+        self.word(i).is_some_and(|w| ARTICLES.contains(&w))
+    }
+
+    fn skip_fillers(&mut self) {
+        while self.word(self.i).is_some_and(|w| FILLERS.contains(&w)) {
+            self.i += 1;
+        }
+    }
+
+    fn instruction(mut self) -> Result<Parse, ParseError> {
+        // A trailing "please" (or "then", or comma) is dropped along with leading ones.
+        let mut end = self.t.len();
+        while end > 0 && (FILLERS.contains(&self.t[end - 1].as_str()) || self.t[end - 1] == ",") {
+            end -= 1;
+        }
+        self.t = &self.t[..end];
+        self.skip_fillers();
+        let Some(verb) = self.word(self.i) else {
+            return Err(ParseError::Empty);
+        };
+        let action = verb.to_string();
+        if !self.is_verb(self.i) {
+            return Err(ParseError::NoAction { word: action });
+        }
+        self.i += 1;
+        let source = match self.source()? {
+            s if !s.is_empty() && !PRONOUNS.contains(&s.as_str()) => s,
+            _ if SELF_MOTION_VERBS.contains(&action.as_str()) => ROBOT.to_string(),
+            _ => {
+                return Err(ParseError::NoSource {
+                    instruction: self.text.clone(),
+                });
+            }
+        };
+        let mut target = Vec::new();
+        loop {
+            target.push(self.relation()?);
+            if self.i >= self.t.len() {
+                break;
+            }
+            self.separator(&source)?;
+        }
+        Ok(Parse {
+            action,
+            source,
+            target,
+        })
+    }
+
+    /// Reads the object phrase up to the first relation phrase (which must exist).
+    fn source(&mut self) -> Result<String, ParseError> {
+        let start = self.i;
+        while self.i < self.t.len() {
+            if self.relation_at(self.i).is_some() {
+                return Ok(phrase(&self.t[start..self.i]));
+            }
+            if self.word(self.i) == Some(",") {
+                return Err(self.unread(start));
+            }
+            self.i += 1;
+        }
+        Err(self.no_relation(start))
+    }
+
+    /// Reads one relation phrase and its reference, stopping at a separator.
+    fn relation(&mut self) -> Result<Relation, ParseError> {
+        let Some((predicate, len)) = self.relation_at(self.i) else {
+            return Err(self.unread(self.i));
+        };
+        let words = self.t[self.i..self.i + len].join(" ");
+        self.i += len;
+        let start = self.i;
+        while self.i < self.t.len() {
+            let w = &self.t[self.i];
+            if w == "," {
+                break;
+            }
+            // "and" inside a name ("black and blue sneakers") is followed by a plain word;
+            // before a relation, a verb, an article or "then" it joins two relations.
+            if w == "and" {
+                let n = self.i + 1;
+                if self.relation_at(n).is_some()
+                    || self.is_verb(n)
+                    || self.is_article(n)
+                    || self.word(n).is_some_and(|w| FILLERS.contains(&w))
+                {
+                    break;
+                }
+            }
+            // A relation phrase right after a reference starts the next relation ("left of
+            // the ring above the bowl"); a reference never opens with one.
+            if self.i > start && self.relation_at(self.i).is_some() {
+                break;
+            }
+            self.i += 1;
+        }
+        let reference = phrase(&self.t[start..self.i]);
+        if reference.is_empty() {
+            return Err(ParseError::NoReference { relation: words });
+        }
+        Ok(Relation {
+            reference,
+            predicate,
+        })
+    }
+
+    /// Reads what joins two relations: a comma, "and", "then", and an optional repeated
+    /// "put the X" whose object must be the first clause's.
+    fn separator(&mut self, source: &str) -> Result<(), ParseError> {
+        if self.word(self.i) == Some(",") {
+            self.i += 1;
+        }
+        if self.word(self.i) == Some("and") {
+            self.i += 1;
+        }
+        self.skip_fillers();
+        if self.relation_at(self.i).is_some() {
+            return Ok(());
+        }
+        if self.is_verb(self.i) {
+            self.i += 1;
+            let again = self.source()?;
+            if !again.is_empty() && !PRONOUNS.contains(&again.as_str()) && again != source {
+                return Err(ParseError::TwoSources {
+                    first: source.to_string(),
+                    second: again,
+                });
+            }
+            return Ok(());
+        }
+        Err(self.unread(self.i))
+    }
+
+    /// The error for an unreadable part starting at `start`, up to the next comma.
+    fn unread(&self, start: usize) -> ParseError {
+        let end = (start..self.t.len())
+            .find(|&k| k > start && self.t[k] == ",")
+            .unwrap_or(self.t.len());
+        ParseError::UnreadRelation {
+            part: self.t[start.min(end)..end].join(" "),
+        }
+    }
+
+    /// No relation phrase after the verb: when an "of" shows where one was meant ("the
+    /// blorp of the ring"), the error names that part, otherwise the whole instruction.
+    fn no_relation(&self, start: usize) -> ParseError {
+        let Some(of) = (start + 1..self.t.len()).find(|&k| self.t[k] == "of") else {
+            return ParseError::NoRelation {
+                instruction: self.text.clone(),
+            };
+        };
+        let mut from = of - 1;
+        while from > start + 1
+            && matches!(
+                self.t[from - 1].as_str(),
+                "the" | "a" | "an" | "to" | "at" | "on" | "in"
+            )
+        {
+            from -= 1;
+        }
+        ParseError::UnreadRelation {
+            part: self.t[from..].join(" "),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Predicate::*;
+
+    fn parse(s: &str) -> Result<Parse, ParseError> {
+        RulesParser.parse(s)
+    }
+
+    fn rels(p: &Parse) -> Vec<(&str, Predicate)> {
+        p.target
+            .iter()
+            .map(|r| (r.reference.as_str(), r.predicate))
+            .collect()
+    }
+
+    #[test]
+    fn reads_the_benchmark_templates() {
+        let p = parse("put the red cube to the left of the blue ring").unwrap();
+        assert_eq!((p.action.as_str(), p.source.as_str()), ("put", "red cube"));
+        assert_eq!(rels(&p), [("blue ring", Left)]);
+        let p = parse("pack the black and blue sneakers in the brown box").unwrap();
+        assert_eq!(p.source, "black and blue sneakers");
+        assert_eq!(rels(&p), [("brown box", In)]);
+        let p = parse(
+            "put the red cube above and to the left of the gray ring, far away from the \
+             cyan bowl and close to the blue cube",
+        )
+        .unwrap();
+        assert_eq!(
+            rels(&p),
+            [("gray ring", AboveLeft), ("cyan bowl", Far), ("blue cube", Close)]
+        );
+        let p = parse("put the red cube behind the blue ring and put the red cube in front of the green bowl")
+            .unwrap();
+        assert_eq!(rels(&p), [("blue ring", Above), ("green bowl", Below)]);
+    }
+
+    #[test]
+    fn names_with_and_stay_whole() {
+        let p = parse("put the red and white flashlight left of the black and blue sneakers")
+            .unwrap();
+        assert_eq!(p.source, "red and white flashlight");
+        assert_eq!(rels(&p), [("black and blue sneakers", Left)]);
+    }
+
+    #[test]
+    fn robot_moves_itself() {
+        let p = parse("move to the front of the table").unwrap();
+        assert_eq!((p.action.as_str(), p.source.as_str()), ("move", "robot"));
+        assert_eq!(rels(&p), [("table", Below)]);
+    }
+
+    #[test]
+    fn errors_name_what_failed() {
+        assert_eq!(parse("  "), Err(ParseError::Empty));
+        assert_eq!(parse("please"), Err(ParseError::Empty));
+        assert!(matches!(parse("the cube left of the ring"), Err(ParseError::NoAction { .. })));
+        assert!(matches!(parse("put the cube"), Err(ParseError::NoRelation { .. })));
+        assert!(matches!(parse("put left of the ring"), Err(ParseError::NoSource { .. })));
+        assert_eq!(
+            parse("put the red cube the blorp of the cube").unwrap_err().to_string(),
+            "could not read a relation in \"the blorp of the cube\""
+        );
+        assert_eq!(
+            parse("put the cube left of the ring and the blorp of the cube")
+                .unwrap_err()
+                .to_string(),
+            "could not read a relation in \"the blorp of the cube\""
+        );
+        assert_eq!(
+            parse("put the cube left of the ring, blorp the bowl").unwrap_err(),
+            ParseError::UnreadRelation {
+                part: "blorp the bowl".into()
+            }
+        );
+        assert_eq!(
+            parse("put the cube to the left of").unwrap_err(),
+            ParseError::NoReference {
+                relation: "to the left of".into()
+            }
+        );
+        assert!(matches!(
+            parse("put the cube left of the ring and put the bowl behind the ring"),
+            Err(ParseError::TwoSources { .. })
+        ));
+    }
+
+    #[test]
+    fn tokenizer_splits_commas_and_drops_punctuation() {
+        assert_eq!(
+            tokenize("Put the Cube, please!"),
+            ["put", "the", "cube", ",", "please"]
+        );
+    }
+}
