@@ -6,10 +6,25 @@ use std::sync::OnceLock;
 use lingo_core::Predicate;
 
 /// Verbs that may open an instruction; the parser returns the one used as the action.
-pub(crate) const VERBS: [&str; 24] = [
+pub(crate) const VERBS: [&str; 25] = [
     "put", "place", "move", "pack", "push", "set", "drop", "bring", "position", "slide", "shift",
-    "lay", "stick", "get", "carry", "transfer", "relocate", "leave", "insert", "go", "drive",
-    "navigate", "head", "come",
+    "lay", "stick", "get", "carry", "transfer", "relocate", "leave", "insert", "stack", "go",
+    "drive", "navigate", "head", "come",
+];
+
+/// Polite openings skipped before the verb ("could you put ...").
+pub(crate) const OPENINGS: [&[&str]; 5] = [
+    &["please"],
+    &["could", "you"],
+    &["can", "you"],
+    &["would", "you"],
+    &["now"],
+];
+
+/// Words the parser refuses rather than misread: negation and alternatives change what the
+/// relations mean, and "between", "under" and "over" have no canonical predicate.
+pub(crate) const UNSUPPORTED: [&str; 9] = [
+    "not", "never", "don't", "or", "between", "under", "underneath", "beneath", "over",
 ];
 
 /// Verbs that may have no object: "move to the front of the table" moves the robot itself.

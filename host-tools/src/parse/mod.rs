@@ -81,6 +81,12 @@ pub enum ParseError {
         /// The relation phrase.
         relation: String,
     },
+    /// The instruction uses a word the parser refuses rather than misreads ("or", "not",
+    /// "between", "under", "over").
+    Unsupported {
+        /// The word.
+        word: String,
+    },
     /// A repeated clause moves a different object ("put the X ... and put the Y ...").
     TwoSources {
         /// The first object.
@@ -113,6 +119,11 @@ impl fmt::Display for ParseError {
             ParseError::NoReference { relation } => {
                 write!(f, "\"{relation}\" is not followed by a reference object")
             }
+            ParseError::Unsupported { word } => write!(
+                f,
+                "\"{word}\" is not supported: instructions are one object and relations that \
+                 all hold (no negation, alternatives, between, under or over)"
+            ),
             ParseError::TwoSources { first, second } => write!(
                 f,
                 "the instruction moves two objects, \"{first}\" and \"{second}\"; one per \

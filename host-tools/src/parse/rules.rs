@@ -5,7 +5,7 @@
 use lingo_core::Predicate;
 
 use super::lexicon::{
-    ARTICLES, FILLERS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, VERBS, relation_phrases,
+    ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS, relation_phrases,
 };
 use super::{Parse, ParseError, Parser, Relation};
 
@@ -104,7 +104,14 @@ impl<'a> Reader<'a> {
             end -= 1;
         }
         self.t = &self.t[..end];
-        self.skip_fillers();
+        if let Some(w) = self.t.iter().find(|w| UNSUPPORTED.contains(&w.as_str())) {
+            return Err(ParseError::Unsupported { word: w.clone() });
+        }
+        while let Some(o) = OPENINGS.iter().find(|o| {
+            o.len() <= self.t.len() - self.i && o.iter().zip(&self.t[self.i..]).all(|(a, b)| a == b)
+        }) {
+            self.i += o.len();
+        }
         let Some(verb) = self.word(self.i) else {
             return Err(ParseError::Empty);
         };
@@ -301,6 +308,13 @@ mod tests {
     }
 
     #[test]
+    fn polite_openings_are_skipped() {
+        let p = parse("Could you please put the cube near the ring, please?").unwrap();
+        assert_eq!((p.action.as_str(), p.source.as_str()), ("put", "cube"));
+        assert_eq!(rels(&p), [("ring", Close)]);
+    }
+
+    #[test]
     fn robot_moves_itself() {
         let p = parse("move to the front of the table").unwrap();
         assert_eq!((p.action.as_str(), p.source.as_str()), ("move", "robot"));
@@ -335,6 +349,10 @@ mod tests {
             ParseError::NoReference {
                 relation: "to the left of".into()
             }
+        );
+        assert_eq!(
+            parse("put the cube left of the ring or right of the bowl"),
+            Err(ParseError::Unsupported { word: "or".into() })
         );
         assert!(matches!(
             parse("put the cube left of the ring and put the bowl behind the ring"),

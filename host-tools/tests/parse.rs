@@ -1,0 +1,113 @@
+//! Accuracy tests of the rules parser: the suite's ground-truth parses (a generated subset of
+//! every task's test split) and the hand-written paraphrase set, plus `lingo parse` itself.
+
+use std::process::{Command, Output};
+
+use lingo_host_tools::parse::{Parse, Parser, RulesParser, accuracy};
+
+/// Test episodes per task: enough for every template and relation, a few seconds in debug.
+const PER_TASK: u32 = 40;
+
+const PARAPHRASES: &str = include_str!("data/paraphrases.jsonl");
+
+fn lingo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lingo"))
+        .args(args)
+        .output()
+        .expect("run lingo")
+}
+
+#[test]
+fn suite_ground_truth_is_matched_on_every_task() {
+    let scores: Vec<_> = lingo_host_tools::bench::task::Task::ALL
+        .iter()
+        .map(|&t| accuracy::score_task(&RulesParser, t, PER_TASK).unwrap())
+        .collect();
+    println!("{}", accuracy::table(&scores));
+    for s in &scores {
+        assert_eq!(s.total, PER_TASK as usize, "{}", s.name);
+        assert!(s.percent() >= 99.0, "{}: {:.2}% {:?}", s.name, s.percent(), s.first_miss);
+    }
+}
+
+#[test]
+fn paraphrase_set_is_parsed_exactly() {
+    let set = accuracy::read_paraphrases(PARAPHRASES).unwrap();
+    assert!(set.len() >= 60, "{} paraphrases", set.len());
+    let score = accuracy::score_paraphrases(&RulesParser, "paraphrases", &set);
+    println!("{}", accuracy::table(std::slice::from_ref(&score)));
+    assert_eq!(score.exact, score.total, "{:?}", score.first_miss);
+}
+
+#[test]
+fn paraphrases_cover_every_predicate() {
+    let set = accuracy::read_paraphrases(PARAPHRASES).unwrap();
+    for pred in lingo_core::Predicate::ALL {
+        assert!(
+            set.iter()
+                .any(|p| p.parse.target.iter().any(|r| r.predicate == pred)),
+            "{pred}"
+        );
+    }
+}
+
+#[test]
+fn json_output_has_the_ground_field_shape() {
+    let o = lingo(&[
+        "parse",
+        "--json",
+        "put the scarlet hexahedron above and to the left of the azure hoop and near a cube",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v,
+        serde_json::json!({
+            "action": "put",
+            "source": "scarlet hexahedron",
+            "target": [["azure hoop", "above-left"], ["cube", "close"]]
+        })
+    );
+    let back: Parse = serde_json::from_value(v).unwrap();
+    assert_eq!(back.target.len(), 2);
+}
+
+#[test]
+fn unreadable_instruction_fails_with_one_clear_line() {
+    let o = lingo(&["parse", "put the red cube the blorp of the cube"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        "error: could not read a relation in \"the blorp of the cube\"\n"
+    );
+    let o = lingo(&["parse", ""]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&o.stderr), "error: empty instruction\n");
+}
+
+#[test]
+fn accuracy_command_prints_the_table() {
+    let o = lingo(&[
+        "parse",
+        "--accuracy",
+        "--n",
+        "3",
+        "--paraphrases",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/paraphrases.jsonl"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.lines()
+            .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["composite", "3", "3", "100.00%"]),
+        "{out}"
+    );
+    assert!(out.lines().any(|l| l.starts_with("paraphrases")), "{out}");
+}
+
+#[test]
+fn parser_trait_is_object_safe() {
+    let parsers: Vec<Box<dyn Parser>> = vec![Box::new(RulesParser)];
+    assert_eq!(parsers[0].name(), "rules");
+    assert!(parsers[0].parse("move to the front of the table").is_ok());
+}
