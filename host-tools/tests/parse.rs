@@ -26,7 +26,13 @@ fn suite_ground_truth_is_matched_on_every_task() {
     println!("{}", accuracy::table(&scores));
     for s in &scores {
         assert_eq!(s.total, PER_TASK as usize, "{}", s.name);
-        assert!(s.percent() >= 99.0, "{}: {:.2}% {:?}", s.name, s.percent(), s.first_miss);
+        assert!(
+            s.percent() >= 99.0,
+            "{}: {:.2}% {:?}",
+            s.name,
+            s.percent(),
+            s.first_miss
+        );
     }
 }
 
@@ -82,7 +88,10 @@ fn unreadable_instruction_fails_with_one_clear_line() {
     );
     let o = lingo(&["parse", ""]);
     assert_eq!(o.status.code(), Some(2));
-    assert_eq!(String::from_utf8_lossy(&o.stderr), "error: empty instruction\n");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        "error: empty instruction\n"
+    );
 }
 
 #[test]

@@ -131,8 +131,16 @@ pub fn score_paraphrases(parser: &dyn Parser, name: &str, set: &[Paraphrase]) ->
 
 /// The table: one row per score, then the first miss of every row that has one.
 pub fn table(scores: &[Score]) -> String {
-    let width = scores.iter().map(|s| s.name.len()).max().unwrap_or(4).max(4);
-    let mut out = format!("{:width$}  {:>6}  {:>6}  {:>8}\n", "task", "n", "exact", "accuracy");
+    let width = scores
+        .iter()
+        .map(|s| s.name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    let mut out = format!(
+        "{:width$}  {:>6}  {:>6}  {:>8}\n",
+        "task", "n", "exact", "accuracy"
+    );
     for s in scores {
         out.push_str(&format!(
             "{:width$}  {:>6}  {:>6}  {:>7.2}%\n",
@@ -144,7 +152,10 @@ pub fn table(scores: &[Score]) -> String {
     }
     for s in scores {
         if let Some((instruction, got)) = &s.first_miss {
-            out.push_str(&format!("\n{}: first miss\n  {instruction}\n  {got}\n", s.name));
+            out.push_str(&format!(
+                "\n{}: first miss\n  {instruction}\n  {got}\n",
+                s.name
+            ));
         }
     }
     out

@@ -24,7 +24,15 @@ pub(crate) const OPENINGS: [&[&str]; 5] = [
 /// Words the parser refuses rather than misread: negation and alternatives change what the
 /// relations mean, and "between", "under" and "over" have no canonical predicate.
 pub(crate) const UNSUPPORTED: [&str; 9] = [
-    "not", "never", "don't", "or", "between", "under", "underneath", "beneath", "over",
+    "not",
+    "never",
+    "don't",
+    "or",
+    "between",
+    "under",
+    "underneath",
+    "beneath",
+    "over",
 ];
 
 /// Verbs that may have no object: "move to the front of the table" moves the robot itself.
@@ -133,12 +141,13 @@ fn build() -> Vec<Phrase> {
             }
             add(&[prep, "the", side, "of"], p);
             add(&[prep, "the", side, "side", "of"], p);
-            add(&[prep, "the", side, "hand", "side", "of"], p);
             let hand: &'static str = match side {
                 "left" => "left-hand",
                 "right" => "right-hand",
                 _ => continue,
             };
+            // "left hand side" and "left-hand side" tokenise differently; both are read.
+            add(&[prep, "the", side, "hand", "side", "of"], p);
             add(&[prep, "the", hand, "side", "of"], p);
         }
     }
@@ -236,7 +245,11 @@ fn build() -> Vec<Phrase> {
             add(&[prep, "the", "very", mid, "of"], Center);
         }
     }
-    for words in [&["centered", "on"][..], &["centred", "on"], &["centered", "in"]] {
+    for words in [
+        &["centered", "on"][..],
+        &["centred", "on"],
+        &["centered", "in"],
+    ] {
         add(words, Center);
     }
     // Close.
@@ -275,7 +288,7 @@ fn build() -> Vec<Phrase> {
     ] {
         add(words, Far);
     }
-    out.sort_by(|a, b| b.0.len().cmp(&a.0.len()));
+    out.sort_by_key(|p| std::cmp::Reverse(p.0.len()));
     out
 }
 
@@ -297,10 +310,7 @@ mod tests {
     #[test]
     fn every_predicate_has_a_phrase() {
         for pred in Predicate::ALL {
-            assert!(
-                relation_phrases().iter().any(|(_, p)| *p == pred),
-                "{pred}"
-            );
+            assert!(relation_phrases().iter().any(|(_, p)| *p == pred), "{pred}");
         }
     }
 }

@@ -5,7 +5,8 @@
 use lingo_core::Predicate;
 
 use super::lexicon::{
-    ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS, relation_phrases,
+    ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS,
+    relation_phrases,
 };
 use super::{Parse, ParseError, Parser, Relation};
 
@@ -292,17 +293,23 @@ mod tests {
         .unwrap();
         assert_eq!(
             rels(&p),
-            [("gray ring", AboveLeft), ("cyan bowl", Far), ("blue cube", Close)]
+            [
+                ("gray ring", AboveLeft),
+                ("cyan bowl", Far),
+                ("blue cube", Close)
+            ]
         );
-        let p = parse("put the red cube behind the blue ring and put the red cube in front of the green bowl")
-            .unwrap();
+        let p = parse(
+            "put the red cube behind the blue ring and put the red cube in front of the green bowl",
+        )
+        .unwrap();
         assert_eq!(rels(&p), [("blue ring", Above), ("green bowl", Below)]);
     }
 
     #[test]
     fn names_with_and_stay_whole() {
-        let p = parse("put the red and white flashlight left of the black and blue sneakers")
-            .unwrap();
+        let p =
+            parse("put the red and white flashlight left of the black and blue sneakers").unwrap();
         assert_eq!(p.source, "red and white flashlight");
         assert_eq!(rels(&p), [("black and blue sneakers", Left)]);
     }
@@ -325,11 +332,22 @@ mod tests {
     fn errors_name_what_failed() {
         assert_eq!(parse("  "), Err(ParseError::Empty));
         assert_eq!(parse("please"), Err(ParseError::Empty));
-        assert!(matches!(parse("the cube left of the ring"), Err(ParseError::NoAction { .. })));
-        assert!(matches!(parse("put the cube"), Err(ParseError::NoRelation { .. })));
-        assert!(matches!(parse("put left of the ring"), Err(ParseError::NoSource { .. })));
+        assert!(matches!(
+            parse("the cube left of the ring"),
+            Err(ParseError::NoAction { .. })
+        ));
+        assert!(matches!(
+            parse("put the cube"),
+            Err(ParseError::NoRelation { .. })
+        ));
+        assert!(matches!(
+            parse("put left of the ring"),
+            Err(ParseError::NoSource { .. })
+        ));
         assert_eq!(
-            parse("put the red cube the blorp of the cube").unwrap_err().to_string(),
+            parse("put the red cube the blorp of the cube")
+                .unwrap_err()
+                .to_string(),
             "could not read a relation in \"the blorp of the cube\""
         );
         assert_eq!(
