@@ -308,6 +308,43 @@ mod tests {
     }
 
     #[test]
+    fn suite_vocabulary_holds_no_parser_keyword() {
+        // A label word that is a one-word relation or a refused word would cut the label in
+        // two, and so would a verb, article or filler right after an "and" inside a label
+        // ("black and blue sneakers" is fine, "hard drive" is fine as no "and" precedes it).
+        let one_word: Vec<&str> = relation_phrases()
+            .iter()
+            .filter(|(w, _)| w.len() == 1)
+            .map(|(w, _)| w[0])
+            .collect();
+        let labels = crate::bench::vocab::all_labels();
+        for label in &labels {
+            let words: Vec<String> = label
+                .to_lowercase()
+                .split(' ')
+                .map(str::to_string)
+                .collect();
+            for (k, w) in words.iter().enumerate() {
+                let w = w.as_str();
+                assert!(
+                    !one_word.contains(&w) && !UNSUPPORTED.contains(&w),
+                    "{label}: {w}"
+                );
+                if k > 0 && words[k - 1] == "and" {
+                    assert!(
+                        !VERBS.contains(&w) && !ARTICLES.contains(&w) && !FILLERS.contains(&w),
+                        "{label}: and {w}"
+                    );
+                }
+            }
+        }
+        assert!(labels.iter().any(|l| l.contains(" and ")));
+        for w in crate::bench::vocab::all_instruction_words() {
+            assert!(!one_word.contains(&w) && !UNSUPPORTED.contains(&w), "{w}");
+        }
+    }
+
+    #[test]
     fn every_predicate_has_a_phrase() {
         for pred in Predicate::ALL {
             assert!(relation_phrases().iter().any(|(_, p)| *p == pred), "{pred}");
