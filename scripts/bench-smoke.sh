@@ -10,11 +10,16 @@ cd "$(dirname "$0")/.."
 
 N="${N:-10}"
 PROFILE="${PROFILE:-release}"
-cargo build --quiet --profile "$PROFILE" -p lingo-host-tools
-case "$PROFILE" in
-  dev) LINGO=target/debug/lingo ;;
-  *) LINGO="target/$PROFILE/lingo" ;;
-esac
+# LINGO=path uses an already-built binary (scripts/test.sh passes the one `cargo test
+# --workspace` built, whose feature set a `cargo build -p` would not reuse).
+if [ -z "${LINGO:-}" ]; then
+    cargo build --quiet --profile "$PROFILE" -p lingo-host-tools
+    case "$PROFILE" in
+      dev) LINGO=target/debug/lingo ;;
+      *) LINGO="target/$PROFILE/lingo" ;;
+    esac
+fi
+[ -x "$LINGO" ] || { echo "bench-smoke: no lingo binary at $LINGO" >&2; exit 1; }
 
 DIR="$(mktemp -d)"
 trap 'rm -rf "$DIR"' EXIT

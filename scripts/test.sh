@@ -14,8 +14,8 @@ cargo test --workspace --all-targets
 cargo test --workspace --doc
 
 echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
-# The debug build is the one the tests above already made, so no release build is needed.
-PROFILE=dev bash scripts/bench-smoke.sh
+# The binary the workspace tests above already built (same features, so nothing recompiles).
+LINGO=target/debug/lingo bash scripts/bench-smoke.sh
 
 echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
 bash tests/firmware/run.sh
