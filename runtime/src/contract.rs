@@ -1,0 +1,395 @@
+//! The ONNX contract (docs/onnx-contract.md) as checks on a decoded `ModelProto`: the declared
+//! inputs and outputs (names, element types, ranks, fixed and symbolic dimensions) and the
+//! `lingo.*` metadata, before tract analyses the graph.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use tract_onnx::pb::tensor_shape_proto::dimension::Value as DimValue;
+use tract_onnx::pb::type_proto::Value as TypeValue;
+use tract_onnx::pb::{ModelProto, ValueInfoProto};
+
+use crate::error::RuntimeError;
+
+/// The contract version this runtime reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Names of the contract inputs, in the order the plan takes them.
+pub const INPUTS: [&str; 7] =
+    ["node_xy", "node_feat", "ref_emb", "pred_emb", "state_in", "edge_index", "edge_pred"];
+/// Names of the contract outputs, in the order the plan returns them.
+pub const OUTPUTS: [&str; 6] = ["log_w", "mu_d", "sigma_d", "direction", "kappa", "state_out"];
+
+/// ONNX `TensorProto.DataType` codes used by the contract.
+const FLOAT: i32 = 1;
+const INT64: i32 = 7;
+
+/// One axis of a contract tensor.
+#[derive(Clone, Copy)]
+enum Axis {
+    /// A symbolic dimension with this name.
+    Sym(&'static str),
+    /// A fixed size.
+    Fixed(usize),
+    /// D_in, from `lingo.encoder.dim`.
+    DIn,
+    /// D_S, from `lingo.d_state`.
+    DState,
+}
+
+/// The declared type of each contract tensor.
+fn spec(name: &str) -> (i32, &'static [Axis]) {
+    use Axis::*;
+    match name {
+        "node_xy" | "direction" => (FLOAT, &[Sym("N"), Fixed(2)]),
+        "node_feat" => (FLOAT, &[Sym("N"), DIn]),
+        "ref_emb" | "pred_emb" => (FLOAT, &[DIn]),
+        "state_in" | "state_out" => (FLOAT, &[DState]),
+        "edge_index" => (INT64, &[Fixed(2), Sym("E")]),
+        "edge_pred" => (INT64, &[Sym("E")]),
+        // log_w, mu_d, sigma_d, kappa.
+        _ => (FLOAT, &[Sym("N")]),
+    }
+}
+
+fn dtype_name(code: i32) -> &'static str {
+    if code == INT64 { "int64" } else { "float32" }
+}
+
+/// The `lingo.*` metadata the runtime uses, parsed and checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelMetadata {
+    /// `lingo.format_version`.
+    pub format_version: u32,
+    /// `lingo.encoder.id`: the text encoder the model was built for.
+    pub encoder_id: String,
+    /// `lingo.encoder.dim`: D_in.
+    pub encoder_dim: usize,
+    /// `lingo.d_state`: D_S, the size of `state_in` / `state_out`.
+    pub d_state: usize,
+    /// `lingo.d_h`, when present.
+    pub d_h: Option<usize>,
+    /// `lingo.frame.scale`: model units per metre, per axis (equal).
+    pub frame_scale: [f32; 2],
+    /// `lingo.frame.offset`: model units, per axis.
+    pub frame_offset: [f32; 2],
+    /// `lingo.frame.metres_per_unit`: converts mu_d and sigma_d to metres.
+    pub metres_per_unit: f32,
+    /// `lingo.edge_predicates`: predicate names in id order.
+    pub edge_predicates: Vec<String>,
+    /// Every metadata entry of the file, `lingo.*` or not.
+    pub all: BTreeMap<String, String>,
+}
+
+impl ModelMetadata {
+    /// A scene-frame point (metres) in the model frame.
+    pub fn to_model(&self, p: [f32; 2]) -> [f32; 2] {
+        [
+            self.frame_scale[0] * p[0] + self.frame_offset[0],
+            self.frame_scale[1] * p[1] + self.frame_offset[1],
+        ]
+    }
+
+    /// The id of an edge predicate in the file's table, by name.
+    pub fn predicate_id(&self, name: &str) -> Option<usize> {
+        self.edge_predicates.iter().position(|p| p == name)
+    }
+}
+
+/// What the caller's text encoder is: the file must have been built for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EncoderSpec<'a> {
+    /// The encoder's identifier (compared with `lingo.encoder.id`).
+    pub id: &'a str,
+    /// Its output dimension (compared with `lingo.encoder.dim`).
+    pub dim: usize,
+}
+
+fn get<'m>(meta: &'m BTreeMap<String, String>, key: &'static str) -> Result<&'m str, RuntimeError> {
+    meta.get(key).map(String::as_str).ok_or(RuntimeError::MissingMetadata { key })
+}
+
+fn bad(key: &'static str, value: &str, problem: &'static str) -> RuntimeError {
+    RuntimeError::BadMetadata { key, value: value.to_string(), problem }
+}
+
+fn positive_int(meta: &BTreeMap<String, String>, key: &'static str) -> Result<usize, RuntimeError> {
+    let v = get(meta, key)?;
+    match v.trim().parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(bad(key, v, "expected a positive decimal integer")),
+    }
+}
+
+fn pair(meta: &BTreeMap<String, String>, key: &'static str) -> Result<[f32; 2], RuntimeError> {
+    let v = get(meta, key)?;
+    let mut it = v.split(',').map(|s| s.trim().parse::<f32>());
+    match (it.next(), it.next(), it.next()) {
+        (Some(Ok(a)), Some(Ok(b)), None) if a.is_finite() && b.is_finite() => Ok([a, b]),
+        _ => Err(bad(key, v, "expected two finite decimal numbers `a,b`")),
+    }
+}
+
+/// Parses and checks the metadata against the contract and the caller's encoder.
+pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<ModelMetadata, RuntimeError> {
+    let all: BTreeMap<String, String> =
+        proto.metadata_props.iter().map(|e| (e.key.clone(), e.value.clone())).collect();
+    let key = "lingo.format_version";
+    let v = get(&all, key)?;
+    let format_version = match v.trim().parse::<u32>() {
+        Ok(FORMAT_VERSION) => FORMAT_VERSION,
+        _ => return Err(RuntimeError::FormatVersion { supported: FORMAT_VERSION, found: v.into() }),
+    };
+    let encoder_id = get(&all, "lingo.encoder.id")?.to_string();
+    if encoder_id != encoder.id {
+        return Err(RuntimeError::EncoderId { expected: encoder.id.into(), found: encoder_id });
+    }
+    let encoder_dim = positive_int(&all, "lingo.encoder.dim")?;
+    if encoder_dim != encoder.dim {
+        return Err(RuntimeError::EncoderDim { expected: encoder.dim, found: encoder_dim });
+    }
+    let d_state = positive_int(&all, "lingo.d_state")?;
+    let d_h = all.contains_key("lingo.d_h").then(|| positive_int(&all, "lingo.d_h")).transpose()?;
+
+    let key = "lingo.frame.scale";
+    let frame_scale = pair(&all, key)?;
+    if !(frame_scale[0] > 0.0 && frame_scale[0] == frame_scale[1]) {
+        return Err(bad(key, get(&all, key)?, "the scale must be positive and isotropic"));
+    }
+    let frame_offset = pair(&all, "lingo.frame.offset")?;
+    let key = "lingo.frame.metres_per_unit";
+    let v = get(&all, key)?;
+    let metres_per_unit = match v.trim().parse::<f32>() {
+        // The writer records 1 / scale; a value that disagrees would put the distances and the
+        // centres in different frames.
+        Ok(m) if m.is_finite() && m > 0.0 && (m * frame_scale[0] - 1.0).abs() <= 1e-5 => m,
+        _ => return Err(bad(key, v, "expected a positive number equal to 1 / scale")),
+    };
+    let key = "lingo.edge_predicates";
+    let v = get(&all, key)?;
+    let edge_predicates: Vec<String> = v.split(',').map(|s| s.trim().to_string()).collect();
+    if edge_predicates.iter().any(String::is_empty) {
+        return Err(bad(key, v, "expected comma-separated non-empty names"));
+    }
+    Ok(ModelMetadata {
+        format_version,
+        encoder_id,
+        encoder_dim,
+        d_state,
+        d_h,
+        frame_scale,
+        frame_offset,
+        metres_per_unit,
+        edge_predicates,
+        all,
+    })
+}
+
+/// Checks one declared tensor against its contract type.
+fn check_tensor(
+    name: &'static str,
+    info: &ValueInfoProto,
+    meta: &ModelMetadata,
+) -> Result<(), RuntimeError> {
+    let (dtype, axes) = spec(name);
+    let Some(TypeValue::TensorType(t)) = info.r#type.as_ref().and_then(|t| t.value.as_ref()) else {
+        return Err(RuntimeError::WrongDtype { tensor: name, expected: dtype_name(dtype), found: 0 });
+    };
+    if t.elem_type != dtype {
+        return Err(RuntimeError::WrongDtype {
+            tensor: name,
+            expected: dtype_name(dtype),
+            found: t.elem_type,
+        });
+    }
+    let Some(shape) = t.shape.as_ref() else {
+        return Err(RuntimeError::WrongRank { tensor: name, expected: axes.len(), found: None });
+    };
+    if shape.dim.len() != axes.len() {
+        return Err(RuntimeError::WrongRank {
+            tensor: name,
+            expected: axes.len(),
+            found: Some(shape.dim.len()),
+        });
+    }
+    for (axis, (want, got)) in axes.iter().zip(&shape.dim).enumerate() {
+        let found = match &got.value {
+            Some(DimValue::DimValue(v)) => v.to_string(),
+            Some(DimValue::DimParam(p)) => p.clone(),
+            None => "an unnamed dimension".to_string(),
+        };
+        let fixed = |size: usize| match &got.value {
+            Some(DimValue::DimValue(v)) => usize::try_from(*v).ok() == Some(size),
+            _ => false,
+        };
+        let ok = match *want {
+            // One plan must serve every N and E, so these must stay symbolic.
+            Axis::Sym(s) => matches!(&got.value, Some(DimValue::DimParam(p)) if p == s),
+            Axis::Fixed(size) => fixed(size),
+            Axis::DState => fixed(meta.d_state),
+            Axis::DIn => {
+                if !fixed(meta.encoder_dim) {
+                    return Err(match &got.value {
+                        Some(DimValue::DimValue(v)) if *v >= 0 => RuntimeError::NodeFeatureDim {
+                            tensor: name,
+                            metadata: meta.encoder_dim,
+                            graph: *v as usize,
+                        },
+                        _ => RuntimeError::WrongDim {
+                            tensor: name,
+                            axis,
+                            expected: meta.encoder_dim.to_string(),
+                            found,
+                        },
+                    });
+                }
+                true
+            }
+        };
+        if !ok {
+            let expected = match *want {
+                Axis::Sym(s) => format!("the symbol {s}"),
+                Axis::Fixed(size) => size.to_string(),
+                Axis::DIn => meta.encoder_dim.to_string(),
+                Axis::DState => meta.d_state.to_string(),
+            };
+            return Err(RuntimeError::WrongDim { tensor: name, axis, expected, found });
+        }
+    }
+    Ok(())
+}
+
+/// Checks the graph's declared inputs and outputs: exactly the contract's names, in order, each
+/// with the contract's element type and shape.
+pub(crate) fn interface(proto: &ModelProto, meta: &ModelMetadata) -> Result<(), RuntimeError> {
+    let Some(graph) = proto.graph.as_ref() else {
+        return Err(RuntimeError::NotOnnx { reason: "the model holds no graph".into() });
+    };
+    // Older IR versions list initializers among the inputs; they are constants, not inputs.
+    let constants: BTreeSet<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
+    let inputs: Vec<&ValueInfoProto> =
+        graph.input.iter().filter(|i| !constants.contains(i.name.as_str())).collect();
+    check_list(&inputs, &INPUTS, meta, true)?;
+    let outputs: Vec<&ValueInfoProto> = graph.output.iter().collect();
+    check_list(&outputs, &OUTPUTS, meta, false)
+}
+
+fn check_list(
+    declared: &[&ValueInfoProto],
+    contract: &[&'static str],
+    meta: &ModelMetadata,
+    inputs: bool,
+) -> Result<(), RuntimeError> {
+    for &name in contract {
+        if !declared.iter().any(|d| d.name == name) {
+            return Err(if inputs {
+                RuntimeError::MissingInput { name }
+            } else {
+                RuntimeError::MissingOutput { name }
+            });
+        }
+    }
+    for d in declared {
+        if !contract.contains(&d.name.as_str()) {
+            return Err(if inputs {
+                RuntimeError::UnexpectedInput { name: d.name.clone() }
+            } else {
+                RuntimeError::UnexpectedOutput { name: d.name.clone() }
+            });
+        }
+    }
+    // Same names and same count: now the order, which the plan's positional I/O relies on.
+    for (i, (&name, d)) in contract.iter().zip(declared).enumerate() {
+        if d.name != name {
+            return Err(RuntimeError::WrongDim {
+                tensor: name,
+                axis: i,
+                expected: format!("position {i} among the graph's {}", if inputs { "inputs" } else { "outputs" }),
+                found: format!("`{}` at that position", d.name),
+            });
+        }
+        check_tensor(name, d, meta)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tract_onnx::pb::StringStringEntryProto;
+
+    fn proto(entries: &[(&str, &str)]) -> ModelProto {
+        ModelProto {
+            metadata_props: entries
+                .iter()
+                .map(|(k, v)| StringStringEntryProto { key: (*k).into(), value: (*v).into() })
+                .collect(),
+            ..Default::default()
+        }
+    }
+
+    fn good() -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("lingo.format_version", "1"),
+            ("lingo.encoder.id", "enc"),
+            ("lingo.encoder.dim", "16"),
+            ("lingo.d_state", "50"),
+            ("lingo.frame.scale", "2,2"),
+            ("lingo.frame.offset", "-1,-0.5"),
+            ("lingo.frame.metres_per_unit", "0.5"),
+            ("lingo.edge_predicates", "in,near"),
+        ]
+    }
+
+    const ENC: EncoderSpec<'static> = EncoderSpec { id: "enc", dim: 16 };
+
+    fn with(key: &str, value: &'static str) -> ModelProto {
+        let mut e = good();
+        for kv in &mut e {
+            if kv.0 == key {
+                kv.1 = value;
+            }
+        }
+        proto(&e)
+    }
+
+    #[test]
+    fn good_metadata_parses_and_maps_the_frame() {
+        let m = metadata(&proto(&good()), ENC).unwrap();
+        assert_eq!(m.to_model([0.5, 0.25]), [0.0, 0.0]);
+        assert_eq!(m.to_model([1.0, 0.5]), [1.0, 0.5]);
+        assert_eq!(m.predicate_id("near"), Some(1));
+        assert_eq!(m.predicate_id("on"), None);
+        assert_eq!(m.d_h, None);
+    }
+
+    #[test]
+    fn each_bad_value_has_its_own_error() {
+        assert!(matches!(
+            metadata(&with("lingo.format_version", "2"), ENC),
+            Err(RuntimeError::FormatVersion { supported: 1, .. })
+        ));
+        assert!(matches!(metadata(&with("lingo.encoder.id", "other"), ENC), Err(RuntimeError::EncoderId { .. })));
+        assert!(matches!(
+            metadata(&with("lingo.encoder.dim", "384"), ENC),
+            Err(RuntimeError::EncoderDim { expected: 16, found: 384 })
+        ));
+        assert!(matches!(
+            metadata(&with("lingo.frame.scale", "2,3"), ENC),
+            Err(RuntimeError::BadMetadata { key: "lingo.frame.scale", .. })
+        ));
+        assert!(matches!(
+            metadata(&with("lingo.frame.metres_per_unit", "1"), ENC),
+            Err(RuntimeError::BadMetadata { key: "lingo.frame.metres_per_unit", .. })
+        ));
+        assert!(matches!(
+            metadata(&with("lingo.edge_predicates", "in,,near"), ENC),
+            Err(RuntimeError::BadMetadata { .. })
+        ));
+        let mut e = good();
+        e.retain(|kv| kv.0 != "lingo.d_state");
+        assert!(matches!(
+            metadata(&proto(&e), ENC),
+            Err(RuntimeError::MissingMetadata { key: "lingo.d_state" })
+        ));
+    }
+}

@@ -1,0 +1,354 @@
+//! The runtime's error type: every way loading an estimator file or grounding an instruction
+//! can fail, with tract's and lingo-core's errors wrapped at the boundary.
+
+use std::fmt;
+
+use lingo_core::{ArgmaxError, MixtureError, ValueError};
+
+/// Errors from loading an estimator file, checking it against the ONNX contract
+/// (docs/onnx-contract.md), and running a grounding session.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum RuntimeError {
+    /// The file could not be read.
+    Io {
+        /// The path that was read.
+        path: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The bytes are not an ONNX model (no protobuf `ModelProto` with a graph).
+    NotOnnx {
+        /// What the decoder said.
+        reason: String,
+    },
+    /// A contract input is not declared by the graph.
+    MissingInput {
+        /// The input's contract name.
+        name: &'static str,
+    },
+    /// The graph declares an input the contract does not have.
+    UnexpectedInput {
+        /// The input's name in the file.
+        name: String,
+    },
+    /// A contract output is not declared by the graph.
+    MissingOutput {
+        /// The output's contract name.
+        name: &'static str,
+    },
+    /// The graph declares an output the contract does not have.
+    UnexpectedOutput {
+        /// The output's name in the file.
+        name: String,
+    },
+    /// An input or output has the wrong element type.
+    WrongDtype {
+        /// The tensor's contract name.
+        tensor: &'static str,
+        /// The contract's type.
+        expected: &'static str,
+        /// The ONNX `TensorProto.DataType` code found.
+        found: i32,
+    },
+    /// An input or output has the wrong number of dimensions.
+    WrongRank {
+        /// The tensor's contract name.
+        tensor: &'static str,
+        /// The contract's rank.
+        expected: usize,
+        /// The rank found (`None`: no shape declared).
+        found: Option<usize>,
+    },
+    /// One dimension of an input or output differs from the contract.
+    WrongDim {
+        /// The tensor's contract name.
+        tensor: &'static str,
+        /// The axis.
+        axis: usize,
+        /// What the contract requires (a size or a symbol).
+        expected: String,
+        /// What the file declares.
+        found: String,
+    },
+    /// A required metadata key is absent.
+    MissingMetadata {
+        /// The key.
+        key: &'static str,
+    },
+    /// A metadata value does not parse or is out of range.
+    BadMetadata {
+        /// The key.
+        key: &'static str,
+        /// The value found.
+        value: String,
+        /// What is wrong with it.
+        problem: &'static str,
+    },
+    /// `lingo.format_version` is not the one this runtime implements.
+    FormatVersion {
+        /// The version this runtime reads.
+        supported: u32,
+        /// The value found.
+        found: String,
+    },
+    /// The file was built for another text encoder.
+    EncoderId {
+        /// The caller's encoder.
+        expected: String,
+        /// `lingo.encoder.id` in the file.
+        found: String,
+    },
+    /// The file's encoder dimension differs from the caller's encoder.
+    EncoderDim {
+        /// The caller's encoder dimension.
+        expected: usize,
+        /// `lingo.encoder.dim` in the file.
+        found: usize,
+    },
+    /// The graph's node-feature width (or an embedding width) differs from `lingo.encoder.dim`.
+    NodeFeatureDim {
+        /// The tensor whose width differs.
+        tensor: &'static str,
+        /// `lingo.encoder.dim`.
+        metadata: usize,
+        /// The width declared by the graph.
+        graph: usize,
+    },
+    /// tract failed to analyse, optimise or run the graph.
+    Tract {
+        /// What the runtime was doing.
+        stage: &'static str,
+        /// tract's error chain.
+        source: tract_onnx::prelude::TractError,
+    },
+    /// The scene has no object.
+    NoObjects,
+    /// The scene has more objects than a mixture can hold.
+    TooManyObjects {
+        /// Objects given.
+        found: usize,
+        /// The limit (`lingo_core::MAX_COMPONENTS`).
+        max: usize,
+    },
+    /// The feature matrix does not have N x D_in values.
+    FeatureLength {
+        /// N x D_in.
+        expected: usize,
+        /// Values given.
+        found: usize,
+    },
+    /// A relation's embedding does not have D_in values.
+    EmbeddingLength {
+        /// The relation step (0-based).
+        step: usize,
+        /// `ref_emb` or `pred_emb`.
+        which: &'static str,
+        /// D_in.
+        expected: usize,
+        /// Values given.
+        found: usize,
+    },
+    /// NaN or infinity in a caller-supplied value.
+    NonFiniteInput {
+        /// `node_feat`, `ref_emb` or `pred_emb`.
+        what: &'static str,
+        /// The relation step for embeddings, `None` for node features.
+        step: Option<usize>,
+        /// The position of the first bad value.
+        index: usize,
+    },
+    /// No relation step was given.
+    NoSteps,
+    /// More relation steps than a combination can hold.
+    TooManySteps {
+        /// The limit (`lingo_core::MAX_STEPS`).
+        max: usize,
+    },
+    /// The scene graph has an edge whose predicate the file's edge table lacks.
+    UnknownEdgePredicate {
+        /// The predicate's name.
+        name: &'static str,
+    },
+    /// An edge names a node or predicate id outside the graph.
+    EdgeIndex {
+        /// The edge's position.
+        edge: usize,
+        /// N.
+        nodes: usize,
+        /// Predicates in the file's table.
+        predicates: usize,
+    },
+    /// A model output has an unexpected shape at run time.
+    OutputShape {
+        /// The output.
+        output: &'static str,
+        /// The shape required.
+        expected: Vec<usize>,
+        /// The shape tract returned.
+        found: Vec<usize>,
+    },
+    /// NaN or infinity in a model output.
+    NonFiniteOutput {
+        /// The relation step (0-based).
+        step: usize,
+        /// The output.
+        output: &'static str,
+        /// The flat position of the first bad value.
+        index: usize,
+    },
+    /// A converted component was rejected by lingo-core.
+    Component {
+        /// The relation step (0-based).
+        step: usize,
+        /// The node (component) index.
+        node: usize,
+        /// lingo-core's reason.
+        source: ValueError,
+    },
+    /// The per-step mixtures could not be combined.
+    Mixture(MixtureError),
+    /// The goal search failed (no feasible cell, zero density, bad top-k arguments).
+    Argmax(ArgmaxError),
+}
+
+impl fmt::Display for RuntimeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use RuntimeError as E;
+        match self {
+            E::Io { path, source } => write!(f, "cannot read {path}: {source}"),
+            E::NotOnnx { reason } => write!(f, "not an ONNX model: {reason}"),
+            E::MissingInput { name } => write!(f, "the model has no input `{name}`"),
+            E::UnexpectedInput { name } => {
+                write!(f, "the model has an input `{name}` that the contract does not define")
+            }
+            E::MissingOutput { name } => write!(f, "the model has no output `{name}`"),
+            E::UnexpectedOutput { name } => {
+                write!(f, "the model has an output `{name}` that the contract does not define")
+            }
+            E::WrongDtype { tensor, expected, found } => {
+                write!(f, "`{tensor}` must be {expected}, the model declares ONNX type {found}")
+            }
+            E::WrongRank { tensor, expected, found: Some(r) } => {
+                write!(f, "`{tensor}` must have rank {expected}, the model declares rank {r}")
+            }
+            E::WrongRank { tensor, expected, found: None } => {
+                write!(f, "`{tensor}` must have rank {expected}, the model declares no shape")
+            }
+            E::WrongDim { tensor, axis, expected, found } => {
+                write!(f, "`{tensor}` axis {axis} must be {expected}, the model declares {found}")
+            }
+            E::MissingMetadata { key } => write!(f, "the model has no metadata key `{key}`"),
+            E::BadMetadata { key, value, problem } => {
+                write!(f, "metadata `{key}` = {value:?}: {problem}")
+            }
+            E::FormatVersion { supported, found } => write!(
+                f,
+                "the model has format version {found:?}; this runtime reads version {supported}"
+            ),
+            E::EncoderId { expected, found } => write!(
+                f,
+                "the model was built for encoder {found:?}, but the encoder in use is {expected:?}"
+            ),
+            E::EncoderDim { expected, found } => write!(
+                f,
+                "the model expects {found}-dimensional embeddings, the encoder gives {expected}"
+            ),
+            E::NodeFeatureDim { tensor, metadata, graph } => write!(
+                f,
+                "`{tensor}` is {graph} wide in the graph but lingo.encoder.dim is {metadata}"
+            ),
+            E::Tract { stage, source } => write!(f, "tract failed while {stage}: {source:#}"),
+            E::NoObjects => f.write_str("the scene has no object"),
+            E::TooManyObjects { found, max } => {
+                write!(f, "the scene has {found} objects, at most {max} are supported")
+            }
+            E::FeatureLength { expected, found } => {
+                write!(f, "expected {expected} node-feature values (N x D_in), got {found}")
+            }
+            E::EmbeddingLength { step, which, expected, found } => {
+                write!(f, "step {step}: `{which}` has {found} values, expected {expected}")
+            }
+            E::NonFiniteInput { what, step: Some(s), index } => {
+                write!(f, "step {s}: `{what}` value {index} is NaN or infinite")
+            }
+            E::NonFiniteInput { what, step: None, index } => {
+                write!(f, "`{what}` value {index} is NaN or infinite")
+            }
+            E::NoSteps => f.write_str("no relation step was given"),
+            E::TooManySteps { max } => write!(f, "at most {max} relation steps are supported"),
+            E::UnknownEdgePredicate { name } => {
+                write!(f, "the scene graph uses edge predicate {name:?}, which the model lacks")
+            }
+            E::EdgeIndex { edge, nodes, predicates } => write!(
+                f,
+                "edge {edge} is outside {nodes} nodes or {predicates} predicate ids"
+            ),
+            E::OutputShape { output, expected, found } => {
+                write!(f, "output `{output}` has shape {found:?}, expected {expected:?}")
+            }
+            E::NonFiniteOutput { step, output, index } => {
+                write!(f, "step {step}: model output `{output}` value {index} is NaN or infinite")
+            }
+            E::Component { step, node, source } => {
+                write!(f, "step {step}, node {node}: invalid component: {source}")
+            }
+            E::Mixture(e) => write!(f, "cannot combine the steps: {e}"),
+            E::Argmax(e) => write!(f, "goal search failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RuntimeError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            RuntimeError::Io { source, .. } => Some(source),
+            RuntimeError::Tract { source, .. } => Some(source.as_ref()),
+            RuntimeError::Component { source, .. } => Some(source),
+            RuntimeError::Mixture(e) => Some(e),
+            RuntimeError::Argmax(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<MixtureError> for RuntimeError {
+    fn from(e: MixtureError) -> Self {
+        RuntimeError::Mixture(e)
+    }
+}
+
+impl From<ArgmaxError> for RuntimeError {
+    fn from(e: ArgmaxError) -> Self {
+        RuntimeError::Argmax(e)
+    }
+}
+
+/// Wraps a tract error with the stage it happened in.
+pub(crate) fn tract(stage: &'static str) -> impl FnOnce(tract_onnx::prelude::TractError) -> RuntimeError {
+    move |source| RuntimeError::Tract { stage, source }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_names_the_offending_value() {
+        let e = RuntimeError::EncoderId { expected: "a".into(), found: "b".into() };
+        assert_eq!(
+            e.to_string(),
+            "the model was built for encoder \"b\", but the encoder in use is \"a\""
+        );
+        let e = RuntimeError::WrongRank { tensor: "node_xy", expected: 2, found: None };
+        assert!(e.to_string().contains("no shape"));
+    }
+
+    #[test]
+    fn tract_errors_keep_their_chain_as_source() {
+        let inner = tract_onnx::prelude::TractError::msg("boom");
+        let e = tract("running")(inner);
+        assert!(std::error::Error::source(&e).is_some());
+        assert!(e.to_string().contains("boom"));
+    }
+}

@@ -1,0 +1,209 @@
+//! The estimator file through tract: loading and checking it once against the ONNX contract,
+//! then running one relation step at a time on prepared graph inputs.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use tract_onnx::prelude::*;
+
+use crate::contract::{self, EncoderSpec, ModelMetadata, OUTPUTS};
+use crate::error::{RuntimeError, tract};
+
+/// A loaded, checked and optimised estimator: one tract plan for every N and E.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    plan: Arc<TypedRunnableModel>,
+    meta: ModelMetadata,
+}
+
+/// The per-scene inputs of the graph (`node_xy`, `node_feat`, `edge_index`, `edge_pred`),
+/// built once and reused by every relation step.
+#[derive(Debug, Clone)]
+pub struct GraphInputs {
+    n: usize,
+    node_xy: TValue,
+    node_feat: TValue,
+    edge_index: TValue,
+    edge_pred: TValue,
+}
+
+impl GraphInputs {
+    /// Number of nodes N.
+    pub fn nodes(&self) -> usize {
+        self.n
+    }
+}
+
+/// One step's raw outputs (model units), checked for shape and finiteness.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepOutputs {
+    /// Log mixture weights, [N].
+    pub log_w: Vec<f32>,
+    /// Mean distance, model units, [N].
+    pub mu_d: Vec<f32>,
+    /// Distance standard deviation, model units, [N].
+    pub sigma_d: Vec<f32>,
+    /// Raw direction (x, y), proportional to (cos, sin) of the mean angle, [N].
+    pub direction: Vec<[f32; 2]>,
+    /// von Mises concentration, [N].
+    pub kappa: Vec<f32>,
+    /// The state to feed into the next step, [D_S].
+    pub state: Vec<f32>,
+}
+
+impl Estimator {
+    /// Reads, checks and optimises the estimator file at `path` for the caller's encoder.
+    pub fn load(path: impl AsRef<Path>, encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path)
+            .map_err(|source| RuntimeError::Io { path: path.display().to_string(), source })?;
+        Self::from_bytes(&bytes, encoder)
+    }
+
+    /// Checks and optimises an estimator held in memory.
+    pub fn from_bytes(bytes: &[u8], encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
+        let onnx = tract_onnx::onnx();
+        let proto = onnx
+            .proto_model_for_read(&mut &bytes[..])
+            .map_err(|e| RuntimeError::NotOnnx { reason: format!("{e:#}") })?;
+        // Protobuf decoding accepts many byte strings; a model must at least carry an IR
+        // version and a graph.
+        if proto.ir_version <= 0 || proto.graph.is_none() {
+            return Err(RuntimeError::NotOnnx {
+                reason: "no IR version or no graph in the decoded message".into(),
+            });
+        }
+        let meta = contract::metadata(&proto, encoder)?;
+        contract::interface(&proto, &meta)?;
+        let plan = onnx
+            .model_for_proto_model(&proto)
+            .map_err(tract("reading the graph"))?
+            .into_optimized()
+            .map_err(tract("optimising the graph"))?
+            .into_runnable()
+            .map_err(tract("planning the graph"))?;
+        Ok(Estimator { plan, meta })
+    }
+
+    /// The file's checked metadata.
+    pub fn metadata(&self) -> &ModelMetadata {
+        &self.meta
+    }
+
+    /// Builds the per-scene inputs. `node_xy` is in the **model frame**; `edges` are
+    /// (source, destination, predicate id) triples. Indices are checked here because the
+    /// graph does not check them (docs/onnx-contract.md, Edges).
+    pub fn graph_inputs(
+        &self,
+        node_xy: &[[f32; 2]],
+        node_feat: &[f32],
+        edges: &[(usize, usize, usize)],
+    ) -> Result<GraphInputs, RuntimeError> {
+        let (n, d_in) = (node_xy.len(), self.meta.encoder_dim);
+        if n == 0 {
+            return Err(RuntimeError::NoObjects);
+        }
+        if n > lingo_core::MAX_COMPONENTS {
+            return Err(RuntimeError::TooManyObjects { found: n, max: lingo_core::MAX_COMPONENTS });
+        }
+        if node_feat.len() != n * d_in {
+            return Err(RuntimeError::FeatureLength { expected: n * d_in, found: node_feat.len() });
+        }
+        if let Some(index) = node_feat.iter().position(|v| !v.is_finite()) {
+            return Err(RuntimeError::NonFiniteInput { what: "node_feat", step: None, index });
+        }
+        if let Some(index) = node_xy.iter().flatten().position(|v| !v.is_finite()) {
+            return Err(RuntimeError::NonFiniteInput { what: "node_xy", step: None, index });
+        }
+        let p = self.meta.edge_predicates.len();
+        if let Some(bad) = edges.iter().position(|&(s, d, k)| s >= n || d >= n || k >= p) {
+            return Err(RuntimeError::EdgeIndex { edge: bad, nodes: n, predicates: p });
+        }
+        let e = edges.len();
+        let xy: Vec<f32> = node_xy.iter().flatten().copied().collect();
+        let mut index: Vec<i64> = edges.iter().map(|t| t.0 as i64).collect();
+        index.extend(edges.iter().map(|t| t.1 as i64));
+        let pred: Vec<i64> = edges.iter().map(|t| t.2 as i64).collect();
+        let t = |r: TractResult<Tensor>| r.map(TValue::from).map_err(tract("building the inputs"));
+        Ok(GraphInputs {
+            n,
+            node_xy: t(Tensor::from_shape(&[n, 2], &xy))?,
+            node_feat: t(Tensor::from_shape(&[n, d_in], node_feat))?,
+            edge_index: t(Tensor::from_shape(&[2, e], &index))?,
+            edge_pred: t(Tensor::from_shape(&[e], &pred))?,
+        })
+    }
+
+    /// The state before the first step: zeros of size D_S.
+    pub fn zero_state(&self) -> Vec<f32> {
+        vec![0.0; self.meta.d_state]
+    }
+
+    /// Runs one relation step. `step` only labels errors.
+    pub fn run_step(
+        &self,
+        graph: &GraphInputs,
+        ref_emb: &[f32],
+        pred_emb: &[f32],
+        state: &[f32],
+        step: usize,
+    ) -> Result<StepOutputs, RuntimeError> {
+        let d_in = self.meta.encoder_dim;
+        for (which, v) in [("ref_emb", ref_emb), ("pred_emb", pred_emb)] {
+            if v.len() != d_in {
+                return Err(RuntimeError::EmbeddingLength { step, which, expected: d_in, found: v.len() });
+            }
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(RuntimeError::NonFiniteInput { what: which, step: Some(step), index });
+            }
+        }
+        if state.len() != self.meta.d_state {
+            return Err(RuntimeError::EmbeddingLength {
+                step,
+                which: "state_in",
+                expected: self.meta.d_state,
+                found: state.len(),
+            });
+        }
+        let t = |r: TractResult<Tensor>| r.map(TValue::from).map_err(tract("building the inputs"));
+        let inputs = tvec![
+            graph.node_xy.clone(),
+            graph.node_feat.clone(),
+            t(Tensor::from_shape(&[d_in], ref_emb))?,
+            t(Tensor::from_shape(&[d_in], pred_emb))?,
+            t(Tensor::from_shape(&[state.len()], state))?,
+            graph.edge_index.clone(),
+            graph.edge_pred.clone(),
+        ];
+        let out = self.plan.run(inputs).map_err(tract("running a step"))?;
+        let n = graph.n;
+        let read = |i: usize, shape: &[usize]| -> Result<Vec<f32>, RuntimeError> {
+            let output = OUTPUTS[i];
+            let Some(v) = out.get(i) else {
+                return Err(RuntimeError::OutputShape { output, expected: shape.to_vec(), found: vec![] });
+            };
+            let view = v.to_plain_array_view::<f32>().map_err(tract("reading the outputs"))?;
+            if view.shape() != shape {
+                return Err(RuntimeError::OutputShape {
+                    output,
+                    expected: shape.to_vec(),
+                    found: view.shape().to_vec(),
+                });
+            }
+            let values: Vec<f32> = view.iter().copied().collect();
+            if let Some(index) = values.iter().position(|x| !x.is_finite()) {
+                return Err(RuntimeError::NonFiniteOutput { step, output, index });
+            }
+            Ok(values)
+        };
+        let direction = read(3, &[n, 2])?;
+        Ok(StepOutputs {
+            log_w: read(0, &[n])?,
+            mu_d: read(1, &[n])?,
+            sigma_d: read(2, &[n])?,
+            direction: direction.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+            kappa: read(4, &[n])?,
+            state: read(5, &[self.meta.d_state])?,
+        })
+    }
+}

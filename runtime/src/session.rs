@@ -1,0 +1,202 @@
+//! The grounding session: a scene's graph inputs built once, one tract step per relation with
+//! the state carried forward, each step's mixture in scene-frame metres, and the combined
+//! goal, alternatives and entropy from lingo-core.
+
+use std::time::{Duration, Instant};
+
+use lingo_core::{
+    Aabb, Combination, Goal, Grid, MAX_GOALS, MAX_STEPS, Mixture, PlacementMask, Point, RankedGoal,
+    Scene, argmax, build_edges, entropy, top_k,
+};
+
+use crate::convert::to_mixture;
+use crate::error::RuntimeError;
+use crate::estimator::{Estimator, GraphInputs, StepOutputs};
+
+/// One (reference, predicate) pair, already embedded by the caller's encoder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Relation<'a> {
+    /// The reference phrase's embedding, D_in values.
+    pub ref_emb: &'a [f32],
+    /// The predicate's embedding, D_in values.
+    pub pred_emb: &'a [f32],
+}
+
+/// How the goal is searched.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundOptions {
+    /// The grid the goal lies on (usually the scene's workspace).
+    pub grid: Grid,
+    /// Where a placement is allowed; `None` allows every cell.
+    pub mask: Option<PlacementMask>,
+    /// How many alternatives to rank (at most `lingo_core::MAX_GOALS`; 0 for none).
+    pub top_k: usize,
+    /// Minimum distance between ranked alternatives, metres.
+    pub min_separation: f32,
+}
+
+impl GroundOptions {
+    /// Three alternatives at least 5 cm apart, no mask.
+    pub fn new(grid: Grid) -> Self {
+        GroundOptions { grid, mask: None, top_k: 3, min_separation: 0.05 }
+    }
+}
+
+/// One relation step as run: its raw outputs, its mixture and how long it took.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepRecord {
+    /// The model's outputs, model units.
+    pub outputs: StepOutputs,
+    /// The step's mixture, scene-frame metres.
+    pub mixture: Mixture,
+    /// The tract run plus the conversion.
+    pub elapsed: Duration,
+}
+
+/// The result of grounding an instruction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grounding {
+    /// The best allowed cell of the combined density.
+    pub goal: Goal,
+    /// Up to `top_k` distinct goals, best first, with their mass shares.
+    pub alternatives: heapless::Vec<RankedGoal, MAX_GOALS>,
+    /// Entropy (nats) of the grid distribution.
+    pub entropy: f32,
+    /// The per-step mixtures, in step order (for plots).
+    pub mixtures: Vec<Mixture>,
+    /// Time of each step (tract run and conversion).
+    pub step_times: Vec<Duration>,
+    /// Time of the argmax.
+    pub argmax_time: Duration,
+    /// Time of the top-k search and entropy together.
+    pub ranking_time: Duration,
+}
+
+/// An incremental grounding session over one scene.
+#[derive(Debug)]
+pub struct Session<'e> {
+    estimator: &'e Estimator,
+    centres: Vec<Point>,
+    graph: GraphInputs,
+    state: Vec<f32>,
+    steps: Vec<StepRecord>,
+}
+
+impl<'e> Session<'e> {
+    /// A session over a scene; `features` holds one D_in row per object, in object order.
+    pub fn new(estimator: &'e Estimator, scene: &Scene, features: &[f32]) -> Result<Self, RuntimeError> {
+        Self::from_boxes(estimator, &scene.boxes(), features)
+    }
+
+    /// A session over object footprints (scene frame, metres), for callers without a [`Scene`].
+    pub fn from_boxes(
+        estimator: &'e Estimator,
+        boxes: &[Aabb],
+        features: &[f32],
+    ) -> Result<Self, RuntimeError> {
+        if boxes.is_empty() {
+            return Err(RuntimeError::NoObjects);
+        }
+        if boxes.len() > lingo_core::MAX_COMPONENTS {
+            return Err(RuntimeError::TooManyObjects {
+                found: boxes.len(),
+                max: lingo_core::MAX_COMPONENTS,
+            });
+        }
+        let meta = estimator.metadata();
+        let centres: Vec<Point> = boxes.iter().map(Aabb::center).collect();
+        let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| meta.to_model([c.x, c.y])).collect();
+        let scene_edges = build_edges(boxes).map_err(|_| RuntimeError::TooManyObjects {
+            found: boxes.len(),
+            max: lingo_core::MAX_OBJECTS,
+        })?;
+        let mut edges = Vec::with_capacity(scene_edges.len());
+        for e in &scene_edges {
+            let name = e.predicate.name();
+            let id = meta.predicate_id(name).ok_or(RuntimeError::UnknownEdgePredicate { name })?;
+            edges.push((usize::from(e.src), usize::from(e.dst), id));
+        }
+        let graph = estimator.graph_inputs(&node_xy, features, &edges)?;
+        Ok(Session { estimator, centres, graph, state: estimator.zero_state(), steps: Vec::new() })
+    }
+
+    /// Runs the next relation step, conditioned on the steps before it.
+    pub fn step(&mut self, relation: Relation<'_>) -> Result<&StepRecord, RuntimeError> {
+        let step = self.steps.len();
+        if step >= MAX_STEPS {
+            return Err(RuntimeError::TooManySteps { max: MAX_STEPS });
+        }
+        let start = Instant::now();
+        let outputs =
+            self.estimator.run_step(&self.graph, relation.ref_emb, relation.pred_emb, &self.state, step)?;
+        let mixture = to_mixture(&outputs, &self.centres, self.estimator.metadata().metres_per_unit, step)?;
+        let elapsed = start.elapsed();
+        self.state.clone_from(&outputs.state);
+        self.steps.push(StepRecord { outputs, mixture, elapsed });
+        Ok(&self.steps[step])
+    }
+
+    /// The steps run so far.
+    pub fn steps(&self) -> &[StepRecord] {
+        &self.steps
+    }
+
+    /// Number of objects (mixture components per step).
+    pub fn nodes(&self) -> usize {
+        self.graph.nodes()
+    }
+
+    /// Combines the steps run so far and searches the goal.
+    pub fn ground(&self, options: &GroundOptions) -> Result<Grounding, RuntimeError> {
+        if self.steps.is_empty() {
+            return Err(RuntimeError::NoSteps);
+        }
+        let mixtures: Vec<Mixture> = self.steps.iter().map(|s| s.mixture.clone()).collect();
+        let comb = Combination::from_steps(&mixtures)?;
+        let mask = options.mask.as_ref();
+        let start = Instant::now();
+        let goal = argmax(&comb, &options.grid, mask)?;
+        let argmax_time = start.elapsed();
+        let start = Instant::now();
+        let alternatives = if options.top_k == 0 {
+            heapless::Vec::new()
+        } else {
+            top_k(&comb, &options.grid, mask, options.top_k, options.min_separation)?
+        };
+        let entropy = entropy(&comb, &options.grid, mask)?;
+        let ranking_time = start.elapsed();
+        Ok(Grounding {
+            goal,
+            alternatives,
+            entropy,
+            mixtures,
+            step_times: self.steps.iter().map(|s| s.elapsed).collect(),
+            argmax_time,
+            ranking_time,
+        })
+    }
+}
+
+impl Estimator {
+    /// Grounds a whole instruction: a session over `scene`, one step per relation, then the goal.
+    /// The number of relations is checked before any step runs.
+    pub fn ground(
+        &self,
+        scene: &Scene,
+        features: &[f32],
+        relations: &[Relation<'_>],
+        options: &GroundOptions,
+    ) -> Result<Grounding, RuntimeError> {
+        if relations.is_empty() {
+            return Err(RuntimeError::NoSteps);
+        }
+        if relations.len() > MAX_STEPS {
+            return Err(RuntimeError::TooManySteps { max: MAX_STEPS });
+        }
+        let mut session = Session::new(self, scene, features)?;
+        for r in relations {
+            session.step(*r)?;
+        }
+        session.ground(options)
+    }
+}
