@@ -1,0 +1,109 @@
+//! Bench command: per-step tract latency of the estimator for several scene sizes, and the
+//! argmax on the default grid, printed as a table.
+//!
+//! `cargo run --release -p lingo-runtime --example bench_step [-- MODEL.onnx ENCODER_ID]`.
+//! Without a file it builds, in memory, the model `lingo-export init --encoder-dim 384 --dh 64
+//! --seed 42` writes (same weights, same placeholder edge table).
+
+use std::time::{Duration, Instant};
+
+use lingo_export::onnx::{self, ModelInfo};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, default_workspace};
+use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
+
+const SIZES: [usize; 4] = [1, 7, 20, 32];
+const WARMUP: usize = 20;
+const RUNS: usize = 300;
+
+fn init_model() -> Result<Vec<u8>, Box<dyn std::error::Error>> {
+    let seed = 42;
+    let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, 384, seed ^ 0x5eed);
+    let net = Network::seeded(EstimatorConfig::new(384, 64), table, seed)?;
+    let info = ModelInfo {
+        encoder_id: "paraphrase-MiniLM-L3-v2".into(),
+        frame: Frame::REFERENCE,
+        training_data_digest: None,
+        provenance: "bench_step".into(),
+    };
+    Ok(onnx::model_bytes(&net, &info)?)
+}
+
+/// N boxes on an 8 x 4 lattice over the table (neighbours are "near").
+fn boxes(n: usize) -> Vec<Aabb> {
+    (0..n)
+        .map(|i| {
+            let (col, row) = ((i % 8) as f32, (i / 8) as f32);
+            let c = Point::new(0.06 + 0.125 * col, 0.06 + 0.125 * row);
+            Aabb::from_center_size(c, Vector::new(0.04, 0.04)).expect("box")
+        })
+        .collect()
+}
+
+fn stats(mut t: Vec<Duration>) -> (f64, f64, f64) {
+    t.sort();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    let mean = t.iter().map(|d| us(*d)).sum::<f64>() / t.len() as f64;
+    (us(t[t.len() / 2]), mean, us(t[t.len() * 95 / 100]))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (bytes, id) = match args.as_slice() {
+        [] => (init_model()?, "paraphrase-MiniLM-L3-v2".to_string()),
+        [path, id] => (std::fs::read(path)?, id.clone()),
+        _ => return Err("usage: bench_step [MODEL.onnx ENCODER_ID]".into()),
+    };
+    let start = Instant::now();
+    // The encoder dimension is whatever the file says; the id must match.
+    let dim = {
+        let probe = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim: 384 });
+        match probe {
+            Ok(e) => e.metadata().encoder_dim,
+            Err(lingo_runtime::RuntimeError::EncoderDim { found, .. }) => found,
+            Err(e) => return Err(e.into()),
+        }
+    };
+    let est = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim })?;
+    let load = start.elapsed();
+    let m = est.metadata();
+    println!(
+        "model: encoder {} (D_in {}), D_H {:?}, D_S {}; load + optimise (twice, incl. probe) {:.1} ms",
+        m.encoder_id,
+        m.encoder_dim,
+        m.d_h,
+        m.d_state,
+        load.as_secs_f64() * 1e3
+    );
+    let mut rng = SplitMix64::new(1);
+    let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
+    let grid = Grid::new(default_workspace(), DEFAULT_NX, DEFAULT_NY)?;
+    println!("| N | E | step median (us) | step mean (us) | step p95 (us) | argmax {DEFAULT_NX}x{DEFAULT_NY}, 1 step (us) |");
+    println!("|---|---|---|---|---|---|");
+    for n in SIZES {
+        let b = boxes(n);
+        let features = v(n * dim);
+        let (r, p) = (v(dim), v(dim));
+        let rel = Relation { ref_emb: &r, pred_emb: &p };
+        let mut times = Vec::with_capacity(RUNS);
+        let mut edges = 0;
+        let mut argmax = Vec::new();
+        for i in 0..WARMUP + RUNS {
+            // A fresh session each time so every step is a first step (state zero).
+            let mut s = Session::from_boxes(&est, &b, &features)?;
+            let rec = s.step(rel)?;
+            if i >= WARMUP {
+                times.push(rec.elapsed);
+            }
+            if i >= WARMUP && i < WARMUP + 20 {
+                let g = s.ground(&GroundOptions { top_k: 0, ..GroundOptions::new(grid.clone()) })?;
+                argmax.push(g.argmax_time);
+            }
+            edges = lingo_runtime::core::build_edges(&b)?.len();
+        }
+        let (med, mean, p95) = stats(times);
+        let (amed, _, _) = stats(argmax);
+        println!("| {n} | {edges} | {med:.1} | {mean:.1} | {p95:.1} | {amed:.1} |");
+    }
+    Ok(())
+}

@@ -1,0 +1,151 @@
+//! Grounding sessions end to end on the real tract plan: the result's parts, the mask
+//! passthrough, and the specific error for each bad input or non-finite model output.
+
+use lingo_export::SplitMix64;
+use lingo_runtime::core::{
+    Aabb, ArgmaxError, Combination, Grid, MAX_STEPS, PlacementMask, Point, Vector, argmax, default_workspace,
+};
+use lingo_runtime::{Estimator, GroundOptions, Relation, RuntimeError, Session};
+
+use crate::common::{self, D_IN};
+
+fn estimator(predicates: &[&str]) -> Estimator {
+    Estimator::from_bytes(&common::bytes(&common::network(predicates, 21)), common::spec()).expect("load")
+}
+
+fn grid() -> Grid {
+    Grid::new(default_workspace(), 160, 80).expect("grid")
+}
+
+struct Inputs {
+    features: Vec<f32>,
+    embeddings: Vec<(Vec<f32>, Vec<f32>)>,
+}
+
+impl Inputs {
+    fn new(n: usize, steps: usize) -> Self {
+        let mut rng = SplitMix64::new(99);
+        let features = common::normals(&mut rng, n * D_IN);
+        let embeddings =
+            (0..steps).map(|_| (common::normals(&mut rng, D_IN), common::normals(&mut rng, D_IN))).collect();
+        Inputs { features, embeddings }
+    }
+
+    fn relations(&self) -> Vec<Relation<'_>> {
+        self.embeddings.iter().map(|(r, p)| Relation { ref_emb: r, pred_emb: p }).collect()
+    }
+}
+
+#[test]
+fn grounding_returns_goal_alternatives_entropy_mixtures_and_timings() {
+    let est = estimator(&["in", "near"]);
+    let scene = common::scene7();
+    let x = Inputs::new(7, 2);
+    let g = est.ground(&scene, &x.features, &x.relations(), &GroundOptions::new(grid())).expect("ground");
+    assert_eq!(g.mixtures.len(), 2);
+    assert_eq!(g.step_times.len(), 2);
+    assert!(g.mixtures.iter().all(|m| m.len() == 7));
+    // The goal is the argmax of the combination of the returned mixtures.
+    let comb = Combination::from_steps(&g.mixtures).expect("combination");
+    assert_eq!(argmax(&comb, &grid(), None).expect("argmax"), g.goal);
+    assert!(default_workspace().contains(g.goal.point));
+    assert_eq!(g.alternatives.len(), 3);
+    assert_eq!(g.alternatives[0].goal, g.goal);
+    let shares: f32 = g.alternatives.iter().map(|a| a.mass_share).sum();
+    assert!(g.alternatives.iter().all(|a| (0.0..=1.0).contains(&a.mass_share)) && shares <= 1.0 + 1e-5);
+    assert!(g.entropy.is_finite() && g.entropy >= 0.0);
+    // Component centres are the objects' centres in scene metres.
+    for (c, o) in g.mixtures[0].components().iter().zip(scene.objects()) {
+        assert_eq!(c.center(), o.bbox.center());
+    }
+}
+
+#[test]
+fn the_placement_mask_is_passed_through() {
+    let est = estimator(&["in", "near"]);
+    let x = Inputs::new(7, 1);
+    let mut options = GroundOptions::new(grid());
+    // An obstacle over the whole table leaves no feasible cell.
+    let all = Aabb::new(Point::new(-1.0, -1.0), Point::new(2.0, 2.0)).expect("box");
+    options.mask = Some(PlacementMask::new(Vector::new(0.02, 0.02), true, &[all]).expect("mask"));
+    let e = est.ground(&common::scene7(), &x.features, &x.relations(), &options).unwrap_err();
+    assert!(matches!(e, RuntimeError::Argmax(ArgmaxError::NoFeasibleCell)), "{e}");
+    // A mask that only excludes the left half moves the goal to the right half.
+    let left = Aabb::new(Point::new(-1.0, -1.0), Point::new(0.5, 2.0)).expect("box");
+    options.mask = Some(PlacementMask::new(Vector::new(0.0, 0.0), false, &[left]).expect("mask"));
+    let g = est.ground(&common::scene7(), &x.features, &x.relations(), &options).expect("ground");
+    assert!(g.goal.point.x > 0.5, "{:?}", g.goal.point);
+}
+
+#[test]
+fn bad_scene_inputs_give_specific_errors() {
+    let est = estimator(&["in", "near"]);
+    let scene = common::scene7();
+    let x = Inputs::new(7, 1);
+    let e = Session::new(&est, &scene, &x.features[..6 * D_IN]).unwrap_err();
+    assert!(matches!(e, RuntimeError::FeatureLength { expected: 112, found: 96 }), "{e}");
+    let mut nan = x.features.clone();
+    nan[20] = f32::NAN;
+    let e = Session::new(&est, &scene, &nan).unwrap_err();
+    assert!(matches!(e, RuntimeError::NonFiniteInput { what: "node_feat", step: None, index: 20 }), "{e}");
+    let boxes: Vec<Aabb> = (0..33)
+        .map(|i| Aabb::from_center_size(Point::new(0.03 * i as f32, 0.1), Vector::new(0.01, 0.01)).expect("box"))
+        .collect();
+    let e = Session::from_boxes(&est, &boxes, &vec![0.0; 33 * D_IN]).unwrap_err();
+    assert!(matches!(e, RuntimeError::TooManyObjects { found: 33, max: 32 }), "{e}");
+    assert!(matches!(Session::from_boxes(&est, &[], &[]), Err(RuntimeError::NoObjects)));
+}
+
+#[test]
+fn bad_relations_give_specific_errors() {
+    let est = estimator(&["in", "near"]);
+    let scene = common::scene7();
+    let x = Inputs::new(7, MAX_STEPS + 1);
+    let e = est.ground(&scene, &x.features, &x.relations(), &GroundOptions::new(grid())).unwrap_err();
+    assert!(matches!(e, RuntimeError::TooManySteps { max: 8 }), "{e}");
+    let e = est.ground(&scene, &x.features, &[], &GroundOptions::new(grid())).unwrap_err();
+    assert!(matches!(e, RuntimeError::NoSteps), "{e}");
+
+    let mut session = Session::new(&est, &scene, &x.features).expect("session");
+    let (r, p) = &x.embeddings[0];
+    let e = session.step(Relation { ref_emb: &r[..D_IN - 1], pred_emb: p }).unwrap_err();
+    assert!(matches!(e, RuntimeError::EmbeddingLength { step: 0, which: "ref_emb", .. }), "{e}");
+    let mut bad = p.clone();
+    bad[3] = f32::INFINITY;
+    let e = session.step(Relation { ref_emb: r, pred_emb: &bad }).unwrap_err();
+    assert!(matches!(e, RuntimeError::NonFiniteInput { what: "pred_emb", step: Some(0), index: 3 }), "{e}");
+    // A failed step leaves the session usable; the ninth step is refused.
+    for rel in x.relations().iter().take(MAX_STEPS) {
+        session.step(*rel).expect("step");
+    }
+    let e = session.step(x.relations()[0]).unwrap_err();
+    assert!(matches!(e, RuntimeError::TooManySteps { max: 8 }), "{e}");
+    assert_eq!(session.steps().len(), MAX_STEPS);
+}
+
+#[test]
+fn an_edge_predicate_missing_from_the_file_is_an_error() {
+    // The test scene has "near" edges; this file only knows "in".
+    let est = estimator(&["in"]);
+    let x = Inputs::new(7, 1);
+    let e = Session::new(&est, &common::scene7(), &x.features).unwrap_err();
+    assert!(matches!(e, RuntimeError::UnknownEdgePredicate { name: "near" }), "{e}");
+    // A scene without such edges is fine with the same file.
+    Session::new(&est, &common::scene1(), &x.features[..D_IN]).expect("session");
+}
+
+#[test]
+fn non_finite_model_outputs_are_errors_not_panics() {
+    let mut p = common::proto(&common::network(&["in", "near"], 21));
+    // Every f32 weight NaN: every output is NaN.
+    for t in &mut p.graph.as_mut().expect("graph").initializer {
+        if t.data_type == 1 {
+            let n = t.raw_data.len() / 4;
+            t.raw_data = f32::NAN.to_le_bytes().repeat(n);
+        }
+    }
+    let est = Estimator::from_bytes(&common::encode(&p), common::spec()).expect("load");
+    let x = Inputs::new(7, 1);
+    let e = est.ground(&common::scene7(), &x.features, &x.relations(), &GroundOptions::new(grid())).unwrap_err();
+    assert!(matches!(e, RuntimeError::NonFiniteOutput { step: 0, .. }), "{e}");
+}
