@@ -95,8 +95,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if i >= WARMUP {
                 times.push(rec.elapsed);
             }
-            if i >= WARMUP && i < WARMUP + 20 {
-                let g = s.ground(&GroundOptions { top_k: 0, ..GroundOptions::new(grid.clone()) })?;
+            if (WARMUP..WARMUP + 20).contains(&i) {
+                let g = s.ground(&GroundOptions { top_k: 0, ..GroundOptions::new(grid) })?;
                 argmax.push(g.argmax_time);
             }
             edges = lingo_runtime::core::build_edges(&b)?.len();
