@@ -300,12 +300,7 @@ fn check_list(
     // Same names and same count: now the order, which the plan's positional I/O relies on.
     for (i, (&name, d)) in contract.iter().zip(declared).enumerate() {
         if d.name != name {
-            return Err(RuntimeError::WrongDim {
-                tensor: name,
-                axis: i,
-                expected: format!("position {i} among the graph's {}", if inputs { "inputs" } else { "outputs" }),
-                found: format!("`{}` at that position", d.name),
-            });
+            return Err(RuntimeError::WrongOrder { tensor: name, position: i, found: d.name.clone() });
         }
         check_tensor(name, d, meta)?;
     }

@@ -71,6 +71,16 @@ pub enum RuntimeError {
         /// What the file declares.
         found: String,
     },
+    /// The contract's inputs or outputs are all declared, but not in the contract's order
+    /// (the plan takes and returns them by position).
+    WrongOrder {
+        /// The contract tensor expected at `position`.
+        tensor: &'static str,
+        /// Its position in the contract.
+        position: usize,
+        /// The name declared there.
+        found: String,
+    },
     /// A required metadata key is absent.
     MissingMetadata {
         /// The key.
@@ -238,6 +248,10 @@ impl fmt::Display for RuntimeError {
             E::WrongDim { tensor, axis, expected, found } => {
                 write!(f, "`{tensor}` axis {axis} must be {expected}, the model declares {found}")
             }
+            E::WrongOrder { tensor, position, found } => write!(
+                f,
+                "position {position} must hold `{tensor}`, the model declares `{found}` there"
+            ),
             E::MissingMetadata { key } => write!(f, "the model has no metadata key `{key}`"),
             E::BadMetadata { key, value, problem } => {
                 write!(f, "metadata `{key}` = {value:?}: {problem}")

@@ -106,6 +106,8 @@ fn extra_and_missing_inputs_and_outputs_are_rejected() {
     assert!(matches!(&e, RuntimeError::UnexpectedInput { name } if name == "mask"), "{e}");
     let e = edited(|p| p.graph.as_mut().expect("graph").output.retain(|o| o.name != "kappa")).unwrap_err();
     assert!(matches!(e, RuntimeError::MissingOutput { name: "kappa" }), "{e}");
+    let e = edited(|p| p.graph.as_mut().expect("graph").output.swap(0, 1)).unwrap_err();
+    assert!(matches!(&e, RuntimeError::WrongOrder { tensor: "log_w", position: 0, found } if found == "mu_d"), "{e}");
     let e = edited(|p| p.graph.as_mut().expect("graph").input.retain(|o| o.name != "edge_pred")).unwrap_err();
     assert!(matches!(e, RuntimeError::MissingInput { name: "edge_pred" }), "{e}");
 }
