@@ -10,6 +10,7 @@ mod bessel;
 mod config;
 mod error;
 mod estimator;
+pub mod fit;
 mod frame;
 mod loss;
 mod nn;

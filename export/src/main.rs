@@ -1,4 +1,4 @@
-//! The `lingo-export` command: writes estimator ONNX files and inspects them.
+//! The `lingo-export` command: trains the estimator, writes its ONNX files and inspects them.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -8,6 +8,8 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator, EstimatorConfig, Frame};
+
+mod train_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -48,6 +50,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Train on benchmark tasks and write the best checkpoint and its ONNX file.
+    Train(Box<train_cmd::TrainArgs>),
     /// Print a model's inputs, outputs, node count and metadata.
     Inspect {
         /// The ONNX file.
@@ -94,6 +98,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 est.params().count()
             )?;
         }
+        Command::Train(args) => train_cmd::run(*args)?,
         Command::Inspect { model } => {
             let bytes =
                 std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;

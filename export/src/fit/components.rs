@@ -1,0 +1,174 @@
+//! The network's outputs as lingo-core polar components in scene-frame metres (the ONNX
+//! contract's conversion), and the validation score: the grid argmax of the combined
+//! components, scored with the suite's checker for the episode's task.
+
+use anyhow::Context;
+use candle_core::DType;
+use lingo_core::{Combination, Grid, Mixture, Point, PolarComponent, argmax};
+use lingo_host_tools::bench::check::score_placement;
+use lingo_host_tools::bench::episode::Episode;
+
+use crate::estimator::{Estimator, StepOutputs};
+use crate::frame::Frame;
+
+use super::data::GraphEpisode;
+
+/// One step's outputs as plain values, model frame (distances in model units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepValues {
+    /// Log-weights, one per node.
+    pub log_w: Vec<f32>,
+    /// Mean distances, model units.
+    pub mu_d: Vec<f32>,
+    /// Distance standard deviations, model units.
+    pub sigma_d: Vec<f32>,
+    /// Direction head (cos, sin) pairs; mu_phi = atan2(sin, cos).
+    pub direction: Vec<[f32; 2]>,
+    /// Von Mises concentrations.
+    pub kappa: Vec<f32>,
+}
+
+impl StepValues {
+    /// Copies the outputs of one evaluation-mode step out of their tensors.
+    pub fn from_outputs(out: &StepOutputs) -> anyhow::Result<Self> {
+        let v = |t: &candle_core::Tensor| -> anyhow::Result<Vec<f32>> {
+            Ok(t.to_dtype(DType::F32)?.flatten_all()?.to_vec1::<f32>()?)
+        };
+        let dir = v(&out.direction)?;
+        Ok(StepValues {
+            log_w: v(&out.log_w)?,
+            mu_d: v(&out.mu_d)?,
+            sigma_d: v(&out.sigma_d)?,
+            direction: dir.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+            kappa: v(&out.kappa)?,
+        })
+    }
+}
+
+/// The components of one step in scene-frame metres: centre = the node's centre (metres),
+/// mu_d and sigma_d scaled by the frame's metres per unit, mu_phi = atan2 of the direction
+/// head (the frame's scale is isotropic and positive, so angles are the same in both frames),
+/// kappa and the log-weight unchanged.
+pub fn to_components(
+    values: &StepValues,
+    centres: &[[f32; 2]],
+    frame: &Frame,
+) -> anyhow::Result<Mixture> {
+    let n = centres.len();
+    for (name, len) in [
+        ("log_w", values.log_w.len()),
+        ("mu_d", values.mu_d.len()),
+        ("sigma_d", values.sigma_d.len()),
+        ("direction", values.direction.len()),
+        ("kappa", values.kappa.len()),
+    ] {
+        if len != n {
+            anyhow::bail!("{name} has {len} rows for {n} nodes");
+        }
+    }
+    let m = frame.metres_per_unit();
+    let mut mix = Mixture::new();
+    for j in 0..n {
+        let [c, s] = values.direction[j];
+        let comp = PolarComponent::new(
+            Point::new(centres[j][0], centres[j][1]),
+            values.log_w[j],
+            values.mu_d[j] * m,
+            values.sigma_d[j] * m,
+            s.atan2(c),
+            values.kappa[j],
+        )
+        .map_err(|e| anyhow::anyhow!("node {j}: polar component: {e}"))?;
+        mix.push(comp)
+            .map_err(|_| anyhow::anyhow!("more than {} nodes", lingo_core::MAX_COMPONENTS))?;
+    }
+    Ok(mix)
+}
+
+/// The goal the estimator picks for an episode: every step in evaluation mode with the state
+/// carried along, the steps' mixtures combined, the first maximum on an `nx` x `ny` grid over
+/// the workspace (no placement mask).
+pub fn ground(
+    est: &Estimator,
+    ep: &Episode,
+    g: &GraphEpisode,
+    frame: &Frame,
+    grid: (u16, u16),
+) -> anyhow::Result<Point> {
+    let mut state = est.zero_state()?;
+    let mut comb = Combination::new();
+    for step in &g.steps {
+        let out = est.forward_step(&step.inputs, &state, None)?;
+        comb.push(to_components(
+            &StepValues::from_outputs(&out)?,
+            &g.centres,
+            frame,
+        )?)
+        .map_err(|_| anyhow::anyhow!("more than {} relations", lingo_core::MAX_STEPS))?;
+        state = out.state;
+    }
+    let grid = Grid::new(ep.scene.workspace_box()?, grid.0, grid.1)
+        .map_err(|e| anyhow::anyhow!("grid: {e}"))?;
+    let goal = argmax(&comb, &grid, None).map_err(|e| anyhow::anyhow!("argmax: {e}"))?;
+    Ok(goal.point)
+}
+
+/// The validation score: the mean over episodes of the task checker's score at the argmax
+/// (satisfied / relations, or the task's own metric).
+pub fn validation_score(
+    est: &Estimator,
+    episodes: &[Episode],
+    graphs: &[GraphEpisode],
+    frame: &Frame,
+    grid: (u16, u16),
+) -> anyhow::Result<f64> {
+    if episodes.is_empty() {
+        anyhow::bail!("no validation episodes");
+    }
+    let mut sum = 0.0f64;
+    for (ep, g) in episodes.iter().zip(graphs) {
+        let p = ground(est, ep, g, frame, grid)
+            .with_context(|| format!("validation episode {} of {}", ep.index, ep.task))?;
+        sum += f64::from(score_placement(ep, p).score);
+    }
+    Ok(sum / episodes.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outputs_convert_to_scene_frame_metres() -> anyhow::Result<()> {
+        // Two nodes at scene (0.25, 0.25) and (0.75, 0.1). Node 0: mu_d 0.2 model units =
+        // 0.1 m, sigma_d 0.04 units = 0.02 m, direction (0, 2) = straight up, pi/2. Node 1:
+        // direction (-1, -1), atan2 = -3 pi / 4.
+        let v = StepValues {
+            log_w: vec![-0.1, -2.3],
+            mu_d: vec![0.2, 0.5],
+            sigma_d: vec![0.04, 0.1],
+            direction: vec![[0.0, 2.0], [-1.0, -1.0]],
+            kappa: vec![4.0, 1e9],
+        };
+        let centres = [[0.25, 0.25], [0.75, 0.1]];
+        let mix = to_components(&v, &centres, &Frame::REFERENCE)?;
+        let c = mix.components();
+        assert_eq!(c.len(), 2);
+        assert_eq!((c[0].center().x, c[0].center().y), (0.25, 0.25));
+        assert!((c[0].mu_d() - 0.1).abs() < 1e-7);
+        assert!((c[0].sigma_d() - 0.02).abs() < 1e-7);
+        assert!((c[0].mu_phi() - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        assert_eq!(c[0].kappa(), 4.0);
+        assert_eq!(c[0].log_weight(), -0.1);
+        assert!((c[1].mu_d() - 0.25).abs() < 1e-7);
+        assert!((c[1].sigma_d() - 0.05).abs() < 1e-7);
+        assert!((c[1].mu_phi() + 3.0 * std::f32::consts::FRAC_PI_4).abs() < 1e-6);
+        assert_eq!(c[1].kappa(), 1e9);
+
+        // A row count that does not match the nodes is an error, not a silent truncation.
+        let mut short = v.clone();
+        short.kappa.pop();
+        assert!(to_components(&short, &centres, &Frame::REFERENCE).is_err());
+        Ok(())
+    }
+}

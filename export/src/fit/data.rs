@@ -1,0 +1,245 @@
+//! Benchmark episodes as estimator inputs: node centres in the model frame, node features and
+//! phrase embeddings from a text encoder (cached per distinct string), scene-graph edges from
+//! lingo-core's `build_edges`, and the supervision of each relation step.
+
+use std::collections::HashMap;
+
+use anyhow::{Context, bail};
+use lingo_core::{Aabb, build_edges};
+use lingo_host_tools::bench::episode::Episode;
+use lingo_host_tools::encoders::TextEncoder;
+use sha2::{Digest, Sha256};
+
+use crate::estimator::{DEFAULT_PREDICATES, Edge, EdgeTable, StepInputs};
+use crate::frame::Frame;
+use crate::loss::StepTarget;
+
+/// Embeddings of distinct strings, each encoded once.
+pub struct EmbeddingCache<'a> {
+    encoder: &'a dyn TextEncoder,
+    cache: HashMap<String, Vec<f32>>,
+}
+
+impl std::fmt::Debug for EmbeddingCache<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmbeddingCache")
+            .field("encoder", &self.encoder.id())
+            .field("entries", &self.cache.len())
+            .finish()
+    }
+}
+
+impl<'a> EmbeddingCache<'a> {
+    /// An empty cache over `encoder`.
+    pub fn new(encoder: &'a dyn TextEncoder) -> Self {
+        EmbeddingCache {
+            encoder,
+            cache: HashMap::new(),
+        }
+    }
+
+    /// The encoder's embedding of `text`, encoded on first use.
+    pub fn get(&mut self, text: &str) -> anyhow::Result<Vec<f32>> {
+        if let Some(v) = self.cache.get(text) {
+            return Ok(v.clone());
+        }
+        let v = self
+            .encoder
+            .encode(text)
+            .with_context(|| format!("encoding {text:?}"))?;
+        self.cache.insert(text.to_string(), v.clone());
+        Ok(v)
+    }
+
+    /// Number of distinct strings encoded so far.
+    pub fn len(&self) -> usize {
+        self.cache.len()
+    }
+
+    /// Whether nothing has been encoded yet.
+    pub fn is_empty(&self) -> bool {
+        self.cache.is_empty()
+    }
+
+    /// The encoder's dimension.
+    pub fn dim(&self) -> usize {
+        self.encoder.dim()
+    }
+
+    /// The edge-predicate table with the encoder's embedding of each predicate name.
+    pub fn edge_table(&mut self) -> anyhow::Result<EdgeTable> {
+        let mut emb = Vec::new();
+        for name in DEFAULT_PREDICATES {
+            emb.extend(self.get(name)?);
+        }
+        Ok(EdgeTable::new(
+            DEFAULT_PREDICATES.iter().map(|s| s.to_string()).collect(),
+            emb,
+            self.dim(),
+        )?)
+    }
+}
+
+/// One relation step of an episode: the network's inputs and its supervision.
+#[derive(Clone, Debug)]
+pub struct GraphStep {
+    /// The step's inputs (node data repeated so that each step is self-contained).
+    pub inputs: StepInputs,
+    /// The true reference index and the goal, model frame.
+    pub target: StepTarget,
+}
+
+/// One episode ready for the network.
+#[derive(Clone, Debug)]
+pub struct GraphEpisode {
+    /// The relation steps in instruction order.
+    pub steps: Vec<GraphStep>,
+    /// Node centres in scene-frame metres (the component centres at validation).
+    pub centres: Vec<[f32; 2]>,
+}
+
+/// The predicate's phrase as the encoder sees it: the canonical name with hyphens as spaces
+/// ("above-left" -> "above left"), so that it reads as words.
+pub fn predicate_phrase(name: &str) -> String {
+    name.replace('-', " ")
+}
+
+/// The frame an episode's workspace maps to the model frame with; the reference frame is the
+/// only one the estimator is trained in, so another workspace is an error.
+fn check_workspace(ep: &Episode, frame: &Frame) -> anyhow::Result<()> {
+    let ws = &ep.scene.workspace;
+    let lo = frame.to_model(ws.min);
+    let hi = frame.to_model(ws.max);
+    let ok = (lo[0] + 1.0).abs() < 1e-4
+        && (lo[1] + 0.5).abs() < 1e-4
+        && (hi[0] - 1.0).abs() < 1e-4
+        && (hi[1] - 0.5).abs() < 1e-4;
+    if !ok {
+        bail!(
+            "episode {} of {}: workspace {:?}..{:?} does not map to the model frame's [-1, 1] x [-0.5, 0.5]",
+            ep.index,
+            ep.task,
+            ws.min,
+            ws.max
+        );
+    }
+    Ok(())
+}
+
+/// Builds the network inputs of one episode. Node features are the scene file's `feature`
+/// when it has one, else the encoder's embedding of the label.
+pub fn prepare(
+    ep: &Episode,
+    cache: &mut EmbeddingCache<'_>,
+    frame: &Frame,
+) -> anyhow::Result<GraphEpisode> {
+    check_workspace(ep, frame)?;
+    let objects = &ep.scene.objects;
+    let d_in = cache.dim();
+    let boxes: Vec<Aabb> = objects
+        .iter()
+        .map(|o| o.bbox())
+        .collect::<Result<_, _>>()?;
+    let centres: Vec<[f32; 2]> = boxes.iter().map(|b| [b.center().x, b.center().y]).collect();
+    let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| frame.to_model(*c)).collect();
+    let mut node_feat = Vec::with_capacity(objects.len() * d_in);
+    for o in objects {
+        let f = match &o.feature {
+            Some(f) => f.clone(),
+            None => cache.get(&o.label)?,
+        };
+        if f.len() != d_in {
+            bail!(
+                "object {} has a feature of {} values, the encoder gives {d_in}",
+                o.id,
+                f.len()
+            );
+        }
+        node_feat.extend(f);
+    }
+    let edges: Vec<Edge> = build_edges(&boxes)
+        .map_err(|e| anyhow::anyhow!("scene-graph edges: {e}"))?
+        .iter()
+        .map(|e| {
+            let predicate = DEFAULT_PREDICATES
+                .iter()
+                .position(|n| *n == e.predicate.name())
+                .context("an edge predicate missing from the edge table")?;
+            Ok(Edge {
+                src: e.src as usize,
+                dst: e.dst as usize,
+                predicate,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let goal = frame.to_model(ep.goal);
+    let mut steps = Vec::with_capacity(ep.parse.len());
+    for s in &ep.parse {
+        let reference = objects
+            .iter()
+            .position(|o| o.id == s.reference_id)
+            .with_context(|| format!("reference id {} is not in the scene", s.reference_id))?;
+        steps.push(GraphStep {
+            inputs: StepInputs {
+                node_xy: node_xy.clone(),
+                node_feat: node_feat.clone(),
+                ref_emb: cache.get(&s.reference)?,
+                pred_emb: cache.get(&predicate_phrase(s.predicate.name()))?,
+                edges: edges.clone(),
+            },
+            target: StepTarget { reference, goal },
+        });
+    }
+    if steps.is_empty() {
+        bail!("episode {} of {} has no relation step", ep.index, ep.task);
+    }
+    Ok(GraphEpisode { steps, centres })
+}
+
+/// SHA-256 over the encoder id and the episodes as JSON lines, in order: the training data a
+/// model was fitted to, recorded in its metadata.
+pub fn data_digest(encoder_id: &str, episodes: &[Episode]) -> anyhow::Result<[u8; 32]> {
+    let mut h = Sha256::new();
+    h.update(encoder_id.as_bytes());
+    h.update(b"\n");
+    for ep in episodes {
+        h.update(serde_json::to_string(ep)?.as_bytes());
+        h.update(b"\n");
+    }
+    Ok(h.finalize().into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lingo_host_tools::bench::dataset::generate_split;
+    use lingo_host_tools::bench::task::{Split, Task};
+    use lingo_host_tools::encoders::{EncoderKind, load};
+
+    #[test]
+    fn episodes_become_consistent_graph_inputs() -> anyhow::Result<()> {
+        let enc = load(EncoderKind::Static)?;
+        let mut cache = EmbeddingCache::new(enc.as_ref());
+        let task = Task::from_name("composite").context("no composite task")?;
+        let eps = generate_split(task, Split::Train, 3, None)?;
+        for ep in &eps {
+            let g = prepare(ep, &mut cache, &Frame::REFERENCE)?;
+            assert_eq!(g.steps.len(), ep.parse.len());
+            let n = ep.scene.objects.len();
+            for (s, p) in g.steps.iter().zip(&ep.parse) {
+                assert_eq!(s.inputs.node_xy.len(), n);
+                assert_eq!(s.inputs.node_feat.len(), n * enc.dim());
+                assert_eq!(ep.scene.objects[s.target.reference].id, p.reference_id);
+                for xy in &s.inputs.node_xy {
+                    assert!(xy[0].abs() <= 1.0 && xy[1].abs() <= 0.5);
+                }
+            }
+        }
+        // The cache holds each distinct string once, so it is smaller than the lookups made.
+        assert!(!cache.is_empty());
+        let a = data_digest(enc.id(), &eps)?;
+        assert_eq!(a, data_digest(enc.id(), &eps)?);
+        assert_ne!(a, data_digest(enc.id(), &eps[..2])?);
+        Ok(())
+    }
+}

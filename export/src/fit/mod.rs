@@ -1,0 +1,288 @@
+//! The training loop of REFERENCE.md 5 over benchmark episodes: one optimiser step per
+//! relation step with the true reference, the state carried to the next step and detached,
+//! a seeded episode order, validation at the grid argmax after every epoch and the best
+//! checkpoint kept.
+
+pub mod components;
+pub mod data;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use candle_core::DType;
+use indicatif::{ProgressBar, ProgressStyle};
+use lingo_host_tools::bench::episode::Episode;
+
+use crate::config::EstimatorConfig;
+use crate::estimator::{EdgeTable, Estimator};
+use crate::frame::Frame;
+use crate::loss::{LossWeights, step_loss};
+use crate::nn::DropoutRng;
+use crate::params::ParamStore;
+use crate::rng::SplitMix64;
+use crate::train::{OptimConfig, Trainer};
+
+use data::GraphEpisode;
+
+/// A loss above this is taken as divergence (the reference's losses are of order 10 to 100).
+pub const EXPLODED_LOSS: f64 = 1e6;
+
+/// Training stopped because the loss or the gradient stopped being a usable number.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Diverged {
+    /// A step's loss was NaN or infinite.
+    NonFiniteLoss {
+        /// 1-based epoch.
+        epoch: usize,
+        /// Optimiser step (0-based, over the whole run).
+        step: usize,
+    },
+    /// A step's loss exceeded [`EXPLODED_LOSS`].
+    Exploded {
+        /// 1-based epoch.
+        epoch: usize,
+        /// Optimiser step.
+        step: usize,
+        /// The loss.
+        loss: f64,
+    },
+    /// The gradient norm was NaN or infinite.
+    NonFiniteGradient {
+        /// 1-based epoch.
+        epoch: usize,
+        /// Optimiser step.
+        step: usize,
+    },
+}
+
+impl fmt::Display for Diverged {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let hint = "lower the learning rate (--lr) or check the data";
+        match self {
+            Diverged::NonFiniteLoss { epoch, step } => {
+                write!(f, "training diverged: the loss is NaN or infinite at epoch {epoch}, step {step}; {hint}")
+            }
+            Diverged::Exploded { epoch, step, loss } => write!(
+                f,
+                "training diverged: the loss reached {loss:.3e} (> {EXPLODED_LOSS:e}) at epoch {epoch}, step {step}; {hint}"
+            ),
+            Diverged::NonFiniteGradient { epoch, step } => write!(
+                f,
+                "training diverged: the gradient norm is NaN or infinite at epoch {epoch}, step {step}; {hint}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Diverged {}
+
+/// Settings of one training run.
+#[derive(Clone, Debug)]
+pub struct FitConfig {
+    /// The network's sizes (d_in must be the encoder's dimension).
+    pub estimator: EstimatorConfig,
+    /// The optimiser.
+    pub optim: OptimConfig,
+    /// The loss weights.
+    pub loss: LossWeights,
+    /// Epochs.
+    pub epochs: usize,
+    /// Seed of the weights, the dropout masks and the episode order.
+    pub seed: u64,
+    /// The validation grid (nx, ny).
+    pub val_grid: (u16, u16),
+    /// Where the best checkpoint goes (safetensors); `None` keeps it in memory only.
+    pub checkpoint: Option<PathBuf>,
+}
+
+/// One epoch's figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpochReport {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// Mean training loss over the epoch's steps.
+    pub train_loss: f64,
+    /// Mean NLL part.
+    pub train_nll: f64,
+    /// Mean cross-entropy part.
+    pub train_ce: f64,
+    /// Validation score in [0, 1].
+    pub val_score: f64,
+    /// Wall-clock seconds of the epoch, training and validation.
+    pub seconds: f64,
+}
+
+/// The outcome of a run.
+#[derive(Debug)]
+pub struct FitResult {
+    /// The network with the best validation score's weights.
+    pub best: Estimator,
+    /// 1-based epoch of the best score.
+    pub best_epoch: usize,
+    /// The best validation score.
+    pub best_score: f64,
+    /// Every epoch's figures.
+    pub epochs: Vec<EpochReport>,
+    /// The weights digest after the last epoch (for determinism checks).
+    pub final_digest: [u8; 32],
+}
+
+/// Trains from seeded weights on `train`, validating on `val` after every epoch. `table` is
+/// the edge-predicate table (the encoder's embeddings of the predicate names).
+pub fn fit(
+    cfg: &FitConfig,
+    table: EdgeTable,
+    train: &[GraphEpisode],
+    val: (&[Episode], &[GraphEpisode]),
+    frame: &Frame,
+    bar: &ProgressBar,
+) -> anyhow::Result<FitResult> {
+    if train.is_empty() {
+        anyhow::bail!("no training episodes");
+    }
+    let est = Estimator::seeded(cfg.estimator.clone(), table.clone(), cfg.seed)?;
+    let mut trainer = Trainer::new(est.params(), cfg.optim)?;
+    let dropout = DropoutRng::new(cfg.seed ^ 0xd50f_0a7e);
+    let mut order_rng = SplitMix64::new(cfg.seed ^ 0x0bde_5eed);
+    let steps_per_epoch: usize = train.iter().map(|g| g.steps.len()).sum();
+    bar.set_length((steps_per_epoch * cfg.epochs) as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} steps, {msg}, ETA {eta}",
+        )?
+        .progress_chars("=> "),
+    );
+
+    let mut order: Vec<usize> = (0..train.len()).collect();
+    let mut best: Option<(usize, f64, Vec<(String, candle_core::Tensor)>)> = None;
+    let mut reports = Vec::with_capacity(cfg.epochs);
+    let mut step = 0usize;
+    let mut last_val = f64::NAN;
+    for epoch in 1..=cfg.epochs {
+        let t0 = std::time::Instant::now();
+        bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
+        shuffle(&mut order, &mut order_rng);
+        let (mut sum, mut nll, mut ce) = (0.0f64, 0.0f64, 0.0f64);
+        for &i in &order {
+            let mut state = est.zero_state()?;
+            for s in &train[i].steps {
+                let out = est.forward_step(&s.inputs, &state, Some(&dropout))?;
+                let loss = step_loss(&out, &s.inputs.node_xy, &s.target, cfg.loss)?;
+                let value = loss.total.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+                if !value.is_finite() {
+                    return Err(Diverged::NonFiniteLoss { epoch, step }.into());
+                }
+                if value > EXPLODED_LOSS {
+                    return Err(Diverged::Exploded {
+                        epoch,
+                        step,
+                        loss: value,
+                    }
+                    .into());
+                }
+                let report = trainer.step(&loss.total)?;
+                if !report.grad_norm.is_finite() {
+                    return Err(Diverged::NonFiniteGradient { epoch, step }.into());
+                }
+                sum += value;
+                nll += loss.nll.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+                ce += loss.ce.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+                step += 1;
+                // The state is carried to the next relation step but no gradient flows back
+                // through it (REFERENCE.md 2).
+                state = out.state.detach();
+                bar.inc(1);
+                bar.set_message(format!(
+                    "loss {:.3}, val {:.3}",
+                    sum / (step - (epoch - 1) * steps_per_epoch) as f64,
+                    last_val
+                ));
+            }
+        }
+        let k = steps_per_epoch as f64;
+        let val_score = components::validation_score(&est, val.0, val.1, frame, cfg.val_grid)?;
+        last_val = val_score;
+        let report = EpochReport {
+            epoch,
+            train_loss: sum / k,
+            train_nll: nll / k,
+            train_ce: ce / k,
+            val_score,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        bar.println(format!(
+            "epoch {epoch}: loss {:.4} (nll {:.4}, ce {:.4}), val {:.4}, {:.1} s",
+            report.train_loss, report.train_nll, report.train_ce, val_score, report.seconds
+        ));
+        reports.push(report);
+        // Strictly better only, so the earliest of equal scores is kept.
+        if best.as_ref().is_none_or(|b| val_score > b.1) {
+            best = Some((epoch, val_score, snapshot(est.params())?));
+            if let Some(path) = &cfg.checkpoint {
+                est.params().save(path)?;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let final_digest = est.params().digest()?;
+    let (best_epoch, best_score, weights) = best.expect("at least one epoch ran");
+    let best = Estimator::new(
+        cfg.estimator.clone(),
+        table,
+        ParamStore::from_tensors(weights.into_iter().collect(), DType::F32),
+    )?;
+    Ok(FitResult {
+        best,
+        best_epoch,
+        best_score,
+        epochs: reports,
+        final_digest,
+    })
+}
+
+/// A copy of every parameter's current value (the Vars themselves keep changing).
+fn snapshot(params: &ParamStore) -> anyhow::Result<Vec<(String, candle_core::Tensor)>> {
+    params
+        .named()
+        .iter()
+        .map(|(n, v)| Ok((n.clone(), v.as_tensor().copy()?)))
+        .collect()
+}
+
+/// Fisher-Yates with the crate's seeded generator.
+fn shuffle(items: &mut [usize], rng: &mut SplitMix64) {
+    for i in (1..items.len()).rev() {
+        items.swap(i, rng.below(i + 1));
+    }
+}
+
+/// Reads `--data` splits or generates them: `{task}-{split}.jsonl` in `dir` when given.
+pub fn load_split(
+    tasks: &[lingo_host_tools::bench::task::Task],
+    split: lingo_host_tools::bench::task::Split,
+    n: Option<u32>,
+    dir: Option<&Path>,
+) -> anyhow::Result<Vec<Episode>> {
+    use lingo_host_tools::bench::dataset;
+    let mut out = Vec::new();
+    for &task in tasks {
+        let mut eps = match dir {
+            Some(d) => dataset::read(&dataset::file_name(d, task, split))?,
+            None => dataset::generate_split(
+                task,
+                split,
+                n.unwrap_or_else(|| task.default_n(split)),
+                None,
+            )?,
+        };
+        if let Some(n) = n {
+            eps.truncate(n as usize);
+        }
+        out.extend(eps);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,114 @@
+//! Tests of the training loop on a tiny generated dataset (debug build, D_H 8).
+
+use super::*;
+use anyhow::Context;
+use indicatif::ProgressBar;
+use lingo_host_tools::bench::task::{Split, Task};
+use lingo_host_tools::encoders::{EncoderKind, load};
+
+use super::data::{EmbeddingCache, prepare};
+
+struct Tiny {
+    table: EdgeTable,
+    train: Vec<GraphEpisode>,
+    val_eps: Vec<Episode>,
+    val: Vec<GraphEpisode>,
+    d_in: usize,
+}
+
+fn tiny() -> anyhow::Result<Tiny> {
+    let enc = load(EncoderKind::Static)?;
+    let mut cache = EmbeddingCache::new(enc.as_ref());
+    let task = Task::from_name("left-seen-colors").context("task missing from the suite")?;
+    let train_eps = load_split(&[task], Split::Train, Some(4), None)?;
+    let val_eps = load_split(&[task], Split::Val, Some(2), None)?;
+    let f = Frame::REFERENCE;
+    let train = train_eps
+        .iter()
+        .map(|e| prepare(e, &mut cache, &f))
+        .collect::<anyhow::Result<_>>()?;
+    let val = val_eps
+        .iter()
+        .map(|e| prepare(e, &mut cache, &f))
+        .collect::<anyhow::Result<_>>()?;
+    Ok(Tiny {
+        table: cache.edge_table()?,
+        train,
+        val_eps,
+        val,
+        d_in: enc.dim(),
+    })
+}
+
+fn config(d_in: usize, lr: f64) -> FitConfig {
+    FitConfig {
+        estimator: EstimatorConfig::new(d_in, 8),
+        optim: OptimConfig {
+            lr,
+            ..OptimConfig::default()
+        },
+        loss: LossWeights::SINGLE_PREDICATE,
+        epochs: 2,
+        seed: 7,
+        val_grid: (40, 20),
+        checkpoint: None,
+    }
+}
+
+fn run(t: &Tiny, cfg: &FitConfig) -> anyhow::Result<FitResult> {
+    fit(
+        cfg,
+        t.table.clone(),
+        &t.train,
+        (&t.val_eps, &t.val),
+        &Frame::REFERENCE,
+        &ProgressBar::hidden(),
+    )
+}
+
+#[test]
+fn two_epochs_lower_the_loss_and_repeat_exactly() -> anyhow::Result<()> {
+    let t = tiny()?;
+    // A larger step than the reference's 5e-5, so that two epochs of four episodes move the
+    // loss by more than the dropout noise.
+    let cfg = config(t.d_in, 1e-3);
+    let a = run(&t, &cfg)?;
+    assert_eq!(a.epochs.len(), 2);
+    assert!(
+        a.epochs[1].train_loss < a.epochs[0].train_loss,
+        "loss did not decrease: {:?}",
+        a.epochs
+    );
+    for e in &a.epochs {
+        assert!((0.0..=1.0).contains(&e.val_score));
+    }
+    let b = run(&t, &cfg)?;
+    assert_eq!(a.final_digest, b.final_digest);
+    assert_eq!(a.best.params().digest()?, b.best.params().digest()?);
+    assert_eq!(a.epochs[1].train_loss, b.epochs[1].train_loss);
+    // Another seed gives other weights, so the digest does compare something.
+    let other = run(
+        &t,
+        &FitConfig {
+            seed: 8,
+            epochs: 1,
+            ..cfg.clone()
+        },
+    )?;
+    assert_ne!(other.final_digest, a.final_digest);
+    Ok(())
+}
+
+#[test]
+fn a_huge_learning_rate_stops_with_a_divergence_error() -> anyhow::Result<()> {
+    let t = tiny()?;
+    let err = match run(&t, &config(t.d_in, 1e8)) {
+        Ok(r) => anyhow::bail!("training with lr 1e8 finished: {:?}", r.epochs),
+        Err(e) => e,
+    };
+    let d = err
+        .downcast_ref::<Diverged>()
+        .ok_or_else(|| anyhow::anyhow!("not a divergence error: {err:#}"))?;
+    assert!(d.to_string().contains("training diverged"));
+    Ok(())
+}

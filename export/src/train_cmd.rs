@@ -1,0 +1,181 @@
+//! `lingo-export train`: generates or reads the benchmark splits, embeds them with a text
+//! encoder, runs the training loop and writes the best checkpoint, its ONNX file and a log.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget};
+use lingo_export::fit::data::{EmbeddingCache, GraphEpisode, data_digest, prepare};
+use lingo_export::fit::{FitConfig, fit, load_split};
+use lingo_export::onnx::{self, ModelInfo};
+use lingo_export::{EstimatorConfig, Frame, LossWeights, OptimConfig};
+use lingo_host_tools::bench::episode::Episode;
+use lingo_host_tools::bench::task::{Split, Task};
+use lingo_host_tools::encoders::{EncoderKind, load};
+
+/// The options of `lingo-export train`.
+#[derive(Args, Debug)]
+pub(crate) struct TrainArgs {
+    /// Comma-separated task names, or `all`.
+    #[arg(long)]
+    tasks: String,
+    /// Text encoder: minilm, static or hash.
+    #[arg(long, default_value = "static")]
+    encoder: String,
+    /// Epochs.
+    #[arg(long, default_value_t = 50)]
+    epochs: usize,
+    /// Hidden size D_H.
+    #[arg(long, default_value_t = 64)]
+    dh: usize,
+    /// Seed of the weights, dropout and episode order.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder (best.safetensors, model.onnx, train-log.tsv).
+    #[arg(long)]
+    out: PathBuf,
+    /// Training episodes per task (default: the suite's train size).
+    #[arg(long)]
+    train_n: Option<u32>,
+    /// Validation episodes per task (default: the suite's val size).
+    #[arg(long)]
+    val_n: Option<u32>,
+    /// Read `{task}-{split}.jsonl` from this folder instead of generating.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Peak learning rate.
+    #[arg(long, default_value_t = 5e-5)]
+    lr: f64,
+    /// Loss weights: `single` (alpha 0.02, beta 10) or `composite` (alpha 0.002, beta 4).
+    #[arg(long, default_value = "single")]
+    loss: String,
+    /// Validation grid, `NXxNY` (the full grid is 640x320).
+    #[arg(long, default_value = "160x80")]
+    val_grid: String,
+}
+
+fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
+    if s == "all" {
+        return Ok(Task::ALL.to_vec());
+    }
+    s.split(',')
+        .map(|n| Task::from_name(n.trim()).ok_or_else(|| Task::unknown(n.trim())))
+        .collect()
+}
+
+fn parse_grid(s: &str) -> anyhow::Result<(u16, u16)> {
+    let (a, b) = s
+        .split_once('x')
+        .with_context(|| format!("--val-grid {s:?} is not NXxNY"))?;
+    Ok((a.parse()?, b.parse()?))
+}
+
+fn graphs(
+    eps: &[Episode],
+    cache: &mut EmbeddingCache<'_>,
+    frame: &Frame,
+) -> anyhow::Result<Vec<GraphEpisode>> {
+    eps.iter()
+        .map(|e| {
+            prepare(e, cache, frame)
+                .with_context(|| format!("episode {} of {}", e.index, e.task))
+        })
+        .collect()
+}
+
+pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
+    let tasks = parse_tasks(&a.tasks)?;
+    let kind = EncoderKind::ALL
+        .into_iter()
+        .find(|k| k.name() == a.encoder)
+        .with_context(|| format!("unknown encoder {:?} (minilm, static, hash)", a.encoder))?;
+    let loss = match a.loss.as_str() {
+        "single" => LossWeights::SINGLE_PREDICATE,
+        "composite" => LossWeights::COMPOSITE,
+        other => anyhow::bail!("--loss {other:?}: expected single or composite"),
+    };
+    let val_grid = parse_grid(&a.val_grid)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+
+    let encoder = load(kind)?;
+    let frame = Frame::REFERENCE;
+    let train_eps = load_split(&tasks, Split::Train, a.train_n, a.data.as_deref())?;
+    let val_eps = load_split(&tasks, Split::Val, a.val_n, a.data.as_deref())?;
+    let mut cache = EmbeddingCache::new(encoder.as_ref());
+    let train = graphs(&train_eps, &mut cache, &frame)?;
+    let val = graphs(&val_eps, &mut cache, &frame)?;
+    let table = cache.edge_table()?;
+    let digest = data_digest(encoder.id(), &train_eps)?;
+    let mut err = std::io::stderr().lock();
+    writeln!(
+        err,
+        "{} train / {} val episodes over {} task(s), encoder {} (d {}), {} distinct strings embedded",
+        train_eps.len(),
+        val_eps.len(),
+        tasks.len(),
+        encoder.id(),
+        encoder.dim(),
+        cache.len()
+    )?;
+    drop(err);
+
+    let cfg = FitConfig {
+        estimator: EstimatorConfig::new(encoder.dim(), a.dh),
+        optim: OptimConfig {
+            lr: a.lr,
+            ..OptimConfig::default()
+        },
+        loss,
+        epochs: a.epochs,
+        seed: a.seed,
+        val_grid,
+        checkpoint: Some(a.out.join("best.safetensors")),
+    };
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    let result = fit(&cfg, table, &train, (&val_eps, &val), &frame, &bar)?;
+
+    let mut log = String::from("epoch\ttrain_loss\ttrain_nll\ttrain_ce\tval_score\tseconds\n");
+    for e in &result.epochs {
+        log.push_str(&format!(
+            "{}\t{:.6}\t{:.6}\t{:.6}\t{:.6}\t{:.2}\n",
+            e.epoch, e.train_loss, e.train_nll, e.train_ce, e.val_score, e.seconds
+        ));
+    }
+    std::fs::write(a.out.join("train-log.tsv"), log)?;
+    let info = ModelInfo {
+        encoder_id: encoder.id().to_string(),
+        frame,
+        training_data_digest: Some(digest),
+        provenance: format!(
+            "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --loss {} \
+             --val-grid {} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
+            a.tasks,
+            a.encoder,
+            a.epochs,
+            a.dh,
+            a.seed,
+            a.lr,
+            a.loss,
+            a.val_grid,
+            train_eps.len(),
+            val_eps.len(),
+            result.best_epoch,
+            a.epochs,
+            result.best_score
+        ),
+    };
+    let path = a.out.join("model.onnx");
+    onnx::write_model(&result.best, &info, &path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    writeln!(
+        std::io::stdout(),
+        "best epoch {} (val {:.4}); wrote {} and {}",
+        result.best_epoch,
+        result.best_score,
+        a.out.join("best.safetensors").display(),
+        path.display()
+    )?;
+    Ok(())
+}
