@@ -68,10 +68,10 @@ pub fn to_components(
     }
     let m = frame.metres_per_unit();
     let mut mix = Mixture::new();
-    for j in 0..n {
+    for (j, centre) in centres.iter().enumerate() {
         let [c, s] = values.direction[j];
         let comp = PolarComponent::new(
-            Point::new(centres[j][0], centres[j][1]),
+            Point::new(centre[0], centre[1]),
             values.log_w[j],
             values.mu_d[j] * m,
             values.sigma_d[j] * m,

@@ -155,10 +155,11 @@ pub fn fit(
     );
 
     let mut order: Vec<usize> = (0..train.len()).collect();
-    let mut best: Option<(usize, f64, Vec<(String, candle_core::Tensor)>)> = None;
+    let mut best: Option<(usize, f64, Weights)> = None;
     let mut reports = Vec::with_capacity(cfg.epochs);
     let mut step = 0usize;
-    let mut last_val = f64::NAN;
+    // Shown on the bar until the first validation has run.
+    let mut last_val = String::from("-");
     for epoch in 1..=cfg.epochs {
         let t0 = std::time::Instant::now();
         bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
@@ -194,15 +195,14 @@ pub fn fit(
                 state = out.state.detach();
                 bar.inc(1);
                 bar.set_message(format!(
-                    "loss {:.3}, val {:.3}",
+                    "loss {:.3}, val {last_val}",
                     sum / (step - (epoch - 1) * steps_per_epoch) as f64,
-                    last_val
                 ));
             }
         }
         let k = steps_per_epoch as f64;
         let val_score = components::validation_score(&est, val.0, val.1, frame, cfg.val_grid)?;
-        last_val = val_score;
+        last_val = format!("{val_score:.3}");
         let report = EpochReport {
             epoch,
             train_loss: sum / k,
@@ -241,8 +241,11 @@ pub fn fit(
     })
 }
 
+/// Named parameter values.
+type Weights = Vec<(String, candle_core::Tensor)>;
+
 /// A copy of every parameter's current value (the Vars themselves keep changing).
-fn snapshot(params: &ParamStore) -> anyhow::Result<Vec<(String, candle_core::Tensor)>> {
+fn snapshot(params: &ParamStore) -> anyhow::Result<Weights> {
     params
         .named()
         .iter()
