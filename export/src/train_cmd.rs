@@ -51,6 +51,9 @@ pub(crate) struct TrainArgs {
     /// Loss weights: `single` (alpha 0.02, beta 10) or `composite` (alpha 0.002, beta 4).
     #[arg(long, default_value = "single")]
     loss: String,
+    /// A step loss above this stops training as diverged.
+    #[arg(long, default_value_t = lingo_export::fit::DEFAULT_MAX_LOSS)]
+    max_loss: f64,
     /// Validation grid, `NXxNY` (the full grid is 640x320).
     #[arg(long, default_value = "160x80")]
     val_grid: String,
@@ -79,8 +82,7 @@ fn graphs(
 ) -> anyhow::Result<Vec<GraphEpisode>> {
     eps.iter()
         .map(|e| {
-            prepare(e, cache, frame)
-                .with_context(|| format!("episode {} of {}", e.index, e.task))
+            prepare(e, cache, frame).with_context(|| format!("episode {} of {}", e.index, e.task))
         })
         .collect()
 }
@@ -131,6 +133,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         epochs: a.epochs,
         seed: a.seed,
         val_grid,
+        max_loss: a.max_loss,
         checkpoint: Some(a.out.join("best.safetensors")),
     };
     let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());

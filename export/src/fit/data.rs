@@ -136,10 +136,7 @@ pub fn prepare(
     check_workspace(ep, frame)?;
     let objects = &ep.scene.objects;
     let d_in = cache.dim();
-    let boxes: Vec<Aabb> = objects
-        .iter()
-        .map(|o| o.bbox())
-        .collect::<Result<_, _>>()?;
+    let boxes: Vec<Aabb> = objects.iter().map(|o| o.bbox()).collect::<Result<_, _>>()?;
     let centres: Vec<[f32; 2]> = boxes.iter().map(|b| [b.center().x, b.center().y]).collect();
     let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| frame.to_model(*c)).collect();
     let mut node_feat = Vec::with_capacity(objects.len() * d_in);

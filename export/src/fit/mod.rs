@@ -24,8 +24,11 @@ use crate::train::{OptimConfig, Trainer};
 
 use data::GraphEpisode;
 
-/// A loss above this is taken as divergence (the reference's losses are of order 10 to 100).
-pub const EXPLODED_LOSS: f64 = 1e6;
+/// The default largest step loss before training is stopped as diverged. The losses of a
+/// healthy run are of order 1 to 100, but the von Mises term can legitimately reach
+/// kappa * 2 ~ 2e9 for a concentrated head pointing the wrong way, so the bound sits above
+/// that (times the reference's largest alpha, 0.02).
+pub const DEFAULT_MAX_LOSS: f64 = 1e9;
 
 /// Training stopped because the loss or the gradient stopped being a usable number.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,7 +41,7 @@ pub enum Diverged {
         /// Optimiser step (0-based, over the whole run).
         step: usize,
     },
-    /// A step's loss exceeded [`EXPLODED_LOSS`].
+    /// A step's loss exceeded [`FitConfig::max_loss`].
     Exploded {
         /// 1-based epoch.
         epoch: usize,
@@ -46,6 +49,8 @@ pub enum Diverged {
         step: usize,
         /// The loss.
         loss: f64,
+        /// The bound it exceeded.
+        max: f64,
     },
     /// The gradient norm was NaN or infinite.
     NonFiniteGradient {
@@ -61,11 +66,19 @@ impl fmt::Display for Diverged {
         let hint = "lower the learning rate (--lr) or check the data";
         match self {
             Diverged::NonFiniteLoss { epoch, step } => {
-                write!(f, "training diverged: the loss is NaN or infinite at epoch {epoch}, step {step}; {hint}")
+                write!(
+                    f,
+                    "training diverged: the loss is NaN or infinite at epoch {epoch}, step {step}; {hint}"
+                )
             }
-            Diverged::Exploded { epoch, step, loss } => write!(
+            Diverged::Exploded {
+                epoch,
+                step,
+                loss,
+                max,
+            } => write!(
                 f,
-                "training diverged: the loss reached {loss:.3e} (> {EXPLODED_LOSS:e}) at epoch {epoch}, step {step}; {hint}"
+                "training diverged: the loss reached {loss:.3e} (> {max:e}) at epoch {epoch}, step {step}; {hint}"
             ),
             Diverged::NonFiniteGradient { epoch, step } => write!(
                 f,
@@ -92,6 +105,8 @@ pub struct FitConfig {
     pub seed: u64,
     /// The validation grid (nx, ny).
     pub val_grid: (u16, u16),
+    /// A step loss above this stops training as diverged ([`DEFAULT_MAX_LOSS`]).
+    pub max_loss: f64,
     /// Where the best checkpoint goes (safetensors); `None` keeps it in memory only.
     pub checkpoint: Option<PathBuf>,
 }
@@ -174,11 +189,12 @@ pub fn fit(
                 if !value.is_finite() {
                     return Err(Diverged::NonFiniteLoss { epoch, step }.into());
                 }
-                if value > EXPLODED_LOSS {
+                if value > cfg.max_loss {
                     return Err(Diverged::Exploded {
                         epoch,
                         step,
                         loss: value,
+                        max: cfg.max_loss,
                     }
                     .into());
                 }

@@ -51,6 +51,7 @@ fn config(d_in: usize, lr: f64) -> FitConfig {
         epochs: 2,
         seed: 7,
         val_grid: (40, 20),
+        max_loss: DEFAULT_MAX_LOSS,
         checkpoint: None,
     }
 }
@@ -109,6 +110,27 @@ fn a_huge_learning_rate_stops_with_a_divergence_error() -> anyhow::Result<()> {
     let d = err
         .downcast_ref::<Diverged>()
         .ok_or_else(|| anyhow::anyhow!("not a divergence error: {err:#}"))?;
-    assert!(d.to_string().contains("training diverged"));
+    assert!(d.to_string().contains("training diverged"), "{d}");
+    // The huge step makes the loss NaN or infinite, not merely large.
+    assert!(!matches!(d, Diverged::Exploded { .. }), "{d}");
     Ok(())
+}
+
+#[test]
+fn a_loss_above_the_bound_stops_at_the_first_step() -> anyhow::Result<()> {
+    let t = tiny()?;
+    let cfg = FitConfig {
+        max_loss: 1e-3,
+        ..config(t.d_in, 5e-5)
+    };
+    let err = match run(&t, &cfg) {
+        Ok(r) => anyhow::bail!("training with max_loss 1e-3 finished: {:?}", r.epochs),
+        Err(e) => e,
+    };
+    match err.downcast_ref::<Diverged>() {
+        Some(Diverged::Exploded {
+            epoch: 1, step: 0, ..
+        }) => Ok(()),
+        other => anyhow::bail!("expected Exploded at epoch 1 step 0, got {other:?} ({err:#})"),
+    }
 }
