@@ -227,10 +227,17 @@ pub fn fit(
             val_score,
             seconds: t0.elapsed().as_secs_f64(),
         };
-        bar.println(format!(
+        let line = format!(
             "epoch {epoch}: loss {:.4} (nll {:.4}, ce {:.4}), val {:.4}, {:.1} s",
             report.train_loss, report.train_nll, report.train_ce, val_score, report.seconds
-        ));
+        );
+        // A hidden bar (stderr not a terminal, or tests) drops println, so a log file gets the
+        // line from eprintln instead.
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
         reports.push(report);
         // Strictly better only, so the earliest of equal scores is kept.
         if best.as_ref().is_none_or(|b| val_score > b.1) {
