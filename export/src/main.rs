@@ -28,8 +28,8 @@ enum Command {
         /// The text encoder's output dimension.
         #[arg(long, default_value_t = 384)]
         encoder_dim: usize,
-        /// The text encoder's identifier, recorded in the metadata.
-        #[arg(long, default_value = "paraphrase-MiniLM-L3-v2")]
+        /// The text encoder's identifier, recorded in the metadata (the id host-tools gives it).
+        #[arg(long, default_value = "minilm-l3-v2")]
         encoder_id: String,
         /// Hidden size D_H.
         #[arg(long, default_value_t = 64)]

@@ -21,7 +21,7 @@ fn init_model() -> Result<Vec<u8>, Box<dyn std::error::Error>> {
     let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, 384, seed ^ 0x5eed);
     let net = Network::seeded(EstimatorConfig::new(384, 64), table, seed)?;
     let info = ModelInfo {
-        encoder_id: "paraphrase-MiniLM-L3-v2".into(),
+        encoder_id: "minilm-l3-v2".into(),
         frame: Frame::REFERENCE,
         training_data_digest: None,
         provenance: "bench_step".into(),
@@ -50,7 +50,7 @@ fn stats(mut t: Vec<Duration>) -> (f64, f64, f64) {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (bytes, id) = match args.as_slice() {
-        [] => (init_model()?, "paraphrase-MiniLM-L3-v2".to_string()),
+        [] => (init_model()?, "minilm-l3-v2".to_string()),
         [path, id] => (std::fs::read(path)?, id.clone()),
         _ => return Err("usage: bench_step [MODEL.onnx ENCODER_ID]".into()),
     };

@@ -62,7 +62,7 @@ pub mod keys {
 /// What the writer records beside the network itself.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelInfo {
-    /// The text encoder's identifier (e.g. "paraphrase-MiniLM-L3-v2").
+    /// The text encoder's identifier (e.g. "minilm-l3-v2" or "static-v1-d192-93a0be2f").
     pub encoder_id: String,
     /// The scene-to-model frame transform the network was trained in.
     pub frame: Frame,
