@@ -48,6 +48,9 @@ pub(crate) struct TrainArgs {
     /// Peak learning rate.
     #[arg(long, default_value_t = 5e-5)]
     lr: f64,
+    /// Cosine schedule period in optimiser steps; 0 = the whole run (epochs x relation steps).
+    #[arg(long, default_value_t = 10_000)]
+    t_max: usize,
     /// Loss weights: `single` (alpha 0.02, beta 10) or `composite` (alpha 0.002, beta 4).
     #[arg(long, default_value = "single")]
     loss: String,
@@ -123,10 +126,13 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
     )?;
     drop(err);
 
+    let steps: usize = train.iter().map(|g| g.steps.len()).sum();
+    let t_max = if a.t_max == 0 { (steps * a.epochs).max(1) } else { a.t_max };
     let cfg = FitConfig {
         estimator: EstimatorConfig::new(encoder.dim(), a.dh),
         optim: OptimConfig {
             lr: a.lr,
+            t_max,
             ..OptimConfig::default()
         },
         loss,
@@ -152,7 +158,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         frame,
         training_data_digest: Some(digest),
         provenance: format!(
-            "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --loss {} \
+            "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --t-max {} --loss {} \
              --val-grid {} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
             a.tasks,
             a.encoder,
@@ -160,6 +166,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
             a.dh,
             a.seed,
             a.lr,
+            a.t_max,
             a.loss,
             a.val_grid,
             train_eps.len(),

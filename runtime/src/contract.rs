@@ -184,6 +184,21 @@ pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<M
     })
 }
 
+/// The encoder an estimator file declares (`lingo.encoder.id`, `lingo.encoder.dim`), read
+/// without building the graph, so a caller can load the matching text encoder before
+/// [`crate::Estimator::from_bytes`] checks the rest of the contract.
+pub fn declared_encoder(bytes: &[u8]) -> Result<(String, usize), RuntimeError> {
+    use tract_onnx::prelude::Framework as _;
+    let proto = tract_onnx::onnx()
+        .proto_model_for_read(&mut &bytes[..])
+        .map_err(|e| RuntimeError::NotOnnx { reason: format!("{e:#}") })?;
+    let all: BTreeMap<String, String> =
+        proto.metadata_props.iter().map(|e| (e.key.clone(), e.value.clone())).collect();
+    let id = get(&all, "lingo.encoder.id")?.to_string();
+    let dim = positive_int(&all, "lingo.encoder.dim")?;
+    Ok((id, dim))
+}
+
 /// Checks one declared tensor against its contract type.
 fn check_tensor(
     name: &'static str,

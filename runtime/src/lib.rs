@@ -16,7 +16,7 @@ mod error;
 mod estimator;
 mod session;
 
-pub use contract::{EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS};
+pub use contract::{EncoderSpec, declared_encoder, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS};
 pub use convert::to_mixture;
 pub use error::RuntimeError;
 pub use estimator::{Estimator, GraphInputs, StepOutputs};

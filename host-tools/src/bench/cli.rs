@@ -9,7 +9,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::dataset;
 use super::eval::{TaskResult, depth_table, evaluate, table};
-use super::grounder::{BagOfWords, Grounder, Oracle, Rules, lingo_unavailable};
+use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
+use super::lingo::{Lingo, default_model_path};
 use super::plot::plot_depths;
 use super::task::{Split, Task};
 use crate::encoders::TextEncoder;
@@ -56,7 +57,8 @@ struct EvalArgs {
     /// oracle, rules or lingo.
     #[arg(long)]
     grounder: String,
-    /// The estimator model (lingo grounder only).
+    /// The estimator model (lingo grounder only; default: $LINGO_MODEL, else the checkout's
+    /// models/lingo-default.onnx).
     #[arg(long)]
     model: Option<PathBuf>,
     /// Text encoder of the rules grounder: static (the embedded default), minilm (needs
@@ -81,6 +83,13 @@ struct EvalArgs {
     /// Fail (exit status 2) when any task's success score is below this (for CI).
     #[arg(long)]
     require_score: Option<f64>,
+    /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
+    /// fail (exit status 2) when a task scores more than --max-drop points under its record.
+    #[arg(long)]
+    against: Option<PathBuf>,
+    /// With --against: the largest allowed drop, in score points.
+    #[arg(long, default_value_t = 3.0, requires = "against")]
+    max_drop: f64,
 }
 
 /// Runs `lingo bench ...`; a failure is one line on stderr and exit status 2.
@@ -150,7 +159,10 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             enc = encoder(&a.encoder)?;
             Box::new(Rules::new(enc.as_ref()))
         }
-        "lingo" => return Err(lingo_unavailable()),
+        "lingo" => {
+            let path = a.model.clone().unwrap_or_else(default_model_path);
+            Box::new(Lingo::load(&path)?)
+        }
         other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
     };
     if a.model.is_some() && a.grounder != "lingo" {
@@ -218,6 +230,28 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             print!("\n{depths}");
         }
     }
+    if let Some(path) = &a.against {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let record: Recorded = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not an `eval --json` output", path.display()))?;
+        let drops = score_drops(&record, &results, a.max_drop)?;
+        if !drops.is_empty() {
+            bail!(
+                "{} dropped more than {} points under {} on: {}",
+                grounder.name(),
+                a.max_drop,
+                path.display(),
+                drops.join(", ")
+            );
+        }
+        eprintln!(
+            "every task within {} points of {} ({} tasks)",
+            a.max_drop,
+            path.display(),
+            results.len()
+        );
+    }
     if let Some(min) = a.require_score {
         let low: Vec<String> = results
             .iter()
@@ -233,4 +267,75 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The part of a recorded `eval --json` output that `--against` reads.
+#[derive(serde::Deserialize, Debug)]
+struct Recorded {
+    tasks: Vec<RecordedTask>,
+}
+
+/// One task of a recorded evaluation.
+#[derive(serde::Deserialize, Debug)]
+struct RecordedTask {
+    task: String,
+    score: f64,
+    episodes: usize,
+}
+
+/// The tasks of `now` that scored more than `max_drop` points under `record`, as
+/// "task now < recorded" lines. A task evaluated now but absent from the record, or recorded on
+/// a different number of episodes, is an error: the comparison would mean nothing.
+fn score_drops(record: &Recorded, now: &[TaskResult], max_drop: f64) -> anyhow::Result<Vec<String>> {
+    let mut drops = Vec::new();
+    for r in now {
+        let Some(old) = record.tasks.iter().find(|t| t.task == r.task) else {
+            bail!("task {} has no recorded score", r.task);
+        };
+        if old.episodes != r.episodes {
+            bail!(
+                "task {} was recorded on {} episodes, evaluated now on {}",
+                r.task,
+                old.episodes,
+                r.episodes
+            );
+        }
+        if r.score < old.score - max_drop {
+            drops.push(format!("{} {:.1} < {:.1}", r.task, r.score, old.score));
+        }
+    }
+    Ok(drops)
+}
+
+#[cfg(test)]
+mod against_tests {
+    use super::*;
+    use crate::bench::eval::PaperRow;
+
+    fn result(task: &str, score: f64, episodes: usize) -> TaskResult {
+        TaskResult {
+            task: task.into(),
+            score,
+            success: score,
+            episodes,
+            failures: 0,
+            by_relations: Vec::new(),
+            paper: PaperRow { cliport: 0.0, paragon: 0.0, srem: 0.0, lingo_space: 0.0 },
+        }
+    }
+
+    #[test]
+    fn drops_over_the_limit_are_reported_and_mismatches_are_errors() -> anyhow::Result<()> {
+        let record: Recorded = serde_json::from_str(
+            r#"{"grounder": "lingo", "tasks": [{"task": "a", "score": 90.0, "episodes": 20, "success": 1},
+                                                {"task": "b", "score": 80.0, "episodes": 20}]}"#,
+        )?;
+        // 87.5 is within 3 points of 90; 76.9 is 3.1 under 80.
+        let now = [result("a", 87.5, 20), result("b", 76.9, 20)];
+        assert_eq!(score_drops(&record, &now, 3.0)?, vec!["b 76.9 < 80.0".to_string()]);
+        assert!(score_drops(&record, &now[..1], 3.0)?.is_empty());
+        assert!(score_drops(&record, &[result("c", 1.0, 20)], 3.0).is_err());
+        assert!(score_drops(&record, &[result("a", 90.0, 10)], 3.0).is_err());
+        Ok(())
+    }
 }

@@ -33,14 +33,6 @@ impl Grounder for Oracle {
     }
 }
 
-/// The error `--grounder lingo` gives until the estimator exists.
-pub fn lingo_unavailable() -> anyhow::Error {
-    anyhow::anyhow!(
-        "the `lingo` grounder needs the trained estimator, which has not landed yet (issue \"Estimator ...\"); \
-         use --grounder oracle or --grounder rules"
-    )
-}
-
 /// Hand-set polar parameters of one predicate. Distances are measured from the reference
 /// centre and grow with the two objects' half extents along the direction, so "left of a big
 /// box" lands beyond the box's edge rather than inside it.
@@ -260,11 +252,6 @@ mod tests {
             Oracle.ground(ep).unwrap(),
             Point::new(ep.goal[0], ep.goal[1])
         );
-    }
-
-    #[test]
-    fn lingo_is_a_clear_error() {
-        assert!(lingo_unavailable().to_string().contains("has not landed"));
     }
 
     #[test]

@@ -7,6 +7,7 @@ pub mod episode;
 pub mod eval;
 pub mod generate;
 pub mod grounder;
+pub mod lingo;
 pub mod plot;
 pub mod rng;
 pub mod task;
