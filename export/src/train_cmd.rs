@@ -57,6 +57,15 @@ pub(crate) struct TrainArgs {
     /// A step loss above this stops training as diverged.
     #[arg(long, default_value_t = lingo_export::fit::DEFAULT_MAX_LOSS)]
     max_loss: f64,
+    /// Start from the weights of an earlier run's best.safetensors (same --dh and encoder)
+    /// instead of seeded ones, e.g. to train a shipped model further.
+    #[arg(long)]
+    init: Option<PathBuf>,
+    /// Threads of candle's CPU matrix products. One is the fastest for this network's small
+    /// matrices on a 2-core machine (measured: an epoch took 5.3 s on one thread, 17.1 s on
+    /// two); sets RAYON_NUM_THREADS unless it is already set.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
     /// Validation grid, `NXxNY` (the full grid is 640x320).
     #[arg(long, default_value = "160x80")]
     val_grid: String,
@@ -91,6 +100,11 @@ fn graphs(
 }
 
 pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        // SAFETY: called before any other thread of this process starts (candle's and
+        // rayon's pools are built lazily by the first tensor operation below).
+        unsafe { std::env::set_var("RAYON_NUM_THREADS", a.threads.max(1).to_string()) };
+    }
     let tasks = parse_tasks(&a.tasks)?;
     let kind = EncoderKind::ALL
         .into_iter()
@@ -141,6 +155,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         val_grid,
         max_loss: a.max_loss,
         checkpoint: Some(a.out.join("best.safetensors")),
+        init: a.init.clone(),
     };
     let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
     let result = fit(&cfg, table, &train, (&val_eps, &val), &frame, &bar)?;
@@ -159,7 +174,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         training_data_digest: Some(digest),
         provenance: format!(
             "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --t-max {} --loss {} \
-             --val-grid {} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
+             --val-grid {}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
             a.tasks,
             a.encoder,
             a.epochs,
@@ -169,6 +184,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
             a.t_max,
             a.loss,
             a.val_grid,
+            a.init.as_ref().map(|p| format!(" --init {}", p.display())).unwrap_or_default(),
             train_eps.len(),
             val_eps.len(),
             result.best_epoch,

@@ -109,6 +109,9 @@ pub struct FitConfig {
     pub max_loss: f64,
     /// Where the best checkpoint goes (safetensors); `None` keeps it in memory only.
     pub checkpoint: Option<PathBuf>,
+    /// Start from these weights (a checkpoint of an earlier run with the same sizes) instead
+    /// of seeded ones; the optimiser state and the schedule start afresh.
+    pub init: Option<PathBuf>,
 }
 
 /// One epoch's figures.
@@ -156,7 +159,15 @@ pub fn fit(
     if train.is_empty() {
         anyhow::bail!("no training episodes");
     }
-    let est = Estimator::seeded(cfg.estimator.clone(), table.clone(), cfg.seed)?;
+    let est = match &cfg.init {
+        Some(path) => Estimator::new(
+            cfg.estimator.clone(),
+            table.clone(),
+            ParamStore::load(path, DType::F32)?,
+        )
+        .map_err(|e| anyhow::anyhow!("initial weights {}: {e}", path.display()))?,
+        None => Estimator::seeded(cfg.estimator.clone(), table.clone(), cfg.seed)?,
+    };
     let mut trainer = Trainer::new(est.params(), cfg.optim)?;
     let dropout = DropoutRng::new(cfg.seed ^ 0xd50f_0a7e);
     let mut order_rng = SplitMix64::new(cfg.seed ^ 0x0bde_5eed);

@@ -53,6 +53,7 @@ fn config(d_in: usize, lr: f64) -> FitConfig {
         val_grid: (40, 20),
         max_loss: DEFAULT_MAX_LOSS,
         checkpoint: None,
+        init: None,
     }
 }
 
@@ -133,4 +134,58 @@ fn a_loss_above_the_bound_stops_at_the_first_step() -> anyhow::Result<()> {
         }) => Ok(()),
         other => anyhow::bail!("expected Exploded at epoch 1 step 0, got {other:?} ({err:#})"),
     }
+}
+
+#[test]
+fn init_starts_from_a_checkpoint_and_a_mismatched_one_is_an_error() -> anyhow::Result<()> {
+    let t = tiny()?;
+    let dir = std::env::temp_dir().join(format!("lingo-fit-init-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let ckpt = dir.join("best.safetensors");
+    let first = run(
+        &t,
+        &FitConfig {
+            epochs: 1,
+            checkpoint: Some(ckpt.clone()),
+            ..config(t.d_in, 1e-3)
+        },
+    )?;
+    // Zero epochs are not allowed, so one epoch at a negligible learning rate shows where the
+    // run started: its weights stay next to the checkpoint's, far from a fresh seed's.
+    let cont = run(
+        &t,
+        &FitConfig {
+            epochs: 1,
+            init: Some(ckpt.clone()),
+            optim: OptimConfig {
+                lr: 1e-12,
+                eta_min: 0.0,
+                ..OptimConfig::default()
+            },
+            ..config(t.d_in, 1e-12)
+        },
+    )?;
+    let a = first.best.params().named();
+    let b = cont.best.params().named();
+    let mut worst = 0.0f32;
+    for ((na, va), (nb, vb)) in a.iter().zip(b) {
+        assert_eq!(na, nb);
+        let d = (va.as_tensor() - vb.as_tensor())?
+            .abs()?
+            .flatten_all()?
+            .max(0)?
+            .to_scalar::<f32>()?;
+        worst = worst.max(d);
+    }
+    assert!(worst < 1e-6, "continued run moved a weight by {worst}");
+    // A checkpoint of another size does not load.
+    let wrong = FitConfig {
+        init: Some(ckpt),
+        estimator: EstimatorConfig::new(t.d_in, 16),
+        ..config(t.d_in, 1e-3)
+    };
+    let err = run(&t, &wrong).expect_err("a D_H 8 checkpoint loaded into D_H 16");
+    assert!(format!("{err:#}").contains("initial weights"), "{err:#}");
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
 }

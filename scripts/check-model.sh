@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# CI check of the shipped estimator (models/lingo-default.onnx): its size limit, its encoder,
+# and its scores on a quick subset of every task (the first 20 test episodes of each) against
+# the scores recorded in models/lingo-default.quick.json by the model card's command. Fails
+# when any task drops more than 3 points under its record.
+#
+#   scripts/check-model.sh                        # release build
+#   LINGO=target/debug/lingo scripts/check-model.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+MODEL="${MODEL:-models/lingo-default.onnx}"
+RECORD="${RECORD:-models/lingo-default.quick.json}"
+if [ -z "${LINGO:-}" ]; then
+    cargo build --quiet --release -p lingo-host-tools
+    LINGO=target/release/lingo
+fi
+[ -x "$LINGO" ] || { echo "check-model: no lingo binary at $LINGO" >&2; exit 1; }
+[ -f "$MODEL" ] || { echo "check-model: no model at $MODEL" >&2; exit 1; }
+[ -f "$RECORD" ] || { echo "check-model: no recorded scores at $RECORD" >&2; exit 1; }
+
+# The issue's limit: at most 16 MB.
+size=$(stat -c %s "$MODEL")
+if [ "$size" -gt 16000000 ]; then
+    echo "check-model: $MODEL is $size bytes, over the 16 MB limit" >&2
+    exit 1
+fi
+echo "check-model: $MODEL is $size bytes"
+
+"$LINGO" bench eval --task all --grounder lingo --model "$MODEL" --n 20 --quiet \
+    --against "$RECORD" --max-drop 3
