@@ -52,6 +52,9 @@ enum Command {
     },
     /// Train on benchmark tasks and write the best checkpoint and its ONNX file.
     Train(Box<train_cmd::TrainArgs>),
+    /// Write the ONNX file of a training checkpoint (e.g. the best.safetensors of a run that
+    /// was stopped before its end), with the training data's digest recomputed.
+    Onnx(Box<train_cmd::OnnxArgs>),
     /// Print a model's inputs, outputs, node count and metadata.
     Inspect {
         /// The ONNX file.
@@ -99,6 +102,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             )?;
         }
         Command::Train(args) => train_cmd::run(*args)?,
+        Command::Onnx(args) => train_cmd::onnx_from_checkpoint(*args)?,
         Command::Inspect { model } => {
             let bytes =
                 std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;

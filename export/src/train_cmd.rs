@@ -71,6 +71,68 @@ pub(crate) struct TrainArgs {
     val_grid: String,
 }
 
+/// The options of `lingo-export onnx`.
+#[derive(Args, Debug)]
+pub(crate) struct OnnxArgs {
+    /// The checkpoint (best.safetensors of `lingo-export train`).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// The tasks the checkpoint was trained on (comma-separated, or `all`): the training
+    /// data's digest is recomputed from their train splits.
+    #[arg(long)]
+    tasks: String,
+    /// Training episodes per task of the run (default: the suite's train size).
+    #[arg(long)]
+    train_n: Option<u32>,
+    /// Text encoder of the run: minilm, static or hash.
+    #[arg(long, default_value = "static")]
+    encoder: String,
+    /// Hidden size D_H of the run.
+    #[arg(long, default_value_t = 64)]
+    dh: usize,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs `lingo-export onnx`.
+pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
+    let tasks = parse_tasks(&a.tasks)?;
+    let encoder = load(encoder_kind(&a.encoder)?)?;
+    let train_eps = load_split(&tasks, Split::Train, a.train_n, None)?;
+    let mut cache = EmbeddingCache::new(encoder.as_ref());
+    let table = cache.edge_table()?;
+    let est = lingo_export::Estimator::new(
+        EstimatorConfig::new(encoder.dim(), a.dh),
+        table,
+        lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)?,
+    )
+    .with_context(|| format!("checkpoint {}", a.checkpoint.display()))?;
+    let info = ModelInfo {
+        encoder_id: encoder.id().to_string(),
+        frame: Frame::REFERENCE,
+        training_data_digest: Some(data_digest(encoder.id(), &train_eps)?),
+        provenance: format!(
+            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {} ({} train episodes)",
+            a.checkpoint.display(),
+            a.tasks,
+            a.encoder,
+            a.dh,
+            train_eps.len()
+        ),
+    };
+    onnx::write_model(&est, &info, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    writeln!(std::io::stdout(), "wrote {}", a.out.display())?;
+    Ok(())
+}
+
+fn encoder_kind(name: &str) -> anyhow::Result<EncoderKind> {
+    EncoderKind::ALL
+        .into_iter()
+        .find(|k| k.name() == name)
+        .with_context(|| format!("unknown encoder {name:?} (minilm, static, hash)"))
+}
+
 fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
     if s == "all" {
         return Ok(Task::ALL.to_vec());
@@ -106,10 +168,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         unsafe { std::env::set_var("RAYON_NUM_THREADS", a.threads.max(1).to_string()) };
     }
     let tasks = parse_tasks(&a.tasks)?;
-    let kind = EncoderKind::ALL
-        .into_iter()
-        .find(|k| k.name() == a.encoder)
-        .with_context(|| format!("unknown encoder {:?} (minilm, static, hash)", a.encoder))?;
+    let kind = encoder_kind(&a.encoder)?;
     let loss = match a.loss.as_str() {
         "single" => LossWeights::SINGLE_PREDICATE,
         "composite" => LossWeights::COMPOSITE,
