@@ -51,7 +51,8 @@ pub(crate) struct TrainArgs {
     /// Cosine schedule period in optimiser steps; 0 = the whole run (epochs x relation steps).
     #[arg(long, default_value_t = 10_000)]
     t_max: usize,
-    /// Loss weights: `single` (alpha 0.02, beta 10) or `composite` (alpha 0.002, beta 4).
+    /// Loss weights: `single` (alpha 0.02, beta 10), `composite` (alpha 0.002, beta 4), or
+    /// `ALPHA,BETA`.
     #[arg(long, default_value = "single")]
     loss: String,
     /// A step loss above this stops training as diverged.
@@ -172,7 +173,12 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
     let loss = match a.loss.as_str() {
         "single" => LossWeights::SINGLE_PREDICATE,
         "composite" => LossWeights::COMPOSITE,
-        other => anyhow::bail!("--loss {other:?}: expected single or composite"),
+        other => match other.split_once(',').map(|(a, b)| (a.trim().parse::<f64>(), b.trim().parse::<f64>())) {
+            Some((Ok(alpha), Ok(beta))) if alpha >= 0.0 && beta >= 0.0 && alpha + beta > 0.0 => {
+                LossWeights { alpha, beta }
+            }
+            _ => anyhow::bail!("--loss {other:?}: expected single, composite or ALPHA,BETA (non-negative, not both 0)"),
+        },
     };
     let val_grid = parse_grid(&a.val_grid)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
