@@ -8,7 +8,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::dataset;
-use super::eval::{TaskResult, depth_table, evaluate, table};
+use super::eval::{TaskResult, comparison_table, depth_table, evaluate, table};
 use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
 use super::lingo::{Lingo, default_model_path};
 use super::plot::plot_depths;
@@ -32,7 +32,7 @@ enum BenchCommand {
 
 #[derive(clap::Args, Debug)]
 struct GenerateArgs {
-    /// A task name, or `all`.
+    /// A task name, several comma-separated, or `all`.
     #[arg(long)]
     task: String,
     /// train, val or test.
@@ -51,10 +51,11 @@ struct GenerateArgs {
 
 #[derive(clap::Args, Debug)]
 struct EvalArgs {
-    /// A task name, or `all`.
+    /// A task name, several comma-separated, or `all`.
     #[arg(long)]
     task: String,
-    /// oracle, rules or lingo.
+    /// oracle, rules or lingo; several, comma-separated (`lingo,rules`), give one table with
+    /// a column each.
     #[arg(long)]
     grounder: String,
     /// The estimator model (lingo grounder only; default: $LINGO_MODEL, else the checkout's
@@ -107,14 +108,14 @@ pub fn run(args: BenchArgs) -> ExitCode {
     }
 }
 
-/// The tasks a `--task` value names.
+/// The tasks a `--task` value names: `all`, one name, or several comma-separated.
 fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
     if name == "all" {
         return Ok(Task::ALL.to_vec());
     }
-    Task::from_name(name)
-        .map(|t| vec![t])
-        .ok_or_else(|| Task::unknown(name))
+    name.split(',')
+        .map(|n| Task::from_name(n.trim()).ok_or_else(|| Task::unknown(n.trim())))
+        .collect()
 }
 
 fn generate(a: GenerateArgs) -> anyhow::Result<()> {
@@ -152,21 +153,36 @@ fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
 
 fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let tasks = tasks(&a.task)?;
-    let enc;
-    let grounder: Box<dyn Grounder + '_> = match a.grounder.as_str() {
-        "oracle" => Box::new(Oracle),
-        "rules" => {
-            enc = encoder(&a.encoder)?;
-            Box::new(Rules::new(enc.as_ref()))
+    let names: Vec<&str> = a.grounder.split(',').map(str::trim).collect();
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            bail!("grounder '{n}' is named twice");
         }
-        "lingo" => {
-            let path = a.model.clone().unwrap_or_else(default_model_path);
-            Box::new(Lingo::load(&path)?)
-        }
-        other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+    }
+    let enc = if names.contains(&"rules") {
+        Some(encoder(&a.encoder)?)
+    } else {
+        None
     };
-    if a.model.is_some() && a.grounder != "lingo" {
+    let mut grounders: Vec<Box<dyn Grounder + '_>> = Vec::new();
+    for name in &names {
+        grounders.push(match *name {
+            "oracle" => Box::new(Oracle),
+            "rules" => Box::new(Rules::new(
+                enc.as_deref().context("the rules grounder's encoder")?,
+            )),
+            "lingo" => {
+                let path = a.model.clone().unwrap_or_else(default_model_path);
+                Box::new(Lingo::load(&path)?)
+            }
+            other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+        });
+    }
+    if a.model.is_some() && !names.contains(&"lingo") {
         bail!("--model is only used by --grounder lingo");
+    }
+    if a.against.is_some() && grounders.len() != 1 {
+        bail!("--against compares one grounder with its record; name one grounder");
     }
     let mut splits = Vec::new();
     for &task in &tasks {
@@ -190,56 +206,85 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         }
         splits.push((task, episodes));
     }
-    let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum();
+    let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum::<u64>() * grounders.len() as u64;
     let bar = if a.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     };
     bar.set_style(
-        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
+        ProgressStyle::with_template("{msg:34} [{bar:40}] {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let mut results: Vec<TaskResult> = Vec::new();
-    for (task, episodes) in &splits {
-        bar.set_message(task.name());
-        results.push(evaluate(*task, episodes, grounder.as_ref(), &bar));
+    let mut runs: Vec<(&str, Vec<TaskResult>)> = Vec::new();
+    for g in &grounders {
+        let mut results: Vec<TaskResult> = Vec::new();
+        for (task, episodes) in &splits {
+            bar.set_message(format!("{} {}", g.name(), task.name()));
+            results.push(evaluate(*task, episodes, g.as_ref(), &bar));
+        }
+        runs.push((g.name(), results));
     }
     bar.finish_and_clear();
     if let Some(path) = &a.plot {
-        plot_depths(path, grounder.name(), &results)?;
+        // The first grounder's per-relation scores (the paper's Fig. 5).
+        plot_depths(path, runs[0].0, &runs[0].1)?;
+    }
+    #[derive(serde::Serialize)]
+    struct Run<'a> {
+        grounder: &'a str,
+        tasks: &'a [TaskResult],
     }
     if a.json {
-        #[derive(serde::Serialize)]
-        struct Out<'a> {
-            grounder: &'a str,
-            tasks: &'a [TaskResult],
+        if let [(name, results)] = runs.as_slice() {
+            println!(
+                "{}",
+                serde_json::to_string(&Run {
+                    grounder: name,
+                    tasks: results
+                })?
+            );
+        } else {
+            #[derive(serde::Serialize)]
+            struct Runs<'a> {
+                runs: Vec<Run<'a>>,
+            }
+            let runs = Runs {
+                runs: runs
+                    .iter()
+                    .map(|(g, t)| Run {
+                        grounder: g,
+                        tasks: t,
+                    })
+                    .collect(),
+            };
+            println!("{}", serde_json::to_string(&runs)?);
         }
-        println!(
-            "{}",
-            serde_json::to_string(&Out {
-                grounder: grounder.name(),
-                tasks: &results
-            })?
-        );
-    } else {
-        print!("{}", table(grounder.name(), &results));
-        let depths = depth_table(&results);
+    } else if let [(name, results)] = runs.as_slice() {
+        print!("{}", table(name, results));
+        let depths = depth_table(results);
         if !depths.is_empty() {
             print!("\n{depths}");
         }
+    } else {
+        print!("{}", comparison_table(&runs));
+        for (name, results) in &runs {
+            let depths = depth_table(results);
+            if !depths.is_empty() {
+                print!("\n{name}: {depths}");
+            }
+        }
     }
-    if let Some(path) = &a.against {
+    if let (Some(path), [(name, results)]) = (&a.against, runs.as_slice()) {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
         let record: Recorded = serde_json::from_str(&text)
             .with_context(|| format!("{} is not an `eval --json` output", path.display()))?;
-        let drops = score_drops(&record, &results, a.max_drop)?;
+        let drops = score_drops(&record, results, a.max_drop)?;
         if !drops.is_empty() {
             bail!(
-                "{} dropped more than {} points under {} on: {}",
-                grounder.name(),
+                "{name} dropped more than {} points under {} on: {}",
                 a.max_drop,
                 path.display(),
                 drops.join(", ")
@@ -253,17 +298,17 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(min) = a.require_score {
-        let low: Vec<String> = results
+        let low: Vec<String> = runs
             .iter()
-            .filter(|r| r.score < min)
-            .map(|r| format!("{} {:.1}", r.task, r.score))
+            .flat_map(|(name, results)| {
+                results
+                    .iter()
+                    .filter(|r| r.score < min)
+                    .map(move |r| format!("{name} {} {:.1}", r.task, r.score))
+            })
             .collect();
         if !low.is_empty() {
-            bail!(
-                "{} scored below {min} on: {}",
-                grounder.name(),
-                low.join(", ")
-            );
+            bail!("scores below {min}: {}", low.join(", "));
         }
     }
     Ok(())

@@ -160,6 +160,37 @@ pub fn table(grounder: &str, results: &[TaskResult]) -> String {
     s
 }
 
+/// Several grounders' results on the same tasks side by side: score (success) of each, and
+/// the paper's LINGO-Space column.
+pub fn comparison_table(runs: &[(&str, Vec<TaskResult>)]) -> String {
+    let mut s = String::new();
+    let _ = write!(s, "{:<30} {:>4}", "task", "n");
+    for (name, _) in runs {
+        let _ = write!(s, "  {:>15}", format!("{name} (success)"));
+    }
+    let _ = writeln!(s, "  | paper LINGO");
+    let _ = writeln!(s, "{}", "-".repeat(36 + 17 * runs.len() + 14));
+    let Some((_, first)) = runs.first() else {
+        return s;
+    };
+    for (i, r) in first.iter().enumerate() {
+        let _ = write!(s, "{:<30} {:>4}", r.task, r.episodes);
+        for (_, results) in runs {
+            match results.get(i).filter(|x| x.task == r.task) {
+                Some(x) => {
+                    let _ = write!(s, "  {:>15}", format!("{:.1} ({:.1})", x.score, x.success));
+                }
+                None => {
+                    let _ = write!(s, "  {:>15}", "-");
+                }
+            }
+        }
+        let _ = writeln!(s, "  | {:>6.1}", r.paper.lingo_space);
+    }
+    let _ = writeln!(s, "(score = mean satisfied/relations, success = all satisfied)");
+    s
+}
+
 /// The per-relation-count table of the tasks that have one (the paper's Fig. 5).
 pub fn depth_table(results: &[TaskResult]) -> String {
     let mut s = String::new();
@@ -215,7 +246,10 @@ mod tests {
             (1..=6).map(|d| (d, 2)).collect::<Vec<_>>()
         );
         assert!(table("oracle", std::slice::from_ref(&r)).contains("composite"));
-        assert!(depth_table(&[r]).contains(" 6 relations"));
+        assert!(depth_table(std::slice::from_ref(&r)).contains(" 6 relations"));
+        let both = comparison_table(&[("oracle", vec![r.clone()]), ("again", vec![r])]);
+        assert!(both.contains("oracle (success)") && both.contains("again (success)"));
+        assert!(both.contains("100.0 (100.0)    100.0 (100.0)  |   79.1"), "{both}");
     }
 
     #[test]
