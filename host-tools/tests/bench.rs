@@ -149,7 +149,7 @@ fn unknown_task_lists_the_known_ones_and_exits_2() {
 }
 
 #[test]
-fn lingo_grounder_says_the_estimator_is_missing() {
+fn lingo_grounder_with_a_missing_model_is_one_clear_line() {
     let o = lingo(&[
         "bench",
         "eval",
@@ -157,9 +157,13 @@ fn lingo_grounder_says_the_estimator_is_missing() {
         "composite",
         "--grounder",
         "lingo",
+        "--model",
+        "/nonexistent/lingo.onnx",
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("estimator"), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("cannot read model /nonexistent/lingo.onnx"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
 
 #[test]
@@ -216,7 +220,7 @@ fn require_score_fails_when_a_task_is_below() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("oracle scored below 100.5 on: paragon-simple 100.0"),
+        stderr(&o).contains("scores below 100.5: oracle paragon-simple 100.0"),
         "{}",
         stderr(&o)
     );
