@@ -3,5 +3,6 @@
 
 pub mod bench;
 pub mod encoders;
+pub mod ground;
 pub mod parse;
 pub mod scene_file;

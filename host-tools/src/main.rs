@@ -15,6 +15,8 @@ enum Cli {
     Encoders(lingo_host_tools::encoders::EncodersCommand),
     /// Parse an instruction with the rules parser, or report its accuracy.
     Parse(ParseArgs),
+    /// Ground an instruction in a scene file: the goal, and optionally JSON, a plot, checks.
+    Ground(lingo_host_tools::ground::cli::GroundArgs),
 }
 
 /// `lingo parse "INSTRUCTION" [--json]` or `lingo parse --accuracy [--n N] [--paraphrases FILE]`.
@@ -77,6 +79,7 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
             },
+            Cli::Ground(args) => lingo_host_tools::ground::cli::run(args),
             Cli::Encoders(cmd) => match lingo_host_tools::encoders::cli(cmd) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {

@@ -292,6 +292,45 @@ fn build() -> Vec<Phrase> {
     out
 }
 
+/// The canonical predicate a predicate word or phrase names, read through the same relation
+/// phrases as the rules parser: a canonical name ("above-left", "close"), a relation phrase
+/// ("to the left of", "behind", "on top of"), or the bare head of one ("front", "top left",
+/// "close", "far", "upper_left"), which is tried with the preposition frames the phrase table
+/// uses ("X of", "to the X of", "in X of", "X to", "X from"). Case, surrounding whitespace and
+/// underscores for hyphens do not matter; anything else is `None`.
+pub(crate) fn canonical_predicate(text: &str) -> Option<Predicate> {
+    let norm = text.trim().to_lowercase().replace('_', "-");
+    if let Some(p) = Predicate::from_name(&norm) {
+        return Some(p);
+    }
+    let words: Vec<&str> = norm.split_whitespace().collect();
+    if words.is_empty() {
+        return None;
+    }
+    let framed = |before: &[&'static str], after: &[&'static str]| -> Vec<&str> {
+        let mut w: Vec<&str> = before.to_vec();
+        w.extend_from_slice(&words);
+        w.extend_from_slice(after);
+        w
+    };
+    let frames: [(&[&'static str], &[&'static str]); 7] = [
+        (&[], &[]),
+        (&[], &["of"]),
+        (&["to", "the"], &["of"]),
+        (&["in"], &["of"]),
+        (&["at", "the"], &["of"]),
+        (&[], &["to"]),
+        (&[], &["from"]),
+    ];
+    frames.iter().find_map(|(before, after)| {
+        let want = framed(before, after);
+        relation_phrases()
+            .iter()
+            .find(|(phrase, _)| *phrase == want)
+            .map(|(_, p)| *p)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,6 +387,44 @@ mod tests {
     fn every_predicate_has_a_phrase() {
         for pred in Predicate::ALL {
             assert!(relation_phrases().iter().any(|(_, p)| *p == pred), "{pred}");
+        }
+    }
+
+    #[test]
+    fn predicate_words_map_to_canonical_predicates() {
+        use Predicate::*;
+        let cases = [
+            ("left", Left),
+            ("LEFT", Left),
+            ("above-left", AboveLeft),
+            ("above_left", AboveLeft),
+            ("to the left of", Left),
+            ("left of", Left),
+            ("behind", Above),
+            ("front", Below),
+            ("in front of", Below),
+            ("upper left", AboveLeft),
+            ("top-right", AboveRight),
+            ("lower left corner", BelowLeft),
+            ("on top of", In),
+            ("inside", In),
+            ("into", In),
+            ("middle", Center),
+            ("next to", Close),
+            ("near", Close),
+            ("close", Close),
+            ("far", Far),
+            ("away from", Far),
+            ("far from", Far),
+        ];
+        for (text, want) in cases {
+            assert_eq!(canonical_predicate(text), Some(want), "{text}");
+        }
+        for text in ["", "  ", "under", "between", "left right", "of", "the", "blorp"] {
+            assert_eq!(canonical_predicate(text), None, "{text}");
+        }
+        for p in Predicate::ALL {
+            assert_eq!(canonical_predicate(p.name()), Some(p));
         }
     }
 }

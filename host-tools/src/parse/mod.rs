@@ -4,6 +4,7 @@
 
 pub mod accuracy;
 mod lexicon;
+pub mod llm;
 mod rules;
 
 use std::fmt;
@@ -11,7 +12,11 @@ use std::fmt;
 use lingo_core::Predicate;
 use serde::{Deserialize, Serialize};
 
+pub use llm::{LlmConfig, LlmError, LlmParser};
 pub use rules::RulesParser;
+
+/// The source a parse names when the robot moves itself ("move to the front of the table").
+pub const ROBOT_SOURCE: &str = lexicon::ROBOT;
 
 /// One (reference, predicate) pair; serialised as a two-element array, as in `lingo ground
 /// --json`'s "parse" field.
@@ -94,6 +99,8 @@ pub enum ParseError {
         /// The other object.
         second: String,
     },
+    /// The `llm` parser failed: the service, its reply, or the reply's checks.
+    Llm(LlmError),
 }
 
 impl fmt::Display for ParseError {
@@ -129,13 +136,14 @@ impl fmt::Display for ParseError {
                 "the instruction moves two objects, \"{first}\" and \"{second}\"; one per \
                  instruction"
             ),
+            ParseError::Llm(e) => e.fmt(f),
         }
     }
 }
 
 impl std::error::Error for ParseError {}
 
-/// An instruction parser (the offline rules, or later an LLM).
+/// An instruction parser (the offline rules, or an LLM).
 pub trait Parser {
     /// The parser's name as the command line spells it ("rules", "llm").
     fn name(&self) -> &'static str;

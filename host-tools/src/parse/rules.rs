@@ -27,7 +27,7 @@ impl Parser for RulesParser {
 
 /// Lower-cases, makes commas and semicolons tokens of their own, drops other punctuation
 /// except hyphens and apostrophes inside words, and splits on whitespace.
-fn tokenize(text: &str) -> Vec<String> {
+pub(crate) fn tokenize(text: &str) -> Vec<String> {
     let mut spaced = String::with_capacity(text.len() + 8);
     for c in text.chars() {
         match c {

@@ -1,0 +1,291 @@
+//! The `lingo ground` command line: flags, the order of the checks, and the text and JSON
+//! output (docs/ground.md).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::explain::{self, Candidate};
+use super::model::{self, MODEL_ENV};
+use super::resolve::{DEFAULT_MIN_SIMILARITY, ObjectMatch};
+use super::skills::{SkillMatch, SkillSet};
+use super::{GroundConfig, GroundError, Grounded, StepInfo, Timings, ground, plot};
+use crate::parse::{LlmError, LlmParser, Parse, ParseError, Parser, RulesParser};
+use crate::scene_file::SceneFile;
+
+/// Which parser reads the instruction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ParserKind {
+    /// The offline rules parser (default).
+    Rules,
+    /// An OpenAI-compatible chat-completions service (LINGO_LLM_* variables).
+    Llm,
+}
+
+/// `lingo ground --scene FILE [--model ONNX] [--parser rules|llm] [--json] [--plot PNG]
+/// [--explain] "INSTRUCTION"`.
+#[derive(clap::Args, Debug)]
+pub struct GroundArgs {
+    /// The scene file (docs/scene-file.md).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// The estimator (default: $LINGO_MODEL, else models/lingo-default.onnx).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// The instruction parser.
+    #[arg(long, value_enum, default_value = "rules")]
+    pub parser: ParserKind,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write a PNG of the distribution, the objects and the candidates.
+    #[arg(long, value_name = "PNG")]
+    pub plot: Option<PathBuf>,
+    /// Check every relation at the goal and each candidate with lingo-core's checkers.
+    #[arg(long)]
+    pub explain: bool,
+    /// A skill-set file (default: the built-in set of docs/ground.md).
+    #[arg(long, value_name = "FILE")]
+    pub skills: Option<PathBuf>,
+    /// Least cosine similarity between a phrase and an object label.
+    #[arg(long, default_value_t = DEFAULT_MIN_SIMILARITY)]
+    pub min_similarity: f32,
+    /// Ranked candidates to report (0 ..= 8).
+    #[arg(long, default_value_t = 3)]
+    pub top_k: usize,
+    /// The instruction.
+    pub instruction: String,
+}
+
+/// A ranked candidate in the JSON output.
+#[derive(Serialize)]
+struct RankedOut {
+    point: [f32; 2],
+    log_density: f32,
+    mass_share: f32,
+}
+
+/// A relation and the object its reference names.
+#[derive(Serialize)]
+struct ReferenceOut<'a> {
+    predicate: lingo_core::Predicate,
+    #[serde(flatten)]
+    object: &'a ObjectMatch,
+}
+
+#[derive(Serialize)]
+struct MaskOut<'a> {
+    footprint: [f32; 2],
+    keep_inside: bool,
+    obstacles: &'a [u32],
+}
+
+#[derive(Serialize)]
+struct ModelOut<'a> {
+    path: String,
+    encoder: &'a str,
+}
+
+/// The JSON object `--json` prints.
+#[derive(Serialize)]
+struct Report<'a> {
+    goal: [f32; 2],
+    parse: &'a Parse,
+    parser: &'static str,
+    skill: &'a SkillMatch,
+    source: Option<&'a ObjectMatch>,
+    references: Vec<ReferenceOut<'a>>,
+    log_density: f32,
+    entropy: f32,
+    top_k: Vec<RankedOut>,
+    mask: MaskOut<'a>,
+    steps: &'a [StepInfo],
+    model: ModelOut<'a>,
+    timings_ms: &'a Timings,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    explain: Option<&'a [Candidate]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    plot: Option<String>,
+}
+
+/// Runs `lingo ground` and returns its exit status; errors are one line on stderr.
+pub fn run(args: GroundArgs) -> ExitCode {
+    match execute(&args) {
+        Ok(out) => {
+            print!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Parser errors: the service failing is not bad input, anything else about the instruction
+/// or the reply is.
+fn parse_error(e: ParseError) -> GroundError {
+    match &e {
+        ParseError::Llm(
+            LlmError::Timeout { .. }
+            | LlmError::Transport { .. }
+            | LlmError::Status { .. }
+            | LlmError::Body { .. }
+            | LlmError::NoReply { .. },
+        ) => GroundError::failure(e),
+        _ => GroundError::bad(e),
+    }
+}
+
+/// Everything `lingo ground` prints on success.
+fn execute(args: &GroundArgs) -> Result<String, GroundError> {
+    let start = Instant::now();
+    let scene = SceneFile::read(&args.scene).map_err(|e| GroundError::bad(format!("{e:#}")))?;
+    let skills = match &args.skills {
+        Some(p) => SkillSet::read(p).map_err(|e| GroundError::bad(format!("{e:#}")))?,
+        None => SkillSet::default(),
+    };
+    if !(args.min_similarity.is_finite() && (-1.0..=1.0).contains(&args.min_similarity)) {
+        return Err(GroundError::BadInput(format!(
+            "--min-similarity {} is not a cosine similarity in [-1, 1]",
+            args.min_similarity
+        )));
+    }
+    if args.top_k > lingo_core::MAX_GOALS {
+        return Err(GroundError::BadInput(format!(
+            "--top-k {} is more than {}",
+            args.top_k,
+            lingo_core::MAX_GOALS
+        )));
+    }
+    let parse_start = Instant::now();
+    let parser: Box<dyn Parser> = match args.parser {
+        ParserKind::Rules => Box::new(RulesParser),
+        ParserKind::Llm => Box::new(LlmParser::from_env().map_err(GroundError::bad)?),
+    };
+    let parse = parser.parse(&args.instruction).map_err(parse_error)?;
+    let parse_ms = parse_start.elapsed().as_secs_f64() * 1e3;
+
+    let path = model::model_path(args.model.as_deref(), std::env::var(MODEL_ENV).ok());
+    let loaded = model::load(&path).map_err(|e| GroundError::bad(format!("{e:#}")))?;
+    let config = GroundConfig {
+        min_similarity: args.min_similarity,
+        top_k: args.top_k,
+        ..GroundConfig::default()
+    };
+    let mut g = ground(&loaded, &scene, parse, &skills, &config)?;
+    g.timings.parse = parse_ms;
+    g.timings.load = loaded.load_time.as_secs_f64() * 1e3;
+    let candidates = if args.explain {
+        Some(explain::explain(&scene, &g).map_err(GroundError::failure)?)
+    } else {
+        None
+    };
+    if let Some(p) = &args.plot {
+        plot::write(p, &scene, &args.instruction, &g).map_err(|e| GroundError::bad(format!("{e:#}")))?;
+    }
+    g.timings.total = start.elapsed().as_secs_f64() * 1e3;
+    if args.json {
+        let report = report(&g, parser.name(), &loaded, candidates.as_deref(), args);
+        let text = serde_json::to_string(&report).map_err(GroundError::failure)?;
+        Ok(format!("{text}\n"))
+    } else {
+        Ok(text(&g, parser.name(), candidates.as_deref(), args))
+    }
+}
+
+fn report<'a>(
+    g: &'a Grounded,
+    parser: &'static str,
+    loaded: &'a model::LoadedModel,
+    candidates: Option<&'a [Candidate]>,
+    args: &GroundArgs,
+) -> Report<'a> {
+    let goal = g.grounding.goal;
+    Report {
+        goal: [goal.point.x, goal.point.y],
+        parse: &g.parse,
+        parser,
+        skill: &g.skill,
+        source: g.source.as_ref(),
+        references: g
+            .parse
+            .target
+            .iter()
+            .zip(&g.references)
+            .map(|(r, object)| ReferenceOut {
+                predicate: r.predicate,
+                object,
+            })
+            .collect(),
+        log_density: goal.log_density,
+        entropy: g.grounding.entropy,
+        top_k: g
+            .grounding
+            .alternatives
+            .iter()
+            .map(|r| RankedOut {
+                point: [r.goal.point.x, r.goal.point.y],
+                log_density: r.goal.log_density,
+                mass_share: r.mass_share,
+            })
+            .collect(),
+        mask: MaskOut {
+            footprint: [g.mask.footprint().x, g.mask.footprint().y],
+            keep_inside: g.mask.keep_inside(),
+            obstacles: &g.obstacles,
+        },
+        steps: &g.steps,
+        model: ModelOut {
+            path: loaded.path.display().to_string(),
+            encoder: loaded.encoder.id(),
+        },
+        timings_ms: &g.timings,
+        explain: candidates,
+        plot: args.plot.as_ref().map(|p| p.display().to_string()),
+    }
+}
+
+fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &GroundArgs) -> String {
+    let goal = g.grounding.goal.point;
+    let mut out = format!("goal: ({:.4}, {:.4}) m\n", goal.x, goal.y);
+    let relations: Vec<String> = g
+        .parse
+        .target
+        .iter()
+        .zip(&g.references)
+        .map(|(r, m)| format!("{} {:?} -> #{} {:?}", r.predicate, r.reference, m.id, m.label))
+        .collect();
+    let source = match &g.source {
+        Some(s) => format!("{:?} -> #{} {:?}", s.phrase, s.id, s.label),
+        None => "robot".to_string(),
+    };
+    out.push_str(&format!(
+        "parse ({parser}): {} {source}; {}\n",
+        g.parse.action,
+        relations.join("; ")
+    ));
+    out.push_str(&format!(
+        "skill: {} (via {:?}, similarity {:.2})\n",
+        g.skill.name, g.skill.phrase, g.skill.similarity
+    ));
+    let ranked: Vec<String> = g
+        .grounding
+        .alternatives
+        .iter()
+        .map(|r| format!("({:.4}, {:.4}) {:.3}", r.goal.point.x, r.goal.point.y, r.mass_share))
+        .collect();
+    if !ranked.is_empty() {
+        out.push_str(&format!("top-{}: {}\n", ranked.len(), ranked.join(", ")));
+    }
+    out.push_str(&format!("entropy: {:.3} nats\n", g.grounding.entropy));
+    if let Some(c) = candidates {
+        out.push_str(&explain::table(c));
+    }
+    if let Some(p) = &args.plot {
+        out.push_str(&format!("plot: {}\n", p.display()));
+    }
+    out
+}
