@@ -49,7 +49,8 @@ fn model() -> &'static str {
 
 /// A file under this test binary's scratch folder.
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("ground-cli-{}", std::process::id()));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("ground-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir.join(name)
 }
@@ -65,16 +66,31 @@ fn write_scene(name: &str, text: &str) -> PathBuf {
 fn assert_bad(out: &Output, want: &str) -> String {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     let lines: Vec<&str> = stderr.lines().collect();
     assert_eq!(lines.len(), 1, "stderr: {stderr:?}");
-    assert!(lines[0].starts_with("error: ") && lines[0].contains(want), "{:?} lacks {want:?}", lines[0]);
+    assert!(
+        lines[0].starts_with("error: ") && lines[0].contains(want),
+        "{:?} lacks {want:?}",
+        lines[0]
+    );
     lines[0].to_string()
 }
 
 fn ground_bad_scene(name: &str, text: &str, want: &str) -> String {
     let p = write_scene(name, text);
-    let out = lingo(&["ground", "--scene", p.to_str().unwrap(), "--model", model(), INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        p.to_str().unwrap(),
+        "--model",
+        model(),
+        INSTRUCTION,
+    ]);
     assert_bad(&out, want)
 }
 
@@ -104,18 +120,34 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     let png = scratch("goal.png");
     let _ = std::fs::remove_file(&png);
     let out = lingo(&[
-        "ground", "--scene", EXAMPLE, "--model", model(), "--json", "--explain", "--plot",
-        png.to_str().unwrap(), INSTRUCTION,
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--json",
+        "--explain",
+        "--plot",
+        png.to_str().unwrap(),
+        INSTRUCTION,
     ]);
     let stdout = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(out.stderr.is_empty());
     assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
     let v: Value = serde_json::from_str(&stdout).unwrap();
 
     let scene = SceneFile::read(Path::new(EXAMPLE)).unwrap();
     let goal = pair(&v["goal"]);
-    assert!((0.0..=1.0).contains(&goal[0]) && (0.0..=0.5).contains(&goal[1]), "{goal:?}");
+    assert!(
+        (0.0..=1.0).contains(&goal[0]) && (0.0..=0.5).contains(&goal[1]),
+        "{goal:?}"
+    );
     assert_eq!(
         v["parse"],
         serde_json::json!({"action": "put", "source": "cyan bowl",
@@ -126,8 +158,14 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     assert_eq!(v["source"]["id"], 1);
     assert_eq!(v["source"]["label"], "cyan bowl");
     let refs = v["references"].as_array().unwrap();
-    assert_eq!((refs[0]["id"].as_u64(), refs[1]["id"].as_u64()), (Some(2), Some(3)));
-    assert_eq!((refs[0]["predicate"].as_str(), refs[1]["predicate"].as_str()), (Some("above"), Some("left")));
+    assert_eq!(
+        (refs[0]["id"].as_u64(), refs[1]["id"].as_u64()),
+        (Some(2), Some(3))
+    );
+    assert_eq!(
+        (refs[0]["predicate"].as_str(), refs[1]["predicate"].as_str()),
+        (Some("above"), Some("left"))
+    );
     assert!(f(&refs[0]["similarity"]) >= 0.6);
     assert!(f(&v["entropy"]).is_finite() && f(&v["entropy"]) > 0.0);
     assert!(f(&v["log_density"]).is_finite());
@@ -145,14 +183,24 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     for s in steps {
         let w = f(&s["attended"]["weight"]);
         assert!(w > 0.0 && w <= 1.0, "{s}");
-        assert!(scene.object(s["attended"]["id"].as_u64().unwrap() as u32).is_some());
+        assert!(
+            scene
+                .object(s["attended"]["id"].as_u64().unwrap() as u32)
+                .is_some()
+        );
     }
 
     // The mask: the bowl's footprint, the bowl itself no obstacle, and the goal respects it.
     assert_eq!(pair(&v["mask"]["footprint"]), [0.12, 0.12]);
-    let obstacles: Vec<u64> = v["mask"]["obstacles"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+    let obstacles: Vec<u64> = v["mask"]["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
     assert_eq!(obstacles, [2, 3, 5, 8, 13, 21]);
-    let placed = Aabb::from_center_size(Point::new(goal[0], goal[1]), Vector::new(0.12, 0.12)).unwrap();
+    let placed =
+        Aabb::from_center_size(Point::new(goal[0], goal[1]), Vector::new(0.12, 0.12)).unwrap();
     assert!(lingo_core::default_workspace().contains_box(&placed));
     for id in &obstacles {
         let b = scene.object(*id as u32).unwrap().bbox().unwrap();
@@ -168,7 +216,11 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
         let mut held = 0;
         for r in c["relations"].as_array().unwrap() {
             let pred = Predicate::from_name(r["predicate"].as_str().unwrap()).unwrap();
-            let b = scene.object(r["object"].as_u64().unwrap() as u32).unwrap().bbox().unwrap();
+            let b = scene
+                .object(r["object"].as_u64().unwrap() as u32)
+                .unwrap()
+                .bbox()
+                .unwrap();
             let want = check_point(pred, Point::new(p[0], p[1]), &b, &Thresholds::default());
             assert_eq!(r["point"].as_bool(), Some(want), "{r}");
             assert!(r["box"].is_boolean());
@@ -178,29 +230,65 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     }
 
     let bytes = std::fs::read(&png).expect("the plot was written");
-    assert_eq!(png_size(&bytes), (960, 536 + 141), "two relations: one row of step panels");
+    assert_eq!(
+        png_size(&bytes),
+        (960, 536 + 141),
+        "two relations: one row of step panels"
+    );
     assert_eq!(v["plot"], png.to_str().unwrap());
 }
 
 #[test]
 fn text_output_starts_with_the_goal_and_explains() {
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--explain", INSTRUCTION]);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--explain",
+        INSTRUCTION,
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8(out.stdout).unwrap();
     let first = stdout.lines().next().unwrap();
-    assert!(first.starts_with("goal: (") && first.ends_with(") m"), "{first}");
+    assert!(
+        first.starts_with("goal: (") && first.ends_with(") m"),
+        "{first}"
+    );
     assert!(stdout.contains("skill: pick-and-place"), "{stdout}");
-    assert!(stdout.contains("explain (point check / box check per relation):"), "{stdout}");
+    assert!(
+        stdout.contains("explain (point check / box check per relation):"),
+        "{stdout}"
+    );
     assert!(stdout.contains("above \"chocolate\" #2"), "{stdout}");
 }
 
 #[test]
 fn the_model_can_come_from_the_environment_and_the_robot_has_no_footprint() {
     let out = lingo_env(
-        &["ground", "--scene", EXAMPLE, "--json", "--top-k", "0", "move to the front of the chocolate bar"],
+        &[
+            "ground",
+            "--scene",
+            EXAMPLE,
+            "--json",
+            "--top-k",
+            "0",
+            "move to the front of the chocolate bar",
+        ],
         &[("LINGO_MODEL", model())],
     );
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["parse"]["source"], "robot");
     assert!(v["source"].is_null());
@@ -214,22 +302,55 @@ fn the_llm_parser_runs_end_to_end() {
     let content = r#"{"action": "move", "source": "cyan bowl", "target": [["chocolate", "behind"], ["silver spoon", "left of"]]}"#;
     let s = server::serve(vec![server::Reply::completion(content)]);
     let out = lingo_env(
-        &["ground", "--scene", EXAMPLE, "--model", model(), "--parser", "llm", "--json", INSTRUCTION],
-        &[("LINGO_LLM_BASE_URL", &s.base_url), ("LINGO_LLM_MODEL", "test-model")],
+        &[
+            "ground",
+            "--scene",
+            EXAMPLE,
+            "--model",
+            model(),
+            "--parser",
+            "llm",
+            "--json",
+            INSTRUCTION,
+        ],
+        &[
+            ("LINGO_LLM_BASE_URL", &s.base_url),
+            ("LINGO_LLM_MODEL", "test-model"),
+        ],
     );
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["parser"], "llm");
-    assert_eq!(v["parse"]["target"], serde_json::json!([["chocolate", "above"], ["silver spoon", "left"]]));
+    assert_eq!(
+        v["parse"]["target"],
+        serde_json::json!([["chocolate", "above"], ["silver spoon", "left"]])
+    );
     assert_eq!(v["skill"]["name"], "pick-and-place");
     assert_eq!(s.requests().len(), 1);
 }
 
 #[test]
 fn a_failing_llm_service_exits_1_with_one_line() {
-    let s = server::serve(vec![server::Reply::new(500, "boom"), server::Reply::new(500, "boom")]);
+    let s = server::serve(vec![
+        server::Reply::new(500, "boom"),
+        server::Reply::new(500, "boom"),
+    ]);
     let out = lingo_env(
-        &["ground", "--scene", EXAMPLE, "--model", model(), "--parser", "llm", INSTRUCTION],
+        &[
+            "ground",
+            "--scene",
+            EXAMPLE,
+            "--model",
+            model(),
+            "--parser",
+            "llm",
+            INSTRUCTION,
+        ],
         &[
             ("LINGO_LLM_BASE_URL", &s.base_url),
             ("LINGO_LLM_MODEL", "m"),
@@ -245,11 +366,25 @@ fn a_failing_llm_service_exits_1_with_one_line() {
 #[test]
 fn missing_and_unreadable_scene_files() {
     let missing = scratch("does-not-exist.json");
-    let out = lingo(&["ground", "--scene", missing.to_str().unwrap(), "--model", model(), INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        missing.to_str().unwrap(),
+        "--model",
+        model(),
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "No such file");
     let dir = scratch("a-directory.json");
     std::fs::create_dir_all(&dir).unwrap();
-    let out = lingo(&["ground", "--scene", dir.to_str().unwrap(), "--model", model(), INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        dir.to_str().unwrap(),
+        "--model",
+        model(),
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "a-directory.json");
 }
 
@@ -276,12 +411,29 @@ fn duplicate_ids_are_rejected() {
 fn nan_and_negative_sizes_are_rejected() {
     // JSON has no NaN: the literal is a syntax error with its position; an overflowing number
     // is the way to write a non-finite size, and a negative one is out of range.
-    let nan = format!(r#"{{"objects": [{}]}}"#, object(1, "red cube", 0.2, "[NaN, 0.04]"));
+    let nan = format!(
+        r#"{{"objects": [{}]}}"#,
+        object(1, "red cube", 0.2, "[NaN, 0.04]")
+    );
     ground_bad_scene("nan.json", &nan, "invalid scene JSON at line 1, column");
-    let inf = format!(r#"{{"objects": [{}]}}"#, object(1, "red cube", 0.2, "[1e39, 0.04]"));
-    ground_bad_scene("inf.json", &inf, "object 1: size [inf, 0.04] must be finite and positive");
-    let neg = format!(r#"{{"objects": [{}]}}"#, object(1, "red cube", 0.2, "[-0.04, 0.04]"));
-    ground_bad_scene("neg.json", &neg, "object 1: size [-0.04, 0.04] must be finite and positive");
+    let inf = format!(
+        r#"{{"objects": [{}]}}"#,
+        object(1, "red cube", 0.2, "[1e39, 0.04]")
+    );
+    ground_bad_scene(
+        "inf.json",
+        &inf,
+        "object 1: size [inf, 0.04] must be finite and positive",
+    );
+    let neg = format!(
+        r#"{{"objects": [{}]}}"#,
+        object(1, "red cube", 0.2, "[-0.04, 0.04]")
+    );
+    ground_bad_scene(
+        "neg.json",
+        &neg,
+        "object 1: size [-0.04, 0.04] must be finite and positive",
+    );
 }
 
 #[test]
@@ -296,41 +448,124 @@ fn more_objects_than_capacity_are_rejected() {
 #[test]
 fn empty_instructions_are_rejected() {
     for instruction in ["", "   "] {
-        let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), instruction]);
+        let out = lingo(&[
+            "ground",
+            "--scene",
+            EXAMPLE,
+            "--model",
+            model(),
+            instruction,
+        ]);
         assert_bad(&out, "empty instruction");
     }
 }
 
 #[test]
 fn an_instruction_without_a_relation_is_rejected() {
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "put the cyan bowl somewhere nice"]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "put the cyan bowl somewhere nice",
+    ]);
     assert_bad(&out, "no relation in \"put the cyan bowl somewhere nice\"");
 }
 
 #[test]
 fn references_and_sources_that_match_nothing_are_named() {
     let out = lingo(&[
-        "ground", "--scene", EXAMPLE, "--model", model(),
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
         "put the cyan bowl left of the purple elephant",
     ]);
-    assert_bad(&out, "the reference \"purple elephant\" matches no object in the scene (closest label");
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "put the giraffe left of the silver spoon"]);
-    assert_bad(&out, "the object to move \"giraffe\" matches no object in the scene");
+    assert_bad(
+        &out,
+        "the reference \"purple elephant\" matches no object in the scene (closest label",
+    );
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "put the giraffe left of the silver spoon",
+    ]);
+    assert_bad(
+        &out,
+        "the object to move \"giraffe\" matches no object in the scene",
+    );
 }
 
 #[test]
 fn bad_flags_and_files_are_bad_input() {
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", "/nonexistent/model.onnx", INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        "/nonexistent/model.onnx",
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "no estimator model at /nonexistent/model.onnx");
     let skills = write_scene("skills.json", r#"{"skills": []}"#);
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--skills", skills.to_str().unwrap(), INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--skills",
+        skills.to_str().unwrap(),
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "the skill set has no skills");
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--parser", "llm", INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--parser",
+        "llm",
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "LINGO_LLM_BASE_URL is not set");
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--top-k", "9", INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--top-k",
+        "9",
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "--top-k 9 is more than 8");
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--min-similarity", "2", INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--min-similarity",
+        "2",
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "--min-similarity 2");
-    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--plot", "/nonexistent/dir/goal.png", INSTRUCTION]);
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--plot",
+        "/nonexistent/dir/goal.png",
+        INSTRUCTION,
+    ]);
     assert_bad(&out, "cannot write the plot /nonexistent/dir/goal.png");
 }

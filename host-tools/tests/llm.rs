@@ -42,7 +42,13 @@ fn a_good_reply_is_parsed_and_the_request_is_well_formed() {
         .iter()
         .map(|r| (r.reference.as_str(), r.predicate))
         .collect();
-    assert_eq!(rels, [("blue ring", Predicate::Left), ("green bowl", Predicate::Above)]);
+    assert_eq!(
+        rels,
+        [
+            ("blue ring", Predicate::Left),
+            ("green bowl", Predicate::Above)
+        ]
+    );
     let reqs = s.requests();
     assert_eq!(reqs.len(), 1);
     let r = &reqs[0];
@@ -56,8 +62,15 @@ fn a_good_reply_is_parsed_and_the_request_is_well_formed() {
     assert_eq!(messages.len(), 1);
     assert_eq!(messages[0]["role"], "user");
     let content = messages[0]["content"].as_str().unwrap();
-    assert!(content.ends_with(&format!("Instruction: {INSTRUCTION}\nOutput:")), "{content}");
-    assert_eq!(content.matches("\nOutput: {").count(), 3, "three demonstrations");
+    assert!(
+        content.ends_with(&format!("Instruction: {INSTRUCTION}\nOutput:")),
+        "{content}"
+    );
+    assert_eq!(
+        content.matches("\nOutput: {").count(),
+        3,
+        "three demonstrations"
+    );
 }
 
 #[test]
@@ -72,7 +85,8 @@ fn a_fenced_reply_with_other_predicate_words_is_parsed() {
 
 #[test]
 fn unauthorised_is_reported_at_once() {
-    let body = r#"{"error": {"message": "Incorrect API key provided", "type": "invalid_request_error"}}"#;
+    let body =
+        r#"{"error": {"message": "Incorrect API key provided", "type": "invalid_request_error"}}"#;
     let s = serve(vec![Reply::new(401, body), Reply::completion(GOOD)]);
     let e = llm_err(parser(&s.base_url, 3).parse(INSTRUCTION));
     assert_eq!(
@@ -90,7 +104,8 @@ fn unauthorised_is_reported_at_once() {
 #[test]
 fn too_many_requests_is_retried_then_succeeds() {
     let s = serve(vec![
-        Reply::new(429, r#"{"error": {"message": "Rate limit reached"}}"#).header("Retry-After", "0"),
+        Reply::new(429, r#"{"error": {"message": "Rate limit reached"}}"#)
+            .header("Retry-After", "0"),
         Reply::completion(GOOD),
     ]);
     let p = parser(&s.base_url, 3).parse(INSTRUCTION).unwrap();
@@ -122,9 +137,22 @@ fn server_errors_are_retried_a_bounded_number_of_times() {
 
 #[test]
 fn other_client_errors_are_not_retried() {
-    let s = serve(vec![Reply::new(400, "bad request"), Reply::completion(GOOD)]);
+    let s = serve(vec![
+        Reply::new(400, "bad request"),
+        Reply::completion(GOOD),
+    ]);
     let e = llm_err(parser(&s.base_url, 3).parse(INSTRUCTION));
-    assert!(matches!(e, LlmError::Status { status: 400, attempts: 1, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            LlmError::Status {
+                status: 400,
+                attempts: 1,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     assert_eq!(s.requests().len(), 1);
 }
 
@@ -196,7 +224,16 @@ fn hallucinated_objects_and_unknown_predicates_are_refused() {
         r#"{"action": "put", "source": "purple cube", "target": [["blue ring", "left"]]}"#,
     )]);
     let e = llm_err(parser(&s.base_url, 1).parse(INSTRUCTION));
-    assert!(matches!(e, LlmError::Hallucinated { field: "source", .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            LlmError::Hallucinated {
+                field: "source",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     let s = serve(vec![Reply::completion(
         r#"{"action": "put", "source": "red cube", "target": [["blue ring", "beneath"]]}"#,
     )]);
@@ -227,7 +264,10 @@ fn a_server_slower_than_the_timeout_times_out_after_bounded_retries() {
             timeout_ms: 200
         }
     );
-    assert!(took < Duration::from_millis(1400), "{took:?}: the client waited for the server");
+    assert!(
+        took < Duration::from_millis(1400),
+        "{took:?}: the client waited for the server"
+    );
     // The server saw both attempts (it records a request before sleeping).
     assert_eq!(s.requests().len(), 2);
 }
@@ -239,7 +279,10 @@ fn a_closed_port_is_a_transport_error_without_retries() {
     drop(listener);
     let start = Instant::now();
     let e = llm_err(parser(&format!("http://127.0.0.1:{port}/v1"), 3).parse(INSTRUCTION));
-    assert!(matches!(e, LlmError::Transport { attempts: 1, .. }), "{e:?}");
+    assert!(
+        matches!(e, LlmError::Transport { attempts: 1, .. }),
+        "{e:?}"
+    );
     assert!(start.elapsed() < Duration::from_secs(2));
     assert!(!e.to_string().contains('\n'));
 }

@@ -184,7 +184,8 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
         None
     };
     if let Some(p) = &args.plot {
-        plot::write(p, &scene, &args.instruction, &g).map_err(|e| GroundError::bad(format!("{e:#}")))?;
+        plot::write(p, &scene, &args.instruction, &g)
+            .map_err(|e| GroundError::bad(format!("{e:#}")))?;
     }
     g.timings.total = start.elapsed().as_secs_f64() * 1e3;
     if args.json {
@@ -256,7 +257,12 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
         .target
         .iter()
         .zip(&g.references)
-        .map(|(r, m)| format!("{} {:?} -> #{} {:?}", r.predicate, r.reference, m.id, m.label))
+        .map(|(r, m)| {
+            format!(
+                "{} {:?} -> #{} {:?}",
+                r.predicate, r.reference, m.id, m.label
+            )
+        })
         .collect();
     let source = match &g.source {
         Some(s) => format!("{:?} -> #{} {:?}", s.phrase, s.id, s.label),
@@ -275,7 +281,12 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
         .grounding
         .alternatives
         .iter()
-        .map(|r| format!("({:.4}, {:.4}) {:.3}", r.goal.point.x, r.goal.point.y, r.mass_share))
+        .map(|r| {
+            format!(
+                "({:.4}, {:.4}) {:.3}",
+                r.goal.point.x, r.goal.point.y, r.mass_share
+            )
+        })
         .collect();
     if !ranked.is_empty() {
         out.push_str(&format!("top-{}: {}\n", ranked.len(), ranked.join(", ")));

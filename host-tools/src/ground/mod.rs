@@ -17,9 +17,7 @@ pub mod skills;
 use std::fmt;
 use std::time::{Duration, Instant};
 
-use lingo_core::{
-    ArgmaxError, DEFAULT_NX, DEFAULT_NY, Grid, PlacementMask, Predicate, Vector,
-};
+use lingo_core::{ArgmaxError, DEFAULT_NX, DEFAULT_NY, Grid, PlacementMask, Predicate, Vector};
 use lingo_runtime::{GroundOptions, Grounding, Relation as StepRelation, RuntimeError, Session};
 use serde::Serialize;
 
@@ -247,18 +245,12 @@ pub fn ground(
     let mut steps = Vec::with_capacity(embedded.len());
     for (r, (ref_emb, pred_emb)) in parse.target.iter().zip(&embedded) {
         let rec = session
-            .step(StepRelation {
-                ref_emb,
-                pred_emb,
-            })
+            .step(StepRelation { ref_emb, pred_emb })
             .map_err(GroundError::failure)?;
-        let (best, log_w) = rec
-            .outputs
-            .log_w
-            .iter()
-            .copied()
-            .enumerate()
-            .fold((0, f32::NEG_INFINITY), |b, (i, w)| if w > b.1 { (i, w) } else { b });
+        let (best, log_w) = rec.outputs.log_w.iter().copied().enumerate().fold(
+            (0, f32::NEG_INFINITY),
+            |b, (i, w)| if w > b.1 { (i, w) } else { b },
+        );
         let o = &scene.objects[best];
         steps.push(StepInfo {
             reference: r.reference.clone(),

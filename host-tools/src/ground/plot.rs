@@ -72,8 +72,11 @@ impl Layout {
     }
 
     fn height(&self) -> u32 {
-        (TITLE_H + self.main_h + LEGEND_H + self.rows * (PANEL_TITLE_H + self.panel_h + GAP) + MARGIN)
-            as u32
+        (TITLE_H
+            + self.main_h
+            + LEGEND_H
+            + self.rows * (PANEL_TITLE_H + self.panel_h + GAP)
+            + MARGIN) as u32
     }
 }
 
@@ -91,7 +94,11 @@ fn viridis(t: f32) -> RGBColor {
         (94.0, 201.0, 98.0),
         (253.0, 231.0, 37.0),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * 4.0;
     let i = (x.floor() as usize).min(3);
     let f = x - i as f32;
@@ -148,7 +155,10 @@ fn step_values(panel: &Panel, steps: &[Mixture]) -> (i32, i32, Vec<Vec<f32>>) {
             let mut v = Vec::with_capacity((gw * gh) as usize);
             for gy in 0..gh {
                 for gx in 0..gw {
-                    let p = panel.point(gx * SUBSAMPLE + SUBSAMPLE / 2, gy * SUBSAMPLE + SUBSAMPLE / 2);
+                    let p = panel.point(
+                        gx * SUBSAMPLE + SUBSAMPLE / 2,
+                        gy * SUBSAMPLE + SUBSAMPLE / 2,
+                    );
                     v.push(m.log_density(p));
                 }
             }
@@ -217,12 +227,23 @@ fn clip(s: &str, n: usize) -> String {
 /// The ASCII the committed font can draw; other characters become '?'.
 fn ascii(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii() && !c.is_ascii_control() { c } else { '?' })
+        .map(|c| {
+            if c.is_ascii() && !c.is_ascii_control() {
+                c
+            } else {
+                '?'
+            }
+        })
         .collect()
 }
 
 /// Writes the plot of `g` over `scene` for `instruction` to `path`.
-pub fn write(path: &Path, scene: &SceneFile, instruction: &str, g: &Grounded) -> anyhow::Result<()> {
+pub fn write(
+    path: &Path,
+    scene: &SceneFile,
+    instruction: &str,
+    g: &Grounded,
+) -> anyhow::Result<()> {
     register()?;
     let ws = scene.workspace_box()?;
     let steps = &g.grounding.mixtures;
@@ -291,8 +312,12 @@ pub fn write(path: &Path, scene: &SceneFile, instruction: &str, g: &Grounded) ->
          shaded: the mask forbids; x: goal ({:.3}, {:.3}); circles: next candidates",
         g.grounding.goal.point.x, g.grounding.goal.point.y
     );
-    root.draw_text(&ascii(&legend), &small, (MARGIN, TITLE_H + layout.main_h + 4))
-        .map_err(err)?;
+    root.draw_text(
+        &ascii(&legend),
+        &small,
+        (MARGIN, TITLE_H + layout.main_h + 4),
+    )
+    .map_err(err)?;
 
     // One small panel per relation step.
     let top = TITLE_H + layout.main_h + LEGEND_H;
@@ -313,8 +338,11 @@ pub fn write(path: &Path, scene: &SceneFile, instruction: &str, g: &Grounded) ->
             } else {
                 RGBColor(170, 170, 170)
             };
-            root.draw(&Rectangle::new(panel.rect(&o.bbox()?), color.stroke_width(1)))
-                .map_err(err)?;
+            root.draw(&Rectangle::new(
+                panel.rect(&o.bbox()?),
+                color.stroke_width(1),
+            ))
+            .map_err(err)?;
         }
         let name = match g.parse.target.get(i) {
             Some(r) => format!("step {}: {} \"{}\"", i + 1, r.predicate, r.reference),

@@ -205,12 +205,19 @@ mod tests {
         let s = scene();
         let labels = Labels::new(&enc, &s).unwrap();
         let e = labels
-            .resolve(&enc, "purple elephant", Role::Reference, None, DEFAULT_MIN_SIMILARITY)
+            .resolve(
+                &enc,
+                "purple elephant",
+                Role::Reference,
+                None,
+                DEFAULT_MIN_SIMILARITY,
+            )
             .unwrap()
             .unwrap_err();
         assert!(
-            e.to_string()
-                .starts_with("the reference \"purple elephant\" matches no object in the scene (closest label"),
+            e.to_string().starts_with(
+                "the reference \"purple elephant\" matches no object in the scene (closest label"
+            ),
             "{e}"
         );
         let one = SceneFile::parse(

@@ -50,6 +50,21 @@ pub(crate) const PRONOUNS: [&str; 2] = ["it", "them"];
 /// Words skipped where they open or close an instruction or a clause.
 pub(crate) const FILLERS: [&str; 2] = ["please", "then"];
 
+/// Adverbs that may stand right before a relation phrase ("just behind", "right next to",
+/// "somewhere near"); they modify the relation, not the object, so they are dropped from the
+/// end of the source and skipped after a separator.
+pub(crate) const ADVERBS: [&str; 9] = [
+    "just",
+    "right",
+    "directly",
+    "slightly",
+    "somewhere",
+    "exactly",
+    "immediately",
+    "straight",
+    "anywhere",
+];
+
 /// One relation phrase as tokens, with its predicate.
 pub(crate) type Phrase = (Vec<&'static str>, Predicate);
 
@@ -420,7 +435,16 @@ mod tests {
         for (text, want) in cases {
             assert_eq!(canonical_predicate(text), Some(want), "{text}");
         }
-        for text in ["", "  ", "under", "between", "left right", "of", "the", "blorp"] {
+        for text in [
+            "",
+            "  ",
+            "under",
+            "between",
+            "left right",
+            "of",
+            "the",
+            "blorp",
+        ] {
             assert_eq!(canonical_predicate(text), None, "{text}");
         }
         for p in Predicate::ALL {

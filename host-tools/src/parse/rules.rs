@@ -5,7 +5,7 @@
 use lingo_core::Predicate;
 
 use super::lexicon::{
-    ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS,
+    ADVERBS, ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS,
     relation_phrases,
 };
 use super::{Parse, ParseError, Parser, Relation};
@@ -50,6 +50,28 @@ fn phrase(words: &[String]) -> String {
         }
     }
     w.join(" ")
+}
+
+/// The words of a phrase without trailing adverbs ("red cube just" before "behind").
+fn without_adverbs(words: &[String]) -> &[String] {
+    let mut w = words;
+    while let Some((last, rest)) = w.split_last() {
+        if ADVERBS.contains(&last.as_str()) {
+            w = rest;
+        } else {
+            break;
+        }
+    }
+    w
+}
+
+/// What follows a separator.
+enum Next {
+    /// A relation phrase.
+    Relation,
+    /// Another reference for the previous relation's predicate ("far from the ring and the
+    /// bowl").
+    SharedPredicate,
 }
 
 /// A cursor over the tokens of one instruction.
@@ -130,13 +152,17 @@ impl<'a> Reader<'a> {
                 });
             }
         };
-        let mut target = Vec::new();
-        loop {
-            target.push(self.relation()?);
-            if self.i >= self.t.len() {
-                break;
-            }
-            self.separator(&source)?;
+        let mut target: Vec<Relation> = vec![self.relation()?];
+        while self.i < self.t.len() {
+            let next = match self.separator(&source)? {
+                Next::Relation => self.relation()?,
+                Next::SharedPredicate => {
+                    // The loop always holds at least the first relation.
+                    let predicate = target[target.len() - 1].predicate;
+                    self.shared(predicate)?
+                }
+            };
+            target.push(next);
         }
         Ok(Parse {
             action,
@@ -150,7 +176,7 @@ impl<'a> Reader<'a> {
         let start = self.i;
         while self.i < self.t.len() {
             if self.relation_at(self.i).is_some() {
-                return Ok(phrase(&self.t[start..self.i]));
+                return Ok(phrase(without_adverbs(&self.t[start..self.i])));
             }
             if self.word(self.i) == Some(",") {
                 return Err(self.unread(start));
@@ -167,6 +193,33 @@ impl<'a> Reader<'a> {
         };
         let words = self.t[self.i..self.i + len].join(" ");
         self.i += len;
+        let reference = self.reference();
+        if reference.is_empty() {
+            return Err(ParseError::NoReference { relation: words });
+        }
+        Ok(Relation {
+            reference,
+            predicate,
+        })
+    }
+
+    /// Reads a reference that shares the previous relation's predicate. A reference holding
+    /// "of" is refused: it is more likely an unknown relation phrase ("and the blorp of the
+    /// cube") than a name.
+    fn shared(&mut self, predicate: Predicate) -> Result<Relation, ParseError> {
+        let start = self.i;
+        let reference = self.reference();
+        if reference.is_empty() || reference.split(' ').any(|w| w == "of") {
+            return Err(self.unread(start));
+        }
+        Ok(Relation {
+            reference,
+            predicate,
+        })
+    }
+
+    /// Reads a reference phrase up to a separator or the next relation phrase.
+    fn reference(&mut self) -> String {
         let start = self.i;
         while self.i < self.t.len() {
             let w = &self.t[self.i];
@@ -178,6 +231,7 @@ impl<'a> Reader<'a> {
             if w == "and" {
                 let n = self.i + 1;
                 if self.relation_at(n).is_some()
+                    || self.adverbs_then_relation(n)
                     || self.is_verb(n)
                     || self.is_article(n)
                     || self.word(n).is_some_and(|w| FILLERS.contains(&w))
@@ -192,28 +246,41 @@ impl<'a> Reader<'a> {
             }
             self.i += 1;
         }
-        let reference = phrase(&self.t[start..self.i]);
-        if reference.is_empty() {
-            return Err(ParseError::NoReference { relation: words });
+        phrase(without_adverbs(&self.t[start..self.i]))
+    }
+
+    /// Whether adverbs start at token `i` and a relation phrase follows them.
+    fn adverbs_then_relation(&self, i: usize) -> bool {
+        let mut k = i;
+        while self.word(k).is_some_and(|w| ADVERBS.contains(&w)) {
+            k += 1;
         }
-        Ok(Relation {
-            reference,
-            predicate,
-        })
+        k > i && self.relation_at(k).is_some()
     }
 
     /// Reads what joins two relations: a comma, "and", "then", and an optional repeated
-    /// "put the X" whose object must be the first clause's.
-    fn separator(&mut self, source: &str) -> Result<(), ParseError> {
+    /// "put the X" whose object must be the first clause's. A comma or "and" followed by an
+    /// article starts another reference for the same predicate.
+    fn separator(&mut self, source: &str) -> Result<Next, ParseError> {
+        let mut joined = false;
         if self.word(self.i) == Some(",") {
             self.i += 1;
+            joined = true;
         }
         if self.word(self.i) == Some("and") {
             self.i += 1;
+            joined = true;
         }
         self.skip_fillers();
         if self.relation_at(self.i).is_some() {
-            return Ok(());
+            return Ok(Next::Relation);
+        }
+        // "and just left of ...": adverbs right before a relation phrase are skipped.
+        if self.adverbs_then_relation(self.i) {
+            while self.word(self.i).is_some_and(|w| ADVERBS.contains(&w)) {
+                self.i += 1;
+            }
+            return Ok(Next::Relation);
         }
         if self.is_verb(self.i) {
             self.i += 1;
@@ -224,7 +291,10 @@ impl<'a> Reader<'a> {
                     second: again,
                 });
             }
-            return Ok(());
+            return Ok(Next::Relation);
+        }
+        if joined && self.is_article(self.i) {
+            return Ok(Next::SharedPredicate);
         }
         Err(self.unread(self.i))
     }
@@ -376,6 +446,39 @@ mod tests {
             parse("put the cube left of the ring and put the bowl behind the ring"),
             Err(ParseError::TwoSources { .. })
         ));
+    }
+
+    #[test]
+    fn lists_of_references_share_the_predicate() {
+        let p = parse("put the red cube far from the blue ring and the green bowl").unwrap();
+        assert_eq!(rels(&p), [("blue ring", Far), ("green bowl", Far)]);
+        let p = parse("put the cube next to the ring, a bowl and the cylinder, and behind the box")
+            .unwrap();
+        assert_eq!(
+            rels(&p),
+            [
+                ("ring", Close),
+                ("bowl", Close),
+                ("cylinder", Close),
+                ("box", Above)
+            ]
+        );
+    }
+
+    #[test]
+    fn adverbs_before_a_relation_are_dropped() {
+        let p = parse("put the red cube just behind the blue ring").unwrap();
+        assert_eq!(
+            (p.source.as_str(), rels(&p)),
+            ("red cube", vec![("blue ring", Above)])
+        );
+        let p =
+            parse("put the red cube right behind the ring and directly left of the bowl").unwrap();
+        assert_eq!(p.source, "red cube");
+        assert_eq!(rels(&p), [("ring", Above), ("bowl", Left)]);
+        // "right of" is still a relation, and "right next to" still close.
+        let p = parse("put the cube right of the ring and right next to the bowl").unwrap();
+        assert_eq!(rels(&p), [("ring", Right), ("bowl", Close)]);
     }
 
     #[test]

@@ -205,9 +205,13 @@ fn read_completion(body: &str) -> Result<String, LlmError> {
     let c: Completion = serde_json::from_str(body).map_err(|e| LlmError::Body {
         message: one_line(&e.to_string()),
     })?;
-    let choice = c.choices.into_iter().next().ok_or_else(|| LlmError::NoReply {
-        message: "the response has no choices".into(),
-    })?;
+    let choice = c
+        .choices
+        .into_iter()
+        .next()
+        .ok_or_else(|| LlmError::NoReply {
+            message: "the response has no choices".into(),
+        })?;
     if choice.finish_reason.as_deref() == Some("length") {
         return Err(LlmError::NoReply {
             message: "the reply was cut off by the length limit".into(),
@@ -249,7 +253,12 @@ mod tests {
                 "{body}"
             );
         }
-        for body in ["", "{", r#"{"object": "chat.completion"}"#, "<html>502</html>"] {
+        for body in [
+            "",
+            "{",
+            r#"{"object": "chat.completion"}"#,
+            "<html>502</html>",
+        ] {
             assert!(
                 matches!(read_completion(body), Err(LlmError::Body { .. })),
                 "{body}"

@@ -350,7 +350,10 @@ mod tests {
         .unwrap();
         assert_eq!(c.endpoint(), "http://127.0.0.1:9/v1/chat/completions");
         assert_eq!(c.timeout, Duration::from_millis(2500));
-        assert_eq!((c.max_attempts, c.api_key.as_deref()), (5, Some("sk-secret")));
+        assert_eq!(
+            (c.max_attempts, c.api_key.as_deref()),
+            (5, Some("sk-secret"))
+        );
         assert!(!format!("{c:?}").contains("sk-secret"));
         let d = LlmConfig::from_lookup(lookup(&[(ENV_BASE_URL, "https://x/v1"), (ENV_MODEL, "m")]))
             .unwrap();

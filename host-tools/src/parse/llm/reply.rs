@@ -72,7 +72,8 @@ fn words(text: &str) -> Vec<String> {
 
 /// Whether two words are the same up to a plural ending (-s, -es).
 fn same_word(a: &str, b: &str) -> bool {
-    let plural = |x: &str, y: &str| x.strip_suffix("es") == Some(y) || x.strip_suffix('s') == Some(y);
+    let plural =
+        |x: &str, y: &str| x.strip_suffix("es") == Some(y) || x.strip_suffix('s') == Some(y);
     a == b || plural(a, b) || plural(b, a)
 }
 
@@ -117,10 +118,10 @@ pub(crate) fn interpret(content: &str, instruction: &str) -> Result<Parse, LlmEr
     })?;
     let said = tokenize(instruction);
     let action = field("action", &raw.action)?;
-    if !action
-        .iter()
-        .all(|w| w.chars().all(|c| c.is_alphabetic() || c == '-' || c == '\''))
-    {
+    if !action.iter().all(|w| {
+        w.chars()
+            .all(|c| c.is_alphabetic() || c == '-' || c == '\'')
+    }) {
         return Err(LlmError::schema(format!(
             "action {:?} is not a verb phrase",
             raw.action
@@ -225,10 +226,7 @@ mod tests {
             format!("{GOOD}{GOOD}"),
         ] {
             assert!(
-                matches!(
-                    err(&c),
-                    LlmError::Format { .. } | LlmError::Schema { .. }
-                ),
+                matches!(err(&c), LlmError::Format { .. } | LlmError::Schema { .. }),
                 "{c}"
             );
         }
@@ -260,7 +258,7 @@ mod tests {
                 err(c)
             );
         }
-        let nine = vec![r#"["blue rings", "left"]"#; 9].join(", ");
+        let nine = [r#"["blue rings", "left"]"#; 9].join(", ");
         let c = format!(r#"{{"action": "put", "source": "red cube", "target": [{nine}]}}"#);
         assert!(err(&c).to_string().contains("at most 8"), "{}", err(&c));
         let long = "a".repeat(MAX_PHRASE_CHARS + 1);
@@ -274,7 +272,8 @@ mod tests {
 
     #[test]
     fn unknown_predicates_are_named() {
-        let c = r#"{"action": "put", "source": "red cube", "target": [["blue rings", "underneath"]]}"#;
+        let c =
+            r#"{"action": "put", "source": "red cube", "target": [["blue rings", "underneath"]]}"#;
         assert_eq!(
             err(c),
             LlmError::UnknownPredicate {
