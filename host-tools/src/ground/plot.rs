@@ -249,6 +249,10 @@ pub fn write(
     let steps = &g.grounding.mixtures;
     let layout = Layout::new(&ws, steps.len());
     let (w, h) = (WIDTH, layout.height());
+    // Creating the file first gives a plain I/O message for a bad path; plotters' own error
+    // for it is a nested debug dump.
+    std::fs::File::create(path)
+        .map_err(|e| anyhow!("cannot write the plot {}: {e}", path.display()))?;
     let err = |e: DrawingAreaErrorKind<_>| anyhow!("cannot write the plot {}: {e}", path.display());
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
