@@ -569,3 +569,41 @@ fn bad_flags_and_files_are_bad_input() {
     ]);
     assert_bad(&out, "cannot write the plot /nonexistent/dir/goal.png");
 }
+
+#[test]
+fn a_container_is_no_obstacle_and_custom_skills_are_used() {
+    let skills = write_scene(
+        "custom-skills.json",
+        r#"{"skills": [{"name": "tidy", "phrases": ["drop"]}, {"name": "insert-into", "phrases": ["put"]}]}"#,
+    );
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        EXAMPLE,
+        "--model",
+        model(),
+        "--json",
+        "--skills",
+        skills.to_str().unwrap(),
+        "put the chocolate bar in the cyan bowl",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["skill"]["name"], "insert-into");
+    assert_eq!(v["source"]["id"], 2);
+    assert_eq!(v["references"][0]["id"], 1);
+    // Neither the moved chocolate bar nor the bowl it goes into is an obstacle.
+    let obstacles: Vec<u64> = v["mask"]["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    assert_eq!(obstacles, [3, 5, 8, 13, 21]);
+    assert_eq!(pair(&v["mask"]["footprint"]), [0.10, 0.05]);
+}
