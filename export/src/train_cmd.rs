@@ -48,15 +48,90 @@ pub(crate) struct TrainArgs {
     /// Peak learning rate.
     #[arg(long, default_value_t = 5e-5)]
     lr: f64,
-    /// Loss weights: `single` (alpha 0.02, beta 10) or `composite` (alpha 0.002, beta 4).
+    /// Cosine schedule period in optimiser steps; 0 = the whole run (epochs x relation steps).
+    #[arg(long, default_value_t = 10_000)]
+    t_max: usize,
+    /// Loss weights: `single` (alpha 0.02, beta 10), `composite` (alpha 0.002, beta 4), or
+    /// `ALPHA,BETA`.
     #[arg(long, default_value = "single")]
     loss: String,
     /// A step loss above this stops training as diverged.
     #[arg(long, default_value_t = lingo_export::fit::DEFAULT_MAX_LOSS)]
     max_loss: f64,
+    /// Start from the weights of an earlier run's best.safetensors (same --dh and encoder)
+    /// instead of seeded ones, e.g. to train a shipped model further.
+    #[arg(long)]
+    init: Option<PathBuf>,
+    /// Threads of candle's CPU matrix products. One is the fastest for this network's small
+    /// matrices on a 2-core machine (measured: an epoch took 5.3 s on one thread, 17.1 s on
+    /// two); sets RAYON_NUM_THREADS unless it is already set.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
     /// Validation grid, `NXxNY` (the full grid is 640x320).
     #[arg(long, default_value = "160x80")]
     val_grid: String,
+}
+
+/// The options of `lingo-export onnx`.
+#[derive(Args, Debug)]
+pub(crate) struct OnnxArgs {
+    /// The checkpoint (best.safetensors of `lingo-export train`).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// The tasks the checkpoint was trained on (comma-separated, or `all`): the training
+    /// data's digest is recomputed from their train splits.
+    #[arg(long)]
+    tasks: String,
+    /// Training episodes per task of the run (default: the suite's train size).
+    #[arg(long)]
+    train_n: Option<u32>,
+    /// Text encoder of the run: minilm, static or hash.
+    #[arg(long, default_value = "static")]
+    encoder: String,
+    /// Hidden size D_H of the run.
+    #[arg(long, default_value_t = 64)]
+    dh: usize,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs `lingo-export onnx`.
+pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
+    let tasks = parse_tasks(&a.tasks)?;
+    let encoder = load(encoder_kind(&a.encoder)?)?;
+    let train_eps = load_split(&tasks, Split::Train, a.train_n, None)?;
+    let mut cache = EmbeddingCache::new(encoder.as_ref());
+    let table = cache.edge_table()?;
+    let est = lingo_export::Estimator::new(
+        EstimatorConfig::new(encoder.dim(), a.dh),
+        table,
+        lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)?,
+    )
+    .with_context(|| format!("checkpoint {}", a.checkpoint.display()))?;
+    let info = ModelInfo {
+        encoder_id: encoder.id().to_string(),
+        frame: Frame::REFERENCE,
+        training_data_digest: Some(data_digest(encoder.id(), &train_eps)?),
+        provenance: format!(
+            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {} ({} train episodes)",
+            a.checkpoint.display(),
+            a.tasks,
+            a.encoder,
+            a.dh,
+            train_eps.len()
+        ),
+    };
+    onnx::write_model(&est, &info, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    writeln!(std::io::stdout(), "wrote {}", a.out.display())?;
+    Ok(())
+}
+
+fn encoder_kind(name: &str) -> anyhow::Result<EncoderKind> {
+    EncoderKind::ALL
+        .into_iter()
+        .find(|k| k.name() == name)
+        .with_context(|| format!("unknown encoder {name:?} (minilm, static, hash)"))
 }
 
 fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
@@ -88,15 +163,22 @@ fn graphs(
 }
 
 pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        // SAFETY: called before any other thread of this process starts (candle's and
+        // rayon's pools are built lazily by the first tensor operation below).
+        unsafe { std::env::set_var("RAYON_NUM_THREADS", a.threads.max(1).to_string()) };
+    }
     let tasks = parse_tasks(&a.tasks)?;
-    let kind = EncoderKind::ALL
-        .into_iter()
-        .find(|k| k.name() == a.encoder)
-        .with_context(|| format!("unknown encoder {:?} (minilm, static, hash)", a.encoder))?;
+    let kind = encoder_kind(&a.encoder)?;
     let loss = match a.loss.as_str() {
         "single" => LossWeights::SINGLE_PREDICATE,
         "composite" => LossWeights::COMPOSITE,
-        other => anyhow::bail!("--loss {other:?}: expected single or composite"),
+        other => match other.split_once(',').map(|(a, b)| (a.trim().parse::<f64>(), b.trim().parse::<f64>())) {
+            Some((Ok(alpha), Ok(beta))) if alpha >= 0.0 && beta >= 0.0 && alpha + beta > 0.0 => {
+                LossWeights { alpha, beta }
+            }
+            _ => anyhow::bail!("--loss {other:?}: expected single, composite or ALPHA,BETA (non-negative, not both 0)"),
+        },
     };
     let val_grid = parse_grid(&a.val_grid)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
@@ -123,10 +205,13 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
     )?;
     drop(err);
 
+    let steps: usize = train.iter().map(|g| g.steps.len()).sum();
+    let t_max = if a.t_max == 0 { (steps * a.epochs).max(1) } else { a.t_max };
     let cfg = FitConfig {
         estimator: EstimatorConfig::new(encoder.dim(), a.dh),
         optim: OptimConfig {
             lr: a.lr,
+            t_max,
             ..OptimConfig::default()
         },
         loss,
@@ -135,6 +220,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         val_grid,
         max_loss: a.max_loss,
         checkpoint: Some(a.out.join("best.safetensors")),
+        init: a.init.clone(),
     };
     let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
     let result = fit(&cfg, table, &train, (&val_eps, &val), &frame, &bar)?;
@@ -152,16 +238,18 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         frame,
         training_data_digest: Some(digest),
         provenance: format!(
-            "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --loss {} \
-             --val-grid {} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
+            "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --t-max {} --loss {} \
+             --val-grid {}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
             a.tasks,
             a.encoder,
             a.epochs,
             a.dh,
             a.seed,
             a.lr,
+            a.t_max,
             a.loss,
             a.val_grid,
+            a.init.as_ref().map(|p| format!(" --init {}", p.display())).unwrap_or_default(),
             train_eps.len(),
             val_eps.len(),
             result.best_epoch,
