@@ -8,7 +8,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::explain::{self, Candidate};
-use super::model::{self, MODEL_ENV};
+use super::model;
 use super::resolve::{DEFAULT_MIN_SIMILARITY, ObjectMatch};
 use super::skills::{SkillMatch, SkillSet};
 use super::{GroundConfig, GroundError, Grounded, StepInfo, Timings, ground, plot};
@@ -168,7 +168,7 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     let parse = parser.parse(&args.instruction).map_err(parse_error)?;
     let parse_ms = parse_start.elapsed().as_secs_f64() * 1e3;
 
-    let path = model::model_path(args.model.as_deref(), std::env::var(MODEL_ENV).ok());
+    let path = model::model_path(args.model.as_deref());
     let loaded = model::load(&path).map_err(|e| GroundError::bad(format!("{e:#}")))?;
     let config = GroundConfig {
         min_similarity: args.min_similarity,

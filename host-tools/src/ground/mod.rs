@@ -71,9 +71,10 @@ fn one_line(s: &str) -> String {
 }
 
 /// The predicate as the estimator's text encoder sees it: the canonical name with hyphens as
-/// spaces ("above-left" -> "above left"), the convention lingo-export trains with.
+/// spaces ("above-left" -> "above left"), the convention lingo-export trains with (one
+/// definition, the benchmark grounder's).
 pub fn predicate_phrase(p: Predicate) -> String {
-    p.name().replace('-', " ")
+    crate::bench::lingo::predicate_phrase(p.name())
 }
 
 /// How the goal is searched.

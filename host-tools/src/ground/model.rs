@@ -1,54 +1,24 @@
-//! The estimator `lingo ground` runs: where the file is (`--model`, `LINGO_MODEL`, the
-//! repository's `models/lingo-default.onnx`), which text encoder its metadata names, and the
-//! runtime's checked load with that encoder.
+//! The estimator `lingo ground` runs: where the file is (`--model`, else the benchmark's
+//! default: `LINGO_MODEL`, else the repository's `models/lingo-default.onnx`), which text
+//! encoder its metadata names (lingo-runtime's `declared_encoder`), and the runtime's checked
+//! load with that encoder.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use lingo_runtime::{EncoderSpec, Estimator};
+use lingo_runtime::{EncoderSpec, Estimator, declared_encoder};
 
+pub use crate::bench::lingo::MODEL_ENV;
 use crate::encoders::{TextEncoder, load_by_id};
 
-/// The environment variable that overrides the default model path.
-pub const MODEL_ENV: &str = "LINGO_MODEL";
-
-/// The default model, relative to the repository root.
-pub const DEFAULT_MODEL: &str = "models/lingo-default.onnx";
-
-/// The default model in the checkout this binary was built from, so that `cargo run` finds it
-/// from any working directory.
-const BUILT_DEFAULT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/lingo-default.onnx");
-
-/// The model path: `explicit` (from `--model`), else `$LINGO_MODEL`, else
-/// `models/lingo-default.onnx` under the working directory when it exists there, else the one
-/// in the checkout the binary was built from.
-pub fn model_path(explicit: Option<&Path>, env: Option<String>) -> PathBuf {
-    if let Some(p) = explicit {
-        return p.to_path_buf();
+/// The model path: `explicit` (from `--model`), else the benchmark's default
+/// (`$LINGO_MODEL`, else `models/lingo-default.onnx` of the checkout the binary was built
+/// from, so that `cargo run` finds it from any working directory).
+pub fn model_path(explicit: Option<&Path>) -> PathBuf {
+    match explicit {
+        Some(p) => p.to_path_buf(),
+        None => crate::bench::lingo::default_model_path(),
     }
-    if let Some(p) = env.filter(|v| !v.trim().is_empty()) {
-        return PathBuf::from(p);
-    }
-    let local = Path::new(DEFAULT_MODEL);
-    if local.is_file() {
-        return local.to_path_buf();
-    }
-    PathBuf::from(BUILT_DEFAULT)
-}
-
-/// The `lingo.encoder.id` of an ONNX file, read from its metadata before the full load (the
-/// runtime's load wants the encoder up front).
-pub fn encoder_id(bytes: &[u8]) -> anyhow::Result<String> {
-    use tract_onnx::prelude::Framework as _;
-    let proto = tract_onnx::onnx()
-        .proto_model_for_read(&mut &bytes[..])
-        .map_err(|e| anyhow::anyhow!("not an ONNX model: {e}"))?;
-    proto
-        .metadata_props
-        .iter()
-        .find(|p| p.key == "lingo.encoder.id")
-        .map(|p| p.value.clone())
-        .ok_or_else(|| anyhow::anyhow!("the model has no lingo.encoder.id metadata"))
 }
 
 /// A loaded estimator with the encoder it was built for.
@@ -86,7 +56,8 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedModel> {
             anyhow::anyhow!("cannot read the model {}: {e}", path.display())
         }
     })?;
-    let id = encoder_id(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let (id, _) =
+        declared_encoder(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let encoder = load_by_id(&id).map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
     let estimator = Estimator::from_bytes(
         &bytes,
@@ -109,15 +80,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_flag_beats_the_variable_which_beats_the_default() {
+    fn the_flag_is_used_as_given() {
         let flag = Path::new("/tmp/a.onnx");
-        assert_eq!(model_path(Some(flag), Some("/tmp/b.onnx".into())), flag);
-        assert_eq!(
-            model_path(None, Some("/tmp/b.onnx".into())),
-            Path::new("/tmp/b.onnx")
-        );
-        let d = model_path(None, Some("  ".into()));
-        assert!(d.ends_with("models/lingo-default.onnx"), "{}", d.display());
+        assert_eq!(model_path(Some(flag)), flag);
     }
 
     #[test]
