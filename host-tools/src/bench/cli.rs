@@ -84,6 +84,10 @@ struct EvalArgs {
     /// Fail (exit status 2) when any task's success score is below this (for CI).
     #[arg(long)]
     require_score: Option<f64>,
+    /// lingo grounder: search the whole table for "in" relations too, instead of only the
+    /// centres where the footprint fits inside the container the estimator picked.
+    #[arg(long)]
+    no_containment: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -173,7 +177,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             )),
             "lingo" => {
                 let path = a.model.clone().unwrap_or_else(default_model_path);
-                Box::new(Lingo::load(&path)?)
+                Box::new(Lingo::load(&path)?.with_containment(!a.no_containment))
             }
             other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
         });

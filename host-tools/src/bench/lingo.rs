@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use lingo_core::{Aabb, Grid, PlacementMask, Point, Vector};
+use lingo_core::{Aabb, Grid, PlacementMask, Point, Predicate, Vector};
 use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session, declared_encoder};
 
 use super::episode::{Episode, enters_reference};
@@ -31,6 +31,32 @@ pub fn predicate_phrase(name: &str) -> String {
     name.replace('-', " ")
 }
 
+/// The grid restricted to `container`: the same cell pitch as `grid` over the part of the
+/// container inside the workspace. With a placement mask that keeps the footprint inside the
+/// grid's workspace, its argmax only takes centres where the whole footprint fits in the
+/// container: what "put X in Y" asks for. `None` when the container lies outside the workspace.
+pub fn containment_grid(grid: &Grid, container: Aabb) -> Option<Grid> {
+    let ws = grid.workspace();
+    let lo = Point::new(
+        container.min().x.max(ws.min().x),
+        container.min().y.max(ws.min().y),
+    );
+    let hi = Point::new(
+        container.max().x.min(ws.max().x),
+        container.max().y.min(ws.max().y),
+    );
+    let region = Aabb::new(lo, hi).ok()?;
+    let size = region.size();
+    if !(size.x > 0.0 && size.y > 0.0) {
+        return None;
+    }
+    // A region a whole number of cells wide keeps that number despite rounding.
+    let cells = |extent: f32, pitch: f32| -> u16 {
+        (extent / pitch - 1e-3).ceil().clamp(1.0, f32::from(u16::MAX)) as u16
+    };
+    Grid::new(region, cells(size.x, grid.dx()), cells(size.y, grid.dy())).ok()
+}
+
 /// The trained estimator as a suite grounder. It embeds labels, references and predicates with
 /// the encoder the model file declares.
 pub struct Lingo {
@@ -38,6 +64,7 @@ pub struct Lingo {
     encoder: Box<dyn TextEncoder>,
     nx: u16,
     ny: u16,
+    contain: bool,
 }
 
 impl std::fmt::Debug for Lingo {
@@ -71,7 +98,15 @@ impl Lingo {
             encoder,
             nx: lingo_core::DEFAULT_NX,
             ny: lingo_core::DEFAULT_NY,
+            contain: true,
         })
+    }
+
+    /// Whether an "in" relation restricts the goal to centres where the footprint fits inside
+    /// the container (default true; false searches the whole table, as the estimator alone).
+    pub fn with_containment(mut self, contain: bool) -> Self {
+        self.contain = contain;
+        self
     }
 
     /// The same grounder on an `nx` x `ny` grid.
@@ -100,8 +135,10 @@ impl Grounder for Lingo {
         let boxes: Vec<Aabb> = objects.iter().map(|o| o.bbox()).collect::<Result<_, _>>()?;
         let mut session = Session::from_boxes(&self.estimator, &boxes, &features)?;
         // A relation that puts the object in or on its reference lets it overlap the object
-        // the estimator weights most for that step.
+        // the estimator weights most for that step; for "in", that object is the container
+        // the footprint must fit in.
         let mut entered: Vec<usize> = Vec::new();
+        let mut container: Option<usize> = None;
         for step in &ep.parse {
             let r = self.encoder.encode(&step.reference)?;
             let p = self.encoder.encode(&predicate_phrase(step.predicate.name()))?;
@@ -118,6 +155,9 @@ impl Grounder for Lingo {
                     .max_by(|a, b| a.1.total_cmp(b.1))
                     .map(|(i, _)| i);
                 entered.extend(best);
+                if step.predicate == Predicate::In && container.is_none() {
+                    container = best;
+                }
             }
         }
         let target = ep
@@ -138,6 +178,18 @@ impl Grounder for Lingo {
         let mut options = GroundOptions::new(grid);
         options.mask = Some(mask);
         options.top_k = 0;
+        if self.contain
+            && let Some(inside) = container.and_then(|c| containment_grid(&grid, boxes[c]))
+        {
+            let mut inner = options.clone();
+            inner.grid = inside;
+            match session.ground(&inner) {
+                Ok(g) => return Ok(g.goal.point),
+                // The footprint fits nowhere in the container: the best place on the table.
+                Err(lingo_runtime::RuntimeError::Argmax(lingo_core::ArgmaxError::NoFeasibleCell)) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
         Ok(session.ground(&options)?.goal.point)
     }
 }
@@ -150,6 +202,22 @@ mod tests {
     fn predicate_phrases_read_as_words() {
         assert_eq!(predicate_phrase("above-left"), "above left");
         assert_eq!(predicate_phrase("in"), "in");
+    }
+
+    #[test]
+    fn the_containment_grid_keeps_the_pitch_and_clips_to_the_workspace() {
+        let grid = Grid::new(lingo_core::default_workspace(), 640, 320).unwrap();
+        let b = Aabb::from_center_size(Point::new(0.5, 0.25), Vector::new(0.125, 0.1)).unwrap();
+        let g = containment_grid(&grid, b).unwrap();
+        assert_eq!((g.nx(), g.ny()), (80, 64));
+        assert!((g.dx() - grid.dx()).abs() < 1e-6 && (g.dy() - grid.dy()).abs() < 1e-6);
+        // Half outside the table: only the inside half is searched.
+        let edge = Aabb::from_center_size(Point::new(1.0, 0.25), Vector::new(0.1, 0.1)).unwrap();
+        let g = containment_grid(&grid, edge).unwrap();
+        assert!((g.workspace().max().x - 1.0).abs() < 1e-6 && g.nx() == 32);
+        // Wholly outside: nothing to search.
+        let out = Aabb::from_center_size(Point::new(1.5, 0.25), Vector::new(0.1, 0.1)).unwrap();
+        assert!(containment_grid(&grid, out).is_none());
     }
 
     #[test]

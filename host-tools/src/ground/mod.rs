@@ -297,13 +297,39 @@ pub fn ground(
         config.ny,
     )
     .map_err(GroundError::bad)?;
-    let options = GroundOptions {
+    let mut options = GroundOptions {
         grid,
         mask: Some(mask.clone()),
         top_k: config.top_k,
         min_separation: config.min_separation,
     };
-    let grounding = session.ground(&options).map_err(|e| match e {
+    let mut contained: Option<Grounding> = None;
+    // "in": the goal is searched only where the whole footprint fits inside the container the
+    // estimator attends to (the benchmark's `lingo` grounder does the same); when it fits
+    // nowhere there, the whole table is searched.
+    let container = parse
+        .target
+        .iter()
+        .zip(&steps)
+        .find(|(r, _)| r.predicate == Predicate::In)
+        .and_then(|(_, s)| scene.objects.iter().find(|o| o.id == s.attended.id))
+        .and_then(|o| o.bbox().ok());
+    if let Some(inside) = container.and_then(|b| crate::bench::lingo::containment_grid(&grid, b)) {
+        let inner = GroundOptions {
+            grid: inside,
+            ..options.clone()
+        };
+        if let Ok(g) = session.ground(&inner) {
+            options = inner;
+            contained = Some(g);
+        }
+    }
+    let grid = options.grid;
+    let grounding = match contained {
+        Some(g) => Ok(g),
+        None => session.ground(&options),
+    }
+    .map_err(|e| match e {
         RuntimeError::Argmax(ArgmaxError::NoFeasibleCell) => GroundError::BadInput(format!(
             "there is no free place on the table for the {:?} footprint ({:.3} x {:.3} m): \
              every grid cell overlaps another object or the workspace edge",
