@@ -3,5 +3,6 @@
 
 pub mod bench;
 pub mod encoders;
+pub mod ipc;
 pub mod parse;
 pub mod scene_file;

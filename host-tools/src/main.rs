@@ -15,6 +15,9 @@ enum Cli {
     Encoders(lingo_host_tools::encoders::EncodersCommand),
     /// Parse an instruction with the rules parser, or report its accuracy.
     Parse(ParseArgs),
+    /// IPC clients of `lingo-runtime serve`: perceive, send, watch.
+    #[command(flatten)]
+    Ipc(lingo_host_tools::ipc::IpcCommand),
 }
 
 /// `lingo parse "INSTRUCTION" [--json]` or `lingo parse --accuracy [--n N] [--paraphrases FILE]`.
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
             },
+            Cli::Ipc(cmd) => lingo_host_tools::ipc::run(cmd),
             Cli::Encoders(cmd) => match lingo_host_tools::encoders::cli(cmd) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {

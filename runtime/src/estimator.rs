@@ -51,6 +51,18 @@ pub struct StepOutputs {
     pub state: Vec<f32>,
 }
 
+/// Decodes a `ModelProto`; protobuf decoding accepts many byte strings, so a model must at
+/// least carry an IR version and a graph.
+fn decode(bytes: &[u8]) -> Result<tract_onnx::pb::ModelProto, RuntimeError> {
+    let proto = tract_onnx::onnx()
+        .proto_model_for_read(&mut &bytes[..])
+        .map_err(|e| RuntimeError::NotOnnx { reason: format!("{e:#}") })?;
+    if proto.ir_version <= 0 || proto.graph.is_none() {
+        return Err(RuntimeError::NotOnnx { reason: "no IR version or no graph in the decoded message".into() });
+    }
+    Ok(proto)
+}
+
 impl Estimator {
     /// Reads, checks and optimises the estimator file at `path` for the caller's encoder.
     pub fn load(path: impl AsRef<Path>, encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
@@ -62,17 +74,26 @@ impl Estimator {
 
     /// Checks and optimises an estimator held in memory.
     pub fn from_bytes(bytes: &[u8], encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
+        Self::from_proto(decode(bytes)?, encoder)
+    }
+
+    /// Reads, checks and optimises the estimator file at `path` for the encoder its own
+    /// metadata names (`lingo.encoder.id`, `lingo.encoder.dim`). For the daemon, which has no
+    /// encoder of its own and checks every incoming message against the model's instead.
+    pub fn load_for_its_encoder(path: impl AsRef<Path>) -> Result<Self, RuntimeError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path)
+            .map_err(|source| RuntimeError::Io { path: path.display().to_string(), source })?;
+        let proto = decode(&bytes)?;
+        let get = |key: &str| proto.metadata_props.iter().find(|e| e.key == key).map(|e| e.value.clone());
+        // A missing or malformed entry is reported by the contract checks in `from_proto`.
+        let id = get("lingo.encoder.id").unwrap_or_default();
+        let dim = get("lingo.encoder.dim").and_then(|v| v.trim().parse().ok()).unwrap_or(0);
+        Self::from_proto(proto, EncoderSpec { id: &id, dim })
+    }
+
+    fn from_proto(proto: tract_onnx::pb::ModelProto, encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
         let onnx = tract_onnx::onnx();
-        let proto = onnx
-            .proto_model_for_read(&mut &bytes[..])
-            .map_err(|e| RuntimeError::NotOnnx { reason: format!("{e:#}") })?;
-        // Protobuf decoding accepts many byte strings; a model must at least carry an IR
-        // version and a graph.
-        if proto.ir_version <= 0 || proto.graph.is_none() {
-            return Err(RuntimeError::NotOnnx {
-                reason: "no IR version or no graph in the decoded message".into(),
-            });
-        }
         let meta = contract::metadata(&proto, encoder)?;
         contract::interface(&proto, &meta)?;
         let plan = onnx

@@ -1,5 +1,5 @@
-//! lingo-runtime: runs the exported estimator one relation step at a time and grounds
-//! instructions.
+//! lingo-runtime: runs the exported estimator one relation step at a time, grounds
+//! instructions, and serves them over iceoryx2.
 //!
 //! [`Estimator::load`] reads an estimator file (docs/onnx-contract.md), checks its declared
 //! inputs, outputs and `lingo.*` metadata against the contract and the caller's encoder, and
@@ -8,18 +8,40 @@
 //! metadata, scene-graph edges from lingo-core's `build_edges` mapped to the file's
 //! edge-predicate table by name), runs one step per relation with the state carried forward,
 //! turns each step into a lingo-core `Mixture` in scene-frame metres, and combines the steps
-//! into a goal, ranked alternatives and an entropy. The iceoryx2 service comes later.
+//! into a goal, ranked alternatives and an entropy.
+//!
+//! [`ipc`] holds the shared-memory message types and ports (docs/ipc.md); with the default
+//! features it also holds the grounding server that the `lingo-runtime serve` daemon runs.
+//!
+//! Features: `estimator` (tract: everything above [`ipc`]), `ipc` (iceoryx2 and lingo-core
+//! only: a perception or planner process builds with `default-features = false, features =
+//! ["ipc"]` and compiles no tract), `daemon` (the binary's command line and config file).
 
+#[cfg(feature = "estimator")]
 mod contract;
+#[cfg(feature = "estimator")]
 mod convert;
+#[cfg(feature = "estimator")]
 mod error;
+#[cfg(feature = "estimator")]
 mod estimator;
+#[cfg(feature = "estimator")]
 mod session;
 
+#[cfg(feature = "daemon")]
+pub mod daemon;
+#[cfg(feature = "ipc")]
+pub mod ipc;
+
+#[cfg(feature = "estimator")]
 pub use contract::{EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS};
+#[cfg(feature = "estimator")]
 pub use convert::to_mixture;
+#[cfg(feature = "estimator")]
 pub use error::RuntimeError;
+#[cfg(feature = "estimator")]
 pub use estimator::{Estimator, GraphInputs, StepOutputs};
+#[cfg(feature = "estimator")]
 pub use session::{GroundOptions, Grounding, Relation, Session, StepRecord};
 
 pub use lingo_core as core;

@@ -1,0 +1,196 @@
+//! What the IPC clients put into messages: a scene file as scene-graph objects with features
+//! (the file's `feature`, or the encoder's text embedding of the label), and a parsed
+//! instruction as embedded relations. Plain data, so the tests can build the same inputs for
+//! the in-process comparison.
+
+use anyhow::{Context, bail, ensure};
+use lingo_core::Predicate;
+use lingo_runtime::ipc::{FillError, GroundRequest, MAX_FEATURE_DIM, SceneGraph};
+
+use crate::encoders::TextEncoder;
+use crate::parse::Parse;
+use crate::scene_file::SceneFile;
+
+/// The encoder the clients use unless told otherwise: the static table compiled into `lingo`.
+pub const DEFAULT_ENCODER: &str = "static-v1-d192-93a0be2f";
+
+/// One object as the scene graph carries it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmbeddedObject {
+    /// The object's id.
+    pub id: u32,
+    /// Footprint centre, metres.
+    pub center: [f32; 2],
+    /// Footprint size, metres.
+    pub size: [f32; 2],
+    /// The visual feature, the encoder's dimension.
+    pub feature: Vec<f32>,
+}
+
+/// A scene file with every object's feature resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmbeddedScene {
+    /// Workspace corners (min, max), metres.
+    pub workspace: ([f32; 2], [f32; 2]),
+    /// The objects, in file order.
+    pub objects: Vec<EmbeddedObject>,
+    /// The encoder id the features belong to.
+    pub encoder_id: String,
+    /// The feature dimension.
+    pub dim: usize,
+}
+
+/// Resolves each object's feature: the file's `feature` when present (it must have the
+/// encoder's dimension), otherwise the encoder's embedding of the label (an oracle detector).
+pub fn embed_scene(file: &SceneFile, encoder: &dyn TextEncoder) -> anyhow::Result<EmbeddedScene> {
+    let dim = encoder.dim();
+    ensure!(dim <= MAX_FEATURE_DIM, "the encoder's dimension {dim} is over the message capacity {MAX_FEATURE_DIM}");
+    let mut objects = Vec::with_capacity(file.objects.len());
+    for o in &file.objects {
+        let feature = match &o.feature {
+            Some(f) => {
+                if f.len() != dim {
+                    bail!(
+                        "object {}: its feature has {} values but the encoder {} has dimension {dim}",
+                        o.id,
+                        f.len(),
+                        encoder.id()
+                    );
+                }
+                f.clone()
+            }
+            None => encoder.encode(&o.label).with_context(|| format!("object {}: encoding its label", o.id))?,
+        };
+        objects.push(EmbeddedObject { id: o.id, center: o.center, size: o.size, feature });
+    }
+    Ok(EmbeddedScene {
+        workspace: (file.workspace.min, file.workspace.max),
+        objects,
+        encoder_id: encoder.id().to_string(),
+        dim,
+    })
+}
+
+impl EmbeddedScene {
+    /// Writes the scene into a zeroed scene graph.
+    pub fn fill(&self, sequence: u64, timestamp_ns: u64, s: &mut SceneGraph) -> Result<(), FillError> {
+        s.begin(sequence, timestamp_ns, self.workspace, &self.encoder_id, self.dim)?;
+        for o in &self.objects {
+            s.push_object(o.id, o.center, o.size, &o.feature)?;
+        }
+        Ok(())
+    }
+
+    /// The features as one row per object (the layout `Session::new` takes).
+    pub fn feature_rows(&self) -> Vec<f32> {
+        self.objects.iter().flat_map(|o| o.feature.iter().copied()).collect()
+    }
+}
+
+/// The text the encoder sees for a predicate: its canonical name with hyphens as spaces
+/// ("above-left" -> "above left"), the rule lingo-export trains with (`predicate_phrase`).
+pub fn predicate_phrase(p: Predicate) -> String {
+    p.name().replace('-', " ")
+}
+
+/// One relation with both phrases embedded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmbeddedRelation {
+    /// The reference phrase.
+    pub reference: String,
+    /// The predicate.
+    pub predicate: Predicate,
+    /// The reference phrase's embedding.
+    pub ref_emb: Vec<f32>,
+    /// The predicate phrase's embedding.
+    pub pred_emb: Vec<f32>,
+}
+
+/// Embeds every (reference, predicate) pair of a parse.
+pub fn embed_relations(parse: &Parse, encoder: &dyn TextEncoder) -> anyhow::Result<Vec<EmbeddedRelation>> {
+    parse
+        .target
+        .iter()
+        .map(|r| {
+            Ok(EmbeddedRelation {
+                reference: r.reference.clone(),
+                predicate: r.predicate,
+                ref_emb: encoder.encode(&r.reference).with_context(|| format!("encoding `{}`", r.reference))?,
+                pred_emb: encoder.encode(&predicate_phrase(r.predicate))?,
+            })
+        })
+        .collect()
+}
+
+/// Writes an embedded instruction into a zeroed request.
+pub fn fill_request(
+    relations: &[EmbeddedRelation],
+    encoder: &dyn TextEncoder,
+    sequence: u64,
+    top_k: u32,
+    r: &mut GroundRequest,
+) -> Result<(), FillError> {
+    r.begin(sequence, encoder.id(), encoder.dim())?;
+    r.top_k = top_k;
+    for rel in relations {
+        r.push_relation(&rel.reference, rel.predicate.name(), &rel.ref_emb, &rel.pred_emb)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::encoders::HashEncoder;
+    use crate::parse::{Parser as _, RulesParser};
+    use lingo_runtime::ipc::Zeroed;
+
+    #[test]
+    fn labels_are_embedded_and_file_features_kept() {
+        let enc = HashEncoder::new(4).unwrap();
+        let file = SceneFile::parse(
+            r#"{"objects": [
+                {"id": 3, "label": "green ring", "center": [0.4, 0.3], "size": [0.04, 0.04]},
+                {"id": 7, "label": "gray cube", "center": [0.6, 0.1], "size": [0.04, 0.04], "feature": [1, 0, 0, 0]}
+            ]}"#,
+        )
+        .unwrap();
+        let s = embed_scene(&file, &enc).unwrap();
+        assert_eq!(s.objects[0].feature, enc.encode("green ring").unwrap());
+        assert_eq!(s.objects[1].feature, vec![1.0, 0.0, 0.0, 0.0]);
+        let mut g = SceneGraph::boxed_zeroed();
+        s.fill(9, 5, &mut g).unwrap();
+        assert_eq!((g.sequence, g.object_count, g.feature_dim), (9, 2, 4));
+        assert_eq!(g.objects()[1].id, 7);
+        assert_eq!(g.encoder_id.as_str(), Some(enc.id()));
+        lingo_runtime::ipc::check_scene(&g, None).unwrap();
+    }
+
+    #[test]
+    fn a_feature_of_the_wrong_width_is_an_error() {
+        let enc = HashEncoder::new(4).unwrap();
+        let file = SceneFile::parse(
+            r#"{"objects": [{"id": 1, "label": "cube", "center": [0.4, 0.3], "size": [0.04, 0.04], "feature": [1, 2]}]}"#,
+        )
+        .unwrap();
+        assert!(embed_scene(&file, &enc).unwrap_err().to_string().contains("dimension 4"));
+    }
+
+    #[test]
+    fn relations_embed_the_reference_and_the_predicate_phrase() {
+        let enc = HashEncoder::new(8).unwrap();
+        let p = RulesParser.parse("put the red cube above and left of the green ring").unwrap();
+        let rels = embed_relations(&p, &enc).unwrap();
+        assert!(!rels.is_empty());
+        for r in &rels {
+            assert_eq!(r.pred_emb, enc.encode(&predicate_phrase(r.predicate)).unwrap());
+            assert_eq!(r.ref_emb, enc.encode(&r.reference).unwrap());
+        }
+        let mut q = GroundRequest::boxed_zeroed();
+        fill_request(&rels, &enc, 4, 3, &mut q).unwrap();
+        assert_eq!(q.relations().len(), rels.len());
+        assert_eq!(q.relations()[0].predicate.as_str(), Some(rels[0].predicate.name()));
+        lingo_runtime::ipc::check_request(&q, None).unwrap();
+        assert_eq!(predicate_phrase(Predicate::AboveLeft), "above left");
+    }
+}

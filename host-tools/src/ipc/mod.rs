@@ -1,0 +1,262 @@
+//! The IPC clients (docs/ipc.md, "Clients"): `lingo perceive` publishes a scene file as scene
+//! graphs, `lingo send` parses, embeds and requests a goal, `lingo watch` prints the goals the
+//! daemon publishes. They use lingo-runtime's message types and ports only.
+
+pub mod embed;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use lingo_runtime::ipc::{
+    DEFAULT_PREFIX, Endpoint, GoalReply, GoalSubscriber, GroundClient, IpcError, SOURCE_ID_KNOWN, ScenePublisher,
+    now_ns,
+};
+
+use crate::encoders::load_by_id;
+use crate::parse::{Parser as _, RulesParser};
+use crate::scene_file::SceneFile;
+use embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
+
+/// The IPC client subcommands of `lingo`.
+#[derive(clap::Subcommand, Debug)]
+pub enum IpcCommand {
+    /// Publish a scene file as scene graphs (a stand-in for a perception process).
+    Perceive(PerceiveArgs),
+    /// Parse and embed an instruction, ask the daemon for its goal and print it.
+    Send(SendArgs),
+    /// Print the goals the daemon publishes, one line each.
+    Watch(WatchArgs),
+}
+
+/// `lingo perceive --scene FILE [--once | --rate HZ]`.
+#[derive(clap::Args, Debug)]
+pub struct PerceiveArgs {
+    /// The scene file (docs/scene-file.md).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Publish one scene, then exit.
+    #[arg(long, conflicts_with = "rate")]
+    pub once: bool,
+    /// Publish this many scenes per second, each with a fresh timestamp, until SIGINT or
+    /// SIGTERM (default 10).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// The encoder for labels without a `feature`; must be the model's.
+    #[arg(long, default_value = DEFAULT_ENCODER)]
+    pub encoder: String,
+    /// Service-name prefix.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub prefix: String,
+}
+
+/// `lingo send [--json] [--timeout S] "INSTRUCTION"`.
+#[derive(clap::Args, Debug)]
+pub struct SendArgs {
+    /// The instruction, e.g. "put the red cube left of the green ring".
+    pub instruction: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Seconds to wait for the reply.
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout: f64,
+    /// The encoder for the phrases; must be the model's.
+    #[arg(long, default_value = DEFAULT_ENCODER)]
+    pub encoder: String,
+    /// Service-name prefix.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Ranked alternatives to ask for (0 to 8).
+    #[arg(long, default_value_t = 3)]
+    pub top_k: u32,
+    /// The moved object's id in the scene (its footprint keeps the goal inside the workspace).
+    #[arg(long)]
+    pub source_id: Option<u32>,
+    /// The request's sequence number (default: derived from the clock).
+    #[arg(long)]
+    pub sequence: Option<u64>,
+}
+
+/// `lingo watch [--json] [--count N]`.
+#[derive(clap::Args, Debug)]
+pub struct WatchArgs {
+    /// Print one JSON object per line instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Exit after this many goals.
+    #[arg(long)]
+    pub count: Option<u64>,
+    /// Service-name prefix.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub prefix: String,
+}
+
+/// Runs one IPC client subcommand: exit 0 on success, 2 with one line on stderr on failure
+/// (a timeout, a refused request, bad input).
+pub fn run(cmd: IpcCommand) -> ExitCode {
+    lingo_runtime::ipc::set_iceoryx2_log_level(lingo_runtime::ipc::IceoryxLogLevel::Error);
+    let result = match cmd {
+        IpcCommand::Perceive(a) => perceive(&a),
+        IpcCommand::Send(a) => send(&a),
+        IpcCommand::Watch(a) => watch(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+
+fn node_name(what: &str) -> String {
+    format!("lingo-{what}-{}", std::process::id())
+}
+
+/// `lingo perceive`.
+pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
+    let file = SceneFile::read(&a.scene)?;
+    let encoder = load_by_id(&a.encoder)?;
+    let scene = embed_scene(&file, encoder.as_ref())?;
+    let ep = Endpoint::new(&a.prefix, &node_name("perceive"))?;
+    let publisher = ScenePublisher::new(&ep)?;
+    let rate = a.rate.unwrap_or(10.0);
+    if !(rate.is_finite() && rate > 0.0) {
+        bail!("--rate {rate} must be a positive number of scenes per second");
+    }
+    let mut sequence = 1u64;
+    publisher.publish(|s| scene.fill(sequence, now_ns(), s))?;
+    eprintln!(
+        "published scene {sequence} ({} objects, encoder {}) on {}",
+        scene.objects.len(),
+        scene.encoder_id,
+        ep.names().scene
+    );
+    if a.once {
+        // The daemon copies a scene when it is woken; staying a moment keeps the sample alive
+        // for a subscriber that is just busy with a request.
+        let _ = ep.node().wait(Duration::from_millis(200));
+        return Ok(());
+    }
+    let period = Duration::from_secs_f64(1.0 / rate);
+    // `Node::wait` sleeps for the period and fails on SIGINT or SIGTERM.
+    while ep.node().wait(period).is_ok() {
+        sequence += 1;
+        publisher.publish(|s| scene.fill(sequence, now_ns(), s))?;
+    }
+    eprintln!("stopped after {sequence} scenes");
+    Ok(())
+}
+
+fn reply_json(reply: &GoalReply, parse: Option<&crate::parse::Parse>) -> serde_json::Value {
+    let alternatives: Vec<serde_json::Value> = reply
+        .alternatives()
+        .iter()
+        .map(|a| serde_json::json!({"goal": a.xy, "log_density": a.log_density, "mass_share": a.mass_share}))
+        .collect();
+    let mut v = serde_json::json!({
+        "goal": reply.goal,
+        "log_density": reply.log_density,
+        "entropy": reply.entropy,
+        "cell": reply.cell,
+        "alternatives": alternatives,
+        "request_sequence": reply.request_sequence,
+        "scene_sequence": reply.scene_sequence,
+        "steps": reply.step_count,
+        "compute_us": reply.compute_us,
+    });
+    if let Some(p) = parse {
+        v["parse"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);
+    }
+    v
+}
+
+fn reply_line(reply: &GoalReply) -> String {
+    format!(
+        "goal ({:.4}, {:.4}) log-density {:.3} entropy {:.3} request {} scene {}",
+        reply.goal[0], reply.goal[1], reply.log_density, reply.entropy, reply.request_sequence, reply.scene_sequence
+    )
+}
+
+/// `lingo send`.
+pub fn send(a: &SendArgs) -> anyhow::Result<()> {
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!("--timeout {} must be a positive number of seconds", a.timeout);
+    }
+    let parse = RulesParser.parse(&a.instruction)?;
+    let encoder = load_by_id(&a.encoder)?;
+    let relations = embed_relations(&parse, encoder.as_ref())?;
+    let ep = Endpoint::new(&a.prefix, &node_name("send"))?;
+    let client = GroundClient::new(&ep)?;
+    let sequence = a.sequence.unwrap_or_else(|| now_ns() / 1000);
+    let reply = client
+        .request(
+            |r| {
+                fill_request(&relations, encoder.as_ref(), sequence, a.top_k, r)?;
+                if let Some(id) = a.source_id {
+                    r.source_flags |= SOURCE_ID_KNOWN;
+                    r.source_id = id;
+                }
+                Ok(())
+            },
+            Duration::from_secs_f64(a.timeout),
+        )
+        .map_err(|e| match e {
+            IpcError::Timeout { .. } => anyhow::anyhow!("{e}"),
+            other => anyhow::Error::new(other).context("the request failed"),
+        })?;
+    if !reply.is_ok() {
+        let code = reply.code().map_or_else(|| format!("error {}", reply.error), |c| c.to_string());
+        bail!("the daemon refused the request: {code}: {}", reply.message.display());
+    }
+    if reply.request_sequence != sequence {
+        bail!("the reply is for request {}, not {sequence}", reply.request_sequence);
+    }
+    if a.json {
+        println!("{}", reply_json(&reply, Some(&parse)));
+    } else {
+        println!("{}", reply_line(&reply));
+        for (i, alt) in reply.alternatives().iter().enumerate() {
+            println!(
+                "  alternative {}: ({:.4}, {:.4}) mass share {:.3}",
+                i + 1,
+                alt.xy[0],
+                alt.xy[1],
+                alt.mass_share
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `lingo watch`.
+pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
+    let ep = Endpoint::new(&a.prefix, &node_name("watch"))?;
+    let goals = GoalSubscriber::new(&ep)?;
+    eprintln!("watching {}", ep.names().goal);
+    let mut seen = 0u64;
+    loop {
+        if a.count.is_some_and(|n| seen >= n) {
+            return Ok(());
+        }
+        match goals.next(Some(Duration::from_millis(500))).context("receiving goals")? {
+            Some(g) => {
+                seen += 1;
+                if a.json {
+                    println!("{}", reply_json(&g, None));
+                } else {
+                    println!("{}", reply_line(&g));
+                }
+            }
+            // The half-second wake-up only checks for SIGINT or SIGTERM.
+            None => {
+                if ep.node().wait(Duration::ZERO).is_err() {
+                    return Ok(());
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,266 @@
+//! The `lingo-runtime` daemon: `lingo-runtime serve [--model ONNX] [--config FILE] ...`, its
+//! config file (TOML or JSON, docs/ipc.md "Configuration") and its lifecycle. The binary's
+//! `main` and the test harness's copy of it (tests/src/bin) both call [`main_from`].
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use serde::Deserialize;
+
+use crate::Estimator;
+use crate::ipc::{DEFAULT_PREFIX, Endpoint, GroundConfig, Log, LogLevel, Server, ServerConfig};
+
+/// The model the daemon loads when neither `--model` nor the config file names one.
+pub const DEFAULT_MODEL: &str = "models/lingo-default.onnx";
+
+/// lingo-runtime: grounds instructions for other processes over iceoryx2 shared memory.
+#[derive(Parser, Debug)]
+#[command(name = "lingo-runtime", version, about)]
+pub enum Cli {
+    /// Serve grounding requests (runs until SIGINT or SIGTERM).
+    Serve(ServeArgs),
+}
+
+/// `lingo-runtime serve`: flags override the config file, which overrides the defaults.
+#[derive(clap::Args, Debug, Default)]
+pub struct ServeArgs {
+    /// The estimator file (default: models/lingo-default.onnx).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// A config file, TOML (`.toml`) or JSON (`.json`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Service-name prefix (default: lingo).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// A scene older than this many milliseconds is refused as stale (default: 2000).
+    #[arg(long)]
+    pub staleness_ms: Option<u64>,
+    /// Grid cells over the workspace, NXxNY (default: 640x320).
+    #[arg(long, value_parser = parse_grid)]
+    pub grid: Option<(u16, u16)>,
+    /// Minimum distance between ranked alternatives, metres (default: 0.05).
+    #[arg(long)]
+    pub min_separation: Option<f32>,
+    /// error, warn, info (default) or debug.
+    #[arg(long)]
+    pub log_level: Option<LogLevel>,
+}
+
+/// The config file's fields; all optional, unknown fields refused (a typo is an error, not a
+/// silently ignored setting).
+#[derive(Deserialize, Debug, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigFile {
+    /// Service-name prefix.
+    pub service_prefix: Option<String>,
+    /// The estimator file; a relative path is relative to the config file's folder.
+    pub model: Option<PathBuf>,
+    /// Staleness limit, milliseconds.
+    pub staleness_ms: Option<u64>,
+    /// Grid cells `[nx, ny]`.
+    pub grid: Option<[u16; 2]>,
+    /// Minimum distance between ranked alternatives, metres.
+    pub min_separation: Option<f32>,
+    /// Log level.
+    pub log_level: Option<String>,
+    /// Dead-node cleanup interval, milliseconds.
+    pub housekeeping_ms: Option<u64>,
+}
+
+impl ConfigFile {
+    /// Parses a config file's text; `json` selects JSON, otherwise TOML.
+    pub fn parse(text: &str, json: bool) -> anyhow::Result<Self> {
+        Ok(if json { serde_json::from_str(text)? } else { toml::from_str(text)? })
+    }
+
+    /// Reads and parses the file at `path` (JSON when its extension is `.json`).
+    pub fn read(path: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        let mut c = Self::parse(&text, json).with_context(|| format!("invalid config file {}", path.display()))?;
+        if let (Some(m), Some(dir)) = (&c.model, path.parent())
+            && m.is_relative()
+        {
+            c.model = Some(dir.join(m));
+        }
+        Ok(c)
+    }
+}
+
+/// Everything the daemon needs, resolved from the defaults, the file and the flags.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// The estimator file.
+    pub model: PathBuf,
+    /// Service-name prefix.
+    pub prefix: String,
+    /// Grounding settings.
+    pub ground: GroundConfig,
+    /// Log level.
+    pub log_level: LogLevel,
+    /// Dead-node cleanup interval.
+    pub housekeeping: Duration,
+}
+
+fn parse_grid(s: &str) -> Result<(u16, u16), String> {
+    let (a, b) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected NXxNY, e.g. 640x320, not `{s}`"))?;
+    let p = |v: &str| v.trim().parse::<u16>().map_err(|e| format!("`{v}` in `{s}`: {e}"));
+    Ok((p(a)?, p(b)?))
+}
+
+impl Settings {
+    /// Flags over the file over the defaults.
+    pub fn resolve(args: &ServeArgs, file: &ConfigFile) -> anyhow::Result<Self> {
+        let d = GroundConfig::default();
+        let log_level = match (&args.log_level, &file.log_level) {
+            (Some(l), _) => *l,
+            (None, Some(s)) => s.parse().map_err(anyhow::Error::msg)?,
+            (None, None) => LogLevel::Info,
+        };
+        let grid = args.grid.or(file.grid.map(|[x, y]| (x, y))).unwrap_or(d.grid);
+        if grid.0 == 0 || grid.1 == 0 {
+            bail!("the grid {}x{} has no cells", grid.0, grid.1);
+        }
+        let min_separation = args.min_separation.or(file.min_separation).unwrap_or(d.min_separation);
+        if !(min_separation.is_finite() && min_separation >= 0.0) {
+            bail!("min_separation {min_separation} must be finite and non-negative");
+        }
+        let staleness = args.staleness_ms.or(file.staleness_ms).map(Duration::from_millis).unwrap_or(d.staleness);
+        Ok(Settings {
+            model: args.model.clone().or(file.model.clone()).unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL)),
+            prefix: args.prefix.clone().or(file.service_prefix.clone()).unwrap_or_else(|| DEFAULT_PREFIX.into()),
+            ground: GroundConfig { staleness, grid, min_separation },
+            log_level,
+            housekeeping: Duration::from_millis(file.housekeeping_ms.unwrap_or(1000).max(10)),
+        })
+    }
+}
+
+/// Loads the model, opens the services and serves until a signal.
+pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    let file = match &args.config {
+        Some(p) => ConfigFile::read(p)?,
+        None => ConfigFile::default(),
+    };
+    let s = Settings::resolve(args, &file)?;
+    let log = Log::new(s.log_level);
+    crate::ipc::set_iceoryx2_log_level(if s.log_level >= LogLevel::Debug {
+        iceoryx2::prelude::LogLevel::Warn
+    } else {
+        iceoryx2::prelude::LogLevel::Error
+    });
+    if !s.model.exists() {
+        bail!(
+            "the model file {} does not exist{}",
+            s.model.display(),
+            if args.model.is_none() && file.model.is_none() {
+                " (the default model is not trained yet: pass --model FILE, e.g. one written by `lingo-export init`)"
+            } else {
+                ""
+            }
+        );
+    }
+    let estimator = Estimator::load_for_its_encoder(&s.model)
+        .with_context(|| format!("cannot load the model {}", s.model.display()))?;
+    let m = estimator.metadata();
+    log.line(
+        LogLevel::Info,
+        format_args!(
+            "model {}: encoder {} (dim {}), {} edge predicates",
+            s.model.display(),
+            m.encoder_id,
+            m.encoder_dim,
+            m.edge_predicates.len()
+        ),
+    );
+    let node_name = format!("lingo-runtime-{}", std::process::id());
+    let ep = Endpoint::new(&s.prefix, &node_name)?;
+    let config = ServerConfig { ground: s.ground.clone(), housekeeping: s.housekeeping, log };
+    let server = Server::new(ep, estimator, config)?;
+    log.line(
+        LogLevel::Info,
+        format_args!(
+            "serving {} (scenes {}, goals {}), grid {}x{}, staleness {} ms, pid {}",
+            server.endpoint().names().ground,
+            server.endpoint().names().scene,
+            server.endpoint().names().goal,
+            s.ground.grid.0,
+            s.ground.grid.1,
+            s.ground.staleness.as_millis(),
+            std::process::id()
+        ),
+    );
+    let stats = server.run()?;
+    log.line(
+        LogLevel::Info,
+        format_args!(
+            "stopping on a termination signal: {} requests ({} errors), {} scenes, {} dead nodes removed",
+            stats.requests, stats.errors, stats.scenes, stats.dead_nodes
+        ),
+    );
+    Ok(())
+}
+
+/// The daemon's `main` for the given arguments (the program name first): exit 0 after a clean
+/// shutdown, 2 with one line on stderr for a usage or setup error.
+pub fn main_from<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    match Cli::try_parse_from(args) {
+        Ok(Cli::Serve(a)) => match serve(&a) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                ExitCode::from(2)
+            }
+        },
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            ExitCode::from(code)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_override_the_file_and_the_file_overrides_the_defaults() {
+        let file = ConfigFile::parse(
+            "service_prefix = \"robot\"\nstaleness_ms = 500\ngrid = [64, 32]\nlog_level = \"debug\"\n",
+            false,
+        )
+        .unwrap();
+        let s = Settings::resolve(&ServeArgs::default(), &file).unwrap();
+        assert_eq!(s.prefix, "robot");
+        assert_eq!(s.ground.grid, (64, 32));
+        assert_eq!(s.ground.staleness, Duration::from_millis(500));
+        assert_eq!(s.log_level, LogLevel::Debug);
+        assert_eq!(s.model, PathBuf::from(DEFAULT_MODEL));
+        let args = ServeArgs { grid: Some((10, 5)), prefix: Some("x".into()), ..ServeArgs::default() };
+        let s = Settings::resolve(&args, &file).unwrap();
+        assert_eq!((s.prefix.as_str(), s.ground.grid), ("x", (10, 5)));
+    }
+
+    #[test]
+    fn json_config_and_bad_values_are_errors_with_reasons() {
+        let f = ConfigFile::parse(r#"{"model": "m.onnx", "grid": [8, 4]}"#, true).unwrap();
+        assert_eq!(f.model, Some(PathBuf::from("m.onnx")));
+        assert!(ConfigFile::parse("stalenes_ms = 3", false).is_err(), "a misspelt key is refused");
+        let f = ConfigFile::parse("grid = [0, 4]", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("no cells"));
+        let f = ConfigFile::parse("log_level = \"loud\"", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &f).is_err());
+        assert_eq!(parse_grid("64x32"), Ok((64, 32)));
+        assert!(parse_grid("64").is_err());
+    }
+}

@@ -1,0 +1,627 @@
+//! The fixed-capacity `#[repr(C)]` messages that cross shared memory: the scene graph, the
+//! grounding request and the goal reply (docs/ipc.md, "Message layouts").
+//!
+//! Every field is an integer, a float or an array of them, so that the all-zero bit pattern is
+//! a valid (empty) message: the ports loan a sample, zero it in place and let the caller fill
+//! it, with no copy of the 50 KB scene through the stack. Counts and lengths come from another
+//! process and are never trusted: the accessors clamp them to the capacity and
+//! [`crate::ipc::validate`] rejects a message whose counts are out of range.
+
+use core::fmt;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// The widest feature or embedding a message carries: the largest encoder lingo uses
+/// (paraphrase-MiniLM-L3-v2, 384). Smaller encoders use the first `dim` entries.
+pub const MAX_FEATURE_DIM: usize = 384;
+/// The most objects in a scene graph (lingo-core's `MAX_OBJECTS`).
+pub const MAX_OBJECTS: usize = lingo_core::MAX_OBJECTS;
+/// The most relations in a request (lingo-core's `MAX_STEPS`).
+pub const MAX_RELATIONS: usize = lingo_core::MAX_STEPS;
+/// The most ranked alternatives in a reply (lingo-core's `MAX_GOALS`).
+pub const MAX_ALTERNATIVES: usize = lingo_core::MAX_GOALS;
+/// Bytes for an encoder id.
+pub const ENCODER_ID_LEN: usize = 48;
+/// Bytes for a reference phrase.
+pub const PHRASE_LEN: usize = 64;
+/// Bytes for a predicate name.
+pub const PREDICATE_LEN: usize = 16;
+/// Bytes for an error message.
+pub const MESSAGE_LEN: usize = 160;
+
+/// A UTF-8 string of at most `N` bytes, stored inline.
+#[repr(C)]
+#[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+pub struct FixedStr<const N: usize> {
+    len: u32,
+    bytes: [u8; N],
+}
+
+/// A string longer than its field's capacity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TooLong {
+    /// The string's length in bytes.
+    pub len: usize,
+    /// The field's capacity in bytes.
+    pub capacity: usize,
+}
+
+impl fmt::Display for TooLong {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} bytes do not fit a {}-byte field", self.len, self.capacity)
+    }
+}
+
+impl std::error::Error for TooLong {}
+
+impl<const N: usize> FixedStr<N> {
+    /// The empty string.
+    pub const EMPTY: Self = FixedStr { len: 0, bytes: [0; N] };
+
+    /// Stores `s`, or says it is too long.
+    pub fn new(s: &str) -> Result<Self, TooLong> {
+        let mut f = Self::EMPTY;
+        f.set(s)?;
+        Ok(f)
+    }
+
+    /// Replaces the contents with `s`; on error the contents are unchanged.
+    pub fn set(&mut self, s: &str) -> Result<(), TooLong> {
+        if s.len() > N {
+            return Err(TooLong { len: s.len(), capacity: N });
+        }
+        self.bytes[..s.len()].copy_from_slice(s.as_bytes());
+        self.bytes[s.len()..].fill(0);
+        self.len = s.len() as u32;
+        Ok(())
+    }
+
+    /// Stores `s` cut at the last character boundary that fits (for error messages, where a
+    /// shortened text is better than none).
+    pub fn set_truncated(&mut self, s: &str) {
+        let mut end = s.len().min(N);
+        while !s.is_char_boundary(end) {
+            end -= 1;
+        }
+        // Cannot fail: `end <= N`.
+        let _ = self.set(&s[..end]);
+    }
+
+    /// The string, or `None` when the length is over capacity or the bytes are not UTF-8
+    /// (a message from a broken or hostile sender).
+    pub fn as_str(&self) -> Option<&str> {
+        let len = usize::try_from(self.len).ok().filter(|&l| l <= N)?;
+        core::str::from_utf8(&self.bytes[..len]).ok()
+    }
+
+    /// The string for logs: the text, or a marker when it is not valid.
+    pub fn display(&self) -> &str {
+        self.as_str().unwrap_or("<invalid string>")
+    }
+}
+
+impl<const N: usize> fmt::Debug for FixedStr<N> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.as_str() {
+            Some(s) => fmt::Debug::fmt(s, f),
+            None => write!(f, "<invalid: len {}>", self.len),
+        }
+    }
+}
+
+/// Zeroes a message in place and returns it initialised.
+///
+/// Only the message types of this module implement it: each consists of integers, floats and
+/// arrays of them, for which all-zero bytes are a valid value.
+pub trait Zeroed: Sized {
+    /// Writes zeros over `slot` and returns it as initialised.
+    fn zero_in_place(slot: &mut core::mem::MaybeUninit<Self>) -> &mut Self {
+        // SAFETY: the implementors are `#[repr(C)]` structs of integers, floats and arrays
+        // of them (checked by the unit tests below against a byte-for-byte zero value), for
+        // which the all-zero bit pattern is a valid value.
+        unsafe {
+            core::ptr::write_bytes(slot.as_mut_ptr(), 0, 1);
+            slot.assume_init_mut()
+        }
+    }
+
+    /// A zeroed value on the heap (for callers that keep a copy, e.g. the daemon's latest scene).
+    fn boxed_zeroed() -> Box<Self> {
+        let mut b = Box::<Self>::new_uninit();
+        Self::zero_in_place(&mut b);
+        // SAFETY: `zero_in_place` initialised it.
+        unsafe { b.assume_init() }
+    }
+}
+
+/// One detected object: footprint in scene-frame metres and its visual feature.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+pub struct ObjectEntry {
+    /// The object's id (unique within the scene).
+    pub id: u32,
+    /// Reserved, zero (keeps `center` 8-byte aligned for readers in other languages).
+    pub reserved: u32,
+    /// Footprint centre (x, y), metres.
+    pub center: [f32; 2],
+    /// Full footprint size (width, depth), metres.
+    pub size: [f32; 2],
+    /// The visual feature; entries from the scene's `feature_dim` on are ignored (zero).
+    pub feature: [f32; MAX_FEATURE_DIM],
+}
+
+/// What perception sees: published on the scene service, latest wins.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("lingo::SceneGraph/1")]
+pub struct SceneGraph {
+    /// The publisher's sequence number (a restarted publisher may start again from 1).
+    pub sequence: u64,
+    /// When the scene was captured: nanoseconds since the UNIX epoch (CLOCK_REALTIME).
+    pub timestamp_ns: u64,
+    /// Workspace lower-left corner, metres.
+    pub workspace_min: [f32; 2],
+    /// Workspace upper-right corner, metres.
+    pub workspace_max: [f32; 2],
+    /// Number of valid entries of `objects`.
+    pub object_count: u32,
+    /// Length of every object's feature (the encoder's dimension).
+    pub feature_dim: u32,
+    /// Reserved, zero (keeps the layout free of padding).
+    pub reserved: u32,
+    /// The encoder that made the features (must be the model's `lingo.encoder.id`).
+    pub encoder_id: FixedStr<ENCODER_ID_LEN>,
+    /// The objects; the first `object_count` are valid, in node order.
+    pub objects: [ObjectEntry; MAX_OBJECTS],
+}
+
+impl Zeroed for SceneGraph {}
+
+/// A scene graph is full.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Full {
+    /// The capacity that was reached.
+    pub capacity: usize,
+}
+
+impl fmt::Display for Full {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the message holds at most {} entries", self.capacity)
+    }
+}
+
+impl std::error::Error for Full {}
+
+/// A feature or embedding wider than [`MAX_FEATURE_DIM`] or of the wrong length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BadLength {
+    /// The length required.
+    pub expected: usize,
+    /// The length given.
+    pub found: usize,
+}
+
+impl fmt::Display for BadLength {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "expected {} values, found {}", self.expected, self.found)
+    }
+}
+
+impl std::error::Error for BadLength {}
+
+/// Why a value could not be written into a message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FillError {
+    /// No room for another entry.
+    Full(Full),
+    /// A vector of the wrong length, or wider than [`MAX_FEATURE_DIM`].
+    Length(BadLength),
+    /// A string over its field's capacity.
+    TooLong(TooLong),
+}
+
+impl fmt::Display for FillError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FillError::Full(e) => e.fmt(f),
+            FillError::Length(e) => e.fmt(f),
+            FillError::TooLong(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for FillError {}
+
+impl From<TooLong> for FillError {
+    fn from(e: TooLong) -> Self {
+        FillError::TooLong(e)
+    }
+}
+
+fn copy_vector(dst: &mut [f32; MAX_FEATURE_DIM], src: &[f32], dim: usize) -> Result<(), FillError> {
+    if src.len() != dim || dim > MAX_FEATURE_DIM {
+        return Err(FillError::Length(BadLength { expected: dim.min(MAX_FEATURE_DIM), found: src.len() }));
+    }
+    dst[..dim].copy_from_slice(src);
+    dst[dim..].fill(0.0);
+    Ok(())
+}
+
+impl SceneGraph {
+    /// Sets the header of an empty scene: sequence, capture time, workspace and encoder.
+    pub fn begin(
+        &mut self,
+        sequence: u64,
+        timestamp_ns: u64,
+        workspace: ([f32; 2], [f32; 2]),
+        encoder_id: &str,
+        feature_dim: usize,
+    ) -> Result<(), FillError> {
+        if feature_dim > MAX_FEATURE_DIM {
+            return Err(FillError::Length(BadLength { expected: MAX_FEATURE_DIM, found: feature_dim }));
+        }
+        self.encoder_id.set(encoder_id)?;
+        self.sequence = sequence;
+        self.timestamp_ns = timestamp_ns;
+        self.workspace_min = workspace.0;
+        self.workspace_max = workspace.1;
+        self.feature_dim = feature_dim as u32;
+        self.object_count = 0;
+        Ok(())
+    }
+
+    /// Appends an object; `feature` must have `feature_dim` values.
+    pub fn push_object(&mut self, id: u32, center: [f32; 2], size: [f32; 2], feature: &[f32]) -> Result<(), FillError> {
+        let i = self.object_count as usize;
+        if i >= MAX_OBJECTS {
+            return Err(FillError::Full(Full { capacity: MAX_OBJECTS }));
+        }
+        let o = &mut self.objects[i];
+        copy_vector(&mut o.feature, feature, self.feature_dim as usize)?;
+        o.id = id;
+        o.reserved = 0;
+        o.center = center;
+        o.size = size;
+        self.object_count += 1;
+        Ok(())
+    }
+
+    /// The valid objects (clamped to the capacity, whatever `object_count` says).
+    pub fn objects(&self) -> &[ObjectEntry] {
+        &self.objects[..(self.object_count as usize).min(MAX_OBJECTS)]
+    }
+
+    /// The feature of an object, `feature_dim` values (clamped to the capacity).
+    pub fn feature<'a>(&self, object: &'a ObjectEntry) -> &'a [f32] {
+        &object.feature[..(self.feature_dim as usize).min(MAX_FEATURE_DIM)]
+    }
+}
+
+/// One embedded (reference, predicate) pair.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+pub struct RelationEntry {
+    /// The reference phrase's embedding; the request's `embedding_dim` values.
+    pub ref_emb: [f32; MAX_FEATURE_DIM],
+    /// The predicate's embedding; the request's `embedding_dim` values.
+    pub pred_emb: [f32; MAX_FEATURE_DIM],
+    /// The reference phrase as parsed (for logs and replies; the model sees only `ref_emb`).
+    pub reference: FixedStr<PHRASE_LEN>,
+    /// The canonical predicate name, e.g. "left" or "above-right" (for logs).
+    pub predicate: FixedStr<PREDICATE_LEN>,
+}
+
+/// Request flag: `source_id` names an object of the scene (its footprint shapes the mask).
+pub const SOURCE_ID_KNOWN: u32 = 1;
+/// Request flag: `source_size` holds the moved object's footprint.
+pub const SOURCE_SIZE_KNOWN: u32 = 2;
+
+/// An instruction parsed and embedded by the client: the grounding service's request.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("lingo::GroundRequest/1")]
+pub struct GroundRequest {
+    /// The client's sequence number, echoed in the reply.
+    pub sequence: u64,
+    /// The oldest scene sequence the client accepts (0: any scene that is not stale).
+    pub min_scene_sequence: u64,
+    /// Number of valid entries of `relations`, 1 ..= 8, in instruction order.
+    pub relation_count: u32,
+    /// Length of every embedding (the encoder's dimension).
+    pub embedding_dim: u32,
+    /// `SOURCE_ID_KNOWN` | `SOURCE_SIZE_KNOWN`, or 0.
+    pub source_flags: u32,
+    /// The moved object's id in the scene, when `SOURCE_ID_KNOWN`.
+    pub source_id: u32,
+    /// The moved object's footprint (width, depth), metres, when `SOURCE_SIZE_KNOWN`.
+    pub source_size: [f32; 2],
+    /// How many ranked alternatives to return (at most 8).
+    pub top_k: u32,
+    /// The encoder that made the embeddings.
+    pub encoder_id: FixedStr<ENCODER_ID_LEN>,
+    /// The relations; the first `relation_count` are valid.
+    pub relations: [RelationEntry; MAX_RELATIONS],
+}
+
+impl Zeroed for GroundRequest {}
+
+impl GroundRequest {
+    /// Sets the header of an empty request.
+    pub fn begin(&mut self, sequence: u64, encoder_id: &str, embedding_dim: usize) -> Result<(), FillError> {
+        if embedding_dim > MAX_FEATURE_DIM {
+            return Err(FillError::Length(BadLength { expected: MAX_FEATURE_DIM, found: embedding_dim }));
+        }
+        self.encoder_id.set(encoder_id)?;
+        self.sequence = sequence;
+        self.embedding_dim = embedding_dim as u32;
+        self.relation_count = 0;
+        self.top_k = 3;
+        Ok(())
+    }
+
+    /// Appends a relation; both embeddings must have `embedding_dim` values.
+    pub fn push_relation(
+        &mut self,
+        reference: &str,
+        predicate: &str,
+        ref_emb: &[f32],
+        pred_emb: &[f32],
+    ) -> Result<(), FillError> {
+        let i = self.relation_count as usize;
+        if i >= MAX_RELATIONS {
+            return Err(FillError::Full(Full { capacity: MAX_RELATIONS }));
+        }
+        let dim = self.embedding_dim as usize;
+        let r = &mut self.relations[i];
+        copy_vector(&mut r.ref_emb, ref_emb, dim)?;
+        copy_vector(&mut r.pred_emb, pred_emb, dim)?;
+        // A phrase too long for the log field is shortened: the model only sees the embedding.
+        r.reference.set_truncated(reference);
+        r.predicate.set(predicate)?;
+        self.relation_count += 1;
+        Ok(())
+    }
+
+    /// The valid relations (clamped to the capacity).
+    pub fn relations(&self) -> &[RelationEntry] {
+        &self.relations[..(self.relation_count as usize).min(MAX_RELATIONS)]
+    }
+}
+
+/// Why a request got no goal. `Ok` is zero so that a zeroed reply is a success shell.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ErrorCode {
+    /// A goal was found.
+    Ok = 0,
+    /// No scene has been received yet.
+    NoScene = 1,
+    /// The latest scene is older than the staleness limit or than `min_scene_sequence`.
+    StaleScene = 2,
+    /// The latest scene is malformed (counts over capacity, NaN or infinity, bad footprints,
+    /// duplicate ids, no objects).
+    InvalidScene = 3,
+    /// The scene's or the request's encoder id is not the model's.
+    UnknownEncoder = 4,
+    /// The scene's or the request's dimension is not the model's.
+    DimensionMismatch = 5,
+    /// The request is malformed (no relation or more than 8, NaN or infinity in an
+    /// embedding, top_k over 8, bad strings, bad source footprint).
+    InvalidRequest = 6,
+    /// `SOURCE_ID_KNOWN` names an id the scene does not have.
+    UnknownSource = 7,
+    /// The estimator or the goal search failed (e.g. non-finite model outputs).
+    GroundingFailed = 8,
+}
+
+impl ErrorCode {
+    /// Every code, in numeric order.
+    pub const ALL: [ErrorCode; 9] = [
+        ErrorCode::Ok,
+        ErrorCode::NoScene,
+        ErrorCode::StaleScene,
+        ErrorCode::InvalidScene,
+        ErrorCode::UnknownEncoder,
+        ErrorCode::DimensionMismatch,
+        ErrorCode::InvalidRequest,
+        ErrorCode::UnknownSource,
+        ErrorCode::GroundingFailed,
+    ];
+
+    /// The code for a wire value (`None` for a value this version does not know).
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| *c as u32 == v)
+    }
+
+    /// A short stable name, e.g. `"stale-scene"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ErrorCode::Ok => "ok",
+            ErrorCode::NoScene => "no-scene",
+            ErrorCode::StaleScene => "stale-scene",
+            ErrorCode::InvalidScene => "invalid-scene",
+            ErrorCode::UnknownEncoder => "unknown-encoder",
+            ErrorCode::DimensionMismatch => "dimension-mismatch",
+            ErrorCode::InvalidRequest => "invalid-request",
+            ErrorCode::UnknownSource => "unknown-source",
+            ErrorCode::GroundingFailed => "grounding-failed",
+        }
+    }
+}
+
+impl fmt::Display for ErrorCode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One ranked alternative goal.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+pub struct AlternativeEntry {
+    /// The goal, scene frame, metres.
+    pub xy: [f32; 2],
+    /// `sum_i log Z_i` at the goal.
+    pub log_density: f32,
+    /// The alternative's share of the grid mass, in [0, 1].
+    pub mass_share: f32,
+}
+
+/// The grounding service's response, also published on the goal service.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("lingo::GoalReply/1")]
+pub struct GoalReply {
+    /// The request's sequence number.
+    pub request_sequence: u64,
+    /// The sequence number of the scene the goal was grounded in (0 when none was used).
+    pub scene_sequence: u64,
+    /// An [`ErrorCode`] as `u32`; the goal fields are meaningful only when it is 0.
+    pub error: u32,
+    /// Number of relation steps run.
+    pub step_count: u32,
+    /// The goal, scene frame, metres.
+    pub goal: [f32; 2],
+    /// `sum_i log Z_i` at the goal.
+    pub log_density: f32,
+    /// Entropy (nats) of the grid distribution.
+    pub entropy: f32,
+    /// The goal's grid cell (ix, iy).
+    pub cell: [u32; 2],
+    /// Number of valid entries of `alternatives`.
+    pub alternative_count: u32,
+    /// Microseconds the daemon spent on the request (validation, steps, goal search).
+    pub compute_us: u32,
+    /// Up to 8 distinct goals, best first.
+    pub alternatives: [AlternativeEntry; MAX_ALTERNATIVES],
+    /// What went wrong, in words (empty on success).
+    pub message: FixedStr<MESSAGE_LEN>,
+    /// Reserved, zero (keeps the layout free of padding).
+    pub reserved: u32,
+}
+
+impl Zeroed for GoalReply {}
+
+impl GoalReply {
+    /// The error code (`None` for a value this version does not know).
+    pub fn code(&self) -> Option<ErrorCode> {
+        ErrorCode::from_u32(self.error)
+    }
+
+    /// True when the reply carries a goal.
+    pub fn is_ok(&self) -> bool {
+        self.error == ErrorCode::Ok as u32
+    }
+
+    /// The valid alternatives (clamped to the capacity).
+    pub fn alternatives(&self) -> &[AlternativeEntry] {
+        &self.alternatives[..(self.alternative_count as usize).min(MAX_ALTERNATIVES)]
+    }
+
+    /// Turns the reply into an error reply with `code` and `message`, clearing the goal.
+    pub fn set_error(&mut self, code: ErrorCode, message: &str) {
+        self.error = code as u32;
+        self.goal = [0.0; 2];
+        self.log_density = 0.0;
+        self.entropy = 0.0;
+        self.cell = [0; 2];
+        self.alternative_count = 0;
+        self.message.set_truncated(message);
+    }
+}
+
+/// Nanoseconds since the UNIX epoch now (CLOCK_REALTIME); 0 if the clock is before 1970.
+pub fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+        .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bytes_of<T>(v: &T) -> &[u8] {
+        // SAFETY: reading the bytes of a plain `#[repr(C)]` value; padding would be
+        // uninitialised, and the size test below shows there is none in the zeroed values.
+        unsafe { core::slice::from_raw_parts((v as *const T).cast::<u8>(), size_of::<T>()) }
+    }
+
+    #[test]
+    fn zeroed_messages_are_all_zero_bytes_and_empty() {
+        let s = SceneGraph::boxed_zeroed();
+        assert!(bytes_of(&*s).iter().all(|&b| b == 0));
+        assert_eq!(s.objects().len(), 0);
+        assert_eq!(s.encoder_id.as_str(), Some(""));
+        let r = GoalReply::boxed_zeroed();
+        assert!(r.is_ok());
+        assert_eq!(r.code(), Some(ErrorCode::Ok));
+        let q = GroundRequest::boxed_zeroed();
+        assert!(q.relations().is_empty());
+    }
+
+    #[test]
+    fn layouts_have_the_documented_sizes_and_no_padding() {
+        // docs/ipc.md states these sizes; a change is a wire-format change (new type name).
+        assert_eq!(size_of::<ObjectEntry>(), 4 + 4 + 8 + 8 + 4 * MAX_FEATURE_DIM);
+        assert_eq!(size_of::<FixedStr<48>>(), 52);
+        assert_eq!(size_of::<SceneGraph>(), 8 + 8 + 8 + 8 + 4 + 4 + 4 + 52 + 32 * 1560);
+        assert_eq!(size_of::<RelationEntry>(), 2 * 4 * MAX_FEATURE_DIM + 68 + 20);
+        assert_eq!(size_of::<GroundRequest>(), 8 + 8 + 4 * 4 + 8 + 4 + 52 + 8 * 3160);
+        assert_eq!(size_of::<GoalReply>(), 8 + 8 + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 4 + 8 * 16 + 164 + 4);
+        assert_eq!(align_of::<SceneGraph>(), 8);
+    }
+
+    #[test]
+    fn fixed_strings_refuse_overlong_text_and_truncate_on_request() {
+        assert_eq!(FixedStr::<4>::new("abcde"), Err(TooLong { len: 5, capacity: 4 }));
+        let mut f = FixedStr::<4>::new("ab").unwrap();
+        assert_eq!(f.as_str(), Some("ab"));
+        // "é" is two bytes: cutting "abcé" at 4 bytes would split it.
+        f.set_truncated("abcé");
+        assert_eq!(f.as_str(), Some("abc"));
+        // A hostile length is not trusted.
+        f.len = 99;
+        assert_eq!(f.as_str(), None);
+        assert_eq!(f.display(), "<invalid string>");
+    }
+
+    #[test]
+    fn filling_a_scene_checks_lengths_and_capacity() {
+        let mut s = SceneGraph::boxed_zeroed();
+        s.begin(1, 2, ([0.0, 0.0], [1.0, 0.5]), "enc", 3).unwrap();
+        assert_eq!(
+            s.push_object(1, [0.1, 0.1], [0.1, 0.1], &[1.0, 2.0]),
+            Err(FillError::Length(BadLength { expected: 3, found: 2 }))
+        );
+        for id in 0..MAX_OBJECTS as u32 {
+            s.push_object(id, [0.1, 0.1], [0.1, 0.1], &[1.0, 2.0, 3.0]).unwrap();
+        }
+        assert_eq!(
+            s.push_object(99, [0.1, 0.1], [0.1, 0.1], &[1.0, 2.0, 3.0]),
+            Err(FillError::Full(Full { capacity: MAX_OBJECTS }))
+        );
+        assert_eq!(s.feature(&s.objects()[5]), &[1.0, 2.0, 3.0]);
+        // A count over capacity from another process is clamped by the accessor.
+        s.object_count = 1000;
+        assert_eq!(s.objects().len(), MAX_OBJECTS);
+        assert!(s.begin(1, 2, ([0.0, 0.0], [1.0, 0.5]), "enc", MAX_FEATURE_DIM + 1).is_err());
+    }
+
+    #[test]
+    fn error_codes_round_trip_and_unknown_values_are_none() {
+        for c in ErrorCode::ALL {
+            assert_eq!(ErrorCode::from_u32(c as u32), Some(c));
+        }
+        assert_eq!(ErrorCode::from_u32(9), None);
+        let mut r = GoalReply::boxed_zeroed();
+        r.alternative_count = 2;
+        r.set_error(ErrorCode::StaleScene, "old");
+        assert_eq!(r.code(), Some(ErrorCode::StaleScene));
+        assert_eq!(r.message.as_str(), Some("old"));
+        assert!(r.alternatives().is_empty());
+    }
+}

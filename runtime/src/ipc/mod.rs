@@ -1,0 +1,40 @@
+//! IPC over iceoryx2 shared memory (docs/ipc.md): the message types, the service names and
+//! client ports (feature `ipc`, no tract), and the grounding server the daemon runs (feature
+//! `estimator` as well).
+
+mod error;
+mod messages;
+mod service;
+mod validate;
+
+#[cfg(feature = "estimator")]
+mod ground;
+#[cfg(feature = "estimator")]
+mod log;
+#[cfg(feature = "estimator")]
+mod server;
+
+pub use error::IpcError;
+pub use messages::{
+    AlternativeEntry, BadLength, ENCODER_ID_LEN, ErrorCode, FillError, FixedStr, Full, GoalReply, GroundRequest,
+    MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, MESSAGE_LEN, ObjectEntry, PHRASE_LEN,
+    PREDICATE_LEN, RelationEntry, SOURCE_ID_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph, TooLong, Zeroed, now_ns,
+};
+pub use service::{DEFAULT_PREFIX, Endpoint, GoalSubscriber, GroundClient, Ipc, ScenePublisher, ServiceNames};
+pub use validate::{ModelSpec, Rejection, check_request, check_scene};
+
+#[cfg(feature = "estimator")]
+pub use ground::{GroundConfig, ground_request};
+#[cfg(feature = "estimator")]
+pub use log::{Log, LogLevel};
+#[cfg(feature = "estimator")]
+pub use server::{Server, ServerConfig, Stats};
+
+/// iceoryx2's log levels, for [`set_iceoryx2_log_level`].
+pub use iceoryx2::prelude::LogLevel as IceoryxLogLevel;
+
+/// Sets iceoryx2's own log level (it warns on stderr when no config file exists; the daemon and
+/// the clients keep it at `Error` unless asked for more).
+pub fn set_iceoryx2_log_level(level: IceoryxLogLevel) {
+    iceoryx2::prelude::set_log_level(level);
+}

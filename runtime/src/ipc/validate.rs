@@ -1,0 +1,250 @@
+//! Checks on every payload that arrives from another process, before any of it is used: counts
+//! over capacity, NaN and infinity, footprints, duplicate ids, strings, and (when the model is
+//! known) the encoder id and dimension. Each failure is an [`ErrorCode`] and one line of text
+//! for the error reply; nothing here panics on any bit pattern.
+
+use core::fmt;
+use std::collections::BTreeSet;
+
+use super::messages::{
+    ErrorCode, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, SOURCE_ID_KNOWN,
+    SOURCE_SIZE_KNOWN, SceneGraph,
+};
+
+/// Why a payload was refused: the reply's error code and message.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Rejection {
+    /// The error code sent back.
+    pub code: ErrorCode,
+    /// One line saying what is wrong.
+    pub message: String,
+}
+
+impl Rejection {
+    /// A rejection with `code` and `message`.
+    pub fn new(code: ErrorCode, message: impl Into<String>) -> Self {
+        Rejection { code, message: message.into() }
+    }
+}
+
+impl fmt::Display for Rejection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.code, self.message)
+    }
+}
+
+impl std::error::Error for Rejection {}
+
+/// The encoder a model was built for (its `lingo.encoder.id` and `lingo.encoder.dim`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelSpec<'a> {
+    /// The encoder id.
+    pub encoder_id: &'a str,
+    /// The encoder dimension, D_in.
+    pub dim: usize,
+}
+
+fn encoder(
+    what: &str,
+    id: Option<&str>,
+    dim: u32,
+    model: Option<ModelSpec<'_>>,
+    invalid: ErrorCode,
+) -> Result<(), Rejection> {
+    let Some(id) = id else {
+        return Err(Rejection::new(invalid, format!("the {what}'s encoder id is not valid UTF-8 or overlong")));
+    };
+    let dim = dim as usize;
+    if dim == 0 || dim > MAX_FEATURE_DIM {
+        return Err(Rejection::new(invalid, format!("the {what}'s dimension {dim} is not in 1..={MAX_FEATURE_DIM}")));
+    }
+    if let Some(m) = model {
+        if id != m.encoder_id {
+            return Err(Rejection::new(
+                ErrorCode::UnknownEncoder,
+                format!("the {what} was encoded by `{id}` but the model wants `{}`", m.encoder_id),
+            ));
+        }
+        if dim != m.dim {
+            return Err(Rejection::new(
+                ErrorCode::DimensionMismatch,
+                format!("the {what} has dimension {dim} but the model wants {}", m.dim),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn first_non_finite(v: &[f32]) -> Option<usize> {
+    v.iter().position(|x| !x.is_finite())
+}
+
+/// Checks a scene graph; with `model`, also its encoder id and dimension.
+pub fn check_scene(s: &SceneGraph, model: Option<ModelSpec<'_>>) -> Result<(), Rejection> {
+    let bad = |m: String| Err(Rejection::new(ErrorCode::InvalidScene, m));
+    let n = s.object_count as usize;
+    if n > MAX_OBJECTS {
+        return bad(format!("object_count {n} is over the capacity {MAX_OBJECTS}"));
+    }
+    if n == 0 {
+        return bad("the scene has no objects".into());
+    }
+    encoder("scene", s.encoder_id.as_str(), s.feature_dim, model, ErrorCode::InvalidScene)?;
+    let (lo, hi) = (s.workspace_min, s.workspace_max);
+    if first_non_finite(&lo).is_some() || first_non_finite(&hi).is_some() || !(lo[0] < hi[0] && lo[1] < hi[1]) {
+        return bad(format!("the workspace {lo:?}..{hi:?} is not finite or empty"));
+    }
+    let mut ids = BTreeSet::new();
+    for (i, o) in s.objects().iter().enumerate() {
+        let id = o.id;
+        if !ids.insert(id) {
+            return bad(format!("object {i} repeats the id {id}"));
+        }
+        if first_non_finite(&o.center).is_some() || first_non_finite(&o.size).is_some() {
+            return bad(format!("object {id}: its centre or size is not finite"));
+        }
+        if !(o.size[0] > 0.0 && o.size[1] > 0.0) {
+            return bad(format!("object {id}: its size {:?} is not positive", o.size));
+        }
+        let [x, y] = o.center;
+        if !(lo[0] <= x && x <= hi[0] && lo[1] <= y && y <= hi[1]) {
+            return bad(format!("object {id}: its centre ({x}, {y}) lies outside the workspace"));
+        }
+        if let Some(k) = first_non_finite(s.feature(o)) {
+            return bad(format!("object {id}: feature value {k} is NaN or infinite"));
+        }
+    }
+    Ok(())
+}
+
+/// Checks a grounding request; with `model`, also its encoder id and dimension.
+pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<(), Rejection> {
+    let bad = |m: String| Err(Rejection::new(ErrorCode::InvalidRequest, m));
+    let m = r.relation_count as usize;
+    if m == 0 || m > MAX_RELATIONS {
+        return bad(format!("relation_count {m} is not in 1..={MAX_RELATIONS}"));
+    }
+    encoder("request", r.encoder_id.as_str(), r.embedding_dim, model, ErrorCode::InvalidRequest)?;
+    if r.top_k as usize > MAX_ALTERNATIVES {
+        return bad(format!("top_k {} is over {MAX_ALTERNATIVES}", r.top_k));
+    }
+    if r.source_flags & !(SOURCE_ID_KNOWN | SOURCE_SIZE_KNOWN) != 0 {
+        return bad(format!("unknown source_flags bits {:#x}", r.source_flags));
+    }
+    if r.source_flags & SOURCE_SIZE_KNOWN != 0 {
+        let s = r.source_size;
+        if !(s[0].is_finite() && s[1].is_finite() && s[0] > 0.0 && s[1] > 0.0) {
+            return bad(format!("the source size {s:?} is not finite and positive"));
+        }
+    }
+    let dim = r.embedding_dim as usize;
+    for (i, rel) in r.relations().iter().enumerate() {
+        if rel.reference.as_str().is_none() || rel.predicate.as_str().is_none() {
+            return bad(format!("relation {i}: its reference or predicate is not valid UTF-8"));
+        }
+        for (which, v) in [("reference", &rel.ref_emb[..dim]), ("predicate", &rel.pred_emb[..dim])] {
+            if let Some(k) = first_non_finite(v) {
+                return bad(format!("relation {i}: {which} embedding value {k} is NaN or infinite"));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::messages::Zeroed;
+    use super::*;
+
+    const MODEL: ModelSpec<'static> = ModelSpec { encoder_id: "enc", dim: 3 };
+
+    fn scene() -> Box<SceneGraph> {
+        let mut s = SceneGraph::boxed_zeroed();
+        s.begin(1, 1, ([0.0, 0.0], [1.0, 0.5]), "enc", 3).unwrap();
+        s.push_object(4, [0.2, 0.2], [0.05, 0.05], &[0.1, 0.2, 0.3]).unwrap();
+        s.push_object(5, [0.6, 0.2], [0.05, 0.05], &[0.1, 0.2, 0.3]).unwrap();
+        s
+    }
+
+    fn request() -> Box<GroundRequest> {
+        let mut r = GroundRequest::boxed_zeroed();
+        r.begin(7, "enc", 3).unwrap();
+        r.push_relation("red cube", "left", &[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0]).unwrap();
+        r
+    }
+
+    fn code_of(r: Result<(), Rejection>) -> ErrorCode {
+        r.expect_err("rejected").code
+    }
+
+    #[test]
+    fn good_payloads_pass_with_and_without_the_model() {
+        check_scene(&scene(), Some(MODEL)).unwrap();
+        check_scene(&scene(), None).unwrap();
+        check_request(&request(), Some(MODEL)).unwrap();
+    }
+
+    #[test]
+    fn each_bad_scene_gets_its_code() {
+        let mut s = scene();
+        s.objects[1].feature[2] = f32::NAN;
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.object_count = 33;
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.object_count = 0;
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.objects[1].id = 4;
+        assert!(check_scene(&s, None).unwrap_err().message.contains("repeats"));
+        let mut s = scene();
+        s.objects[0].center = [2.0, 0.2];
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.objects[0].size = [0.0, 0.1];
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.workspace_max = [f32::INFINITY, 0.5];
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.feature_dim = 4;
+        assert_eq!(code_of(check_scene(&s, Some(MODEL))), ErrorCode::DimensionMismatch);
+        s.feature_dim = 385;
+        assert_eq!(code_of(check_scene(&s, None)), ErrorCode::InvalidScene);
+        let mut s = scene();
+        s.encoder_id.set("other").unwrap();
+        assert_eq!(code_of(check_scene(&s, Some(MODEL))), ErrorCode::UnknownEncoder);
+    }
+
+    #[test]
+    fn each_bad_request_gets_its_code() {
+        let mut r = request();
+        r.relations[0].pred_emb[1] = f32::NEG_INFINITY;
+        assert!(check_request(&r, None).unwrap_err().message.contains("predicate embedding value 1"));
+        let mut r = request();
+        r.relation_count = 9;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        r.relation_count = 0;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        let mut r = request();
+        r.top_k = 9;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        let mut r = request();
+        r.source_flags = SOURCE_SIZE_KNOWN;
+        r.source_size = [f32::NAN, 0.1];
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        r.source_flags = 8;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        let mut r = request();
+        r.embedding_dim = 16;
+        assert_eq!(code_of(check_request(&r, Some(MODEL))), ErrorCode::DimensionMismatch);
+        let mut r = request();
+        r.encoder_id.set("static-v1").unwrap();
+        assert_eq!(code_of(check_request(&r, Some(MODEL))), ErrorCode::UnknownEncoder);
+        // A hostile embedding_dim cannot index past the arrays.
+        let mut r = request();
+        r.embedding_dim = u32::MAX;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+    }
+}

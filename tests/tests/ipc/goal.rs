@@ -1,0 +1,184 @@
+//! The goal over IPC equals the in-process goal; `lingo watch` sees the same goal; every bad
+//! payload gets its error reply and the daemon keeps serving; SIGTERM shuts it down cleanly.
+
+use std::time::Duration;
+
+use lingo_core::{Aabb, Grid, Point, Vector};
+use lingo_host_tools::encoders::load_by_id;
+use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request, predicate_phrase};
+use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_host_tools::scene_file::SceneFile;
+use lingo_runtime::ipc::{Endpoint, ErrorCode, GoalReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
+use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
+
+use crate::common::{self, CLIENT, DIM, GRID, Proc};
+
+const INSTRUCTION: &str = "put the cyan bowl above the chocolate and left of the silver spoon";
+
+fn f32s(v: &serde_json::Value) -> Vec<f32> {
+    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number") as f32).collect()
+}
+
+#[test]
+fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
+    let prefix = common::prefix("equal");
+    let scene_path = common::scene_file("scene7", common::SCENE7);
+    let mut daemon = common::daemon(&prefix, 10_000);
+    let _perception = common::perceive(&prefix, &scene_path);
+    let mut watch = Proc::spawn(CLIENT, &["watch", "--json", "--count", "1", "--prefix", &prefix]);
+    watch.wait_for("watching", Duration::from_secs(30));
+
+    let reply = common::send(&prefix, INSTRUCTION, 20.0, 41).json();
+
+    // The same grounding in this process: same model file, same encoder, same parse.
+    let est = Estimator::load(common::model(), EncoderSpec { id: DEFAULT_ENCODER, dim: DIM }).unwrap();
+    let enc = load_by_id(DEFAULT_ENCODER).unwrap();
+    let scene = embed_scene(&SceneFile::parse(common::SCENE7).unwrap(), enc.as_ref()).unwrap();
+    let boxes: Vec<Aabb> = scene
+        .objects
+        .iter()
+        .map(|o| Aabb::from_center_size(Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1])).unwrap())
+        .collect();
+    let parse = RulesParser.parse(INSTRUCTION).unwrap();
+    let relations = embed_relations(&parse, enc.as_ref()).unwrap();
+    assert_eq!(relations.len(), 2);
+    let mut session = Session::from_boxes(&est, &boxes, &scene.feature_rows()).unwrap();
+    for r in &relations {
+        session.step(Relation { ref_emb: &r.ref_emb, pred_emb: &r.pred_emb }).unwrap();
+    }
+    let workspace = Aabb::new(Point::new(0.0, 0.0), Point::new(1.0, 0.5)).unwrap();
+    let grid = Grid::new(workspace, GRID.0, GRID.1).unwrap();
+    let g = session.ground(&GroundOptions { top_k: 3, ..GroundOptions::new(grid) }).unwrap();
+
+    // Same code, same floats: equal to the bit (JSON prints f32 exactly).
+    assert_eq!(f32s(&reply["goal"]), vec![g.goal.point.x, g.goal.point.y], "{reply}");
+    assert_eq!(reply["log_density"].as_f64().unwrap() as f32, g.goal.log_density);
+    assert_eq!(reply["entropy"].as_f64().unwrap() as f32, g.entropy);
+    assert_eq!(reply["cell"], serde_json::json!([g.goal.cell.ix, g.goal.cell.iy]));
+    let alts = reply["alternatives"].as_array().unwrap();
+    assert_eq!(alts.len(), g.alternatives.len());
+    for (a, b) in alts.iter().zip(&g.alternatives) {
+        assert_eq!(f32s(&a["goal"]), vec![b.goal.point.x, b.goal.point.y]);
+        assert_eq!(a["mass_share"].as_f64().unwrap() as f32, b.mass_share);
+    }
+    assert_eq!(reply["request_sequence"], 41);
+    assert_eq!(reply["steps"], 2);
+    assert_eq!(reply["parse"]["source"], "cyan bowl");
+
+    // The planner's view: the published goal is the reply's.
+    assert!(watch.wait_exit(Duration::from_secs(20)).success());
+    let watched = watch.stdout_json();
+    assert_eq!(watched["goal"], reply["goal"]);
+    assert_eq!(watched["request_sequence"], 41);
+
+    daemon.signal("TERM");
+    let status = daemon.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "daemon exit {status:?}: {:#?}", daemon.log());
+    assert!(daemon.log().iter().any(|l| l.contains("stopping on a termination signal: 1 requests")), "{:#?}", daemon.log());
+    assert!(daemon.log().iter().any(|l| l.contains("INFO  request 41 (2 relations")), "{:#?}", daemon.log());
+}
+
+#[test]
+fn the_predicate_phrase_is_the_one_lingo_export_trains_with() {
+    for p in lingo_core::Predicate::ALL {
+        assert_eq!(predicate_phrase(p), lingo_export::fit::data::predicate_phrase(p.name()));
+    }
+}
+
+/// Sends one request through the library client; `edit` breaks it after a valid fill.
+fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -> GoalReply {
+    let enc = load_by_id(DEFAULT_ENCODER).unwrap();
+    let parse = RulesParser.parse("put the red cube left of the green ring").unwrap();
+    let rels = embed_relations(&parse, enc.as_ref()).unwrap();
+    let reply = client
+        .request(
+            |r| {
+                fill_request(&rels, enc.as_ref(), seq, 3, r)?;
+                edit(r);
+                Ok(())
+            },
+            Duration::from_secs(20),
+        )
+        .expect("a reply");
+    assert_eq!(reply.request_sequence, seq);
+    reply
+}
+
+fn code(r: &GoalReply) -> ErrorCode {
+    r.code().expect("a known code")
+}
+
+#[test]
+fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
+    let prefix = common::prefix("bad");
+    let mut daemon = common::daemon(&prefix, 8_000);
+    let ep = Endpoint::new(&prefix, "test-bad-payloads").unwrap();
+    let client = GroundClient::new(&ep).unwrap();
+    let publisher = ScenePublisher::new(&ep).unwrap();
+    let enc = load_by_id(DEFAULT_ENCODER).unwrap();
+    let scene = embed_scene(&SceneFile::parse(common::SCENE7).unwrap(), enc.as_ref()).unwrap();
+
+    assert_eq!(code(&ask(&client, 1, |_| {})), ErrorCode::NoScene);
+    publisher.publish(|s| scene.fill(1, now_ns(), s)).unwrap();
+    let ok = ask(&client, 2, |_| {});
+    assert!(ok.is_ok(), "{:?}", ok.message);
+    assert_eq!(ok.scene_sequence, 1);
+
+    // Requests.
+    let r = ask(&client, 3, |r| r.relations[0].ref_emb[5] = f32::NAN);
+    assert_eq!(code(&r), ErrorCode::InvalidRequest);
+    assert!(r.message.display().contains("NaN"), "{:?}", r.message);
+    assert_eq!(code(&ask(&client, 4, |r| r.relation_count = 9)), ErrorCode::InvalidRequest);
+    assert_eq!(code(&ask(&client, 5, |r| r.relation_count = u32::MAX)), ErrorCode::InvalidRequest);
+    assert_eq!(code(&ask(&client, 6, |r| r.embedding_dim = 384)), ErrorCode::DimensionMismatch);
+    assert_eq!(code(&ask(&client, 7, |r| r.encoder_id.set("minilm-l3-v2").unwrap())), ErrorCode::UnknownEncoder);
+    let r = ask(&client, 8, |r| {
+        r.source_flags = lingo_runtime::ipc::SOURCE_ID_KNOWN;
+        r.source_id = 99;
+    });
+    assert_eq!(code(&r), ErrorCode::UnknownSource);
+    assert_eq!(code(&ask(&client, 9, |r| r.min_scene_sequence = 5)), ErrorCode::StaleScene);
+
+    // Scenes: the latest wins, so each bad scene spoils the next request.
+    let cases: [(fn(&mut lingo_runtime::ipc::SceneGraph), ErrorCode); 6] = [
+        (|s| s.objects[2].feature[7] = f32::INFINITY, ErrorCode::InvalidScene),
+        (|s| s.object_count = 40, ErrorCode::InvalidScene),
+        (|s| s.objects[1].center = [f32::NAN, 0.1], ErrorCode::InvalidScene),
+        (|s| s.feature_dim = 100, ErrorCode::DimensionMismatch),
+        (|s| s.encoder_id.set("hash-v1-d192").unwrap(), ErrorCode::UnknownEncoder),
+        (|s| s.timestamp_ns -= 10_000_000_000, ErrorCode::StaleScene),
+    ];
+    for (i, (edit, want)) in cases.into_iter().enumerate() {
+        let seq = 100 + i as u64;
+        publisher
+            .publish(|s| {
+                scene.fill(seq, now_ns(), s)?;
+                edit(s);
+                Ok(())
+            })
+            .unwrap();
+        let r = ask(&client, seq, |_| {});
+        assert_eq!(code(&r), want, "case {i}: {:?}", r.message);
+        assert_eq!(r.scene_sequence, seq);
+    }
+
+    // Still serving.
+    publisher.publish(|s| scene.fill(200, now_ns(), s)).unwrap();
+    let r = ask(&client, 201, |_| {});
+    assert!(r.is_ok(), "{:?}", r.message);
+    assert_eq!(r.goal, ok.goal, "the same scene and instruction give the same goal");
+    daemon.signal("INT");
+    assert!(daemon.wait_exit(Duration::from_secs(10)).success(), "{:#?}", daemon.log());
+    assert!(!daemon.log().iter().any(|l| l.contains("panicked")), "{:#?}", daemon.log());
+}
+
+#[test]
+fn a_missing_model_is_one_clear_error() {
+    let out = std::process::Command::new(common::DAEMON)
+        .args(["serve", "--model", "/nonexistent/model.onnx", "--prefix", &common::prefix("nomodel")])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim(), "error: the model file /nonexistent/model.onnx does not exist", "{err}");
+}

@@ -1,0 +1,56 @@
+//! A bounded soak: 10,000 requests with sequence numbers through one client, none lost, none
+//! duplicated, every reply the same goal, and the daemon's resident memory flat.
+
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+use lingo_host_tools::encoders::load_by_id;
+use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
+use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_host_tools::scene_file::SceneFile;
+use lingo_runtime::ipc::{Endpoint, GroundClient, ScenePublisher, now_ns};
+
+use crate::common;
+
+const WARMUP: u64 = 500;
+const REQUESTS: u64 = 10_000;
+/// Allowed growth of the daemon's VmRSS between the end of the warm-up and the end, kB.
+const RSS_GROWTH_KB: u64 = 1024;
+
+#[test]
+fn ten_thousand_requests_none_lost_none_duplicated_memory_flat() {
+    let prefix = common::prefix("soak");
+    let mut daemon = common::daemon(&prefix, 3_600_000);
+    let ep = Endpoint::new(&prefix, "test-soak").unwrap();
+    let client = GroundClient::new(&ep).unwrap();
+    let enc = load_by_id(DEFAULT_ENCODER).unwrap();
+    let scene = embed_scene(&SceneFile::parse(common::SCENE3).unwrap(), enc.as_ref()).unwrap();
+    ScenePublisher::new(&ep).unwrap().publish(|s| scene.fill(1, now_ns(), s)).unwrap();
+    let parse = RulesParser.parse("put the red cube left of the green ring").unwrap();
+    let rels = embed_relations(&parse, enc.as_ref()).unwrap();
+
+    let mut seen = BTreeSet::new();
+    let mut goal = None;
+    let mut rss_start = 0;
+    for seq in 1..=WARMUP + REQUESTS {
+        let reply = client
+            .request(|r| fill_request(&rels, enc.as_ref(), seq, 1, r), Duration::from_secs(20))
+            .unwrap_or_else(|e| panic!("request {seq}: {e}"));
+        assert!(reply.is_ok(), "request {seq}: {:?}", reply.message);
+        assert_eq!(reply.request_sequence, seq, "a reply for another request");
+        assert!(seen.insert(reply.request_sequence), "duplicate reply {seq}");
+        assert_eq!(*goal.get_or_insert(reply.goal), reply.goal, "request {seq}");
+        if seq == WARMUP {
+            rss_start = common::rss_kb(daemon.pid());
+        }
+    }
+    let rss_end = common::rss_kb(daemon.pid());
+    assert_eq!(seen.len() as u64, WARMUP + REQUESTS);
+    eprintln!("daemon VmRSS: {rss_start} kB after {WARMUP} requests, {rss_end} kB after {REQUESTS} more");
+    assert!(rss_end <= rss_start + RSS_GROWTH_KB, "VmRSS grew from {rss_start} kB to {rss_end} kB");
+
+    daemon.signal("TERM");
+    assert!(daemon.wait_exit(Duration::from_secs(10)).success());
+    let total = format!("stopping on a termination signal: {} requests (0 errors)", WARMUP + REQUESTS);
+    assert!(daemon.log().iter().any(|l| l.contains(&total)), "{:?}", daemon.log().last());
+}
