@@ -9,6 +9,9 @@ bash scripts/check-embedded.sh
 echo "== lingo-core with every feature (the wire format needs serde)"
 cargo test -p lingo-core --all-features
 
+echo "== lingo-runtime's IPC types build without tract (what a perception or planner process links)"
+bash scripts/check-ipc-client.sh
+
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc

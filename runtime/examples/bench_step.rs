@@ -1,16 +1,21 @@
 //! Bench command: per-step tract latency of the estimator for several scene sizes, and the
-//! argmax on the default grid, printed as a table.
+//! argmax on the default grid, printed as a table; then the step at N = 7 and N = 32 run three
+//! ways from the same file, to show where the time goes: tract's `plan.run` with a fresh
+//! `SimpleState` per run (what `Estimator::run_step` did before), one state reused across
+//! runs, and a plan optimised with N and E fixed to the scene's values.
 //!
 //! `cargo run --release -p lingo-runtime --example bench_step [-- MODEL.onnx ENCODER_ID]`.
 //! Without a file it builds, in memory, the model `lingo-export init --encoder-dim 384 --dh 64
 //! --seed 42` writes (same weights, same placeholder edge table).
 
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
-use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, default_workspace};
-use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
+use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, build_edges, default_workspace};
+use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, ModelMetadata, Relation, Session};
+use tract_onnx::prelude::*;
 
 const SIZES: [usize; 4] = [1, 7, 20, 32];
 const WARMUP: usize = 20;
@@ -45,6 +50,77 @@ fn stats(mut t: Vec<Duration>) -> (f64, f64, f64) {
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     let mean = t.iter().map(|d| us(*d)).sum::<f64>() / t.len() as f64;
     (us(t[t.len() / 2]), mean, us(t[t.len() * 95 / 100]))
+}
+
+/// The seven contract inputs for `n` lattice boxes, built as `Session` builds them.
+fn raw_inputs(
+    meta: &ModelMetadata,
+    n: usize,
+    v: &mut dyn FnMut(usize) -> Vec<f32>,
+) -> Result<(TVec<TValue>, usize), Box<dyn std::error::Error>> {
+    let b = boxes(n);
+    let d = meta.encoder_dim;
+    let xy: Vec<f32> = b.iter().flat_map(|x| meta.to_model([x.center().x, x.center().y])).collect();
+    let edges = build_edges(&b)?;
+    let mut index: Vec<i64> = edges.iter().map(|e| i64::from(e.src)).collect();
+    index.extend(edges.iter().map(|e| i64::from(e.dst)));
+    let pred: Vec<i64> = edges.iter().map(|e| meta.predicate_id(e.predicate.name()).expect("predicate") as i64).collect();
+    let e = edges.len();
+    let t = |shape: &[usize], data: &[f32]| Tensor::from_shape(shape, data).map(TValue::from);
+    Ok((
+        tvec![
+            t(&[n, 2], &xy)?,
+            t(&[n, d], &v(n * d))?,
+            t(&[d], &v(d))?,
+            t(&[d], &v(d))?,
+            t(&[meta.d_state], &vec![0.0; meta.d_state])?,
+            Tensor::from_shape(&[2, e], &index).map(TValue::from)?,
+            Tensor::from_shape(&[e], &pred).map(TValue::from)?,
+        ],
+        e,
+    ))
+}
+
+fn time_runs(mut run: impl FnMut() -> TractResult<TVec<TValue>>) -> Result<f64, Box<dyn std::error::Error>> {
+    let mut times = Vec::with_capacity(RUNS);
+    for i in 0..WARMUP + RUNS {
+        let start = Instant::now();
+        run()?;
+        if i >= WARMUP {
+            times.push(start.elapsed());
+        }
+    }
+    Ok(stats(times).0)
+}
+
+/// The step three ways (see the file's doc comment); medians in microseconds.
+fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn std::error::Error>> {
+    let onnx = tract_onnx::onnx();
+    let symbolic = onnx.model_for_read(&mut &bytes[..])?.into_optimized()?;
+    let plan = symbolic.clone().into_runnable()?;
+    let mut rng = SplitMix64::new(9);
+    let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
+    println!();
+    println!("| N | E | plan.run, fresh state (us) | reused state (us) | N, E fixed, reused state (us) | fix N, E: optimise (ms) |");
+    println!("|---|---|---|---|---|---|");
+    for n in [7, 32] {
+        let (inputs, e) = raw_inputs(meta, n, &mut v)?;
+        let fresh = time_runs(|| plan.run(inputs.clone()))?;
+        let mut state = plan.spawn()?;
+        let reused = time_runs(|| state.run(inputs.clone()))?;
+        let start = Instant::now();
+        let subs: HashMap<Symbol, TDim> =
+            [(symbolic.sym("N"), TDim::from(n as i64)), (symbolic.sym("E"), TDim::from(e as i64))].into();
+        let fixed_plan = symbolic.set_symbols(&subs)?.into_optimized()?.into_runnable()?;
+        let optimise = start.elapsed();
+        let mut fixed_state = fixed_plan.spawn()?;
+        let fixed = time_runs(|| fixed_state.run(inputs.clone()))?;
+        println!(
+            "| {n} | {e} | {fresh:.1} | {reused:.1} | {fixed:.1} | {:.1} |",
+            optimise.as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -99,11 +175,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let g = s.ground(&GroundOptions { top_k: 0, ..GroundOptions::new(grid) })?;
                 argmax.push(g.argmax_time);
             }
-            edges = lingo_runtime::core::build_edges(&b)?.len();
+            edges = build_edges(&b)?.len();
         }
         let (med, mean, p95) = stats(times);
         let (amed, _, _) = stats(argmax);
         println!("| {n} | {edges} | {med:.1} | {mean:.1} | {p95:.1} | {amed:.1} |");
     }
-    Ok(())
+    where_the_time_goes(&bytes, est.metadata())
 }

@@ -165,3 +165,108 @@ pub fn ground_request(
     out.compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
     result
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::EncoderSpec;
+    use crate::ipc::messages::Zeroed;
+    use lingo_export::onnx::{ModelInfo, model_bytes};
+    use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame};
+
+    const D: usize = 8;
+
+    fn estimator() -> Estimator {
+        let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, D, 3);
+        let net = Network::seeded(EstimatorConfig::new(D, 8), table, 2).unwrap();
+        net.params().perturb(4, 0.05).unwrap();
+        let info = ModelInfo {
+            encoder_id: "enc".into(),
+            frame: Frame::REFERENCE,
+            training_data_digest: None,
+            provenance: "ground.rs".into(),
+        };
+        Estimator::from_bytes(&model_bytes(&net, &info).unwrap(), EncoderSpec { id: "enc", dim: D }).unwrap()
+    }
+
+    fn feature(k: usize) -> Vec<f32> {
+        (0..D).map(|i| ((i * 7 + k * 3) % 5) as f32 * 0.2 - 0.4).collect()
+    }
+
+    fn scene(now: u64) -> Box<SceneGraph> {
+        let mut s = SceneGraph::boxed_zeroed();
+        s.begin(5, now, ([0.0, 0.0], [1.0, 0.5]), "enc", D).unwrap();
+        s.push_object(1, [0.2, 0.2], [0.05, 0.05], &feature(1)).unwrap();
+        s.push_object(2, [0.7, 0.3], [0.05, 0.05], &feature(2)).unwrap();
+        s
+    }
+
+    fn request() -> Box<GroundRequest> {
+        let mut r = GroundRequest::boxed_zeroed();
+        r.begin(9, "enc", D).unwrap();
+        r.push_relation("cube", "left", &feature(3), &feature(4)).unwrap();
+        r
+    }
+
+    fn config() -> GroundConfig {
+        GroundConfig { grid: (32, 16), ..GroundConfig::default() }
+    }
+
+    fn run(scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GoalReply>) {
+        let mut out = GoalReply::boxed_zeroed();
+        let r = ground_request(&estimator(), scene, req, &config(), now, &mut out);
+        (r, out)
+    }
+
+    #[test]
+    fn a_good_request_gives_the_sessions_goal() {
+        let now = 1_000_000_000_000;
+        let (r, out) = run(Some(&scene(now)), &request(), now);
+        r.unwrap();
+        let est = estimator();
+        let boxes = [
+            Aabb::from_center_size(Point::new(0.2, 0.2), Vector::new(0.05, 0.05)).unwrap(),
+            Aabb::from_center_size(Point::new(0.7, 0.3), Vector::new(0.05, 0.05)).unwrap(),
+        ];
+        let mut s = Session::from_boxes(&est, &boxes, &[feature(1), feature(2)].concat()).unwrap();
+        s.step(Relation { ref_emb: &feature(3), pred_emb: &feature(4) }).unwrap();
+        let grid = Grid::new(lingo_core::default_workspace(), 32, 16).unwrap();
+        let g = s.ground(&GroundOptions::new(grid)).unwrap();
+        assert_eq!(out.goal, [g.goal.point.x, g.goal.point.y]);
+        assert_eq!(out.entropy, g.entropy);
+        assert_eq!(out.alternatives().len(), g.alternatives.len());
+        assert_eq!((out.request_sequence, out.scene_sequence, out.step_count), (9, 5, 1));
+        assert!(out.is_ok());
+    }
+
+    #[test]
+    fn missing_stale_and_unknown_inputs_are_error_replies() {
+        let now = 1_000_000_000_000;
+        let (r, out) = run(None, &request(), now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::NoScene);
+        assert_eq!((out.code(), out.request_sequence), (Some(ErrorCode::NoScene), 9));
+        // Three seconds old against a two-second limit.
+        let (r, _) = run(Some(&scene(now - 3_000_000_000)), &request(), now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::StaleScene);
+        let mut q = request();
+        q.source_flags = crate::ipc::SOURCE_ID_KNOWN;
+        q.source_id = 3;
+        let (r, out) = run(Some(&scene(now)), &q, now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::UnknownSource);
+        assert!(out.message.display().contains("no object 3"));
+        // A footprint wider than the table leaves no allowed cell.
+        let mut q = request();
+        q.source_flags = crate::ipc::SOURCE_SIZE_KNOWN;
+        q.source_size = [2.0, 0.1];
+        let (r, out) = run(Some(&scene(now)), &q, now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::GroundingFailed);
+        assert_eq!(out.goal, [0.0, 0.0]);
+        // The source's own footprint keeps the goal inside the workspace.
+        let mut q = request();
+        q.source_flags = crate::ipc::SOURCE_ID_KNOWN;
+        q.source_id = 2;
+        let (r, out) = run(Some(&scene(now)), &q, now);
+        r.unwrap();
+        assert!(out.goal[0] >= 0.025 && out.goal[0] <= 0.975, "{:?}", out.goal);
+    }
+}

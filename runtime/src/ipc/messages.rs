@@ -576,6 +576,30 @@ mod tests {
     }
 
     #[test]
+    fn field_offsets_are_the_documented_ones() {
+        use core::mem::offset_of;
+        // The offsets table of docs/ipc.md.
+        assert_eq!(offset_of!(ObjectEntry, feature), 24);
+        assert_eq!(offset_of!(SceneGraph, object_count), 32);
+        assert_eq!(offset_of!(SceneGraph, encoder_id), 44);
+        assert_eq!(offset_of!(SceneGraph, objects), 96);
+        assert_eq!(offset_of!(RelationEntry, reference), 3072);
+        assert_eq!(offset_of!(RelationEntry, predicate), 3140);
+        assert_eq!(offset_of!(GroundRequest, relation_count), 16);
+        assert_eq!(offset_of!(GroundRequest, source_size), 32);
+        assert_eq!(offset_of!(GroundRequest, top_k), 40);
+        assert_eq!(offset_of!(GroundRequest, relations), 96);
+        assert_eq!(offset_of!(GoalReply, error), 16);
+        assert_eq!(offset_of!(GoalReply, goal), 24);
+        assert_eq!(offset_of!(GoalReply, cell), 40);
+        assert_eq!(offset_of!(GoalReply, alternatives), 56);
+        assert_eq!(offset_of!(GoalReply, message), 184);
+        assert_eq!(size_of::<GoalReply>(), 352);
+        assert_eq!(size_of::<GroundRequest>(), 25376);
+        assert_eq!(size_of::<SceneGraph>(), 50016);
+    }
+
+    #[test]
     fn fixed_strings_refuse_overlong_text_and_truncate_on_request() {
         assert_eq!(FixedStr::<4>::new("abcde"), Err(TooLong { len: 5, capacity: 4 }));
         let mut f = FixedStr::<4>::new("ab").unwrap();

@@ -261,3 +261,19 @@ fn describe(req: &GroundRequest) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_log_line_names_up_to_three_relations() {
+        let mut r = GroundRequest::boxed_zeroed();
+        r.begin(1, "enc", 2).unwrap();
+        assert_eq!(describe(&r), "");
+        for name in ["bowl", "spoon", "cube", "ring"] {
+            r.push_relation(name, "left", &[0.0, 1.0], &[1.0, 0.0]).unwrap();
+        }
+        assert_eq!(describe(&r), ": \"bowl\" left, \"spoon\" left, \"cube\" left, ...");
+    }
+}

@@ -149,3 +149,27 @@ fn non_finite_model_outputs_are_errors_not_panics() {
     let e = est.ground(&common::scene7(), &x.features, &x.relations(), &GroundOptions::new(grid())).unwrap_err();
     assert!(matches!(e, RuntimeError::NonFiniteOutput { step: 0, .. }), "{e}");
 }
+
+/// The estimator keeps one tract state between steps; its outputs must be the fresh state's,
+/// whatever the sizes before. Scenes without edges (E = 0) run on a fresh state: a kept state
+/// makes tract 0.23.10 re-pack an empty edge matrix and fail.
+#[test]
+fn a_kept_tract_state_gives_the_fresh_outputs_across_sizes_and_edge_free_scenes() {
+    let bytes = common::bytes(&common::network(&["in", "near"], 21));
+    let kept = Estimator::from_bytes(&bytes, common::spec()).expect("load");
+    let (seven, one) = (common::scene7(), common::scene1());
+    let runs = [(&seven, 7, 1u64), (&one, 1, 2), (&seven, 7, 3), (&one, 1, 4), (&seven, 7, 5)];
+    for (scene, n, seed) in runs {
+        let mut rng = SplitMix64::new(seed);
+        let features = common::normals(&mut rng, n * D_IN);
+        let (r, p) = (common::normals(&mut rng, D_IN), common::normals(&mut rng, D_IN));
+        let rel = Relation { ref_emb: &r, pred_emb: &p };
+        let fresh = Estimator::from_bytes(&bytes, common::spec()).expect("load");
+        for _ in 0..2 {
+            let mut a = Session::new(&kept, scene, &features).expect("session");
+            let mut b = Session::new(&fresh, scene, &features).expect("session");
+            let (sa, sb) = (a.step(rel).expect("kept").outputs.clone(), b.step(rel).expect("fresh").outputs.clone());
+            assert_eq!(sa, sb, "N = {n}, seed {seed}");
+        }
+    }
+}

@@ -20,6 +20,12 @@ pub(crate) const DIM: usize = 192;
 /// The grid every test daemon uses: small, so that debug builds ground quickly.
 pub(crate) const GRID: (u16, u16) = (64, 32);
 
+/// This process's iceoryx2 node under `prefix` (iceoryx2's own warnings silenced).
+pub(crate) fn endpoint(prefix: &str, name: &str) -> lingo_runtime::ipc::Endpoint {
+    lingo_runtime::ipc::set_iceoryx2_log_level(lingo_runtime::ipc::IceoryxLogLevel::Error);
+    lingo_runtime::ipc::Endpoint::new(prefix, name).expect("endpoint")
+}
+
 /// A folder for this test binary's files.
 pub(crate) fn tmp() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ipc-tests");
@@ -170,8 +176,13 @@ impl Drop for Proc {
 
 /// Starts a daemon on `prefix` with the test model and grid, and waits until it serves.
 pub(crate) fn daemon(prefix: &str, staleness_ms: u64) -> Proc {
+    daemon_on_grid(prefix, staleness_ms, GRID)
+}
+
+/// [`daemon`] with another grid.
+pub(crate) fn daemon_on_grid(prefix: &str, staleness_ms: u64, grid: (u16, u16)) -> Proc {
     let model = model().to_str().expect("utf-8 path").to_string();
-    let grid = format!("{}x{}", GRID.0, GRID.1);
+    let grid = format!("{}x{}", grid.0, grid.1);
     let staleness = staleness_ms.to_string();
     let d = Proc::spawn(
         DAEMON,

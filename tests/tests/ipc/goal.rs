@@ -8,7 +8,7 @@ use lingo_host_tools::encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request, predicate_phrase};
 use lingo_host_tools::parse::{Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
-use lingo_runtime::ipc::{Endpoint, ErrorCode, GoalReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
+use lingo_runtime::ipc::{ErrorCode, GoalReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
 use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
 
 use crate::common::{self, CLIENT, DIM, GRID, Proc};
@@ -104,6 +104,9 @@ fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -
     reply
 }
 
+/// Breaks a valid scene graph in one way.
+type SceneEdit = fn(&mut lingo_runtime::ipc::SceneGraph);
+
 fn code(r: &GoalReply) -> ErrorCode {
     r.code().expect("a known code")
 }
@@ -112,7 +115,7 @@ fn code(r: &GoalReply) -> ErrorCode {
 fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     let prefix = common::prefix("bad");
     let mut daemon = common::daemon(&prefix, 8_000);
-    let ep = Endpoint::new(&prefix, "test-bad-payloads").unwrap();
+    let ep = common::endpoint(&prefix, "test-bad-payloads");
     let client = GroundClient::new(&ep).unwrap();
     let publisher = ScenePublisher::new(&ep).unwrap();
     let enc = load_by_id(DEFAULT_ENCODER).unwrap();
@@ -140,7 +143,7 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     assert_eq!(code(&ask(&client, 9, |r| r.min_scene_sequence = 5)), ErrorCode::StaleScene);
 
     // Scenes: the latest wins, so each bad scene spoils the next request.
-    let cases: [(fn(&mut lingo_runtime::ipc::SceneGraph), ErrorCode); 6] = [
+    let cases: [(SceneEdit, ErrorCode); 6] = [
         (|s| s.objects[2].feature[7] = f32::INFINITY, ErrorCode::InvalidScene),
         (|s| s.object_count = 40, ErrorCode::InvalidScene),
         (|s| s.objects[1].center = [f32::NAN, 0.1], ErrorCode::InvalidScene),

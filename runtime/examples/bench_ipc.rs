@@ -1,0 +1,249 @@
+//! Bench command behind scripts/bench-ipc.sh: the estimator step through tract (the other side,
+//! onnxruntime, is scripts/bench_ort.py on the same file and the same inputs), and the daemon
+//! end to end (scene published -> goal received) over iceoryx2.
+//!
+//! `bench_ipc prepare DIR`: writes DIR/model.onnx (the model `lingo-export init --encoder-dim
+//! 384 --dh 64 --seed 42` writes), the step inputs for N = 7 and N = 32 as raw little-endian
+//! files, and DIR/tract.json with the tract step times.
+//! `bench_ipc e2e DIR DAEMON`: starts `DAEMON serve --model DIR/model.onnx`, plays perception
+//! and client at N = 7, M = 3, and writes DIR/e2e.json (latency percentiles, throughput, RSS).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use lingo_export::onnx::{self, ModelInfo};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
+use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
+use lingo_runtime::{EncoderSpec, Estimator};
+
+type Error = Box<dyn std::error::Error>;
+
+const ENCODER: &str = "minilm-l3-v2";
+const DIM: usize = 384;
+const STEP_WARMUP: usize = 50;
+const STEP_RUNS: usize = 1000;
+const E2E_WARMUP: usize = 50;
+const E2E_RUNS: usize = 1000;
+const THROUGHPUT_FOR: Duration = Duration::from_secs(3);
+
+fn model_bytes() -> Result<Vec<u8>, Error> {
+    let seed = 42;
+    let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, DIM, seed ^ 0x5eed);
+    let net = Network::seeded(EstimatorConfig::new(DIM, 64), table, seed)?;
+    let info = ModelInfo {
+        encoder_id: ENCODER.into(),
+        frame: Frame::REFERENCE,
+        training_data_digest: None,
+        provenance: "bench_ipc".into(),
+    };
+    Ok(onnx::model_bytes(&net, &info)?)
+}
+
+/// N boxes on an 8 x 4 lattice over the table (neighbours are "near"), as bench_step.
+fn boxes(n: usize) -> Vec<Aabb> {
+    (0..n)
+        .map(|i| {
+            let (col, row) = ((i % 8) as f32, (i / 8) as f32);
+            let c = Point::new(0.06 + 0.125 * col, 0.06 + 0.125 * row);
+            Aabb::from_center_size(c, Vector::new(0.04, 0.04)).expect("box")
+        })
+        .collect()
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() as f64 - 1.0) * p).round() as usize]
+}
+
+fn write_f32(path: &Path, v: &[f32]) -> Result<(), Error> {
+    Ok(std::fs::write(path, v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())?)
+}
+
+fn write_i64(path: &Path, v: &[i64]) -> Result<(), Error> {
+    Ok(std::fs::write(path, v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>())?)
+}
+
+fn prepare(dir: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(dir)?;
+    let bytes = model_bytes()?;
+    std::fs::write(dir.join("model.onnx"), &bytes)?;
+    let est = Estimator::from_bytes(&bytes, EncoderSpec { id: ENCODER, dim: DIM })?;
+    let meta = est.metadata().clone();
+    let mut rng = SplitMix64::new(3);
+    let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
+    let mut rows = Vec::new();
+    for n in [7usize, 32] {
+        let b = boxes(n);
+        let xy: Vec<[f32; 2]> = b.iter().map(|x| meta.to_model([x.center().x, x.center().y])).collect();
+        let edges: Vec<(usize, usize, usize)> = build_edges(&b)?
+            .iter()
+            .map(|e| (usize::from(e.src), usize::from(e.dst), meta.predicate_id(e.predicate.name()).expect("pred")))
+            .collect();
+        let (feat, r, p, state) = (v(n * DIM), v(DIM), v(DIM), vec![0.0f32; meta.d_state]);
+        let graph = est.graph_inputs(&xy, &feat, &edges)?;
+        let mut times = Vec::with_capacity(STEP_RUNS);
+        let mut out = None;
+        for i in 0..STEP_WARMUP + STEP_RUNS {
+            let start = Instant::now();
+            let o = est.run_step(&graph, &r, &p, &state, 0)?;
+            if i >= STEP_WARMUP {
+                times.push(start.elapsed().as_secs_f64() * 1e6);
+            }
+            out = Some(o);
+        }
+        times.sort_by(f64::total_cmp);
+        let base = dir.join(format!("n{n}"));
+        write_f32(&base.with_extension("node_xy"), &xy.concat())?;
+        write_f32(&base.with_extension("node_feat"), &feat)?;
+        write_f32(&base.with_extension("ref_emb"), &r)?;
+        write_f32(&base.with_extension("pred_emb"), &p)?;
+        write_f32(&base.with_extension("state_in"), &state)?;
+        let mut index: Vec<i64> = edges.iter().map(|e| e.0 as i64).collect();
+        index.extend(edges.iter().map(|e| e.1 as i64));
+        write_i64(&base.with_extension("edge_index"), &index)?;
+        write_i64(&base.with_extension("edge_pred"), &edges.iter().map(|e| e.2 as i64).collect::<Vec<_>>())?;
+        // tract's log_w, so the Python side can check it ran the same computation.
+        write_f32(&base.with_extension("log_w"), &out.expect("ran").log_w)?;
+        rows.push(format!(
+            "{{\"n\": {n}, \"e\": {}, \"p50_us\": {:.2}, \"p99_us\": {:.2}, \"mean_us\": {:.2}}}",
+            edges.len(),
+            percentile(&times, 0.5),
+            percentile(&times, 0.99),
+            times.iter().sum::<f64>() / times.len() as f64
+        ));
+    }
+    let json = format!("{{\"d_in\": {DIM}, \"d_state\": {}, \"steps\": [{}]}}", meta.d_state, rows.join(", "));
+    std::fs::write(dir.join("tract.json"), json)?;
+    Ok(())
+}
+
+fn rss(pid: u32) -> Result<(u64, u64), Error> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
+    let kb = |key: &str| -> u64 {
+        s.lines()
+            .find(|l| l.starts_with(key))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0)
+    };
+    Ok((kb("VmRSS:"), kb("VmHWM:")))
+}
+
+fn e2e(dir: &Path, daemon_bin: &Path) -> Result<(), Error> {
+    set_iceoryx2_log_level(IceoryxLogLevel::Error);
+    let prefix = format!("lingo-bench-{}", std::process::id());
+    let log = std::fs::File::create(dir.join("daemon.log"))?;
+    let mut daemon = Command::new(daemon_bin)
+        .args(["serve", "--model"])
+        .arg(dir.join("model.onnx"))
+        .args(["--prefix", &prefix, "--staleness-ms", "3600000"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(log)
+        .spawn()?;
+    let result = drive(&prefix, daemon.id(), dir);
+    let _ = daemon.kill();
+    let _ = daemon.wait();
+    result
+}
+
+fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
+    let ep = Endpoint::new(prefix, "bench-ipc")?;
+    let publisher = ScenePublisher::new(&ep)?;
+    let client = GroundClient::new(&ep)?;
+    let mut rng = SplitMix64::new(5);
+    let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
+    let b = boxes(7);
+    let features: Vec<Vec<f32>> = (0..7).map(|_| v(DIM)).collect();
+    let relations: Vec<(Vec<f32>, Vec<f32>)> = (0..3).map(|_| (v(DIM), v(DIM))).collect();
+    let mut scene_seq = 0u64;
+    let publish = |seq: u64| {
+        publisher.publish(|s| {
+            s.begin(seq, now_ns(), ([0.0, 0.0], [1.0, 0.5]), ENCODER, DIM)?;
+            for (i, (bx, f)) in b.iter().zip(&features).enumerate() {
+                let (c, z) = (bx.center(), bx.size());
+                s.push_object(i as u32, [c.x, c.y], [z.x, z.y], f)?;
+            }
+            Ok(())
+        })
+    };
+    let ask = |seq: u64, min_scene: u64| {
+        client.request(
+            |r| {
+                r.begin(seq, ENCODER, DIM)?;
+                r.min_scene_sequence = min_scene;
+                r.top_k = 3;
+                for (re, pe) in &relations {
+                    r.push_relation("object", "left", re, pe)?;
+                }
+                Ok(())
+            },
+            Duration::from_secs(30),
+        )
+    };
+    // The daemon may still be loading the model: the first request waits for it.
+    let start = Instant::now();
+    loop {
+        scene_seq += 1;
+        publish(scene_seq)?;
+        match ask(0, scene_seq) {
+            Ok(r) if r.is_ok() => break,
+            Ok(r) => return Err(format!("the daemon refused the warm-up: {}", r.message.display()).into()),
+            Err(_) if start.elapsed() < Duration::from_secs(60) => continue,
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let (rss_start, _) = rss(pid)?;
+    let mut latency = Vec::with_capacity(E2E_RUNS);
+    let mut compute = Vec::with_capacity(E2E_RUNS);
+    let mut seq = 1u64;
+    for i in 0..E2E_WARMUP + E2E_RUNS {
+        scene_seq += 1;
+        seq += 1;
+        let t0 = Instant::now();
+        publish(scene_seq)?;
+        let reply = ask(seq, scene_seq)?;
+        let dt = t0.elapsed();
+        if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != seq {
+            return Err(format!("bad reply at {i}: {:?}", reply.message).into());
+        }
+        if i >= E2E_WARMUP {
+            latency.push(dt.as_secs_f64() * 1e6);
+            compute.push(f64::from(reply.compute_us));
+        }
+    }
+    latency.sort_by(f64::total_cmp);
+    compute.sort_by(f64::total_cmp);
+    let start = Instant::now();
+    let mut done = 0u64;
+    while start.elapsed() < THROUGHPUT_FOR {
+        seq += 1;
+        let reply = ask(seq, 0)?;
+        if !reply.is_ok() || reply.request_sequence != seq {
+            return Err("bad reply in the throughput run".into());
+        }
+        done += 1;
+    }
+    let per_s = done as f64 / start.elapsed().as_secs_f64();
+    let (rss_end, hwm) = rss(pid)?;
+    let json = format!(
+        "{{\"n\": 7, \"m\": 3, \"grid\": \"640x320\", \"runs\": {E2E_RUNS}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \
+         \"compute_p50_us\": {:.1}, \"throughput_per_s\": {per_s:.1}, \"throughput_requests\": {done}, \
+         \"rss_start_kb\": {rss_start}, \"rss_end_kb\": {rss_end}, \"hwm_kb\": {hwm}}}",
+        percentile(&latency, 0.5),
+        percentile(&latency, 0.99),
+        percentile(&compute, 0.5)
+    );
+    std::fs::write(dir.join("e2e.json"), json)?;
+    Ok(())
+}
+
+fn main() -> Result<(), Error> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.as_slice() {
+        [cmd, dir] if cmd == "prepare" => prepare(&PathBuf::from(dir)),
+        [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon)),
+        _ => Err("usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON".into()),
+    }
+}

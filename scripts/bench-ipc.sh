@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The runtime benchmarks of issue 6 in one run (release build): one estimator step with tract vs
+# onnxruntime (same file, same inputs, one thread) at N = 7 and N = 32 with their ratio; the
+# daemon end to end over iceoryx2 (scene published -> goal received) at N = 7, M = 3: latency
+# p50/p99 and sustained throughput of one client; the daemon's resident memory. Installs
+# onnxruntime and numpy into the project-local .pydeps/bench first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dest=.pydeps/bench
+if ! PYTHONPATH="$dest" python3 -c 'import onnxruntime, numpy' >/dev/null 2>&1; then
+    # The versions scripts/fetch-encoders.sh pins; --no-deps keeps pip from resolving the rest.
+    python3 -m pip install --quiet --disable-pip-version-check --no-deps --target "$dest" \
+        onnxruntime==1.32.0 numpy==2.4.6 flatbuffers==25.12.19 packaging==26.4 protobuf==7.37.0
+fi
+cargo build --quiet --release -p lingo-runtime --bin lingo-runtime --example bench_ipc
+out=target/bench-ipc
+mkdir -p "$out"
+target/release/examples/bench_ipc prepare "$out"
+target/release/examples/bench_ipc e2e "$out" target/release/lingo-runtime
+PYTHONPATH="$dest" python3 scripts/bench_ort.py "$out"
