@@ -72,6 +72,12 @@ def main():
     print("|---|---|---|---|---|---|")
     print(f"| {e2e['p50_us']:.1f} | {e2e['p99_us']:.1f} | {e2e['compute_p50_us']:.1f} | {e2e['throughput_per_s']:.1f} "
           f"| {e2e['rss_start_kb']} / {e2e['rss_end_kb']} | {e2e['hwm_kb']} |")
+    print()
+    print("The same grounding in one process, median of 20 (what the daemon's compute time is made of):")
+    print()
+    print("| 3 estimator steps (us) | argmax (us) | top-3 + entropy (us) |")
+    print("|---|---|---|")
+    print(f"| {e2e['steps_us']:.1f} | {e2e['argmax_us']:.1f} | {e2e['ranking_us']:.1f} |")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
 use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
-use lingo_runtime::{EncoderSpec, Estimator};
+use lingo_runtime::core::{Grid, default_workspace};
+use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
 
 type Error = Box<dyn std::error::Error>;
 
@@ -195,6 +196,23 @@ fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
         }
     }
     let (rss_start, _) = rss(pid)?;
+    // Where the daemon's time goes: the same grounding in this process, split by phase.
+    let est = Estimator::load(dir.join("model.onnx"), EncoderSpec { id: ENCODER, dim: DIM })?;
+    let grid = Grid::new(default_workspace(), 640, 320)?;
+    let (mut steps_us, mut argmax_us, mut ranking_us) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..20 {
+        let mut session = Session::from_boxes(&est, &b, &features.concat())?;
+        for (re, pe) in &relations {
+            session.step(Relation { ref_emb: re, pred_emb: pe })?;
+        }
+        let g = session.ground(&GroundOptions::new(grid))?;
+        steps_us.push(g.step_times.iter().map(|t| t.as_secs_f64() * 1e6).sum::<f64>());
+        argmax_us.push(g.argmax_time.as_secs_f64() * 1e6);
+        ranking_us.push(g.ranking_time.as_secs_f64() * 1e6);
+    }
+    for v in [&mut steps_us, &mut argmax_us, &mut ranking_us] {
+        v.sort_by(f64::total_cmp);
+    }
     let mut latency = Vec::with_capacity(E2E_RUNS);
     let mut compute = Vec::with_capacity(E2E_RUNS);
     let mut seq = 1u64;
@@ -230,10 +248,14 @@ fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
     let json = format!(
         "{{\"n\": 7, \"m\": 3, \"grid\": \"640x320\", \"runs\": {E2E_RUNS}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \
          \"compute_p50_us\": {:.1}, \"throughput_per_s\": {per_s:.1}, \"throughput_requests\": {done}, \
-         \"rss_start_kb\": {rss_start}, \"rss_end_kb\": {rss_end}, \"hwm_kb\": {hwm}}}",
+         \"rss_start_kb\": {rss_start}, \"rss_end_kb\": {rss_end}, \"hwm_kb\": {hwm}, \
+         \"steps_us\": {:.1}, \"argmax_us\": {:.1}, \"ranking_us\": {:.1}}}",
         percentile(&latency, 0.5),
         percentile(&latency, 0.99),
-        percentile(&compute, 0.5)
+        percentile(&compute, 0.5),
+        percentile(&steps_us, 0.5),
+        percentile(&argmax_us, 0.5),
+        percentile(&ranking_us, 0.5)
     );
     std::fs::write(dir.join("e2e.json"), json)?;
     Ok(())

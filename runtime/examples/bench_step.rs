@@ -9,6 +9,7 @@
 //! --seed 42` writes (same weights, same placeholder edge table).
 
 use std::collections::HashMap;
+use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
@@ -93,6 +94,43 @@ fn time_runs(mut run: impl FnMut() -> TractResult<TVec<TValue>>) -> Result<f64, 
     Ok(stats(times).0)
 }
 
+/// Per-node times of the symbolic plan: each node's eval timed through tract's
+/// `run_plan_with_eval` hook; the eight slowest by median, and the node count.
+type Profile = (Vec<(String, String, f64)>, usize);
+
+/// A node's name, op name and per-run times (us).
+type NodeTimes = (String, String, Vec<f64>);
+
+fn profile(plan: &Arc<TypedRunnableModel>, inputs: &TVec<TValue>) -> Result<Profile, Box<dyn std::error::Error>> {
+    let times: RefCell<HashMap<usize, NodeTimes>> = RefCell::new(HashMap::new());
+    let mut state = plan.spawn()?;
+    for _ in 0..RUNS {
+        state.run_plan_with_eval(inputs.clone(), |ctx, op_state, node, input| {
+            let start = Instant::now();
+            let r = tract_onnx::tract_core::plan::eval(ctx, op_state, node, input);
+            let us = start.elapsed().as_secs_f64() * 1e6;
+            let mut t = times.borrow_mut();
+            let entry = t.entry(node.id).or_insert_with(|| (node.name.clone(), node.op().name().to_string(), Vec::new()));
+            entry.2.push(us);
+            r
+        })?;
+    }
+    let mut rows: Vec<(String, String, f64)> = times
+        .into_inner()
+        .into_values()
+        .map(|(name, op, mut v)| {
+            v.sort_by(f64::total_cmp);
+            (name, op, v[v.len() / 2])
+        })
+        .collect();
+    let count = rows.len();
+    let total: f64 = rows.iter().map(|r| r.2).sum();
+    rows.sort_by(|a, b| b.2.total_cmp(&a.2));
+    rows.truncate(8);
+    rows.push(("(sum of all node medians)".into(), String::new(), total));
+    Ok((rows, count))
+}
+
 /// The step three ways (see the file's doc comment); medians in microseconds.
 fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn std::error::Error>> {
     let onnx = tract_onnx::onnx();
@@ -103,15 +141,28 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
     println!();
     println!("| N | E | plan.run, fresh state (us) | reused state (us) | N, E fixed, reused state (us) | fix N, E: optimise (ms) |");
     println!("|---|---|---|---|---|---|");
+    let mut profiles = Vec::new();
     for n in [7, 32] {
         let (inputs, e) = raw_inputs(meta, n, &mut v)?;
         let fresh = time_runs(|| plan.run(inputs.clone()))?;
         let mut state = plan.spawn()?;
         let reused = time_runs(|| state.run(inputs.clone()))?;
         let start = Instant::now();
-        let subs: HashMap<Symbol, TDim> =
-            [(symbolic.sym("N"), TDim::from(n as i64)), (symbolic.sym("E"), TDim::from(e as i64))].into();
-        let fixed_plan = symbolic.set_symbols(&subs)?.into_optimized()?.into_runnable()?;
+        let (d, ds) = (meta.encoder_dim, meta.d_state);
+        let shapes: [(DatumType, Vec<usize>); 7] = [
+            (f32::datum_type(), vec![n, 2]),
+            (f32::datum_type(), vec![n, d]),
+            (f32::datum_type(), vec![d]),
+            (f32::datum_type(), vec![d]),
+            (f32::datum_type(), vec![ds]),
+            (i64::datum_type(), vec![2, e]),
+            (i64::datum_type(), vec![e]),
+        ];
+        let mut fixed_model = onnx.model_for_read(&mut &bytes[..])?;
+        for (i, (dt, shape)) in shapes.into_iter().enumerate() {
+            fixed_model = fixed_model.with_input_fact(i, InferenceFact::dt_shape(dt, shape))?;
+        }
+        let fixed_plan = fixed_model.into_optimized()?.into_runnable()?;
         let optimise = start.elapsed();
         let mut fixed_state = fixed_plan.spawn()?;
         let fixed = time_runs(|| fixed_state.run(inputs.clone()))?;
@@ -119,6 +170,16 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
             "| {n} | {e} | {fresh:.1} | {reused:.1} | {fixed:.1} | {:.1} |",
             optimise.as_secs_f64() * 1e3
         );
+        profiles.push((n, profile(&plan, &inputs)?));
+    }
+    for (n, top) in profiles {
+        println!();
+        println!("N = {n}: the symbolic plan's most expensive nodes (median us per run over {RUNS} runs, {} nodes in all)", top.1);
+        println!("| node | op | us |");
+        println!("|---|---|---|");
+        for (name, op, us) in top.0 {
+            println!("| {name} | {op} | {us:.1} |");
+        }
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! then running one relation step at a time on prepared graph inputs.
 
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use tract_onnx::prelude::*;
 
@@ -14,10 +14,6 @@ use crate::error::{RuntimeError, tract};
 pub struct Estimator {
     plan: Arc<TypedRunnableModel>,
     meta: ModelMetadata,
-    /// One tract run state kept between steps (clones share it). `plan.run` would build a
-    /// fresh `SimpleState` (an op state per node, the value table) for every step; tract
-    /// resets the state's values and symbols after each run, so one state serves every N and E.
-    state: Arc<Mutex<Option<TypedSimpleState>>>,
 }
 
 /// The per-scene inputs of the graph (`node_xy`, `node_feat`, `edge_index`, `edge_pred`),
@@ -25,7 +21,6 @@ pub struct Estimator {
 #[derive(Debug, Clone)]
 pub struct GraphInputs {
     n: usize,
-    e: usize,
     node_xy: TValue,
     node_feat: TValue,
     edge_index: TValue,
@@ -108,7 +103,7 @@ impl Estimator {
             .map_err(tract("optimising the graph"))?
             .into_runnable()
             .map_err(tract("planning the graph"))?;
-        Ok(Estimator { plan, meta, state: Arc::new(Mutex::new(None)) })
+        Ok(Estimator { plan, meta })
     }
 
     /// The file's checked metadata.
@@ -153,35 +148,11 @@ impl Estimator {
         let t = |r: TractResult<Tensor>| r.map(TValue::from).map_err(tract("building the inputs"));
         Ok(GraphInputs {
             n,
-            e,
             node_xy: t(Tensor::from_shape(&[n, 2], &xy))?,
             node_feat: t(Tensor::from_shape(&[n, d_in], node_feat))?,
             edge_index: t(Tensor::from_shape(&[2, e], &index))?,
             edge_pred: t(Tensor::from_shape(&[e], &pred))?,
         })
-    }
-
-    /// Runs the plan on the kept state. A caller that finds the state busy (another thread
-    /// stepping with the same estimator) runs on a fresh one rather than wait. So does a
-    /// graph without edges: a kept state makes tract 0.23.10 re-pack its matrix inputs in
-    /// place, and re-packing an empty [0, D] edge matrix fails ("Invalid coords [0, 0] for
-    /// shape [0, 384]"; `tests/it/session.rs` has the regression test).
-    fn run_plan(&self, inputs: TVec<TValue>, no_edges: bool) -> Result<TVec<TValue>, RuntimeError> {
-        let fresh = || self.plan.run(inputs.clone()).map_err(tract("running a step"));
-        if no_edges {
-            return fresh();
-        }
-        let Ok(mut guard) = self.state.try_lock() else {
-            return fresh();
-        };
-        let mut state = match guard.take() {
-            Some(s) => s,
-            None => self.plan.spawn().map_err(tract("preparing a run"))?,
-        };
-        let out = state.run(inputs).map_err(tract("running a step"))?;
-        // Only a state whose run completed goes back: a failed run may leave values behind.
-        *guard = Some(state);
-        Ok(out)
     }
 
     /// The state before the first step: zeros of size D_S.
@@ -225,7 +196,7 @@ impl Estimator {
             graph.edge_index.clone(),
             graph.edge_pred.clone(),
         ];
-        let out = self.run_plan(inputs, graph.e == 0)?;
+        let out = self.plan.run(inputs).map_err(tract("running a step"))?;
         let n = graph.n;
         let read = |i: usize, shape: &[usize]| -> Result<Vec<f32>, RuntimeError> {
             let output = OUTPUTS[i];
@@ -255,16 +226,5 @@ impl Estimator {
             kappa: read(4, &[n])?,
             state: read(5, &[self.meta.d_state])?,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn an_estimator_can_be_shared_between_threads() {
-        fn send_sync<T: Send + Sync>() {}
-        send_sync::<Estimator>();
     }
 }

@@ -147,20 +147,21 @@ mod tests {
 
     #[test]
     fn labels_are_embedded_and_file_features_kept() {
-        let enc = HashEncoder::new(4).unwrap();
+        let enc = HashEncoder::new(8).unwrap();
         let file = SceneFile::parse(
             r#"{"objects": [
                 {"id": 3, "label": "green ring", "center": [0.4, 0.3], "size": [0.04, 0.04]},
-                {"id": 7, "label": "gray cube", "center": [0.6, 0.1], "size": [0.04, 0.04], "feature": [1, 0, 0, 0]}
+                {"id": 7, "label": "gray cube", "center": [0.6, 0.1], "size": [0.04, 0.04],
+                 "feature": [1, 0, 0, 0, 0, 0, 0, 0]}
             ]}"#,
         )
         .unwrap();
         let s = embed_scene(&file, &enc).unwrap();
         assert_eq!(s.objects[0].feature, enc.encode("green ring").unwrap());
-        assert_eq!(s.objects[1].feature, vec![1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(s.objects[1].feature, vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let mut g = SceneGraph::boxed_zeroed();
         s.fill(9, 5, &mut g).unwrap();
-        assert_eq!((g.sequence, g.object_count, g.feature_dim), (9, 2, 4));
+        assert_eq!((g.sequence, g.object_count, g.feature_dim), (9, 2, 8));
         assert_eq!(g.objects()[1].id, 7);
         assert_eq!(g.encoder_id.as_str(), Some(enc.id()));
         lingo_runtime::ipc::check_scene(&g, None).unwrap();
@@ -168,12 +169,12 @@ mod tests {
 
     #[test]
     fn a_feature_of_the_wrong_width_is_an_error() {
-        let enc = HashEncoder::new(4).unwrap();
+        let enc = HashEncoder::new(8).unwrap();
         let file = SceneFile::parse(
             r#"{"objects": [{"id": 1, "label": "cube", "center": [0.4, 0.3], "size": [0.04, 0.04], "feature": [1, 2]}]}"#,
         )
         .unwrap();
-        assert!(embed_scene(&file, &enc).unwrap_err().to_string().contains("dimension 4"));
+        assert!(embed_scene(&file, &enc).unwrap_err().to_string().contains("dimension 8"));
     }
 
     #[test]

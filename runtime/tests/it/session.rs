@@ -150,11 +150,12 @@ fn non_finite_model_outputs_are_errors_not_panics() {
     assert!(matches!(e, RuntimeError::NonFiniteOutput { step: 0, .. }), "{e}");
 }
 
-/// The estimator keeps one tract state between steps; its outputs must be the fresh state's,
-/// whatever the sizes before. Scenes without edges (E = 0) run on a fresh state: a kept state
-/// makes tract 0.23.10 re-pack an empty edge matrix and fail.
+/// A step's outputs do not depend on what the estimator ran before (sizes, edge-free scenes).
+/// Guards any reuse of tract state between steps: with one `SimpleState` kept across runs,
+/// tract 0.23.10 re-packs matrix inputs in place and fails on the empty edge matrix of an
+/// E = 0 scene ("Invalid coords [0, 0] for shape [0, 384]"), found while profiling the step.
 #[test]
-fn a_kept_tract_state_gives_the_fresh_outputs_across_sizes_and_edge_free_scenes() {
+fn steps_do_not_depend_on_earlier_steps_across_sizes_and_edge_free_scenes() {
     let bytes = common::bytes(&common::network(&["in", "near"], 21));
     let kept = Estimator::from_bytes(&bytes, common::spec()).expect("load");
     let (seven, one) = (common::scene7(), common::scene1());
