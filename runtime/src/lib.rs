@@ -34,7 +34,7 @@ pub mod daemon;
 pub mod ipc;
 
 #[cfg(feature = "estimator")]
-pub use contract::{EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS};
+pub use contract::{EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS, declared_encoder};
 #[cfg(feature = "estimator")]
 pub use convert::to_mixture;
 #[cfg(feature = "estimator")]

@@ -8,8 +8,9 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::dataset;
-use super::eval::{TaskResult, depth_table, evaluate, table};
-use super::grounder::{BagOfWords, Grounder, Oracle, Rules, lingo_unavailable};
+use super::eval::{TaskResult, comparison_table, depth_table, evaluate, table};
+use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
+use super::lingo::{Lingo, default_model_path};
 use super::plot::plot_depths;
 use super::task::{Split, Task};
 use crate::encoders::TextEncoder;
@@ -31,7 +32,7 @@ enum BenchCommand {
 
 #[derive(clap::Args, Debug)]
 struct GenerateArgs {
-    /// A task name, or `all`.
+    /// A task name, several comma-separated, or `all`.
     #[arg(long)]
     task: String,
     /// train, val or test.
@@ -50,13 +51,15 @@ struct GenerateArgs {
 
 #[derive(clap::Args, Debug)]
 struct EvalArgs {
-    /// A task name, or `all`.
+    /// A task name, several comma-separated, or `all`.
     #[arg(long)]
     task: String,
-    /// oracle, rules or lingo.
+    /// oracle, rules or lingo; several, comma-separated (`lingo,rules`), give one table with
+    /// a column each.
     #[arg(long)]
     grounder: String,
-    /// The estimator model (lingo grounder only).
+    /// The estimator model (lingo grounder only; default: $LINGO_MODEL, else the checkout's
+    /// models/lingo-default.onnx).
     #[arg(long)]
     model: Option<PathBuf>,
     /// Text encoder of the rules grounder: static (the embedded default), minilm (needs
@@ -81,6 +84,13 @@ struct EvalArgs {
     /// Fail (exit status 2) when any task's success score is below this (for CI).
     #[arg(long)]
     require_score: Option<f64>,
+    /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
+    /// fail (exit status 2) when a task scores more than --max-drop points under its record.
+    #[arg(long)]
+    against: Option<PathBuf>,
+    /// With --against: the largest allowed drop, in score points.
+    #[arg(long, default_value_t = 3.0, requires = "against")]
+    max_drop: f64,
 }
 
 /// Runs `lingo bench ...`; a failure is one line on stderr and exit status 2.
@@ -98,14 +108,14 @@ pub fn run(args: BenchArgs) -> ExitCode {
     }
 }
 
-/// The tasks a `--task` value names.
+/// The tasks a `--task` value names: `all`, one name, or several comma-separated.
 fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
     if name == "all" {
         return Ok(Task::ALL.to_vec());
     }
-    Task::from_name(name)
-        .map(|t| vec![t])
-        .ok_or_else(|| Task::unknown(name))
+    name.split(',')
+        .map(|n| Task::from_name(n.trim()).ok_or_else(|| Task::unknown(n.trim())))
+        .collect()
 }
 
 fn generate(a: GenerateArgs) -> anyhow::Result<()> {
@@ -143,18 +153,36 @@ fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
 
 fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let tasks = tasks(&a.task)?;
-    let enc;
-    let grounder: Box<dyn Grounder + '_> = match a.grounder.as_str() {
-        "oracle" => Box::new(Oracle),
-        "rules" => {
-            enc = encoder(&a.encoder)?;
-            Box::new(Rules::new(enc.as_ref()))
+    let names: Vec<&str> = a.grounder.split(',').map(str::trim).collect();
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            bail!("grounder '{n}' is named twice");
         }
-        "lingo" => return Err(lingo_unavailable()),
-        other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+    }
+    let enc = if names.contains(&"rules") {
+        Some(encoder(&a.encoder)?)
+    } else {
+        None
     };
-    if a.model.is_some() && a.grounder != "lingo" {
+    let mut grounders: Vec<Box<dyn Grounder + '_>> = Vec::new();
+    for name in &names {
+        grounders.push(match *name {
+            "oracle" => Box::new(Oracle),
+            "rules" => Box::new(Rules::new(
+                enc.as_deref().context("the rules grounder's encoder")?,
+            )),
+            "lingo" => {
+                let path = a.model.clone().unwrap_or_else(default_model_path);
+                Box::new(Lingo::load(&path)?)
+            }
+            other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+        });
+    }
+    if a.model.is_some() && !names.contains(&"lingo") {
         bail!("--model is only used by --grounder lingo");
+    }
+    if a.against.is_some() && grounders.len() != 1 {
+        bail!("--against compares one grounder with its record; name one grounder");
     }
     let mut splits = Vec::new();
     for &task in &tasks {
@@ -178,59 +206,181 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         }
         splits.push((task, episodes));
     }
-    let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum();
+    let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum::<u64>() * grounders.len() as u64;
     let bar = if a.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
         ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
     };
     bar.set_style(
-        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed}")
+        ProgressStyle::with_template("{msg:34} [{bar:40}] {pos}/{len} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let mut results: Vec<TaskResult> = Vec::new();
-    for (task, episodes) in &splits {
-        bar.set_message(task.name());
-        results.push(evaluate(*task, episodes, grounder.as_ref(), &bar));
+    let mut runs: Vec<(&str, Vec<TaskResult>)> = Vec::new();
+    for g in &grounders {
+        let mut results: Vec<TaskResult> = Vec::new();
+        for (task, episodes) in &splits {
+            bar.set_message(format!("{} {}", g.name(), task.name()));
+            results.push(evaluate(*task, episodes, g.as_ref(), &bar));
+        }
+        runs.push((g.name(), results));
     }
     bar.finish_and_clear();
     if let Some(path) = &a.plot {
-        plot_depths(path, grounder.name(), &results)?;
+        // The first grounder's per-relation scores (the paper's Fig. 5).
+        plot_depths(path, runs[0].0, &runs[0].1)?;
+    }
+    #[derive(serde::Serialize)]
+    struct Run<'a> {
+        grounder: &'a str,
+        tasks: &'a [TaskResult],
     }
     if a.json {
-        #[derive(serde::Serialize)]
-        struct Out<'a> {
-            grounder: &'a str,
-            tasks: &'a [TaskResult],
+        if let [(name, results)] = runs.as_slice() {
+            println!(
+                "{}",
+                serde_json::to_string(&Run {
+                    grounder: name,
+                    tasks: results
+                })?
+            );
+        } else {
+            #[derive(serde::Serialize)]
+            struct Runs<'a> {
+                runs: Vec<Run<'a>>,
+            }
+            let runs = Runs {
+                runs: runs
+                    .iter()
+                    .map(|(g, t)| Run {
+                        grounder: g,
+                        tasks: t,
+                    })
+                    .collect(),
+            };
+            println!("{}", serde_json::to_string(&runs)?);
         }
-        println!(
-            "{}",
-            serde_json::to_string(&Out {
-                grounder: grounder.name(),
-                tasks: &results
-            })?
-        );
-    } else {
-        print!("{}", table(grounder.name(), &results));
-        let depths = depth_table(&results);
+    } else if let [(name, results)] = runs.as_slice() {
+        print!("{}", table(name, results));
+        let depths = depth_table(results);
         if !depths.is_empty() {
             print!("\n{depths}");
         }
+    } else {
+        print!("{}", comparison_table(&runs));
+        for (name, results) in &runs {
+            let depths = depth_table(results);
+            if !depths.is_empty() {
+                print!("\n{name}: {depths}");
+            }
+        }
+    }
+    if let (Some(path), [(name, results)]) = (&a.against, runs.as_slice()) {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let record: Recorded = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not an `eval --json` output", path.display()))?;
+        let drops = score_drops(&record, results, a.max_drop)?;
+        if !drops.is_empty() {
+            bail!(
+                "{name} dropped more than {} points under {} on: {}",
+                a.max_drop,
+                path.display(),
+                drops.join(", ")
+            );
+        }
+        eprintln!(
+            "every task within {} points of {} ({} tasks)",
+            a.max_drop,
+            path.display(),
+            results.len()
+        );
     }
     if let Some(min) = a.require_score {
-        let low: Vec<String> = results
+        let low: Vec<String> = runs
             .iter()
-            .filter(|r| r.score < min)
-            .map(|r| format!("{} {:.1}", r.task, r.score))
+            .flat_map(|(name, results)| {
+                results
+                    .iter()
+                    .filter(|r| r.score < min)
+                    .map(move |r| format!("{name} {} {:.1}", r.task, r.score))
+            })
             .collect();
         if !low.is_empty() {
-            bail!(
-                "{} scored below {min} on: {}",
-                grounder.name(),
-                low.join(", ")
-            );
+            bail!("scores below {min}: {}", low.join(", "));
         }
     }
     Ok(())
+}
+
+/// The part of a recorded `eval --json` output that `--against` reads.
+#[derive(serde::Deserialize, Debug)]
+struct Recorded {
+    tasks: Vec<RecordedTask>,
+}
+
+/// One task of a recorded evaluation.
+#[derive(serde::Deserialize, Debug)]
+struct RecordedTask {
+    task: String,
+    score: f64,
+    episodes: usize,
+}
+
+/// The tasks of `now` that scored more than `max_drop` points under `record`, as
+/// "task now < recorded" lines. A task evaluated now but absent from the record, or recorded on
+/// a different number of episodes, is an error: the comparison would mean nothing.
+fn score_drops(record: &Recorded, now: &[TaskResult], max_drop: f64) -> anyhow::Result<Vec<String>> {
+    let mut drops = Vec::new();
+    for r in now {
+        let Some(old) = record.tasks.iter().find(|t| t.task == r.task) else {
+            bail!("task {} has no recorded score", r.task);
+        };
+        if old.episodes != r.episodes {
+            bail!(
+                "task {} was recorded on {} episodes, evaluated now on {}",
+                r.task,
+                old.episodes,
+                r.episodes
+            );
+        }
+        if r.score < old.score - max_drop {
+            drops.push(format!("{} {:.1} < {:.1}", r.task, r.score, old.score));
+        }
+    }
+    Ok(drops)
+}
+
+#[cfg(test)]
+mod against_tests {
+    use super::*;
+    use crate::bench::eval::PaperRow;
+
+    fn result(task: &str, score: f64, episodes: usize) -> TaskResult {
+        TaskResult {
+            task: task.into(),
+            score,
+            success: score,
+            episodes,
+            failures: 0,
+            by_relations: Vec::new(),
+            paper: PaperRow { cliport: 0.0, paragon: 0.0, srem: 0.0, lingo_space: 0.0 },
+        }
+    }
+
+    #[test]
+    fn drops_over_the_limit_are_reported_and_mismatches_are_errors() -> anyhow::Result<()> {
+        let record: Recorded = serde_json::from_str(
+            r#"{"grounder": "lingo", "tasks": [{"task": "a", "score": 90.0, "episodes": 20, "success": 1},
+                                                {"task": "b", "score": 80.0, "episodes": 20}]}"#,
+        )?;
+        // 87.5 is within 3 points of 90; 76.9 is 3.1 under 80.
+        let now = [result("a", 87.5, 20), result("b", 76.9, 20)];
+        assert_eq!(score_drops(&record, &now, 3.0)?, vec!["b 76.9 < 80.0".to_string()]);
+        assert!(score_drops(&record, &now[..1], 3.0)?.is_empty());
+        assert!(score_drops(&record, &[result("c", 1.0, 20)], 3.0).is_err());
+        assert!(score_drops(&record, &[result("a", 90.0, 10)], 3.0).is_err());
+        Ok(())
+    }
 }
