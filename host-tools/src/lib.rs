@@ -4,5 +4,6 @@
 pub mod bench;
 pub mod encoders;
 pub mod ground;
+pub mod ipc;
 pub mod parse;
 pub mod scene_file;

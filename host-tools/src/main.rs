@@ -17,6 +17,9 @@ enum Cli {
     Parse(ParseArgs),
     /// Ground an instruction in a scene file: the goal, and optionally JSON, a plot, checks.
     Ground(lingo_host_tools::ground::cli::GroundArgs),
+    /// IPC clients of `lingo-runtime serve`: perceive, send, watch.
+    #[command(flatten)]
+    Ipc(lingo_host_tools::ipc::IpcCommand),
 }
 
 /// `lingo parse "INSTRUCTION" [--json]` or `lingo parse --accuracy [--n N] [--paraphrases FILE]`.
@@ -80,6 +83,7 @@ fn main() -> ExitCode {
                 }
             },
             Cli::Ground(args) => lingo_host_tools::ground::cli::run(args),
+            Cli::Ipc(cmd) => lingo_host_tools::ipc::run(cmd),
             Cli::Encoders(cmd) => match lingo_host_tools::encoders::cli(cmd) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
