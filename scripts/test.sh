@@ -20,5 +20,8 @@ echo "== benchmark suite smoke test: every task generated, oracle must score 100
 # The binary the workspace tests above already built (same features, so nothing recompiles).
 LINGO=target/debug/lingo bash scripts/bench-smoke.sh
 
+echo "== the shipped model: size, and quick-subset scores within 3 points of its card"
+LINGO=target/debug/lingo bash scripts/check-model.sh
+
 echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
 bash tests/firmware/run.sh
