@@ -170,6 +170,14 @@ pub enum RuntimeError {
     },
     /// No relation step was given.
     NoSteps,
+    /// [`crate::Session::exclude_reference`] named a node the scene lacks, or the scene's only
+    /// object.
+    BadExclusion {
+        /// The node asked for.
+        node: usize,
+        /// Nodes in the scene.
+        nodes: usize,
+    },
     /// More relation steps than a combination can hold.
     TooManySteps {
         /// The limit (`lingo_core::MAX_STEPS`).
@@ -290,6 +298,13 @@ impl fmt::Display for RuntimeError {
                 write!(f, "`{what}` value {index} is NaN or infinite")
             }
             E::NoSteps => f.write_str("no relation step was given"),
+            E::BadExclusion { node, nodes } if *nodes == 1 => write!(
+                f,
+                "object {node} is the scene's only object: excluding it leaves nothing to refer to"
+            ),
+            E::BadExclusion { node, nodes } => {
+                write!(f, "object {node} cannot be excluded: the scene has {nodes} objects")
+            }
             E::TooManySteps { max } => write!(f, "at most {max} relation steps are supported"),
             E::UnknownEdgePredicate { name } => {
                 write!(f, "the scene graph uses edge predicate {name:?}, which the model lacks")

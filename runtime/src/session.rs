@@ -80,6 +80,7 @@ pub struct Session<'e> {
     graph: GraphInputs,
     state: Vec<f32>,
     steps: Vec<StepRecord>,
+    exclude: Option<usize>,
 }
 
 impl<'e> Session<'e> {
@@ -117,7 +118,38 @@ impl<'e> Session<'e> {
             edges.push((usize::from(e.src), usize::from(e.dst), id));
         }
         let graph = estimator.graph_inputs(&node_xy, features, &edges)?;
-        Ok(Session { estimator, centres, graph, state: estimator.zero_state(), steps: Vec::new() })
+        Ok(Session {
+            estimator,
+            centres,
+            graph,
+            state: estimator.zero_state(),
+            steps: Vec::new(),
+            exclude: None,
+        })
+    }
+
+    /// Keeps object `node` (the one being moved) out of the reference mixtures of the steps run
+    /// from now on: its component is dropped and the other weights are renormalised, since an
+    /// object is never placed relative to itself. The network has no input that says which
+    /// object moves, so without this it can put weight on the moved object when the reference
+    /// and the moved object look alike (unseen colours, same shape). The graph still contains
+    /// the node, and each [`StepRecord`]'s `outputs` stay the network's own. A scene with a
+    /// single object has nothing else to refer to, so there the call is an error.
+    pub fn exclude_reference(&mut self, node: usize) -> Result<(), RuntimeError> {
+        let n = self.centres.len();
+        if node >= n {
+            return Err(RuntimeError::BadExclusion { node, nodes: n });
+        }
+        if n == 1 {
+            return Err(RuntimeError::BadExclusion { node, nodes: n });
+        }
+        self.exclude = Some(node);
+        Ok(())
+    }
+
+    /// The object kept out of the reference mixtures, if any.
+    pub fn excluded(&self) -> Option<usize> {
+        self.exclude
     }
 
     /// Runs the next relation step, conditioned on the steps before it.
@@ -129,7 +161,27 @@ impl<'e> Session<'e> {
         let start = Instant::now();
         let outputs =
             self.estimator.run_step(&self.graph, relation.ref_emb, relation.pred_emb, &self.state, step)?;
-        let mixture = to_mixture(&outputs, &self.centres, self.estimator.metadata().metres_per_unit, step)?;
+        let mpu = self.estimator.metadata().metres_per_unit;
+        let mixture = match self.exclude {
+            None => to_mixture(&outputs, &self.centres, mpu, step)?,
+            Some(ex) => {
+                let keep = |j: &usize| *j != ex;
+                let idx: Vec<usize> = (0..self.centres.len()).filter(keep).collect();
+                // Renormalise the kept log-weights (log-sum-exp, shifted by the largest).
+                let top = idx.iter().map(|&j| outputs.log_w[j]).fold(f32::NEG_INFINITY, f32::max);
+                let lse = top + idx.iter().map(|&j| (outputs.log_w[j] - top).exp()).sum::<f32>().ln();
+                let kept = StepOutputs {
+                    log_w: idx.iter().map(|&j| outputs.log_w[j] - lse).collect(),
+                    mu_d: idx.iter().map(|&j| outputs.mu_d[j]).collect(),
+                    sigma_d: idx.iter().map(|&j| outputs.sigma_d[j]).collect(),
+                    direction: idx.iter().map(|&j| outputs.direction[j]).collect(),
+                    kappa: idx.iter().map(|&j| outputs.kappa[j]).collect(),
+                    state: Vec::new(),
+                };
+                let centres: Vec<Point> = idx.iter().map(|&j| self.centres[j]).collect();
+                to_mixture(&kept, &centres, mpu, step)?
+            }
+        };
         let elapsed = start.elapsed();
         self.state.clone_from(&outputs.state);
         self.steps.push(StepRecord { outputs, mixture, elapsed });

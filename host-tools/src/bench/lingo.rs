@@ -134,6 +134,14 @@ impl Grounder for Lingo {
         }
         let boxes: Vec<Aabb> = objects.iter().map(|o| o.bbox()).collect::<Result<_, _>>()?;
         let mut session = Session::from_boxes(&self.estimator, &boxes, &features)?;
+        // The moved object is never its own reference (the rules grounder never offers it as
+        // a candidate either).
+        let moved = objects.iter().position(|o| o.id == ep.target);
+        if let Some(m) = moved
+            && objects.len() > 1
+        {
+            session.exclude_reference(m)?;
+        }
         // A relation that puts the object in or on its reference lets it overlap the object
         // the estimator weights most for that step; for "in", that object is the container
         // the footprint must fit in.
@@ -152,6 +160,7 @@ impl Grounder for Lingo {
                     .log_w
                     .iter()
                     .enumerate()
+                    .filter(|(i, _)| Some(*i) != moved)
                     .max_by(|a, b| a.1.total_cmp(b.1))
                     .map(|(i, _)| i);
                 entered.extend(best);

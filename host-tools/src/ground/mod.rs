@@ -243,15 +243,27 @@ pub fn ground(
     let core_scene = scene.to_scene().map_err(GroundError::bad)?;
     let mut session =
         Session::new(&model.estimator, &core_scene, &features).map_err(GroundError::failure)?;
+    // The moved object is never its own reference: its component leaves the steps' mixtures.
+    let excluded = exclude.filter(|_| scene.objects.len() > 1);
+    if let Some(i) = excluded {
+        session.exclude_reference(i).map_err(GroundError::failure)?;
+    }
     let mut steps = Vec::with_capacity(embedded.len());
     for (r, (ref_emb, pred_emb)) in parse.target.iter().zip(&embedded) {
         let rec = session
             .step(StepRelation { ref_emb, pred_emb })
             .map_err(GroundError::failure)?;
-        let (best, log_w) = rec.outputs.log_w.iter().copied().enumerate().fold(
-            (0, f32::NEG_INFINITY),
-            |b, (i, w)| if w > b.1 { (i, w) } else { b },
-        );
+        let (best, log_w) = rec
+            .outputs
+            .log_w
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(i, _)| Some(*i) != excluded)
+            .fold(
+                (0, f32::NEG_INFINITY),
+                |b, (i, w)| if w > b.1 { (i, w) } else { b },
+            );
         let o = &scene.objects[best];
         steps.push(StepInfo {
             reference: r.reference.clone(),
