@@ -307,18 +307,24 @@ mod tests {
         assert!(tame(&comb(dead).prepare().unwrap(), &ws));
     }
 
+    /// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
+    /// trips a debug assertion of its own on some seeds (float_samplers.rs).
+    fn fr(lo: f32, hi: f32) -> impl Strategy<Value = f32> + Clone {
+        (0u32..(1 << 24)).prop_map(move |i| lo + (hi - lo) * (i as f32 / 16_777_216.0))
+    }
+
     /// A component with adversarial parameters and a grid over a random offset workspace.
     fn adversarial() -> impl Strategy<Value = (Grid, PolarComponent, (u16, u16), (u16, u16))> {
-        let ws = (-50.0f32..50.0, -50.0f32..50.0, 1e-3f32..20.0, 1e-3f32..20.0);
+        let ws = (fr(-50.0, 50.0), fr(-50.0, 50.0), fr(1e-3, 20.0), fr(1e-3, 20.0));
         let dims = (1u16..40, 1u16..40);
         let comp = (
-            -1.0f32..2.0,
-            -1.0f32..2.0,
-            prop_oneof![Just(0.0f32), -1e3f32..1e3],
-            prop_oneof![Just(0.0f32), -0.5f32..2.0],
-            prop_oneof![Just(1e-4f32), 1e-4f32..10.0],
-            prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), -7.0f32..7.0],
-            prop_oneof![Just(0.0f32), Just(1e9f32), 0.0f32..1e3, 0.0f32..1e9],
+            fr(-1.0, 2.0),
+            fr(-1.0, 2.0),
+            prop_oneof![Just(0.0f32), fr(-1e3, 1e3)],
+            prop_oneof![Just(0.0f32), fr(-0.5, 2.0)],
+            prop_oneof![Just(1e-4f32), fr(1e-4, 10.0)],
+            prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), fr(-7.0, 7.0)],
+            prop_oneof![Just(0.0f32), Just(1e9f32), fr(0.0, 1e3), fr(0.0, 1e9)],
             0usize..3,
         );
         (ws, dims, comp, 0u16..40, 0u16..40, 0u16..40, 0u16..40).prop_map(
@@ -362,7 +368,7 @@ mod tests {
         #[test]
         fn block_bound_dominates_eval(
             (grid, c0, ix, iy) in adversarial(),
-            extra in proptest::collection::vec((-1.0f32..1.0, -1.0f32..1.0, -5.0f32..5.0, 0.0f32..1e4), 0..6),
+            extra in proptest::collection::vec((fr(-1.0, 1.0), fr(-1.0, 1.0), fr(-5.0, 5.0), fr(0.0, 1e4)), 0..6),
             steps in 1usize..4,
         ) {
             let mut mixtures: heapless::Vec<Mixture, 4> = heapless::Vec::new();

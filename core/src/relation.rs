@@ -553,9 +553,15 @@ mod tests {
         }
     }
 
+    /// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
+    /// trips a debug assertion of its own on some seeds (float_samplers.rs).
+    fn fr(lo: f32, hi: f32) -> impl Strategy<Value = f32> + Clone {
+        (0u32..(1 << 24)).prop_map(move |i| lo + (hi - lo) * (i as f32 / 16_777_216.0))
+    }
+
     /// A box from a centre in the workspace and a size up to 0.3 m (zero allowed).
     fn arb_box() -> impl Strategy<Value = Aabb> {
-        (0.0f32..1.0, 0.0f32..0.5, 0.0f32..0.3, 0.0f32..0.3)
+        (fr(0.0, 1.0), fr(0.0, 0.5), fr(0.0, 0.3), fr(0.0, 0.3))
             .prop_map(|(x, y, w, h)| Aabb::from_center_size(Point::new(x, y), Vector::new(w, h)).unwrap())
     }
 
@@ -564,8 +570,8 @@ mod tests {
         fn box_checker_implies_point_checker_inside_the_placed_box(
             placed in arb_box(),
             reference in arb_box(),
-            fx in 0.0f32..=1.0,
-            fy in 0.0f32..=1.0,
+            fx in fr(0.0, 1.0),
+            fy in fr(0.0, 1.0),
         ) {
             let t = Thresholds::default();
             let (lo, hi) = (placed.min(), placed.max());
@@ -586,8 +592,8 @@ mod tests {
 
         #[test]
         fn a_zero_size_box_checks_like_its_point(
-            x in -0.2f32..1.2,
-            y in -0.2f32..0.7,
+            x in fr(-0.2, 1.2),
+            y in fr(-0.2, 0.7),
             reference in arb_box(),
         ) {
             let t = Thresholds::default();

@@ -71,8 +71,14 @@ fn check_entropy(p: &Problem) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
+/// trips a debug assertion of its own on some seeds (float_samplers.rs).
+fn fr(lo: f32, hi: f32) -> impl Strategy<Value = f32> + Clone {
+    (0u32..(1 << 24)).prop_map(move |i| lo + (hi - lo) * (i as f32 / 16_777_216.0))
+}
+
 fn workspace() -> impl Strategy<Value = Aabb> {
-    (-20.0f32..20.0, -20.0f32..20.0, prop_oneof![1e-2f32..3.0, 1e-3f32..30.0], prop_oneof![1e-2f32..3.0, 1e-3f32..30.0])
+    (fr(-20.0, 20.0), fr(-20.0, 20.0), prop_oneof![fr(1e-2, 3.0), fr(1e-3, 30.0)], prop_oneof![fr(1e-2, 3.0), fr(1e-3, 30.0)])
         .prop_map(|(x, y, w, h)| Aabb::new(Point::new(x, y), Point::new(x + w, y + h)).unwrap())
 }
 
@@ -86,13 +92,13 @@ type RawComponent = (f32, f32, f32, f32, f32, f32, f32);
 
 fn raw_component() -> impl Strategy<Value = RawComponent> {
     (
-        -0.3f32..1.3,
-        -0.3f32..1.3,
-        prop_oneof![4 => -30.0f32..5.0, 1 => Just(f32::NEG_INFINITY), 1 => Just(0.0f32)],
-        prop_oneof![Just(0.0f32), -0.2f32..1.5],
-        prop_oneof![Just(-4.0f32), Just(1.0f32), -4.0f32..1.0],
-        prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), Just(0.0f32), -7.0f32..7.0],
-        prop_oneof![Just(f32::NEG_INFINITY), Just(9.0f32), -3.0f32..9.0],
+        fr(-0.3, 1.3),
+        fr(-0.3, 1.3),
+        prop_oneof![4 => fr(-30.0, 5.0), 1 => Just(f32::NEG_INFINITY), 1 => Just(0.0f32)],
+        prop_oneof![Just(0.0f32), fr(-0.2, 1.5)],
+        prop_oneof![Just(-4.0f32), Just(1.0f32), fr(-4.0, 1.0)],
+        prop_oneof![Just(core::f32::consts::PI), Just(-core::f32::consts::PI), Just(0.0f32), fr(-7.0, 7.0)],
+        prop_oneof![Just(f32::NEG_INFINITY), Just(9.0f32), fr(-3.0, 9.0)],
     )
 }
 
@@ -112,8 +118,8 @@ fn component(ws: &Aabb, raw: RawComponent) -> PolarComponent {
 type RawMask = Option<(f32, f32, bool, Vec<(f32, f32, f32, f32)>, u8)>;
 
 fn raw_mask() -> impl Strategy<Value = RawMask> {
-    let obstacle = (-0.2f32..1.2, -0.2f32..1.2, 0.0f32..0.6, 0.0f32..0.6);
-    let some = (0.0f32..0.5, 0.0f32..0.5, any::<bool>(), proptest::collection::vec(obstacle, 0..6), 0u8..10);
+    let obstacle = (fr(-0.2, 1.2), fr(-0.2, 1.2), fr(0.0, 0.6), fr(0.0, 0.6));
+    let some = (fr(0.0, 0.5), fr(0.0, 0.5), any::<bool>(), proptest::collection::vec(obstacle, 0..6), 0u8..10);
     prop_oneof![1 => Just(None), 3 => some.prop_map(Some)]
 }
 
@@ -158,7 +164,7 @@ fn problem() -> impl Strategy<Value = Problem> {
 /// images of one component about a cell centre, and radially symmetric components at the
 /// workspace centre, so that the first index among equal maxima decides.
 fn tie_problem() -> impl Strategy<Value = Problem> {
-    (grid(), 0u8..4, 1usize..4, -3.0f32..3.0, 0.0f32..0.5, mask_or_none()).prop_map(
+    (grid(), 0u8..4, 1usize..4, fr(-3.0, 3.0), fr(0.0, 0.5), mask_or_none()).prop_map(
         |(grid, kind, steps, logw, mu_d, mask)| {
             let ws = grid.workspace();
             let s = ws.size();
@@ -189,7 +195,7 @@ fn tie_problem() -> impl Strategy<Value = Problem> {
 }
 
 fn mask_or_none() -> impl Strategy<Value = Option<PlacementMask>> {
-    prop_oneof![Just(None), (0.0f32..0.3).prop_map(|f| Some(PlacementMask::new(Vector::new(f, f), true, &[]).unwrap()))]
+    prop_oneof![Just(None), (fr(0.0, 0.3)).prop_map(|f| Some(PlacementMask::new(Vector::new(f, f), true, &[]).unwrap()))]
 }
 
 /// A realistic problem from the shared generator on a random small grid of the default
@@ -223,7 +229,7 @@ proptest! {
     }
 
     #[test]
-    fn top_k_equals_dense(p in prop_oneof![problem(), tie_problem(), realistic_problem()], k in 0usize..=MAX_GOALS, sep in prop_oneof![Just(0.0f32), 0.0f32..0.4]) {
+    fn top_k_equals_dense(p in prop_oneof![problem(), tie_problem(), realistic_problem()], k in 0usize..=MAX_GOALS, sep in prop_oneof![Just(0.0f32), fr(0.0, 0.4)]) {
         let sep = sep * p.grid.workspace().size().x;
         check_top_k(&p, k, sep)?;
     }

@@ -136,8 +136,14 @@ fn non_minimal_varints_decode_to_the_same_value() {
     assert_eq!(wire::decode_request(&long), Err(WireError::Malformed("varint too long for its type")));
 }
 
+/// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
+/// trips a debug assertion of its own on some seeds (float_samplers.rs).
+fn fr(lo: f32, hi: f32) -> impl Strategy<Value = f32> + Clone {
+    (0u32..(1 << 24)).prop_map(move |i| lo + (hi - lo) * (i as f32 / 16_777_216.0))
+}
+
 fn aabb() -> impl Strategy<Value = Aabb> {
-    (-1.0f32..1.0, -1.0f32..1.0, 0.0f32..0.5, 0.0f32..0.5)
+    (fr(-1.0, 1.0), fr(-1.0, 1.0), fr(0.0, 0.5), fr(0.0, 0.5))
         .prop_map(|(x, y, w, d)| Aabb::from_center_size(Point::new(x, y), Vector::new(w, d)).unwrap())
 }
 
@@ -147,8 +153,8 @@ fn grid() -> impl Strategy<Value = Grid> {
 }
 
 fn component() -> impl Strategy<Value = PolarComponent> {
-    let log_weight = prop_oneof![-10.0f32..0.0, Just(f32::NEG_INFINITY)];
-    (-1.0f32..1.0, -1.0f32..1.0, log_weight, 0.0f32..1.0, 1e-3f32..1.0, -4.0f32..4.0, 0.0f32..1e3).prop_map(
+    let log_weight = prop_oneof![fr(-10.0, 0.0), Just(f32::NEG_INFINITY)];
+    (fr(-1.0, 1.0), fr(-1.0, 1.0), log_weight, fr(0.0, 1.0), fr(1e-3, 1.0), fr(-4.0, 4.0), fr(0.0, 1e3)).prop_map(
         |(x, y, w, mu_d, sigma_d, mu_phi, kappa)| {
             PolarComponent::new(Point::new(x, y), w, mu_d, sigma_d, mu_phi, kappa).unwrap()
         },
@@ -162,12 +168,12 @@ fn combination() -> impl Strategy<Value = Combination> {
 }
 
 fn mask() -> impl Strategy<Value = PlacementMask> {
-    (0.0f32..0.2, 0.0f32..0.2, any::<bool>(), proptest::collection::vec(aabb(), 0..=MAX_OBJECTS))
+    (fr(0.0, 0.2), fr(0.0, 0.2), any::<bool>(), proptest::collection::vec(aabb(), 0..=MAX_OBJECTS))
         .prop_map(|(w, d, keep, obstacles)| PlacementMask::new(Vector::new(w, d), keep, &obstacles).unwrap())
 }
 
 fn request() -> impl Strategy<Value = GoalRequest> {
-    (any::<u32>(), grid(), proptest::option::of(mask()), combination(), 0..=MAX_GOALS as u8, 0.0f32..1.0, any::<bool>())
+    (any::<u32>(), grid(), proptest::option::of(mask()), combination(), 0..=MAX_GOALS as u8, fr(0.0, 1.0), any::<bool>())
         .prop_map(|(request_id, grid, mask, combination, top_k, min_separation, with_entropy)| GoalRequest {
             request_id,
             grid,
@@ -180,7 +186,7 @@ fn request() -> impl Strategy<Value = GoalRequest> {
 }
 
 fn goal() -> impl Strategy<Value = Goal> {
-    (any::<u16>(), any::<u16>(), -1.0f32..1.0, -1.0f32..1.0, -1e6f32..1e3).prop_map(|(ix, iy, x, y, log_density)| Goal {
+    (any::<u16>(), any::<u16>(), fr(-1.0, 1.0), fr(-1.0, 1.0), fr(-1e6, 1e3)).prop_map(|(ix, iy, x, y, log_density)| Goal {
         cell: Cell { ix, iy },
         point: Point::new(x, y),
         log_density,
@@ -188,8 +194,8 @@ fn goal() -> impl Strategy<Value = Goal> {
 }
 
 fn reply() -> impl Strategy<Value = GoalReply> {
-    let ranked = (goal(), 0.0f32..=1.0).prop_map(|(goal, mass_share)| RankedGoal { goal, mass_share });
-    let answer = (goal(), proptest::collection::vec(ranked, 0..=MAX_GOALS), proptest::option::of(0.0f32..20.0))
+    let ranked = (goal(), fr(0.0, 1.0)).prop_map(|(goal, mass_share)| RankedGoal { goal, mass_share });
+    let answer = (goal(), proptest::collection::vec(ranked, 0..=MAX_GOALS), proptest::option::of(fr(0.0, 20.0)))
         .prop_map(|(goal, alts, entropy)| Answer { goal, alternatives: heapless::Vec::from_slice(&alts).unwrap(), entropy });
     let result = prop_oneof![answer.prop_map(Ok), proptest::sample::select(&ErrorCode::ALL[..]).prop_map(Err)];
     (any::<u32>(), result).prop_map(|(request_id, result)| GoalReply { request_id, result })

@@ -417,6 +417,12 @@ mod tests {
         assert_eq!(decode_request(&bad_option), Err(WireError::Malformed("Option tag neither 0 nor 1")));
     }
 
+    /// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
+    /// trips a debug assertion of its own on some seeds (float_samplers.rs).
+    fn fr(lo: f32, hi: f32) -> impl Strategy<Value = f32> + Clone {
+        (0u32..(1 << 24)).prop_map(move |i| lo + (hi - lo) * (i as f32 / 16_777_216.0))
+    }
+
     /// A float that is often invalid.
     fn any_f32() -> impl Strategy<Value = f32> {
         prop_oneof![
@@ -425,8 +431,8 @@ mod tests {
             Just(f32::NAN),
             Just(f32::INFINITY),
             Just(f32::NEG_INFINITY),
-            -2.0f32..2.0,
-            0.01f32..1.0,
+            fr(-2.0, 2.0),
+            fr(0.01, 1.0),
         ]
     }
 
