@@ -123,6 +123,26 @@ impl Grid {
         self.workspace.size().y / self.ny as f32
     }
 
+    /// The grid restricted to `container`: the same cell pitch over the part of the container
+    /// inside the workspace (a region a whole number of cells wide keeps that number despite
+    /// rounding). With a placement mask that keeps the footprint inside the grid's workspace,
+    /// its argmax only takes centres where the whole footprint fits in the container: what
+    /// "put X in Y" asks for. `None` when the container lies outside the workspace.
+    pub fn within(&self, container: Aabb) -> Option<Grid> {
+        let ws = self.workspace;
+        let lo = Point::new(container.min().x.max(ws.min().x), container.min().y.max(ws.min().y));
+        let hi = Point::new(container.max().x.min(ws.max().x), container.max().y.min(ws.max().y));
+        let region = Aabb::new(lo, hi).ok()?;
+        let size = region.size();
+        if !(size.x > 0.0 && size.y > 0.0) {
+            return None;
+        }
+        let cells = |extent: f32, pitch: f32| -> u16 {
+            libm::ceilf(extent / pitch - 1e-3).clamp(1.0, f32::from(u16::MAX)) as u16
+        };
+        Grid::new(region, cells(size.x, self.dx()), cells(size.y, self.dy())).ok()
+    }
+
     /// x of the centre of column `ix`.
     #[inline]
     pub fn x_of(&self, ix: u16) -> f32 {
@@ -165,6 +185,23 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::Vector;
+
+    #[test]
+    fn a_grid_within_a_container_keeps_the_pitch_and_clips_to_the_workspace() {
+        let grid = Grid::new(crate::default_workspace(), 640, 320).unwrap();
+        let b = Aabb::from_center_size(Point::new(0.5, 0.25), Vector::new(0.125, 0.1)).unwrap();
+        let g = grid.within(b).unwrap();
+        assert_eq!((g.nx(), g.ny()), (80, 64));
+        assert!((g.dx() - grid.dx()).abs() < 1e-6 && (g.dy() - grid.dy()).abs() < 1e-6);
+        // Half outside the table: only the inside half is searched.
+        let edge = Aabb::from_center_size(Point::new(1.0, 0.25), Vector::new(0.1, 0.1)).unwrap();
+        let g = grid.within(edge).unwrap();
+        assert!((g.workspace().max().x - 1.0).abs() < 1e-6 && g.nx() == 32);
+        // Wholly outside: nothing to search.
+        let out = Aabb::from_center_size(Point::new(1.5, 0.25), Vector::new(0.1, 0.1)).unwrap();
+        assert!(grid.within(out).is_none());
+    }
 
     #[test]
     fn default_grid_is_the_papers_image() {

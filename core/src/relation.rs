@@ -92,6 +92,49 @@ impl Predicate {
         Predicate::ALL.into_iter().find(|p| p.name() == name)
     }
 
+    /// The phrase the estimator's text encoder sees for this predicate: the canonical name
+    /// with hyphens as spaces ("above-left" -> "above left"). lingo-export trains with it and
+    /// every front end embeds it, so the runtime sees the embeddings the model was trained on.
+    pub const fn phrase(self) -> &'static str {
+        match self {
+            Predicate::AboveLeft => "above left",
+            Predicate::AboveRight => "above right",
+            Predicate::BelowLeft => "below left",
+            Predicate::BelowRight => "below right",
+            other => other.name(),
+        }
+    }
+
+    /// The stable numeric code of the predicate (IPC messages, the C ABI): its position in
+    /// [`Predicate::ALL`], "left" 0 to "far" 11. New predicates get new codes at the end.
+    pub const fn code(self) -> u32 {
+        match self {
+            Predicate::Left => 0,
+            Predicate::Right => 1,
+            Predicate::Above => 2,
+            Predicate::Below => 3,
+            Predicate::AboveLeft => 4,
+            Predicate::AboveRight => 5,
+            Predicate::BelowLeft => 6,
+            Predicate::BelowRight => 7,
+            Predicate::In => 8,
+            Predicate::Center => 9,
+            Predicate::Close => 10,
+            Predicate::Far => 11,
+        }
+    }
+
+    /// The predicate with this code (`None` for a code this version does not know).
+    pub fn from_code(code: u32) -> Option<Self> {
+        Predicate::ALL.into_iter().find(|p| p.code() == code)
+    }
+
+    /// True when the placed object goes in or on its reference, so that it may overlap the
+    /// reference's box ("in", "center"); every other relation keeps it clear of the reference.
+    pub const fn enters_reference(self) -> bool {
+        matches!(self, Predicate::In | Predicate::Center)
+    }
+
     /// The signs `(sx, sy)` in {-1, 0, 1} of a directional predicate; `None` for the others.
     const fn axes(self) -> Option<(i8, i8)> {
         match self {
@@ -322,6 +365,22 @@ mod tests {
     use super::*;
     use Predicate::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn phrases_codes_and_entering() {
+        assert_eq!(Predicate::AboveLeft.phrase(), "above left");
+        assert_eq!(Predicate::Close.phrase(), "close");
+        for (i, p) in Predicate::ALL.into_iter().enumerate() {
+            assert_eq!(p.code() as usize, i);
+            assert_eq!(Predicate::from_code(p.code()), Some(p));
+            // The phrase is the name with hyphens as spaces.
+            assert!(p.phrase().bytes().eq(p.name().bytes().map(|b| if b == b'-' { b' ' } else { b })));
+        }
+        assert_eq!(Predicate::from_code(12), None);
+        let entering: heapless::Vec<Predicate, 12> =
+            Predicate::ALL.into_iter().filter(|p| p.enters_reference()).collect();
+        assert_eq!(entering.as_slice(), &[Predicate::In, Predicate::Center]);
+    }
 
     /// The reference box of most tests: x in [0.4, 0.6], y in [0.2, 0.3], centre (0.5, 0.25).
     fn reference() -> Aabb {

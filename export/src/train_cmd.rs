@@ -11,9 +11,9 @@ use lingo_export::fit::data::{EmbeddingCache, GraphEpisode, data_digest, prepare
 use lingo_export::fit::{FitConfig, fit, load_split};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{EstimatorConfig, Frame, LossWeights, OptimConfig};
-use lingo_host_tools::bench::episode::Episode;
-use lingo_host_tools::bench::task::{Split, Task};
-use lingo_host_tools::encoders::{EncoderKind, load};
+use lingo_suite::episode::Episode;
+use lingo_suite::task::{Split, Task};
+use lingo_encoders::{EncoderKind, load};
 
 /// The options of `lingo-export train`.
 #[derive(Args, Debug)]

@@ -1,9 +1,11 @@
-//! lingo-host-tools: what runs on the host around the runtime (parsers, encoders, scene files,
-//! the benchmark suite, plots, IPC clients) and the `lingo` binary.
+//! lingo-host-tools: the `lingo` command (parsers, `lingo ground`, `lingo bench`, `lingo
+//! encoders`, plots, the IPC clients). The text encoders and the benchmark suite with the
+//! scene-file format are crates of their own (lingo-encoders, lingo-suite), re-exported here
+//! under their old paths.
 
 pub mod bench;
 pub mod encoders;
 pub mod ground;
 pub mod ipc;
 pub mod parse;
-pub mod scene_file;
+pub use lingo_suite::scene_file;

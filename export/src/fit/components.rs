@@ -5,8 +5,8 @@
 use anyhow::Context;
 use candle_core::DType;
 use lingo_core::{Combination, Grid, Mixture, Point, PolarComponent, argmax};
-use lingo_host_tools::bench::check::score_placement;
-use lingo_host_tools::bench::episode::Episode;
+use lingo_suite::check::score_placement;
+use lingo_suite::episode::Episode;
 
 use crate::estimator::{Estimator, StepOutputs};
 use crate::frame::Frame;

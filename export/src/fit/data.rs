@@ -6,8 +6,8 @@ use std::collections::HashMap;
 
 use anyhow::{Context, bail};
 use lingo_core::{Aabb, build_edges};
-use lingo_host_tools::bench::episode::Episode;
-use lingo_host_tools::encoders::TextEncoder;
+use lingo_suite::episode::Episode;
+use lingo_encoders::TextEncoder;
 use sha2::{Digest, Sha256};
 
 use crate::estimator::{DEFAULT_PREDICATES, Edge, EdgeTable, StepInputs};
@@ -209,9 +209,9 @@ pub fn data_digest(encoder_id: &str, episodes: &[Episode]) -> anyhow::Result<[u8
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lingo_host_tools::bench::dataset::generate_split;
-    use lingo_host_tools::bench::task::{Split, Task};
-    use lingo_host_tools::encoders::{EncoderKind, load};
+    use lingo_suite::dataset::generate_split;
+    use lingo_suite::task::{Split, Task};
+    use lingo_encoders::{EncoderKind, load};
 
     #[test]
     fn episodes_become_consistent_graph_inputs() -> anyhow::Result<()> {

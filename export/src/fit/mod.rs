@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use candle_core::DType;
 use indicatif::{ProgressBar, ProgressStyle};
-use lingo_host_tools::bench::episode::Episode;
+use lingo_suite::episode::Episode;
 
 use crate::config::EstimatorConfig;
 use crate::estimator::{EdgeTable, Estimator};
@@ -296,12 +296,12 @@ fn shuffle(items: &mut [usize], rng: &mut SplitMix64) {
 
 /// Reads `--data` splits or generates them: `{task}-{split}.jsonl` in `dir` when given.
 pub fn load_split(
-    tasks: &[lingo_host_tools::bench::task::Task],
-    split: lingo_host_tools::bench::task::Split,
+    tasks: &[lingo_suite::task::Task],
+    split: lingo_suite::task::Split,
     n: Option<u32>,
     dir: Option<&Path>,
 ) -> anyhow::Result<Vec<Episode>> {
-    use lingo_host_tools::bench::dataset;
+    use lingo_suite::dataset;
     let mut out = Vec::new();
     for &task in tasks {
         let mut eps = match dir {

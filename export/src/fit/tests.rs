@@ -3,8 +3,8 @@
 use super::*;
 use anyhow::Context;
 use indicatif::ProgressBar;
-use lingo_host_tools::bench::task::{Split, Task};
-use lingo_host_tools::encoders::{EncoderKind, load};
+use lingo_suite::task::{Split, Task};
+use lingo_encoders::{EncoderKind, load};
 
 use super::data::{EmbeddingCache, prepare};
 

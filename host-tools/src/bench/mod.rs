@@ -1,14 +1,8 @@
-//! The benchmark suite: the paper's 20 tasks, their episode generators, grounders and scoring.
+//! `lingo bench`: the benchmark suite's command line, the `lingo` grounder (the trained
+//! estimator through lingo-runtime's pipeline) and the plots. The suite itself (tasks,
+//! generators, scoring, baselines, evaluation) is the lingo-suite crate, re-exported here.
 
-pub mod check;
 pub mod cli;
-pub mod dataset;
-pub mod episode;
-pub mod eval;
-pub mod generate;
-pub mod grounder;
 pub mod lingo;
 pub mod plot;
-pub mod rng;
-pub mod task;
-pub mod vocab;
+pub use lingo_suite::{check, dataset, episode, eval, generate, grounder, rng, task, vocab};

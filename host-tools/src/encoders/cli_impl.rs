@@ -6,9 +6,9 @@ use std::time::{Duration, Instant};
 
 use clap::Subcommand;
 
-use super::distill::{build_table, embed_vocabulary};
+use lingo_encoders::distill::{build_table, embed_vocabulary};
 use super::eval::{EncoderReport, Pool, format_reports, report, retrieval, retrieval_set};
-use super::table::{StaticTable, Weighting};
+use lingo_encoders::{StaticTable, Weighting};
 use super::{EncoderFiles, EncoderKind, MiniLm, StaticEncoder, TextEncoder, load};
 
 /// `lingo encoders` subcommands.

@@ -210,9 +210,9 @@ pub fn depth_table(results: &[TaskResult]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::dataset::generate_split;
-    use crate::bench::grounder::Oracle;
-    use crate::bench::task::Split;
+    use crate::dataset::generate_split;
+    use crate::grounder::Oracle;
+    use crate::task::Split;
     use lingo_core::Point;
 
     /// A grounder that always answers the workspace corner, or fails.

@@ -104,7 +104,7 @@ impl EncoderFiles {
     pub fn locate() -> Self {
         match std::env::var_os(DIR_ENV) {
             Some(dir) if !dir.is_empty() => Self::new(dir),
-            _ => Self::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../.pydeps/encoders")),
+            _ => Self::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.pydeps/encoders")),
         }
     }
 

@@ -7,9 +7,9 @@
 use lingo_core::Vector;
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label};
-use crate::bench::episode::{EIGHT, Metric, enters_reference};
-use crate::bench::rng::Rng;
-use crate::bench::vocab::TRAIN_COLORS;
+use crate::episode::{EIGHT, Metric, enters_reference};
+use crate::rng::Rng;
+use crate::vocab::TRAIN_COLORS;
 use lingo_core::Predicate;
 
 /// Every relation holds with this margin at the generated goal (ours).

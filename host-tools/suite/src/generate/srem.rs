@@ -3,8 +3,8 @@
 use lingo_core::Vector;
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label, shape_of};
-use crate::bench::episode::{FOUR, Metric};
-use crate::bench::rng::Rng;
+use crate::episode::{FOUR, Metric};
+use crate::rng::Rng;
 use lingo_core::Predicate;
 
 /// SREM: the goal's footprint clears the reference edge by this much (REFERENCE.md 9).

@@ -4,10 +4,10 @@
 use lingo_core::{Aabb, Vector};
 
 use super::{Built, Draft, Step};
-use crate::bench::episode::Metric;
-use crate::bench::rng::Rng;
-use crate::bench::task::{Packing, Split};
-use crate::bench::vocab::{
+use crate::episode::Metric;
+use crate::rng::Rng;
+use crate::task::{Packing, Split};
+use crate::vocab::{
     GOOGLE_SEEN, GOOGLE_UNSEEN_TEST, GOOGLE_UNSEEN_TRAIN, PACKING_CONTAINER, PACKING_SHAPES_TEST,
     PACKING_SHAPES_TRAIN,
 };

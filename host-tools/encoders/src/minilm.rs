@@ -167,7 +167,7 @@ impl TextEncoder for MiniLm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::encoders::FileCheckError;
+    use crate::FileCheckError;
 
     #[test]
     fn loading_without_the_setup_step_says_what_to_run() {

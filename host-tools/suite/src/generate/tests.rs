@@ -5,10 +5,10 @@ use std::collections::BTreeSet;
 use lingo_core::{Aabb, Point, Vector};
 
 use super::generate;
-use crate::bench::check::score_placement;
-use crate::bench::episode::{Episode, enters_reference};
-use crate::bench::task::{Packing, Split, Task};
-use crate::bench::vocab::{EVAL_COLORS, TRAIN_COLORS, all_instruction_words};
+use crate::check::score_placement;
+use crate::episode::{Episode, enters_reference};
+use crate::task::{Packing, Split, Task};
+use crate::vocab::{EVAL_COLORS, TRAIN_COLORS, all_instruction_words};
 use lingo_core::Predicate;
 
 fn episodes(task: Task, split: Split, n: u32) -> Vec<Episode> {
@@ -212,7 +212,7 @@ fn task_shapes_match_the_reference() {
         assert_eq!(ep.depth(), 2);
     }
     for ep in episodes(
-        Task::CompOneStep(crate::bench::task::Colors::Seen),
+        Task::CompOneStep(crate::task::Colors::Seen),
         Split::Test,
         50,
     ) {
@@ -231,7 +231,7 @@ fn task_shapes_match_the_reference() {
         }
     }
     let ep = &episodes(
-        Task::Srem(Predicate::Above, crate::bench::task::Colors::Seen),
+        Task::Srem(Predicate::Above, crate::task::Colors::Seen),
         Split::Test,
         1,
     )[0];

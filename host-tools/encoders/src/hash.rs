@@ -127,7 +127,7 @@ impl TextEncoder for HashEncoder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::encoders::cosine;
+    use crate::cosine;
 
     #[test]
     fn fnv1a_matches_the_published_vector() {

@@ -91,7 +91,7 @@ pub(crate) fn with_specials(ids: &[u32]) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::encoders::static_enc::VOCAB_TXT;
+    use crate::static_enc::VOCAB_TXT;
 
     fn tok() -> Tokenizer {
         from_vocab(VOCAB_TXT).unwrap()

@@ -9,7 +9,7 @@ use lingo_core::{
 };
 
 use super::episode::{Episode, enters_reference};
-use crate::encoders::{TextEncoder, cosine};
+use lingo_encoders::{TextEncoder, cosine};
 
 /// Grounds an episode's instruction to a goal point (scene frame, metres).
 pub trait Grounder: Sync {
@@ -241,9 +241,9 @@ impl TextEncoder for BagOfWords {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::check::score_placement;
-    use crate::bench::dataset::generate_split;
-    use crate::bench::task::{Colors, Split, Task};
+    use crate::check::score_placement;
+    use crate::dataset::generate_split;
+    use crate::task::{Colors, Split, Task};
 
     #[test]
     fn oracle_returns_the_goal() {
@@ -272,7 +272,7 @@ mod tests {
         for task in [
             Task::Srem(Predicate::Left, Colors::Seen),
             Task::Srem(Predicate::Above, Colors::Seen),
-            Task::Packing(crate::bench::task::Packing::SeenGoogle),
+            Task::Packing(crate::task::Packing::SeenGoogle),
         ] {
             let eps = generate_split(task, Split::Test, 20, None).unwrap();
             let mean: f32 = eps

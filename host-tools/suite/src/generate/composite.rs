@@ -4,10 +4,10 @@
 use lingo_core::{Aabb, Vector};
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label};
-use crate::bench::episode::Metric;
-use crate::bench::rng::Rng;
-use crate::bench::task::Split;
-use crate::bench::vocab::{TRAIN_COLORS, synonyms};
+use crate::episode::Metric;
+use crate::rng::Rng;
+use crate::task::Split;
+use crate::vocab::{TRAIN_COLORS, synonyms};
 use lingo_core::Predicate;
 
 /// Every relation holds with this margin at the generated goal (REFERENCE.md 9).

@@ -1,0 +1,264 @@
+//! lingo-encoders: the text encoders, one interface for every way lingo turns a phrase into a
+//! vector. The `static` and `hash` encoders need no tract; `minilm` (and the distillation of the
+//! static table from it) is behind the `minilm` feature.
+//!
+//! The estimator sees the reference phrase, the predicate and every object's visual feature as
+//! vectors of the encoder's dimension. A model stores the encoder's `id` and `dim` in its
+//! metadata so that it is never run with the wrong encoder ([`load_by_id`] refuses a mismatch).
+//!
+//! Three encoders implement [`TextEncoder`]:
+//! - `minilm` ([`MiniLm`]): paraphrase-MiniLM-L3-v2 run through tract, BERT WordPiece
+//!   tokenisation from the `tokenizers` crate, mean pooling over the tokens (including [CLS] and
+//!   [SEP], as sentence-transformers does), L2-normalised. 384 dimensions. It needs the files
+//!   that `scripts/fetch-encoders.sh` installs.
+//! - `static` ([`StaticEncoder`], the default): a token-embedding table distilled from `minilm`
+//!   (Model2Vec's technique) and compiled into the binary from `models/`; tokenise, look up,
+//!   mean-pool, normalise. No setup step, no tract at run time.
+//! - `hash` ([`HashEncoder`]): hashed word unigrams, bigrams and character 3-5-grams; no files
+//!   at all, and no notion of meaning (a last resort and a test baseline).
+//!
+//! # Inputs with no obvious vector (the same rules for all three encoders)
+//! - Text that leaves no content token once normalised (the empty string, only whitespace,
+//!   only control characters, only `[PAD]`) is an error, [`EncodeError::Empty`]: a caller never
+//!   gets a vector that means nothing.
+//! - Long text is truncated, never rejected: `minilm` and `static` keep the first
+//!   [`MAX_CONTENT_TOKENS`] WordPiece tokens (the model limit used here is [`MAX_TOKENS`]
+//!   tokens including [CLS] and [SEP], the sequence length the tokenizer files were made for);
+//!   `hash` keeps the first [`MAX_HASH_CHARS`] characters.
+//! - Non-ASCII text is lower-cased and stripped of accents as BERT-uncased does ("Café" and
+//!   "cafe" encode alike); characters outside the vocabulary become `[UNK]`, which has a vector
+//!   of its own, so "🙂" gives a defined vector. `hash` keeps every alphanumeric Unicode
+//!   character.
+//! - Control characters (and NUL, and U+FFFD) are removed before tokenising.
+//!
+//! Every vector returned has length `dim()` and unit L2 norm.
+
+#[cfg(feature = "minilm")]
+pub mod distill;
+mod files;
+mod hash;
+#[cfg(feature = "minilm")]
+mod minilm;
+mod static_enc;
+mod table;
+mod wordpiece;
+
+use std::fmt;
+use std::str::FromStr;
+
+pub use files::{DIR_ENV, EncoderFiles, FileCheckError};
+pub use hash::HashEncoder;
+#[cfg(feature = "minilm")]
+pub use minilm::MiniLm;
+pub use static_enc::{StaticEncoder, VOCAB_TXT};
+pub use table::{StaticTable, TableError, Weighting};
+
+/// The longest token sequence `minilm` sees, [CLS] and [SEP] included; longer text is truncated.
+pub const MAX_TOKENS: usize = 128;
+
+/// The most WordPiece tokens of a text that `minilm` and `static` use (`MAX_TOKENS` less the two
+/// special tokens).
+pub const MAX_CONTENT_TOKENS: usize = MAX_TOKENS - 2;
+
+/// The most characters of a text that `hash` uses.
+pub const MAX_HASH_CHARS: usize = 4096;
+
+/// A text encoder.
+pub trait TextEncoder: Send + Sync {
+    /// A stable identifier, e.g. `"minilm"`, `"static"` or `"hash"`, plus any version suffix.
+    fn id(&self) -> &str;
+
+    /// The length of every vector `encode` returns.
+    fn dim(&self) -> usize;
+
+    /// Encodes one phrase into a vector of length `dim()`.
+    fn encode(&self, text: &str) -> anyhow::Result<Vec<f32>>;
+
+    /// Encodes several phrases; the default encodes them one at a time.
+    fn encode_batch(&self, texts: &[&str]) -> anyhow::Result<Vec<Vec<f32>>> {
+        texts.iter().map(|t| self.encode(t)).collect()
+    }
+}
+
+/// Why a phrase could not be encoded.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EncodeError {
+    /// The text has no content token once normalised (empty, whitespace or control
+    /// characters only).
+    Empty,
+    /// The tokenizer itself failed (it reports its own message).
+    Tokenizer(String),
+    /// The model failed to run (tract reports its own message).
+    Model(String),
+}
+
+impl fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => f.write_str(
+                "cannot encode text with no words (empty, whitespace or control characters only)",
+            ),
+            Self::Tokenizer(m) => write!(f, "tokenizer failed: {m}"),
+            Self::Model(m) => write!(f, "text encoder model failed: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for EncodeError {}
+
+/// The three kinds of encoder, as named on the command line and at the start of an id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EncoderKind {
+    /// paraphrase-MiniLM-L3-v2 through tract.
+    MiniLm,
+    /// The committed static table distilled from `minilm`.
+    Static,
+    /// Hashed n-grams.
+    Hash,
+}
+
+impl EncoderKind {
+    /// All kinds, in the order reports list them.
+    pub const ALL: [EncoderKind; 3] = [EncoderKind::MiniLm, EncoderKind::Static, EncoderKind::Hash];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::MiniLm => "minilm",
+            Self::Static => "static",
+            Self::Hash => "hash",
+        }
+    }
+
+    /// The kind whose ids start with `id`'s first dash-separated word.
+    pub fn of_id(id: &str) -> Option<Self> {
+        id.split('-').next().and_then(|k| k.parse().ok())
+    }
+}
+
+impl fmt::Display for EncoderKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for EncoderKind {
+    type Err = anyhow::Error;
+
+    fn from_str(s: &str) -> anyhow::Result<Self> {
+        match s {
+            "minilm" => Ok(Self::MiniLm),
+            "static" => Ok(Self::Static),
+            "hash" => Ok(Self::Hash),
+            _ => anyhow::bail!("unknown text encoder `{s}` (expected minilm, static or hash)"),
+        }
+    }
+}
+
+/// Loads an encoder of the given kind with its default files: `minilm` from
+/// [`EncoderFiles::locate`], `static` from the table compiled into the binary, `hash` with
+/// [`HashEncoder::DEFAULT_DIM`] dimensions.
+pub fn load(kind: EncoderKind) -> anyhow::Result<Box<dyn TextEncoder>> {
+    Ok(match kind {
+        #[cfg(feature = "minilm")]
+        EncoderKind::MiniLm => Box::new(MiniLm::load(&EncoderFiles::locate())?),
+        #[cfg(not(feature = "minilm"))]
+        EncoderKind::MiniLm => anyhow::bail!(
+            "the minilm encoder is not in this build (lingo-encoders without its `minilm` feature)"
+        ),
+        EncoderKind::Static => Box::new(StaticEncoder::embedded()?),
+        EncoderKind::Hash => Box::new(HashEncoder::new(HashEncoder::DEFAULT_DIM)?),
+    })
+}
+
+/// Loads the encoder a model's metadata names and checks that it is exactly that encoder (same
+/// id, hence same files, version and dimension); a `hash-v1-d<D>` id builds that dimension.
+pub fn load_by_id(id: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
+    let kind = EncoderKind::of_id(id)
+        .ok_or_else(|| anyhow::anyhow!("the encoder id `{id}` names no known encoder"))?;
+    let encoder: Box<dyn TextEncoder> = match kind {
+        EncoderKind::Hash => Box::new(HashEncoder::from_id(id)?),
+        other => load(other)?,
+    };
+    anyhow::ensure!(
+        encoder.id() == id,
+        "the model wants text encoder `{id}` but this build has `{}`; re-export the model or use the matching table",
+        encoder.id()
+    );
+    Ok(encoder)
+}
+
+/// Cosine similarity of two vectors of equal length (0 when either is the zero vector).
+pub fn cosine(a: &[f32], b: &[f32]) -> f32 {
+    let (mut ab, mut aa, mut bb) = (0.0f32, 0.0f32, 0.0f32);
+    for (x, y) in a.iter().zip(b) {
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    if aa == 0.0 || bb == 0.0 {
+        0.0
+    } else {
+        ab / (aa.sqrt() * bb.sqrt())
+    }
+}
+
+/// Scales `v` to unit L2 norm; returns false (and leaves `v` alone) when it is the zero vector
+/// or not finite.
+pub fn normalize(v: &mut [f32]) -> bool {
+    let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+    if norm == 0.0 || !norm.is_finite() {
+        return false;
+    }
+    v.iter_mut().for_each(|x| *x /= norm);
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cosine_of_known_vectors() {
+        assert_eq!(cosine(&[1.0, 0.0], &[0.0, 1.0]), 0.0);
+        assert!((cosine(&[1.0, 1.0], &[2.0, 2.0]) - 1.0).abs() < 1e-6);
+        assert_eq!(cosine(&[0.0, 0.0], &[1.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn kinds_parse_and_come_from_ids() {
+        for kind in EncoderKind::ALL {
+            assert_eq!(kind.name().parse::<EncoderKind>().unwrap(), kind);
+        }
+        assert_eq!(EncoderKind::of_id("hash-v1-d256"), Some(EncoderKind::Hash));
+        assert_eq!(
+            EncoderKind::of_id("static-v1-d192-0123abcd"),
+            Some(EncoderKind::Static)
+        );
+        assert_eq!(
+            EncoderKind::of_id("minilm-l3-v2"),
+            Some(EncoderKind::MiniLm)
+        );
+        assert_eq!(EncoderKind::of_id("clip-vit"), None);
+        assert!("CLIP".parse::<EncoderKind>().is_err());
+    }
+
+    #[test]
+    fn load_by_id_refuses_unknown_and_mismatched_ids() {
+        assert!(load_by_id("clip-vit-b32").is_err());
+        // A static id with another table hash must not silently load this build's table.
+        assert!(load_by_id("static-v1-d192-00000000").is_err());
+        let h = load_by_id("hash-v1-d64").unwrap();
+        assert_eq!(h.dim(), 64);
+    }
+
+    #[test]
+    fn normalize_leaves_zero_vectors_alone() {
+        let mut z = [0.0f32; 3];
+        assert!(!normalize(&mut z));
+        let mut v = [3.0f32, 4.0];
+        assert!(normalize(&mut v));
+        assert!((v[0] - 0.6).abs() < 1e-6 && (v[1] - 0.8).abs() < 1e-6);
+    }
+}
