@@ -162,7 +162,7 @@ fn lingo_grounder_with_a_missing_model_is_one_clear_line() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);
-    assert!(err.contains("cannot read model /nonexistent/lingo.onnx"), "{err}");
+    assert!(err.contains("no estimator model at /nonexistent/lingo.onnx"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
 

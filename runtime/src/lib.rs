@@ -26,6 +26,8 @@ mod error;
 #[cfg(feature = "estimator")]
 mod estimator;
 #[cfg(feature = "estimator")]
+pub mod pipeline;
+#[cfg(feature = "estimator")]
 mod session;
 
 #[cfg(feature = "daemon")]
@@ -41,6 +43,11 @@ pub use convert::to_mixture;
 pub use error::RuntimeError;
 #[cfg(feature = "estimator")]
 pub use estimator::{Estimator, GraphInputs, StepOutputs};
+#[cfg(feature = "estimator")]
+pub use pipeline::{
+    LoadError, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions, RelationInput,
+    SceneInput,
+};
 #[cfg(feature = "estimator")]
 pub use session::{GroundOptions, Grounding, Relation, Session, StepRecord};
 

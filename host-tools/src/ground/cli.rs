@@ -11,7 +11,7 @@ use super::explain::{self, Candidate};
 use super::model;
 use super::resolve::{DEFAULT_MIN_SIMILARITY, ObjectMatch};
 use super::skills::{SkillMatch, SkillSet};
-use super::{GroundConfig, GroundError, Grounded, StepInfo, Timings, ground, plot};
+use super::{GroundError, Grounded, StepInfo, Timings, ground, plot};
 use crate::parse::{LlmError, LlmParser, Parse, ParseError, Parser, RulesParser};
 use crate::scene_file::SceneFile;
 
@@ -170,14 +170,14 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
 
     let path = model::model_path(args.model.as_deref());
     let loaded = model::load(&path).map_err(|e| GroundError::bad(format!("{e:#}")))?;
-    let config = GroundConfig {
+    let config = lingo_runtime::PlacementOptions {
         min_similarity: args.min_similarity,
         top_k: args.top_k,
-        ..GroundConfig::default()
+        ..lingo_runtime::PlacementOptions::default()
     };
     let mut g = ground(&loaded, &scene, parse, &skills, &config)?;
     g.timings.parse = parse_ms;
-    g.timings.load = loaded.load_time.as_secs_f64() * 1e3;
+    g.timings.load = loaded.load_time().as_secs_f64() * 1e3;
     let candidates = if args.explain {
         Some(explain::explain(&scene, &g).map_err(GroundError::failure)?)
     } else {
@@ -189,7 +189,7 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     }
     g.timings.total = start.elapsed().as_secs_f64() * 1e3;
     if args.json {
-        let report = report(&g, parser.name(), &loaded, candidates.as_deref(), args);
+        let report = report(&g, parser.name(), &loaded, &path, candidates.as_deref(), args);
         let text = serde_json::to_string(&report).map_err(GroundError::failure)?;
         Ok(format!("{text}\n"))
     } else {
@@ -200,7 +200,8 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
 fn report<'a>(
     g: &'a Grounded,
     parser: &'static str,
-    loaded: &'a model::LoadedModel,
+    loaded: &'a lingo_runtime::Pipeline,
+    path: &std::path::Path,
     candidates: Option<&'a [Candidate]>,
     args: &GroundArgs,
 ) -> Report<'a> {
@@ -240,8 +241,8 @@ fn report<'a>(
         },
         steps: &g.steps,
         model: ModelOut {
-            path: loaded.path.display().to_string(),
-            encoder: loaded.encoder.id(),
+            path: path.display().to_string(),
+            encoder: loaded.encoder().id(),
         },
         timings_ms: &g.timings,
         explain: candidates,

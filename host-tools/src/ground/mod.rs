@@ -11,21 +11,26 @@ pub mod cli;
 pub mod explain;
 pub mod model;
 pub mod plot;
-pub mod resolve;
 pub mod skills;
 
 use std::fmt;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use lingo_core::{ArgmaxError, DEFAULT_NX, DEFAULT_NY, Grid, PlacementMask, Predicate, Vector};
-use lingo_runtime::{GroundOptions, Grounding, Relation as StepRelation, RuntimeError, Session};
+use lingo_core::{Grid, PlacementMask, Predicate};
+use lingo_runtime::pipeline::{Labels, ObjectMatch, Role};
+use lingo_runtime::{
+    Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, SceneInput,
+};
 use serde::Serialize;
 
 use crate::parse::{Parse, ROBOT_SOURCE};
 use crate::scene_file::SceneFile;
-use model::LoadedModel;
-use resolve::{Labels, ObjectMatch, Role};
 use skills::{SkillMatch, SkillSet};
+
+/// Phrases to objects: lingo-runtime's rule, re-exported for the CLI's messages.
+pub mod resolve {
+    pub use lingo_runtime::pipeline::{DEFAULT_MIN_SIMILARITY, NoMatch, ObjectMatch, Role};
+}
 
 /// Why `lingo ground` failed: bad input (exit status 2) or a failure of the machinery
 /// (exit status 1: the estimator, the LLM service).
@@ -55,6 +60,12 @@ impl GroundError {
     }
 }
 
+impl From<PipelineError> for GroundError {
+    fn from(e: PipelineError) -> Self {
+        if e.is_bad_input() { GroundError::bad(e) } else { GroundError::failure(e) }
+    }
+}
+
 impl fmt::Display for GroundError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -68,41 +79,6 @@ impl std::error::Error for GroundError {}
 /// Every message is printed as one line on stderr.
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-/// The predicate as the estimator's text encoder sees it: the canonical name with hyphens as
-/// spaces ("above-left" -> "above left"), the convention lingo-export trains with (one
-/// definition, the benchmark grounder's).
-pub fn predicate_phrase(p: Predicate) -> String {
-    crate::bench::lingo::predicate_phrase(p.name())
-}
-
-/// How the goal is searched.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GroundConfig {
-    /// Least label similarity for a phrase to name an object ([`resolve::DEFAULT_MIN_SIMILARITY`]).
-    pub min_similarity: f32,
-    /// Ranked candidates (at most lingo-core's `MAX_GOALS`).
-    pub top_k: usize,
-    /// Least distance between candidates, metres.
-    pub min_separation: f32,
-    /// Grid columns and rows over the workspace.
-    pub nx: u16,
-    /// Grid rows.
-    pub ny: u16,
-}
-
-impl Default for GroundConfig {
-    /// Threshold 0.6, three candidates 5 cm apart, the 640 x 320 grid.
-    fn default() -> Self {
-        GroundConfig {
-            min_similarity: resolve::DEFAULT_MIN_SIMILARITY,
-            top_k: 3,
-            min_separation: 0.05,
-            nx: DEFAULT_NX,
-            ny: DEFAULT_NY,
-        }
-    }
 }
 
 /// The object the estimator weights most in one step.
@@ -177,180 +153,65 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-/// Grounds a parsed instruction in `scene` with `model`.
+/// Grounds a parsed instruction in `scene` with `model`: the source and every reference
+/// phrase are matched to the scene's labels (a phrase that matches nothing is bad input), then
+/// lingo-runtime's pipeline applies every placement rule.
 pub fn ground(
-    model: &LoadedModel,
+    model: &Pipeline,
     scene: &SceneFile,
     parse: Parse,
     skills: &SkillSet,
-    config: &GroundConfig,
+    options: &PlacementOptions,
 ) -> Result<Grounded, GroundError> {
-    let encoder = model.encoder.as_ref();
-    let encode_start = Instant::now();
+    let encoder = model.encoder();
     if scene.objects.is_empty() {
-        return Err(GroundError::BadInput(
-            "the scene has no objects to refer to".into(),
-        ));
+        return Err(PipelineError::NoObjects.into());
     }
     let skill = skills.best(encoder, &parse).map_err(GroundError::failure)?;
-    let labels = Labels::new(encoder, scene).map_err(GroundError::failure)?;
-    let t = config.min_similarity;
+    let bad = GroundError::bad;
+    let boxes = scene.objects.iter().map(|o| o.bbox().map_err(bad)).collect::<Result<Vec<_>, _>>()?;
+    let objects: Vec<ObjectInput<'_>> = scene
+        .objects
+        .iter()
+        .zip(&boxes)
+        .map(|(o, b)| ObjectInput { id: o.id, bbox: *b, label: Some(&o.label), feature: o.feature.as_deref() })
+        .collect();
+    let input = SceneInput { workspace: scene.workspace_box().map_err(bad)?, objects: &objects };
+    let labels: Labels = model.labels(&input)?;
+    let t = options.min_similarity;
     let source = if parse.source == ROBOT_SOURCE {
         None
     } else {
-        Some(
-            labels
-                .resolve(encoder, &parse.source, Role::Source, None, t)
-                .map_err(GroundError::failure)?
-                .map_err(GroundError::bad)?,
-        )
+        let q = model.embed(&parse.source, || "the object to move".into())?;
+        Some(labels.resolve_vector(&q, &parse.source, Role::Source, None, t).map_err(GroundError::bad)?)
     };
     let exclude = source.as_ref().map(|s| s.index);
     let mut references = Vec::with_capacity(parse.target.len());
-    for r in &parse.target {
-        references.push(
-            labels
-                .resolve(encoder, &r.reference, Role::Reference, exclude, t)
-                .map_err(GroundError::failure)?
-                .map_err(GroundError::bad)?,
-        );
+    for (k, r) in parse.target.iter().enumerate() {
+        let q = model.embed(&r.reference, || format!("the reference of relation {k}"))?;
+        references.push(labels.resolve_vector(&q, &r.reference, Role::Reference, exclude, t).map_err(GroundError::bad)?);
     }
-    let d_in = model.estimator.metadata().encoder_dim;
-    let mut features = Vec::with_capacity(scene.objects.len() * d_in);
-    for (o, label) in scene.objects.iter().zip(labels.vectors()) {
-        match &o.feature {
-            Some(f) if f.len() != d_in => {
-                return Err(GroundError::BadInput(format!(
-                    "object {}: feature has {} values but the model's encoder gives {d_in}",
-                    o.id,
-                    f.len()
-                )));
+    let relations: Vec<RelationInput<'_>> =
+        parse.target.iter().map(|r| RelationInput::text(r.predicate, &r.reference)).collect();
+    let moved = Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None };
+    let placed = model.ground(&input, &moved, &relations, options)?;
+    let steps = parse
+        .target
+        .iter()
+        .zip(&placed.steps)
+        .map(|(r, s)| {
+            let o = &scene.objects[s.attended];
+            StepInfo {
+                reference: r.reference.clone(),
+                predicate: r.predicate,
+                attended: Attended { id: o.id, label: o.label.clone(), weight: s.attended_weight },
+                elapsed_ms: ms(s.elapsed),
             }
-            Some(f) => features.extend_from_slice(f),
-            None => features.extend_from_slice(label),
-        }
-    }
-    let mut embedded = Vec::with_capacity(parse.target.len());
-    for r in &parse.target {
-        let reference = encoder.encode(&r.reference).map_err(GroundError::failure)?;
-        let predicate = encoder
-            .encode(&predicate_phrase(r.predicate))
-            .map_err(GroundError::failure)?;
-        embedded.push((reference, predicate));
-    }
-    let encode_time = encode_start.elapsed();
-
-    let core_scene = scene.to_scene().map_err(GroundError::bad)?;
-    let mut session =
-        Session::new(&model.estimator, &core_scene, &features).map_err(GroundError::failure)?;
-    // The moved object is never its own reference: its component leaves the steps' mixtures.
-    let excluded = exclude.filter(|_| scene.objects.len() > 1);
-    if let Some(i) = excluded {
-        session.exclude_reference(i).map_err(GroundError::failure)?;
-    }
-    let mut steps = Vec::with_capacity(embedded.len());
-    for (r, (ref_emb, pred_emb)) in parse.target.iter().zip(&embedded) {
-        let rec = session
-            .step(StepRelation { ref_emb, pred_emb })
-            .map_err(GroundError::failure)?;
-        let (best, log_w) = rec
-            .outputs
-            .log_w
-            .iter()
-            .copied()
-            .enumerate()
-            .filter(|(i, _)| Some(*i) != excluded)
-            .fold(
-                (0, f32::NEG_INFINITY),
-                |b, (i, w)| if w > b.1 { (i, w) } else { b },
-            );
-        let o = &scene.objects[best];
-        steps.push(StepInfo {
-            reference: r.reference.clone(),
-            predicate: r.predicate,
-            attended: Attended {
-                id: o.id,
-                label: o.label.clone(),
-                weight: log_w.exp(),
-            },
-            elapsed_ms: ms(rec.elapsed),
-        });
-    }
-
-    // The moved object is no obstacle, and neither is a container it is put in or centred on.
-    let entered: Vec<u32> = parse
-        .target
-        .iter()
-        .zip(&references)
-        .filter(|(r, _)| matches!(r.predicate, Predicate::In | Predicate::Center))
-        .flat_map(|(_, m)| m.ties.iter().copied())
+        })
         .collect();
-    let mut obstacles = Vec::new();
-    let mut obstacle_ids = Vec::new();
-    for (i, o) in scene.objects.iter().enumerate() {
-        if Some(i) == exclude || entered.contains(&o.id) {
-            continue;
-        }
-        obstacles.push(o.bbox().map_err(GroundError::bad)?);
-        obstacle_ids.push(o.id);
-    }
-    let footprint = match &source {
-        Some(s) => {
-            let size = scene.objects[s.index].size;
-            Vector::new(size[0], size[1])
-        }
-        // The robot is not on the table: its goal is a point.
-        None => Vector::new(0.0, 0.0),
-    };
-    let mask = PlacementMask::new(footprint, true, &obstacles).map_err(GroundError::bad)?;
-    let grid = Grid::new(
-        scene.workspace_box().map_err(GroundError::bad)?,
-        config.nx,
-        config.ny,
-    )
-    .map_err(GroundError::bad)?;
-    let mut options = GroundOptions {
-        grid,
-        mask: Some(mask.clone()),
-        top_k: config.top_k,
-        min_separation: config.min_separation,
-    };
-    let mut contained: Option<Grounding> = None;
-    // "in": the goal is searched only where the whole footprint fits inside the container the
-    // estimator attends to (the benchmark's `lingo` grounder does the same); when it fits
-    // nowhere there, the whole table is searched.
-    let container = parse
-        .target
-        .iter()
-        .zip(&steps)
-        .find(|(r, _)| r.predicate == Predicate::In)
-        .and_then(|(_, s)| scene.objects.iter().find(|o| o.id == s.attended.id))
-        .and_then(|o| o.bbox().ok());
-    if let Some(inside) = container.and_then(|b| crate::bench::lingo::containment_grid(&grid, b)) {
-        let inner = GroundOptions {
-            grid: inside,
-            ..options.clone()
-        };
-        if let Ok(g) = session.ground(&inner) {
-            options = inner;
-            contained = Some(g);
-        }
-    }
-    let grid = options.grid;
-    let grounding = match contained {
-        Some(g) => Ok(g),
-        None => session.ground(&options),
-    }
-    .map_err(|e| match e {
-        RuntimeError::Argmax(ArgmaxError::NoFeasibleCell) => GroundError::BadInput(format!(
-            "there is no free place on the table for the {:?} footprint ({:.3} x {:.3} m): \
-             every grid cell overlaps another object or the workspace edge",
-            parse.source, footprint.x, footprint.y
-        )),
-        other => GroundError::failure(other),
-    })?;
+    let grounding = placed.grounding;
     let timings = Timings {
-        encode: ms(encode_time),
+        encode: ms(placed.encode_time),
         steps: grounding.step_times.iter().copied().map(ms).sum(),
         argmax: ms(grounding.argmax_time),
         ranking: ms(grounding.ranking_time),
@@ -361,9 +222,9 @@ pub fn ground(
         skill,
         source,
         references,
-        mask,
-        obstacles: obstacle_ids,
-        grid,
+        mask: placed.mask,
+        obstacles: placed.obstacles,
+        grid: placed.grid,
         grounding,
         steps,
         timings,
@@ -373,12 +234,6 @@ pub fn ground(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn predicate_phrases_read_as_words() {
-        assert_eq!(predicate_phrase(Predicate::AboveLeft), "above left");
-        assert_eq!(predicate_phrase(Predicate::Close), "close");
-    }
 
     #[test]
     fn errors_are_one_line_with_their_exit_codes() {

@@ -1,11 +1,11 @@
-//! Phrases to scene objects: the source phrase and each reference phrase are matched to the
+//! Phrases to scene objects, the one rule every front end uses (`lingo ground`'s source and
+//! references, the daemon's moved object named by label): the source phrase and each reference phrase are matched to the
 //! object whose label is most similar under the text encoder (cosine similarity); a phrase
 //! whose best similarity is below the threshold matches nothing and is a bad-input error.
 
 use std::fmt;
 
-use crate::encoders::{TextEncoder, cosine};
-use crate::scene_file::SceneFile;
+use lingo_encoders::{TextEncoder, cosine};
 
 /// The default least cosine similarity between a phrase and an object's label (docs/ground.md
 /// gives the measurements behind it, for the default static encoder).
@@ -15,13 +15,14 @@ pub const DEFAULT_MIN_SIMILARITY: f32 = 0.6;
 const TIE: f32 = 1e-4;
 
 /// What a phrase names in the scene.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq)]
+#[derive(serde::Serialize)]
 pub struct ObjectMatch {
     /// The phrase as parsed.
     pub phrase: String,
     /// The best object's id.
     pub id: u32,
-    /// Its index in the scene file (the node index).
+    /// Its index in the scene (the node index).
     #[serde(skip)]
     pub index: usize,
     /// Its label.
@@ -74,20 +75,30 @@ impl fmt::Display for NoMatch {
 
 impl std::error::Error for NoMatch {}
 
-/// The scene's labels, encoded once.
-pub struct Labels<'a> {
-    scene: &'a SceneFile,
+/// A scene's labels with their ids, encoded once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Labels {
+    ids: Vec<u32>,
+    labels: Vec<String>,
     vectors: Vec<Vec<f32>>,
 }
 
-impl<'a> Labels<'a> {
-    /// Encodes every label of `scene`.
-    pub fn new(encoder: &dyn TextEncoder, scene: &'a SceneFile) -> anyhow::Result<Self> {
-        let texts: Vec<&str> = scene.objects.iter().map(|o| o.label.as_str()).collect();
-        Ok(Labels {
-            scene,
-            vectors: encoder.encode_batch(&texts)?,
-        })
+impl Labels {
+    /// Encodes every label (`objects` as (id, label) in node order).
+    pub fn new<'a>(
+        encoder: &dyn TextEncoder,
+        objects: impl IntoIterator<Item = (u32, &'a str)>,
+    ) -> anyhow::Result<Self> {
+        let (ids, labels): (Vec<u32>, Vec<String>) =
+            objects.into_iter().map(|(id, l)| (id, l.to_string())).unzip();
+        let texts: Vec<&str> = labels.iter().map(String::as_str).collect();
+        let vectors = encoder.encode_batch(&texts)?;
+        Ok(Labels { ids, labels, vectors })
+    }
+
+    /// Labels already encoded (the pipeline's cache gives the vectors).
+    pub fn from_vectors(ids: Vec<u32>, labels: Vec<String>, vectors: Vec<Vec<f32>>) -> Self {
+        Labels { ids, labels, vectors }
     }
 
     /// The label vectors in object order.
@@ -105,12 +116,24 @@ impl<'a> Labels<'a> {
         threshold: f32,
     ) -> anyhow::Result<Result<ObjectMatch, NoMatch>> {
         let q = encoder.encode(phrase)?;
+        Ok(self.resolve_vector(&q, phrase, role, exclude, threshold))
+    }
+
+    /// [`Labels::resolve`] for a phrase already encoded as `q`.
+    pub fn resolve_vector(
+        &self,
+        q: &[f32],
+        phrase: &str,
+        role: Role,
+        exclude: Option<usize>,
+        threshold: f32,
+    ) -> Result<ObjectMatch, NoMatch> {
         let sims: Vec<(usize, f32)> = self
             .vectors
             .iter()
             .enumerate()
             .filter(|(i, _)| Some(*i) != exclude)
-            .map(|(i, v)| (i, cosine(&q, v)))
+            .map(|(i, v)| (i, cosine(q, v)))
             .collect();
         // The first of equal maxima wins, so file order breaks exact ties.
         let best = sims
@@ -121,60 +144,42 @@ impl<'a> Labels<'a> {
                 _ => Some((i, s)),
             });
         let Some((index, similarity)) = best else {
-            return Ok(Err(NoMatch {
-                role,
-                phrase: phrase.to_string(),
-                closest: None,
-                threshold,
-            }));
+            return Err(NoMatch { role, phrase: phrase.to_string(), closest: None, threshold });
         };
-        let object = &self.scene.objects[index];
+        let label = &self.labels[index];
         if similarity < threshold {
-            return Ok(Err(NoMatch {
-                role,
-                phrase: phrase.to_string(),
-                closest: Some((object.label.clone(), similarity)),
-                threshold,
-            }));
+            return Err(NoMatch { role, phrase: phrase.to_string(), closest: Some((label.clone(), similarity)), threshold });
         }
         let ties = sims
             .iter()
             .filter(|(_, s)| *s >= similarity - TIE)
-            .map(|(i, _)| self.scene.objects[*i].id)
+            .map(|(i, _)| self.ids[*i])
             .collect();
-        Ok(Ok(ObjectMatch {
+        Ok(ObjectMatch {
             phrase: phrase.to_string(),
-            id: object.id,
+            id: self.ids[index],
             index,
-            label: object.label.clone(),
+            label: label.clone(),
             similarity,
             ties,
-        }))
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::encoders::StaticEncoder;
+    use lingo_encoders::StaticEncoder;
 
-    fn scene() -> SceneFile {
-        SceneFile::parse(
-            r#"{"objects": [
-            {"id": 1, "label": "cyan bowl", "center": [0.2, 0.2], "size": [0.1, 0.1]},
-            {"id": 2, "label": "chocolate bar", "center": [0.5, 0.2], "size": [0.1, 0.04]},
-            {"id": 3, "label": "silver spoon", "center": [0.8, 0.2], "size": [0.12, 0.03]},
-            {"id": 4, "label": "red cube", "center": [0.8, 0.4], "size": [0.04, 0.04]},
-            {"id": 5, "label": "red cube", "center": [0.1, 0.4], "size": [0.04, 0.04]}]}"#,
-        )
-        .unwrap()
+    fn scene() -> Vec<(u32, &'static str)> {
+        vec![(1, "cyan bowl"), (2, "chocolate bar"), (3, "silver spoon"), (4, "red cube"), (5, "red cube")]
     }
 
     #[test]
     fn phrases_find_their_objects_and_ties_are_listed() {
         let enc = StaticEncoder::embedded().unwrap();
         let s = scene();
-        let labels = Labels::new(&enc, &s).unwrap();
+        let labels = Labels::new(&enc, s).unwrap();
         let t = DEFAULT_MIN_SIMILARITY;
         let m = labels
             .resolve(&enc, "chocolate", Role::Reference, None, t)
@@ -203,7 +208,7 @@ mod tests {
     fn unrelated_phrases_match_nothing() {
         let enc = StaticEncoder::embedded().unwrap();
         let s = scene();
-        let labels = Labels::new(&enc, &s).unwrap();
+        let labels = Labels::new(&enc, s).unwrap();
         let e = labels
             .resolve(
                 &enc,
@@ -220,11 +225,7 @@ mod tests {
             ),
             "{e}"
         );
-        let one = SceneFile::parse(
-            r#"{"objects": [{"id": 1, "label": "cup", "center": [0.2, 0.2], "size": [0.1, 0.1]}]}"#,
-        )
-        .unwrap();
-        let labels = Labels::new(&enc, &one).unwrap();
+        let labels = Labels::new(&enc, [(1, "cup")]).unwrap();
         let e = labels
             .resolve(&enc, "cup", Role::Reference, Some(0), 0.5)
             .unwrap()
