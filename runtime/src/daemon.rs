@@ -11,8 +11,8 @@ use anyhow::{Context, bail};
 use clap::Parser;
 use serde::Deserialize;
 
-use crate::Estimator;
-use crate::ipc::{DEFAULT_PREFIX, Endpoint, GroundConfig, Log, LogLevel, Server, ServerConfig};
+use crate::Pipeline;
+use crate::ipc::{DEFAULT_PREFIX, Endpoint, ServiceConfig, Log, LogLevel, Server, ServerConfig};
 
 /// The model the daemon loads when neither `--model` nor the config file names one.
 pub const DEFAULT_MODEL: &str = "models/lingo-default.onnx";
@@ -100,7 +100,7 @@ pub struct Settings {
     /// Service-name prefix.
     pub prefix: String,
     /// Grounding settings.
-    pub ground: GroundConfig,
+    pub ground: ServiceConfig,
     /// Log level.
     pub log_level: LogLevel,
     /// Dead-node cleanup interval.
@@ -116,7 +116,7 @@ fn parse_grid(s: &str) -> Result<(u16, u16), String> {
 impl Settings {
     /// Flags over the file over the defaults.
     pub fn resolve(args: &ServeArgs, file: &ConfigFile) -> anyhow::Result<Self> {
-        let d = GroundConfig::default();
+        let d = ServiceConfig::default();
         let log_level = match (&args.log_level, &file.log_level) {
             (Some(l), _) => *l,
             (None, Some(s)) => s.parse().map_err(anyhow::Error::msg)?,
@@ -134,7 +134,7 @@ impl Settings {
         Ok(Settings {
             model: args.model.clone().or(file.model.clone()).unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL)),
             prefix: args.prefix.clone().or(file.service_prefix.clone()).unwrap_or_else(|| DEFAULT_PREFIX.into()),
-            ground: GroundConfig { staleness, grid, min_separation },
+            ground: ServiceConfig { staleness, grid, min_separation },
             log_level,
             housekeeping: Duration::from_millis(file.housekeeping_ms.unwrap_or(1000).max(10)),
         })
@@ -165,9 +165,10 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             }
         );
     }
-    let estimator = Estimator::load_for_its_encoder(&s.model)
-        .with_context(|| format!("cannot load the model {}", s.model.display()))?;
-    let m = estimator.metadata();
+    // The one loader: the model with the encoder its metadata names (text-mode requests are
+    // embedded with it).
+    let pipeline = Pipeline::load(&s.model).with_context(|| format!("cannot load the model {}", s.model.display()))?;
+    let m = pipeline.estimator().metadata();
     log.line(
         LogLevel::Info,
         format_args!(
@@ -181,7 +182,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let node_name = format!("lingo-runtime-{}", std::process::id());
     let ep = Endpoint::new(&s.prefix, &node_name)?;
     let config = ServerConfig { ground: s.ground.clone(), housekeeping: s.housekeeping, log };
-    let server = Server::new(ep, estimator, config)?;
+    let server = Server::new(ep, pipeline, config)?;
     log.line(
         LogLevel::Info,
         format_args!(

@@ -1,21 +1,26 @@
-//! One grounding request against the latest scene: validation, one estimator step per relation,
-//! the goal search, and the reply, as a plain function of its inputs (the daemon's loop only
-//! moves messages). Every failure becomes an error reply; nothing here panics on input.
+//! One grounding request against the latest scene: validation, then lingo-runtime's one
+//! grounding pipeline (the same placement rules as `lingo ground` and the benchmark), and the
+//! reply, as a plain function of its inputs (the daemon's loop only moves messages). Objects
+//! and relations may come embedded or in text (the pipeline embeds them with the model's
+//! encoder, through its cache). Every failure becomes an error reply; nothing here panics on
+//! input.
 
 use std::time::{Duration, Instant};
 
-use lingo_core::{Aabb, Grid, PlacementMask, Point, Vector};
+use lingo_core::{Aabb, Point, Predicate, Vector};
 
 use super::messages::{
-    AlternativeEntry, ErrorCode, GoalReply, GroundRequest, MAX_ALTERNATIVES, SOURCE_ID_KNOWN, SOURCE_SIZE_KNOWN,
+    AlternativeEntry, ErrorCode, GoalReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE, OBJECT_LABEL,
+    RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN,
     SceneGraph,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
-use crate::{Estimator, GroundOptions, Relation, RuntimeError, Session};
+use crate::pipeline::{Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, SceneInput};
+use crate::RuntimeError;
 
-/// How requests are grounded (the daemon's configuration).
+/// How the daemon serves requests.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GroundConfig {
+pub struct ServiceConfig {
     /// A scene older than this (capture time to request time) is refused as stale.
     pub staleness: Duration,
     /// Grid cells (nx, ny) over the scene's workspace.
@@ -24,14 +29,11 @@ pub struct GroundConfig {
     pub min_separation: f32,
 }
 
-impl Default for GroundConfig {
+impl Default for ServiceConfig {
     /// 2 s staleness, lingo-core's default 640 x 320 grid, alternatives 5 cm apart.
     fn default() -> Self {
-        GroundConfig {
-            staleness: Duration::from_secs(2),
-            grid: (lingo_core::DEFAULT_NX, lingo_core::DEFAULT_NY),
-            min_separation: 0.05,
-        }
+        let p = PlacementOptions::default();
+        ServiceConfig { staleness: Duration::from_secs(2), grid: p.grid, min_separation: p.min_separation }
     }
 }
 
@@ -45,19 +47,38 @@ fn runtime(e: RuntimeError) -> Rejection {
     Rejection::new(code, e.to_string())
 }
 
-fn grid_error(what: &str, e: impl core::fmt::Display) -> Rejection {
-    Rejection::new(ErrorCode::GroundingFailed, format!("{what}: {e}"))
+/// The error reply for a pipeline failure.
+fn rejection(e: PipelineError) -> Rejection {
+    let code = match &e {
+        PipelineError::NoObjects
+        | PipelineError::DuplicateId(_)
+        | PipelineError::NoFeature { .. }
+        | PipelineError::FeatureLength { .. } => ErrorCode::InvalidScene,
+        PipelineError::EmbeddingLength { .. } | PipelineError::NoRelations | PipelineError::TooManyRelations { .. } => {
+            ErrorCode::InvalidRequest
+        }
+        PipelineError::EmptyText { .. } => ErrorCode::InvalidText,
+        PipelineError::UnknownMoved(_) => ErrorCode::UnknownSource,
+        PipelineError::MovedNoMatch(_) | PipelineError::NoLabels => ErrorCode::UnknownSourceLabel,
+        PipelineError::AmbiguousMoved { .. } => ErrorCode::AmbiguousSourceLabel,
+        PipelineError::Runtime(_) => {
+            let PipelineError::Runtime(r) = e else { unreachable!() };
+            return runtime(r);
+        }
+        _ => ErrorCode::GroundingFailed,
+    };
+    Rejection::new(code, e.to_string())
 }
 
 fn fill(
-    est: &Estimator,
+    pipeline: &Pipeline,
     scene: Option<&SceneGraph>,
     req: &GroundRequest,
-    config: &GroundConfig,
+    config: &ServiceConfig,
     now_ns: u64,
     out: &mut GoalReply,
 ) -> Result<(), Rejection> {
-    let meta = est.metadata();
+    let meta = pipeline.estimator().metadata();
     let model = ModelSpec { encoder_id: &meta.encoder_id, dim: meta.encoder_dim };
     check_request(req, Some(model))?;
     let Some(scene) = scene else {
@@ -84,51 +105,53 @@ fn fill(
         ));
     }
     let bad_scene = |e: lingo_core::ValueError| Rejection::new(ErrorCode::InvalidScene, e.to_string());
-    let boxes: Vec<Aabb> = scene
+    // Validated above: strings are UTF-8 within capacity, predicate codes known.
+    let objects: Vec<ObjectInput<'_>> = scene
         .objects()
         .iter()
         .map(|o| {
-            Aabb::from_center_size(Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1]))
+            Ok(ObjectInput {
+                id: o.id,
+                bbox: Aabb::from_center_size(Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1]))
+                    .map_err(bad_scene)?,
+                label: (o.flags & OBJECT_LABEL != 0).then(|| o.label.display()),
+                feature: (o.flags & OBJECT_FEATURE != 0).then(|| scene.feature(o)),
+            })
         })
-        .collect::<Result<_, _>>()
-        .map_err(bad_scene)?;
-    let features: Vec<f32> = scene.objects().iter().flat_map(|o| scene.feature(o).iter().copied()).collect();
+        .collect::<Result<_, Rejection>>()?;
     let workspace = Aabb::new(
         Point::new(scene.workspace_min[0], scene.workspace_min[1]),
         Point::new(scene.workspace_max[0], scene.workspace_max[1]),
     )
     .map_err(bad_scene)?;
-    let grid = Grid::new(workspace, config.grid.0, config.grid.1).map_err(|e| grid_error("grid", e))?;
-    let source = if req.source_flags & SOURCE_ID_KNOWN != 0 {
-        let Some(o) = scene.objects().iter().find(|o| o.id == req.source_id) else {
-            return Err(Rejection::new(ErrorCode::UnknownSource, format!("the scene has no object {}", req.source_id)));
-        };
-        Some(o)
+    let dim = req.embedding_dim as usize;
+    let mut relations = Vec::with_capacity(req.relations().len());
+    for r in req.relations() {
+        let predicate = Predicate::from_code(r.predicate)
+            .ok_or_else(|| Rejection::new(ErrorCode::UnknownPredicate, format!("predicate code {}", r.predicate)))?;
+        let embeddings = (r.flags & RELATION_EMBEDDED != 0).then(|| (&r.ref_emb[..dim], &r.pred_emb[..dim]));
+        relations.push(RelationInput { predicate, reference: r.reference.display(), embeddings });
+    }
+    let object = if req.source_flags & SOURCE_ID_KNOWN != 0 {
+        Some(ObjectRef::Id(req.source_id))
+    } else if req.source_flags & SOURCE_LABEL_KNOWN != 0 {
+        Some(ObjectRef::Label(req.source_label.display()))
     } else {
         None
     };
-    // The mask keeps the moved object's footprint inside the workspace. Obstacles are left to
-    // the planner: the runtime sees only embeddings, so it cannot tell which object an "in"
-    // relation means to enter.
     let footprint =
-        if req.source_flags & SOURCE_SIZE_KNOWN != 0 { Some(req.source_size) } else { source.map(|o| o.size) };
-    let mask = footprint
-        .map(|s| PlacementMask::new(Vector::new(s[0], s[1]), true, &[]))
-        .transpose()
-        .map_err(|e| grid_error("placement mask", e))?;
-    let dim = req.embedding_dim as usize;
-    let mut session = Session::from_boxes(est, &boxes, &features).map_err(runtime)?;
-    for r in req.relations() {
-        session.step(Relation { ref_emb: &r.ref_emb[..dim], pred_emb: &r.pred_emb[..dim] }).map_err(runtime)?;
-    }
-    let options = GroundOptions {
-        mask,
+        (req.source_flags & SOURCE_SIZE_KNOWN != 0).then(|| Vector::new(req.source_size[0], req.source_size[1]));
+    let options = PlacementOptions {
+        grid: config.grid,
         top_k: (req.top_k as usize).min(MAX_ALTERNATIVES),
         min_separation: config.min_separation,
-        ..GroundOptions::new(grid)
+        ..PlacementOptions::default()
     };
-    let g = session.ground(&options).map_err(runtime)?;
-    out.step_count = session.steps().len() as u32;
+    let scene_input = SceneInput { workspace, objects: &objects };
+    let placed =
+        pipeline.ground(&scene_input, &Moved { object, footprint }, &relations, &options).map_err(rejection)?;
+    let g = &placed.grounding;
+    out.step_count = placed.steps.len() as u32;
     out.goal = [g.goal.point.x, g.goal.point.y];
     out.log_density = g.goal.log_density;
     out.cell = [u32::from(g.goal.cell.ix), u32::from(g.goal.cell.iy)];
@@ -141,6 +164,14 @@ fn fill(
             mass_share: a.mass_share,
         };
     }
+    out.flags = 0;
+    if let Some(i) = placed.moved {
+        out.source_id = objects[i].id;
+        out.flags |= REPLY_SOURCE;
+    }
+    if placed.contained {
+        out.flags |= REPLY_CONTAINED;
+    }
     Ok(())
 }
 
@@ -148,16 +179,16 @@ fn fill(
 /// `out`, which must be zeroed. `now_ns` is the request's arrival time (CLOCK_REALTIME ns),
 /// compared with the scene's capture time for staleness.
 pub fn ground_request(
-    est: &Estimator,
+    pipeline: &Pipeline,
     scene: Option<&SceneGraph>,
     req: &GroundRequest,
-    config: &GroundConfig,
+    config: &ServiceConfig,
     now_ns: u64,
     out: &mut GoalReply,
 ) -> Result<(), Rejection> {
     let start = Instant::now();
     out.request_sequence = req.sequence;
-    let result = fill(est, scene, req, config, now_ns, out);
+    let result = fill(pipeline, scene, req, config, now_ns, out);
     if let Err(r) = &result {
         out.set_error(r.code, &r.message);
         out.step_count = 0;
@@ -169,104 +200,172 @@ pub fn ground_request(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::EncoderSpec;
     use crate::ipc::messages::Zeroed;
+    use crate::{EncoderSpec, Estimator};
+    use lingo_encoders::{HashEncoder, TextEncoder};
     use lingo_export::onnx::{ModelInfo, model_bytes};
     use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame};
 
     const D: usize = 8;
+    const ENC: &str = "hash-v1-d8";
 
-    fn estimator() -> Estimator {
+    fn pipeline() -> Pipeline {
         let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, D, 3);
         let net = Network::seeded(EstimatorConfig::new(D, 8), table, 2).unwrap();
         net.params().perturb(4, 0.05).unwrap();
         let info = ModelInfo {
-            encoder_id: "enc".into(),
+            encoder_id: ENC.into(),
             frame: Frame::REFERENCE,
             training_data_digest: None,
             provenance: "ground.rs".into(),
         };
-        Estimator::from_bytes(&model_bytes(&net, &info).unwrap(), EncoderSpec { id: "enc", dim: D }).unwrap()
+        let est = Estimator::from_bytes(&model_bytes(&net, &info).unwrap(), EncoderSpec { id: ENC, dim: D }).unwrap();
+        Pipeline::new(est, Box::new(HashEncoder::new(D).unwrap())).unwrap()
     }
 
-    fn feature(k: usize) -> Vec<f32> {
-        (0..D).map(|i| ((i * 7 + k * 3) % 5) as f32 * 0.2 - 0.4).collect()
+    fn enc(text: &str) -> Vec<f32> {
+        HashEncoder::new(D).unwrap().encode(text).unwrap()
     }
 
-    fn scene(now: u64) -> Box<SceneGraph> {
+    const OBJECTS: [(u32, [f32; 2], [f32; 2], &str); 3] = [
+        (1, [0.2, 0.2], [0.05, 0.05], "red cube"),
+        (2, [0.7, 0.3], [0.05, 0.05], "blue bowl"),
+        (3, [0.5, 0.1], [0.06, 0.04], "green ring"),
+    ];
+
+    /// The scene with features (embedded mode) or labels only (text mode).
+    fn scene(now: u64, text: bool) -> Box<SceneGraph> {
         let mut s = SceneGraph::boxed_zeroed();
-        s.begin(5, now, ([0.0, 0.0], [1.0, 0.5]), "enc", D).unwrap();
-        s.push_object(1, [0.2, 0.2], [0.05, 0.05], &feature(1)).unwrap();
-        s.push_object(2, [0.7, 0.3], [0.05, 0.05], &feature(2)).unwrap();
+        if text {
+            s.begin(5, now, ([0.0, 0.0], [1.0, 0.5]), "", 0).unwrap();
+        } else {
+            s.begin(5, now, ([0.0, 0.0], [1.0, 0.5]), ENC, D).unwrap();
+        }
+        for (id, c, size, label) in OBJECTS {
+            if text {
+                s.push_labelled(id, c, size, label, None).unwrap();
+            } else {
+                s.push_labelled(id, c, size, label, Some(&enc(label))).unwrap();
+            }
+        }
         s
     }
 
-    fn request() -> Box<GroundRequest> {
+    fn request(text: bool) -> Box<GroundRequest> {
         let mut r = GroundRequest::boxed_zeroed();
-        r.begin(9, "enc", D).unwrap();
-        r.push_relation("cube", "left", &feature(3), &feature(4)).unwrap();
+        if text {
+            r.begin(9, "", 0).unwrap();
+            r.push_text_relation("blue bowl", Predicate::Left).unwrap();
+            r.push_text_relation("green ring", Predicate::Above).unwrap();
+            r.set_source_label("red cube").unwrap();
+        } else {
+            r.begin(9, ENC, D).unwrap();
+            for (phrase, p) in [("blue bowl", Predicate::Left), ("green ring", Predicate::Above)] {
+                r.push_relation(phrase, p, &enc(phrase), &enc(p.phrase())).unwrap();
+            }
+            r.set_source_id(1);
+        }
         r
     }
 
-    fn config() -> GroundConfig {
-        GroundConfig { grid: (32, 16), ..GroundConfig::default() }
+    fn config() -> ServiceConfig {
+        ServiceConfig { grid: (64, 32), ..ServiceConfig::default() }
     }
 
-    fn run(scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GoalReply>) {
+    fn run(p: &Pipeline, scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GoalReply>) {
         let mut out = GoalReply::boxed_zeroed();
-        let r = ground_request(&estimator(), scene, req, &config(), now, &mut out);
+        let r = ground_request(p, scene, req, &config(), now, &mut out);
         (r, out)
     }
 
     #[test]
-    fn a_good_request_gives_the_sessions_goal() {
+    fn embedded_and_text_requests_give_the_pipelines_goal_bit_for_bit() {
         let now = 1_000_000_000_000;
-        let (r, out) = run(Some(&scene(now)), &request(), now);
+        let p = pipeline();
+        let (r, embedded) = run(&p, Some(&scene(now, false)), &request(false), now);
         r.unwrap();
-        let est = estimator();
-        let boxes = [
-            Aabb::from_center_size(Point::new(0.2, 0.2), Vector::new(0.05, 0.05)).unwrap(),
-            Aabb::from_center_size(Point::new(0.7, 0.3), Vector::new(0.05, 0.05)).unwrap(),
-        ];
-        let mut s = Session::from_boxes(&est, &boxes, &[feature(1), feature(2)].concat()).unwrap();
-        s.step(Relation { ref_emb: &feature(3), pred_emb: &feature(4) }).unwrap();
-        let grid = Grid::new(lingo_core::default_workspace(), 32, 16).unwrap();
-        let g = s.ground(&GroundOptions::new(grid)).unwrap();
-        assert_eq!(out.goal, [g.goal.point.x, g.goal.point.y]);
-        assert_eq!(out.entropy, g.entropy);
-        assert_eq!(out.alternatives().len(), g.alternatives.len());
-        assert_eq!((out.request_sequence, out.scene_sequence, out.step_count), (9, 5, 1));
-        assert!(out.is_ok());
+        for (scene_text, req_text) in [(true, true), (true, false), (false, true)] {
+            let (r, out) = run(&p, Some(&scene(now, scene_text)), &request(req_text), now);
+            r.unwrap();
+            assert_eq!(out.goal.map(f32::to_bits), embedded.goal.map(f32::to_bits), "{scene_text} {req_text}");
+            assert_eq!(out.entropy.to_bits(), embedded.entropy.to_bits());
+            assert_eq!(out.alternatives(), embedded.alternatives());
+        }
+        // The pipeline called directly gives the same goal.
+        let objects: Vec<ObjectInput<'_>> = OBJECTS
+            .iter()
+            .map(|(id, c, size, label)| ObjectInput {
+                id: *id,
+                bbox: Aabb::from_center_size(Point::new(c[0], c[1]), Vector::new(size[0], size[1])).unwrap(),
+                label: Some(label),
+                feature: None,
+            })
+            .collect();
+        let relations = [RelationInput::text(Predicate::Left, "blue bowl"), RelationInput::text(Predicate::Above, "green ring")];
+        let placed = p
+            .ground(
+                &SceneInput { workspace: lingo_core::default_workspace(), objects: &objects },
+                &Moved { object: Some(ObjectRef::Id(1)), footprint: None },
+                &relations,
+                &PlacementOptions { grid: (64, 32), ..PlacementOptions::default() },
+            )
+            .unwrap();
+        assert_eq!(embedded.goal, [placed.grounding.goal.point.x, placed.grounding.goal.point.y]);
+        assert_eq!((embedded.request_sequence, embedded.scene_sequence, embedded.step_count), (9, 5, 2));
+        assert_eq!((embedded.source_id, embedded.flags & REPLY_SOURCE), (1, REPLY_SOURCE));
+        assert!(embedded.is_ok());
+        // The moved object's footprint stays clear of the other boxes.
+        let g = embedded.goal;
+        for (id, c, size, _) in &OBJECTS[1..] {
+            let apart = (g[0] - c[0]).abs() >= (size[0] + 0.05) / 2.0 - 1e-6 || (g[1] - c[1]).abs() >= (size[1] + 0.05) / 2.0 - 1e-6;
+            assert!(apart, "goal {g:?} overlaps object {id}");
+        }
     }
 
     #[test]
     fn missing_stale_and_unknown_inputs_are_error_replies() {
         let now = 1_000_000_000_000;
-        let (r, out) = run(None, &request(), now);
+        let p = pipeline();
+        let (r, out) = run(&p, None, &request(false), now);
         assert_eq!(r.unwrap_err().code, ErrorCode::NoScene);
         assert_eq!((out.code(), out.request_sequence), (Some(ErrorCode::NoScene), 9));
         // Three seconds old against a two-second limit.
-        let (r, _) = run(Some(&scene(now - 3_000_000_000)), &request(), now);
+        let (r, _) = run(&p, Some(&scene(now - 3_000_000_000, false)), &request(false), now);
         assert_eq!(r.unwrap_err().code, ErrorCode::StaleScene);
-        let mut q = request();
-        q.source_flags = crate::ipc::SOURCE_ID_KNOWN;
-        q.source_id = 3;
-        let (r, out) = run(Some(&scene(now)), &q, now);
+        let mut q = request(false);
+        q.set_source_id(7);
+        let (r, out) = run(&p, Some(&scene(now, false)), &q, now);
         assert_eq!(r.unwrap_err().code, ErrorCode::UnknownSource);
-        assert!(out.message.display().contains("no object 3"));
+        assert!(out.message.display().contains("no object 7"), "{}", out.message.display());
         // A footprint wider than the table leaves no allowed cell.
-        let mut q = request();
-        q.source_flags = crate::ipc::SOURCE_SIZE_KNOWN;
+        let mut q = request(false);
+        q.source_flags |= SOURCE_SIZE_KNOWN;
         q.source_size = [2.0, 0.1];
-        let (r, out) = run(Some(&scene(now)), &q, now);
+        let (r, out) = run(&p, Some(&scene(now, false)), &q, now);
         assert_eq!(r.unwrap_err().code, ErrorCode::GroundingFailed);
         assert_eq!(out.goal, [0.0, 0.0]);
-        // The source's own footprint keeps the goal inside the workspace.
-        let mut q = request();
-        q.source_flags = crate::ipc::SOURCE_ID_KNOWN;
-        q.source_id = 2;
-        let (r, out) = run(Some(&scene(now)), &q, now);
-        r.unwrap();
-        assert!(out.goal[0] >= 0.025 && out.goal[0] <= 0.975, "{:?}", out.goal);
+        // A moved label that matches nothing, or two objects equally well.
+        let mut q = request(true);
+        q.set_source_label("purple elephant").unwrap();
+        let (r, _) = run(&p, Some(&scene(now, true)), &q, now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::UnknownSourceLabel);
+        let mut twins = scene(now, true);
+        twins.objects[2].label.set("red cube").unwrap();
+        let (r, out) = run(&p, Some(&twins), &request(true), now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::AmbiguousSourceLabel);
+        assert!(out.message.display().contains("ids [1, 3]"), "{}", out.message.display());
+        // A label needs labels in the scene.
+        let mut bare = scene(now, false);
+        for o in bare.objects.iter_mut() {
+            o.flags = crate::ipc::OBJECT_FEATURE;
+        }
+        let (r, out) = run(&p, Some(&bare), &request(true), now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::UnknownSourceLabel);
+        assert!(out.message.display().contains("no labels"), "{}", out.message.display());
+        // An unknown predicate code.
+        let mut q = request(true);
+        q.relations[1].predicate = 99;
+        let (r, _) = run(&p, Some(&scene(now, true)), &q, now);
+        assert_eq!(r.unwrap_err().code, ErrorCode::UnknownPredicate);
     }
 }

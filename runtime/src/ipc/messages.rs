@@ -24,8 +24,8 @@ pub const MAX_ALTERNATIVES: usize = lingo_core::MAX_GOALS;
 pub const ENCODER_ID_LEN: usize = 48;
 /// Bytes for a reference phrase.
 pub const PHRASE_LEN: usize = 64;
-/// Bytes for a predicate name.
-pub const PREDICATE_LEN: usize = 16;
+/// Bytes for an object label (and the moved object's label in a request).
+pub const LABEL_LEN: usize = 64;
 /// Bytes for an error message.
 pub const MESSAGE_LEN: usize = 160;
 
@@ -57,6 +57,12 @@ impl std::error::Error for TooLong {}
 impl<const N: usize> FixedStr<N> {
     /// The empty string.
     pub const EMPTY: Self = FixedStr { len: 0, bytes: [0; N] };
+
+    /// The raw field as another process may have written it: nothing is checked here, and
+    /// [`FixedStr::as_str`] checks on reading (tests of hostile input use it).
+    pub fn from_raw(len: u32, bytes: [u8; N]) -> Self {
+        FixedStr { len, bytes }
+    }
 
     /// Stores `s`, or says it is too long.
     pub fn new(s: &str) -> Result<Self, TooLong> {
@@ -134,26 +140,36 @@ pub trait Zeroed: Sized {
     }
 }
 
-/// One detected object: footprint in scene-frame metres and its visual feature.
+/// Object flag: `feature` holds the object's visual feature (`feature_dim` values).
+pub const OBJECT_FEATURE: u32 = 1;
+/// Object flag: `label` holds the object's label; without a feature the daemon embeds it with
+/// its model's encoder (text mode).
+pub const OBJECT_LABEL: u32 = 2;
+
+/// One detected object: footprint in scene-frame metres, its visual feature and/or its label.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 pub struct ObjectEntry {
     /// The object's id (unique within the scene).
     pub id: u32,
-    /// Reserved, zero (keeps `center` 8-byte aligned for readers in other languages).
-    pub reserved: u32,
+    /// `OBJECT_FEATURE` | `OBJECT_LABEL`: at least one.
+    pub flags: u32,
     /// Footprint centre (x, y), metres.
     pub center: [f32; 2],
     /// Full footprint size (width, depth), metres.
     pub size: [f32; 2],
-    /// The visual feature; entries from the scene's `feature_dim` on are ignored (zero).
+    /// The visual feature when `OBJECT_FEATURE`; entries from the scene's `feature_dim` on are
+    /// ignored (zero).
     pub feature: [f32; MAX_FEATURE_DIM],
+    /// The label when `OBJECT_LABEL` (UTF-8, at most 64 bytes, not only spaces or control
+    /// characters).
+    pub label: FixedStr<LABEL_LEN>,
 }
 
 /// What perception sees: published on the scene service, latest wins.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("lingo::SceneGraph/1")]
+#[type_name("lingo::SceneGraph/2")]
 pub struct SceneGraph {
     /// The publisher's sequence number (a restarted publisher may start again from 1).
     pub sequence: u64,
@@ -165,11 +181,12 @@ pub struct SceneGraph {
     pub workspace_max: [f32; 2],
     /// Number of valid entries of `objects`.
     pub object_count: u32,
-    /// Length of every object's feature (the encoder's dimension).
+    /// Length of every object's feature (the encoder's dimension; 0 when no object has one).
     pub feature_dim: u32,
     /// Reserved, zero (keeps the layout free of padding).
     pub reserved: u32,
-    /// The encoder that made the features (must be the model's `lingo.encoder.id`).
+    /// The encoder that made the features (must be the model's `lingo.encoder.id` when any
+    /// object has a feature).
     pub encoder_id: FixedStr<ENCODER_ID_LEN>,
     /// The objects; the first `object_count` are valid, in node order.
     pub objects: [ObjectEntry; MAX_OBJECTS],
@@ -280,10 +297,44 @@ impl SceneGraph {
         let o = &mut self.objects[i];
         copy_vector(&mut o.feature, feature, self.feature_dim as usize)?;
         o.id = id;
-        o.reserved = 0;
+        o.flags = OBJECT_FEATURE;
         o.center = center;
         o.size = size;
+        o.label = FixedStr::EMPTY;
         self.object_count += 1;
+        Ok(())
+    }
+
+    /// Appends an object with its label, and its feature when `feature` is given (else the
+    /// daemon embeds the label). On error nothing is appended.
+    pub fn push_labelled(
+        &mut self,
+        id: u32,
+        center: [f32; 2],
+        size: [f32; 2],
+        label: &str,
+        feature: Option<&[f32]>,
+    ) -> Result<(), FillError> {
+        let i = self.object_count as usize;
+        if i >= MAX_OBJECTS {
+            return Err(FillError::Full(Full { capacity: MAX_OBJECTS }));
+        }
+        let text = FixedStr::new(label)?;
+        match feature {
+            Some(f) => self.push_object(id, center, size, f)?,
+            None => {
+                let o = &mut self.objects[i];
+                o.id = id;
+                o.flags = 0;
+                o.center = center;
+                o.size = size;
+                o.feature.fill(0.0);
+                self.object_count += 1;
+            }
+        }
+        let o = &mut self.objects[i];
+        o.label = text;
+        o.flags |= OBJECT_LABEL;
         Ok(())
     }
 
@@ -296,31 +347,47 @@ impl SceneGraph {
     pub fn feature<'a>(&self, object: &'a ObjectEntry) -> &'a [f32] {
         &object.feature[..(self.feature_dim as usize).min(MAX_FEATURE_DIM)]
     }
+
+    /// True when some valid object carries a feature (then the encoder id and dimension must
+    /// be the model's).
+    pub fn has_features(&self) -> bool {
+        self.objects().iter().any(|o| o.flags & OBJECT_FEATURE != 0)
+    }
 }
 
-/// One embedded (reference, predicate) pair.
+/// Relation flag: `ref_emb` and `pred_emb` hold the embeddings (embedded mode); without it the
+/// daemon embeds `reference` and the predicate's phrase (text mode).
+pub const RELATION_EMBEDDED: u32 = 1;
+
+/// One (reference, predicate) pair, embedded by the client or in text.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 pub struct RelationEntry {
-    /// The reference phrase's embedding; the request's `embedding_dim` values.
+    /// The reference phrase's embedding when `RELATION_EMBEDDED`; the request's
+    /// `embedding_dim` values.
     pub ref_emb: [f32; MAX_FEATURE_DIM],
-    /// The predicate's embedding; the request's `embedding_dim` values.
+    /// The predicate's embedding when `RELATION_EMBEDDED`.
     pub pred_emb: [f32; MAX_FEATURE_DIM],
-    /// The reference phrase as parsed (for logs and replies; the model sees only `ref_emb`).
+    /// The canonical predicate as lingo-core's code (`Predicate::code`: "left" 0 .. "far" 11).
+    pub predicate: u32,
+    /// `RELATION_EMBEDDED`, or 0 for text mode.
+    pub flags: u32,
+    /// The reference phrase (text mode: what the daemon embeds; embedded mode: for logs).
     pub reference: FixedStr<PHRASE_LEN>,
-    /// The canonical predicate name, e.g. "left" or "above-right" (for logs).
-    pub predicate: FixedStr<PREDICATE_LEN>,
 }
 
 /// Request flag: `source_id` names an object of the scene (its footprint shapes the mask).
 pub const SOURCE_ID_KNOWN: u32 = 1;
 /// Request flag: `source_size` holds the moved object's footprint.
 pub const SOURCE_SIZE_KNOWN: u32 = 2;
+/// Request flag: `source_label` names the moved object by its label (matched to the scene's
+/// labels; no match, or two equally good matches, is an error reply).
+pub const SOURCE_LABEL_KNOWN: u32 = 4;
 
 /// An instruction parsed and embedded by the client: the grounding service's request.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("lingo::GroundRequest/1")]
+#[type_name("lingo::GroundRequest/2")]
 pub struct GroundRequest {
     /// The client's sequence number, echoed in the reply.
     pub sequence: u64,
@@ -328,9 +395,10 @@ pub struct GroundRequest {
     pub min_scene_sequence: u64,
     /// Number of valid entries of `relations`, 1 ..= 8, in instruction order.
     pub relation_count: u32,
-    /// Length of every embedding (the encoder's dimension).
+    /// Length of every embedding (the encoder's dimension; 0 when no relation is embedded).
     pub embedding_dim: u32,
-    /// `SOURCE_ID_KNOWN` | `SOURCE_SIZE_KNOWN`, or 0.
+    /// `SOURCE_ID_KNOWN` or `SOURCE_LABEL_KNOWN` (not both), optionally | `SOURCE_SIZE_KNOWN`;
+    /// or 0 (the robot moves itself: the goal is a point).
     pub source_flags: u32,
     /// The moved object's id in the scene, when `SOURCE_ID_KNOWN`.
     pub source_id: u32,
@@ -338,8 +406,13 @@ pub struct GroundRequest {
     pub source_size: [f32; 2],
     /// How many ranked alternatives to return (at most 8).
     pub top_k: u32,
-    /// The encoder that made the embeddings.
+    /// The encoder that made the embeddings (must be the model's when any relation is
+    /// embedded).
     pub encoder_id: FixedStr<ENCODER_ID_LEN>,
+    /// The moved object's label, when `SOURCE_LABEL_KNOWN`.
+    pub source_label: FixedStr<LABEL_LEN>,
+    /// Reserved, zero (keeps the layout free of padding).
+    pub reserved: u32,
     /// The relations; the first `relation_count` are valid.
     pub relations: [RelationEntry; MAX_RELATIONS],
 }
@@ -347,7 +420,7 @@ pub struct GroundRequest {
 impl Zeroed for GroundRequest {}
 
 impl GroundRequest {
-    /// Sets the header of an empty request.
+    /// Sets the header of an empty request; a request in text mode only may pass `""` and 0.
     pub fn begin(&mut self, sequence: u64, encoder_id: &str, embedding_dim: usize) -> Result<(), FillError> {
         if embedding_dim > MAX_FEATURE_DIM {
             return Err(FillError::Length(BadLength { expected: MAX_FEATURE_DIM, found: embedding_dim }));
@@ -360,11 +433,11 @@ impl GroundRequest {
         Ok(())
     }
 
-    /// Appends a relation; both embeddings must have `embedding_dim` values.
+    /// Appends an embedded relation; both embeddings must have `embedding_dim` values.
     pub fn push_relation(
         &mut self,
         reference: &str,
-        predicate: &str,
+        predicate: lingo_core::Predicate,
         ref_emb: &[f32],
         pred_emb: &[f32],
     ) -> Result<(), FillError> {
@@ -378,9 +451,49 @@ impl GroundRequest {
         copy_vector(&mut r.pred_emb, pred_emb, dim)?;
         // A phrase too long for the log field is shortened: the model only sees the embedding.
         r.reference.set_truncated(reference);
-        r.predicate.set(predicate)?;
+        r.predicate = predicate.code();
+        r.flags = RELATION_EMBEDDED;
         self.relation_count += 1;
         Ok(())
+    }
+
+    /// Appends a relation in text: the daemon embeds `reference` and the predicate's phrase.
+    /// A reference over [`PHRASE_LEN`] bytes is an error (it is what the model sees).
+    pub fn push_text_relation(&mut self, reference: &str, predicate: lingo_core::Predicate) -> Result<(), FillError> {
+        let i = self.relation_count as usize;
+        if i >= MAX_RELATIONS {
+            return Err(FillError::Full(Full { capacity: MAX_RELATIONS }));
+        }
+        let text = FixedStr::new(reference)?;
+        let r = &mut self.relations[i];
+        r.ref_emb.fill(0.0);
+        r.pred_emb.fill(0.0);
+        r.reference = text;
+        r.predicate = predicate.code();
+        r.flags = 0;
+        self.relation_count += 1;
+        Ok(())
+    }
+
+    /// Names the moved object by id.
+    pub fn set_source_id(&mut self, id: u32) {
+        self.source_flags = (self.source_flags & !SOURCE_LABEL_KNOWN) | SOURCE_ID_KNOWN;
+        self.source_id = id;
+        self.source_label = FixedStr::EMPTY;
+    }
+
+    /// Names the moved object by its label.
+    pub fn set_source_label(&mut self, label: &str) -> Result<(), FillError> {
+        self.source_label.set(label)?;
+        self.source_flags = (self.source_flags & !SOURCE_ID_KNOWN) | SOURCE_LABEL_KNOWN;
+        self.source_id = 0;
+        Ok(())
+    }
+
+    /// True when some valid relation is embedded (then the encoder id and dimension must be
+    /// the model's).
+    pub fn has_embeddings(&self) -> bool {
+        self.relations().iter().any(|r| r.flags & RELATION_EMBEDDED != 0)
     }
 
     /// The valid relations (clamped to the capacity).
@@ -412,13 +525,23 @@ pub enum ErrorCode {
     InvalidRequest = 6,
     /// `SOURCE_ID_KNOWN` names an id the scene does not have.
     UnknownSource = 7,
-    /// The estimator or the goal search failed (e.g. non-finite model outputs).
+    /// The estimator or the goal search failed (e.g. non-finite model outputs, no free cell
+    /// for the footprint).
     GroundingFailed = 8,
+    /// A label or phrase the daemon is to embed is not UTF-8, over its capacity, empty, or
+    /// only spaces and control characters.
+    InvalidText = 9,
+    /// A relation's predicate code is not one of lingo-core's.
+    UnknownPredicate = 10,
+    /// `SOURCE_LABEL_KNOWN` names a label no object of the scene matches.
+    UnknownSourceLabel = 11,
+    /// `SOURCE_LABEL_KNOWN` names a label that two or more objects match equally well.
+    AmbiguousSourceLabel = 12,
 }
 
 impl ErrorCode {
     /// Every code, in numeric order.
-    pub const ALL: [ErrorCode; 9] = [
+    pub const ALL: [ErrorCode; 13] = [
         ErrorCode::Ok,
         ErrorCode::NoScene,
         ErrorCode::StaleScene,
@@ -428,6 +551,10 @@ impl ErrorCode {
         ErrorCode::InvalidRequest,
         ErrorCode::UnknownSource,
         ErrorCode::GroundingFailed,
+        ErrorCode::InvalidText,
+        ErrorCode::UnknownPredicate,
+        ErrorCode::UnknownSourceLabel,
+        ErrorCode::AmbiguousSourceLabel,
     ];
 
     /// The code for a wire value (`None` for a value this version does not know).
@@ -447,6 +574,10 @@ impl ErrorCode {
             ErrorCode::InvalidRequest => "invalid-request",
             ErrorCode::UnknownSource => "unknown-source",
             ErrorCode::GroundingFailed => "grounding-failed",
+            ErrorCode::InvalidText => "invalid-text",
+            ErrorCode::UnknownPredicate => "unknown-predicate",
+            ErrorCode::UnknownSourceLabel => "unknown-source-label",
+            ErrorCode::AmbiguousSourceLabel => "ambiguous-source-label",
         }
     }
 }
@@ -472,7 +603,7 @@ pub struct AlternativeEntry {
 /// The grounding service's response, also published on the goal service.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("lingo::GoalReply/1")]
+#[type_name("lingo::GoalReply/2")]
 pub struct GoalReply {
     /// The request's sequence number.
     pub request_sequence: u64,
@@ -498,9 +629,18 @@ pub struct GoalReply {
     pub alternatives: [AlternativeEntry; MAX_ALTERNATIVES],
     /// What went wrong, in words (empty on success).
     pub message: FixedStr<MESSAGE_LEN>,
+    /// The moved object's id, when `REPLY_SOURCE` (a label in the request resolved to it).
+    pub source_id: u32,
+    /// `REPLY_SOURCE` | `REPLY_CONTAINED`, or 0.
+    pub flags: u32,
     /// Reserved, zero (keeps the layout free of padding).
     pub reserved: u32,
 }
+
+/// Reply flag: `source_id` is the moved object of the scene.
+pub const REPLY_SOURCE: u32 = 1;
+/// Reply flag: the goal was searched inside the container of an "in" relation.
+pub const REPLY_CONTAINED: u32 = 2;
 
 impl Zeroed for GoalReply {}
 
@@ -528,6 +668,8 @@ impl GoalReply {
         self.entropy = 0.0;
         self.cell = [0; 2];
         self.alternative_count = 0;
+        self.source_id = 0;
+        self.flags = 0;
         self.message.set_truncated(message);
     }
 }
@@ -566,12 +708,12 @@ mod tests {
     #[test]
     fn layouts_have_the_documented_sizes_and_no_padding() {
         // docs/ipc.md states these sizes; a change is a wire-format change (new type name).
-        assert_eq!(size_of::<ObjectEntry>(), 4 + 4 + 8 + 8 + 4 * MAX_FEATURE_DIM);
+        assert_eq!(size_of::<ObjectEntry>(), 4 + 4 + 8 + 8 + 4 * MAX_FEATURE_DIM + 68);
         assert_eq!(size_of::<FixedStr<48>>(), 52);
-        assert_eq!(size_of::<SceneGraph>(), 8 + 8 + 8 + 8 + 4 + 4 + 4 + 52 + 32 * 1560);
-        assert_eq!(size_of::<RelationEntry>(), 2 * 4 * MAX_FEATURE_DIM + 68 + 20);
-        assert_eq!(size_of::<GroundRequest>(), 8 + 8 + 4 * 4 + 8 + 4 + 52 + 8 * 3160);
-        assert_eq!(size_of::<GoalReply>(), 8 + 8 + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 4 + 8 * 16 + 164 + 4);
+        assert_eq!(size_of::<SceneGraph>(), 8 + 8 + 8 + 8 + 4 + 4 + 4 + 52 + 32 * 1628);
+        assert_eq!(size_of::<RelationEntry>(), 2 * 4 * MAX_FEATURE_DIM + 4 + 4 + 68);
+        assert_eq!(size_of::<GroundRequest>(), 8 + 8 + 4 * 4 + 8 + 4 + 52 + 68 + 4 + 8 * 3148);
+        assert_eq!(size_of::<GoalReply>(), 8 + 8 + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 4 + 8 * 16 + 164 + 4 + 4 + 4);
         assert_eq!(align_of::<SceneGraph>(), 8);
     }
 
@@ -583,20 +725,24 @@ mod tests {
         assert_eq!(offset_of!(SceneGraph, object_count), 32);
         assert_eq!(offset_of!(SceneGraph, encoder_id), 44);
         assert_eq!(offset_of!(SceneGraph, objects), 96);
-        assert_eq!(offset_of!(RelationEntry, reference), 3072);
-        assert_eq!(offset_of!(RelationEntry, predicate), 3140);
+        assert_eq!(offset_of!(ObjectEntry, label), 1560);
+        assert_eq!(offset_of!(RelationEntry, predicate), 3072);
+        assert_eq!(offset_of!(RelationEntry, flags), 3076);
+        assert_eq!(offset_of!(RelationEntry, reference), 3080);
+        assert_eq!(offset_of!(GroundRequest, source_label), 96);
         assert_eq!(offset_of!(GroundRequest, relation_count), 16);
         assert_eq!(offset_of!(GroundRequest, source_size), 32);
         assert_eq!(offset_of!(GroundRequest, top_k), 40);
-        assert_eq!(offset_of!(GroundRequest, relations), 96);
+        assert_eq!(offset_of!(GroundRequest, relations), 168);
         assert_eq!(offset_of!(GoalReply, error), 16);
         assert_eq!(offset_of!(GoalReply, goal), 24);
         assert_eq!(offset_of!(GoalReply, cell), 40);
         assert_eq!(offset_of!(GoalReply, alternatives), 56);
         assert_eq!(offset_of!(GoalReply, message), 184);
-        assert_eq!(size_of::<GoalReply>(), 352);
-        assert_eq!(size_of::<GroundRequest>(), 25376);
-        assert_eq!(size_of::<SceneGraph>(), 50016);
+        assert_eq!(offset_of!(GoalReply, source_id), 348);
+        assert_eq!(size_of::<GoalReply>(), 360);
+        assert_eq!(size_of::<GroundRequest>(), 25352);
+        assert_eq!(size_of::<SceneGraph>(), 52192);
     }
 
     #[test]
@@ -640,7 +786,7 @@ mod tests {
         for c in ErrorCode::ALL {
             assert_eq!(ErrorCode::from_u32(c as u32), Some(c));
         }
-        assert_eq!(ErrorCode::from_u32(9), None);
+        assert_eq!(ErrorCode::from_u32(13), None);
         let mut r = GoalReply::boxed_zeroed();
         r.alternative_count = 2;
         r.set_error(ErrorCode::StaleScene, "old");

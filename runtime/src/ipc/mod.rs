@@ -17,14 +17,15 @@ mod server;
 pub use error::IpcError;
 pub use messages::{
     AlternativeEntry, BadLength, ENCODER_ID_LEN, ErrorCode, FillError, FixedStr, Full, GoalReply, GroundRequest,
-    MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, MESSAGE_LEN, ObjectEntry, PHRASE_LEN,
-    PREDICATE_LEN, RelationEntry, SOURCE_ID_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph, TooLong, Zeroed, now_ns,
+    LABEL_LEN, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, MESSAGE_LEN, OBJECT_FEATURE, OBJECT_LABEL,
+    ObjectEntry, PHRASE_LEN, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, RelationEntry, SOURCE_ID_KNOWN,
+    SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph, TooLong, Zeroed, now_ns,
 };
 pub use service::{DEFAULT_PREFIX, Endpoint, GoalSubscriber, GroundClient, Ipc, ScenePublisher, ServiceNames};
 pub use validate::{ModelSpec, Rejection, check_request, check_scene};
 
 #[cfg(feature = "estimator")]
-pub use ground::{GroundConfig, ground_request};
+pub use ground::{ServiceConfig, ground_request};
 #[cfg(feature = "estimator")]
 pub use log::{Log, LogLevel};
 #[cfg(feature = "estimator")]

@@ -16,17 +16,17 @@ use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetBuilder}
 use iceoryx2::waitset::WaitSetRunResult;
 
 use super::error::{IpcError, receive, send, setup};
-use super::ground::{GroundConfig, ground_request};
+use super::ground::{ServiceConfig, ground_request};
 use super::log::{Log, LogLevel};
 use super::messages::{GoalReply, GroundRequest, SceneGraph, Zeroed, now_ns};
 use super::service::{Endpoint, Ipc, drain};
-use crate::Estimator;
+use crate::Pipeline;
 
 /// The server's settings.
 #[derive(Clone, Debug)]
 pub struct ServerConfig {
     /// How requests are grounded.
-    pub ground: GroundConfig,
+    pub ground: ServiceConfig,
     /// How often dead nodes are cleaned up (and pending requests looked for, in case a
     /// client's wake-up was lost).
     pub housekeeping: Duration,
@@ -37,7 +37,7 @@ pub struct ServerConfig {
 impl Default for ServerConfig {
     /// The default grounding settings, housekeeping every second, logging at info.
     fn default() -> Self {
-        ServerConfig { ground: GroundConfig::default(), housekeeping: Duration::from_secs(1), log: Log::new(LogLevel::Info) }
+        ServerConfig { ground: ServiceConfig::default(), housekeeping: Duration::from_secs(1), log: Log::new(LogLevel::Info) }
     }
 }
 
@@ -58,7 +58,7 @@ pub struct Stats {
 #[derive(Debug)]
 pub struct Server {
     ep: Endpoint,
-    estimator: Estimator,
+    pipeline: Pipeline,
     config: ServerConfig,
     scenes: Subscriber<Ipc, SceneGraph, ()>,
     scene_listener: Listener<Ipc>,
@@ -77,7 +77,7 @@ struct State {
 impl Server {
     /// Opens the services under `ep`'s prefix and creates the daemon's ports. Fails when
     /// another daemon already serves the prefix.
-    pub fn new(ep: Endpoint, estimator: Estimator, config: ServerConfig) -> Result<Self, IpcError> {
+    pub fn new(ep: Endpoint, pipeline: Pipeline, config: ServerConfig) -> Result<Self, IpcError> {
         let scenes = ep.scene_service()?.subscriber_builder().create().map_err(setup("the scene subscriber"))?;
         let server = ep
             .ground_service()?
@@ -91,7 +91,7 @@ impl Server {
             response_notifier: ep.notifier(&ep.names().response_event)?,
             goal_notifier: ep.notifier(&ep.names().goal_event)?,
             ep,
-            estimator,
+            pipeline,
             config,
             scenes,
             server,
@@ -141,7 +141,7 @@ impl Server {
             };
             let out = GoalReply::zero_in_place(response.payload_mut());
             let result =
-                ground_request(&self.estimator, state.latest.as_deref(), req, &self.config.ground, now_ns(), out);
+                ground_request(&self.pipeline, state.latest.as_deref(), req, &self.config.ground, now_ns(), out);
             let reply = *out;
             state.stats.requests += 1;
             match &result {
@@ -254,7 +254,7 @@ fn describe(req: &GroundRequest) -> String {
     let mut s = String::new();
     for (i, r) in req.relations().iter().enumerate().take(3) {
         s.push_str(if i == 0 { ": " } else { ", " });
-        s.push_str(&format!("{:?} {}", r.reference.display(), r.predicate.display()));
+        s.push_str(&format!("{:?} {}", r.reference.display(), lingo_core::Predicate::from_code(r.predicate).map_or("?", |p| p.name())));
     }
     if req.relations().len() > 3 {
         s.push_str(", ...");
@@ -272,7 +272,7 @@ mod tests {
         r.begin(1, "enc", 2).unwrap();
         assert_eq!(describe(&r), "");
         for name in ["bowl", "spoon", "cube", "ring"] {
-            r.push_relation(name, "left", &[0.0, 1.0], &[1.0, 0.0]).unwrap();
+            r.push_relation(name, lingo_core::Predicate::Left, &[0.0, 1.0], &[1.0, 0.0]).unwrap();
         }
         assert_eq!(describe(&r), ": \"bowl\" left, \"spoon\" left, \"cube\" left, ...");
     }

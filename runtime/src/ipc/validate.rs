@@ -7,8 +7,8 @@ use core::fmt;
 use std::collections::BTreeSet;
 
 use super::messages::{
-    ErrorCode, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, SOURCE_ID_KNOWN,
-    SOURCE_SIZE_KNOWN, SceneGraph,
+    ErrorCode, FixedStr, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, OBJECT_FEATURE,
+    OBJECT_LABEL, RELATION_EMBEDDED, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
 };
 
 /// Why a payload was refused: the reply's error code and message.
@@ -75,6 +75,18 @@ fn encoder(
     Ok(())
 }
 
+/// A label or phrase the daemon is to embed: UTF-8 within its capacity, with a word in it.
+fn text<const N: usize>(what: impl FnOnce() -> String, f: &FixedStr<N>) -> Result<(), Rejection> {
+    let bad = |why: &str| Err(Rejection::new(ErrorCode::InvalidText, format!("{} {why}", what())));
+    match f.as_str() {
+        None => bad(&format!("is not valid UTF-8 or over its {N}-byte capacity")),
+        Some(s) if s.chars().all(|c| c.is_whitespace() || c.is_control()) => {
+            bad("is empty or only spaces and control characters")
+        }
+        Some(_) => Ok(()),
+    }
+}
+
 fn first_non_finite(v: &[f32]) -> Option<usize> {
     v.iter().position(|x| !x.is_finite())
 }
@@ -89,7 +101,9 @@ pub fn check_scene(s: &SceneGraph, model: Option<ModelSpec<'_>>) -> Result<(), R
     if n == 0 {
         return bad("the scene has no objects".into());
     }
-    encoder("scene", s.encoder_id.as_str(), s.feature_dim, model, ErrorCode::InvalidScene)?;
+    if s.has_features() {
+        encoder("scene", s.encoder_id.as_str(), s.feature_dim, model, ErrorCode::InvalidScene)?;
+    }
     let (lo, hi) = (s.workspace_min, s.workspace_max);
     if first_non_finite(&lo).is_some() || first_non_finite(&hi).is_some() || !(lo[0] < hi[0] && lo[1] < hi[1]) {
         return bad(format!("the workspace {lo:?}..{hi:?} is not finite or empty"));
@@ -110,7 +124,18 @@ pub fn check_scene(s: &SceneGraph, model: Option<ModelSpec<'_>>) -> Result<(), R
         if !(lo[0] <= x && x <= hi[0] && lo[1] <= y && y <= hi[1]) {
             return bad(format!("object {id}: its centre ({x}, {y}) lies outside the workspace"));
         }
-        if let Some(k) = first_non_finite(s.feature(o)) {
+        if o.flags & !(OBJECT_FEATURE | OBJECT_LABEL) != 0 {
+            return bad(format!("object {id}: unknown flag bits {:#x}", o.flags));
+        }
+        if o.flags == 0 {
+            return bad(format!("object {id} has neither a feature nor a label"));
+        }
+        if o.flags & OBJECT_LABEL != 0 {
+            text(|| format!("object {id}: its label"), &o.label)?;
+        }
+        if o.flags & OBJECT_FEATURE != 0
+            && let Some(k) = first_non_finite(s.feature(o))
+        {
             return bad(format!("object {id}: feature value {k} is NaN or infinite"));
         }
     }
@@ -124,12 +149,20 @@ pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<
     if m == 0 || m > MAX_RELATIONS {
         return bad(format!("relation_count {m} is not in 1..={MAX_RELATIONS}"));
     }
-    encoder("request", r.encoder_id.as_str(), r.embedding_dim, model, ErrorCode::InvalidRequest)?;
+    if r.has_embeddings() {
+        encoder("request", r.encoder_id.as_str(), r.embedding_dim, model, ErrorCode::InvalidRequest)?;
+    }
     if r.top_k as usize > MAX_ALTERNATIVES {
         return bad(format!("top_k {} is over {MAX_ALTERNATIVES}", r.top_k));
     }
-    if r.source_flags & !(SOURCE_ID_KNOWN | SOURCE_SIZE_KNOWN) != 0 {
+    if r.source_flags & !(SOURCE_ID_KNOWN | SOURCE_SIZE_KNOWN | SOURCE_LABEL_KNOWN) != 0 {
         return bad(format!("unknown source_flags bits {:#x}", r.source_flags));
+    }
+    if r.source_flags & SOURCE_ID_KNOWN != 0 && r.source_flags & SOURCE_LABEL_KNOWN != 0 {
+        return bad("source_flags name the moved object both by id and by label".into());
+    }
+    if r.source_flags & SOURCE_LABEL_KNOWN != 0 {
+        text(|| "the moved object's label".into(), &r.source_label)?;
     }
     if r.source_flags & SOURCE_SIZE_KNOWN != 0 {
         let s = r.source_size;
@@ -139,8 +172,21 @@ pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<
     }
     let dim = r.embedding_dim as usize;
     for (i, rel) in r.relations().iter().enumerate() {
-        if rel.reference.as_str().is_none() || rel.predicate.as_str().is_none() {
-            return bad(format!("relation {i}: its reference or predicate is not valid UTF-8"));
+        if rel.flags & !RELATION_EMBEDDED != 0 {
+            return bad(format!("relation {i}: unknown flag bits {:#x}", rel.flags));
+        }
+        if lingo_core::Predicate::from_code(rel.predicate).is_none() {
+            return Err(Rejection::new(
+                ErrorCode::UnknownPredicate,
+                format!("relation {i}: predicate code {} is not one of lingo-core's (0..=11)", rel.predicate),
+            ));
+        }
+        if rel.flags & RELATION_EMBEDDED == 0 {
+            text(|| format!("relation {i}: its reference"), &rel.reference)?;
+            continue;
+        }
+        if rel.reference.as_str().is_none() {
+            return bad(format!("relation {i}: its reference is not valid UTF-8"));
         }
         for (which, v) in [("reference", &rel.ref_emb[..dim]), ("predicate", &rel.pred_emb[..dim])] {
             if let Some(k) = first_non_finite(v) {
@@ -169,7 +215,7 @@ mod tests {
     fn request() -> Box<GroundRequest> {
         let mut r = GroundRequest::boxed_zeroed();
         r.begin(7, "enc", 3).unwrap();
-        r.push_relation("red cube", "left", &[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0]).unwrap();
+        r.push_relation("red cube", lingo_core::Predicate::Left, &[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0]).unwrap();
         r
     }
 
@@ -236,6 +282,8 @@ mod tests {
         assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
         r.source_flags = 8;
         assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+        r.source_flags = SOURCE_ID_KNOWN | SOURCE_LABEL_KNOWN;
+        assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
         let mut r = request();
         r.embedding_dim = 16;
         assert_eq!(code_of(check_request(&r, Some(MODEL))), ErrorCode::DimensionMismatch);
@@ -246,5 +294,48 @@ mod tests {
         let mut r = request();
         r.embedding_dim = u32::MAX;
         assert_eq!(code_of(check_request(&r, None)), ErrorCode::InvalidRequest);
+    }
+
+    #[test]
+    fn text_mode_payloads_pass_and_bad_text_gets_its_code() {
+        use lingo_core::Predicate;
+        let mut s = SceneGraph::boxed_zeroed();
+        s.begin(1, 1, ([0.0, 0.0], [1.0, 0.5]), "", 0).unwrap();
+        s.push_labelled(1, [0.2, 0.2], [0.05, 0.05], "red cube", None).unwrap();
+        s.push_labelled(2, [0.6, 0.2], [0.05, 0.05], "blue bowl", None).unwrap();
+        // No feature: the encoder id and dimension are not looked at.
+        check_scene(&s, Some(MODEL)).unwrap();
+        let mut t = s.clone();
+        t.objects[1].label.set("  \t").unwrap();
+        assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidText);
+        let mut t = s.clone();
+        // Not UTF-8.
+        let mut bytes = [0u8; 64];
+        bytes[..2].copy_from_slice(&[0xff, 0xfe]);
+        t.objects[0].label = FixedStr::from_raw(2, bytes);
+        assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidText);
+        let mut t = s.clone();
+        t.objects[0].flags = 0;
+        assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidScene);
+
+        let mut r = GroundRequest::boxed_zeroed();
+        r.begin(3, "", 0).unwrap();
+        r.push_text_relation("blue bowl", Predicate::Left).unwrap();
+        r.set_source_label("red cube").unwrap();
+        check_request(&r, Some(MODEL)).unwrap();
+        let mut q = r.clone();
+        q.relations[0].predicate = 12;
+        assert_eq!(code_of(check_request(&q, None)), ErrorCode::UnknownPredicate);
+        let mut q = r.clone();
+        q.relations[0].reference.set("").unwrap();
+        assert_eq!(code_of(check_request(&q, None)), ErrorCode::InvalidText);
+        let mut q = r.clone();
+        q.source_label.set("\u{7}").unwrap();
+        assert_eq!(code_of(check_request(&q, None)), ErrorCode::InvalidText);
+        // A hostile length is over the capacity.
+        let mut q = r.clone();
+        q.relations[0].reference = FixedStr::from_raw(65, [b'a'; 64]);
+        assert_eq!(code_of(check_request(&q, None)), ErrorCode::InvalidText);
+        assert!(r.push_text_relation(&"x".repeat(65), Predicate::Left).is_err());
     }
 }

@@ -220,6 +220,8 @@ pub enum PipelineError {
     UnknownMoved(u32),
     /// The moved object's label matches no object.
     MovedNoMatch(NoMatch),
+    /// The moved object is named by label but no object of the scene has a label.
+    NoLabels,
     /// The moved object's label matches several objects equally well.
     AmbiguousMoved {
         /// The phrase.
@@ -270,6 +272,9 @@ impl std::fmt::Display for PipelineError {
             }
             PipelineError::UnknownMoved(id) => write!(f, "the scene has no object {id} to move"),
             PipelineError::MovedNoMatch(e) => e.fmt(f),
+            PipelineError::NoLabels => {
+                f.write_str("the object to move is named by label, but the scene's objects have no labels")
+            }
             PipelineError::AmbiguousMoved { phrase, ids } => {
                 write!(f, "the object to move {phrase:?} matches {} objects equally well (ids {ids:?})", ids.len())
             }
@@ -457,6 +462,9 @@ impl Pipeline {
             None => None,
             Some(ObjectRef::Id(id)) => {
                 Some(objects.iter().position(|o| o.id == id).ok_or(PipelineError::UnknownMoved(id))?)
+            }
+            Some(ObjectRef::Label(_)) if objects.iter().all(|o| o.label.is_none()) => {
+                return Err(PipelineError::NoLabels);
             }
             Some(ObjectRef::Label(phrase)) => {
                 let labels = self.labels(scene)?;
