@@ -1,5 +1,8 @@
-#![cfg_attr(not(test), no_std)]
+//! lingo-core: polar mixtures, the exact grid argmax, scene geometry, relation checkers and the
+//! postcard wire format, `no_std` and heap-free (the rest of this page is the crate's README).
+//!
 #![doc = include_str!("../README.md")]
+#![cfg_attr(not(test), no_std)]
 
 // The logging shim must come first so its macros are visible to every other module.
 mod fmt;
@@ -15,6 +18,7 @@ pub mod mathf;
 mod mixture;
 mod polar;
 mod relation;
+pub mod rng;
 mod scene;
 #[cfg(feature = "serde")]
 pub mod wire;

@@ -3,7 +3,8 @@
 //! result with the dense one: the whole goal bit for bit (cell, centre, log-density) or the
 //! same error; the mass shares and the entropy, which sum over every cell, to f64 rounding.
 
-use lingo_core::testkit::{Realistic, SplitMix64};
+use lingo_core::rng::SplitMix64;
+use lingo_core::testkit::Realistic;
 use lingo_core::{
     Aabb, ArgmaxError, Combination, Goal, Grid, MAX_GOALS, Mixture, PlacementMask, Point, PolarComponent, RankedGoal,
     Vector, argmax, argmax_dense, entropy, entropy_dense, top_k, top_k_dense,

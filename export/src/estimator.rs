@@ -12,7 +12,7 @@ use crate::nn::gps::GpsLayer;
 use crate::nn::heads::Heads;
 use crate::nn::{DropoutRng, FeatureNorm, Linear, softplus};
 use crate::params::ParamStore;
-use crate::rng::SplitMix64;
+use crate::rng::{Draws, SplitMix64};
 
 /// The scene-graph edge predicates in id order (REFERENCE.md 7): id 0 = "in", id 1 = "near".
 pub const DEFAULT_PREDICATES: [&str; 2] = ["in", "near"];
@@ -382,7 +382,7 @@ pub(crate) mod tests {
         let ref_emb = vec(d_in);
         let pred_emb = vec(d_in);
         let node_xy = (0..n)
-            .map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32])
+            .map(|_| [rng.uniform_f64(-1.0, 1.0) as f32, rng.uniform_f64(-0.5, 0.5) as f32])
             .collect();
         let edges = (0..e)
             .map(|_| Edge {

@@ -7,7 +7,7 @@
 use candle_core::{DType, Device, Tensor, Var};
 
 use crate::error::Result;
-use crate::rng::SplitMix64;
+use crate::rng::{Draws, SplitMix64};
 
 /// Below this size a gradient entry is compared absolutely: central differences of an O(10)
 /// objective with step 1e-5 carry ~1e-10 of rounding noise, which would otherwise dominate

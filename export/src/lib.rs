@@ -31,7 +31,7 @@ pub use frame::Frame;
 pub use loss::{LossWeights, StepLoss, StepTarget, step_loss};
 pub use nn::DropoutRng;
 pub use params::ParamStore;
-pub use rng::SplitMix64;
+pub use rng::{Draws, SplitMix64};
 pub use train::{OptimConfig, StepReport, Trainer};
 
 pub use lingo_core as core;

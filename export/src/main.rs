@@ -1,5 +1,10 @@
 //! The `lingo-export` command: trains the estimator, writes its ONNX files and inspects them.
+//!
+//! Exit status: 0 on success, 2 for bad input (a usage error, a flag's value, an unreadable or
+//! invalid input file, an unusable configuration), 1 for any other failure; an error is one
+//! `error: ...` line on stderr.
 
+use std::fmt;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -80,6 +85,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 heads,
                 ..EstimatorConfig::new(encoder_dim, dh)
             };
+            config.validate().map_err(bad_input)?;
             let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, encoder_dim, seed ^ 0x5eed);
             let est = Estimator::seeded(config, table, seed)?;
             let info = ModelInfo {
@@ -104,9 +110,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train_cmd::run(*args)?,
         Command::Onnx(args) => train_cmd::onnx_from_checkpoint(*args)?,
         Command::Inspect { model } => {
-            let bytes =
-                std::fs::read(&model).with_context(|| format!("reading {}", model.display()))?;
-            let s = onnx::summarize(&bytes)?;
+            let bytes = std::fs::read(&model)
+                .with_context(|| format!("reading {}", model.display()))
+                .map_err(bad_input)?;
+            let s = onnx::summarize(&bytes)
+                .with_context(|| model.display().to_string())
+                .map_err(bad_input)?;
             let mut out = std::io::stdout().lock();
             writeln!(
                 out,
@@ -123,8 +132,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// An error in what the caller gave (a flag's value, an input file, a configuration): exit
+/// status 2 where any other error is a failure (1). It reads as the error it wraps.
+#[derive(Debug)]
+pub(crate) struct BadInput(anyhow::Error);
+
+impl fmt::Display for BadInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:#}", self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Marks `e` as bad input (exit status 2).
+pub(crate) fn bad_input(e: impl Into<anyhow::Error>) -> anyhow::Error {
+    anyhow::Error::new(BadInput(e.into()))
+}
+
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // `--help` and `--version` print to stdout and succeed; a usage error is bad input.
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         // A closed pipe (`lingo-export inspect m.onnx | head`) is not a failure.
         Err(e)
@@ -134,8 +169,9 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("lingo-export: {e:#}");
-            ExitCode::from(2)
+            eprintln!("error: {e:#}");
+            let bad = e.chain().any(|c| c.is::<BadInput>());
+            ExitCode::from(if bad { 2 } else { 1 })
         }
     }
 }

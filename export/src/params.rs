@@ -12,7 +12,7 @@ use candle_core::{DType, Device, Tensor, Var};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
-use crate::rng::SplitMix64;
+use crate::rng::{Draws, SplitMix64};
 
 /// How a freshly created parameter is filled.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,7 +157,7 @@ impl ParamStore {
         let tensor = match &mut self.source {
             Source::Seeded(rng) => {
                 let values: Vec<f64> = match init {
-                    Init::Uniform(b) => (0..n).map(|_| rng.uniform(-b, b)).collect(),
+                    Init::Uniform(b) => (0..n).map(|_| rng.uniform_f64(-b, b)).collect(),
                     Init::Const(c) => vec![c; n],
                 };
                 Tensor::from_vec(values, shape, &self.device)?.to_dtype(self.dtype)?

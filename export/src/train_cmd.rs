@@ -15,6 +15,8 @@ use lingo_suite::episode::Episode;
 use lingo_suite::task::{Split, Task};
 use lingo_encoders::{EncoderKind, load};
 
+use crate::bad_input;
+
 /// The options of `lingo-export train`.
 #[derive(Args, Debug)]
 pub(crate) struct TrainArgs {
@@ -103,12 +105,13 @@ pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
     let train_eps = load_split(&tasks, Split::Train, a.train_n, None)?;
     let mut cache = EmbeddingCache::new(encoder.as_ref());
     let table = cache.edge_table()?;
-    let est = lingo_export::Estimator::new(
-        EstimatorConfig::new(encoder.dim(), a.dh),
-        table,
-        lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)?,
-    )
-    .with_context(|| format!("checkpoint {}", a.checkpoint.display()))?;
+    // A checkpoint that cannot be read, or does not fit --dh and the encoder, is bad input.
+    let params = lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)
+        .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
+        .map_err(bad_input)?;
+    let est = lingo_export::Estimator::new(EstimatorConfig::new(encoder.dim(), a.dh), table, params)
+        .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
+        .map_err(bad_input)?;
     let info = ModelInfo {
         encoder_id: encoder.id().to_string(),
         frame: Frame::REFERENCE,
@@ -131,7 +134,7 @@ fn encoder_kind(name: &str) -> anyhow::Result<EncoderKind> {
     EncoderKind::ALL
         .into_iter()
         .find(|k| k.name() == name)
-        .with_context(|| format!("unknown encoder {name:?} (minilm, static, hash)"))
+        .ok_or_else(|| bad_input(anyhow::anyhow!("unknown encoder {name:?} (minilm, static, hash)")))
 }
 
 fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
@@ -139,15 +142,14 @@ fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
         return Ok(Task::ALL.to_vec());
     }
     s.split(',')
-        .map(|n| Task::from_name(n.trim()).ok_or_else(|| Task::unknown(n.trim())))
+        .map(|n| Task::from_name(n.trim()).ok_or_else(|| bad_input(Task::unknown(n.trim()))))
         .collect()
 }
 
 fn parse_grid(s: &str) -> anyhow::Result<(u16, u16)> {
-    let (a, b) = s
-        .split_once('x')
-        .with_context(|| format!("--val-grid {s:?} is not NXxNY"))?;
-    Ok((a.parse()?, b.parse()?))
+    let not_a_grid = || bad_input(anyhow::anyhow!("--val-grid {s:?} is not NXxNY"));
+    let (a, b) = s.split_once('x').ok_or_else(not_a_grid)?;
+    Ok((a.parse().map_err(|_| not_a_grid())?, b.parse().map_err(|_| not_a_grid())?))
 }
 
 fn graphs(
@@ -177,7 +179,11 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
             Some((Ok(alpha), Ok(beta))) if alpha >= 0.0 && beta >= 0.0 && alpha + beta > 0.0 => {
                 LossWeights { alpha, beta }
             }
-            _ => anyhow::bail!("--loss {other:?}: expected single, composite or ALPHA,BETA (non-negative, not both 0)"),
+            _ => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "--loss {other:?}: expected single, composite or ALPHA,BETA (non-negative, not both 0)"
+                )));
+            }
         },
     };
     let val_grid = parse_grid(&a.val_grid)?;
@@ -185,8 +191,12 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
 
     let encoder = load(kind)?;
     let frame = Frame::REFERENCE;
-    let train_eps = load_split(&tasks, Split::Train, a.train_n, a.data.as_deref())?;
-    let val_eps = load_split(&tasks, Split::Val, a.val_n, a.data.as_deref())?;
+    // Episodes read from --data that cannot be read or parsed are bad input.
+    let split = |split, n| {
+        load_split(&tasks, split, n, a.data.as_deref()).map_err(|e| if a.data.is_some() { bad_input(e) } else { e })
+    };
+    let train_eps = split(Split::Train, a.train_n)?;
+    let val_eps = split(Split::Val, a.val_n)?;
     let mut cache = EmbeddingCache::new(encoder.as_ref());
     let train = graphs(&train_eps, &mut cache, &frame)?;
     let val = graphs(&val_eps, &mut cache, &frame)?;
@@ -222,6 +232,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         checkpoint: Some(a.out.join("best.safetensors")),
         init: a.init.clone(),
     };
+    cfg.estimator.validate().map_err(bad_input)?;
     let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
     let result = fit(&cfg, table, &train, (&val_eps, &val), &frame, &bar)?;
 

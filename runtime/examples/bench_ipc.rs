@@ -13,7 +13,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Draws, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
 use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
 use lingo_runtime::core::{Grid, default_workspace};
@@ -176,7 +176,7 @@ fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
                 r.min_scene_sequence = min_scene;
                 r.top_k = 3;
                 for (re, pe) in &relations {
-                    r.push_relation("object", "left", re, pe)?;
+                    r.push_relation("object", lingo_core::Predicate::Left, re, pe)?;
                 }
                 Ok(())
             },

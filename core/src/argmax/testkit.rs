@@ -2,9 +2,9 @@
 //! the benches, the property tests, the numpy comparison and the firmware, so that all of them
 //! measure and check the same mixtures. Outside semver (`#[doc(hidden)]`).
 //!
-//! Everything is deterministic and `no_std`: a [`SplitMix64`] generator (no `rand` crate),
-//! f32 draws built from its top 24 bits, and f64 `libm` calls only for the log-softmax and the
-//! log-uniform draw of kappa. [`Realistic::combination`] documents the exact order of draws, so
+//! Everything is deterministic and `no_std`: the crate's [`SplitMix64`] generator (no `rand`
+//! crate), f32 draws built from its top 24 bits, and f64 `libm` calls only for the log-softmax
+//! and the log-uniform draw of kappa. [`Realistic::combination`] documents the exact order of draws, so
 //! that another language can reproduce a problem from its seed (or a test can dump it).
 
 use crate::error::MixtureError;
@@ -12,49 +12,7 @@ use crate::geometry::{Aabb, Point};
 use crate::grid::default_workspace;
 use crate::mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Mixture};
 use crate::polar::PolarComponent;
-
-/// The SplitMix64 generator (Steele, Lea and Flood 2014; the seeding generator of
-/// xoshiro): `state += 0x9E3779B97F4A7C15`, then
-/// `z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9`, `z = (z ^ (z >> 27)) * 0x94D049BB133111EB`,
-/// output `z ^ (z >> 31)` (all wrapping, 64-bit).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator whose first output is SplitMix64's for `seed`.
-    pub const fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1): the top 24 bits of [`next_u64`](Self::next_u64) times 2^-24
-    /// (exact in f32).
-    pub fn next_f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 * (1.0 / 16_777_216.0)
-    }
-
-    /// `lo + (hi - lo) * next_f32()`, computed in f32 in that order.
-    pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next_f32()
-    }
-
-    /// Log-uniform in [lo, hi) for positive bounds: `exp(ln lo + u (ln hi - ln lo))` in f64
-    /// (`libm`), u = `next_f32()`, rounded to f32.
-    pub fn log_uniform(&mut self, lo: f32, hi: f32) -> f32 {
-        let (a, b) = (libm::log(lo as f64), libm::log(hi as f64));
-        libm::exp(a + (b - a) * self.next_f32() as f64) as f32
-    }
-}
+use crate::rng::SplitMix64;
 
 /// The ranges of a realistic problem: `steps` relation steps, each a mixture over the same
 /// `components` scene objects, as the estimator produces them.
@@ -145,17 +103,6 @@ impl Realistic {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn splitmix_matches_the_published_sequence() {
-        // The widely cited test vector of SplitMix64 (seed 1234567), also checked against an
-        // independent Python transcription of the algorithm.
-        let mut r = SplitMix64::new(1_234_567);
-        assert_eq!(r.next_u64(), 6_457_827_717_110_365_317);
-        assert_eq!(r.next_u64(), 3_203_168_211_198_807_973);
-        let u = SplitMix64::new(7).next_f32();
-        assert!((0.0..1.0).contains(&u));
-    }
 
     #[test]
     fn realistic_problems_are_deterministic_and_in_range() {

@@ -98,12 +98,6 @@ pub struct GraphEpisode {
     pub centres: Vec<[f32; 2]>,
 }
 
-/// The predicate's phrase as the encoder sees it: the canonical name with hyphens as spaces
-/// ("above-left" -> "above left"), so that it reads as words.
-pub fn predicate_phrase(name: &str) -> String {
-    name.replace('-', " ")
-}
-
 /// The frame an episode's workspace maps to the model frame with; the reference frame is the
 /// only one the estimator is trained in, so another workspace is an error.
 fn check_workspace(ep: &Episode, frame: &Frame) -> anyhow::Result<()> {
@@ -181,7 +175,7 @@ pub fn prepare(
                 node_xy: node_xy.clone(),
                 node_feat: node_feat.clone(),
                 ref_emb: cache.get(&s.reference)?,
-                pred_emb: cache.get(&predicate_phrase(s.predicate.name()))?,
+                pred_emb: cache.get(s.predicate.phrase())?,
                 edges: edges.clone(),
             },
             target: StepTarget { reference, goal },

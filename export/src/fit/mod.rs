@@ -19,7 +19,7 @@ use crate::frame::Frame;
 use crate::loss::{LossWeights, step_loss};
 use crate::nn::DropoutRng;
 use crate::params::ParamStore;
-use crate::rng::SplitMix64;
+use crate::rng::{Draws, SplitMix64};
 use crate::train::{OptimConfig, Trainer};
 
 use data::GraphEpisode;

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 
 use lingo_export::onnx::{self, INPUTS, ModelInfo, OUTPUTS};
 use lingo_export::{
-    DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, EstimatorConfig, Frame, SplitMix64, StepInputs,
+    DEFAULT_PREDICATES, Draws, Edge, EdgeTable, Estimator, EstimatorConfig, Frame, SplitMix64,
+    StepInputs,
 };
 use tract_onnx::prelude::*;
 
@@ -19,7 +20,7 @@ fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, edges: Vec<Edge>) -> StepI
     let ref_emb = v(d_in);
     let pred_emb = v(d_in);
     let node_xy = (0..n)
-        .map(|_| [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-0.5, 0.5) as f32])
+        .map(|_| [rng.uniform_f64(-1.0, 1.0) as f32, rng.uniform_f64(-0.5, 0.5) as f32])
         .collect();
     StepInputs {
         node_xy,

@@ -1,15 +1,17 @@
 //! The `lingo encoders ...` subcommands: eval (quality and speed report), distill (rebuild the
-//! static table), encode (one phrase), check (the installed `minilm` files).
+//! static table), encode (one phrase, or one per line of stdin with `--batch`), check (the
+//! installed `minilm` files).
 
+use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::Subcommand;
 
-use lingo_encoders::distill::{build_table, embed_vocabulary};
 use super::eval::{EncoderReport, Pool, format_reports, report, retrieval, retrieval_set};
-use lingo_encoders::{StaticTable, Weighting};
 use super::{EncoderFiles, EncoderKind, MiniLm, StaticEncoder, TextEncoder, load};
+use lingo_encoders::distill::{build_table, embed_vocabulary};
+use lingo_encoders::{StaticTable, Weighting};
 
 /// `lingo encoders` subcommands.
 #[derive(Subcommand, Debug, Clone)]
@@ -46,12 +48,29 @@ pub enum EncodersCommand {
         out: PathBuf,
     },
     /// Encodes one phrase and prints the encoder id, the dimension and the vector as JSON.
+    ///
+    /// Prints one line, `{"id": ID, "dim": D, "vector": [..]}`. Every float is written in the
+    /// shortest form that reads back to the same f32 bits (`-0.0`, `1e-45`), so a client that
+    /// parses it as f32 gets exactly the vector lingo computes.
+    ///
+    /// With `--batch`, reads stdin instead: one phrase per line (the line as given, without its
+    /// `\n` or `\r\n`), and prints one line per input line, in order,
+    /// `{"id": ID, "dim": D, "text": LINE, "vector": [..]}`, each vector bit for bit what the
+    /// single-phrase form gives. Every line is checked and encoded before anything is printed: an
+    /// empty or whitespace-only line, a line that is not UTF-8 or one the encoder cannot encode
+    /// prints nothing on stdout and exits 2 with one line on stderr naming the line
+    /// (`error: line 3: empty line ...`). Empty input prints nothing.
+    #[command(verbatim_doc_comment)]
     Encode {
         /// minilm, static or hash.
         #[arg(long, default_value = "static")]
         encoder: EncoderKind,
-        /// The phrase.
-        text: String,
+        /// Read phrases from stdin, one per line; print one JSON line per phrase.
+        #[arg(long, conflicts_with = "text")]
+        batch: bool,
+        /// The phrase (not with --batch).
+        #[arg(required_unless_present = "batch")]
+        text: Option<String>,
     },
     /// Checks the files scripts/fetch-encoders.sh installs (paths and sha256).
     Check,
@@ -80,16 +99,28 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
             compare,
             out,
         } => distill(dims, parse_weighting(&weighting)?, &compare, &out),
-        EncodersCommand::Encode { encoder, text } => {
-            let e = load(encoder)?;
-            let v = e.encode(&text)?;
-            let values: Vec<String> = v.iter().map(|x| format!("{x:.6}")).collect();
-            println!(
-                "{{\"id\": \"{}\", \"dim\": {}, \"vector\": [{}]}}",
-                e.id(),
-                e.dim(),
-                values.join(", ")
-            );
+        EncodersCommand::Encode {
+            encoder,
+            batch,
+            text,
+        } => {
+            let out = if batch {
+                let mut input = Vec::new();
+                std::io::stdin()
+                    .read_to_end(&mut input)
+                    .map_err(|e| anyhow::anyhow!("cannot read stdin: {e}"))?;
+                let lines = batch_lines(&input)?;
+                let e = load(encoder)?;
+                encode_lines(e.as_ref(), &lines)?
+            } else {
+                let text = text.unwrap_or_default();
+                let e = load(encoder)?;
+                let v = e.encode(&text)?;
+                encode_line(e.as_ref(), None, &v)?
+            };
+            let mut stdout = std::io::stdout().lock();
+            stdout.write_all(out.as_bytes())?;
+            stdout.flush()?;
             Ok(())
         }
         EncodersCommand::Check => {
@@ -104,6 +135,75 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// The phrases of `lingo encoders encode --batch`: the lines of `input` (`\n` or `\r\n`; a
+/// last line need not end in one), each checked to be UTF-8 and not blank. Errors name the
+/// 1-based line.
+fn batch_lines(input: &[u8]) -> anyhow::Result<Vec<&str>> {
+    let mut lines = Vec::new();
+    if input.is_empty() {
+        return Ok(lines);
+    }
+    let body = input.strip_suffix(b"\n").unwrap_or(input);
+    for (i, raw) in body.split(|&b| b == b'\n').enumerate() {
+        let n = i + 1;
+        let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+        let line =
+            std::str::from_utf8(raw).map_err(|e| anyhow::anyhow!("line {n}: not UTF-8 ({e})"))?;
+        if line.trim().is_empty() {
+            anyhow::bail!(
+                "line {n}: empty line (every line of --batch input must hold a phrase; nothing was printed)"
+            );
+        }
+        lines.push(line);
+    }
+    Ok(lines)
+}
+
+/// Encodes every line one at a time (so each vector is exactly what `encode` gives the phrase
+/// alone) and returns all the output lines; nothing is returned if any line fails.
+fn encode_lines(e: &dyn TextEncoder, lines: &[&str]) -> anyhow::Result<String> {
+    let mut out = String::new();
+    for (i, line) in lines.iter().enumerate() {
+        let v = e
+            .encode(line)
+            .map_err(|err| anyhow::anyhow!("line {}: {err:#} (nothing was printed)", i + 1))?;
+        out.push_str(&encode_line(e, Some(line), &v)?);
+    }
+    Ok(out)
+}
+
+/// One output line of `lingo encoders encode`, newline included:
+/// `{"id": .., "dim": .., ["text": .., ]"vector": [..]}`.
+fn encode_line(e: &dyn TextEncoder, text: Option<&str>, v: &[f32]) -> anyhow::Result<String> {
+    let mut line = format!(
+        "{{\"id\": {}, \"dim\": {}, ",
+        serde_json::to_string(e.id())?,
+        e.dim()
+    );
+    if let Some(t) = text {
+        line.push_str(&format!("\"text\": {}, ", serde_json::to_string(t)?));
+    }
+    line.push_str(&format!("\"vector\": {}}}\n", json_vector(v)?));
+    Ok(line)
+}
+
+/// `[a, b, ..]` with each f32 in the shortest decimal that parses back (as f32) to the same bits,
+/// negative zero and subnormals included. Refuses NaN and infinities, which JSON cannot hold.
+fn json_vector(v: &[f32]) -> anyhow::Result<String> {
+    let mut s = String::from("[");
+    for (i, &x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            anyhow::bail!("the encoder returned a non-finite value ({x}) at index {i}");
+        }
+        if i > 0 {
+            s.push_str(", ");
+        }
+        s.push_str(&serde_json::to_string(&x)?);
+    }
+    s.push(']');
+    Ok(s)
 }
 
 fn eval(
@@ -219,4 +319,90 @@ fn distill(
         chosen.short_hash()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_round_trips(x: f32) {
+        let s = json_vector(&[x]).unwrap();
+        let inner = s.strip_prefix('[').unwrap().strip_suffix(']').unwrap();
+        let back: f32 = inner
+            .parse()
+            .unwrap_or_else(|e| panic!("{inner:?} ({x:e}) does not parse as f32: {e}"));
+        assert_eq!(back.to_bits(), x.to_bits(), "{x:e} printed as {inner}");
+        let json: serde_json::Value = serde_json::from_str(&s).unwrap();
+        assert!(json[0].is_f64(), "{inner} is not a JSON float");
+    }
+
+    #[test]
+    fn encoders_json_floats_read_back_to_the_same_bits() {
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1.0 / 3.0,
+            f32::EPSILON,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            f32::from_bits(0x8000_0001),
+            f32::from_bits(0x007f_ffff),
+            f32::MAX,
+            f32::MIN,
+            16_777_217.0,
+            1e-7,
+            0.072_168_78,
+        ];
+        for x in special {
+            assert_round_trips(x);
+        }
+        assert_eq!(json_vector(&[-0.0]).unwrap(), "[-0.0]");
+        assert_eq!(json_vector(&[f32::from_bits(1)]).unwrap(), "[1e-45]");
+        // A spread of bit patterns over every exponent, both signs (xorshift, fixed seed).
+        let mut state: u32 = 0x9e37_79b9;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            let x = f32::from_bits(state);
+            if x.is_finite() {
+                assert_round_trips(x);
+            }
+        }
+    }
+
+    #[test]
+    fn encoders_json_vector_refuses_non_finite_values() {
+        for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let e = json_vector(&[0.5, x]).unwrap_err().to_string();
+            assert!(e.contains("index 1"), "{e}");
+        }
+        assert_eq!(json_vector(&[]).unwrap(), "[]");
+        assert_eq!(json_vector(&[0.5, -0.25]).unwrap(), "[0.5, -0.25]");
+    }
+
+    #[test]
+    fn encoders_batch_lines_split_check_and_name_the_line() {
+        assert!(batch_lines(b"").unwrap().is_empty());
+        assert_eq!(batch_lines(b"red cube").unwrap(), ["red cube"]);
+        assert_eq!(
+            batch_lines(b"red cube\r\n  blue  bowl \n").unwrap(),
+            ["red cube", "  blue  bowl "]
+        );
+        for (input, n) in [
+            (&b"\n"[..], 1),
+            (b"a\n\nb\n", 2),
+            (b"a\nb\n \t\r\n", 3),
+            (b"a\n\n", 2),
+        ] {
+            let e = batch_lines(input).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("line {n}: empty line")), "{e}");
+        }
+        let e = batch_lines(b"ok\n\xff\xfe\n").unwrap_err().to_string();
+        assert!(e.starts_with("line 2: not UTF-8"), "{e}");
+    }
 }

@@ -55,8 +55,21 @@ pub struct GroundArgs {
     /// Ranked candidates to report (0 ..= 8).
     #[arg(long, default_value_t = 3)]
     pub top_k: usize,
+    /// Grid columns and rows over the workspace, "NXxNY" (default 640x320).
+    #[arg(long, value_name = "NXxNY", value_parser = parse_grid)]
+    pub grid: Option<(u16, u16)>,
     /// The instruction.
     pub instruction: String,
+}
+
+/// `--grid NXxNY`: two positive cell counts.
+fn parse_grid(s: &str) -> Result<(u16, u16), String> {
+    let (x, y) = s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not NXxNY, e.g. 640x320"))?;
+    let n = |v: &str| v.trim().parse::<u16>().ok().filter(|&n| n > 0);
+    match (n(x), n(y)) {
+        (Some(x), Some(y)) => Ok((x, y)),
+        _ => Err(format!("{s:?}: both cell counts must be whole numbers from 1 to 65535")),
+    }
 }
 
 /// A ranked candidate in the JSON output.
@@ -173,6 +186,7 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     let config = lingo_runtime::PlacementOptions {
         min_similarity: args.min_similarity,
         top_k: args.top_k,
+        grid: args.grid.unwrap_or((lingo_core::DEFAULT_NX, lingo_core::DEFAULT_NY)),
         ..lingo_runtime::PlacementOptions::default()
     };
     let mut g = ground(&loaded, &scene, parse, &skills, &config)?;

@@ -23,8 +23,10 @@ pub struct EmbeddedObject {
     pub center: [f32; 2],
     /// Footprint size, metres.
     pub size: [f32; 2],
-    /// The visual feature, the encoder's dimension.
-    pub feature: Vec<f32>,
+    /// Its label (sent with the feature; in text mode, alone).
+    pub label: String,
+    /// The visual feature, the encoder's dimension (`None` in text mode when the file has none).
+    pub feature: Option<Vec<f32>>,
 }
 
 /// A scene file with every object's feature resolved.
@@ -38,6 +40,32 @@ pub struct EmbeddedScene {
     pub encoder_id: String,
     /// The feature dimension.
     pub dim: usize,
+}
+
+/// A scene file in text mode: every object with its label, and the file's `feature` only where
+/// it has one (then `encoder` names the encoder it belongs to); the daemon embeds the rest.
+pub fn text_scene(file: &SceneFile, encoder: Option<&dyn TextEncoder>) -> anyhow::Result<EmbeddedScene> {
+    let mut scene = match encoder {
+        Some(e) if file.objects.iter().any(|o| o.feature.is_some()) => embed_scene(file, e)?,
+        _ => {
+            ensure!(
+                file.objects.iter().all(|o| o.feature.is_none()),
+                "the scene file has features: name their encoder with --encoder"
+            );
+            EmbeddedScene {
+                workspace: (file.workspace.min, file.workspace.max),
+                objects: Vec::new(),
+                encoder_id: String::new(),
+                dim: 0,
+            }
+        }
+    };
+    scene.objects = file
+        .objects
+        .iter()
+        .map(|o| EmbeddedObject { id: o.id, center: o.center, size: o.size, label: o.label.clone(), feature: o.feature.clone() })
+        .collect();
+    Ok(scene)
 }
 
 /// Resolves each object's feature: the file's `feature` when present (it must have the
@@ -61,7 +89,7 @@ pub fn embed_scene(file: &SceneFile, encoder: &dyn TextEncoder) -> anyhow::Resul
             }
             None => encoder.encode(&o.label).with_context(|| format!("object {}: encoding its label", o.id))?,
         };
-        objects.push(EmbeddedObject { id: o.id, center: o.center, size: o.size, feature });
+        objects.push(EmbeddedObject { id: o.id, center: o.center, size: o.size, label: o.label.clone(), feature: Some(feature) });
     }
     Ok(EmbeddedScene {
         workspace: (file.workspace.min, file.workspace.max),
@@ -76,21 +104,10 @@ impl EmbeddedScene {
     pub fn fill(&self, sequence: u64, timestamp_ns: u64, s: &mut SceneGraph) -> Result<(), FillError> {
         s.begin(sequence, timestamp_ns, self.workspace, &self.encoder_id, self.dim)?;
         for o in &self.objects {
-            s.push_object(o.id, o.center, o.size, &o.feature)?;
+            s.push_labelled(o.id, o.center, o.size, &o.label, o.feature.as_deref())?;
         }
         Ok(())
     }
-
-    /// The features as one row per object (the layout `Session::new` takes).
-    pub fn feature_rows(&self) -> Vec<f32> {
-        self.objects.iter().flat_map(|o| o.feature.iter().copied()).collect()
-    }
-}
-
-/// The text the encoder sees for a predicate: its canonical name with hyphens as spaces
-/// ("above-left" -> "above left"), the rule lingo-export trains with (`predicate_phrase`).
-pub fn predicate_phrase(p: Predicate) -> String {
-    p.name().replace('-', " ")
 }
 
 /// One relation with both phrases embedded.
@@ -116,7 +133,7 @@ pub fn embed_relations(parse: &Parse, encoder: &dyn TextEncoder) -> anyhow::Resu
                 reference: r.reference.clone(),
                 predicate: r.predicate,
                 ref_emb: encoder.encode(&r.reference).with_context(|| format!("encoding `{}`", r.reference))?,
-                pred_emb: encoder.encode(&predicate_phrase(r.predicate))?,
+                pred_emb: encoder.encode(r.predicate.phrase())?,
             })
         })
         .collect()
@@ -133,7 +150,17 @@ pub fn fill_request(
     r.begin(sequence, encoder.id(), encoder.dim())?;
     r.top_k = top_k;
     for rel in relations {
-        r.push_relation(&rel.reference, rel.predicate.name(), &rel.ref_emb, &rel.pred_emb)?;
+        r.push_relation(&rel.reference, rel.predicate, &rel.ref_emb, &rel.pred_emb)?;
+    }
+    Ok(())
+}
+
+/// Writes a parse into a zeroed request in text mode: the daemon embeds the phrases.
+pub fn fill_text_request(parse: &Parse, sequence: u64, top_k: u32, r: &mut GroundRequest) -> Result<(), FillError> {
+    r.begin(sequence, "", 0)?;
+    r.top_k = top_k;
+    for rel in &parse.target {
+        r.push_text_relation(&rel.reference, rel.predicate)?;
     }
     Ok(())
 }
@@ -157,8 +184,9 @@ mod tests {
         )
         .unwrap();
         let s = embed_scene(&file, &enc).unwrap();
-        assert_eq!(s.objects[0].feature, enc.encode("green ring").unwrap());
-        assert_eq!(s.objects[1].feature, vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(s.objects[0].feature, Some(enc.encode("green ring").unwrap()));
+        assert_eq!(s.objects[1].feature, Some(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        assert_eq!(s.objects[1].label, "gray cube");
         let mut g = SceneGraph::boxed_zeroed();
         s.fill(9, 5, &mut g).unwrap();
         assert_eq!((g.sequence, g.object_count, g.feature_dim), (9, 2, 8));
@@ -184,14 +212,18 @@ mod tests {
         let rels = embed_relations(&p, &enc).unwrap();
         assert!(!rels.is_empty());
         for r in &rels {
-            assert_eq!(r.pred_emb, enc.encode(&predicate_phrase(r.predicate)).unwrap());
+            assert_eq!(r.pred_emb, enc.encode(r.predicate.phrase()).unwrap());
             assert_eq!(r.ref_emb, enc.encode(&r.reference).unwrap());
         }
         let mut q = GroundRequest::boxed_zeroed();
         fill_request(&rels, &enc, 4, 3, &mut q).unwrap();
         assert_eq!(q.relations().len(), rels.len());
-        assert_eq!(q.relations()[0].predicate.as_str(), Some(rels[0].predicate.name()));
+        assert_eq!(q.relations()[0].predicate, rels[0].predicate.code());
         lingo_runtime::ipc::check_request(&q, None).unwrap();
-        assert_eq!(predicate_phrase(Predicate::AboveLeft), "above left");
+        let mut t = GroundRequest::boxed_zeroed();
+        fill_text_request(&p, 5, 3, &mut t).unwrap();
+        assert_eq!(t.relations()[0].reference.as_str(), Some(rels[0].reference.as_str()));
+        assert!(!t.has_embeddings());
+        lingo_runtime::ipc::check_request(&t, None).unwrap();
     }
 }

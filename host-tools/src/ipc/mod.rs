@@ -10,14 +10,15 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use lingo_runtime::ipc::{
-    DEFAULT_PREFIX, Endpoint, GoalReply, GoalSubscriber, GroundClient, IpcError, SOURCE_ID_KNOWN, ScenePublisher,
-    now_ns,
+    DEFAULT_PREFIX, Endpoint, GoalReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
+    ScenePublisher, now_ns,
 };
 
 use crate::encoders::load_by_id;
 use crate::parse::{Parser as _, RulesParser};
 use crate::scene_file::SceneFile;
-use embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
+use crate::parse::ROBOT_SOURCE;
+use embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request, fill_text_request, text_scene};
 
 /// The IPC client subcommands of `lingo`.
 #[derive(clap::Subcommand, Debug)]
@@ -46,6 +47,10 @@ pub struct PerceiveArgs {
     /// The encoder for labels without a `feature`; must be the model's.
     #[arg(long, default_value = DEFAULT_ENCODER)]
     pub encoder: String,
+    /// Text mode: send the labels and let the daemon embed them with its model's encoder
+    /// (objects with a file `feature` still send it, with `--encoder`'s id).
+    #[arg(long)]
+    pub text: bool,
     /// Service-name prefix.
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
@@ -71,9 +76,16 @@ pub struct SendArgs {
     /// Ranked alternatives to ask for (0 to 8).
     #[arg(long, default_value_t = 3)]
     pub top_k: u32,
-    /// The moved object's id in the scene (its footprint keeps the goal inside the workspace).
-    #[arg(long)]
+    /// The moved object's id in the scene (default: the parse's source, sent as a label for
+    /// the daemon to match, unless the robot moves itself).
+    #[arg(long, conflicts_with = "no_source")]
     pub source_id: Option<u32>,
+    /// Name no moved object: the goal is a point (the daemon does not match the source).
+    #[arg(long)]
+    pub no_source: bool,
+    /// Text mode: send the phrases and let the daemon embed them with its model's encoder.
+    #[arg(long)]
+    pub text: bool,
     /// The request's sequence number (default: derived from the clock).
     #[arg(long)]
     pub sequence: Option<u64>,
@@ -119,8 +131,12 @@ fn node_name(what: &str) -> String {
 /// `lingo perceive`.
 pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
     let file = SceneFile::read(&a.scene)?;
-    let encoder = load_by_id(&a.encoder)?;
-    let scene = embed_scene(&file, encoder.as_ref())?;
+    let scene = if a.text {
+        let encoder = if file.objects.iter().any(|o| o.feature.is_some()) { Some(load_by_id(&a.encoder)?) } else { None };
+        text_scene(&file, encoder.as_deref())?
+    } else {
+        embed_scene(&file, load_by_id(&a.encoder)?.as_ref())?
+    };
     let ep = Endpoint::new(&a.prefix, &node_name("perceive"))?;
     let publisher = ScenePublisher::new(&ep)?;
     let rate = a.rate.unwrap_or(10.0);
@@ -132,7 +148,7 @@ pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
     eprintln!(
         "published scene {sequence} ({} objects, encoder {}) on {}",
         scene.objects.len(),
-        scene.encoder_id,
+        if scene.encoder_id.is_empty() { "none: labels only" } else { scene.encoder_id.as_str() },
         ep.names().scene
     );
     if a.once {
@@ -167,6 +183,8 @@ fn reply_json(reply: &GoalReply, parse: Option<&crate::parse::Parse>) -> serde_j
         "scene_sequence": reply.scene_sequence,
         "steps": reply.step_count,
         "compute_us": reply.compute_us,
+        "source_id": (reply.flags & REPLY_SOURCE != 0).then_some(reply.source_id),
+        "contained": reply.flags & REPLY_CONTAINED != 0,
     });
     if let Some(p) = parse {
         v["parse"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);
@@ -187,18 +205,25 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
         bail!("--timeout {} must be a positive number of seconds", a.timeout);
     }
     let parse = RulesParser.parse(&a.instruction)?;
-    let encoder = load_by_id(&a.encoder)?;
-    let relations = embed_relations(&parse, encoder.as_ref())?;
+    let encoder = if a.text { None } else { Some(load_by_id(&a.encoder)?) };
+    let relations = match &encoder {
+        Some(e) => embed_relations(&parse, e.as_ref())?,
+        None => Vec::new(),
+    };
     let ep = Endpoint::new(&a.prefix, &node_name("send"))?;
     let client = GroundClient::new(&ep)?;
     let sequence = a.sequence.unwrap_or_else(|| now_ns() / 1000);
     let reply = client
         .request(
             |r| {
-                fill_request(&relations, encoder.as_ref(), sequence, a.top_k, r)?;
+                match &encoder {
+                    Some(e) => fill_request(&relations, e.as_ref(), sequence, a.top_k, r)?,
+                    None => fill_text_request(&parse, sequence, a.top_k, r)?,
+                }
                 if let Some(id) = a.source_id {
-                    r.source_flags |= SOURCE_ID_KNOWN;
-                    r.source_id = id;
+                    r.set_source_id(id);
+                } else if !a.no_source && parse.source != ROBOT_SOURCE {
+                    r.set_source_label(&parse.source)?;
                 }
                 Ok(())
             },

@@ -1,14 +1,16 @@
-//! A tiny seeded random number generator whose stream never changes between versions.
+//! The benchmark generators' random draws: lingo-core's SplitMix64 with a per-task stream and
+//! the range, choice and shuffle helpers the generators use.
 //!
 //! The benchmark files must be byte-identical for the same seed on every machine and every
-//! future build, so the generator is SplitMix64 written out here rather than a crate whose
-//! stream may change with its version.
+//! future build, so the generator is lingo-core's SplitMix64 (a fixed, published algorithm)
+//! rather than a crate whose stream may change with its version, and every helper here is part
+//! of the stream: change none of them.
 
-/// SplitMix64 (Steele, Lea and Flood 2014).
+use lingo_core::rng::SplitMix64;
+
+/// lingo-core's [`SplitMix64`], seeded from an episode seed and a stream name.
 #[derive(Clone, Debug)]
-pub struct Rng {
-    state: u64,
-}
+pub struct Rng(SplitMix64);
 
 impl Rng {
     /// A generator for one episode: the episode seed mixed with a stream name (the task), so
@@ -20,21 +22,17 @@ impl Rng {
             h ^= u64::from(b);
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
-        Rng { state: seed ^ h }
+        Rng(SplitMix64::new(seed ^ h))
     }
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
 
     /// Uniform in [0, 1) with 53 bits of precision.
     pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.next_f64()
     }
 
     /// Uniform in [lo, hi), rounded to f32 (the precision of scene files).
@@ -87,12 +85,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn splitmix_reference_values() {
-        // The published SplitMix64 outputs for state 0 (no stream mixing: FNV of "" cancels
-        // against its own offset basis only when xored, so build the state directly).
-        let mut r = Rng { state: 0 };
+    fn the_stream_is_splitmix64_of_the_seed_xor_the_stream_hash() {
+        // FNV-1a of the empty stream name is its offset basis, so the seed equal to the basis
+        // gives SplitMix64's state 0, whose published outputs these are.
+        let mut r = Rng::new(0xcbf2_9ce4_8422_2325, "");
         assert_eq!(r.next_u64(), 0xe220_a839_7b1d_cdaf);
         assert_eq!(r.next_u64(), 0x6e78_9e6a_a1b9_65f4);
+        // A pinned value of one task stream: a changed hash or helper shows up here first.
+        let mut a = Rng::new(7, "left-seen-colors");
+        let mut b = SplitMix64::new(7 ^ fnv1a("left-seen-colors"));
+        assert_eq!(a.next_u64(), b.next_u64());
+        assert_eq!(a.unit(), b.next_f64());
+    }
+
+    fn fnv1a(s: &str) -> u64 {
+        s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
     }
 
     #[test]

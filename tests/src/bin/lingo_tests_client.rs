@@ -1,17 +1,23 @@
-//! `lingo perceive | send | watch` for the cross-process tests: the same subcommands and the
-//! same `run` as the `lingo` binary, built in this package so that `cargo test` builds it and
-//! the tests find it through `CARGO_BIN_EXE_lingo-tests-client`.
+//! `lingo perceive | send | watch | ground` for the cross-process tests: the same subcommands
+//! and the same `run` functions as the `lingo` binary, built in this package so that `cargo
+//! test` builds it and the tests find it through `CARGO_BIN_EXE_lingo-tests-client`.
 
 use clap::Parser;
 
-/// The IPC subcommands of `lingo`.
+/// The IPC subcommands of `lingo`, and `lingo ground`.
 #[derive(Parser, Debug)]
 #[command(name = "lingo")]
-struct Cli {
-    #[command(subcommand)]
-    command: lingo_host_tools::ipc::IpcCommand,
+enum Cli {
+    /// `lingo ground`.
+    Ground(lingo_host_tools::ground::cli::GroundArgs),
+    /// `lingo perceive | send | watch`.
+    #[command(flatten)]
+    Ipc(lingo_host_tools::ipc::IpcCommand),
 }
 
 fn main() -> std::process::ExitCode {
-    lingo_host_tools::ipc::run(Cli::parse().command)
+    match Cli::parse() {
+        Cli::Ground(args) => lingo_host_tools::ground::cli::run(args),
+        Cli::Ipc(cmd) => lingo_host_tools::ipc::run(cmd),
+    }
 }

@@ -181,7 +181,12 @@ pub(crate) fn daemon(prefix: &str, staleness_ms: u64) -> Proc {
 
 /// [`daemon`] with another grid.
 pub(crate) fn daemon_on_grid(prefix: &str, staleness_ms: u64, grid: (u16, u16)) -> Proc {
-    let model = model().to_str().expect("utf-8 path").to_string();
+    daemon_with(model(), prefix, staleness_ms, grid)
+}
+
+/// [`daemon`] with another model file and grid.
+pub(crate) fn daemon_with(model: &Path, prefix: &str, staleness_ms: u64, grid: (u16, u16)) -> Proc {
+    let model = model.to_str().expect("utf-8 path").to_string();
     let grid = format!("{}x{}", grid.0, grid.1);
     let staleness = staleness_ms.to_string();
     let d = Proc::spawn(

@@ -3,15 +3,14 @@
 
 use std::time::Duration;
 
-use lingo_core::{Aabb, Grid, Point, Vector};
 use lingo_host_tools::encoders::load_by_id;
-use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request, predicate_phrase};
+use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
 use lingo_host_tools::parse::{Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{ErrorCode, GoalReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
-use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
+use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
 
-use crate::common::{self, CLIENT, DIM, GRID, Proc};
+use crate::common::{self, CLIENT, GRID, Proc};
 
 const INSTRUCTION: &str = "put the cyan bowl above the chocolate and left of the silver spoon";
 
@@ -30,25 +29,28 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
 
     let reply = common::send(&prefix, INSTRUCTION, 20.0, 41).json();
 
-    // The same grounding in this process: same model file, same encoder, same parse.
-    let est = Estimator::load(common::model(), EncoderSpec { id: DEFAULT_ENCODER, dim: DIM }).unwrap();
-    let enc = load_by_id(DEFAULT_ENCODER).unwrap();
-    let scene = embed_scene(&SceneFile::parse(common::SCENE7).unwrap(), enc.as_ref()).unwrap();
-    let boxes: Vec<Aabb> = scene
+    // The same grounding in this process: same model file, the pipeline, the same parse with
+    // the source named by label, as `lingo send` sends it.
+    let pipeline = Pipeline::load(common::model()).unwrap();
+    let file = SceneFile::parse(common::SCENE7).unwrap();
+    let objects: Vec<ObjectInput<'_>> = file
         .objects
         .iter()
-        .map(|o| Aabb::from_center_size(Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1])).unwrap())
+        .map(|o| ObjectInput { id: o.id, bbox: o.bbox().unwrap(), label: Some(&o.label), feature: None })
         .collect();
     let parse = RulesParser.parse(INSTRUCTION).unwrap();
-    let relations = embed_relations(&parse, enc.as_ref()).unwrap();
-    assert_eq!(relations.len(), 2);
-    let mut session = Session::from_boxes(&est, &boxes, &scene.feature_rows()).unwrap();
-    for r in &relations {
-        session.step(Relation { ref_emb: &r.ref_emb, pred_emb: &r.pred_emb }).unwrap();
-    }
-    let workspace = Aabb::new(Point::new(0.0, 0.0), Point::new(1.0, 0.5)).unwrap();
-    let grid = Grid::new(workspace, GRID.0, GRID.1).unwrap();
-    let g = session.ground(&GroundOptions { top_k: 3, ..GroundOptions::new(grid) }).unwrap();
+    assert_eq!(parse.target.len(), 2);
+    let relations: Vec<RelationInput<'_>> =
+        parse.target.iter().map(|r| RelationInput::text(r.predicate, &r.reference)).collect();
+    let placed = pipeline
+        .ground(
+            &SceneInput { workspace: file.workspace_box().unwrap(), objects: &objects },
+            &Moved { object: Some(ObjectRef::Label(&parse.source)), footprint: None },
+            &relations,
+            &PlacementOptions { grid: GRID, ..PlacementOptions::default() },
+        )
+        .unwrap();
+    let g = placed.grounding;
 
     // Same code, same floats: equal to the bit (JSON prints f32 exactly).
     assert_eq!(f32s(&reply["goal"]), vec![g.goal.point.x, g.goal.point.y], "{reply}");
@@ -64,6 +66,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     assert_eq!(reply["request_sequence"], 41);
     assert_eq!(reply["steps"], 2);
     assert_eq!(reply["parse"]["source"], "cyan bowl");
+    assert_eq!(reply["source_id"], 3, "the label resolved to the bowl");
 
     // The planner's view: the published goal is the reply's.
     assert!(watch.wait_exit(Duration::from_secs(20)).success());
@@ -76,13 +79,6 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     assert!(status.success(), "daemon exit {status:?}: {:#?}", daemon.log());
     assert!(daemon.log().iter().any(|l| l.contains("stopping on a termination signal: 1 requests")), "{:#?}", daemon.log());
     assert!(daemon.log().iter().any(|l| l.contains("INFO  request 41 (2 relations")), "{:#?}", daemon.log());
-}
-
-#[test]
-fn the_predicate_phrase_is_the_one_lingo_export_trains_with() {
-    for p in lingo_core::Predicate::ALL {
-        assert_eq!(predicate_phrase(p), lingo_export::fit::data::predicate_phrase(p.name()));
-    }
 }
 
 /// Sends one request through the library client; `edit` breaks it after a valid fill.

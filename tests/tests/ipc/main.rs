@@ -3,6 +3,7 @@
 //! prefix so that the tests can run in parallel.
 
 mod common;
+mod equality;
 mod goal;
 mod restart;
 mod soak;

@@ -11,26 +11,17 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use lingo_core::rng::SplitMix64;
 use lingo_core::wire::{self, GoalRequest, MAX_REPLY_BYTES, MAX_REQUEST_BYTES};
 use lingo_core::{Aabb, Combination, Grid, Mixture, PlacementMask, Point, PolarComponent, Vector};
 
-/// SplitMix64: small, seeded, and the same on every platform.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
-        let u = (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
-        lo + (hi - lo) * u
-    }
+/// The one draw the cases need beyond lingo-core's [`SplitMix64::uniform`].
+trait IntDraw {
     /// Uniform integer in [lo, hi].
+    fn int(&mut self, lo: usize, hi: usize) -> usize;
+}
+
+impl IntDraw for SplitMix64 {
     fn int(&mut self, lo: usize, hi: usize) -> usize {
         lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
     }
@@ -117,7 +108,7 @@ fn cases() -> Vec<Case> {
 /// A seeded, realistic request for `c`: objects on the table, each step a mixture over some of
 /// them with softmax weights, distances of a few centimetres to a few decimetres.
 fn request(c: &Case, id: u32, seed: u64) -> GoalRequest {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64::new(seed);
     let (lo, hi) = c.workspace.unwrap_or(([0.0, 0.0], [1.0, 0.5]));
     let ws = Aabb::new(Point::new(lo[0], lo[1]), Point::new(hi[0], hi[1])).expect("valid workspace");
     let objects: Vec<(Point, Vector)> = (0..c.components.max(3))
@@ -240,7 +231,7 @@ mod tests {
 
     #[test]
     fn rng_is_seeded_and_in_range() {
-        let (mut a, mut b) = (Rng(7), Rng(7));
+        let (mut a, mut b) = (SplitMix64::new(7), SplitMix64::new(7));
         for _ in 0..1000 {
             let x = a.uniform(-1.0, 2.0);
             assert_eq!(x, b.uniform(-1.0, 2.0));

@@ -1,0 +1,211 @@
+//! The crate graph of DESIGN.md, checked on `cargo metadata`: the edges between workspace
+//! crates that must never exist, directly or through other workspace crates. Normal and build
+//! dependencies count, optional ones included whatever the features; dev-dependencies do not
+//! (lingo-runtime's and lingo-host-tools' tests write their model with lingo-export).
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::process::Command;
+
+use serde_json::Value;
+
+/// Workspace crate -> the workspace crates it depends on (normal or build), with the kind.
+type Graph = BTreeMap<String, Vec<(String, &'static str)>>;
+
+/// (crate, crates it must not reach, why).
+const FORBIDDEN: &[(&str, &[&str], &str)] = &[
+    (
+        "lingo-export",
+        &["lingo-host-tools"],
+        "host-tools is never depended on by export or runtime",
+    ),
+    (
+        "lingo-runtime",
+        &["lingo-host-tools"],
+        "host-tools is never depended on by export or runtime",
+    ),
+    (
+        "lingo-runtime",
+        &["lingo-suite", "lingo-export"],
+        "the runtime needs neither the benchmark suite nor training",
+    ),
+    (
+        "lingo-encoders",
+        &["lingo-runtime", "lingo-export", "lingo-host-tools"],
+        "the encoders crate sits below runtime, export and the CLI",
+    ),
+    (
+        "lingo-suite",
+        &["lingo-runtime", "lingo-export", "lingo-host-tools"],
+        "the suite crate sits below runtime, export and the CLI",
+    ),
+];
+
+/// The workspace's own dependency edges, from `cargo metadata --no-deps` (the packages'
+/// declared dependencies: no resolution, so optional dependencies are there whatever the
+/// features, and nothing is downloaded).
+fn workspace_graph() -> Graph {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let out = Command::new(&cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .current_dir(root)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {cargo} metadata: {e}"));
+    assert!(
+        out.status.success(),
+        "cargo metadata failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON");
+    graph_of(&meta)
+}
+
+fn graph_of(meta: &Value) -> Graph {
+    let members: BTreeSet<&str> = meta["workspace_members"]
+        .as_array()
+        .expect("workspace_members")
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    let packages: Vec<&Value> = meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .filter(|p| p["id"].as_str().is_some_and(|id| members.contains(id)))
+        .collect();
+    let names: BTreeSet<&str> = packages.iter().filter_map(|p| p["name"].as_str()).collect();
+    packages
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"]
+                .as_array()
+                .expect("dependencies")
+                .iter()
+                .filter_map(|d| {
+                    // `name` is the package's own name even when the dependency is renamed.
+                    let name = d["name"].as_str()?;
+                    let kind = match d["kind"].as_str() {
+                        None => "normal",
+                        Some("build") => "build",
+                        Some(_) => return None,
+                    };
+                    names.contains(name).then(|| (name.to_string(), kind))
+                })
+                .collect();
+            (p["name"].as_str().expect("name").to_string(), deps)
+        })
+        .collect()
+}
+
+/// The path from `from` to the first crate of `targets` it reaches, as `a -> b (kind) -> c
+/// (kind)`, or `None`.
+fn path_to<'a>(graph: &'a Graph, from: &'a str, targets: &[&str]) -> Option<String> {
+    let mut parent: BTreeMap<&str, (&str, &str)> = BTreeMap::new();
+    let mut queue = VecDeque::from([from]);
+    let mut seen = BTreeSet::from([from]);
+    while let Some(at) = queue.pop_front() {
+        if at != from && targets.contains(&at) {
+            let mut hops = vec![];
+            let mut cur = at;
+            while let Some(&(up, kind)) = parent.get(cur) {
+                hops.push(format!("{cur} ({kind})"));
+                cur = up;
+            }
+            hops.push(from.to_string());
+            hops.reverse();
+            return Some(hops.join(" -> "));
+        }
+        for (dep, kind) in graph.get(at).into_iter().flatten() {
+            let dep = dep.as_str();
+            if seen.insert(dep) {
+                parent.insert(dep, (at, *kind));
+                queue.push_back(dep);
+            }
+        }
+    }
+    None
+}
+
+/// Every forbidden edge of `graph`, one line each.
+fn violations(graph: &Graph) -> Vec<String> {
+    let mut found = Vec::new();
+    for &(from, targets, why) in FORBIDDEN {
+        for &t in targets {
+            if let Some(path) = path_to(graph, from, &[t]) {
+                found.push(format!("forbidden: {path} ({why})"));
+            }
+        }
+    }
+    let others: Vec<&str> = graph
+        .keys()
+        .map(String::as_str)
+        .filter(|&n| n != "lingo-core")
+        .collect();
+    if let Some(path) = path_to(graph, "lingo-core", &others) {
+        found.push(format!(
+            "forbidden: {path} (lingo-core depends on no other workspace crate)"
+        ));
+    }
+    found
+}
+
+#[test]
+fn the_crate_graph_has_no_forbidden_edge() {
+    let graph = workspace_graph();
+    for name in [
+        "lingo-core",
+        "lingo-runtime",
+        "lingo-export",
+        "lingo-host-tools",
+        "lingo-encoders",
+        "lingo-suite",
+    ] {
+        assert!(
+            graph.contains_key(name),
+            "{name} is not a workspace member: update this test with the crate graph"
+        );
+    }
+    let found = violations(&graph);
+    assert!(found.is_empty(), "{}\ngraph: {graph:#?}", found.join("\n"));
+}
+
+#[test]
+fn forbidden_edges_are_found_through_other_crates_and_dev_dependencies_are_not() {
+    let meta = |runtime_deps: Value| {
+        let pkg = |name: &str, deps: Value| serde_json::json!({"id": format!("path+file:///w#{name}@0.1.0"), "name": name, "dependencies": deps});
+        let dep = |name: &str, kind: Value| serde_json::json!({"name": name, "kind": kind});
+        serde_json::json!({
+            "workspace_members": ["path+file:///w#lingo-core@0.1.0", "path+file:///w#lingo-runtime@0.1.0",
+                                  "path+file:///w#lingo-encoders@0.1.0", "path+file:///w#lingo-host-tools@0.1.0"],
+            "packages": [
+                pkg("lingo-core", serde_json::json!([dep("libm", Value::Null)])),
+                pkg("lingo-runtime", runtime_deps),
+                pkg("lingo-encoders", serde_json::json!([dep("lingo-core", Value::Null), dep("lingo-host-tools", "build".into())])),
+                pkg("lingo-host-tools", serde_json::json!([])),
+            ]
+        })
+    };
+    let dep = |name: &str, kind: Value| serde_json::json!({"name": name, "kind": kind});
+    let ok = graph_of(&meta(serde_json::json!([
+        dep("lingo-core", Value::Null),
+        dep("lingo-host-tools", "dev".into())
+    ])));
+    let found = violations(&ok);
+    // Only the encoders' build dependency is wrong here; the runtime's dev-dependency is allowed.
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert!(
+        found[0].starts_with("forbidden: lingo-encoders -> lingo-host-tools (build)"),
+        "{found:?}"
+    );
+    let bad = graph_of(&meta(serde_json::json!([dep(
+        "lingo-encoders",
+        Value::Null
+    )])));
+    let found = violations(&bad);
+    assert!(
+        found.iter().any(|l| l.starts_with(
+            "forbidden: lingo-runtime -> lingo-encoders (normal) -> lingo-host-tools (build)"
+        )),
+        "{found:?}"
+    );
+}
