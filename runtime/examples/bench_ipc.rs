@@ -9,11 +9,11 @@
 //! and client at N = 7, M = 3, and writes DIR/e2e.json (latency percentiles, throughput, RSS).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Draws, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
 use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
 use lingo_runtime::core::{Grid, default_workspace};
@@ -261,11 +261,22 @@ fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-fn main() -> Result<(), Error> {
+/// Exit status 0, 2 for bad arguments, 1 when the bench fails; one `error: ...` line on stderr.
+fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.as_slice() {
+    let result = match args.as_slice() {
         [cmd, dir] if cmd == "prepare" => prepare(&PathBuf::from(dir)),
         [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon)),
-        _ => Err("usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON".into()),
+        _ => {
+            eprintln!("error: usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
     }
 }

@@ -10,10 +10,11 @@
 
 use std::collections::HashMap;
 use std::cell::RefCell;
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Draws, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, build_edges, default_workspace};
 use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, ModelMetadata, Relation, Session};
 use tract_onnx::prelude::*;
@@ -184,12 +185,38 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
     Ok(())
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// Exit status 0, 2 for bad arguments or an unreadable model file, 1 when the bench fails; one
+/// `error: ...` line on stderr.
+fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (bytes, id) = match args.as_slice() {
-        [] => (init_model()?, "minilm-l3-v2".to_string()),
-        [path, id] => (std::fs::read(path)?, id.clone()),
-        _ => return Err("usage: bench_step [MODEL.onnx ENCODER_ID]".into()),
+    let model = match args.as_slice() {
+        [] => None,
+        [path, id] => match std::fs::read(path) {
+            Ok(bytes) => Some((bytes, id.clone())),
+            Err(e) => {
+                eprintln!("error: cannot read {path}: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        _ => {
+            eprintln!("error: usage: bench_step [MODEL.onnx ENCODER_ID]");
+            return ExitCode::from(2);
+        }
+    };
+    match run(model) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The bench on the given model file's bytes and encoder id, or on the in-memory model.
+fn run(model: Option<(Vec<u8>, String)>) -> Result<(), Box<dyn std::error::Error>> {
+    let (bytes, id) = match model {
+        None => (init_model()?, "minilm-l3-v2".to_string()),
+        Some(file) => file,
     };
     let start = Instant::now();
     // The encoder dimension is whatever the file says; the id must match.

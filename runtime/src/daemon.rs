@@ -196,7 +196,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             std::process::id()
         ),
     );
-    let stats = server.run()?;
+    let stats = server.run().map_err(|e| ServeFailure(e.into()))?;
     log.line(
         LogLevel::Info,
         format_args!(
@@ -207,8 +207,22 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Serving failed after a clean start (exit status 1; a usage or setup error is 2). It reads
+/// as the error it wraps.
+#[derive(Debug)]
+struct ServeFailure(anyhow::Error);
+
+impl std::fmt::Display for ServeFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:#}", self.0)
+    }
+}
+
+impl std::error::Error for ServeFailure {}
+
 /// The daemon's `main` for the given arguments (the program name first): exit 0 after a clean
-/// shutdown, 2 with one line on stderr for a usage or setup error.
+/// shutdown, 2 with one `error: ...` line on stderr for a usage or setup error (flags, config
+/// file, model, services), 1 with one line when serving fails after the start.
 pub fn main_from<I, T>(args: I) -> ExitCode
 where
     I: IntoIterator<Item = T>,
@@ -219,7 +233,7 @@ where
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e:#}");
-                ExitCode::from(2)
+                ExitCode::from(if e.is::<ServeFailure>() { 1 } else { 2 })
             }
         },
         Err(e) => {

@@ -1,5 +1,6 @@
 //! The `lingo-export` binary: `init` writes a seeded model that tract runs, `inspect` shows its
-//! contract, and bad input exits with status 2 and one line on stderr.
+//! contract, bad input exits with status 2 and any other failure with 1, each with one
+//! `error: ...` line on stderr.
 
 use std::process::Command;
 
@@ -101,5 +102,34 @@ fn bad_arguments_exit_with_status_2_and_one_line() -> TractResult<()> {
         .args(["inspect", "/nonexistent/model.onnx"])
         .output()?;
     assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr)?;
+    assert!(
+        err.starts_with("error: ") && err.lines().count() == 1,
+        "{err}"
+    );
+    Ok(())
+}
+
+#[test]
+fn a_failure_that_is_not_bad_input_exits_with_status_1() -> TractResult<()> {
+    // A valid configuration whose output cannot be written.
+    let out = Command::new(BIN)
+        .args([
+            "init",
+            "--encoder-dim",
+            "16",
+            "--dh",
+            "8",
+            "--out",
+            "/nonexistent/x.onnx",
+        ])
+        .output()?;
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr)?;
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: writing /nonexistent/x.onnx"),
+        "{err}"
+    );
     Ok(())
 }

@@ -7,10 +7,12 @@
 //! Python user would write), and prints the medians, the ratios and whether every path found
 //! the same cell. Run it through scripts/bench-argmax.sh, which installs numpy first.
 //!
-//! Usage: bench-argmax [--seeds S] [--repeats R] [--python PYTHON]
+//! Usage: bench-argmax [--seeds S] [--repeats R] [--python PYTHON]. Exit status 0, 2 for bad
+//! arguments, 1 when a run fails (or the fast argmax disagrees with the dense one), with one
+//! `error: ...` line on stderr.
 
 use std::io::Write;
-use std::process::Command;
+use std::process::{Command, ExitCode};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -57,14 +59,42 @@ fn arg(args: &[String], flag: &str, default: &str) -> String {
     args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1)).cloned().unwrap_or_else(|| default.to_string())
 }
 
-fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let seeds: u64 = arg(&args, "--seeds", "8").parse().context("--seeds")?;
-    let repeats: usize = arg(&args, "--repeats", "5").parse().context("--repeats")?;
-    let python = arg(&args, "--python", "python3");
+/// The command line: problems per M, runs per problem, the Python interpreter.
+struct Options {
+    seeds: u64,
+    repeats: usize,
+    python: String,
+}
+
+fn options(args: &[String]) -> Result<Options> {
+    let seeds: u64 = arg(args, "--seeds", "8").parse().context("--seeds")?;
+    let repeats: usize = arg(args, "--repeats", "5").parse().context("--repeats")?;
+    let python = arg(args, "--python", "python3");
     if seeds == 0 || repeats == 0 {
         bail!("--seeds and --repeats must be at least 1");
     }
+    Ok(Options { seeds, repeats, python })
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    let opts = match options(&args) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(opts) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
     let grid = Grid::default();
     let ws = grid.workspace();
     struct Row {

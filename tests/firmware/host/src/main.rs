@@ -204,7 +204,7 @@ fn hex(bytes: &[u8]) -> String {
 
 fn main() -> ExitCode {
     let Some(dir) = std::env::args_os().nth(1).map(PathBuf::from) else {
-        eprintln!("usage: lingo-firmware-host DIR (writes DIR/requests.bin and DIR/expected.txt)");
+        eprintln!("error: usage: lingo-firmware-host DIR (writes DIR/requests.bin and DIR/expected.txt)");
         return ExitCode::from(2);
     };
     let mut requests = Vec::new();
