@@ -1,0 +1,110 @@
+//! Text mode's cost: the pipeline's embedding stage (labels, reference phrases, predicate
+//! phrases) for a request in embedded mode, in text mode on a fresh pipeline (every text
+//! encoded), and in text mode once the texts are cached, with the shipped model and its static
+//! encoder. Prints one table; run `cargo run --release -p lingo-runtime --example bench_text`.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use lingo_core::{Aabb, Point, Predicate, Vector};
+use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
+
+const LABELS: [&str; 7] =
+    ["cyan bowl", "chocolate bar", "silver spoon", "red cube", "green ring", "yellow block", "blue plate"];
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/lingo-default.onnx");
+    let reps = 50;
+    let boxes: Vec<Aabb> = (0..LABELS.len())
+        .map(|i| Aabb::from_center_size(Point::new(0.1 + 0.13 * i as f32, 0.1 + 0.05 * (i % 3) as f32), Vector::new(0.05, 0.05)))
+        .collect::<Result<_, _>>()?;
+    let relations = [RelationInput::text(Predicate::Above, "chocolate"), RelationInput::text(Predicate::Left, "silver spoon")];
+    // A small grid: the embedding stage is what is measured here.
+    let options = PlacementOptions { grid: (64, 32), top_k: 0, ..PlacementOptions::default() };
+    let workspace = lingo_core::default_workspace();
+
+    // Embedded mode: the client's features and embeddings.
+    let pipeline = Pipeline::load(&model)?;
+    let enc = pipeline.encoder();
+    let features: Vec<Vec<f32>> = LABELS.iter().map(|l| enc.encode(l)).collect::<Result<_, _>>()?;
+    let embedded: Vec<(Vec<f32>, Vec<f32>)> = relations
+        .iter()
+        .map(|r| Ok((enc.encode(r.reference)?, enc.encode(r.predicate.phrase())?)))
+        .collect::<anyhow::Result<_>>()?;
+    let objects_emb: Vec<ObjectInput<'_>> = LABELS
+        .iter()
+        .zip(&boxes)
+        .zip(&features)
+        .enumerate()
+        .map(|(i, ((l, b), f))| ObjectInput { id: i as u32, bbox: *b, label: Some(l), feature: Some(f) })
+        .collect();
+    let rel_emb: Vec<RelationInput<'_>> = relations
+        .iter()
+        .zip(&embedded)
+        .map(|(r, (a, b))| RelationInput { embeddings: Some((a, b)), ..*r })
+        .collect();
+    let objects_text: Vec<ObjectInput<'_>> =
+        objects_emb.iter().map(|o| ObjectInput { feature: None, ..*o }).collect();
+    let moved = Moved { object: Some(ObjectRef::Id(0)), footprint: None };
+    let moved_label = Moved { object: Some(ObjectRef::Label("cyan bowl")), footprint: None };
+
+    let ground = |p: &Pipeline, objects: &[ObjectInput<'_>], rels: &[RelationInput<'_>], m: &Moved<'_>| {
+        let t = Instant::now();
+        let placed = p.ground(&SceneInput { workspace, objects }, m, rels, &options)?;
+        anyhow::Ok((placed.encode_time, t.elapsed(), placed.grounding.goal.point))
+    };
+    let mut rows = Vec::new();
+    for (name, objs, rels, m) in [
+        ("embedded", &objects_emb, &rel_emb, &moved),
+        ("text, moved by id", &objects_text, &relations.to_vec(), &moved),
+        ("text, moved by label", &objects_text, &relations.to_vec(), &moved_label),
+    ] {
+        let (mut first_enc, mut first_all, mut cached_enc, mut cached_all) = (vec![], vec![], vec![], vec![]);
+        let mut goal = None;
+        for _ in 0..reps {
+            // A fresh pipeline: nothing cached (the load is not timed).
+            let fresh = Pipeline::load(&model)?;
+            let (e, a, g) = ground(&fresh, objs, rels, m)?;
+            first_enc.push(e);
+            first_all.push(a);
+            let (e, a, g2) = ground(&fresh, objs, rels, m)?;
+            cached_enc.push(e);
+            cached_all.push(a);
+            assert_eq!(g, g2);
+            goal = Some(g);
+        }
+        rows.push((name, median(first_enc), median(cached_enc), median(first_all), median(cached_all), goal));
+    }
+    println!("pipeline embedding stage, 7 objects, 2 relations, static encoder, median of {reps} (64 x 32 grid)");
+    println!("| request | embed, first | embed, cached | cached / first | whole request, first | whole request, cached |");
+    println!("|---|---|---|---|---|---|");
+    for (name, fe, ce, fa, ca, _) in &rows {
+        println!(
+            "| {name} | {:.1} us | {:.1} us | {:.3} | {:.2} ms | {:.2} ms |",
+            fe.as_secs_f64() * 1e6,
+            ce.as_secs_f64() * 1e6,
+            ce.as_secs_f64() / fe.as_secs_f64().max(1e-12),
+            fa.as_secs_f64() * 1e3,
+            ca.as_secs_f64() * 1e3
+        );
+    }
+    let goals: Vec<_> = rows.iter().map(|r| r.5).collect();
+    anyhow::ensure!(goals.windows(2).all(|w| w[0] == w[1]), "modes disagree: {goals:?}");
+    println!("the three modes give the same goal: {:?}", goals[0]);
+    Ok(())
+}
