@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use lingo_core::{Aabb, Point, Predicate, Vector};
+use lingo_core::Predicate;
 use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
 
 const LABELS: [&str; 7] =
@@ -30,9 +30,7 @@ fn main() -> std::process::ExitCode {
 fn run() -> anyhow::Result<()> {
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/lingo-default.onnx");
     let reps = 50;
-    let boxes: Vec<Aabb> = (0..LABELS.len())
-        .map(|i| Aabb::from_center_size(Point::new(0.1 + 0.13 * i as f32, 0.1 + 0.05 * (i % 3) as f32), Vector::new(0.05, 0.05)))
-        .collect::<Result<_, _>>()?;
+    let boxes: Vec<[f32; 2]> = (0..LABELS.len()).map(|i| [0.1 + 0.13 * i as f32, 0.1 + 0.05 * (i % 3) as f32]).collect();
     let relations = [RelationInput::text(Predicate::Above, "chocolate"), RelationInput::text(Predicate::Left, "silver spoon")];
     // A small grid: the embedding stage is what is measured here.
     let options = PlacementOptions { grid: (64, 32), top_k: 0, ..PlacementOptions::default() };
@@ -51,7 +49,7 @@ fn run() -> anyhow::Result<()> {
         .zip(&boxes)
         .zip(&features)
         .enumerate()
-        .map(|(i, ((l, b), f))| ObjectInput { id: i as u32, bbox: *b, label: Some(l), feature: Some(f) })
+        .map(|(i, ((l, b), f))| ObjectInput { id: i as u32, center: *b, size: [0.05, 0.05], label: Some(l), feature: Some(f) })
         .collect();
     let rel_emb: Vec<RelationInput<'_>> = relations
         .iter()

@@ -51,7 +51,13 @@ pub fn episode_inputs(ep: &Episode) -> anyhow::Result<(Vec<ObjectInput<'_>>, Vec
         .objects
         .iter()
         .map(|o| {
-            Ok(ObjectInput { id: o.id, bbox: o.bbox()?, label: Some(&o.label), feature: o.feature.as_deref() })
+            Ok(ObjectInput {
+                id: o.id,
+                center: o.center,
+                size: o.size,
+                label: Some(&o.label),
+                feature: o.feature.as_deref(),
+            })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let relations = ep.parse.iter().map(|s| RelationInput::text(s.predicate, &s.reference)).collect();

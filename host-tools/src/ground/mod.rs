@@ -169,12 +169,16 @@ pub fn ground(
     }
     let skill = skills.best(encoder, &parse).map_err(GroundError::failure)?;
     let bad = GroundError::bad;
-    let boxes = scene.objects.iter().map(|o| o.bbox().map_err(bad)).collect::<Result<Vec<_>, _>>()?;
     let objects: Vec<ObjectInput<'_>> = scene
         .objects
         .iter()
-        .zip(&boxes)
-        .map(|(o, b)| ObjectInput { id: o.id, bbox: *b, label: Some(&o.label), feature: o.feature.as_deref() })
+        .map(|o| ObjectInput {
+            id: o.id,
+            center: o.center,
+            size: o.size,
+            label: Some(&o.label),
+            feature: o.feature.as_deref(),
+        })
         .collect();
     let input = SceneInput { workspace: scene.workspace_box().map_err(bad)?, objects: &objects };
     let labels: Labels = model.labels(&input)?;

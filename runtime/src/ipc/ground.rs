@@ -112,8 +112,8 @@ fn fill(
         .map(|o| {
             Ok(ObjectInput {
                 id: o.id,
-                bbox: Aabb::from_center_size(Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1]))
-                    .map_err(bad_scene)?,
+                center: o.center,
+                size: o.size,
                 label: (o.flags & OBJECT_LABEL != 0).then(|| o.label.display()),
                 feature: (o.flags & OBJECT_FEATURE != 0).then(|| scene.feature(o)),
             })
@@ -296,7 +296,8 @@ mod tests {
             .iter()
             .map(|(id, c, size, label)| ObjectInput {
                 id: *id,
-                bbox: Aabb::from_center_size(Point::new(c[0], c[1]), Vector::new(size[0], size[1])).unwrap(),
+                center: *c,
+                size: *size,
                 label: Some(label),
                 feature: None,
             })

@@ -50,8 +50,10 @@ pub fn default_model_path() -> PathBuf {
 pub struct ObjectInput<'a> {
     /// Its id, unique within the scene.
     pub id: u32,
-    /// Its footprint, scene frame, metres.
-    pub bbox: Aabb,
+    /// Its footprint centre (x, y), scene frame, metres.
+    pub center: [f32; 2],
+    /// Its full footprint size (width, depth), metres; also the moved footprint when it moves.
+    pub size: [f32; 2],
     /// Its label (needed when `feature` is `None`, and to name the moved object by label).
     pub label: Option<&'a str>,
     /// Its visual feature, the model's encoder dimension; `None`: the label's encoding.
@@ -497,7 +499,13 @@ impl Pipeline {
         }
         let encode_time = encode_start.elapsed();
 
-        let boxes: Vec<Aabb> = objects.iter().map(|o| o.bbox).collect();
+        let boxes: Vec<Aabb> = objects
+            .iter()
+            .map(|o| {
+                Aabb::from_center_size(lingo_core::Point::new(o.center[0], o.center[1]), Vector::new(o.size[0], o.size[1]))
+                    .map_err(|e| PipelineError::Geometry(format!("object {}: {e}", o.id)))
+            })
+            .collect::<Result<_, _>>()?;
         let mut session = Session::from_boxes(&self.estimator, &boxes, &features)?;
         // Rule 2: the moved object is never its own reference.
         let excluded = moved_index.filter(|_| objects.len() > 1);
@@ -533,12 +541,12 @@ impl Pipeline {
             if Some(i) == moved_index || entered.contains(&i) {
                 continue;
             }
-            obstacles.push(o.bbox);
+            obstacles.push(boxes[i]);
             obstacle_ids.push(o.id);
         }
         let footprint = match (moved.footprint, moved_index) {
             (Some(f), _) => f,
-            (None, Some(i)) => objects[i].bbox.size(),
+            (None, Some(i)) => Vector::new(objects[i].size[0], objects[i].size[1]),
             // The robot is not on the table: its goal is a point.
             (None, None) => Vector::new(0.0, 0.0),
         };
@@ -560,7 +568,7 @@ impl Pipeline {
             .iter()
             .zip(&steps)
             .find(|(r, _)| r.predicate == Predicate::In)
-            .map(|(_, s)| objects[s.attended].bbox);
+            .map(|(_, s)| boxes[s.attended]);
         let mut contained = None;
         if options.containment
             && let Some(inside) = container.and_then(|b| grid.within(b))

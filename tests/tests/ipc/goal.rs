@@ -36,7 +36,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     let objects: Vec<ObjectInput<'_>> = file
         .objects
         .iter()
-        .map(|o| ObjectInput { id: o.id, bbox: o.bbox().unwrap(), label: Some(&o.label), feature: None })
+        .map(|o| ObjectInput { id: o.id, center: o.center, size: o.size, label: Some(&o.label), feature: None })
         .collect();
     let parse = RulesParser.parse(INSTRUCTION).unwrap();
     assert_eq!(parse.target.len(), 2);
