@@ -1,5 +1,5 @@
 //! The LINGO-Space estimator network (REFERENCE.md 2) in candle: one call of
-//! [`Estimator::forward_step`] maps a scene graph, one (reference, predicate) pair and the
+//! [`Network::forward_step`] maps a scene graph, one (reference, predicate) pair and the
 //! previous state to one polar component per node and the next state.
 
 use candle_core::{DType, Device, Tensor};
@@ -94,7 +94,7 @@ impl EdgeTable {
 /// A directed scene-graph edge: node `src` sends a message to node `dst` (for the triplet
 /// (u, predicate, v), src = u and dst = v).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Edge {
+pub struct GraphEdge {
     /// Source node index.
     pub src: usize,
     /// Destination node index.
@@ -115,12 +115,12 @@ pub struct StepInputs {
     /// Predicate embedding, [d_in].
     pub pred_emb: Vec<f32>,
     /// Scene-graph edges.
-    pub edges: Vec<Edge>,
+    pub edges: Vec<GraphEdge>,
 }
 
 /// The network's outputs for one step; every per-node tensor has N rows.
 #[derive(Clone, Debug)]
-pub struct StepOutputs {
+pub struct StepTensors {
     /// log-softmax over nodes of the weight head, [N].
     pub log_w: Tensor,
     /// softplus of the distance head (model units), [N].
@@ -141,7 +141,7 @@ pub struct StepOutputs {
 
 /// The estimator: projections, GPS layers and heads, with their parameters.
 #[derive(Debug)]
-pub struct Estimator {
+pub struct Network {
     pub(crate) config: EstimatorConfig,
     pub(crate) table: EdgeTable,
     pub(crate) params: ParamStore,
@@ -156,7 +156,7 @@ pub struct Estimator {
     pub(crate) heads: Heads,
 }
 
-impl Estimator {
+impl Network {
     /// Builds the network, taking (or creating) every parameter from `params`.
     pub fn new(config: EstimatorConfig, table: EdgeTable, mut params: ParamStore) -> Result<Self> {
         config.validate()?;
@@ -192,7 +192,7 @@ impl Estimator {
             .collect::<Result<Vec<_>>>()?;
         let heads = Heads::new(ps, "heads", d)?;
         params.check_all_used()?;
-        Ok(Estimator {
+        Ok(Network {
             config,
             table,
             params,
@@ -278,15 +278,15 @@ impl Estimator {
         Ok(())
     }
 
-    /// One relation step. `state` is the previous step's [`StepOutputs::state`] (or
-    /// [`Estimator::zero_state`]); a training loop detaches it between steps. `train` supplies
+    /// One relation step. `state` is the previous step's [`StepTensors::state`] (or
+    /// [`Network::zero_state`]); a training loop detaches it between steps. `train` supplies
     /// dropout masks; `None` is evaluation mode, the network the ONNX file holds.
     pub fn forward_step(
         &self,
         x: &StepInputs,
         state: &Tensor,
         train: Option<&DropoutRng>,
-    ) -> Result<StepOutputs> {
+    ) -> Result<StepTensors> {
         self.check(x, state)?;
         let (dev, dt) = (&Device::Cpu, self.params.dtype());
         let (n, d_in, d_h) = (x.node_xy.len(), self.config.d_in, self.config.d_h);
@@ -329,7 +329,7 @@ impl Estimator {
         let inv_kappa = softplus(&flat(self.heads.inv_kappa.forward(&h)?)?)?;
         let kappa = (&inv_kappa + HEAD_EPS)?.recip()?;
         let state = h.max(0)?;
-        Ok(StepOutputs {
+        Ok(StepTensors {
             log_w,
             mu_d,
             var_d,
@@ -342,7 +342,7 @@ impl Estimator {
     }
 
     /// The edge list as index tensors plus the gathered predicate embeddings.
-    fn edges(&self, edges: &[Edge]) -> Result<GraphEdges> {
+    fn edges(&self, edges: &[GraphEdge]) -> Result<GraphEdges> {
         let dev = &Device::Cpu;
         let src: Vec<u32> = edges.iter().map(|e| e.src as u32).collect();
         let dst: Vec<u32> = edges.iter().map(|e| e.dst as u32).collect();
@@ -385,7 +385,7 @@ pub(crate) mod tests {
             .map(|_| [rng.uniform_f64(-1.0, 1.0) as f32, rng.uniform_f64(-0.5, 0.5) as f32])
             .collect();
         let edges = (0..e)
-            .map(|_| Edge {
+            .map(|_| GraphEdge {
                 src: rng.below(n),
                 dst: rng.below(n),
                 predicate: rng.below(predicates),
@@ -400,12 +400,12 @@ pub(crate) mod tests {
         }
     }
 
-    pub(crate) fn small(dtype: DType, seed: u64) -> Result<Estimator> {
+    pub(crate) fn small(dtype: DType, seed: u64) -> Result<Network> {
         let mut config = EstimatorConfig::new(6, 4);
         config.k = 2;
         let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, 6, 1);
         let ps = ParamStore::seeded(seed, dtype);
-        let est = Estimator::new(config, table, ps)?;
+        let est = Network::new(config, table, ps)?;
         est.params.perturb(seed + 1, 0.05)?;
         Ok(est)
     }
@@ -451,7 +451,7 @@ pub(crate) mod tests {
             }))
         ));
         let mut x = good.clone();
-        x.edges.push(Edge {
+        x.edges.push(GraphEdge {
             src: 0,
             dst: 3,
             predicate: 0,
@@ -461,7 +461,7 @@ pub(crate) mod tests {
             Err(Error::Input(InputError::EdgeNode { edge: 2, node: 3 }))
         ));
         let mut x = good.clone();
-        x.edges.push(Edge {
+        x.edges.push(GraphEdge {
             src: 0,
             dst: 1,
             predicate: 2,

@@ -1,6 +1,6 @@
 //! lingo-export: the LINGO-Space estimator in candle (for training) and its ONNX writer.
 //!
-//! - [`Estimator`] is the network of REFERENCE.md 2; [`Estimator::forward_step`] runs one
+//! - [`Network`] is the network of REFERENCE.md 2; [`Network::forward_step`] runs one
 //!   relation step.
 //! - [`step_loss`] is the objective of REFERENCE.md 5, [`Trainer`] the optimiser step.
 //! - [`onnx::write_model`] writes the evaluation-mode network as an ONNX file that
@@ -25,7 +25,7 @@ mod gradcheck;
 pub use config::EstimatorConfig;
 pub use error::{ConfigError, Error, InputError, Result};
 pub use estimator::{
-    DEFAULT_PREDICATES, Edge, EdgeTable, Estimator, HEAD_EPS, StepInputs, StepOutputs,
+    DEFAULT_PREDICATES, GraphEdge, EdgeTable, Network, HEAD_EPS, StepInputs, StepTensors,
 };
 pub use frame::Frame;
 pub use loss::{LossWeights, StepLoss, StepTarget, step_loss};

@@ -6,7 +6,7 @@ use candle_core::Tensor;
 
 use crate::bessel::kappa_minus_log_i0;
 use crate::error::{InputError, Result};
-use crate::estimator::StepOutputs;
+use crate::estimator::StepTensors;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
@@ -62,7 +62,7 @@ pub struct StepLoss {
 /// head, so it keeps its precision at kappa ~ 1e9. A goal exactly at the centre has phi = 0
 /// (atan2(0, 0) = 0).
 pub fn step_loss(
-    out: &StepOutputs,
+    out: &StepTensors,
     node_xy: &[[f32; 2]],
     target: &StepTarget,
     w: LossWeights,

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator, EstimatorConfig, Frame};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Network, EstimatorConfig, Frame};
 
 mod train_cmd;
 
@@ -87,7 +87,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             config.validate().map_err(bad_input)?;
             let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, encoder_dim, seed ^ 0x5eed);
-            let est = Estimator::seeded(config, table, seed)?;
+            let est = Network::seeded(config, table, seed)?;
             let info = ModelInfo {
                 encoder_id,
                 frame: Frame::REFERENCE,

@@ -109,7 +109,7 @@ pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
     let params = lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)
         .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
         .map_err(bad_input)?;
-    let est = lingo_export::Estimator::new(EstimatorConfig::new(encoder.dim(), a.dh), table, params)
+    let est = lingo_export::Network::new(EstimatorConfig::new(encoder.dim(), a.dh), table, params)
         .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
         .map_err(bad_input)?;
     let info = ModelInfo {

@@ -13,7 +13,7 @@ use std::process::{Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
 use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
 use lingo_runtime::core::{Grid, default_workspace};

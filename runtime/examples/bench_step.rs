@@ -14,7 +14,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, build_edges, default_workspace};
 use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, ModelMetadata, Relation, Session};
 use tract_onnx::prelude::*;

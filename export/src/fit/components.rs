@@ -8,7 +8,7 @@ use lingo_core::{Combination, Grid, Mixture, Point, PolarComponent, argmax};
 use lingo_suite::check::score_placement;
 use lingo_suite::episode::Episode;
 
-use crate::estimator::{Estimator, StepOutputs};
+use crate::estimator::{Network, StepTensors};
 use crate::frame::Frame;
 
 use super::data::GraphEpisode;
@@ -30,7 +30,7 @@ pub struct StepValues {
 
 impl StepValues {
     /// Copies the outputs of one evaluation-mode step out of their tensors.
-    pub fn from_outputs(out: &StepOutputs) -> anyhow::Result<Self> {
+    pub fn from_outputs(out: &StepTensors) -> anyhow::Result<Self> {
         let v = |t: &candle_core::Tensor| -> anyhow::Result<Vec<f32>> {
             Ok(t.to_dtype(DType::F32)?.flatten_all()?.to_vec1::<f32>()?)
         };
@@ -89,7 +89,7 @@ pub fn to_components(
 /// carried along, the steps' mixtures combined, the first maximum on an `nx` x `ny` grid over
 /// the workspace (no placement mask).
 pub fn ground(
-    est: &Estimator,
+    est: &Network,
     ep: &Episode,
     g: &GraphEpisode,
     frame: &Frame,
@@ -116,7 +116,7 @@ pub fn ground(
 /// The validation score: the mean over episodes of the task checker's score at the argmax
 /// (satisfied / relations, or the task's own metric).
 pub fn validation_score(
-    est: &Estimator,
+    est: &Network,
     episodes: &[Episode],
     graphs: &[GraphEpisode],
     frame: &Frame,

@@ -10,7 +10,7 @@ use lingo_suite::episode::Episode;
 use lingo_encoders::TextEncoder;
 use sha2::{Digest, Sha256};
 
-use crate::estimator::{DEFAULT_PREDICATES, Edge, EdgeTable, StepInputs};
+use crate::estimator::{DEFAULT_PREDICATES, GraphEdge, EdgeTable, StepInputs};
 use crate::frame::Frame;
 use crate::loss::StepTarget;
 
@@ -148,7 +148,7 @@ pub fn prepare(
         }
         node_feat.extend(f);
     }
-    let edges: Vec<Edge> = build_edges(&boxes)
+    let edges: Vec<GraphEdge> = build_edges(&boxes)
         .map_err(|e| anyhow::anyhow!("scene-graph edges: {e}"))?
         .iter()
         .map(|e| {
@@ -156,7 +156,7 @@ pub fn prepare(
                 .iter()
                 .position(|n| *n == e.predicate.name())
                 .context("an edge predicate missing from the edge table")?;
-            Ok(Edge {
+            Ok(GraphEdge {
                 src: e.src as usize,
                 dst: e.dst as usize,
                 predicate,

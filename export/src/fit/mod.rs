@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lingo_suite::episode::Episode;
 
 use crate::config::EstimatorConfig;
-use crate::estimator::{EdgeTable, Estimator};
+use crate::estimator::{EdgeTable, Network};
 use crate::frame::Frame;
 use crate::loss::{LossWeights, step_loss};
 use crate::nn::DropoutRng;
@@ -135,7 +135,7 @@ pub struct EpochReport {
 #[derive(Debug)]
 pub struct FitResult {
     /// The network with the best validation score's weights.
-    pub best: Estimator,
+    pub best: Network,
     /// 1-based epoch of the best score.
     pub best_epoch: usize,
     /// The best validation score.
@@ -160,13 +160,13 @@ pub fn fit(
         anyhow::bail!("no training episodes");
     }
     let est = match &cfg.init {
-        Some(path) => Estimator::new(
+        Some(path) => Network::new(
             cfg.estimator.clone(),
             table.clone(),
             ParamStore::load(path, DType::F32)?,
         )
         .map_err(|e| anyhow::anyhow!("initial weights {}: {e}", path.display()))?,
-        None => Estimator::seeded(cfg.estimator.clone(), table.clone(), cfg.seed)?,
+        None => Network::seeded(cfg.estimator.clone(), table.clone(), cfg.seed)?,
     };
     let mut trainer = Trainer::new(est.params(), cfg.optim)?;
     let dropout = DropoutRng::new(cfg.seed ^ 0xd50f_0a7e);
@@ -261,7 +261,7 @@ pub fn fit(
     bar.finish_and_clear();
     let final_digest = est.params().digest()?;
     let (best_epoch, best_score, weights) = best.expect("at least one epoch ran");
-    let best = Estimator::new(
+    let best = Network::new(
         cfg.estimator.clone(),
         table,
         ParamStore::from_tensors(weights.into_iter().collect(), DType::F32),

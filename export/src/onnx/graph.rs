@@ -1,12 +1,12 @@
 //! The estimator's evaluation-mode network as ONNX nodes, op for op the same computation as
-//! [`crate::Estimator::forward_step`] (docs/onnx-contract.md lists the inputs and outputs).
+//! [`crate::Network::forward_step`] (docs/onnx-contract.md lists the inputs and outputs).
 
 use candle_core::{DType, Tensor};
 use tract_onnx::pb::GraphProto;
 
 use super::builder::{Dim, Elem, GraphBuilder, f32_tensor, float, int, ints, string, tensor};
 use crate::error::Result;
-use crate::estimator::{Estimator, HEAD_EPS};
+use crate::estimator::{Network, HEAD_EPS};
 use crate::nn::attention::Attention;
 use crate::nn::encoding::frequencies;
 use crate::nn::gine::Gine;
@@ -39,7 +39,7 @@ fn values(t: &Tensor) -> Result<Vec<f32>> {
 }
 
 /// Emits the network into a graph.
-pub(crate) fn build(est: &Estimator) -> Result<GraphProto> {
+pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     let c = est.config();
     let (d_in, d) = (c.d_in, c.d_state());
     let mut b = GraphBuilder::default();

@@ -15,7 +15,7 @@ pub use builder::{Dim, Elem};
 pub use graph::{INPUTS, OUTPUTS};
 
 use crate::error::{Error, Result};
-use crate::estimator::Estimator;
+use crate::estimator::Network;
 use crate::frame::Frame;
 
 /// The contract version written as `lingo.format_version`; bumped on any incompatible change.
@@ -77,7 +77,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// The metadata entries, in key order.
-pub fn metadata(est: &Estimator, info: &ModelInfo) -> Result<BTreeMap<String, String>> {
+pub fn metadata(est: &Network, info: &ModelInfo) -> Result<BTreeMap<String, String>> {
     if !info.frame.is_valid() {
         return Err(Error::Metadata {
             key: keys::FRAME_SCALE,
@@ -133,7 +133,7 @@ pub fn metadata(est: &Estimator, info: &ModelInfo) -> Result<BTreeMap<String, St
 }
 
 /// The model as an ONNX `ModelProto`.
-pub fn model_proto(est: &Estimator, info: &ModelInfo) -> Result<ModelProto> {
+pub fn model_proto(est: &Network, info: &ModelInfo) -> Result<ModelProto> {
     let meta = metadata(est, info)?;
     Ok(ModelProto {
         ir_version: IR_VERSION,
@@ -156,12 +156,12 @@ pub fn model_proto(est: &Estimator, info: &ModelInfo) -> Result<ModelProto> {
 }
 
 /// The model as ONNX bytes.
-pub fn model_bytes(est: &Estimator, info: &ModelInfo) -> Result<Vec<u8>> {
+pub fn model_bytes(est: &Network, info: &ModelInfo) -> Result<Vec<u8>> {
     Ok(model_proto(est, info)?.encode_to_vec())
 }
 
 /// Writes the model to `path`.
-pub fn write_model(est: &Estimator, info: &ModelInfo, path: &Path) -> Result<()> {
+pub fn write_model(est: &Network, info: &ModelInfo, path: &Path) -> Result<()> {
     std::fs::write(path, model_bytes(est, info)?)?;
     Ok(())
 }

@@ -7,14 +7,14 @@ use std::path::PathBuf;
 
 use lingo_export::onnx::{self, INPUTS, ModelInfo, OUTPUTS};
 use lingo_export::{
-    DEFAULT_PREDICATES, Draws, Edge, EdgeTable, Estimator, EstimatorConfig, Frame, SplitMix64,
+    DEFAULT_PREDICATES, Draws, GraphEdge, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64,
     StepInputs,
 };
 use tract_onnx::prelude::*;
 
 const TOLERANCE: f32 = 1e-4;
 
-fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, edges: Vec<Edge>) -> StepInputs {
+fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, edges: Vec<GraphEdge>) -> StepInputs {
     let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
     let node_feat = v(n * d_in);
     let ref_emb = v(d_in);
@@ -31,9 +31,9 @@ fn scene(rng: &mut SplitMix64, d_in: usize, n: usize, edges: Vec<Edge>) -> StepI
     }
 }
 
-fn random_edges(rng: &mut SplitMix64, n: usize, e: usize) -> Vec<Edge> {
+fn random_edges(rng: &mut SplitMix64, n: usize, e: usize) -> Vec<GraphEdge> {
     (0..e)
-        .map(|_| Edge {
+        .map(|_| GraphEdge {
             src: rng.below(n),
             dst: rng.below(n),
             predicate: rng.below(2),
@@ -45,42 +45,42 @@ fn random_edges(rng: &mut SplitMix64, n: usize, e: usize) -> Vec<Edge> {
 fn scenes(d_in: usize) -> Vec<(&'static str, StepInputs)> {
     let mut rng = SplitMix64::new(2024);
     let dup = vec![
-        Edge {
+        GraphEdge {
             src: 1,
             dst: 0,
             predicate: 1,
         },
-        Edge {
+        GraphEdge {
             src: 2,
             dst: 0,
             predicate: 1,
         },
-        Edge {
+        GraphEdge {
             src: 3,
             dst: 0,
             predicate: 0,
         },
-        Edge {
+        GraphEdge {
             src: 0,
             dst: 1,
             predicate: 1,
         },
-        Edge {
+        GraphEdge {
             src: 4,
             dst: 5,
             predicate: 1,
         },
-        Edge {
+        GraphEdge {
             src: 6,
             dst: 5,
             predicate: 0,
         },
-        Edge {
+        GraphEdge {
             src: 6,
             dst: 5,
             predicate: 0,
         },
-        Edge {
+        GraphEdge {
             src: 5,
             dst: 6,
             predicate: 1,
@@ -131,7 +131,7 @@ fn temp_model(name: &str) -> PathBuf {
 fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
     let d_in = config.d_in;
     let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, d_in, seed + 1);
-    let est = Estimator::seeded(config, table, seed)?;
+    let est = Network::seeded(config, table, seed)?;
     // Generic values in every LayerNorm and zero-initialised bias.
     est.params().perturb(seed + 2, 0.05)?;
     let info = ModelInfo {
@@ -222,7 +222,7 @@ fn tract_matches_candle_at_the_default_sizes() -> TractResult<()> {
 
 #[test]
 fn written_inputs_carry_the_contract_names_and_symbolic_dims() -> TractResult<()> {
-    let est = Estimator::seeded(
+    let est = Network::seeded(
         EstimatorConfig::new(16, 8),
         EdgeTable::placeholder(&DEFAULT_PREDICATES, 16, 1),
         3,

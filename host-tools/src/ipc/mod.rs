@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use lingo_runtime::ipc::{
-    DEFAULT_PREFIX, Endpoint, GoalReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
+    DEFAULT_PREFIX, Endpoint, GroundReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
     ScenePublisher, now_ns,
 };
 
@@ -167,7 +167,7 @@ pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn reply_json(reply: &GoalReply, parse: Option<&crate::parse::Parse>) -> serde_json::Value {
+fn reply_json(reply: &GroundReply, parse: Option<&crate::parse::Parse>) -> serde_json::Value {
     let alternatives: Vec<serde_json::Value> = reply
         .alternatives()
         .iter()
@@ -192,7 +192,7 @@ fn reply_json(reply: &GoalReply, parse: Option<&crate::parse::Parse>) -> serde_j
     v
 }
 
-fn reply_line(reply: &GoalReply) -> String {
+fn reply_line(reply: &GroundReply) -> String {
     format!(
         "goal ({:.4}, {:.4}) log-density {:.3} entropy {:.3} request {} scene {}",
         reply.goal[0], reply.goal[1], reply.log_density, reply.entropy, reply.request_sequence, reply.scene_sequence

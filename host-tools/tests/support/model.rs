@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator, EstimatorConfig, Frame};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, EstimatorConfig, Frame, Network};
 use lingo_host_tools::encoders::{StaticEncoder, TextEncoder};
 
 /// D_H of the test model: small, so the debug-build tests stay fast.
@@ -20,7 +20,7 @@ pub(crate) fn model() -> &'static PathBuf {
         let encoder = StaticEncoder::embedded().expect("static encoder");
         let dim = encoder.dim();
         let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, dim, SEED + 1);
-        let net = Estimator::seeded(EstimatorConfig::new(dim, D_H), table, SEED).expect("network");
+        let net = Network::seeded(EstimatorConfig::new(dim, D_H), table, SEED).expect("network");
         let info = ModelInfo {
             encoder_id: encoder.id().to_string(),
             frame: Frame::REFERENCE,

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use lingo_core::{Aabb, Point, Predicate, Vector};
 
 use super::messages::{
-    AlternativeEntry, ErrorCode, GoalReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE, OBJECT_LABEL,
+    AlternativeEntry, ErrorCode, GroundReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE, OBJECT_LABEL,
     RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN,
     SceneGraph,
 };
@@ -76,7 +76,7 @@ fn fill(
     req: &GroundRequest,
     config: &ServiceConfig,
     now_ns: u64,
-    out: &mut GoalReply,
+    out: &mut GroundReply,
 ) -> Result<(), Rejection> {
     let meta = pipeline.estimator().metadata();
     let model = ModelSpec { encoder_id: &meta.encoder_id, dim: meta.encoder_dim };
@@ -184,7 +184,7 @@ pub fn ground_request(
     req: &GroundRequest,
     config: &ServiceConfig,
     now_ns: u64,
-    out: &mut GoalReply,
+    out: &mut GroundReply,
 ) -> Result<(), Rejection> {
     let start = Instant::now();
     out.request_sequence = req.sequence;
@@ -204,7 +204,7 @@ mod tests {
     use crate::{EncoderSpec, Estimator};
     use lingo_encoders::{HashEncoder, TextEncoder};
     use lingo_export::onnx::{ModelInfo, model_bytes};
-    use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame};
+    use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Network, EstimatorConfig, Frame};
 
     const D: usize = 8;
     const ENC: &str = "hash-v1-d8";
@@ -272,8 +272,8 @@ mod tests {
         ServiceConfig { grid: (64, 32), ..ServiceConfig::default() }
     }
 
-    fn run(p: &Pipeline, scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GoalReply>) {
-        let mut out = GoalReply::boxed_zeroed();
+    fn run(p: &Pipeline, scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GroundReply>) {
+        let mut out = GroundReply::boxed_zeroed();
         let r = ground_request(p, scene, req, &config(), now, &mut out);
         (r, out)
     }

@@ -603,8 +603,8 @@ pub struct AlternativeEntry {
 /// The grounding service's response, also published on the goal service.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("lingo::GoalReply/2")]
-pub struct GoalReply {
+#[type_name("lingo::GroundReply/2")]
+pub struct GroundReply {
     /// The request's sequence number.
     pub request_sequence: u64,
     /// The sequence number of the scene the goal was grounded in (0 when none was used).
@@ -642,9 +642,9 @@ pub const REPLY_SOURCE: u32 = 1;
 /// Reply flag: the goal was searched inside the container of an "in" relation.
 pub const REPLY_CONTAINED: u32 = 2;
 
-impl Zeroed for GoalReply {}
+impl Zeroed for GroundReply {}
 
-impl GoalReply {
+impl GroundReply {
     /// The error code (`None` for a value this version does not know).
     pub fn code(&self) -> Option<ErrorCode> {
         ErrorCode::from_u32(self.error)
@@ -698,7 +698,7 @@ mod tests {
         assert!(bytes_of(&*s).iter().all(|&b| b == 0));
         assert_eq!(s.objects().len(), 0);
         assert_eq!(s.encoder_id.as_str(), Some(""));
-        let r = GoalReply::boxed_zeroed();
+        let r = GroundReply::boxed_zeroed();
         assert!(r.is_ok());
         assert_eq!(r.code(), Some(ErrorCode::Ok));
         let q = GroundRequest::boxed_zeroed();
@@ -713,7 +713,7 @@ mod tests {
         assert_eq!(size_of::<SceneGraph>(), 8 + 8 + 8 + 8 + 4 + 4 + 4 + 52 + 32 * 1628);
         assert_eq!(size_of::<RelationEntry>(), 2 * 4 * MAX_FEATURE_DIM + 4 + 4 + 68);
         assert_eq!(size_of::<GroundRequest>(), 8 + 8 + 4 * 4 + 8 + 4 + 52 + 68 + 4 + 8 * 3148);
-        assert_eq!(size_of::<GoalReply>(), 8 + 8 + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 4 + 8 * 16 + 164 + 4 + 4 + 4);
+        assert_eq!(size_of::<GroundReply>(), 8 + 8 + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 4 + 8 * 16 + 164 + 4 + 4 + 4);
         assert_eq!(align_of::<SceneGraph>(), 8);
     }
 
@@ -734,13 +734,13 @@ mod tests {
         assert_eq!(offset_of!(GroundRequest, source_size), 32);
         assert_eq!(offset_of!(GroundRequest, top_k), 40);
         assert_eq!(offset_of!(GroundRequest, relations), 168);
-        assert_eq!(offset_of!(GoalReply, error), 16);
-        assert_eq!(offset_of!(GoalReply, goal), 24);
-        assert_eq!(offset_of!(GoalReply, cell), 40);
-        assert_eq!(offset_of!(GoalReply, alternatives), 56);
-        assert_eq!(offset_of!(GoalReply, message), 184);
-        assert_eq!(offset_of!(GoalReply, source_id), 348);
-        assert_eq!(size_of::<GoalReply>(), 360);
+        assert_eq!(offset_of!(GroundReply, error), 16);
+        assert_eq!(offset_of!(GroundReply, goal), 24);
+        assert_eq!(offset_of!(GroundReply, cell), 40);
+        assert_eq!(offset_of!(GroundReply, alternatives), 56);
+        assert_eq!(offset_of!(GroundReply, message), 184);
+        assert_eq!(offset_of!(GroundReply, source_id), 348);
+        assert_eq!(size_of::<GroundReply>(), 360);
         assert_eq!(size_of::<GroundRequest>(), 25352);
         assert_eq!(size_of::<SceneGraph>(), 52192);
     }
@@ -787,7 +787,7 @@ mod tests {
             assert_eq!(ErrorCode::from_u32(c as u32), Some(c));
         }
         assert_eq!(ErrorCode::from_u32(13), None);
-        let mut r = GoalReply::boxed_zeroed();
+        let mut r = GroundReply::boxed_zeroed();
         r.alternative_count = 2;
         r.set_error(ErrorCode::StaleScene, "old");
         assert_eq!(r.code(), Some(ErrorCode::StaleScene));

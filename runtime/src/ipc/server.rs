@@ -18,7 +18,7 @@ use iceoryx2::waitset::WaitSetRunResult;
 use super::error::{IpcError, receive, send, setup};
 use super::ground::{ServiceConfig, ground_request};
 use super::log::{Log, LogLevel};
-use super::messages::{GoalReply, GroundRequest, SceneGraph, Zeroed, now_ns};
+use super::messages::{GroundReply, GroundRequest, SceneGraph, Zeroed, now_ns};
 use super::service::{Endpoint, Ipc, drain};
 use crate::Pipeline;
 
@@ -62,10 +62,10 @@ pub struct Server {
     config: ServerConfig,
     scenes: Subscriber<Ipc, SceneGraph, ()>,
     scene_listener: Listener<Ipc>,
-    server: RrServer<Ipc, GroundRequest, (), GoalReply, ()>,
+    server: RrServer<Ipc, GroundRequest, (), GroundReply, ()>,
     request_listener: Listener<Ipc>,
     response_notifier: Notifier<Ipc>,
-    goals: Publisher<Ipc, GoalReply, ()>,
+    goals: Publisher<Ipc, GroundReply, ()>,
     goal_notifier: Notifier<Ipc>,
 }
 
@@ -139,7 +139,7 @@ impl Server {
                     continue;
                 }
             };
-            let out = GoalReply::zero_in_place(response.payload_mut());
+            let out = GroundReply::zero_in_place(response.payload_mut());
             let result =
                 ground_request(&self.pipeline, state.latest.as_deref(), req, &self.config.ground, now_ns(), out);
             let reply = *out;

@@ -15,7 +15,7 @@ use iceoryx2::prelude::{NodeName, ServiceName};
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
 use super::error::{IpcError, receive, send, setup};
-use super::messages::{FillError, GoalReply, GroundRequest, SceneGraph, Zeroed};
+use super::messages::{FillError, GroundReply, GroundRequest, SceneGraph, Zeroed};
 
 /// The iceoryx2 service flavour lingo uses: inter-process, shared memory, single-threaded ports.
 pub type Ipc = iceoryx2::service::ipc::Service;
@@ -138,10 +138,10 @@ impl Endpoint {
 
     pub(crate) fn ground_service(
         &self,
-    ) -> Result<request_response::PortFactory<Ipc, GroundRequest, (), GoalReply, ()>, IpcError> {
+    ) -> Result<request_response::PortFactory<Ipc, GroundRequest, (), GroundReply, ()>, IpcError> {
         self.node
             .service_builder(&service_name(&self.names.ground)?)
-            .request_response::<GroundRequest, GoalReply>()
+            .request_response::<GroundRequest, GroundReply>()
             // One daemon per prefix: a second one is refused instead of answering twice.
             .max_servers(1)
             .max_clients(32)
@@ -152,10 +152,10 @@ impl Endpoint {
             .map_err(setup("the grounding service"))
     }
 
-    pub(crate) fn goal_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, GoalReply, ()>, IpcError> {
+    pub(crate) fn goal_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, GroundReply, ()>, IpcError> {
         self.node
             .service_builder(&service_name(&self.names.goal)?)
-            .publish_subscribe::<GoalReply>()
+            .publish_subscribe::<GroundReply>()
             .history_size(0)
             .subscriber_max_buffer_size(64)
             .subscriber_max_borrowed_samples(2)
@@ -222,7 +222,7 @@ impl ScenePublisher {
 /// A client of the grounding service: sends a request and waits for its reply.
 #[derive(Debug)]
 pub struct GroundClient {
-    client: Client<Ipc, GroundRequest, (), GoalReply, ()>,
+    client: Client<Ipc, GroundRequest, (), GroundReply, ()>,
     request_notifier: Notifier<Ipc>,
     response_listener: Listener<Ipc>,
 }
@@ -245,7 +245,7 @@ impl GroundClient {
         &self,
         fill: impl FnOnce(&mut GroundRequest) -> Result<(), FillError>,
         timeout: Duration,
-    ) -> Result<GoalReply, IpcError> {
+    ) -> Result<GroundReply, IpcError> {
         let start = Instant::now();
         // Wake-ups meant for earlier requests would only cost a spurious loop below.
         drain(&self.response_listener)?;
@@ -274,7 +274,7 @@ impl GroundClient {
 /// A planner's port: receives the goals the daemon publishes.
 #[derive(Debug)]
 pub struct GoalSubscriber {
-    subscriber: Subscriber<Ipc, GoalReply, ()>,
+    subscriber: Subscriber<Ipc, GroundReply, ()>,
     listener: Listener<Ipc>,
 }
 
@@ -287,7 +287,7 @@ impl GoalSubscriber {
 
     /// The next goal, waiting up to `timeout` (`None`: until one arrives or a signal
     /// interrupts the wait); `Ok(None)` when none came.
-    pub fn next(&self, timeout: Option<Duration>) -> Result<Option<GoalReply>, IpcError> {
+    pub fn next(&self, timeout: Option<Duration>) -> Result<Option<GroundReply>, IpcError> {
         let start = Instant::now();
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(receive("a goal"))? {

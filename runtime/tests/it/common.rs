@@ -1,7 +1,7 @@
 //! Shared helpers: small seeded estimators written as ONNX bytes, scenes and their features.
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{Draws, EdgeTable, Estimator as Network, EstimatorConfig, Frame, SplitMix64};
+use lingo_export::{Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Scene, SceneObject, Vector, default_workspace};
 use lingo_runtime::EncoderSpec;
 use tract_onnx::pb::ModelProto;

@@ -3,7 +3,7 @@
 //! each side carrying its own state forward.
 
 use candle_core::Tensor;
-use lingo_export::{Edge, Frame, SplitMix64, StepInputs};
+use lingo_export::{Frame, GraphEdge, SplitMix64, StepInputs};
 use lingo_runtime::core::{Scene, build_edges};
 use lingo_runtime::{Estimator, Relation, Session};
 
@@ -32,10 +32,10 @@ fn compare(predicates: &[&str], scene: &Scene, steps: usize, seed: u64) -> (usiz
         (0..steps).map(|_| (common::normals(&mut rng, D_IN), common::normals(&mut rng, D_IN))).collect();
 
     // The candle side's inputs, built from lingo-export's own frame and the predicate names.
-    let edges: Vec<Edge> = build_edges(&scene.boxes())
+    let edges: Vec<GraphEdge> = build_edges(&scene.boxes())
         .expect("edges")
         .iter()
-        .map(|e| Edge {
+        .map(|e| GraphEdge {
             src: usize::from(e.src),
             dst: usize::from(e.dst),
             predicate: predicates.iter().position(|p| *p == e.predicate.name()).expect("predicate"),

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use lingo_export::onnx::{self, ModelInfo};
-use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Estimator as Network, EstimatorConfig, Frame};
+use lingo_export::{DEFAULT_PREDICATES, EdgeTable, Network, EstimatorConfig, Frame};
 use lingo_host_tools::ipc::embed::DEFAULT_ENCODER;
 
 /// The daemon binary (the same `main` as `lingo-runtime`).

@@ -11,7 +11,7 @@ use lingo_encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{embed_relations, embed_scene, fill_request, fill_text_request, text_scene};
 use lingo_host_tools::parse::{Parse, Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
-use lingo_runtime::ipc::{ErrorCode, GoalReply, GroundClient, ScenePublisher, now_ns};
+use lingo_runtime::ipc::{ErrorCode, GroundReply, GroundClient, ScenePublisher, now_ns};
 use lingo_suite::dataset::generate_split;
 use lingo_suite::task::{Split, Task};
 
@@ -65,7 +65,7 @@ struct Asker<'a> {
 
 impl Asker<'_> {
     /// Publishes `scene` (text mode: labels only) and asks for `parse`'s goal.
-    fn ask(&mut self, file: &SceneFile, parse: &Parse, source: Source<'_>, text: bool) -> GoalReply {
+    fn ask(&mut self, file: &SceneFile, parse: &Parse, source: Source<'_>, text: bool) -> GroundReply {
         let enc = load_by_id(lingo_host_tools::ipc::embed::DEFAULT_ENCODER).unwrap();
         let scene = if text { text_scene(file, None).unwrap() } else { embed_scene(file, enc.as_ref()).unwrap() };
         let relations = embed_relations(parse, enc.as_ref()).unwrap();
@@ -106,7 +106,7 @@ impl Asker<'_> {
 }
 
 /// The reply equals the report to the bit: goal, log-density, entropy, candidates.
-fn assert_same(what: &str, report: &serde_json::Value, reply: &GoalReply) {
+fn assert_same(what: &str, report: &serde_json::Value, reply: &GroundReply) {
     let goal = &report["goal"];
     assert_eq!(
         [f32_of(&goal[0]).to_bits(), f32_of(&goal[1]).to_bits()],

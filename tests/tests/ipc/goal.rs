@@ -7,7 +7,7 @@ use lingo_host_tools::encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
 use lingo_host_tools::parse::{Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
-use lingo_runtime::ipc::{ErrorCode, GoalReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
+use lingo_runtime::ipc::{ErrorCode, GroundReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
 use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
 
 use crate::common::{self, CLIENT, GRID, Proc};
@@ -82,7 +82,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
 }
 
 /// Sends one request through the library client; `edit` breaks it after a valid fill.
-fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -> GoalReply {
+fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -> GroundReply {
     let enc = load_by_id(DEFAULT_ENCODER).unwrap();
     let parse = RulesParser.parse("put the red cube left of the green ring").unwrap();
     let rels = embed_relations(&parse, enc.as_ref()).unwrap();
@@ -103,7 +103,7 @@ fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -
 /// Breaks a valid scene graph in one way.
 type SceneEdit = fn(&mut lingo_runtime::ipc::SceneGraph);
 
-fn code(r: &GoalReply) -> ErrorCode {
+fn code(r: &GroundReply) -> ErrorCode {
     r.code().expect("a known code")
 }
 
