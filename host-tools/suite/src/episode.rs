@@ -26,10 +26,6 @@ pub const EIGHT: [Predicate; 8] = [
     Predicate::BelowRight,
 ];
 
-/// True when the placed object may overlap the reference because it goes in or on it.
-pub fn enters_reference(p: Predicate) -> bool {
-    matches!(p, Predicate::In | Predicate::Center)
-}
 
 /// Which test decides whether a relation holds (REFERENCE.md 8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -132,6 +128,5 @@ mod tests {
             .collect();
         assert_eq!(dirs, EIGHT.to_vec());
         assert!(FOUR.iter().all(|p| EIGHT.contains(p)));
-        assert!(enters_reference(Predicate::In) && !enters_reference(Predicate::Close));
     }
 }

@@ -8,7 +8,7 @@ use lingo_core::{
     argmax,
 };
 
-use super::episode::{Episode, enters_reference};
+use super::episode::Episode;
 use lingo_encoders::{TextEncoder, cosine};
 
 /// Grounds an episode's instruction to a goal point (scene frame, metres).
@@ -177,7 +177,7 @@ impl Grounder for Rules<'_> {
                 mix.push(c)
                     .map_err(|_| anyhow::anyhow!("too many candidate references"))?;
             }
-            if enters_reference(step.predicate) {
+            if step.predicate.enters_reference() {
                 entered.extend(&cands);
             }
             comb.push(mix)

@@ -181,3 +181,94 @@ fn a_missing_model_is_one_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim(), "error: the model file /nonexistent/model.onnx does not exist", "{err}");
 }
+
+/// Sends one text-mode request; `edit` breaks it after a valid fill. A request that sets
+/// `min_scene_sequence` is sent again while the daemon has not taken that scene yet.
+fn ask_text(client: &GroundClient, seq: u64, edit: impl Fn(&mut GroundRequest)) -> GroundReply {
+    let parse = RulesParser.parse("put the red cube left of the green ring").unwrap();
+    for _ in 0..50 {
+        let reply = client
+            .request(
+                |r| {
+                    lingo_host_tools::ipc::embed::fill_text_request(&parse, seq, 3, r)?;
+                    r.set_source_label(&parse.source)?;
+                    edit(r);
+                    Ok(())
+                },
+                Duration::from_secs(20),
+            )
+            .expect("a reply");
+        assert_eq!(reply.request_sequence, seq);
+        if reply.code() != Some(ErrorCode::StaleScene) {
+            return reply;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("the daemon never took the scene of request {seq}");
+}
+
+#[test]
+fn every_bad_text_payload_gets_its_code_and_the_daemon_keeps_serving() {
+    use lingo_runtime::ipc::FixedStr;
+    let prefix = common::prefix("badtext");
+    let mut daemon = common::daemon(&prefix, 8_000);
+    let ep = common::endpoint(&prefix, "test-bad-text");
+    let client = GroundClient::new(&ep).unwrap();
+    let publisher = ScenePublisher::new(&ep).unwrap();
+    let file = SceneFile::parse(common::SCENE7).unwrap();
+    let scene = lingo_host_tools::ipc::embed::text_scene(&file, None).unwrap();
+    publisher.publish(|s| scene.fill(1, now_ns(), s)).unwrap();
+    let ok = ask_text(&client, 1, |_| {});
+    assert!(ok.is_ok(), "{:?}", ok.message);
+    assert_eq!(ok.source_id, 7, "\"red cube\" is object 7");
+
+    let not_utf8 = {
+        let mut b = [0u8; 64];
+        b[..3].copy_from_slice(&[0x72, 0xff, 0x64]);
+        FixedStr::from_raw(3, b)
+    };
+    let requests: [(fn(&mut GroundRequest), ErrorCode); 7] = [
+        (|r| r.relations[0].reference.set("").unwrap(), ErrorCode::InvalidText),
+        (|r| r.relations[0].reference.set(" \t\u{1}").unwrap(), ErrorCode::InvalidText),
+        (|r| r.relations[0].reference = FixedStr::from_raw(65, [b'a'; 64]), ErrorCode::InvalidText),
+        (|r| r.relations[0].predicate = 12, ErrorCode::UnknownPredicate),
+        (|r| r.source_label.set("purple elephant").unwrap(), ErrorCode::UnknownSourceLabel),
+        (|r| r.source_label.set("").unwrap(), ErrorCode::InvalidText),
+        (|r| r.relations[0].flags = 6, ErrorCode::InvalidRequest),
+    ];
+    for (i, (edit, want)) in requests.into_iter().enumerate() {
+        let r = ask_text(&client, 10 + i as u64, edit);
+        assert_eq!(code(&r), want, "request case {i}: {:?}", r.message);
+    }
+    let r = ask_text(&client, 20, |r| r.source_label = not_utf8);
+    assert_eq!(code(&r), ErrorCode::InvalidText, "{:?}", r.message);
+
+    // Scenes: a bad label, no flag at all, and two objects the moved label matches equally.
+    let cases: [(SceneEdit, ErrorCode); 4] = [
+        (|s| s.objects[2].label.set("").unwrap(), ErrorCode::InvalidText),
+        (|s| s.objects[2].label = FixedStr::from_raw(200, [b'x'; 64]), ErrorCode::InvalidText),
+        (|s| s.objects[2].flags = 0, ErrorCode::InvalidScene),
+        (|s| s.objects[5].label.set("red cube").unwrap(), ErrorCode::AmbiguousSourceLabel),
+    ];
+    for (i, (edit, want)) in cases.into_iter().enumerate() {
+        let seq = 100 + i as u64;
+        publisher
+            .publish(|s| {
+                scene.fill(seq, now_ns(), s)?;
+                edit(s);
+                Ok(())
+            })
+            .unwrap();
+        let r = ask_text(&client, seq, |r| r.min_scene_sequence = seq);
+        assert_eq!(code(&r), want, "scene case {i}: {:?}", r.message);
+        assert_eq!(r.scene_sequence, seq);
+    }
+    // A label-only object is embedded by the daemon: the flags say so.
+    publisher.publish(|s| scene.fill(200, now_ns(), s)).unwrap();
+    let r = ask_text(&client, 201, |r| r.min_scene_sequence = 200);
+    assert!(r.is_ok(), "{:?}", r.message);
+    assert_eq!(r.goal, ok.goal, "the same scene and instruction give the same goal");
+    daemon.signal("INT");
+    assert!(daemon.wait_exit(Duration::from_secs(10)).success(), "{:#?}", daemon.log());
+    assert!(!daemon.log().iter().any(|l| l.contains("panicked")), "{:#?}", daemon.log());
+}

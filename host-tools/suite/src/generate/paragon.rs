@@ -7,7 +7,7 @@
 use lingo_core::Vector;
 
 use super::{Built, Draft, SHAPE_SIZE, Step, Wording, clause, shape_label};
-use crate::episode::{EIGHT, Metric, enters_reference};
+use crate::episode::{EIGHT, Metric};
 use crate::rng::Rng;
 use crate::vocab::TRAIN_COLORS;
 use lingo_core::Predicate;
@@ -61,7 +61,7 @@ pub(super) fn build_simple(rng: &mut Rng) -> Option<Built> {
         return None;
     }
     let rel = *rng.choose(&NINE)?;
-    let overlap: &[usize] = if enters_reference(rel) {
+    let overlap: &[usize] = if rel.enters_reference() {
         std::slice::from_ref(&reference)
     } else {
         &[]

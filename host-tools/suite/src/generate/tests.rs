@@ -6,7 +6,7 @@ use lingo_core::{Aabb, Point, Vector};
 
 use super::generate;
 use crate::check::score_placement;
-use crate::episode::{Episode, enters_reference};
+use crate::episode::Episode;
 use crate::task::{Packing, Split, Task};
 use crate::vocab::{EVAL_COLORS, TRAIN_COLORS, all_instruction_words};
 use lingo_core::Predicate;
@@ -48,7 +48,7 @@ fn every_goal_satisfies_every_check_and_overlaps_nothing() {
                 let allowed: Vec<u32> = ep
                     .checks
                     .iter()
-                    .filter(|c| enters_reference(c.predicate))
+                    .filter(|c| c.predicate.enters_reference())
                     .flat_map(|c| c.references.iter().copied())
                     .chain([ep.target])
                     .collect();
