@@ -54,6 +54,7 @@ pub(crate) fn from_vocab(vocab_txt: &[u8]) -> anyhow::Result<Tokenizer> {
 
 /// Reads an installed `tokenizer.json` with its padding and truncation switched off (this module
 /// truncates, the same way for both encoders).
+#[cfg(feature = "minilm")]
 pub(crate) fn from_tokenizer_json(path: &std::path::Path) -> anyhow::Result<Tokenizer> {
     let mut tokenizer = Tokenizer::from_file(path)
         .map_err(|e| anyhow::anyhow!("cannot read tokenizer {}: {e}", path.display()))?;
@@ -80,6 +81,7 @@ pub(crate) fn content_ids(tokenizer: &Tokenizer, text: &str) -> Result<Vec<u32>,
 }
 
 /// `[CLS] ids [SEP]`, the sequence the model sees.
+#[cfg(any(feature = "minilm", test))]
 pub(crate) fn with_specials(ids: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(ids.len() + 2);
     out.push(CLS_ID);
