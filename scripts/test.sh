@@ -12,6 +12,9 @@ cargo test -p lingo-core --all-features
 echo "== lingo-runtime's IPC types build without tract (what a perception or planner process links)"
 bash scripts/check-ipc-client.sh
 
+echo "== the generated C header of the IPC layouts compiles, and its asserts hold"
+bash scripts/check-c-header.sh
+
 echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc

@@ -10,6 +10,10 @@ const PER_TASK: u32 = 40;
 
 const PARAPHRASES: &str = include_str!("data/paraphrases.jsonl");
 
+/// Instructions phrased the way people talk (politeness, wrappers, more verbs, lists with
+/// "but", diagonals), written by `data/phrasings.py` from word lists of its own.
+const PHRASINGS: &str = include_str!("data/phrasings.jsonl");
+
 fn lingo(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lingo"))
         .args(args)
@@ -43,6 +47,93 @@ fn paraphrase_set_is_parsed_exactly() {
     let score = accuracy::score_paraphrases(&RulesParser, "paraphrases", &set);
     println!("{}", accuracy::table(std::slice::from_ref(&score)));
     assert_eq!(score.exact, score.total, "{:?}", score.first_miss);
+}
+
+#[test]
+fn everyday_phrasings_are_parsed_at_least_97_percent() {
+    let set = accuracy::read_paraphrases(PHRASINGS).unwrap();
+    assert!(set.len() >= 300, "{} phrasings", set.len());
+    let score = accuracy::score_paraphrases(&RulesParser, "phrasings", &set);
+    println!("{}", accuracy::table(std::slice::from_ref(&score)));
+    for p in &set {
+        let got = RulesParser.parse(&p.instruction);
+        if got.as_ref() != Ok(&p.parse) {
+            println!("miss: {}\n  got {:?}", p.instruction, got);
+        }
+    }
+    assert!(
+        score.percent() >= 97.0,
+        "{}/{}: {:?}",
+        score.exact,
+        score.total,
+        score.first_miss
+    );
+}
+
+#[test]
+fn everyday_wrappers_and_lists_are_read() {
+    use lingo_core::Predicate::*;
+    let read = |s: &str| {
+        let p = RulesParser.parse(s).unwrap_or_else(|e| panic!("{s}: {e}"));
+        let rels: Vec<(String, lingo_core::Predicate)> = p
+            .target
+            .iter()
+            .map(|r| (r.reference.clone(), r.predicate))
+            .collect();
+        (p.action, p.source, rels)
+    };
+    let r = |s: &str, p| (s.to_string(), p);
+    assert_eq!(
+        read("put the red cube left of the ring and close to the blue cylinder, thanks"),
+        ("put".into(), "red cube".into(), vec![r("ring", Left), r("blue cylinder", Close)])
+    );
+    assert_eq!(
+        read("I'd like you to put the pink triangle in front of the beige cup"),
+        ("put".into(), "pink triangle".into(), vec![r("beige cup", Below)])
+    );
+    assert_eq!(
+        read("Now, could you slide the mug left of the cup, behind the plate and near the bowl?"),
+        (
+            "slide".into(),
+            "mug".into(),
+            vec![r("cup", Left), r("plate", Above), r("bowl", Close)]
+        )
+    );
+    assert_eq!(
+        read("i want you to set the jar left of the cup but far from the plate, thank you"),
+        ("set".into(), "jar".into(), vec![r("cup", Left), r("plate", Far)])
+    );
+    assert_eq!(
+        read("get the peg behind and to the left of the tray then in front of the lid"),
+        ("get".into(), "peg".into(), vec![r("tray", AboveLeft), r("lid", Below)])
+    );
+}
+
+#[test]
+fn unknown_words_are_still_errors() {
+    use lingo_host_tools::parse::ParseError;
+    for (text, part) in [
+        ("put the cube left of the ring, cheers", "cheers"),
+        ("put the cube left of the ring but the bowl", "the bowl"),
+        ("put the cube left of the ring, thanks a lot", "thanks a lot"),
+    ] {
+        assert_eq!(
+            RulesParser.parse(text),
+            Err(ParseError::UnreadRelation { part: part.into() }),
+            "{text}"
+        );
+    }
+    assert_eq!(
+        RulesParser.parse("i'd love you to put the cube left of the ring"),
+        Err(ParseError::NoAction { word: "i'd".into() })
+    );
+    let o = lingo(&["parse", "kindly put the cube left of the ring"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("\"kindly\""),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]

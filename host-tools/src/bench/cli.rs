@@ -106,7 +106,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("lingo bench: {e:#}");
+            eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
     }

@@ -12,13 +12,39 @@ pub(crate) const VERBS: [&str; 25] = [
     "drive", "navigate", "head", "come",
 ];
 
-/// Polite openings skipped before the verb ("could you put ...").
-pub(crate) const OPENINGS: [&[&str]; 5] = [
+/// Polite openings and wrappers skipped before the verb ("could you put ...", "i'd like you to
+/// put ...", "now, put ..."); several may follow one another ("now please could you put").
+/// These, the closings below and the fillers are the only words the parser drops unread.
+pub(crate) const OPENINGS: [&[&str]; 16] = [
     &["please"],
     &["could", "you"],
     &["can", "you"],
     &["would", "you"],
+    &["will", "you"],
+    &["i'd", "like", "you", "to"],
+    &["i", "would", "like", "you", "to"],
+    &["i'd", "like", "to"],
+    &["i", "would", "like", "to"],
+    &["i", "want", "you", "to"],
+    &["i", "want", "to"],
+    &["i", "want"],
     &["now"],
+    &["then"],
+    &["and", "then"],
+    &[","],
+];
+
+/// Polite closings dropped from the end ("..., thanks", "... thank you", "... for me").
+pub(crate) const CLOSINGS: [&[&str]; 9] = [
+    &["and", "thank", "you"],
+    &["and", "thanks"],
+    &["for", "me"],
+    &["please"],
+    &["thanks"],
+    &["thank", "you"],
+    &["now"],
+    &["then"],
+    &[","],
 ];
 
 /// Words the parser refuses rather than misread: negation and alternatives change what the
@@ -47,14 +73,26 @@ pub(crate) const ARTICLES: [&str; 4] = ["the", "a", "an", "some"];
 /// Words that stand for the object already named ("and put it behind the ring").
 pub(crate) const PRONOUNS: [&str; 2] = ["it", "them"];
 
-/// Words skipped where they open or close an instruction or a clause.
-pub(crate) const FILLERS: [&str; 2] = ["please", "then"];
+/// Words skipped where they open a clause after a separator ("and then behind ...", ", now
+/// put it ...", "but also near ...").
+pub(crate) const FILLERS: [&str; 4] = ["please", "then", "now", "also"];
+
+/// Words that join two relations like "and" does ("left of the cup but far from the plate",
+/// "near the cup as well as behind the plate"). None of them occurs inside a name, so a
+/// reference always ends before one.
+pub(crate) const CONJUNCTIONS: [&[&str]; 2] = [&["but"], &["as", "well", "as"]];
+
+/// Politeness words that never belong to a name: a reference ends before them, so that a
+/// closing the parser does not drop ("thank you very much") is an error, not part of a name.
+pub(crate) const POLITE: [&str; 3] = ["please", "thanks", "thank"];
 
 /// Adverbs that may stand right before a relation phrase ("just behind", "right next to",
 /// "somewhere near"); they modify the relation, not the object, so they are dropped from the
 /// end of the source and skipped after a separator.
-pub(crate) const ADVERBS: [&str; 9] = [
+pub(crate) const ADVERBS: [&str; 11] = [
     "just",
+    "diagonally",
+    "down",
     "right",
     "directly",
     "slightly",
@@ -94,7 +132,11 @@ fn sides() -> [(&'static str, Predicate); 8] {
 fn diagonals() -> Vec<(Vec<&'static str>, Predicate)> {
     use Predicate::*;
     let mut out = Vec::new();
-    let vertical: [(&str, bool); 6] = [
+    // "back left" and "front right" name the corners as seen from the viewer (behind = above).
+    let vertical: [(&str, bool); 9] = [
+        ("back", true),
+        ("rear", true),
+        ("front", false),
         ("upper", true),
         ("top", true),
         ("above", true),
@@ -115,6 +157,12 @@ fn diagonals() -> Vec<(Vec<&'static str>, Predicate)> {
         ("bottom-right", BelowRight),
         ("below-left", BelowLeft),
         ("below-right", BelowRight),
+        ("back-left", AboveLeft),
+        ("back-right", AboveRight),
+        ("rear-left", AboveLeft),
+        ("rear-right", AboveRight),
+        ("front-left", BelowLeft),
+        ("front-right", BelowRight),
     ];
     for (v, up) in vertical {
         for (h, left) in [("left", true), ("right", false)] {
@@ -207,7 +255,9 @@ fn build() -> Vec<Phrase> {
         (&["to", "the", "right", "of"], false),
         (&["right", "of"], false),
     ];
-    let horizontal_bare: [(&[&'static str], bool); 6] = [
+    let horizontal_bare: [(&[&'static str], bool); 8] = [
+        (&["left"], true),
+        (&["right"], false),
         (&["to", "the", "left", "of"], true),
         (&["to", "the", "left"], true),
         (&["left", "of"], true),
@@ -381,7 +431,10 @@ mod tests {
             for (k, w) in words.iter().enumerate() {
                 let w = w.as_str();
                 assert!(
-                    !one_word.contains(&w) && !UNSUPPORTED.contains(&w),
+                    !one_word.contains(&w)
+                        && !UNSUPPORTED.contains(&w)
+                        && !POLITE.contains(&w)
+                        && !CONJUNCTIONS.iter().any(|c| c[0] == w),
                     "{label}: {w}"
                 );
                 if k > 0 && words[k - 1] == "and" {

@@ -5,8 +5,8 @@
 use lingo_core::Predicate;
 
 use super::lexicon::{
-    ADVERBS, ARTICLES, FILLERS, OPENINGS, PRONOUNS, ROBOT, SELF_MOTION_VERBS, UNSUPPORTED, VERBS,
-    relation_phrases,
+    ADVERBS, ARTICLES, CLOSINGS, CONJUNCTIONS, FILLERS, OPENINGS, POLITE, PRONOUNS, ROBOT,
+    SELF_MOTION_VERBS, UNSUPPORTED, VERBS, relation_phrases,
 };
 use super::{Parse, ParseError, Parser, Relation};
 
@@ -26,17 +26,28 @@ impl Parser for RulesParser {
 }
 
 /// Lower-cases, makes commas and semicolons tokens of their own, drops other punctuation
-/// except hyphens and apostrophes inside words, and splits on whitespace.
+/// except hyphens and apostrophes inside words (typographic apostrophes become `'`), and
+/// splits on whitespace.
 pub(crate) fn tokenize(text: &str) -> Vec<String> {
     let mut spaced = String::with_capacity(text.len() + 8);
     for c in text.chars() {
         match c {
             ',' | ';' => spaced.push_str(" , "),
             '.' | '!' | '?' | '"' | ':' | '(' | ')' => spaced.push(' '),
+            '\u{2019}' | '\u{2018}' => spaced.push('\''),
             _ => spaced.extend(c.to_lowercase()),
         }
     }
     spaced.split_whitespace().map(str::to_string).collect()
+}
+
+/// Whether the tokens end with the given words.
+fn ends_with(tokens: &[String], words: &[&str]) -> bool {
+    words.len() <= tokens.len()
+        && tokens[tokens.len() - words.len()..]
+            .iter()
+            .zip(words)
+            .all(|(t, w)| t == w)
 }
 
 /// The words of a phrase without leading articles, joined by single spaces.
@@ -121,12 +132,11 @@ impl<'a> Reader<'a> {
     }
 
     fn instruction(mut self) -> Result<Parse, ParseError> {
-        // A trailing "please" (or "then", or comma) is dropped along with leading ones.
-        let mut end = self.t.len();
-        while end > 0 && (FILLERS.contains(&self.t[end - 1].as_str()) || self.t[end - 1] == ",") {
-            end -= 1;
+        // Trailing closings ("please", "thanks", "thank you", "now", a comma) are dropped, and
+        // so are leading openings.
+        while let Some(c) = CLOSINGS.iter().find(|c| ends_with(self.t, c)) {
+            self.t = &self.t[..self.t.len() - c.len()];
         }
-        self.t = &self.t[..end];
         if let Some(w) = self.t.iter().find(|w| UNSUPPORTED.contains(&w.as_str())) {
             return Err(ParseError::Unsupported { word: w.clone() });
         }
@@ -223,7 +233,12 @@ impl<'a> Reader<'a> {
         let start = self.i;
         while self.i < self.t.len() {
             let w = &self.t[self.i];
-            if w == "," {
+            if w == "," || POLITE.contains(&w.as_str()) || self.conjunction_at(self.i) > 0 {
+                break;
+            }
+            // "then" or "now" before a relation or a verb starts the next clause ("left of
+            // the cup then behind the plate").
+            if FILLERS.contains(&w.as_str()) && self.clause_starts(self.i + 1) {
                 break;
             }
             // "and" inside a name ("black and blue sneakers") is followed by a plain word;
@@ -249,6 +264,20 @@ impl<'a> Reader<'a> {
         phrase(without_adverbs(&self.t[start..self.i]))
     }
 
+    /// The length of the conjunction other than "and" ("but", "as well as") at token `i`, or 0.
+    fn conjunction_at(&self, i: usize) -> usize {
+        let rest = self.t.get(i..).unwrap_or(&[]);
+        CONJUNCTIONS
+            .iter()
+            .find(|c| c.len() <= rest.len() && c.iter().zip(rest).all(|(a, b)| a == b))
+            .map_or(0, |c| c.len())
+    }
+
+    /// Whether a relation phrase (maybe after adverbs) or a verb starts at token `i`.
+    fn clause_starts(&self, i: usize) -> bool {
+        self.relation_at(i).is_some() || self.adverbs_then_relation(i) || self.is_verb(i)
+    }
+
     /// Whether adverbs start at token `i` and a relation phrase follows them.
     fn adverbs_then_relation(&self, i: usize) -> bool {
         let mut k = i;
@@ -258,9 +287,9 @@ impl<'a> Reader<'a> {
         k > i && self.relation_at(k).is_some()
     }
 
-    /// Reads what joins two relations: a comma, "and", "then", and an optional repeated
-    /// "put the X" whose object must be the first clause's. A comma or "and" followed by an
-    /// article starts another reference for the same predicate.
+    /// Reads what joins two relations: a comma, "and", "but", "then", "now", "also", and an
+    /// optional repeated "put the X" whose object must be the first clause's. A comma or
+    /// "and" followed by an article starts another reference for the same predicate.
     fn separator(&mut self, source: &str) -> Result<Next, ParseError> {
         let mut joined = false;
         if self.word(self.i) == Some(",") {
@@ -270,6 +299,10 @@ impl<'a> Reader<'a> {
         if self.word(self.i) == Some("and") {
             self.i += 1;
             joined = true;
+        } else if self.conjunction_at(self.i) > 0 {
+            // "but the bowl" does not share a predicate: it is read as an error.
+            self.i += self.conjunction_at(self.i);
+            joined = false;
         }
         self.skip_fillers();
         if self.relation_at(self.i).is_some() {

@@ -3,6 +3,8 @@
 //! `estimator` as well).
 
 mod error;
+mod fixed_str;
+pub mod layout;
 mod messages;
 mod service;
 mod validate;
@@ -21,7 +23,10 @@ pub use messages::{
     ObjectEntry, PHRASE_LEN, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, RelationEntry, SOURCE_ID_KNOWN,
     SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph, TooLong, Zeroed, now_ns,
 };
-pub use service::{DEFAULT_PREFIX, Endpoint, GoalSubscriber, GroundClient, Ipc, ScenePublisher, ServiceNames};
+pub use service::{
+    DEFAULT_PREFIX, EVENT_SETTINGS, EventSettings, Endpoint, GOAL_SETTINGS, GROUND_SETTINGS, GoalSubscriber, GroundClient,
+    Ipc, MAX_NODES, PubSubSettings, RequestResponseSettings, SCENE_SETTINGS, ScenePublisher, ServiceNames,
+};
 pub use validate::{ModelSpec, Rejection, check_request, check_scene};
 
 #[cfg(feature = "estimator")]

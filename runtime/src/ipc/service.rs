@@ -25,7 +25,90 @@ pub const DEFAULT_PREFIX: &str = "lingo";
 
 /// The most processes attached to one service (perception, daemon, clients, watchers, and
 /// dead nodes not yet cleaned up).
-const MAX_NODES: usize = 64;
+pub const MAX_NODES: usize = 64;
+
+/// The settings of a publish-subscribe service. Every process opens a service with the same
+/// settings (whichever starts first creates it), so a client in another language must use
+/// these too (the layout descriptor lists them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PubSubSettings {
+    /// Samples a late subscriber receives.
+    pub history_size: usize,
+    /// Samples a subscriber holds.
+    pub subscriber_max_buffer_size: usize,
+    /// Samples a subscriber may hold at once.
+    pub subscriber_max_borrowed_samples: usize,
+    /// A full buffer drops its oldest sample.
+    pub enable_safe_overflow: bool,
+    /// Publishers at most.
+    pub max_publishers: usize,
+    /// Subscribers at most.
+    pub max_subscribers: usize,
+    /// Nodes at most.
+    pub max_nodes: usize,
+}
+
+/// The settings of a request-response service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RequestResponseSettings {
+    /// Servers at most (one daemon per prefix).
+    pub max_servers: usize,
+    /// Clients at most.
+    pub max_clients: usize,
+    /// Requests in flight per client.
+    pub max_active_requests_per_client: usize,
+    /// Responses buffered per request.
+    pub max_response_buffer_size: usize,
+    /// Nodes at most.
+    pub max_nodes: usize,
+}
+
+/// The settings of an event service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventSettings {
+    /// Notifiers at most.
+    pub max_notifiers: usize,
+    /// Listeners at most.
+    pub max_listeners: usize,
+    /// Nodes at most.
+    pub max_nodes: usize,
+}
+
+/// The scene service: latest wins (a subscriber holds one scene and a newer one overwrites it;
+/// a subscriber that joins late, a restarted daemon, gets the last scene from the history).
+pub const SCENE_SETTINGS: PubSubSettings = PubSubSettings {
+    history_size: 1,
+    subscriber_max_buffer_size: 1,
+    subscriber_max_borrowed_samples: 1,
+    enable_safe_overflow: true,
+    max_publishers: 4,
+    max_subscribers: 8,
+    max_nodes: MAX_NODES,
+};
+
+/// The goal service: every goal, to any number of planners.
+pub const GOAL_SETTINGS: PubSubSettings = PubSubSettings {
+    history_size: 0,
+    subscriber_max_buffer_size: 64,
+    subscriber_max_borrowed_samples: 2,
+    enable_safe_overflow: true,
+    max_publishers: 2,
+    max_subscribers: 16,
+    max_nodes: MAX_NODES,
+};
+
+/// The grounding service: one daemon, so that a second one is refused instead of answering
+/// twice.
+pub const GROUND_SETTINGS: RequestResponseSettings = RequestResponseSettings {
+    max_servers: 1,
+    max_clients: 32,
+    max_active_requests_per_client: 4,
+    max_response_buffer_size: 2,
+    max_nodes: MAX_NODES,
+};
+
+/// Every event service.
+pub const EVENT_SETTINGS: EventSettings = EventSettings { max_notifiers: 32, max_listeners: 32, max_nodes: MAX_NODES };
 
 /// The service names derived from one prefix.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -120,18 +203,17 @@ impl Endpoint {
     }
 
     pub(crate) fn scene_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, SceneGraph, ()>, IpcError> {
-        // Latest wins: a subscriber holds one scene and a newer one overwrites it; a
-        // subscriber that joins late (a restarted daemon) gets the last scene from the history.
+        let c = SCENE_SETTINGS;
         self.node
             .service_builder(&service_name(&self.names.scene)?)
             .publish_subscribe::<SceneGraph>()
-            .history_size(1)
-            .subscriber_max_buffer_size(1)
-            .subscriber_max_borrowed_samples(1)
-            .enable_safe_overflow(true)
-            .max_publishers(4)
-            .max_subscribers(8)
-            .max_nodes(MAX_NODES)
+            .history_size(c.history_size)
+            .subscriber_max_buffer_size(c.subscriber_max_buffer_size)
+            .subscriber_max_borrowed_samples(c.subscriber_max_borrowed_samples)
+            .enable_safe_overflow(c.enable_safe_overflow)
+            .max_publishers(c.max_publishers)
+            .max_subscribers(c.max_subscribers)
+            .max_nodes(c.max_nodes)
             .open_or_create()
             .map_err(setup("the scene service"))
     }
@@ -139,30 +221,31 @@ impl Endpoint {
     pub(crate) fn ground_service(
         &self,
     ) -> Result<request_response::PortFactory<Ipc, GroundRequest, (), GroundReply, ()>, IpcError> {
+        let c = GROUND_SETTINGS;
         self.node
             .service_builder(&service_name(&self.names.ground)?)
             .request_response::<GroundRequest, GroundReply>()
-            // One daemon per prefix: a second one is refused instead of answering twice.
-            .max_servers(1)
-            .max_clients(32)
-            .max_active_requests_per_client(4)
-            .max_response_buffer_size(2)
-            .max_nodes(MAX_NODES)
+            .max_servers(c.max_servers)
+            .max_clients(c.max_clients)
+            .max_active_requests_per_client(c.max_active_requests_per_client)
+            .max_response_buffer_size(c.max_response_buffer_size)
+            .max_nodes(c.max_nodes)
             .open_or_create()
             .map_err(setup("the grounding service"))
     }
 
     pub(crate) fn goal_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, GroundReply, ()>, IpcError> {
+        let c = GOAL_SETTINGS;
         self.node
             .service_builder(&service_name(&self.names.goal)?)
             .publish_subscribe::<GroundReply>()
-            .history_size(0)
-            .subscriber_max_buffer_size(64)
-            .subscriber_max_borrowed_samples(2)
-            .enable_safe_overflow(true)
-            .max_publishers(2)
-            .max_subscribers(16)
-            .max_nodes(MAX_NODES)
+            .history_size(c.history_size)
+            .subscriber_max_buffer_size(c.subscriber_max_buffer_size)
+            .subscriber_max_borrowed_samples(c.subscriber_max_borrowed_samples)
+            .enable_safe_overflow(c.enable_safe_overflow)
+            .max_publishers(c.max_publishers)
+            .max_subscribers(c.max_subscribers)
+            .max_nodes(c.max_nodes)
             .open_or_create()
             .map_err(setup("the goal service"))
     }
@@ -171,9 +254,9 @@ impl Endpoint {
         self.node
             .service_builder(&service_name(name)?)
             .event()
-            .max_notifiers(32)
-            .max_listeners(32)
-            .max_nodes(MAX_NODES)
+            .max_notifiers(EVENT_SETTINGS.max_notifiers)
+            .max_listeners(EVENT_SETTINGS.max_listeners)
+            .max_nodes(EVENT_SETTINGS.max_nodes)
             .open_or_create()
             .map_err(setup("an event service"))
     }

@@ -3,5 +3,6 @@
 
 mod common;
 mod contract;
+mod layout;
 mod parity;
 mod session;
