@@ -85,11 +85,19 @@ fn everyday_wrappers_and_lists_are_read() {
     let r = |s: &str, p| (s.to_string(), p);
     assert_eq!(
         read("put the red cube left of the ring and close to the blue cylinder, thanks"),
-        ("put".into(), "red cube".into(), vec![r("ring", Left), r("blue cylinder", Close)])
+        (
+            "put".into(),
+            "red cube".into(),
+            vec![r("ring", Left), r("blue cylinder", Close)]
+        )
     );
     assert_eq!(
         read("I'd like you to put the pink triangle in front of the beige cup"),
-        ("put".into(), "pink triangle".into(), vec![r("beige cup", Below)])
+        (
+            "put".into(),
+            "pink triangle".into(),
+            vec![r("beige cup", Below)]
+        )
     );
     assert_eq!(
         read("Now, could you slide the mug left of the cup, behind the plate and near the bowl?"),
@@ -101,11 +109,19 @@ fn everyday_wrappers_and_lists_are_read() {
     );
     assert_eq!(
         read("i want you to set the jar left of the cup but far from the plate, thank you"),
-        ("set".into(), "jar".into(), vec![r("cup", Left), r("plate", Far)])
+        (
+            "set".into(),
+            "jar".into(),
+            vec![r("cup", Left), r("plate", Far)]
+        )
     );
     assert_eq!(
         read("get the peg behind and to the left of the tray then in front of the lid"),
-        ("get".into(), "peg".into(), vec![r("tray", AboveLeft), r("lid", Below)])
+        (
+            "get".into(),
+            "peg".into(),
+            vec![r("tray", AboveLeft), r("lid", Below)]
+        )
     );
 }
 
@@ -115,7 +131,10 @@ fn unknown_words_are_still_errors() {
     for (text, part) in [
         ("put the cube left of the ring, cheers", "cheers"),
         ("put the cube left of the ring but the bowl", "the bowl"),
-        ("put the cube left of the ring, thanks a lot", "thanks a lot"),
+        (
+            "put the cube left of the ring, thanks a lot",
+            "thanks a lot",
+        ),
     ] {
         assert_eq!(
             RulesParser.parse(text),

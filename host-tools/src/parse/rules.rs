@@ -300,9 +300,9 @@ impl<'a> Reader<'a> {
             self.i += 1;
             joined = true;
         } else if self.conjunction_at(self.i) > 0 {
-            // "but the bowl" does not share a predicate: it is read as an error.
+            // "as well as the bowl" shares the predicate; "but the bowl" is read as an error.
+            joined = self.word(self.i) != Some("but");
             self.i += self.conjunction_at(self.i);
-            joined = false;
         }
         self.skip_fillers();
         if self.relation_at(self.i).is_some() {
@@ -512,6 +512,31 @@ mod tests {
         // "right of" is still a relation, and "right next to" still close.
         let p = parse("put the cube right of the ring and right next to the bowl").unwrap();
         assert_eq!(rels(&p), [("ring", Right), ("bowl", Close)]);
+    }
+
+    #[test]
+    fn wrappers_closings_and_conjunctions_are_read() {
+        let p =
+            parse("I\u{2019}d like you to put the cup left of the plate for me, thanks!").unwrap();
+        assert_eq!((p.action.as_str(), p.source.as_str()), ("put", "cup"));
+        assert_eq!(rels(&p), [("plate", Left)]);
+        let p = parse("now then set the mug down near the cup as well as the plate but also behind the bowl, please and thank you")
+            .unwrap();
+        assert_eq!((p.action.as_str(), p.source.as_str()), ("set", "mug"));
+        assert_eq!(
+            rels(&p),
+            [("cup", Close), ("plate", Close), ("bowl", Above)]
+        );
+        let p = parse("put the cup left and behind the plate then right of the bowl").unwrap();
+        assert_eq!(rels(&p), [("plate", AboveLeft), ("bowl", Right)]);
+        let p = parse("put the cup at the back-left corner of the tray").unwrap();
+        assert_eq!(rels(&p), [("tray", AboveLeft)]);
+        assert_eq!(
+            parse("put the cup near the plate thank you very much").unwrap_err(),
+            ParseError::UnreadRelation {
+                part: "thank you very much".into()
+            }
+        );
     }
 
     #[test]

@@ -42,7 +42,7 @@ OPENINGS = [
 ]
 CLOSINGS = [
     "", " please", ", please", ", thanks", " thanks", ", thank you", " thank you", " now",
-    ".", "!", ", thanks!", ". Thank you.", ", please.",
+    ".", "!", ", thanks!", ". Thank you.", ", please.", " for me", ", please and thank you",
 ]
 QUESTION_OPENINGS = ["could you ", "can you ", "would you ", "could you please ", "can you please "]
 
@@ -72,12 +72,13 @@ DIAGONALS = [
     ("at the back-right of", "above-right"), ("to the front-left of", "below-left"),
     ("diagonally behind and to the right of", "above-right"),
     ("to the upper left of", "above-left"), ("to the lower right of", "below-right"),
+    ("left and behind", "above-left"), ("right and in front of", "below-right"),
     ("just behind and to the left of", "above-left"),
 ]
 # How two or three relations are joined.
 JOIN2 = [
     " and ", ", and ", ", ", " but ", ", but ", " and then ", ", then ", " then ", " and also ",
-    " but also ", " and {verb} it ", ", then {verb} it ",
+    " but also ", " and {verb} it ", ", then {verb} it ", " as well as ",
 ]
 JOIN3 = [(", ", " and "), (", ", ", and "), (", ", ", "), (", ", " but "), (" and ", " and ")]
 
