@@ -14,6 +14,7 @@ bash scripts/check-ipc-client.sh
 
 echo "== the generated C header of the IPC layouts compiles, and its asserts hold"
 bash scripts/check-c-header.sh
+bash scripts/check-python-client.sh
 
 echo "== workspace tests"
 cargo test --workspace --all-targets
