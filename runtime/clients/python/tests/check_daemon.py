@@ -167,7 +167,7 @@ def main(prefix: str, scene_file: str, ground_json: str, ready: str, n: int) -> 
             check(False, f"request {g.request_sequence} got another goal {g.goal}")
             break
     over = [a - b for a, b in zip(rtt, compute)]
-    print(f"round trip over {len(rtt)} requests (Python client, text mode, 128x64 grid, debug daemon):")
+    print(f"round trip over {len(rtt)} requests (Python client, text mode, 128x64 grid, {os.environ.get('PROFILE', 'debug')} daemon):")
     print(f"  round trip p50 {percentile(rtt, 50):.1f} us  p99 {percentile(rtt, 99):.1f} us")
     print(f"  daemon compute_us p50 {percentile(compute, 50):.1f} us  p99 {percentile(compute, 99):.1f} us")
     print(f"  round trip minus compute p50 {percentile(over, 50):.1f} us  p99 {percentile(over, 99):.1f} us")
