@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# Builds lingo-core for thumbv7em-none-eabihf with no features and with each feature alone, and
-# shows with `cargo tree` that no std crate is pulled in for that target.
+# Builds lingo-core for the embedded targets (Cortex-M4F, Cortex-M0+ with no atomic
+# compare-and-swap and no FPU, RISC-V RV32IMC) with no features and with each feature alone, and
+# shows with `cargo tree` that no std crate is pulled in for any of them. .ci/run installs the
+# targets (rustup target add).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-target=thumbv7em-none-eabihf
+for target in thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imc-unknown-none-elf; do
 for features in "" serde defmt; do
     flags=(--no-default-features)
     [ -n "$features" ] && flags+=(--features "$features")
-    echo "-- lingo-core ${flags[*]}"
+    echo "-- lingo-core for $target ${flags[*]}"
     cargo build -p lingo-core --target "$target" "${flags[@]}"
     tree=$(cargo tree -p lingo-core --target "$target" -e normal,no-proc-macro "${flags[@]}" --prefix none)
     echo "$tree" | sort -u | sed 's/^/   /'
@@ -25,3 +27,4 @@ for features in "" serde defmt; do
     fi
 done
 echo "lingo-core's tree for $target has no std crate and no std feature"
+done
