@@ -4,6 +4,7 @@
 //! under their old paths.
 
 pub mod bench;
+pub mod cli_error;
 pub mod encoders;
 pub mod ground;
 pub mod ipc;

@@ -180,9 +180,9 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         ),
     );
     let node_name = format!("lingo-runtime-{}", std::process::id());
-    let ep = Endpoint::new(&s.prefix, &node_name)?;
+    let ep = Endpoint::new(&s.prefix, &node_name).map_err(service_error)?;
     let config = ServerConfig { ground: s.ground.clone(), housekeeping: s.housekeeping, log };
-    let server = Server::new(ep, pipeline, config)?;
+    let server = Server::new(ep, pipeline, config).map_err(service_error)?;
     log.line(
         LogLevel::Info,
         format_args!(
@@ -207,8 +207,9 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Serving failed after a clean start (exit status 1; a usage or setup error is 2). It reads
-/// as the error it wraps.
+/// The service or the machine failed (exit status 1): iceoryx2 refusing to set up the services,
+/// or serving failing after a clean start. Bad flags, a bad config file or model, or a prefix
+/// that makes no valid service name are bad input (2). It reads as the error it wraps.
 #[derive(Debug)]
 struct ServeFailure(anyhow::Error);
 
@@ -220,9 +221,19 @@ impl std::fmt::Display for ServeFailure {
 
 impl std::error::Error for ServeFailure {}
 
+/// An IPC error while setting up: a prefix that makes no valid service name is bad input (2),
+/// anything else iceoryx2 refuses is a failure ([`ServeFailure`], 1).
+fn service_error(e: crate::ipc::IpcError) -> anyhow::Error {
+    match e {
+        crate::ipc::IpcError::BadName { .. } => e.into(),
+        other => ServeFailure(other.into()).into(),
+    }
+}
+
 /// The daemon's `main` for the given arguments (the program name first): exit 0 after a clean
-/// shutdown, 2 with one `error: ...` line on stderr for a usage or setup error (flags, config
-/// file, model, services), 1 with one line when serving fails after the start.
+/// shutdown, 2 with one `error: ...` line on stderr for bad input (flags, config file, model,
+/// prefix), 1 with one line when the services cannot be set up or serving fails after the
+/// start (docs/ground.md, "Exit status and errors").
 pub fn main_from<I, T>(args: I) -> ExitCode
 where
     I: IntoIterator<Item = T>,
@@ -232,14 +243,35 @@ where
         Ok(Cli::Serve(a)) => match serve(&a) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("error: {e:#}");
+                eprintln!("error: {}", format!("{e:#}").split_whitespace().collect::<Vec<_>>().join(" "));
                 ExitCode::from(if e.is::<ServeFailure>() { 1 } else { 2 })
             }
         },
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `lingo-runtime` alone: the help, on stderr, as before.
             let _ = e.print();
-            ExitCode::from(code)
+            ExitCode::from(2)
+        }
+        Err(e) if e.use_stderr() => {
+            // A bad flag or value: one line (clap's first line and its tips), exit 2.
+            let rendered = e.render().to_string();
+            let mut line = String::new();
+            for l in rendered.lines().map(str::trim).filter(|l| !l.is_empty()) {
+                if l.starts_with("Usage:") || l.starts_with("For more information") {
+                    break;
+                }
+                if !line.is_empty() {
+                    line.push_str(if l.starts_with("tip:") { "; " } else { " " });
+                }
+                line.push_str(l);
+            }
+            eprintln!("{line} (see --help)");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            // --help, --version.
+            let _ = e.print();
+            ExitCode::SUCCESS
         }
     }
 }

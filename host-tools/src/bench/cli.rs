@@ -97,19 +97,14 @@ struct EvalArgs {
     max_drop: f64,
 }
 
-/// Runs `lingo bench ...`; a failure is one line on stderr and exit status 2.
+/// Runs `lingo bench ...`: a failure is one `error: ...` line on stderr and exit status 2 for
+/// bad input (every error of this subcommand but the ones tagged with
+/// [`crate::ground::failure`]), 1 for a failure of the machine ([`crate::ground::CliError`]).
 pub fn run(args: BenchArgs) -> ExitCode {
-    let r = match args.command {
+    crate::ground::exit(match args.command {
         BenchCommand::Generate(a) => generate(a),
         BenchCommand::Eval(a) => eval(a),
-    };
-    match r {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
-    }
+    })
 }
 
 /// The tasks a `--task` value names: `all`, one name, or several comma-separated.
@@ -247,7 +242,8 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 serde_json::to_string(&Run {
                     grounder: name,
                     tasks: results
-                })?
+                })
+                .map_err(crate::ground::failure)?
             );
         } else {
             #[derive(serde::Serialize)]
@@ -263,7 +259,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                     })
                     .collect(),
             };
-            println!("{}", serde_json::to_string(&runs)?);
+            println!("{}", serde_json::to_string(&runs).map_err(crate::ground::failure)?);
         }
     } else if let [(name, results)] = runs.as_slice() {
         print!("{}", table(name, results));

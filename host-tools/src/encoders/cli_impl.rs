@@ -11,7 +11,9 @@ use clap::Subcommand;
 use super::eval::{EncoderReport, Pool, format_reports, report, retrieval, retrieval_set};
 use super::{EncoderFiles, EncoderKind, MiniLm, StaticEncoder, TextEncoder, load};
 use lingo_encoders::distill::{build_table, embed_vocabulary};
-use lingo_encoders::{StaticTable, Weighting};
+use lingo_encoders::{EncodeError, StaticTable, Weighting};
+
+use crate::ground::{CliError, failure};
 
 /// `lingo encoders` subcommands.
 #[derive(Subcommand, Debug, Clone)]
@@ -76,6 +78,20 @@ pub enum EncodersCommand {
     Check,
 }
 
+/// An encoder's error, classified (docs/ground.md, "Exit status and errors"): text it cannot
+/// encode is bad input (2), its tokenizer or model failing is a failure (1).
+fn encode_error(e: anyhow::Error) -> anyhow::Error {
+    match e.downcast_ref::<EncodeError>() {
+        Some(EncodeError::Tokenizer(_) | EncodeError::Model(_)) => failure(e),
+        _ => e,
+    }
+}
+
+/// `new`, tagged as a failure when `old` is one.
+fn tag_like(old: &anyhow::Error, new: anyhow::Error) -> anyhow::Error {
+    if CliError::status_of(old) == 1 { failure(new) } else { new }
+}
+
 fn parse_weighting(s: &str) -> anyhow::Result<Weighting> {
     match s {
         "zipf" => Ok(Weighting::Zipf),
@@ -108,19 +124,19 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
                 let mut input = Vec::new();
                 std::io::stdin()
                     .read_to_end(&mut input)
-                    .map_err(|e| anyhow::anyhow!("cannot read stdin: {e}"))?;
+                    .map_err(|e| failure(anyhow::anyhow!("cannot read stdin: {e}")))?;
                 let lines = batch_lines(&input)?;
                 let e = load(encoder)?;
                 encode_lines(e.as_ref(), &lines)?
             } else {
                 let text = text.unwrap_or_default();
                 let e = load(encoder)?;
-                let v = e.encode(&text)?;
+                let v = e.encode(&text).map_err(encode_error)?;
                 encode_line(e.as_ref(), None, &v)?
             };
             let mut stdout = std::io::stdout().lock();
-            stdout.write_all(out.as_bytes())?;
-            stdout.flush()?;
+            stdout.write_all(out.as_bytes()).map_err(|e| failure(anyhow::anyhow!("cannot write stdout: {e}")))?;
+            stdout.flush().map_err(|e| failure(anyhow::anyhow!("cannot write stdout: {e}")))?;
             Ok(())
         }
         EncodersCommand::Check => {
@@ -168,7 +184,8 @@ fn encode_lines(e: &dyn TextEncoder, lines: &[&str]) -> anyhow::Result<String> {
     for (i, line) in lines.iter().enumerate() {
         let v = e
             .encode(line)
-            .map_err(|err| anyhow::anyhow!("line {}: {err:#} (nothing was printed)", i + 1))?;
+            .map_err(|err| encode_error(err).context(format!("line {}", i + 1)))
+            .map_err(|err| tag_like(&err, anyhow::anyhow!("{err:#} (nothing was printed)")))?;
         out.push_str(&encode_line(e, Some(line), &v)?);
     }
     Ok(out)
@@ -195,7 +212,7 @@ fn json_vector(v: &[f32]) -> anyhow::Result<String> {
     let mut s = String::from("[");
     for (i, &x) in v.iter().enumerate() {
         if !x.is_finite() {
-            anyhow::bail!("the encoder returned a non-finite value ({x}) at index {i}");
+            return Err(failure(anyhow::anyhow!("the encoder returned a non-finite value ({x}) at index {i}")));
         }
         if i > 0 {
             s.push_str(", ");

@@ -13,7 +13,6 @@ pub mod model;
 pub mod plot;
 pub mod skills;
 
-use std::fmt;
 use std::time::Duration;
 
 use lingo_core::{Grid, PlacementMask, Predicate};
@@ -32,53 +31,15 @@ pub mod resolve {
     pub use lingo_runtime::pipeline::{DEFAULT_MIN_SIMILARITY, NoMatch, ObjectMatch, Role};
 }
 
-/// Why `lingo ground` failed: bad input (exit status 2) or a failure of the machinery
-/// (exit status 1: the estimator, the LLM service).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum GroundError {
-    /// The scene, the instruction, a flag or a file given is unusable.
-    BadInput(String),
-    /// Something that is not the caller's input failed.
-    Failure(String),
-}
+pub use crate::cli_error::{CliError, exit, failure};
 
-impl GroundError {
-    /// The process exit status for this error.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            GroundError::BadInput(_) => 2,
-            GroundError::Failure(_) => 1,
-        }
-    }
-
-    fn bad(e: impl fmt::Display) -> Self {
-        GroundError::BadInput(one_line(&e.to_string()))
-    }
-
-    fn failure(e: impl fmt::Display) -> Self {
-        GroundError::Failure(one_line(&e.to_string()))
-    }
-}
+/// `lingo ground`'s name for [`CliError`].
+pub type GroundError = CliError;
 
 impl From<PipelineError> for GroundError {
     fn from(e: PipelineError) -> Self {
         if e.is_bad_input() { GroundError::bad(e) } else { GroundError::failure(e) }
     }
-}
-
-impl fmt::Display for GroundError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            GroundError::BadInput(m) | GroundError::Failure(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for GroundError {}
-
-/// Every message is printed as one line on stderr.
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// The object the estimator weights most in one step.

@@ -10,11 +10,12 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use lingo_runtime::ipc::{
-    DEFAULT_PREFIX, Endpoint, GroundReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
+    DEFAULT_PREFIX, Endpoint, ErrorCode, GroundReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
     ScenePublisher, now_ns,
 };
 
 use crate::encoders::load_by_id;
+use crate::ground::failure;
 use crate::parse::{Parser as _, RulesParser};
 use crate::scene_file::SceneFile;
 use crate::parse::ROBOT_SOURCE;
@@ -105,24 +106,49 @@ pub struct WatchArgs {
     pub prefix: String,
 }
 
-/// Runs one IPC client subcommand: exit 0 on success, 2 with one line on stderr on failure
-/// (a timeout, a refused request, bad input).
+/// Runs one IPC client subcommand: exit 0 on success; on failure one `error: ...` line on
+/// stderr and exit status 2 for bad input (flags, files, encoders, a request the daemon refuses
+/// as invalid), 1 for a failure of the daemon or the machine (a timeout, iceoryx2 failing, a
+/// no-scene, stale-scene or grounding-failed reply): [`ipc_error`], [`refusal`].
 pub fn run(cmd: IpcCommand) -> ExitCode {
     lingo_runtime::ipc::set_iceoryx2_log_level(lingo_runtime::ipc::IceoryxLogLevel::Error);
-    let result = match cmd {
+    crate::ground::exit(match cmd {
         IpcCommand::Perceive(a) => perceive(&a),
         IpcCommand::Send(a) => send(&a),
         IpcCommand::Watch(a) => watch(&a),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+    })
+}
+
+/// An IPC error, classified: a bad prefix or a message that cannot be filled is bad input (2);
+/// iceoryx2 failing to set up, send or receive, and a timeout, are failures (1).
+pub fn ipc_error(e: IpcError) -> anyhow::Error {
+    match e {
+        IpcError::BadName { .. } | IpcError::Fill(_) => anyhow::Error::new(e),
+        _ => failure(anyhow::Error::new(e)),
     }
 }
 
+/// The daemon's refusal of a request, classified: the request (or the published scene) being
+/// invalid is bad input (2); the daemon's state (no scene yet, a stale scene) or its grounding
+/// failing is a failure (1), as is a code this client does not know.
+pub fn refusal(code: Option<ErrorCode>, message: String) -> anyhow::Error {
+    let e = anyhow::anyhow!("{message}");
+    match code {
+        Some(
+            ErrorCode::InvalidScene
+            | ErrorCode::UnknownEncoder
+            | ErrorCode::DimensionMismatch
+            | ErrorCode::InvalidRequest
+            | ErrorCode::UnknownSource
+            | ErrorCode::InvalidText
+            | ErrorCode::UnknownPredicate
+            | ErrorCode::UnknownSourceLabel
+            | ErrorCode::AmbiguousSourceLabel,
+        ) => e,
+        // NoScene, StaleScene, GroundingFailed, a code added after this client, or none.
+        _ => failure(e),
+    }
+}
 
 fn node_name(what: &str) -> String {
     format!("lingo-{what}-{}", std::process::id())
@@ -137,14 +163,14 @@ pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
     } else {
         embed_scene(&file, load_by_id(&a.encoder)?.as_ref())?
     };
-    let ep = Endpoint::new(&a.prefix, &node_name("perceive"))?;
-    let publisher = ScenePublisher::new(&ep)?;
     let rate = a.rate.unwrap_or(10.0);
     if !(rate.is_finite() && rate > 0.0) {
         bail!("--rate {rate} must be a positive number of scenes per second");
     }
+    let ep = Endpoint::new(&a.prefix, &node_name("perceive")).map_err(ipc_error)?;
+    let publisher = ScenePublisher::new(&ep).map_err(ipc_error)?;
     let mut sequence = 1u64;
-    publisher.publish(|s| scene.fill(sequence, now_ns(), s))?;
+    publisher.publish(|s| scene.fill(sequence, now_ns(), s)).map_err(ipc_error)?;
     eprintln!(
         "published scene {sequence} ({} objects, encoder {}) on {}",
         scene.objects.len(),
@@ -161,7 +187,7 @@ pub fn perceive(a: &PerceiveArgs) -> anyhow::Result<()> {
     // `Node::wait` sleeps for the period and fails on SIGINT or SIGTERM.
     while ep.node().wait(period).is_ok() {
         sequence += 1;
-        publisher.publish(|s| scene.fill(sequence, now_ns(), s))?;
+        publisher.publish(|s| scene.fill(sequence, now_ns(), s)).map_err(ipc_error)?;
     }
     eprintln!("stopped after {sequence} scenes");
     Ok(())
@@ -210,8 +236,8 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
         Some(e) => embed_relations(&parse, e.as_ref())?,
         None => Vec::new(),
     };
-    let ep = Endpoint::new(&a.prefix, &node_name("send"))?;
-    let client = GroundClient::new(&ep)?;
+    let ep = Endpoint::new(&a.prefix, &node_name("send")).map_err(ipc_error)?;
+    let client = GroundClient::new(&ep).map_err(ipc_error)?;
     let sequence = a.sequence.unwrap_or_else(|| now_ns() / 1000);
     let reply = client
         .request(
@@ -230,15 +256,21 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
             Duration::from_secs_f64(a.timeout),
         )
         .map_err(|e| match e {
-            IpcError::Timeout { .. } => anyhow::anyhow!("{e}"),
-            other => anyhow::Error::new(other).context("the request failed"),
+            IpcError::Timeout { .. } => failure(anyhow::anyhow!("{e}")),
+            other => ipc_error(other).context("the request failed"),
         })?;
     if !reply.is_ok() {
         let code = reply.code().map_or_else(|| format!("error {}", reply.error), |c| c.to_string());
-        bail!("the daemon refused the request: {code}: {}", reply.message.display());
+        return Err(refusal(
+            reply.code(),
+            format!("the daemon refused the request: {code}: {}", reply.message.display()),
+        ));
     }
     if reply.request_sequence != sequence {
-        bail!("the reply is for request {}, not {sequence}", reply.request_sequence);
+        return Err(failure(anyhow::anyhow!(
+            "the reply is for request {}, not {sequence}",
+            reply.request_sequence
+        )));
     }
     if a.json {
         println!("{}", reply_json(&reply, Some(&parse)));
@@ -259,15 +291,15 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
 
 /// `lingo watch`.
 pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
-    let ep = Endpoint::new(&a.prefix, &node_name("watch"))?;
-    let goals = GoalSubscriber::new(&ep)?;
+    let ep = Endpoint::new(&a.prefix, &node_name("watch")).map_err(ipc_error)?;
+    let goals = GoalSubscriber::new(&ep).map_err(ipc_error)?;
     eprintln!("watching {}", ep.names().goal);
     let mut seen = 0u64;
     loop {
         if a.count.is_some_and(|n| seen >= n) {
             return Ok(());
         }
-        match goals.next(Some(Duration::from_millis(500))).context("receiving goals")? {
+        match goals.next(Some(Duration::from_millis(500))).map_err(ipc_error).context("receiving goals")? {
             Some(g) => {
                 seen += 1;
                 if a.json {

@@ -22,7 +22,8 @@ fn perception_killed_and_restarted() {
     drop(perception);
     std::thread::sleep(Duration::from_millis(600));
     let stale = common::send(&prefix, INSTRUCTION, 20.0, 2);
-    assert_eq!(stale.status.code(), Some(2), "{}", stale.stdout);
+    // The daemon's state, not the request: exit 1 (docs/ground.md, "Exit status and errors").
+    assert_eq!(stale.status.code(), Some(1), "{}", stale.stdout);
     assert!(stale.stderr.contains("stale-scene"), "{}", stale.stderr);
 
     let _perception = common::perceive(&prefix, &scene3);
@@ -52,7 +53,8 @@ fn daemon_killed_while_a_client_waits_then_restarted() {
     daemon.signal("KILL");
     drop(daemon);
     let timed_out = client.join().unwrap();
-    assert_eq!(timed_out.status.code(), Some(2), "{}", timed_out.stdout);
+    // The daemon not answering is a failure, not bad input: exit 1.
+    assert_eq!(timed_out.status.code(), Some(1), "{}", timed_out.stdout);
     assert!(timed_out.stderr.contains("no reply within 2.0 s"), "{}", timed_out.stderr);
 
     // A new daemon cleans up its dead predecessor and takes over the service.

@@ -1,0 +1,83 @@
+//! The one classification of every `lingo` subcommand's errors: bad input exits 2, a failure
+//! of a service or the machine exits 1, each with one `error: ...` line on stderr
+//! (docs/ground.md, "Exit status and errors").
+
+use std::fmt;
+
+/// Why a `lingo` subcommand failed: the one classification of every subcommand's errors
+/// (docs/ground.md, "Exit status and errors"). Bad input is exit status 2; a failure of a
+/// service or the machine (the estimator at run time, an LLM service, the daemon not answering
+/// or failing, I/O on a file the user did not name) is 1.
+///
+/// `lingo ground` returns it directly; the subcommands that return `anyhow` errors tag their
+/// failures with [`failure`] (or a `CliError` anywhere in the chain) and leave bad input
+/// untagged: [`exit`] reads the first `CliError` in the chain, and an untagged error is bad
+/// input.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CliError {
+    /// The scene, the instruction, a flag or a file given is unusable.
+    BadInput(String),
+    /// Something that is not the caller's input failed.
+    Failure(String),
+}
+
+impl CliError {
+    /// The process exit status for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::BadInput(_) => 2,
+            CliError::Failure(_) => 1,
+        }
+    }
+
+    /// Bad input, as one line.
+    pub fn bad(e: impl fmt::Display) -> Self {
+        CliError::BadInput(one_line(&e.to_string()))
+    }
+
+    /// A failure of a service or the machine, as one line.
+    pub fn failure(e: impl fmt::Display) -> Self {
+        CliError::Failure(one_line(&e.to_string()))
+    }
+
+    /// The exit status of an `anyhow` error: the first `CliError` in its chain decides;
+    /// an error without one is bad input (2).
+    pub fn status_of(e: &anyhow::Error) -> u8 {
+        e.chain().find_map(|c| c.downcast_ref::<CliError>()).map_or(2, CliError::exit_code)
+    }
+}
+
+/// Tags an error as a failure of a service or the machine (exit status 1), keeping its message
+/// (with its causes): `.map_err(failure)?`.
+pub fn failure(e: impl Into<anyhow::Error>) -> anyhow::Error {
+    let e = e.into();
+    anyhow::Error::new(CliError::failure(format!("{e:#}")))
+}
+
+/// A subcommand's result as its exit status: 0, or one `error: ...` line on stderr and
+/// [`CliError::status_of`].
+pub fn exit(result: anyhow::Result<()>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&format!("{e:#}")));
+            std::process::ExitCode::from(CliError::status_of(&e))
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::BadInput(m) | CliError::Failure(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for CliError {}
+
+/// Every message is printed as one line on stderr.
+pub(crate) fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
