@@ -77,21 +77,6 @@ impl Estimator {
         Self::from_proto(decode(bytes)?, encoder)
     }
 
-    /// Reads, checks and optimises the estimator file at `path` for the encoder its own
-    /// metadata names (`lingo.encoder.id`, `lingo.encoder.dim`). For the daemon, which has no
-    /// encoder of its own and checks every incoming message against the model's instead.
-    pub fn load_for_its_encoder(path: impl AsRef<Path>) -> Result<Self, RuntimeError> {
-        let path = path.as_ref();
-        let bytes = std::fs::read(path)
-            .map_err(|source| RuntimeError::Io { path: path.display().to_string(), source })?;
-        let proto = decode(&bytes)?;
-        let get = |key: &str| proto.metadata_props.iter().find(|e| e.key == key).map(|e| e.value.clone());
-        // A missing or malformed entry is reported by the contract checks in `from_proto`.
-        let id = get("lingo.encoder.id").unwrap_or_default();
-        let dim = get("lingo.encoder.dim").and_then(|v| v.trim().parse().ok()).unwrap_or(0);
-        Self::from_proto(proto, EncoderSpec { id: &id, dim })
-    }
-
     fn from_proto(proto: tract_onnx::pb::ModelProto, encoder: EncoderSpec<'_>) -> Result<Self, RuntimeError> {
         let onnx = tract_onnx::onnx();
         let meta = contract::metadata(&proto, encoder)?;

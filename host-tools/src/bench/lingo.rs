@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use lingo_core::Point;
-use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
+use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
 
 pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 
@@ -43,34 +43,15 @@ impl Lingo {
     }
 }
 
-/// An episode as the pipeline's inputs: every object with its label and feature, the gold
-/// parse's relations in text, the moved object by id.
-pub fn episode_inputs(ep: &Episode) -> anyhow::Result<(Vec<ObjectInput<'_>>, Vec<RelationInput<'_>>)> {
-    let objects = ep
-        .scene
-        .objects
-        .iter()
-        .map(|o| {
-            Ok(ObjectInput {
-                id: o.id,
-                center: o.center,
-                size: o.size,
-                label: Some(&o.label),
-                feature: o.feature.as_deref(),
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let relations = ep.parse.iter().map(|s| RelationInput::text(s.predicate, &s.reference)).collect();
-    Ok((objects, relations))
-}
-
 impl Grounder for Lingo {
     fn name(&self) -> &str {
         "lingo"
     }
 
     fn ground(&self, ep: &Episode) -> anyhow::Result<Point> {
-        let (objects, relations) = episode_inputs(ep)?;
+        let objects = crate::ground::object_inputs(&ep.scene);
+        let relations: Vec<RelationInput<'_>> =
+            ep.parse.iter().map(|s| RelationInput::text(s.predicate, &s.reference)).collect();
         let scene = SceneInput { workspace: ep.scene.workspace_box()?, objects: &objects };
         ep.scene.object(ep.target).context("target missing from scene")?;
         let moved = Moved { object: Some(ObjectRef::Id(ep.target)), footprint: None };

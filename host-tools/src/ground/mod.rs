@@ -114,6 +114,22 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
+/// A scene file's objects as the pipeline's inputs: id, footprint, label, and the file's
+/// feature where it has one (the one conversion `lingo ground` and the `lingo` grounder use).
+pub fn object_inputs(scene: &SceneFile) -> Vec<ObjectInput<'_>> {
+    scene
+        .objects
+        .iter()
+        .map(|o| ObjectInput {
+            id: o.id,
+            center: o.center,
+            size: o.size,
+            label: Some(&o.label),
+            feature: o.feature.as_deref(),
+        })
+        .collect()
+}
+
 /// Grounds a parsed instruction in `scene` with `model`: the source and every reference
 /// phrase are matched to the scene's labels (a phrase that matches nothing is bad input), then
 /// lingo-runtime's pipeline applies every placement rule.
@@ -130,17 +146,7 @@ pub fn ground(
     }
     let skill = skills.best(encoder, &parse).map_err(GroundError::failure)?;
     let bad = GroundError::bad;
-    let objects: Vec<ObjectInput<'_>> = scene
-        .objects
-        .iter()
-        .map(|o| ObjectInput {
-            id: o.id,
-            center: o.center,
-            size: o.size,
-            label: Some(&o.label),
-            feature: o.feature.as_deref(),
-        })
-        .collect();
+    let objects = object_inputs(scene);
     let input = SceneInput { workspace: scene.workspace_box().map_err(bad)?, objects: &objects };
     let labels: Labels = model.labels(&input)?;
     let t = options.min_similarity;

@@ -5,10 +5,11 @@ use std::time::Duration;
 
 use lingo_host_tools::encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
+use lingo_host_tools::ground::object_inputs;
 use lingo_host_tools::parse::{Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{ErrorCode, GroundReply, GroundClient, GroundRequest, ScenePublisher, now_ns};
-use lingo_runtime::{Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
+use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
 
 use crate::common::{self, CLIENT, GRID, Proc};
 
@@ -33,11 +34,8 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     // the source named by label, as `lingo send` sends it.
     let pipeline = Pipeline::load(common::model()).unwrap();
     let file = SceneFile::parse(common::SCENE7).unwrap();
-    let objects: Vec<ObjectInput<'_>> = file
-        .objects
-        .iter()
-        .map(|o| ObjectInput { id: o.id, center: o.center, size: o.size, label: Some(&o.label), feature: None })
-        .collect();
+    // SCENE7 has no features: every object's feature is its label's encoding.
+    let objects = object_inputs(&file);
     let parse = RulesParser.parse(INSTRUCTION).unwrap();
     assert_eq!(parse.target.len(), 2);
     let relations: Vec<RelationInput<'_>> =
@@ -103,6 +101,22 @@ fn ask(client: &GroundClient, seq: u64, edit: impl FnOnce(&mut GroundRequest)) -
 /// Breaks a valid scene graph in one way.
 type SceneEdit = fn(&mut lingo_runtime::ipc::SceneGraph);
 
+/// Publishes `scene` as sequence `seq`, broken by `edit` after a valid fill.
+fn publish_edited(
+    publisher: &ScenePublisher,
+    scene: &lingo_host_tools::ipc::embed::EmbeddedScene,
+    seq: u64,
+    edit: SceneEdit,
+) {
+    publisher
+        .publish(|s| {
+            scene.fill(seq, now_ns(), s)?;
+            edit(s);
+            Ok(())
+        })
+        .unwrap();
+}
+
 fn code(r: &GroundReply) -> ErrorCode {
     r.code().expect("a known code")
 }
@@ -149,13 +163,7 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     ];
     for (i, (edit, want)) in cases.into_iter().enumerate() {
         let seq = 100 + i as u64;
-        publisher
-            .publish(|s| {
-                scene.fill(seq, now_ns(), s)?;
-                edit(s);
-                Ok(())
-            })
-            .unwrap();
+        publish_edited(&publisher, &scene, seq, edit);
         let r = ask(&client, seq, |_| {});
         assert_eq!(code(&r), want, "case {i}: {:?}", r.message);
         assert_eq!(r.scene_sequence, seq);
@@ -252,13 +260,7 @@ fn every_bad_text_payload_gets_its_code_and_the_daemon_keeps_serving() {
     ];
     for (i, (edit, want)) in cases.into_iter().enumerate() {
         let seq = 100 + i as u64;
-        publisher
-            .publish(|s| {
-                scene.fill(seq, now_ns(), s)?;
-                edit(s);
-                Ok(())
-            })
-            .unwrap();
+        publish_edited(&publisher, &scene, seq, edit);
         let r = ask_text(&client, seq, |r| r.min_scene_sequence = seq);
         assert_eq!(code(&r), want, "scene case {i}: {:?}", r.message);
         assert_eq!(r.scene_sequence, seq);
