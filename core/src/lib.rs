@@ -18,14 +18,18 @@ pub mod mathf;
 mod mixture;
 mod polar;
 mod relation;
+pub mod resolution;
 pub mod rng;
 mod scene;
 #[cfg(feature = "serde")]
 pub mod wire;
 
-pub use argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, argmax_dense, entropy, top_k};
+pub use argmax::{
+    Goal, GoalSearch, MASS_EPS, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, argmax, argmax_dense, entropy,
+    goal_search, top_k,
+};
 #[doc(hidden)]
-pub use argmax::{entropy_dense, testkit, top_k_dense};
+pub use argmax::{entropy_dense, goal_search_dense, testkit, top_k_dense};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};
@@ -37,4 +41,5 @@ pub use grid::{Cell, DEFAULT_NX, DEFAULT_NY, Grid, MAX_GRID_CELLS, default_works
 pub use mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Mixture};
 pub use polar::PolarComponent;
 pub use relation::{Predicate, Thresholds, check_box, check_paragon, check_point};
+pub use resolution::{GridReport, Resolution, ResolutionError, choose_grid};
 pub use scene::{MAX_OBJECTS, Scene, SceneObject};

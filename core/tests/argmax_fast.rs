@@ -2,12 +2,16 @@
 //! a problem is generated at random (grid, combination, mask) and `check_*` compares the fast
 //! result with the dense one: the whole goal bit for bit (cell, centre, log-density) or the
 //! same error; the mass shares and the entropy, which sum over every cell, to f64 rounding.
+//! The one goal search (`goal_search`) against `goal_search_dense`: goals bit for bit, mass
+//! shares within 1e-4 absolute and the entropy within 1e-3 nats (its contract), also on flat,
+//! near-uniform, fully masked, one-cell and extreme (kappa 1e9, sigma 1e-4) problems.
 
 use lingo_core::rng::SplitMix64;
 use lingo_core::testkit::Realistic;
 use lingo_core::{
     Aabb, ArgmaxError, Combination, Goal, Grid, MAX_GOALS, Mixture, PlacementMask, Point, PolarComponent, RankedGoal,
-    Vector, argmax, argmax_dense, entropy, entropy_dense, top_k, top_k_dense,
+    SearchOptions, Vector, argmax, argmax_dense, entropy, entropy_dense, goal_search, goal_search_dense, top_k,
+    top_k_dense,
 };
 use proptest::prelude::*;
 
@@ -70,6 +74,84 @@ fn check_entropy(p: &Problem) -> Result<(), TestCaseError> {
         (f, d) => prop_assert_eq!(f, d),
     }
     Ok(())
+}
+
+/// The contract of `goal_search`: the goal and the alternatives' goals bit for bit (or the same
+/// error), each mass share within 1e-4 absolute and the entropy within 1e-3 nats of the dense
+/// reference's.
+fn check_goal_search(p: &Problem, options: &SearchOptions) -> Result<(), TestCaseError> {
+    let fast = goal_search(&p.comb, &p.grid, p.mask.as_ref(), options);
+    let dense = goal_search_dense(&p.comb, &p.grid, p.mask.as_ref(), options);
+    let (f, d) = match (&fast, &dense) {
+        (Ok(f), Ok(d)) => (f, d),
+        (f, d) => {
+            prop_assert_eq!(f, d);
+            return Ok(());
+        }
+    };
+    prop_assert!(same_goal(&Ok(f.goal), &Ok(d.goal)), "goal: fast {:?} dense {:?}", f.goal, d.goal);
+    prop_assert_eq!(f.alternatives.len(), d.alternatives.len(), "fast {:?} dense {:?}", f, d);
+    for (a, b) in f.alternatives.iter().zip(d.alternatives.iter()) {
+        prop_assert!(same_goal(&Ok(a.goal), &Ok(b.goal)), "alternatives: fast {:?} dense {:?}", f, d);
+        prop_assert!((a.mass_share - b.mass_share).abs() <= 1e-4, "shares: fast {:?} dense {:?}", f, d);
+    }
+    match (f.entropy, d.entropy) {
+        (Some(a), Some(b)) => prop_assert!((a - b).abs() <= 1e-3, "entropy: fast {} dense {}", a, b),
+        (a, b) => prop_assert_eq!(a, b),
+    }
+    Ok(())
+}
+
+fn search_options() -> impl Strategy<Value = SearchOptions> {
+    (0usize..=MAX_GOALS, prop_oneof![Just(0.0f32), fr(0.0, 0.4)], any::<bool>())
+        .prop_map(|(top_k, min_separation, entropy)| SearchOptions { top_k, min_separation, entropy })
+}
+
+/// Near-uniform problems: every component wide (sigma at least half the workspace) and weakly
+/// directional (kappa below 0.5), so that no block's mass is negligible and shares are small.
+fn near_uniform_problem() -> impl Strategy<Value = Problem> {
+    let comp = (fr(0.0, 1.0), fr(0.0, 1.0), fr(-1.0, 0.0), fr(0.0, 0.5), fr(0.5, 10.0), fr(-3.0, 3.0), fr(0.0, 0.5));
+    let steps = proptest::collection::vec(proptest::collection::vec(comp, 1..8), 1..4);
+    (grid(), steps, mask_or_none()).prop_map(|(grid, steps, mask)| {
+        let ws = grid.workspace();
+        let s = ws.size();
+        let size = s.x.max(s.y);
+        let mixtures: Vec<Mixture> = steps
+            .into_iter()
+            .map(|cs| {
+                let cs: Vec<PolarComponent> = cs
+                    .into_iter()
+                    .map(|(fx, fy, logw, mu_d, sigma, mu_phi, kappa)| {
+                        let c = Point::new(ws.min().x + fx * s.x, ws.min().y + fy * s.y);
+                        PolarComponent::new(c, logw, mu_d * size, sigma * size, mu_phi, kappa).unwrap()
+                    })
+                    .collect();
+                Mixture::from_components(&cs).unwrap()
+            })
+            .collect();
+        Problem { grid, comb: Combination::from_steps(&mixtures).unwrap(), mask }
+    })
+}
+
+/// Very sharp problems: sigma down to 1e-4 m and kappa up to 1e9 on realistic layouts.
+fn sharp_problem() -> impl Strategy<Value = Problem> {
+    (realistic_problem(), fr(-4.0, -2.0), fr(3.0, 9.0)).prop_map(|(p, sigma, kappa)| {
+        let (sigma, kappa) = (libm::powf(10.0, sigma), libm::powf(10.0, kappa));
+        let mixtures: Vec<Mixture> = p
+            .comb
+            .steps()
+            .iter()
+            .map(|m| {
+                let cs: Vec<PolarComponent> = m
+                    .components()
+                    .iter()
+                    .map(|c| PolarComponent::new(c.center(), c.log_weight(), c.mu_d(), sigma, c.mu_phi(), kappa).unwrap())
+                    .collect();
+                Mixture::from_components(&cs).unwrap()
+            })
+            .collect();
+        Problem { comb: Combination::from_steps(&mixtures).unwrap(), ..p }
+    })
 }
 
 /// A uniform f32 in [lo, hi] drawn through an integer: proptest 1.12's own f32 range sampler
@@ -236,6 +318,15 @@ proptest! {
     }
 
     #[test]
+    fn goal_search_matches_dense(
+        p in prop_oneof![problem(), tie_problem(), realistic_problem(), near_uniform_problem(), sharp_problem()],
+        options in search_options(),
+    ) {
+        let options = SearchOptions { min_separation: options.min_separation * p.grid.workspace().size().x, ..options };
+        check_goal_search(&p, &options)?;
+    }
+
+    #[test]
     fn entropy_equals_dense(p in prop_oneof![problem(), tie_problem(), realistic_problem()]) {
         check_entropy(&p)?;
     }
@@ -263,6 +354,59 @@ fn full_grid_realistic_problems() {
     let mask = PlacementMask::new(Vector::new(0.06, 0.04), true, &obstacles).unwrap();
     let (f, d) = (argmax(&comb, &grid, Some(&mask)), argmax_dense(&comb, &grid, Some(&mask)));
     assert!(same_goal(&f, &d), "masked: {f:?} vs {d:?}");
+}
+
+#[test]
+fn goal_search_on_full_grids() {
+    // The default 640 x 320 grid, realistic 3 x 7 problems, one masked, and a near-uniform one:
+    // the bounded pass leaves out most of a sharp grid, none of a flat one.
+    let grid = Grid::default();
+    let all = SearchOptions { top_k: 3, min_separation: 0.05, entropy: true };
+    let spec = Realistic::new(3, 7);
+    let mask = PlacementMask::new(Vector::new(0.06, 0.04), true, &[]).unwrap();
+    for (seed, mask) in [(4u64, None), (5, Some(&mask))] {
+        let comb = spec.combination(seed).unwrap();
+        let p = Problem { grid: grid.clone(), comb, mask: mask.cloned() };
+        check_goal_search(&p, &all).unwrap();
+    }
+    let wide = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.2, 2.0, 0.5, 0.3).unwrap();
+    let comb = Combination::from_steps(&[Mixture::from_components(&[wide]).unwrap()]).unwrap();
+    check_goal_search(&Problem { grid, comb, mask: None }, &all).unwrap();
+}
+
+#[test]
+fn goal_search_edge_cases() {
+    let ws = lingo_core::default_workspace();
+    let all = SearchOptions { top_k: 4, min_separation: 0.1, entropy: true };
+    let live = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.1, 0.05, 0.0, 1.0).unwrap();
+    let dead = PolarComponent::new(Point::new(0.5, 0.25), f32::NEG_INFINITY, 0.1, 0.05, 0.0, 1.0).unwrap();
+    let comb = |cs: &[PolarComponent]| Combination::from_steps(&[Mixture::from_components(cs).unwrap()]).unwrap();
+    // One cell: the goal is the cell, its share 1 and the entropy 0.
+    let one = Grid::new(ws, 1, 1).unwrap();
+    let r = goal_search(&comb(&[live]), &one, None, &all).unwrap();
+    assert_eq!(r.alternatives.len(), 1);
+    assert_eq!(r.alternatives[0].mass_share, 1.0);
+    assert_eq!(r.entropy, Some(0.0));
+    // Every cell masked, every cell of density zero.
+    let grid = Grid::new(ws, 20, 10).unwrap();
+    let everything = PlacementMask::new(Vector::new(2.0, 2.0), true, &[]).unwrap();
+    assert_eq!(goal_search(&comb(&[live]), &grid, Some(&everything), &all), Err(ArgmaxError::NoFeasibleCell));
+    assert_eq!(goal_search(&comb(&[dead]), &grid, None, &all), Err(ArgmaxError::ZeroDensity));
+    assert_eq!(goal_search(&Combination::new(), &grid, None, &all), goal_search_dense(&Combination::new(), &grid, None, &all));
+    // NaN and infinite values are typed errors, never a NaN in the answer.
+    for bad in [f32::NAN, f32::INFINITY, -1.0] {
+        let options = SearchOptions { min_separation: bad, ..all };
+        let fast = goal_search(&comb(&[live]), &grid, None, &options);
+        assert!(matches!(fast, Err(ArgmaxError::Value(_))), "{bad}: {fast:?}");
+        assert_eq!(fast, goal_search_dense(&comb(&[live]), &grid, None, &options));
+    }
+    assert!(PolarComponent::new(Point::new(f32::NAN, 0.0), 0.0, 0.1, 0.05, 0.0, 1.0).is_err());
+    assert!(PolarComponent::new(Point::new(0.5, 0.2), 0.0, 0.1, 0.05, 0.0, f32::INFINITY).is_err());
+    // Beyond `bound::tame` the dense references answer.
+    let wild_ws = Aabb::new(Point::new(-1e8, -1e8), Point::new(1e8, 1e8)).unwrap();
+    let wild = PolarComponent::new(Point::new(3e7, -2e7), 1e20, 5e7, 1e-20, 1.0, 3e30).unwrap();
+    let wild_grid = Grid::new(wild_ws, 16, 16).unwrap();
+    assert_eq!(goal_search(&comb(&[wild]), &wild_grid, None, &all), goal_search_dense(&comb(&[wild]), &wild_grid, None, &all));
 }
 
 #[test]

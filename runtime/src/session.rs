@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use lingo_core::{
     Aabb, Combination, Goal, Grid, MAX_GOALS, MAX_STEPS, Mixture, PlacementMask, Point, RankedGoal,
-    Scene, argmax, build_edges, entropy, top_k,
+    Scene, SearchOptions, build_edges, goal_search,
 };
 
 use crate::convert::to_mixture;
@@ -66,9 +66,11 @@ pub struct Grounding {
     pub mixtures: Vec<Mixture>,
     /// Time of each step (tract run and conversion).
     pub step_times: Vec<Duration>,
-    /// Time of the argmax.
+    /// Time of the goal search: goal, alternatives and entropy together, in one call
+    /// (`lingo_core::goal_search`).
     pub argmax_time: Duration,
-    /// Time of the top-k search and entropy together.
+    /// Zero: kept so that callers still build; the one goal search has no separate ranking
+    /// phase, all of its time is in `argmax_time`.
     pub ranking_time: Duration,
 }
 
@@ -206,25 +208,21 @@ impl<'e> Session<'e> {
         let mixtures: Vec<Mixture> = self.steps.iter().map(|s| s.mixture.clone()).collect();
         let comb = Combination::from_steps(&mixtures)?;
         let mask = options.mask.as_ref();
+        // One search for the goal, the alternatives and the entropy: it prepares the
+        // combination once and shares the maximum (lingo_core::goal_search).
+        let search = SearchOptions { top_k: options.top_k, min_separation: options.min_separation, entropy: true };
         let start = Instant::now();
-        let goal = argmax(&comb, &options.grid, mask)?;
+        let found = goal_search(&comb, &options.grid, mask, &search)?;
         let argmax_time = start.elapsed();
-        let start = Instant::now();
-        let alternatives = if options.top_k == 0 {
-            heapless::Vec::new()
-        } else {
-            top_k(&comb, &options.grid, mask, options.top_k, options.min_separation)?
-        };
-        let entropy = entropy(&comb, &options.grid, mask)?;
-        let ranking_time = start.elapsed();
+        let Some(entropy) = found.entropy else { unreachable!("the search was asked for the entropy") };
         Ok(Grounding {
-            goal,
-            alternatives,
+            goal: found.goal,
+            alternatives: found.alternatives,
             entropy,
             mixtures,
             step_times: self.steps.iter().map(|s| s.elapsed).collect(),
             argmax_time,
-            ranking_time,
+            ranking_time: Duration::ZERO,
         })
     }
 }

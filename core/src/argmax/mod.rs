@@ -1,13 +1,18 @@
 //! The goal on the grid: the dense reference argmax, the fast exact argmax, placement masks,
 //! top-k distinct goals with their probability mass, and the entropy of the grid distribution.
 //!
+//! [`goal_search`] (`goals`) does all three in one call with one bounded mass pass.
+//!
 //! Each fast function has a dense twin (`argmax_dense`, `top_k_dense`, `entropy_dense`)
 //! that evaluates every cell in row-major order: the reference the fast ones are tested
 //! against. The fast ones search with exact block bounds (`search`, `crate::bound`) and fall
 //! back to the dense scan for problems whose magnitudes are outside `bound::tame`.
 
+mod goals;
 mod search;
 pub mod testkit;
+
+pub use goals::{GoalSearch, MASS_EPS, SearchOptions, goal_search, goal_search_dense};
 
 use crate::bound;
 use crate::error::{ArgmaxError, Field, ValueError, finite};
@@ -163,7 +168,7 @@ pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> 
 }
 
 /// The search of [`argmax`] on a prepared tame problem, with the dense path's errors.
-fn best_of(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
+pub(crate) fn best_of(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
     match (Search { prepared, grid, mask, exclude: &[], sep2: 0.0 }).run() {
         Some(g) => Ok(g),
         None if any_allowed(grid, mask) => Err(ArgmaxError::ZeroDensity),
@@ -244,7 +249,7 @@ pub fn top_k(
 }
 
 /// Checks `top_k`'s arguments and returns the squared separation.
-fn top_k_args(k: usize, min_separation: f32) -> Result<f32, ArgmaxError> {
+pub(crate) fn top_k_args(k: usize, min_separation: f32) -> Result<f32, ArgmaxError> {
     if k > MAX_GOALS {
         return Err(ArgmaxError::CapacityExceeded { capacity: MAX_GOALS });
     }

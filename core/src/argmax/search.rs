@@ -282,9 +282,10 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
 }
 
 /// Calls `f(point, value)` for every allowed cell whose value may be at least `threshold`,
-/// skipping whole blocks whose bound is below it. Cells come block by block (row-major
-/// inside a block, blocks in a fixed depth-first order), each exactly once. The problem must
-/// be tame.
+/// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
+/// (`eval_unless_below` with the block's step bounds) that they are below it; every value
+/// passed is `eval`'s, bit for bit. Cells come block by block (row-major inside a block,
+/// blocks in a fixed depth-first order), each at most once. The problem must be tame.
 pub(crate) fn for_each_live_cell(
     prepared: &Prepared,
     grid: &Grid,
@@ -299,7 +300,11 @@ pub(crate) fn for_each_live_cell(
     while let Some((block, parent_mask)) = stack.pop() {
         let r = block.rect(grid);
         let cover = if parent_mask == Cover::All { Cover::All } else { mask_cover(mask, &ws, &r) };
-        if cover == Cover::None || block_bound(prepared, &r, &mut [0.0; MAX_STEPS + 1]) < threshold {
+        if cover == Cover::None {
+            continue;
+        }
+        let mut tails = [0.0; MAX_STEPS + 1];
+        if block_bound(prepared, &r, &mut tails) < threshold {
             continue;
         }
         if block.cells() > LEAF_CELLS * 4 && stack.len() + 2 <= STACK {
@@ -316,7 +321,9 @@ pub(crate) fn for_each_live_cell(
                 if cover == Cover::Some && mask.is_some_and(|m| !m.allows(&ws, p)) {
                     continue;
                 }
-                f(p, prepared.eval(p.x, p.y));
+                if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold) {
+                    f(p, v);
+                }
             }
         }
     }

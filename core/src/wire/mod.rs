@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 pub use self::code::ErrorCode;
 pub use crate::error::WireError;
 
-use crate::argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax, entropy, top_k};
+use crate::argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, goal_search};
 use crate::grid::{Grid, MAX_GRID_CELLS};
 use crate::mixture::{Combination, MAX_COMPONENTS, MAX_STEPS};
 use crate::scene::MAX_OBJECTS;
@@ -246,7 +246,9 @@ pub fn decode_reply(bytes: &[u8]) -> Result<GoalReply, WireError> {
     raw.into_reply()
 }
 
-/// Computes the reply to a request with the fast argmax, `top_k` and `entropy`.
+/// Computes the reply to a request with the one goal search ([`crate::goal_search`]): the
+/// goal and the alternatives' cells bit for bit those of the dense references, the mass shares
+/// within 1e-4 and the entropy within 1e-3 nats of theirs (docs/wire-format.md).
 ///
 /// An invalid request or a failed computation gives a reply carrying its [`ErrorCode`].
 pub fn respond(req: &GoalRequest) -> GoalReply {
@@ -255,15 +257,10 @@ pub fn respond(req: &GoalRequest) -> GoalReply {
 
 fn answer(req: &GoalRequest) -> Result<Answer, ErrorCode> {
     req.validate()?;
-    let mask = req.mask.as_ref();
-    let goal = argmax(&req.combination, &req.grid, mask)?;
-    let alternatives = if req.top_k == 0 {
-        heapless::Vec::new()
-    } else {
-        top_k(&req.combination, &req.grid, mask, usize::from(req.top_k), req.min_separation)?
-    };
-    let entropy = if req.with_entropy { Some(entropy(&req.combination, &req.grid, mask)?) } else { None };
-    Ok(Answer { goal, alternatives, entropy })
+    let options =
+        SearchOptions { top_k: usize::from(req.top_k), min_separation: req.min_separation, entropy: req.with_entropy };
+    let found = goal_search(&req.combination, &req.grid, req.mask.as_ref(), &options)?;
+    Ok(Answer { goal: found.goal, alternatives: found.alternatives, entropy: found.entropy })
 }
 
 /// The firmware's whole job: decode the request in `request`, compute the reply and encode it
@@ -414,8 +411,18 @@ mod tests {
         let answer = reply.result.unwrap();
         let mask = req.mask.as_ref();
         assert_eq!(answer.goal, argmax_dense(&req.combination, &req.grid, mask).unwrap());
-        assert_eq!(answer.alternatives, top_k(&req.combination, &req.grid, mask, 3, 0.1).unwrap());
-        assert_eq!(answer.entropy, Some(entropy(&req.combination, &req.grid, mask).unwrap()));
+        let options = SearchOptions { top_k: 3, min_separation: 0.1, entropy: true };
+        let found = goal_search(&req.combination, &req.grid, mask, &options).unwrap();
+        assert_eq!(answer.alternatives, found.alternatives);
+        assert_eq!(answer.entropy, found.entropy);
+        // Within the documented tolerance of the dense references.
+        let dense = crate::argmax::top_k_dense(&req.combination, &req.grid, mask, 3, 0.1).unwrap();
+        for (a, d) in answer.alternatives.iter().zip(dense.iter()) {
+            assert_eq!(a.goal, d.goal);
+            assert!((a.mass_share - d.mass_share).abs() <= 1e-4);
+        }
+        let h = crate::argmax::entropy_dense(&req.combination, &req.grid, mask).unwrap();
+        assert!((answer.entropy.unwrap() - h).abs() <= 1e-3);
         assert_eq!(answer.alternatives[0].goal, answer.goal);
         req.top_k = 0;
         req.with_entropy = false;

@@ -1,0 +1,242 @@
+//! The one goal search: one call prepares the combination once, finds the goal, the top-k
+//! distinct goals with their mass shares and the entropy, sharing the maximum, with one bounded
+//! mass pass instead of one full pass per quantity.
+//!
+//! # The bounded mass pass and its error bound
+//!
+//! Mass shares and the entropy need the normaliser `S = sum e^(v-m)` over every allowed cell,
+//! `T = sum e^(v-m) (v-m)` and each goal's disc sum `D_g`, relative to the maximum `m` (which
+//! the goal search has already found, exactly). A cell whose value is below
+//! `m + gap`, `gap = ln(MASS_EPS / cells)` (`cells` = nx ny, at least the allowed cells), adds
+//! less than `MASS_EPS / cells` to S, so all dropped cells together add less than
+//! `E_S = MASS_EPS`; and, since `|d| e^d` increases for `d < -1` and `gap < -1`, less than
+//! `E_T = MASS_EPS |gap|` to `|T|`. The pass drops whole blocks whose upper bound
+//! (`crate::bound::block_bound`, valid with f32 rounding) is below `m + gap`, and within the
+//! blocks it scans, cells whose partial sum over the first steps plus the bounds of the others
+//! already proves it (`eval_unless_below`); every other cell gets its exact value. The computed
+//! sums are therefore bounds from below; adding `E_S` (and `E_T`) gives bounds from above.
+//!
+//! With `S >= 1` (the maximum cell itself contributes `e^0`), the error of a mass share is at
+//! most `E_S / S <= MASS_EPS` = 1e-5, and the error of the entropy `H = ln S - T / S` at most
+//! `MASS_EPS max(1 + |gap|, ln cells)` <= 1e-5 (1 + 16.7 + 11.6) < 3e-4 nats on the largest
+//! grid (2^24 cells), to which f32 rounding (compensated sums, `mathf::exp` to 3e-7) adds
+//! about 1e-6. The contract is looser: shares within 1e-4 absolute and the entropy within
+//! 1e-3 nats of [`goal_search_dense`] (core/tests/goal_search.rs checks it on random,
+//! flat, near-uniform, masked, one-cell and extreme problems).
+//!
+//! Everything is deterministic: the same problem gives the same bits on every target, since
+//! the set of cells kept, their order and every operation are fixed by the problem alone.
+
+use super::search::{Search, any_allowed, for_each_live_cell};
+use super::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax_dense, best_of, entropy_dense, top_k_args, top_k_dense};
+use crate::bound;
+use crate::error::ArgmaxError;
+use crate::grid::Grid;
+use crate::mathf::{self, CompensatedSum};
+use crate::mixture::{Combination, Prepared};
+
+/// The mass the bounded pass may leave out, relative to the normaliser (see the module docs).
+pub const MASS_EPS: f32 = 1e-5;
+
+/// What [`goal_search`] computes besides the goal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SearchOptions {
+    /// How many ranked alternatives (0..=[`MAX_GOALS`]; 0 for none).
+    pub top_k: usize,
+    /// The alternatives' least distance from each other, metres (finite, >= 0; checked only
+    /// when `top_k > 0`).
+    pub min_separation: f32,
+    /// Whether to compute the entropy.
+    pub entropy: bool,
+}
+
+impl SearchOptions {
+    /// The goal alone: no alternatives, no entropy, no mass pass.
+    pub const GOAL_ONLY: SearchOptions = SearchOptions { top_k: 0, min_separation: 0.0, entropy: false };
+}
+
+/// The result of one [`goal_search`].
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct GoalSearch {
+    /// The goal, bit for bit that of [`crate::argmax`] and [`argmax_dense`].
+    pub goal: Goal,
+    /// Up to `top_k` distinct goals, best first, those of [`top_k_dense`] bit for bit, with
+    /// mass shares within 1e-4 of its shares.
+    pub alternatives: heapless::Vec<RankedGoal, MAX_GOALS>,
+    /// The entropy (nats) when asked for, within 1e-3 of [`entropy_dense`].
+    pub entropy: Option<f32>,
+}
+
+/// The goal, up to `options.top_k` ranked alternatives and, when asked, the entropy, in one
+/// call: the combination is prepared once, the goal's search is the first alternative's, and one
+/// bounded mass pass (module docs) serves every share and the entropy. The errors are those of
+/// [`crate::argmax`], then of [`crate::top_k`]'s arguments (only when `top_k > 0`), in that
+/// order. Problems outside the fast path's magnitudes (`bound::tame`) are answered by the
+/// dense references.
+pub fn goal_search(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    let prepared = comb.prepare()?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return wild(comb, grid, mask, options);
+    }
+    let goal = best_of(&prepared, grid, mask)?;
+    let sep2 = if options.top_k > 0 { top_k_args(options.top_k, options.min_separation)? } else { 0.0 };
+    let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
+    if options.top_k > 0 {
+        // The goal is the best cell with nothing excluded: the first alternative.
+        let _ = goals.push(goal);
+        while goals.len() < options.top_k {
+            match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2 }).run() {
+                // `top_k <= MAX_GOALS`, so this push cannot fail.
+                Some(g) => {
+                    let _ = goals.push(g);
+                }
+                None => break,
+            }
+        }
+    }
+    let mut out = GoalSearch { goal, alternatives: heapless::Vec::new(), entropy: None };
+    if goals.is_empty() && !options.entropy {
+        return Ok(out);
+    }
+    let sums = bounded_mass(&prepared, grid, mask, goal.log_density, &goals, sep2);
+    for (g, d) in goals.iter().zip(sums.discs.iter()) {
+        let _ = out.alternatives.push(RankedGoal { goal: *g, mass_share: (d / sums.s).min(1.0) });
+    }
+    if options.entropy {
+        out.entropy = Some((mathf::ln(sums.s) - sums.t / sums.s).max(0.0));
+    }
+    Ok(out)
+}
+
+/// The answer for a problem outside `bound::tame`: the dense references, kept out of line so
+/// that their frames do not add to [`goal_search`]'s stack on the usual path.
+#[inline(never)]
+fn wild(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    goal_search_dense(comb, grid, mask, options)
+}
+
+/// The dense reference of [`goal_search`]: [`argmax_dense`], [`top_k_dense`] and
+/// [`entropy_dense`], each scanning every cell, with the same errors in the same order.
+#[doc(hidden)]
+pub fn goal_search_dense(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    let goal = argmax_dense(comb, grid, mask)?;
+    let alternatives = if options.top_k > 0 {
+        top_k_dense(comb, grid, mask, options.top_k, options.min_separation)?
+    } else {
+        heapless::Vec::new()
+    };
+    let entropy = if options.entropy { Some(entropy_dense(comb, grid, mask)?) } else { None };
+    Ok(GoalSearch { goal, alternatives, entropy })
+}
+
+/// The sums of one bounded pass, relative to the maximum.
+struct Sums {
+    /// `S`, at least 1.
+    s: f32,
+    /// `T` (<= 0).
+    t: f32,
+    /// The disc sums `D_g`, one per goal.
+    discs: [f32; MAX_GOALS],
+}
+
+/// `ln(MASS_EPS / cells)`: cells further than this below the maximum may be left out.
+pub(crate) fn mass_gap(grid: &Grid) -> f32 {
+    let cells = grid.nx() as f32 * grid.ny() as f32;
+    mathf::ln(MASS_EPS / cells)
+}
+
+/// One pass over the cells that can matter (module docs). `m` must be the maximum over every
+/// allowed cell (the goal's log-density), `goals` the alternatives.
+fn bounded_mass(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    m: f32,
+    goals: &[Goal],
+    sep2: f32,
+) -> Sums {
+    let threshold = m + mass_gap(grid);
+    let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
+    let mut discs = [CompensatedSum::new(); MAX_GOALS];
+    for_each_live_cell(prepared, grid, mask, threshold, |p, v| {
+        if v == f32::NEG_INFINITY {
+            return;
+        }
+        let d = v - m;
+        let w = mathf::exp(d);
+        s.add(w);
+        t.add(w * d);
+        for (sum, g) in discs.iter_mut().zip(goals.iter()) {
+            if (g.point - p).norm_squared() <= sep2 {
+                sum.add(w);
+            }
+        }
+    });
+    let mut out = Sums { s: s.value(), t: t.value(), discs: [0.0; MAX_GOALS] };
+    for (o, d) in out.discs.iter_mut().zip(discs.iter()) {
+        *o = d.value();
+    }
+    // The maximum cell itself is kept and contributes e^0 = 1.
+    debug_assert!(out.s >= 1.0 || !any_allowed(grid, mask));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Point, Vector};
+    use crate::grid::default_workspace;
+    use crate::mixture::Mixture;
+    use crate::polar::PolarComponent;
+
+    #[test]
+    fn gap_bounds_the_dropped_mass() {
+        let grid = Grid::new(default_workspace(), 160, 80).unwrap();
+        let gap = mass_gap(&grid);
+        let cells = 160.0f64 * 80.0;
+        assert!(((gap as f64).exp() * cells - MASS_EPS as f64).abs() < 1e-6 * MASS_EPS as f64);
+        assert!(gap < -1.0);
+        let one = Grid::new(default_workspace(), 1, 1).unwrap();
+        assert!((mass_gap(&one) - MASS_EPS.ln()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn goal_only_skips_the_pass_and_errors_come_in_order() {
+        let c = PolarComponent::new(Point::new(0.3, 0.25), 0.0, 0.12, 0.03, 0.0, 8.0).unwrap();
+        let comb = Combination::from_steps(&[Mixture::from_components(&[c]).unwrap()]).unwrap();
+        let grid = Grid::new(default_workspace(), 64, 32).unwrap();
+        let r = goal_search(&comb, &grid, None, &SearchOptions::GOAL_ONLY).unwrap();
+        assert_eq!(r.goal, argmax_dense(&comb, &grid, None).unwrap());
+        assert!(r.alternatives.is_empty() && r.entropy.is_none());
+        let blocked = PlacementMask::new(Vector::new(2.0, 2.0), true, &[]).unwrap();
+        let bad_sep = SearchOptions { top_k: 2, min_separation: f32::NAN, entropy: true };
+        // The argmax's error comes before the arguments' error, as in separate calls.
+        assert_eq!(goal_search(&comb, &grid, Some(&blocked), &bad_sep), Err(ArgmaxError::NoFeasibleCell));
+        assert!(goal_search(&comb, &grid, None, &bad_sep).is_err());
+        let too_many = SearchOptions { top_k: MAX_GOALS + 1, ..bad_sep };
+        assert_eq!(
+            goal_search(&comb, &grid, None, &too_many),
+            Err(ArgmaxError::CapacityExceeded { capacity: MAX_GOALS })
+        );
+        // A NaN separation is ignored when no alternatives are asked for.
+        let entropy_only = SearchOptions { top_k: 0, min_separation: f32::NAN, entropy: true };
+        assert!(goal_search(&comb, &grid, None, &entropy_only).unwrap().entropy.is_some());
+    }
+}
