@@ -150,6 +150,8 @@ pub enum GridError {
     TooManyCells,
     /// The workspace is not a finite box with positive area.
     Workspace(ValueError),
+    /// A cell size (pitch) that is not a positive finite number of metres.
+    Pitch,
 }
 
 impl fmt::Display for GridError {
@@ -158,6 +160,7 @@ impl fmt::Display for GridError {
             GridError::ZeroSized => f.write_str("grid has zero cells along an axis"),
             GridError::TooManyCells => f.write_str("grid has too many cells"),
             GridError::Workspace(e) => write!(f, "invalid workspace: {e}"),
+            GridError::Pitch => f.write_str("the cell size must be a positive, finite number of metres"),
         }
     }
 }

@@ -78,6 +78,13 @@ pub fn default_workspace() -> Aabb {
     }
 }
 
+/// The fewest cells of at most `pitch` that cover `extent` (the rounding rule of
+/// [`Grid::within`] and [`Grid::with_pitch`]): at least 1, at most 65535.
+fn cells_across(extent: f32, pitch: f32) -> u16 {
+    let n = libm::ceilf(extent / pitch - 1e-3);
+    if n.is_nan() { 1 } else { n.clamp(1.0, f32::from(u16::MAX)) as u16 }
+}
+
 impl Grid {
     /// A grid of `nx * ny` cells over `workspace`, which must have positive width and depth.
     pub fn new(workspace: Aabb, nx: u16, ny: u16) -> Result<Self, GridError> {
@@ -137,10 +144,21 @@ impl Grid {
         if !(size.x > 0.0 && size.y > 0.0) {
             return None;
         }
-        let cells = |extent: f32, pitch: f32| -> u16 {
-            libm::ceilf(extent / pitch - 1e-3).clamp(1.0, f32::from(u16::MAX)) as u16
-        };
-        Grid::new(region, cells(size.x, self.dx()), cells(size.y, self.dy())).ok()
+        Grid::new(region, cells_across(size.x, self.dx()), cells_across(size.y, self.dy())).ok()
+    }
+
+    /// A grid over `workspace` with cells of at most `pitch` metres on each axis: each axis gets
+    /// the fewest cells that are no wider than `pitch` (an extent a whole number of pitches
+    /// wide, within 0.1% of a cell, keeps that number despite rounding). `pitch` must be
+    /// positive and finite ([`GridError::Pitch`]); an axis gets at most 65535 cells (they are
+    /// then wider than `pitch`) and the grid at most [`MAX_GRID_CELLS`]
+    /// ([`GridError::TooManyCells`]).
+    pub fn with_pitch(workspace: Aabb, pitch: f32) -> Result<Self, GridError> {
+        if !(pitch.is_finite() && pitch > 0.0) {
+            return Err(GridError::Pitch);
+        }
+        let s = workspace.size();
+        Grid::new(workspace, cells_across(s.x, pitch), cells_across(s.y, pitch))
     }
 
     /// x of the centre of column `ix`.
@@ -201,6 +219,23 @@ mod tests {
         // Wholly outside: nothing to search.
         let out = Aabb::from_center_size(Point::new(1.5, 0.25), Vector::new(0.1, 0.1)).unwrap();
         assert!(grid.within(out).is_none());
+    }
+
+    #[test]
+    fn a_pitch_gives_the_fewest_cells_no_wider_than_it() {
+        let ws = default_workspace();
+        // 1.5625 mm is not exact in f32; the paper's 640 x 320 grid still comes out.
+        let g = Grid::with_pitch(ws, 1.0 / 640.0).unwrap();
+        assert_eq!((g.nx(), g.ny()), (640, 320));
+        let g = Grid::with_pitch(ws, 0.03).unwrap();
+        assert_eq!((g.nx(), g.ny()), (34, 17));
+        assert!(g.dx() <= 0.03 && g.dy() <= 0.03);
+        // Larger than the workspace: one cell.
+        assert_eq!(Grid::with_pitch(ws, 5.0).unwrap().len(), 1);
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert_eq!(Grid::with_pitch(ws, bad), Err(GridError::Pitch), "{bad}");
+        }
+        assert_eq!(Grid::with_pitch(ws, 1e-5), Err(GridError::TooManyCells));
     }
 
     #[test]

@@ -33,7 +33,7 @@ fn run() -> anyhow::Result<()> {
     let boxes: Vec<[f32; 2]> = (0..LABELS.len()).map(|i| [0.1 + 0.13 * i as f32, 0.1 + 0.05 * (i % 3) as f32]).collect();
     let relations = [RelationInput::text(Predicate::Above, "chocolate"), RelationInput::text(Predicate::Left, "silver spoon")];
     // A small grid: the embedding stage is what is measured here.
-    let options = PlacementOptions { grid: (64, 32), top_k: 0, ..PlacementOptions::default() };
+    let options = PlacementOptions { grid: lingo_runtime::Resolution::Cells(64, 32), top_k: 0, ..PlacementOptions::default() };
     let workspace = lingo_core::default_workspace();
 
     // Embedded mode: the client's features and embeddings.

@@ -76,6 +76,10 @@ pub struct ModelMetadata {
     pub metres_per_unit: f32,
     /// `lingo.edge_predicates`: predicate names in id order.
     pub edge_predicates: Vec<String>,
+    /// `lingo.frame.range` (optional; default [`DEFAULT_FRAME_RANGE`]): the model-frame box
+    /// `[xmin, ymin, xmax, ymax]` where the network's positions are supported. A workspace
+    /// beyond it is refused (docs/onnx-contract.md, "Frame").
+    pub frame_range: [f32; 4],
     /// Every metadata entry of the file, `lingo.*` or not.
     pub all: BTreeMap<String, String>,
 }
@@ -87,6 +91,13 @@ impl ModelMetadata {
             self.frame_scale[0] * p[0] + self.frame_offset[0],
             self.frame_scale[1] * p[1] + self.frame_offset[1],
         ]
+    }
+
+    /// [`ModelMetadata::frame_range`] in the scene frame (metres): `(min, max)` corners.
+    pub fn scene_range(&self) -> ([f32; 2], [f32; 2]) {
+        let r = self.frame_range;
+        let back = |v: f32, axis: usize| (v - self.frame_offset[axis]) / self.frame_scale[axis];
+        ([back(r[0], 0), back(r[1], 1)], [back(r[2], 0), back(r[3], 1)])
     }
 
     /// The id of an edge predicate in the file's table, by name.
@@ -103,6 +114,11 @@ pub struct EncoderSpec<'a> {
     /// Its output dimension (compared with `lingo.encoder.dim`).
     pub dim: usize,
 }
+
+/// The model-frame range of a file without `lingo.frame.range`: the reference frame's trained
+/// box ([-1, 1] x [-0.5, 0.5], the 1.0 m x 0.5 m table) grown by half its size on every side,
+/// i.e. x in [-0.5, 1.5] m and y in [-0.25, 0.75] m in the reference frame.
+pub const DEFAULT_FRAME_RANGE: [f32; 4] = [-2.0, -1.0, 2.0, 1.0];
 
 fn get<'m>(meta: &'m BTreeMap<String, String>, key: &'static str) -> Result<&'m str, RuntimeError> {
     meta.get(key).map(String::as_str).ok_or(RuntimeError::MissingMetadata { key })
@@ -170,6 +186,17 @@ pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<M
     if edge_predicates.iter().any(String::is_empty) {
         return Err(bad(key, v, "expected comma-separated non-empty names"));
     }
+    let key = "lingo.frame.range";
+    let frame_range = match all.get(key) {
+        None => DEFAULT_FRAME_RANGE,
+        Some(v) => {
+            let n: Vec<Option<f32>> = v.split(',').map(|s| s.trim().parse::<f32>().ok().filter(|x| x.is_finite())).collect();
+            match n[..] {
+                [Some(a), Some(b), Some(c), Some(d)] if a < c && b < d => [a, b, c, d],
+                _ => return Err(bad(key, v, "expected four finite numbers `xmin,ymin,xmax,ymax` with min below max")),
+            }
+        }
+    };
     Ok(ModelMetadata {
         format_version,
         encoder_id,
@@ -180,6 +207,7 @@ pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<M
         frame_offset,
         metres_per_unit,
         edge_predicates,
+        frame_range,
         all,
     })
 }
@@ -370,6 +398,25 @@ mod tests {
         assert_eq!(m.predicate_id("near"), Some(1));
         assert_eq!(m.predicate_id("on"), None);
         assert_eq!(m.d_h, None);
+        // No `lingo.frame.range`: the default, half a table beyond the trained one.
+        assert_eq!(m.frame_range, DEFAULT_FRAME_RANGE);
+        assert_eq!(m.scene_range(), ([-0.5, -0.25], [1.5, 0.75]));
+    }
+
+    #[test]
+    fn the_frame_range_is_read_and_checked() {
+        let mut e = good();
+        e.push(("lingo.frame.range", "-1, -0.5, 1, 0.5"));
+        let m = metadata(&proto(&e), ENC).unwrap();
+        assert_eq!(m.scene_range(), ([0.0, 0.0], [1.0, 0.5]));
+        for v in ["-1,-0.5,1", "1,0,-1,1", "a,b,c,d", "-1,-0.5,inf,0.5", "-1,-0.5,1,0.5,2"] {
+            let mut e = good();
+            e.push(("lingo.frame.range", v));
+            assert!(
+                matches!(metadata(&proto(&e), ENC), Err(RuntimeError::BadMetadata { key: "lingo.frame.range", .. })),
+                "{v}"
+            );
+        }
     }
 
     #[test]

@@ -11,6 +11,7 @@ use anyhow::{Context, bail};
 use clap::Parser;
 use serde::Deserialize;
 
+use crate::pipeline::Resolution;
 use crate::Pipeline;
 use crate::ipc::{DEFAULT_PREFIX, Endpoint, ServiceConfig, Log, LogLevel, Server, ServerConfig};
 
@@ -40,9 +41,12 @@ pub struct ServeArgs {
     /// A scene older than this many milliseconds is refused as stale (default: 2000).
     #[arg(long)]
     pub staleness_ms: Option<u64>,
-    /// Grid cells over the workspace, NXxNY (default: 640x320).
-    #[arg(long, value_parser = parse_grid)]
+    /// Grid cells over the workspace, NXxNY (default: chosen from the cell size).
+    #[arg(long, value_parser = parse_grid, conflicts_with = "cell_size")]
     pub grid: Option<(u16, u16)>,
+    /// Largest cell side, metres (default: 0.0015625, i.e. 640x320 on the default workspace).
+    #[arg(long)]
+    pub cell_size: Option<f32>,
     /// Minimum distance between ranked alternatives, metres (default: 0.05).
     #[arg(long)]
     pub min_separation: Option<f32>,
@@ -62,8 +66,10 @@ pub struct ConfigFile {
     pub model: Option<PathBuf>,
     /// Staleness limit, milliseconds.
     pub staleness_ms: Option<u64>,
-    /// Grid cells `[nx, ny]`.
+    /// Grid cells `[nx, ny]` (exclusive with `cell_size_m`).
     pub grid: Option<[u16; 2]>,
+    /// Largest cell side, metres.
+    pub cell_size_m: Option<f32>,
     /// Minimum distance between ranked alternatives, metres.
     pub min_separation: Option<f32>,
     /// Log level.
@@ -122,10 +128,19 @@ impl Settings {
             (None, Some(s)) => s.parse().map_err(anyhow::Error::msg)?,
             (None, None) => LogLevel::Info,
         };
-        let grid = args.grid.or(file.grid.map(|[x, y]| (x, y))).unwrap_or(d.grid);
-        if grid.0 == 0 || grid.1 == 0 {
-            bail!("the grid {}x{} has no cells", grid.0, grid.1);
+        if file.grid.is_some() && file.cell_size_m.is_some() {
+            bail!("the config sets both grid and cell_size_m; set one");
         }
+        // A flag wins over the file, whichever of the two it sets.
+        let grid = match (args.grid, args.cell_size, file.grid, file.cell_size_m) {
+            (Some((x, y)), ..) | (None, None, Some([x, y]), _) => Resolution::Cells(x, y),
+            (None, Some(c), ..) | (None, None, None, Some(c)) => Resolution::CellSize(c),
+            (None, None, None, None) => d.grid,
+        };
+        grid.check().map_err(|e| match grid {
+            Resolution::Cells(x, y) => anyhow::anyhow!("the grid {x}x{y}: {e}"),
+            Resolution::CellSize(c) => anyhow::anyhow!("cell size {c}: {e}"),
+        })?;
         let min_separation = args.min_separation.or(file.min_separation).unwrap_or(d.min_separation);
         if !(min_separation.is_finite() && min_separation >= 0.0) {
             bail!("min_separation {min_separation} must be finite and non-negative");
@@ -186,12 +201,14 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     log.line(
         LogLevel::Info,
         format_args!(
-            "serving {} (scenes {}, goals {}), grid {}x{}, staleness {} ms, pid {}",
+            "serving {} (scenes {}, goals {}), grid {}, staleness {} ms, pid {}",
             server.endpoint().names().ground,
             server.endpoint().names().scene,
             server.endpoint().names().goal,
-            s.ground.grid.0,
-            s.ground.grid.1,
+            match s.ground.grid {
+                Resolution::Cells(x, y) => format!("{x}x{y}"),
+                Resolution::CellSize(c) => format!("of {c} m cells"),
+            },
             s.ground.staleness.as_millis(),
             std::process::id()
         ),
@@ -289,13 +306,17 @@ mod tests {
         .unwrap();
         let s = Settings::resolve(&ServeArgs::default(), &file).unwrap();
         assert_eq!(s.prefix, "robot");
-        assert_eq!(s.ground.grid, (64, 32));
+        assert_eq!(s.ground.grid, Resolution::Cells(64, 32));
         assert_eq!(s.ground.staleness, Duration::from_millis(500));
         assert_eq!(s.log_level, LogLevel::Debug);
         assert_eq!(s.model, PathBuf::from(DEFAULT_MODEL));
         let args = ServeArgs { grid: Some((10, 5)), prefix: Some("x".into()), ..ServeArgs::default() };
         let s = Settings::resolve(&args, &file).unwrap();
-        assert_eq!((s.prefix.as_str(), s.ground.grid), ("x", (10, 5)));
+        assert_eq!((s.prefix.as_str(), s.ground.grid), ("x", Resolution::Cells(10, 5)));
+        let args = ServeArgs { cell_size: Some(0.002), ..ServeArgs::default() };
+        assert_eq!(Settings::resolve(&args, &file).unwrap().ground.grid, Resolution::CellSize(0.002));
+        let none = ConfigFile::default();
+        assert_eq!(Settings::resolve(&ServeArgs::default(), &none).unwrap().ground.grid, Resolution::default());
     }
 
     #[test]
@@ -304,7 +325,13 @@ mod tests {
         assert_eq!(f.model, Some(PathBuf::from("m.onnx")));
         assert!(ConfigFile::parse("stalenes_ms = 3", false).is_err(), "a misspelt key is refused");
         let f = ConfigFile::parse("grid = [0, 4]", false).unwrap();
-        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("no cells"));
+        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("from 1 to"));
+        let f = ConfigFile::parse("grid = [8192, 8192]", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("MAX_GRID_CELLS"));
+        let f = ConfigFile::parse("grid = [64, 32]\ncell_size_m = 0.01", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("set one"));
+        let f = ConfigFile::parse("cell_size_m = -1.0", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &f).unwrap_err().to_string().contains("cell size -1"));
         let f = ConfigFile::parse("log_level = \"loud\"", false).unwrap();
         assert!(Settings::resolve(&ServeArgs::default(), &f).is_err());
         assert_eq!(parse_grid("64x32"), Ok((64, 32)));

@@ -36,7 +36,7 @@ pub mod daemon;
 pub mod ipc;
 
 #[cfg(feature = "estimator")]
-pub use contract::{EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS, declared_encoder};
+pub use contract::{DEFAULT_FRAME_RANGE, EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS, declared_encoder};
 #[cfg(feature = "estimator")]
 pub use convert::to_mixture;
 #[cfg(feature = "estimator")]
@@ -45,7 +45,8 @@ pub use error::RuntimeError;
 pub use estimator::{Estimator, GraphInputs, StepOutputs};
 #[cfg(feature = "estimator")]
 pub use pipeline::{
-    LoadError, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions, RelationInput,
+    GridReport, LoadError, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions,
+    RelationInput, Resolution,
     SceneInput,
 };
 #[cfg(feature = "estimator")]

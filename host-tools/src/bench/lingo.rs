@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use lingo_core::Point;
-use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, SceneInput};
+use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, Resolution, SceneInput};
 
 pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 
@@ -21,7 +21,8 @@ pub struct Lingo {
 }
 
 impl Lingo {
-    /// Loads the estimator file and the encoder its metadata names (full 640 x 320 grid).
+    /// Loads the estimator file and the encoder its metadata names (the default 1.5625 mm
+    /// cells: 640 x 320 on the suite's table).
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let pipeline = Pipeline::load(path)?;
         // The suite scores the goal alone: no ranked alternatives.
@@ -38,7 +39,7 @@ impl Lingo {
 
     /// The same grounder on an `nx` x `ny` grid.
     pub fn with_grid(mut self, nx: u16, ny: u16) -> Self {
-        self.options.grid = (nx, ny);
+        self.options.grid = Resolution::Cells(nx, ny);
         self
     }
 }

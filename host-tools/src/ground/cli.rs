@@ -55,9 +55,13 @@ pub struct GroundArgs {
     /// Ranked candidates to report (0 ..= 8).
     #[arg(long, default_value_t = 3)]
     pub top_k: usize,
-    /// Grid columns and rows over the workspace, "NXxNY" (default 640x320).
-    #[arg(long, value_name = "NXxNY", value_parser = parse_grid)]
+    /// Grid columns and rows over the workspace, "NXxNY" (default: chosen from --cell-size).
+    #[arg(long, value_name = "NXxNY", value_parser = parse_grid, conflicts_with = "cell_size")]
     pub grid: Option<(u16, u16)>,
+    /// Largest cell side, metres (default 0.0015625: 640x320 on the default workspace; at most
+    /// 2^20 cells, beyond which the cells grow).
+    #[arg(long, value_name = "METRES")]
+    pub cell_size: Option<f32>,
     /// The instruction.
     pub instruction: String,
 }
@@ -95,6 +99,14 @@ struct MaskOut<'a> {
     obstacles: &'a [u32],
 }
 
+/// The grid searched (docs/ground.md, "Grid and resolution").
+#[derive(Serialize)]
+struct GridOut {
+    cells: [u16; 2],
+    cell_size: [f32; 2],
+    coarse: bool,
+}
+
 #[derive(Serialize)]
 struct ModelOut<'a> {
     path: String,
@@ -114,6 +126,8 @@ struct Report<'a> {
     entropy: f32,
     top_k: Vec<RankedOut>,
     mask: MaskOut<'a>,
+    grid: GridOut,
+    warnings: Vec<String>,
     steps: &'a [StepInfo],
     model: ModelOut<'a>,
     timings_ms: &'a Timings,
@@ -186,7 +200,11 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     let config = lingo_runtime::PlacementOptions {
         min_similarity: args.min_similarity,
         top_k: args.top_k,
-        grid: args.grid.unwrap_or((lingo_core::DEFAULT_NX, lingo_core::DEFAULT_NY)),
+        grid: match (args.grid, args.cell_size) {
+            (Some((x, y)), _) => lingo_runtime::Resolution::Cells(x, y),
+            (None, Some(c)) => lingo_runtime::Resolution::CellSize(c),
+            (None, None) => lingo_runtime::Resolution::default(),
+        },
         ..lingo_runtime::PlacementOptions::default()
     };
     let mut g = ground(&loaded, &scene, parse, &skills, &config)?;
@@ -253,6 +271,12 @@ fn report<'a>(
             keep_inside: g.mask.keep_inside(),
             obstacles: &g.obstacles,
         },
+        grid: GridOut {
+            cells: [g.resolution.cells.0, g.resolution.cells.1],
+            cell_size: g.resolution.cell_size,
+            coarse: g.resolution.coarse,
+        },
+        warnings: lingo_runtime::pipeline::resolution::warning(&g.resolution).into_iter().collect(),
         steps: &g.steps,
         model: ModelOut {
             path: path.display().to_string(),
@@ -267,6 +291,9 @@ fn report<'a>(
 fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &GroundArgs) -> String {
     let goal = g.grounding.goal.point;
     let mut out = format!("goal: ({:.4}, {:.4}) m\n", goal.x, goal.y);
+    if let Some(w) = lingo_runtime::pipeline::resolution::warning(&g.resolution) {
+        out.push_str(&format!("warning: {w}\n"));
+    }
     let relations: Vec<String> = g
         .parse
         .target

@@ -16,7 +16,7 @@ pub mod skills;
 use std::time::Duration;
 
 use lingo_core::{Grid, PlacementMask, Predicate};
-use lingo_runtime::pipeline::{Labels, ObjectMatch, Role};
+use lingo_runtime::pipeline::{GridReport, Labels, ObjectMatch, Role};
 use lingo_runtime::{
     Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, SceneInput,
 };
@@ -102,6 +102,8 @@ pub struct Grounded {
     pub obstacles: Vec<u32>,
     /// The grid searched.
     pub grid: Grid,
+    /// The workspace grid chosen (cells, cell size, coarse or not).
+    pub resolution: GridReport,
     /// The runtime's result: goal, candidates, entropy, per-step mixtures and times.
     pub grounding: Grounding,
     /// Per-step summaries.
@@ -196,6 +198,7 @@ pub fn ground(
         mask: placed.mask,
         obstacles: placed.obstacles,
         grid: placed.grid,
+        resolution: placed.resolution,
         grounding,
         steps,
         timings,

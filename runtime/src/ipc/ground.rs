@@ -15,7 +15,9 @@ use super::messages::{
     SceneGraph,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
-use crate::pipeline::{Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, SceneInput};
+use crate::pipeline::{
+    Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, Resolution, SceneInput,
+};
 use crate::RuntimeError;
 
 /// How the daemon serves requests.
@@ -23,14 +25,15 @@ use crate::RuntimeError;
 pub struct ServiceConfig {
     /// A scene older than this (capture time to request time) is refused as stale.
     pub staleness: Duration,
-    /// Grid cells (nx, ny) over the scene's workspace.
-    pub grid: (u16, u16),
+    /// How the grid over the scene's workspace is chosen.
+    pub grid: Resolution,
     /// Minimum distance between ranked alternatives, metres.
     pub min_separation: f32,
 }
 
 impl Default for ServiceConfig {
-    /// 2 s staleness, lingo-core's default 640 x 320 grid, alternatives 5 cm apart.
+    /// 2 s staleness, 1.5625 mm cells (640 x 320 on the default workspace), alternatives 5 cm
+    /// apart.
     fn default() -> Self {
         let p = PlacementOptions::default();
         ServiceConfig { staleness: Duration::from_secs(2), grid: p.grid, min_separation: p.min_separation }
@@ -53,7 +56,11 @@ fn rejection(e: PipelineError) -> Rejection {
         PipelineError::NoObjects
         | PipelineError::DuplicateId(_)
         | PipelineError::NoFeature { .. }
-        | PipelineError::FeatureLength { .. } => ErrorCode::InvalidScene,
+        | PipelineError::FeatureLength { .. }
+        | PipelineError::Geometry(_)
+        | PipelineError::WorkspaceOutOfRange { .. }
+        | PipelineError::CellsTooCoarse { .. }
+        | PipelineError::ZeroDensity { .. } => ErrorCode::InvalidScene,
         PipelineError::EmbeddingLength { .. } | PipelineError::NoRelations | PipelineError::TooManyRelations { .. } => {
             ErrorCode::InvalidRequest
         }
@@ -269,7 +276,7 @@ mod tests {
     }
 
     fn config() -> ServiceConfig {
-        ServiceConfig { grid: (64, 32), ..ServiceConfig::default() }
+        ServiceConfig { grid: Resolution::Cells(64, 32), ..ServiceConfig::default() }
     }
 
     fn run(p: &Pipeline, scene: Option<&SceneGraph>, req: &GroundRequest, now: u64) -> (Result<(), Rejection>, Box<GroundReply>) {
@@ -308,7 +315,7 @@ mod tests {
                 &SceneInput { workspace: lingo_core::default_workspace(), objects: &objects },
                 &Moved { object: Some(ObjectRef::Id(1)), footprint: None },
                 &relations,
-                &PlacementOptions { grid: (64, 32), ..PlacementOptions::default() },
+                &PlacementOptions { grid: Resolution::Cells(64, 32), ..PlacementOptions::default() },
             )
             .unwrap();
         assert_eq!(embedded.goal, [placed.grounding.goal.point.x, placed.grounding.goal.point.y]);

@@ -18,8 +18,11 @@
 //! 5. **Containment.** With [`PlacementOptions::containment`], the goal of an instruction with an
 //!    "in" relation is searched first on the grid restricted to the first "in" step's attended
 //!    object ([`Grid::within`]); when the footprint fits nowhere there, on the whole workspace.
+//! 6. **Resolution.** The grid is chosen from a cell size and the workspace is checked against
+//!    the model's frame range and the objects' sizes ([`resolution`]).
 
 mod cache;
+pub mod resolution;
 mod resolve;
 
 use std::path::{Path, PathBuf};
@@ -29,6 +32,7 @@ use lingo_core::{Aabb, ArgmaxError, Grid, PlacementMask, Predicate, Vector};
 use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 
 pub use cache::EmbeddingCache;
+pub use resolution::{GridReport, Resolution};
 pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role};
 
 use crate::{EncoderSpec, Estimator, GroundOptions, Grounding, Relation, RuntimeError, Session, StepOutputs, declared_encoder};
@@ -111,8 +115,8 @@ impl<'a> RelationInput<'a> {
 /// How the goal is searched.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlacementOptions {
-    /// Grid columns and rows over the workspace.
-    pub grid: (u16, u16),
+    /// How the grid over the workspace is chosen (default: 1.5625 mm cells, [`resolution`]).
+    pub grid: Resolution,
     /// Ranked candidates (at most lingo-core's `MAX_GOALS`; 0 for none, which also skips
     /// the entropy).
     pub top_k: usize,
@@ -125,10 +129,11 @@ pub struct PlacementOptions {
 }
 
 impl Default for PlacementOptions {
-    /// The 640 x 320 grid, three candidates 5 cm apart, containment on, threshold 0.6.
+    /// 1.5625 mm cells (640 x 320 on the default workspace), three candidates 5 cm apart,
+    /// containment on, threshold 0.6.
     fn default() -> Self {
         PlacementOptions {
-            grid: (lingo_core::DEFAULT_NX, lingo_core::DEFAULT_NY),
+            grid: Resolution::default(),
             top_k: 3,
             min_separation: 0.05,
             containment: true,
@@ -157,6 +162,8 @@ pub struct Placement {
     pub grounding: Grounding,
     /// The grid searched (the container's when the containment search succeeded).
     pub grid: Grid,
+    /// The workspace grid chosen: cells, cell size, and whether it is coarse for the objects.
+    pub resolution: GridReport,
     /// True when the goal was searched inside an "in" relation's container.
     pub contained: bool,
     /// The placement mask the goal respects.
@@ -233,6 +240,29 @@ pub enum PipelineError {
     },
     /// The workspace or a footprint is unusable (lingo-core's message).
     Geometry(String),
+    /// The workspace lies beyond the range the model's frame supports.
+    WorkspaceOutOfRange {
+        /// The workspace given.
+        workspace: Aabb,
+        /// The supported range, scene frame: (min, max) corners.
+        range: ([f32; 2], [f32; 2]),
+    },
+    /// A cell size that is not a positive finite number of metres.
+    BadCellSize(f32),
+    /// The grid's cells would be wider than the smallest object.
+    CellsTooCoarse {
+        /// The workspace given.
+        workspace: Aabb,
+        /// The grid that was chosen, with the smallest object.
+        report: GridReport,
+    },
+    /// The combined density is zero on every allowed cell of the workspace.
+    ZeroDensity {
+        /// The workspace given.
+        workspace: Aabb,
+        /// The grid searched.
+        report: GridReport,
+    },
     /// The footprint fits nowhere: every cell overlaps an obstacle or the workspace edge.
     NoFreeCell {
         /// The footprint, metres.
@@ -281,6 +311,39 @@ impl std::fmt::Display for PipelineError {
                 write!(f, "the object to move {phrase:?} matches {} objects equally well (ids {ids:?})", ids.len())
             }
             PipelineError::Geometry(m) => f.write_str(m),
+            PipelineError::WorkspaceOutOfRange { workspace, range: (lo, hi) } => write!(
+                f,
+                "the workspace {} lies beyond the range the model supports, [{}, {}] .. [{}, {}] m \
+                 (its lingo.frame.range): is it in metres, in the model's scene frame?",
+                resolution::show_box(workspace),
+                lo[0],
+                lo[1],
+                hi[0],
+                hi[1]
+            ),
+            PipelineError::BadCellSize(c) => write!(f, "cell size {c} is not a positive, finite number of metres"),
+            PipelineError::CellsTooCoarse { workspace, report: r } => write!(
+                f,
+                "the grid over the workspace {} has cells of {:.4} x {:.4} m ({} x {}), wider than the \
+                 smallest object (#{}, {:.4} m): ask for more cells or a smaller cell size",
+                resolution::show_box(workspace),
+                r.cell_size[0],
+                r.cell_size[1],
+                r.cells.0,
+                r.cells.1,
+                r.smallest_id,
+                r.smallest_object
+            ),
+            PipelineError::ZeroDensity { workspace, report: r } => write!(
+                f,
+                "the relations give zero density on every allowed cell of the workspace {} ({} x {} cells \
+                 of {:.4} x {:.4} m): the objects' distributions do not reach any cell centre",
+                resolution::show_box(workspace),
+                r.cells.0,
+                r.cells.1,
+                r.cell_size[0],
+                r.cell_size[1]
+            ),
             PipelineError::NoFreeCell { footprint } => write!(
                 f,
                 "there is no free place on the table for a {:.3} x {:.3} m footprint: every grid cell \
@@ -506,6 +569,9 @@ impl Pipeline {
                     .map_err(|e| PipelineError::Geometry(format!("object {}: {e}", o.id)))
             })
             .collect::<Result<_, _>>()?;
+        // Rule 6: the grid, before any step runs.
+        let ids: Vec<(u32, Aabb)> = objects.iter().zip(&boxes).map(|(o, b)| (o.id, *b)).collect();
+        let (grid, report) = resolution::choose(scene.workspace, options.grid, self.estimator.metadata(), &ids)?;
         let mut session = Session::from_boxes(&self.estimator, &boxes, &features)?;
         // Rule 2: the moved object is never its own reference.
         let excluded = moved_index.filter(|_| objects.len() > 1);
@@ -552,15 +618,16 @@ impl Pipeline {
         };
         let geometry = |e: &dyn std::fmt::Display| PipelineError::Geometry(e.to_string());
         let mask = PlacementMask::new(footprint, true, &obstacles).map_err(|e| geometry(&e))?;
-        let grid = Grid::new(scene.workspace, options.grid.0, options.grid.1).map_err(|e| geometry(&e))?;
         let mut search = GroundOptions {
             grid,
             mask: Some(mask.clone()),
             top_k: options.top_k,
             min_separation: options.min_separation,
         };
+        let workspace = scene.workspace;
         let no_cell = |e: RuntimeError| match e {
             RuntimeError::Argmax(ArgmaxError::NoFeasibleCell) => PipelineError::NoFreeCell { footprint },
+            RuntimeError::Argmax(ArgmaxError::ZeroDensity) => PipelineError::ZeroDensity { workspace, report },
             other => PipelineError::Runtime(other),
         };
         // Rule 5: containment.
@@ -581,7 +648,7 @@ impl Pipeline {
                 }
                 // The footprint fits nowhere in the container: the best place on the table.
                 Err(RuntimeError::Argmax(ArgmaxError::NoFeasibleCell)) => {}
-                Err(e) => return Err(PipelineError::Runtime(e)),
+                Err(e) => return Err(no_cell(e)),
             }
         }
         let was_contained = contained.is_some();
@@ -592,6 +659,7 @@ impl Pipeline {
         Ok(Placement {
             grounding,
             grid: search.grid,
+            resolution: report,
             contained: was_contained,
             mask,
             obstacles: obstacle_ids,

@@ -45,7 +45,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
             &SceneInput { workspace: file.workspace_box().unwrap(), objects: &objects },
             &Moved { object: Some(ObjectRef::Label(&parse.source)), footprint: None },
             &relations,
-            &PlacementOptions { grid: GRID, ..PlacementOptions::default() },
+            &PlacementOptions { grid: lingo_runtime::Resolution::Cells(GRID.0, GRID.1), ..PlacementOptions::default() },
         )
         .unwrap();
     let g = placed.grounding;

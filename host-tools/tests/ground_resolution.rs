@@ -1,0 +1,110 @@
+//! The resolution contract of `lingo ground` (docs/ground.md, "Grid and resolution") on the
+//! shipped model: the grid is chosen from a cell size and reported, a coarse grid is a warning,
+//! and workspaces the model or the grid cannot serve exit 2 naming the workspace and the limit.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const LINGO: &str = env!("CARGO_BIN_EXE_lingo");
+const INSTRUCTION: &str = "put the red apple left of the green mug";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn model() -> String {
+    repo().join("models/lingo-default.onnx").display().to_string()
+}
+
+/// examples/scene.json's objects in the workspace `[min, max]`, written to a fresh file.
+fn scene_in(name: &str, min: [f64; 2], max: [f64; 2]) -> String {
+    let text = std::fs::read_to_string(repo().join("examples/scene.json")).expect("example scene");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("example scene JSON");
+    v["workspace"] = serde_json::json!({"min": min, "max": max});
+    let d = std::env::temp_dir().join(format!("lingo-resolution-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    let p = d.join(format!("{name}.json"));
+    std::fs::write(&p, v.to_string()).expect("write scene");
+    p.display().to_string()
+}
+
+fn ground(scene: &str, extra: &[&str]) -> Output {
+    let model = model();
+    let mut args = vec!["ground", "--model", &model, "--scene", scene];
+    args.extend_from_slice(extra);
+    args.push(INSTRUCTION);
+    Command::new(LINGO).args(&args).env_remove("LINGO_MODEL").output().expect("run lingo")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert_eq!(out.status.code(), Some(0), "stderr {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+#[track_caller]
+fn refused(out: &Output, want: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr {stderr:?}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+    for w in want {
+        assert!(stderr.contains(w), "{stderr:?} lacks {w:?}");
+    }
+}
+
+fn close(a: &serde_json::Value, b: f64) -> bool {
+    (a.as_f64().unwrap() - b).abs() < 1e-6
+}
+
+#[test]
+fn the_default_grid_is_chosen_from_the_cell_size_and_reported() {
+    let table = scene_in("table", [0.0, 0.0], [1.0, 0.5]);
+    let r = json(&ground(&table, &["--json", "--top-k", "0"]));
+    assert_eq!(r["grid"]["cells"], serde_json::json!([640, 320]));
+    assert!(close(&r["grid"]["cell_size"][0], 0.0015625) && close(&r["grid"]["cell_size"][1], 0.0015625));
+    assert_eq!((r["grid"]["coarse"].as_bool(), r["warnings"].as_array().map(Vec::len)), (Some(false), Some(0)));
+    // A 1.5 m x 0.75 m workspace around the same objects keeps the cell: more cells, and a
+    // goal near the objects at millimetre resolution, not a coarser grid.
+    let wide = scene_in("wide", [-0.25, -0.1], [1.25, 0.65]);
+    let w = json(&ground(&wide, &["--json", "--top-k", "0"]));
+    assert_eq!(w["grid"]["cells"], serde_json::json!([960, 480]));
+    assert!(close(&w["grid"]["cell_size"][0], 0.0015625));
+    let goal = |v: &serde_json::Value| [v["goal"][0].as_f64().unwrap(), v["goal"][1].as_f64().unwrap()];
+    let (a, b) = (goal(&r), goal(&w));
+    assert!((a[0] - b[0]).abs() < 0.01 && (a[1] - b[1]).abs() < 0.01, "{a:?} vs {b:?}");
+    // --cell-size sets another size.
+    let c = json(&ground(&table, &["--json", "--top-k", "0", "--cell-size", "0.005"]));
+    assert_eq!(c["grid"]["cells"], serde_json::json!([200, 100]));
+}
+
+#[test]
+fn a_coarse_grid_is_a_warning_in_text_and_json() {
+    let table = scene_in("coarse", [0.0, 0.0], [1.0, 0.5]);
+    // 1.5625 cm cells: more than a quarter of the 2 cm marker, less than the marker.
+    let j = json(&ground(&table, &["--json", "--grid", "64x32"]));
+    assert_eq!(j["grid"]["coarse"].as_bool(), Some(true));
+    let w = j["warnings"][0].as_str().unwrap();
+    assert!(w.contains("0.0156 x 0.0156 m") && w.contains("#21"), "{w}");
+    let text = ground(&table, &["--grid", "64x32"]);
+    assert_eq!(text.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&text.stdout);
+    assert!(out.lines().nth(1).is_some_and(|l| l.starts_with("warning: grid cells are 0.0156")), "{out}");
+}
+
+#[test]
+fn workspaces_that_cannot_be_right_exit_2_naming_the_workspace_and_the_limit() {
+    let range = "[-0.5, -0.25] .. [1.5, 0.75] m";
+    // The cases: kilometre-wide and 1e30 m workspaces around the README's objects.
+    let km = scene_in("km", [-1e6, -1e6], [1e6, 1e6]);
+    refused(&ground(&km, &[]), &["[-1000000, -1000000] .. [1000000, 1000000] m", range, "lingo.frame.range"]);
+    let huge = scene_in("huge", [-1e30, -1e30], [1e30, 1e30]);
+    refused(&ground(&huge, &["--json"]), &["beyond the range the model supports", range]);
+    let field = scene_in("field", [0.0, 0.0], [100.0, 50.0]);
+    refused(&ground(&field, &[]), &["[0, 0] .. [100, 50] m", range]);
+    // Cells wider than the smallest object (the 2 cm marker, #21).
+    let table = scene_in("cells", [0.0, 0.0], [1.0, 0.5]);
+    refused(&ground(&table, &["--grid", "16x8"]), &["cells of 0.0625 x 0.0625 m (16 x 8)", "#21", "0.0200 m"]);
+    refused(&ground(&table, &["--cell-size", "0.03"]), &["wider than the smallest object"]);
+    refused(&ground(&table, &["--cell-size", "-1"]), &["cell size -1"]);
+    refused(&ground(&table, &["--cell-size", "0.01", "--grid", "64x32"]), &["--grid"]);
+}

@@ -1,0 +1,107 @@
+//! The resolution contract in the pipeline: lingo-core's grid choice ([`lingo_core::resolution`])
+//! with the range the model's frame supports (`lingo.frame.range`,
+//! [`crate::ModelMetadata::scene_range`]) and the messages the front ends print
+//! (docs/ground.md, "Grid and resolution").
+
+use lingo_core::{Aabb, Grid, Point, ResolutionError, choose_grid};
+
+pub use lingo_core::resolution::{COARSE_FRACTION, DEFAULT_CELL_SIZE, GridReport, MAX_CELLS, Resolution};
+
+use super::PipelineError;
+use crate::ModelMetadata;
+
+/// The warning a front end prints for a coarse grid, `None` when the grid is fine.
+pub fn warning(r: &GridReport) -> Option<String> {
+    r.coarse.then(|| {
+        format!(
+            "grid cells are {:.4} x {:.4} m, more than {} of the smallest object (#{}, {:.4} m): \
+             the goal is only as precise as a cell; ask for smaller cells",
+            r.cell_size[0], r.cell_size[1], COARSE_FRACTION, r.smallest_id, r.smallest_object
+        )
+    })
+}
+
+/// The scene-frame box `[min, max]` as text, for messages.
+pub(crate) fn show_box(b: &Aabb) -> String {
+    format!("[{}, {}] .. [{}, {}] m", b.min().x, b.min().y, b.max().x, b.max().y)
+}
+
+/// Checks `workspace` against the model's frame range and chooses the grid for `resolution`;
+/// `objects` are the scene's boxes with their ids (at least one).
+pub(crate) fn choose(
+    workspace: Aabb,
+    resolution: Resolution,
+    meta: &ModelMetadata,
+    objects: &[(u32, Aabb)],
+) -> Result<(Grid, GridReport), PipelineError> {
+    let (lo, hi) = meta.scene_range();
+    let range = Aabb::new(Point::new(lo[0], lo[1]), Point::new(hi[0], hi[1]))
+        .map_err(|e| PipelineError::Geometry(format!("the model's lingo.frame.range: {e}")))?;
+    choose_grid(workspace, resolution, range, objects.iter().copied()).map_err(|e| match e {
+        ResolutionError::OutOfRange => PipelineError::WorkspaceOutOfRange { workspace, range: (lo, hi) },
+        ResolutionError::BadCellSize => match resolution {
+            Resolution::CellSize(c) => PipelineError::BadCellSize(c),
+            Resolution::Cells(..) => PipelineError::Geometry(e.to_string()),
+        },
+        ResolutionError::CellsTooCoarse(report) => PipelineError::CellsTooCoarse { workspace, report },
+        ResolutionError::NoObjects => PipelineError::NoObjects,
+        ResolutionError::BadCells => match resolution {
+            Resolution::Cells(x, y) => PipelineError::Geometry(format!("the grid {x}x{y}: {e}")),
+            Resolution::CellSize(_) => PipelineError::Geometry(e.to_string()),
+        },
+        other => PipelineError::Geometry(format!("the grid over the workspace {}: {other}", show_box(&workspace))),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use lingo_core::Vector;
+
+    use super::*;
+
+    fn meta() -> ModelMetadata {
+        ModelMetadata {
+            format_version: 1,
+            encoder_id: "enc".into(),
+            encoder_dim: 4,
+            d_state: 50,
+            d_h: None,
+            frame_scale: [2.0, 2.0],
+            frame_offset: [-1.0, -0.5],
+            metres_per_unit: 0.5,
+            edge_predicates: vec!["near".into()],
+            frame_range: crate::DEFAULT_FRAME_RANGE,
+            all: Default::default(),
+        }
+    }
+
+    fn ws(x0: f32, y0: f32, x1: f32, y1: f32) -> Aabb {
+        Aabb::new(Point::new(x0, y0), Point::new(x1, y1)).unwrap()
+    }
+
+    fn cube(id: u32, side: f32) -> (u32, Aabb) {
+        (id, Aabb::from_center_size(Point::new(0.4, 0.3), Vector::new(side, side)).unwrap())
+    }
+
+    #[test]
+    fn the_messages_name_the_workspace_the_cells_and_the_limit() {
+        let objects = [cube(7, 0.04)];
+        let table = ws(0.0, 0.0, 1.0, 0.5);
+        let (_, r) = choose(table, Resolution::default(), &meta(), &objects).unwrap();
+        assert!(warning(&r).is_none());
+        let (_, r) = choose(table, Resolution::Cells(64, 32), &meta(), &objects).unwrap();
+        let w = warning(&r).unwrap();
+        assert!(w.contains("#7") && w.contains("0.0156 x 0.0156 m"), "{w}");
+        let e = choose(table, Resolution::Cells(16, 8), &meta(), &objects).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("0.0625 x 0.0625 m (16 x 8)") && m.contains("#7") && m.contains("0.0400 m"), "{m}");
+        let e = choose(ws(-1e6, -1e6, 1e6, 1e6), Resolution::default(), &meta(), &objects).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("[-1000000, -1000000] .. [1000000, 1000000] m"), "{m}");
+        assert!(m.contains("[-0.5, -0.25] .. [1.5, 0.75] m") && m.contains("lingo.frame.range"), "{m}");
+        let e = choose(table, Resolution::CellSize(-1.0), &meta(), &objects).unwrap_err();
+        assert!(matches!(e, PipelineError::BadCellSize(_)) && e.to_string().contains("-1"));
+        let e = choose(table, Resolution::Cells(0, 3), &meta(), &objects).unwrap_err();
+        assert!(e.to_string().contains("the grid 0x3"), "{e}");
+    }
+}
