@@ -13,7 +13,7 @@ enum Cli {
     /// Text encoders: quality report, static-table distillation, one-off encoding.
     #[command(subcommand)]
     Encoders(lingo_host_tools::encoders::EncodersCommand),
-    /// Parse an instruction with the rules parser, or report its accuracy.
+    /// Parse an instruction (rules or llm parser), or report a parser's accuracy.
     Parse(ParseArgs),
     /// Ground an instruction in a scene file: the goal, and optionally JSON, a plot, checks.
     Ground(lingo_host_tools::ground::cli::GroundArgs),
@@ -22,12 +22,20 @@ enum Cli {
     Ipc(lingo_host_tools::ipc::IpcCommand),
 }
 
-/// `lingo parse "INSTRUCTION" [--json]` or `lingo parse --accuracy [--n N] [--paraphrases FILE]`.
+/// `lingo parse [--parser rules|llm] "INSTRUCTION" [--json]` or `lingo parse --accuracy [--n N]
+/// [--paraphrases FILE [--paraphrases-n N]]`.
 #[derive(clap::Args, Debug)]
 struct ParseArgs {
     /// The instruction to parse.
     #[arg(required_unless_present = "accuracy")]
     instruction: Option<String>,
+    /// The instruction parser (llm: the LINGO_LLM_* variables, docs/parsing.md).
+    #[arg(long, value_enum, default_value = "rules")]
+    parser: lingo_host_tools::ground::cli::ParserKind,
+    /// With --parser llm: how the reply is constrained, none|json_object|json_schema (default:
+    /// $LINGO_LLM_RESPONSE_FORMAT, else none).
+    #[arg(long, value_name = "FORMAT")]
+    llm_response_format: Option<lingo_host_tools::parse::ResponseFormat>,
     /// Print the parse as JSON (the "parse" field of `lingo ground --json`).
     #[arg(long)]
     json: bool,
@@ -40,29 +48,60 @@ struct ParseArgs {
     /// With --accuracy: also score this paraphrase set (JSON Lines).
     #[arg(long, requires = "accuracy")]
     paraphrases: Option<std::path::PathBuf>,
+    /// With --paraphrases: score only the set's first N instructions.
+    #[arg(long, requires = "paraphrases")]
+    paraphrases_n: Option<usize>,
 }
 
 /// Runs `lingo parse`.
 fn parse_cmd(args: ParseArgs) -> anyhow::Result<()> {
-    use lingo_host_tools::parse::{Parser as _, RulesParser, accuracy};
-    let parser = RulesParser;
+    use lingo_host_tools::ground::cli::{ParserKind, llm_parser};
+    use lingo_host_tools::parse::{Parser, RulesParser, accuracy, check};
+    let parser: Box<dyn Parser> = match args.parser {
+        ParserKind::Rules => Box::new(RulesParser),
+        ParserKind::Llm => Box::new(llm_parser(args.llm_response_format)?),
+    };
     if args.accuracy {
-        let mut scores = accuracy::score_suite(&parser, args.n)?;
+        let mut scores = accuracy::score_suite(parser.as_ref(), args.n)?;
+        let suite_rows = scores.len();
         if let Some(path) = &args.paraphrases {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-            let set = accuracy::read_paraphrases(&text)
+            let mut set = accuracy::read_paraphrases(&text)
                 .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
-            scores.push(accuracy::score_paraphrases(&parser, "paraphrases", &set));
+            set.truncate(args.paraphrases_n.unwrap_or(usize::MAX));
+            scores.push(accuracy::score_paraphrases(parser.as_ref(), "paraphrases", &set));
         }
-        print!("{}", accuracy::table(&scores));
+        match args.parser {
+            ParserKind::Rules => print!("{}", accuracy::table(&scores)),
+            ParserKind::Llm => print!("{}", accuracy::timed_table(&scores, suite_rows)),
+        }
         return Ok(());
     }
     let instruction = args.instruction.unwrap_or_default();
-    let p = parser.parse(&instruction)?;
+    let p = parser.parse(&instruction).map_err(|e| match &e {
+        lingo_host_tools::parse::ParseError::Llm(l) if l.is_service_failure() => {
+            lingo_host_tools::ground::failure(e)
+        }
+        _ => anyhow::Error::new(e),
+    })?;
+    // The check of meaning: an llm parse that disagrees with the rules parser is shown.
+    let warning = match args.parser {
+        ParserKind::Llm => check::disagreement(&instruction, &p),
+        ParserKind::Rules => None,
+    };
     if args.json {
-        println!("{}", serde_json::to_string(&p).map_err(lingo_host_tools::ground::failure)?);
+        let mut v = serde_json::to_value(&p).map_err(lingo_host_tools::ground::failure)?;
+        if let Some(w) = &warning {
+            // The parse stays the object `lingo ground --json` prints as "parse"; the warning
+            // is one more key beside its three.
+            v["warning"] = serde_json::Value::String(w.clone());
+        }
+        println!("{v}");
     } else {
+        if let Some(w) = &warning {
+            println!("warning: {w}");
+        }
         println!("action: {}\nsource: {}", p.action, p.source);
         for r in &p.target {
             println!("target: {} ({})", r.reference, r.predicate);

@@ -1,7 +1,10 @@
 //! The `llm` parser against a local HTTP server speaking the chat-completions wire format: good
 //! replies, error statuses and retries, malformed and truncated bodies, wrong schemas,
-//! hallucinated objects, unknown predicates and timeouts.
+//! hallucinated objects, unknown predicates and timeouts. tests/llm_replies.rs has the
+//! constrained requests and every bad reply of issue 16.
 
+// The server module is shared with the other llm and ground tests, each using only a part.
+#[allow(dead_code)]
 #[path = "support/server.rs"]
 mod server;
 
@@ -57,6 +60,8 @@ fn a_good_reply_is_parsed_and_the_request_is_well_formed() {
     assert_eq!(r.header("content-type"), Some("application/json"));
     let body: serde_json::Value = serde_json::from_str(&r.body).unwrap();
     assert_eq!(body["model"], "test-model");
+    assert_eq!(body["max_tokens"], 256);
+    assert!(body.get("response_format").is_none(), "none is the default");
     assert!((body["temperature"].as_f64().unwrap() - 0.2).abs() < 1e-6);
     let messages = body["messages"].as_array().unwrap();
     assert_eq!(messages.len(), 1);
@@ -178,7 +183,6 @@ fn malformed_and_truncated_bodies_are_body_errors() {
 #[test]
 fn replies_without_usable_content_are_no_reply() {
     for body in [
-        completion_body(GOOD, "length"),
         r#"{"choices": []}"#.to_string(),
         r#"{"choices": [{"index": 0, "message": {"role": "assistant", "content": null}, "finish_reason": "stop"}]}"#.to_string(),
     ] {
@@ -213,12 +217,12 @@ fn hallucinated_objects_and_unknown_predicates_are_refused() {
         r#"{"action": "put", "source": "red cube", "target": [["yellow cylinder", "left"]]}"#,
     )]);
     let e = llm_err(parser(&s.base_url, 1).parse(INSTRUCTION));
-    assert_eq!(
-        e,
-        LlmError::Hallucinated {
-            field: "reference",
-            phrase: "yellow cylinder".into()
-        }
+    assert!(
+        matches!(
+            &e,
+            LlmError::Hallucinated { field: "reference", phrase, .. } if phrase == "yellow cylinder"
+        ),
+        "{e:?}"
     );
     let s = serve(vec![Reply::completion(
         r#"{"action": "put", "source": "purple cube", "target": [["blue ring", "left"]]}"#,
@@ -238,21 +242,20 @@ fn hallucinated_objects_and_unknown_predicates_are_refused() {
         r#"{"action": "put", "source": "red cube", "target": [["blue ring", "beneath"]]}"#,
     )]);
     let e = llm_err(parser(&s.base_url, 1).parse(INSTRUCTION));
-    assert_eq!(
-        e,
-        LlmError::UnknownPredicate {
-            predicate: "beneath".into()
-        }
+    assert!(
+        matches!(&e, LlmError::UnknownPredicate { predicate, .. } if predicate == "beneath"),
+        "{e:?}"
     );
 }
 
 #[test]
-fn a_server_slower_than_the_timeout_times_out_after_bounded_retries() {
+fn a_server_slower_than_the_timeout_times_out_once_without_a_retry() {
+    // A retry would queue behind the abandoned request on a one-at-a-time server.
     let slow = Reply::completion(GOOD).delay(Duration::from_millis(1500));
     let s = serve(vec![slow.clone(), slow.clone(), slow]);
     let mut c = LlmConfig::new(s.base_url.clone(), "m");
     c.timeout = Duration::from_millis(200);
-    c.max_attempts = 2;
+    c.max_attempts = 3;
     c.backoff = Duration::from_millis(10);
     let start = Instant::now();
     let e = llm_err(LlmParser::new(c).parse(INSTRUCTION));
@@ -260,29 +263,32 @@ fn a_server_slower_than_the_timeout_times_out_after_bounded_retries() {
     assert_eq!(
         e,
         LlmError::Timeout {
-            attempts: 2,
+            attempts: 1,
             timeout_ms: 200
         }
     );
     assert!(
-        took < Duration::from_millis(1400),
+        took < Duration::from_millis(1000),
         "{took:?}: the client waited for the server"
     );
-    // The server saw both attempts (it records a request before sleeping).
-    assert_eq!(s.requests().len(), 2);
+    // The server recorded one request (it records a request before sleeping).
+    std::thread::sleep(Duration::from_millis(100));
+    assert_eq!(s.requests().len(), 1);
 }
 
 #[test]
-fn a_closed_port_is_a_transport_error_without_retries() {
+fn a_closed_port_is_retried_up_to_the_attempts_then_a_transport_error() {
+    // Nothing was sent, so each attempt is safe; the count is bounded.
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
     drop(listener);
     let start = Instant::now();
     let e = llm_err(parser(&format!("http://127.0.0.1:{port}/v1"), 3).parse(INSTRUCTION));
     assert!(
-        matches!(e, LlmError::Transport { attempts: 1, .. }),
+        matches!(e, LlmError::Transport { attempts: 3, .. }),
         "{e:?}"
     );
     assert!(start.elapsed() < Duration::from_secs(2));
+    assert!(e.to_string().contains("cannot reach the service (3 attempts)"), "{e}");
     assert!(!e.to_string().contains('\n'));
 }

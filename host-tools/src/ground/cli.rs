@@ -12,7 +12,7 @@ use super::model;
 use super::resolve::{DEFAULT_MIN_SIMILARITY, ObjectMatch};
 use super::skills::{SkillMatch, SkillSet};
 use super::{GroundError, Grounded, StepInfo, Timings, ground, plot};
-use crate::parse::{LlmError, LlmParser, Parse, ParseError, Parser, RulesParser};
+use crate::parse::{LlmParser, Parse, ParseError, Parser, ResponseFormat, RulesParser, check};
 use crate::scene_file::SceneFile;
 
 /// Which parser reads the instruction.
@@ -37,6 +37,10 @@ pub struct GroundArgs {
     /// The instruction parser.
     #[arg(long, value_enum, default_value = "rules")]
     pub parser: ParserKind,
+    /// With --parser llm: how the reply is constrained, none|json_object|json_schema (default:
+    /// $LINGO_LLM_RESPONSE_FORMAT, else none; docs/parsing.md).
+    #[arg(long, value_name = "FORMAT")]
+    pub llm_response_format: Option<ResponseFormat>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -119,6 +123,9 @@ struct Report<'a> {
     goal: [f32; 2],
     parse: &'a Parse,
     parser: &'static str,
+    /// The check of meaning: an llm parse that disagrees with the rules parser.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    parse_warning: Option<String>,
     skill: &'a SkillMatch,
     source: Option<&'a ObjectMatch>,
     references: Vec<ReferenceOut<'a>>,
@@ -155,15 +162,19 @@ pub fn run(args: GroundArgs) -> ExitCode {
 /// or the reply is.
 fn parse_error(e: ParseError) -> GroundError {
     match &e {
-        ParseError::Llm(
-            LlmError::Timeout { .. }
-            | LlmError::Transport { .. }
-            | LlmError::Status { .. }
-            | LlmError::Body { .. }
-            | LlmError::NoReply { .. },
-        ) => GroundError::failure(e),
+        ParseError::Llm(l) if l.is_service_failure() => GroundError::failure(e),
         _ => GroundError::bad(e),
     }
+}
+
+/// The `llm` parser from the environment, with `--llm-response-format` over
+/// `LINGO_LLM_RESPONSE_FORMAT`.
+pub fn llm_parser(format: Option<ResponseFormat>) -> Result<LlmParser, crate::parse::LlmError> {
+    let mut config = crate::parse::LlmConfig::from_env()?;
+    if let Some(f) = format {
+        config.response_format = f;
+    }
+    Ok(LlmParser::new(config))
 }
 
 /// Everything `lingo ground` prints on success.
@@ -190,9 +201,13 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     let parse_start = Instant::now();
     let parser: Box<dyn Parser> = match args.parser {
         ParserKind::Rules => Box::new(RulesParser),
-        ParserKind::Llm => Box::new(LlmParser::from_env().map_err(GroundError::bad)?),
+        ParserKind::Llm => Box::new(llm_parser(args.llm_response_format).map_err(GroundError::bad)?),
     };
     let parse = parser.parse(&args.instruction).map_err(parse_error)?;
+    let parse_warning = match args.parser {
+        ParserKind::Llm => check::disagreement(&args.instruction, &parse),
+        ParserKind::Rules => None,
+    };
     let parse_ms = parse_start.elapsed().as_secs_f64() * 1e3;
 
     let path = model::model_path(args.model.as_deref());
@@ -221,11 +236,16 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     }
     g.timings.total = start.elapsed().as_secs_f64() * 1e3;
     if args.json {
-        let report = report(&g, parser.name(), &loaded, &path, candidates.as_deref(), args);
+        let mut report = report(&g, parser.name(), &loaded, &path, candidates.as_deref(), args);
+        report.parse_warning = parse_warning;
         let text = serde_json::to_string(&report).map_err(GroundError::failure)?;
         Ok(format!("{text}\n"))
     } else {
-        Ok(text(&g, parser.name(), candidates.as_deref(), args))
+        let out = text(&g, parser.name(), candidates.as_deref(), args);
+        Ok(match parse_warning {
+            Some(w) => format!("warning: {w}\n{out}"),
+            None => out,
+        })
     }
 }
 
@@ -242,6 +262,7 @@ fn report<'a>(
         goal: [goal.point.x, goal.point.y],
         parse: &g.parse,
         parser,
+        parse_warning: None,
         skill: &g.skill,
         source: g.source.as_ref(),
         references: g

@@ -7,11 +7,18 @@
 //! (phrases compared lower-cased, as the parser lower-cases, so CLIPort's "letter R shape"
 //! is "letter r shape"), and its action is the template's verb ("pack" for the packing tasks,
 //! "put" otherwise).
+//!
+//! Every score also counts the parses whose source and relations match with any action (the
+//! `llm` parser's demonstrations say "move" for "put"), the parser's errors by kind, and the
+//! time each parse took, for [`timed_table`] (`lingo parse --accuracy --parser llm`).
+
+use std::collections::BTreeMap;
+use std::time::Instant;
 
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
-use super::{Parse, Parser, Relation};
+use super::{Parse, ParseError, Parser, Relation};
 use crate::bench::dataset::generate_split;
 use crate::bench::episode::Episode;
 use crate::bench::task::{Split, Task};
@@ -47,6 +54,36 @@ pub struct Score {
     pub exact: usize,
     /// The first mismatch: the instruction and what the parser returned (or its error).
     pub first_miss: Option<(String, String)>,
+    /// Parses whose source and relations match, whatever the action.
+    pub relations: usize,
+    /// The parser's errors by kind ("format", "schema", "hallucinated", ...).
+    pub errors: BTreeMap<&'static str, usize>,
+    /// Milliseconds each parse took, in order.
+    pub elapsed_ms: Vec<f64>,
+}
+
+/// A parse error's kind, the key of [`Score::errors`].
+pub fn error_kind(e: &ParseError) -> &'static str {
+    use super::LlmError as L;
+    match e {
+        ParseError::Llm(l) => match l {
+            L::Config { .. } => "config",
+            L::Timeout { .. } => "timeout",
+            L::Transport { .. } => "transport",
+            L::Dropped { .. } => "dropped",
+            L::Status { .. } => "status",
+            L::Body { .. } => "body",
+            L::NoReply { .. } => "no-reply",
+            L::CutOff { .. } => "cut-off",
+            L::Format { .. } => "not-json",
+            L::Schema { .. } => "schema",
+            L::UnknownPredicate { .. } => "predicate",
+            L::Hallucinated { .. } => "hallucinated",
+            L::SelfReference { .. } => "self-reference",
+        },
+        ParseError::SelfReference { .. } => "self-reference",
+        _ => "rules",
+    }
 }
 
 impl Score {
@@ -59,9 +96,50 @@ impl Score {
         }
     }
 
+    fn new(name: &str) -> Self {
+        Score {
+            name: name.to_string(),
+            total: 0,
+            exact: 0,
+            first_miss: None,
+            relations: 0,
+            errors: BTreeMap::new(),
+            elapsed_ms: Vec::new(),
+        }
+    }
+
+    /// The `q`-quantile of the parse times (nearest rank), milliseconds; 0 for no parses.
+    pub fn quantile_ms(&self, q: f64) -> f64 {
+        let mut t = self.elapsed_ms.clone();
+        if t.is_empty() {
+            return 0.0;
+        }
+        t.sort_by(f64::total_cmp);
+        let rank = ((q * t.len() as f64).ceil() as usize).clamp(1, t.len());
+        t[rank - 1]
+    }
+
+    /// Adds `other`'s counts to this score (the "all" row).
+    fn add(&mut self, other: &Score) {
+        self.total += other.total;
+        self.exact += other.exact;
+        self.relations += other.relations;
+        for (k, n) in &other.errors {
+            *self.errors.entry(k).or_default() += n;
+        }
+        self.elapsed_ms.extend(&other.elapsed_ms);
+    }
+
     fn record(&mut self, parser: &dyn Parser, instruction: &str, want: &Parse) {
         self.total += 1;
+        let start = Instant::now();
         let got = parser.parse(instruction);
+        self.elapsed_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        match &got {
+            Ok(p) if p.source == want.source && p.target == want.target => self.relations += 1,
+            Ok(_) => {}
+            Err(e) => *self.errors.entry(error_kind(e)).or_default() += 1,
+        }
         if got.as_ref() == Ok(want) {
             self.exact += 1;
         } else if self.first_miss.is_none() {
@@ -77,12 +155,7 @@ impl Score {
 /// Scores `parser` on the first `n` test episodes of `task` (the suite's default seeds).
 pub fn score_task(parser: &dyn Parser, task: Task, n: u32) -> anyhow::Result<Score> {
     let episodes = generate_split(task, Split::Test, n, None)?;
-    let mut score = Score {
-        name: task.name().to_string(),
-        total: 0,
-        exact: 0,
-        first_miss: None,
-    };
+    let mut score = Score::new(task.name());
     for ep in &episodes {
         score.record(parser, &ep.instruction, &expected(task, ep));
     }
@@ -117,12 +190,7 @@ pub fn read_paraphrases(text: &str) -> anyhow::Result<Vec<Paraphrase>> {
 
 /// Scores `parser` on a paraphrase set.
 pub fn score_paraphrases(parser: &dyn Parser, name: &str, set: &[Paraphrase]) -> Score {
-    let mut score = Score {
-        name: name.to_string(),
-        total: 0,
-        exact: 0,
-        first_miss: None,
-    };
+    let mut score = Score::new(name);
     for p in set {
         score.record(parser, &p.instruction, &p.parse);
     }
@@ -161,6 +229,45 @@ pub fn table(scores: &[Score]) -> String {
     out
 }
 
+/// The table with the relation matches, the errors by kind and the parse times: one row per
+/// score and an "all" row over the suite's tasks (every row but a paraphrase set's), then the
+/// first misses.
+pub fn timed_table(scores: &[Score], suite_rows: usize) -> String {
+    let mut all = Score::new("all tasks");
+    for s in &scores[..suite_rows.min(scores.len())] {
+        all.add(s);
+    }
+    let mut rows: Vec<&Score> = scores.iter().collect();
+    if suite_rows > 1 {
+        rows.insert(suite_rows.min(scores.len()), &all);
+    }
+    let width = rows.iter().map(|s| s.name.len()).max().unwrap_or(4).max(4);
+    let mut out = format!(
+        "{:width$}  {:>5}  {:>6}  {:>9}  {:>8}  {:>8}  {:>8}  errors\n",
+        "task", "n", "exact", "relations", "p50 ms", "p90 ms", "max ms"
+    );
+    for s in rows {
+        let errors: Vec<String> = s.errors.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        out.push_str(&format!(
+            "{:width$}  {:>5}  {:>6}  {:>9}  {:>8.0}  {:>8.0}  {:>8.0}  {}\n",
+            s.name,
+            s.total,
+            s.exact,
+            s.relations,
+            s.quantile_ms(0.5),
+            s.quantile_ms(0.9),
+            s.quantile_ms(1.0),
+            if errors.is_empty() { "-".to_string() } else { errors.join(", ") }
+        ));
+    }
+    for s in scores {
+        if let Some((instruction, got)) = &s.first_miss {
+            out.push_str(&format!("\n{}: first miss\n  {instruction}\n  {got}\n", s.name));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,5 +291,23 @@ mod tests {
         assert_eq!((s.total, s.exact), (1, 0));
         assert!(table(&[s]).contains("first miss"));
         assert!(read_paraphrases("{").is_err());
+    }
+
+    #[test]
+    fn the_timed_table_counts_relations_errors_and_times() {
+        let set = read_paraphrases(concat!(
+            r#"{"instruction": "put the cube left of the ring", "parse": {"action": "move", "source": "cube", "target": [["ring", "left"]]}}"#,
+            "\n",
+            r#"{"instruction": "kindly put the cube left of the ring", "parse": {"action": "put", "source": "cube", "target": [["ring", "left"]]}}"#,
+        ))
+        .unwrap();
+        let s = score_paraphrases(&RulesParser, "x", &set);
+        assert_eq!((s.total, s.exact, s.relations), (2, 0, 1));
+        assert_eq!(s.errors.get("rules"), Some(&1));
+        assert_eq!(s.elapsed_ms.len(), 2);
+        assert!(s.quantile_ms(1.0) >= s.quantile_ms(0.5));
+        let t = timed_table(&[s.clone(), s], 2);
+        assert!(t.contains("all tasks      4       0          2"), "{t}");
+        assert!(t.contains("rules 2"), "{t}");
     }
 }

@@ -3,6 +3,7 @@
 //! parser are interchangeable.
 
 pub mod accuracy;
+pub mod check;
 mod lexicon;
 pub mod llm;
 mod rules;
@@ -12,7 +13,7 @@ use std::fmt;
 use lingo_core::Predicate;
 use serde::{Deserialize, Serialize};
 
-pub use llm::{LlmConfig, LlmError, LlmParser};
+pub use llm::{LlmConfig, LlmError, LlmParser, ResponseFormat};
 pub use rules::RulesParser;
 
 /// The source a parse names when the robot moves itself ("move to the front of the table").
@@ -99,6 +100,11 @@ pub enum ParseError {
         /// The other object.
         second: String,
     },
+    /// A reference names the object being moved ("put the red apple left of the red apple").
+    SelfReference {
+        /// The reference phrase.
+        phrase: String,
+    },
     /// The `llm` parser failed: the service, its reply, or the reply's checks.
     Llm(LlmError),
 }
@@ -135,6 +141,11 @@ impl fmt::Display for ParseError {
                 f,
                 "the instruction moves two objects, \"{first}\" and \"{second}\"; one per \
                  instruction"
+            ),
+            ParseError::SelfReference { phrase } => write!(
+                f,
+                "the reference \"{phrase}\" names the object being moved; a reference must be \
+                 another object"
             ),
             ParseError::Llm(e) => e.fmt(f),
         }

@@ -21,8 +21,27 @@ impl Parser for RulesParser {
 
     fn parse(&self, instruction: &str) -> Result<Parse, ParseError> {
         let tokens = tokenize(instruction);
-        Reader::new(&tokens).instruction()
+        let parse = Reader::new(&tokens).instruction()?;
+        match self_reference(&parse) {
+            Some(phrase) => Err(ParseError::SelfReference { phrase }),
+            None => Ok(parse),
+        }
     }
+}
+
+/// The first reference that names the object being moved ("put the red apple left of the red
+/// apple"): the same words as the source, plural endings aside. The robot has no such reference.
+pub(crate) fn self_reference(parse: &Parse) -> Option<String> {
+    if parse.source == super::lexicon::ROBOT {
+        return None;
+    }
+    let words = |s: &str| -> Vec<String> { s.split_whitespace().map(str::to_string).collect() };
+    let source = words(&parse.source);
+    parse
+        .target
+        .iter()
+        .find(|r| super::llm::reply::same_phrase(&words(&r.reference), &source))
+        .map(|r| r.reference.clone())
 }
 
 /// Lower-cases, makes commas and semicolons tokens of their own, drops other punctuation
@@ -537,6 +556,28 @@ mod tests {
                 part: "thank you very much".into()
             }
         );
+    }
+
+    #[test]
+    fn a_reference_naming_the_moved_object_is_refused() {
+        for s in [
+            "put the red apple left of the red apple",
+            "put the red apples behind the cube and left of the red apple",
+        ] {
+            match parse(s) {
+                Err(ParseError::SelfReference { phrase }) => assert!(phrase.starts_with("red apple"), "{s}"),
+                other => panic!("{s}: {other:?}"),
+            }
+        }
+        let e = parse("put the red apple left of the red apple").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the reference \"red apple\" names the object being moved; a reference must be another \
+             object"
+        );
+        // Another object with an overlapping name is fine.
+        assert!(parse("put the red apple left of the green apple").is_ok());
+        assert!(parse("put the apple left of the red apple").is_ok());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! A scripted HTTP/1.1 server on 127.0.0.1 for the `llm` parser tests: each connection gets
 //! the next scripted reply (status, headers, body, delay, optional truncation), in the
-//! chat-completions wire format, and every request is recorded.
+//! chat-completions wire format, and every request is recorded. A reply can also hang up after
+//! reading the request, as a server that dies mid-request does.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpListener, TcpStream};
@@ -18,6 +19,8 @@ pub(crate) struct Reply {
     /// Send only this many body bytes (the Content-Length still announces them all), then
     /// close the connection.
     pub(crate) truncate_to: Option<usize>,
+    /// Read the request, then close the connection without answering.
+    pub(crate) hang_up: bool,
 }
 
 impl Reply {
@@ -28,7 +31,15 @@ impl Reply {
             body: body.into(),
             delay: Duration::ZERO,
             truncate_to: None,
+            hang_up: false,
         }
+    }
+
+    /// A connection that reads the request and closes without a status line.
+    pub(crate) fn hang_up() -> Self {
+        let mut r = Reply::new(200, "");
+        r.hang_up = true;
+        r
     }
 
     /// A 200 chat completion whose first choice's message content is `content`.
@@ -163,6 +174,10 @@ fn handle(stream: TcpStream, reply: Reply, log: Arc<Mutex<Vec<Request>>>) {
     });
     std::thread::sleep(reply.delay);
     let mut out = stream;
+    if reply.hang_up {
+        let _ = out.shutdown(std::net::Shutdown::Both);
+        return;
+    }
     let mut head = format!(
         "HTTP/1.1 {} Scripted\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n",
         reply.status,

@@ -53,6 +53,10 @@ pub struct NoMatch {
     pub closest: Option<(String, f32)>,
     /// The threshold in force.
     pub threshold: f32,
+    /// The label of the moved object when the phrase names it (it is excluded as a reference)
+    /// at least as well as any other object and above the threshold: "put the red apple left
+    /// of the apple" with one apple.
+    pub moved: Option<String>,
 }
 
 impl fmt::Display for NoMatch {
@@ -61,6 +65,14 @@ impl fmt::Display for NoMatch {
             Role::Source => "the object to move",
             Role::Reference => "the reference",
         };
+        if let Some(label) = &self.moved {
+            return write!(
+                f,
+                "{what} {:?} names the object being moved ({label:?}); a reference must be \
+                 another object in the scene",
+                self.phrase
+            );
+        }
         write!(f, "{what} {:?} matches no object in the scene", self.phrase)?;
         match &self.closest {
             Some((label, s)) => write!(
@@ -143,12 +155,18 @@ impl Labels {
                 Some((_, bs)) if bs >= s => b,
                 _ => Some((i, s)),
             });
+        // When nothing else matches, say so if the phrase names the excluded (moved) object.
+        let moved = exclude.filter(|&i| i < self.vectors.len()).and_then(|i| {
+            let s = cosine(q, &self.vectors[i]);
+            let beaten = best.is_some_and(|(_, b)| b > s);
+            (s >= threshold && !beaten).then(|| self.labels[i].clone())
+        });
         let Some((index, similarity)) = best else {
-            return Err(NoMatch { role, phrase: phrase.to_string(), closest: None, threshold });
+            return Err(NoMatch { role, phrase: phrase.to_string(), closest: None, threshold, moved });
         };
         let label = &self.labels[index];
         if similarity < threshold {
-            return Err(NoMatch { role, phrase: phrase.to_string(), closest: Some((label.clone(), similarity)), threshold });
+            return Err(NoMatch { role, phrase: phrase.to_string(), closest: Some((label.clone(), similarity)), threshold, moved });
         }
         let ties = sims
             .iter()
@@ -231,5 +249,20 @@ mod tests {
             .unwrap()
             .unwrap_err();
         assert_eq!(e.closest, None);
+        assert_eq!(e.to_string(), "the reference \"cup\" names the object being moved (\"cup\"); a reference must be another object in the scene");
+    }
+
+    #[test]
+    fn a_reference_to_the_moved_object_says_so() {
+        let enc = StaticEncoder::embedded().unwrap();
+        let labels = Labels::new(&enc, [(3, "red apple"), (7, "green mug")]).unwrap();
+        let t = DEFAULT_MIN_SIMILARITY;
+        let e = labels.resolve(&enc, "red apple", Role::Reference, Some(0), t).unwrap().unwrap_err();
+        assert_eq!(e.moved.as_deref(), Some("red apple"));
+        assert!(e.to_string().contains("names the object being moved"), "{e}");
+        // A phrase that names neither is still "matches no object".
+        let e = labels.resolve(&enc, "purple elephant", Role::Reference, Some(0), t).unwrap().unwrap_err();
+        assert_eq!(e.moved, None);
+        assert!(e.to_string().contains("matches no object"), "{e}");
     }
 }

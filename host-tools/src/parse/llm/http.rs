@@ -1,6 +1,9 @@
-//! The chat-completions request with a per-attempt timeout and bounded retries: HTTP 429, 5xx
-//! and timeouts are retried after an exponential backoff (or the server's `Retry-After`, capped);
-//! every other failure ends the call at once.
+//! The chat-completions request with a per-attempt timeout and bounded retries: HTTP 429, a 5xx
+//! whose body names no validation error, and a connection refused before the request was sent
+//! are retried after an exponential backoff (or the server's `Retry-After`, capped); every other
+//! failure ends the call at once. A timeout is not retried: a server that serves one request at
+//! a time is still generating the abandoned reply, so a retry would queue behind it. Neither is a
+//! connection that fails after the request was sent, since the request may have run.
 
 use std::io::Read;
 use std::time::Duration;
@@ -57,14 +60,32 @@ enum Failure {
     Fatal(LlmError),
 }
 
-/// The text of the first choice's message for `user_message`, after retries.
-pub(crate) fn complete(config: &LlmConfig, user_message: &str) -> Result<String, LlmError> {
-    let body = serde_json::json!({
+/// The request body: model, temperature, `max_tokens`, the one user message, and the
+/// `response_format` when one is given.
+pub(crate) fn request_body(
+    config: &LlmConfig,
+    user_message: &str,
+    response_format: Option<serde_json::Value>,
+) -> String {
+    let mut body = serde_json::json!({
         "model": config.model,
         "temperature": config.temperature,
+        "max_tokens": config.max_tokens,
         "messages": [{"role": "user", "content": user_message}],
-    })
-    .to_string();
+    });
+    if let Some(f) = response_format {
+        body["response_format"] = f;
+    }
+    body.to_string()
+}
+
+/// The text of the first choice's message for `user_message`, after retries.
+pub(crate) fn complete(
+    config: &LlmConfig,
+    user_message: &str,
+    response_format: Option<serde_json::Value>,
+) -> Result<String, LlmError> {
+    let body = request_body(config, user_message, response_format);
     let agent = ureq::AgentBuilder::new().timeout(config.timeout).build();
     let url = config.endpoint();
     let attempts = config.max_attempts.max(1);
@@ -72,7 +93,7 @@ pub(crate) fn complete(config: &LlmConfig, user_message: &str) -> Result<String,
     let mut attempt = 1;
     loop {
         match attempt_once(&agent, config, &url, &body, attempt) {
-            Ok(text) => return read_completion(&text),
+            Ok(text) => return read_completion(&text, config.max_tokens),
             Err(Failure::Fatal(e)) => return Err(e),
             Err(Failure::Transient { error, retry_after }) => {
                 if attempt >= attempts {
@@ -122,10 +143,7 @@ fn attempt_once(
                         message: "the body is not UTF-8".into(),
                     })
                 }),
-                Err(e) if is_timeout(&e) => Err(Failure::Transient {
-                    error: timeout(),
-                    retry_after: None,
-                }),
+                Err(e) if is_timeout(&e) => Err(Failure::Fatal(timeout())),
                 Err(e) => Err(Failure::Fatal(LlmError::Body {
                     message: format!("the body could not be read ({e}); truncated?"),
                 })),
@@ -148,7 +166,7 @@ fn attempt_once(
                 attempts: attempt,
                 message: quote(&text),
             };
-            if status == 429 || (500..600).contains(&status) {
+            if status == 429 || ((500..600).contains(&status) && !names_validation_error(&text)) {
                 Err(Failure::Transient { error, retry_after })
             } else {
                 Err(Failure::Fatal(error))
@@ -158,19 +176,41 @@ fn attempt_once(
             let timed_out = std::error::Error::source(&t)
                 .and_then(|s| s.downcast_ref::<std::io::Error>())
                 .is_some_and(is_timeout);
-            if timed_out {
-                Err(Failure::Transient {
-                    error: timeout(),
+            let message = one_line(&t.to_string());
+            match t.kind() {
+                _ if timed_out => Err(Failure::Fatal(timeout())),
+                // connect() failed: nothing was sent, so another attempt is safe.
+                ureq::ErrorKind::ConnectionFailed => Err(Failure::Transient {
+                    error: LlmError::Transport {
+                        attempts: attempt,
+                        message,
+                    },
                     retry_after: None,
-                })
-            } else {
-                Err(Failure::Fatal(LlmError::Transport {
+                }),
+                // A reset, an end of stream or garbage where the status line should be: the
+                // request went out (or was going out) on an open connection.
+                ureq::ErrorKind::Io | ureq::ErrorKind::BadStatus | ureq::ErrorKind::BadHeader => {
+                    Err(Failure::Fatal(LlmError::Dropped { message }))
+                }
+                _ => Err(Failure::Fatal(LlmError::Transport {
                     attempts: attempt,
-                    message: one_line(&t.to_string()),
-                }))
+                    message,
+                })),
             }
         }
     }
+}
+
+/// Whether an error body says the request itself was refused as invalid (a schema or a
+/// `response_format` the server does not take): a 5xx like that fails the same way each time.
+/// llama-cpp-python answers an unsupported `response_format` with HTTP 500 and a body naming the
+/// validation error; FastAPI's and pydantic's bodies say "validation error" or carry a
+/// `RequestValidationError`/`ValidationError`.
+fn names_validation_error(body: &str) -> bool {
+    let b = body.to_ascii_lowercase();
+    ["validation error", "validationerror", "validation_error", "unprocessable"]
+        .iter()
+        .any(|w| b.contains(w))
 }
 
 fn is_timeout(e: &std::io::Error) -> bool {
@@ -200,8 +240,8 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// The first choice's message content from a 2xx body.
-fn read_completion(body: &str) -> Result<String, LlmError> {
+/// The first choice's message content from a 2xx body; `max_tokens` is the limit that was sent.
+fn read_completion(body: &str, max_tokens: u32) -> Result<String, LlmError> {
     let c: Completion = serde_json::from_str(body).map_err(|e| LlmError::Body {
         message: one_line(&e.to_string()),
     })?;
@@ -212,18 +252,22 @@ fn read_completion(body: &str) -> Result<String, LlmError> {
         .ok_or_else(|| LlmError::NoReply {
             message: "the response has no choices".into(),
         })?;
+    let content = choice.message.and_then(|m| m.content);
     if choice.finish_reason.as_deref() == Some("length") {
-        return Err(LlmError::NoReply {
-            message: "the reply was cut off by the length limit".into(),
+        return Err(LlmError::CutOff {
+            max_tokens,
+            reply: content.unwrap_or_default(),
         });
     }
-    choice
-        .message
-        .and_then(|m| m.content)
-        .filter(|c| !c.trim().is_empty())
-        .ok_or_else(|| LlmError::NoReply {
+    match content {
+        None => Err(LlmError::NoReply {
             message: "the first choice has no message content".into(),
-        })
+        }),
+        Some(c) if c.trim().is_empty() => Err(LlmError::NoReply {
+            message: format!("the reply is empty ({:?})", c),
+        }),
+        Some(c) => Ok(c),
+    }
 }
 
 #[cfg(test)]
@@ -236,23 +280,27 @@ mod tests {
             "system_fingerprint": "fp", "choices": [{"index": 0, "message": {"role": "assistant",
             "content": "{}", "refusal": null}, "logprobs": null, "finish_reason": "stop"}],
             "usage": {"prompt_tokens": 1}}"#;
-        assert_eq!(read_completion(body).unwrap(), "{}");
+        assert_eq!(read_completion(body, 256).unwrap(), "{}");
     }
 
     #[test]
-    fn empty_and_cut_replies_are_no_reply() {
+    fn empty_and_cut_replies_are_their_own_errors() {
         for body in [
             r#"{"choices": []}"#,
             r#"{"choices": [{"message": {"role": "assistant", "content": null}}]}"#,
             r#"{"choices": [{"message": {"role": "assistant", "content": "  "}}]}"#,
             r#"{"choices": [{"finish_reason": "stop"}]}"#,
-            r#"{"choices": [{"message": {"content": "{\"a\""}, "finish_reason": "length"}]}"#,
         ] {
             assert!(
-                matches!(read_completion(body), Err(LlmError::NoReply { .. })),
+                matches!(read_completion(body, 256), Err(LlmError::NoReply { .. })),
                 "{body}"
             );
         }
+        let cut = r#"{"choices": [{"message": {"content": "{\"a\""}, "finish_reason": "length"}]}"#;
+        assert_eq!(
+            read_completion(cut, 7),
+            Err(LlmError::CutOff { max_tokens: 7, reply: "{\"a\"".into() })
+        );
         for body in [
             "",
             "{",
@@ -260,7 +308,7 @@ mod tests {
             "<html>502</html>",
         ] {
             assert!(
-                matches!(read_completion(body), Err(LlmError::Body { .. })),
+                matches!(read_completion(body, 256), Err(LlmError::Body { .. })),
                 "{body}"
             );
         }
@@ -275,5 +323,27 @@ mod tests {
         assert_eq!(quote("upstream\n  overloaded"), "upstream overloaded");
         let long = "x".repeat(500);
         assert_eq!(quote(&long).len(), MAX_QUOTED_CHARS + 3);
+    }
+
+    #[test]
+    fn validation_bodies_are_recognised() {
+        assert!(names_validation_error(r#"{"detail": "1 validation error for CreateChatCompletionRequest"}"#));
+        assert!(names_validation_error("RequestValidationError: response_format"));
+        assert!(!names_validation_error("upstream overloaded"));
+        assert!(!names_validation_error(""));
+    }
+
+    #[test]
+    fn the_body_carries_max_tokens_and_the_format() {
+        let mut c = LlmConfig::new("http://h/v1", "m");
+        c.max_tokens = 99;
+        let b: serde_json::Value =
+            serde_json::from_str(&request_body(&c, "hi", None)).unwrap();
+        assert_eq!(b["max_tokens"], 99);
+        assert!(b.get("response_format").is_none());
+        let f = serde_json::json!({"type": "json_object"});
+        let b: serde_json::Value =
+            serde_json::from_str(&request_body(&c, "hi", Some(f.clone()))).unwrap();
+        assert_eq!(b["response_format"], f);
     }
 }

@@ -5,17 +5,22 @@
 //! `LINGO_LLM_BASE_URL` (e.g. `https://api.openai.com/v1` or `http://127.0.0.1:8080/v1`; the
 //! request goes to `<base>/chat/completions`), `LINGO_LLM_MODEL`, `LINGO_LLM_API_KEY`
 //! (optional: sent as a bearer token when set), `LINGO_LLM_TIMEOUT_S` (per attempt, default
-//! 30) and `LINGO_LLM_MAX_ATTEMPTS` (default 3). Only HTTP 429, 5xx and timeouts are retried,
-//! with exponential backoff; every other failure is reported at once.
+//! 30), `LINGO_LLM_MAX_ATTEMPTS` (default 3), `LINGO_LLM_MAX_TOKENS` (default 256) and
+//! `LINGO_LLM_RESPONSE_FORMAT` (`none`, `json_object` or `json_schema`, see [`schema`]). Only
+//! HTTP 429, a 5xx whose body names no validation error, and a connection refused before the
+//! request was sent are retried, with exponential backoff; every other failure, a timeout
+//! included, is reported at once.
 
 mod http;
 mod prompt;
 pub mod reply;
+pub mod schema;
 
 use std::fmt;
 use std::time::Duration;
 
 use super::{Parse, ParseError, Parser};
+pub use schema::ResponseFormat;
 
 /// The environment variable with the service's base URL.
 pub const ENV_BASE_URL: &str = "LINGO_LLM_BASE_URL";
@@ -27,6 +32,16 @@ pub const ENV_API_KEY: &str = "LINGO_LLM_API_KEY";
 pub const ENV_TIMEOUT: &str = "LINGO_LLM_TIMEOUT_S";
 /// The environment variable with the number of attempts (optional).
 pub const ENV_MAX_ATTEMPTS: &str = "LINGO_LLM_MAX_ATTEMPTS";
+/// The environment variable with the reply's token limit (optional).
+pub const ENV_MAX_TOKENS: &str = "LINGO_LLM_MAX_TOKENS";
+/// The environment variable with the response format (optional): none, json_object, json_schema.
+pub const ENV_RESPONSE_FORMAT: &str = "LINGO_LLM_RESPONSE_FORMAT";
+
+/// The largest `max_tokens` a configuration may ask for: a parse is well under a hundred tokens.
+pub const MAX_TOKENS_LIMIT: u32 = 4096;
+
+/// The longest part of a failing reply quoted in an error message, in characters.
+pub const QUOTED_REPLY_CHARS: usize = 120;
 
 /// Most attempts a configuration may ask for: retries are for transient overload, not for
 /// waiting out an outage.
@@ -51,6 +66,10 @@ pub struct LlmConfig {
     pub max_backoff: Duration,
     /// Sampling temperature (the reference uses 0.2).
     pub temperature: f32,
+    /// The reply's token limit, sent as `max_tokens`; a reply cut there is [`LlmError::CutOff`].
+    pub max_tokens: u32,
+    /// How the reply is constrained.
+    pub response_format: ResponseFormat,
 }
 
 impl fmt::Debug for LlmConfig {
@@ -65,13 +84,15 @@ impl fmt::Debug for LlmConfig {
             .field("backoff", &self.backoff)
             .field("max_backoff", &self.max_backoff)
             .field("temperature", &self.temperature)
+            .field("max_tokens", &self.max_tokens)
+            .field("response_format", &self.response_format)
             .finish()
     }
 }
 
 impl LlmConfig {
     /// A configuration with the defaults: 30 s per attempt, 3 attempts, 0.5 s first backoff
-    /// (at most 8 s), temperature 0.2, no key.
+    /// (at most 8 s), temperature 0.2, 256 tokens, no response format, no key.
     pub fn new(base_url: impl Into<String>, model: impl Into<String>) -> Self {
         LlmConfig {
             base_url: base_url.into(),
@@ -82,6 +103,8 @@ impl LlmConfig {
             backoff: Duration::from_millis(500),
             max_backoff: Duration::from_secs(8),
             temperature: 0.2,
+            max_tokens: 256,
+            response_format: ResponseFormat::None,
         }
     }
 
@@ -134,6 +157,23 @@ impl LlmConfig {
                 }
             }
         }
+        if let Some(v) = get(ENV_MAX_TOKENS) {
+            match v.trim().parse::<u32>() {
+                Ok(n) if (1..=MAX_TOKENS_LIMIT).contains(&n) => c.max_tokens = n,
+                _ => {
+                    return Err(LlmError::Config {
+                        variable: ENV_MAX_TOKENS,
+                        problem: format!("{v:?} is not an integer in 1..={MAX_TOKENS_LIMIT}"),
+                    });
+                }
+            }
+        }
+        if let Some(v) = get(ENV_RESPONSE_FORMAT).filter(|v| !v.trim().is_empty()) {
+            c.response_format = v.parse().map_err(|problem| LlmError::Config {
+                variable: ENV_RESPONSE_FORMAT,
+                problem,
+            })?;
+        }
         Ok(c)
     }
 
@@ -144,6 +184,9 @@ impl LlmConfig {
 }
 
 /// Why the `llm` parser gave no parse.
+///
+/// The variants that read the reply (from [`LlmError::NoReply`] on) carry the reply's text and
+/// quote its first [`QUOTED_REPLY_CHARS`] characters in their message.
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum LlmError {
@@ -154,17 +197,25 @@ pub enum LlmError {
         /// What is wrong with it.
         problem: String,
     },
-    /// Every attempt ran past the timeout.
+    /// The attempt ran past the timeout (not retried: a server that serves one request at a
+    /// time would still be working on the abandoned one).
     Timeout {
         /// Attempts made.
         attempts: u32,
         /// The per-attempt timeout, milliseconds.
         timeout_ms: u64,
     },
-    /// The service could not be reached (connection refused, DNS, TLS, reset).
+    /// The service could not be reached before the request was sent (connection refused, DNS,
+    /// TLS); a refused connection is retried.
     Transport {
         /// Attempts made.
         attempts: u32,
+        /// The client's description.
+        message: String,
+    },
+    /// The connection failed after the request was sent, before a whole answer came back (the
+    /// server died or dropped the request); not retried, since the request may have run.
+    Dropped {
         /// The client's description.
         message: String,
     },
@@ -182,25 +233,38 @@ pub enum LlmError {
         /// What is wrong.
         message: String,
     },
-    /// The response holds no usable message (no choice, no content, cut off by a length limit).
+    /// The response holds no usable message (no choice, no content, blank content).
     NoReply {
         /// What is missing.
         message: String,
     },
-    /// The message content is not one JSON object.
+    /// The reply stopped at the token limit (`finish_reason: "length"`).
+    CutOff {
+        /// The limit sent.
+        max_tokens: u32,
+        /// The reply as far as it got.
+        reply: String,
+    },
+    /// The message content is not valid JSON, or not exactly one JSON object.
     Format {
         /// What is wrong.
         message: String,
+        /// The reply.
+        reply: String,
     },
-    /// The object does not follow the schema (keys, types, lengths, counts).
+    /// The object does not follow the schema (keys, types, nesting, lengths, counts).
     Schema {
         /// What is wrong.
         message: String,
+        /// The reply.
+        reply: String,
     },
     /// A predicate that no canonical predicate stands for.
     UnknownPredicate {
         /// The predicate as the reply wrote it.
         predicate: String,
+        /// The reply.
+        reply: String,
     },
     /// A source or reference that does not occur in the instruction.
     Hallucinated {
@@ -208,6 +272,16 @@ pub enum LlmError {
         field: &'static str,
         /// The phrase.
         phrase: String,
+        /// The reply.
+        reply: String,
+    },
+    /// A reference that names the object being moved ("put the red apple left of the red
+    /// apple").
+    SelfReference {
+        /// The phrase.
+        phrase: String,
+        /// The reply.
+        reply: String,
     },
 }
 
@@ -215,13 +289,67 @@ impl LlmError {
     pub(crate) fn format(message: impl Into<String>) -> Self {
         LlmError::Format {
             message: message.into(),
+            reply: String::new(),
         }
     }
 
     pub(crate) fn schema(message: impl Into<String>) -> Self {
         LlmError::Schema {
             message: message.into(),
+            reply: String::new(),
         }
+    }
+
+    /// The same error carrying `content` as the reply it quotes.
+    pub(crate) fn with_reply(mut self, content: &str) -> Self {
+        match &mut self {
+            LlmError::CutOff { reply, .. }
+            | LlmError::Format { reply, .. }
+            | LlmError::Schema { reply, .. }
+            | LlmError::UnknownPredicate { reply, .. }
+            | LlmError::Hallucinated { reply, .. }
+            | LlmError::SelfReference { reply, .. } => *reply = content.to_string(),
+            _ => {}
+        }
+        self
+    }
+
+    /// The reply this error quotes, if it read one.
+    pub fn reply(&self) -> Option<&str> {
+        match self {
+            LlmError::CutOff { reply, .. }
+            | LlmError::Format { reply, .. }
+            | LlmError::Schema { reply, .. }
+            | LlmError::UnknownPredicate { reply, .. }
+            | LlmError::Hallucinated { reply, .. }
+            | LlmError::SelfReference { reply, .. } => Some(reply),
+            _ => None,
+        }
+    }
+
+    /// Whether the service failed (exit status 1: timeout, transport, dropped connection, an
+    /// error status, a body that is not a chat completion), rather than the configuration or
+    /// the reply's content being unusable (exit status 2).
+    pub fn is_service_failure(&self) -> bool {
+        matches!(
+            self,
+            LlmError::Timeout { .. }
+                | LlmError::Transport { .. }
+                | LlmError::Dropped { .. }
+                | LlmError::Status { .. }
+                | LlmError::Body { .. }
+        )
+    }
+}
+
+/// `reply`'s first [`QUOTED_REPLY_CHARS`] characters on one line, quoted, "..." when cut.
+fn quoted(reply: &str) -> String {
+    let line = reply.split_whitespace().collect::<Vec<_>>().join(" ");
+    if line.chars().count() > QUOTED_REPLY_CHARS {
+        let cut: String = line.chars().take(QUOTED_REPLY_CHARS).collect();
+        format!("{cut:?}...")
+    } else {
+        format!("{line:?}")
     }
 }
 
@@ -236,13 +364,19 @@ impl fmt::Display for LlmError {
                 timeout_ms,
             } => write!(
                 f,
-                "llm parser: no reply within {timeout_ms} ms ({attempts} attempt{})",
+                "llm parser: no reply within {timeout_ms} ms ({attempts} attempt{}; a timeout is \
+                 not retried, raise {ENV_TIMEOUT})",
                 if *attempts == 1 { "" } else { "s" }
             ),
             LlmError::Transport { attempts, message } => write!(
                 f,
                 "llm parser: cannot reach the service ({attempts} attempt{}): {message}",
                 if *attempts == 1 { "" } else { "s" }
+            ),
+            LlmError::Dropped { message } => write!(
+                f,
+                "llm parser: the connection failed after the request was sent, before a whole \
+                 answer came (the service died or dropped the request; not retried): {message}"
             ),
             LlmError::Status {
                 status,
@@ -265,15 +399,43 @@ impl fmt::Display for LlmError {
                 write!(f, "llm parser: not a chat-completions response: {message}")
             }
             LlmError::NoReply { message } => write!(f, "llm parser: no usable reply: {message}"),
-            LlmError::Format { message } => write!(f, "llm parser: {message}"),
-            LlmError::Schema { message } => write!(f, "llm parser: {message}"),
-            LlmError::UnknownPredicate { predicate } => write!(
+            LlmError::CutOff { max_tokens, reply } => write!(
                 f,
-                "llm parser: the reply's predicate {predicate:?} is none of lingo's predicates"
+                "llm parser: the reply was cut off at the limit of {max_tokens} tokens (raise \
+                 {ENV_MAX_TOKENS}, or constrain it with {ENV_RESPONSE_FORMAT}); the reply was {}",
+                quoted(reply)
             ),
-            LlmError::Hallucinated { field, phrase } => write!(
+            LlmError::Format { message, reply } => write!(
                 f,
-                "llm parser: the reply's {field} {phrase:?} does not occur in the instruction"
+                "llm parser: the reply is not valid JSON: {message}; the reply was {}",
+                quoted(reply)
+            ),
+            LlmError::Schema { message, reply } => write!(
+                f,
+                "llm parser: the reply does not match the schema: {message}; the reply was {}",
+                quoted(reply)
+            ),
+            LlmError::UnknownPredicate { predicate, reply } => write!(
+                f,
+                "llm parser: the reply's predicate {predicate:?} is none of lingo's predicates; \
+                 the reply was {}",
+                quoted(reply)
+            ),
+            LlmError::Hallucinated {
+                field,
+                phrase,
+                reply,
+            } => write!(
+                f,
+                "llm parser: the reply's {field} {phrase:?} does not occur in the instruction; \
+                 the reply was {}",
+                quoted(reply)
+            ),
+            LlmError::SelfReference { phrase, reply } => write!(
+                f,
+                "llm parser: the reply's reference {phrase:?} names the object being moved; a \
+                 reference must be another object; the reply was {}",
+                quoted(reply)
             ),
         }
     }
@@ -306,7 +468,8 @@ impl LlmParser {
     /// Asks the service and reads its reply, with the LLM's own error type.
     pub fn ask(&self, instruction: &str) -> Result<Parse, LlmError> {
         let message = prompt::user_message(instruction);
-        let content = http::complete(&self.config, &message)?;
+        let format = self.config.response_format.request_field(instruction);
+        let content = http::complete(&self.config, &message, format)?;
         reply::interpret(&content, instruction)
     }
 }
@@ -394,6 +557,41 @@ mod tests {
         let p = LlmParser::new(LlmConfig::new("http://127.0.0.1:9/v1", "m"));
         assert_eq!(p.parse(" \n "), Err(ParseError::Empty));
         assert_eq!(p.name(), "llm");
+    }
+
+    #[test]
+    fn the_reply_settings_come_from_the_variables() {
+        let base = [(ENV_BASE_URL, "http://h/v1"), (ENV_MODEL, "m")];
+        let c = LlmConfig::from_lookup(lookup(&base)).unwrap();
+        assert_eq!((c.max_tokens, c.response_format), (256, ResponseFormat::None));
+        let mut pairs = base.to_vec();
+        pairs.extend([(ENV_MAX_TOKENS, "64"), (ENV_RESPONSE_FORMAT, "json_object")]);
+        let c = LlmConfig::from_lookup(lookup(&pairs)).unwrap();
+        assert_eq!((c.max_tokens, c.response_format), (64, ResponseFormat::JsonObject));
+        for (var, value) in [(ENV_MAX_TOKENS, "0"), (ENV_MAX_TOKENS, "5000"), (ENV_RESPONSE_FORMAT, "json")] {
+            let mut pairs = base.to_vec();
+            pairs.push((var, value));
+            match LlmConfig::from_lookup(lookup(&pairs)) {
+                Err(e @ LlmError::Config { .. }) => assert!(e.to_string().contains(var), "{e}"),
+                other => panic!("{var}={value}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn service_failures_and_bad_replies_are_told_apart() {
+        let dropped = LlmError::Dropped { message: "connection reset".into() };
+        assert!(dropped.is_service_failure());
+        assert!(dropped.to_string().contains("after the request was sent"), "{dropped}");
+        let cut = LlmError::CutOff { max_tokens: 8, reply: "{\"action\": \"pu".into() };
+        assert!(!cut.is_service_failure());
+        assert_eq!(
+            cut.to_string(),
+            "llm parser: the reply was cut off at the limit of 8 tokens (raise LINGO_LLM_MAX_TOKENS, \
+             or constrain it with LINGO_LLM_RESPONSE_FORMAT); the reply was \"{\\\"action\\\": \\\"pu\""
+        );
+        assert_eq!(cut.reply(), Some("{\"action\": \"pu"));
+        assert!(LlmError::Timeout { attempts: 1, timeout_ms: 5 }.is_service_failure());
     }
 
     #[test]

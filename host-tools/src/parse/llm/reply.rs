@@ -1,7 +1,9 @@
 //! Reading the `llm` parser's reply: the message content must be exactly one JSON object
 //! (optionally inside one ```json fence), deserialised strictly, checked against the schema,
 //! its predicates mapped through the rules parser's lexicon and its phrases checked against the
-//! instruction. Nothing in the reply is ever evaluated or executed.
+//! instruction (a reference that names the moved object is refused too). Text that is not JSON
+//! is [`LlmError::Format`]; JSON of the wrong shape is [`LlmError::Schema`]. Nothing in the
+//! reply is ever evaluated or executed.
 
 use serde::Deserialize;
 
@@ -30,10 +32,10 @@ struct RawReply {
 }
 
 /// The JSON text inside the content: the content itself, or the body of one code fence
-/// (` ``` ` or ` ```json `) that spans the whole content. Prose around the object is refused.
+/// (` ``` ` or ` ```json `) that spans the whole content.
 fn json_text(content: &str) -> Result<&str, LlmError> {
     let c = content.trim();
-    let inner = match c.strip_prefix("```") {
+    match c.strip_prefix("```") {
         Some(rest) => {
             let (lang, body) = rest
                 .split_once('\n')
@@ -44,19 +46,37 @@ fn json_text(content: &str) -> Result<&str, LlmError> {
                     lang.trim()
                 )));
             }
-            body.trim_end()
+            Ok(body
+                .trim_end()
                 .strip_suffix("```")
                 .ok_or_else(|| LlmError::format("a code fence that is not closed at the end"))?
-                .trim()
+                .trim())
         }
-        None => c,
-    };
-    if !(inner.starts_with('{') && inner.ends_with('}')) {
-        return Err(LlmError::format(
-            "the reply is not one JSON object (text before or after it, or no object)",
-        ));
+        None => Ok(c),
     }
-    Ok(inner)
+}
+
+/// The reply object: the text must be valid JSON ([`LlmError::Format`] otherwise, with
+/// serde's position), one object, and of exactly the reply's shape ([`LlmError::Schema`]).
+fn raw_reply(text: &str) -> Result<RawReply, LlmError> {
+    if text.is_empty() {
+        return Err(LlmError::format("no JSON in the reply"));
+    }
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| LlmError::format(e.to_string()))?;
+    let kind = match &value {
+        serde_json::Value::Object(_) => None,
+        serde_json::Value::Array(_) => Some("an array"),
+        serde_json::Value::String(_) => Some("a string"),
+        serde_json::Value::Number(_) => Some("a number"),
+        serde_json::Value::Bool(_) => Some("a boolean"),
+        serde_json::Value::Null => Some("null"),
+    };
+    if let Some(kind) = kind {
+        return Err(LlmError::schema(format!("the reply is {kind}, not one object")));
+    }
+    // From the text again, not from the value: a map would hide duplicate keys.
+    serde_json::from_str(text).map_err(|e| LlmError::schema(e.to_string()))
 }
 
 /// Lower-cased words of a phrase, without commas and without leading articles.
@@ -75,6 +95,11 @@ fn same_word(a: &str, b: &str) -> bool {
     let plural =
         |x: &str, y: &str| x.strip_suffix("es") == Some(y) || x.strip_suffix('s') == Some(y);
     a == b || plural(a, b) || plural(b, a)
+}
+
+/// Whether two phrases are the same words (plural endings aside).
+pub(crate) fn same_phrase(a: &[String], b: &[String]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_word(x, y))
 }
 
 /// Whether `phrase` occurs in `instruction` as consecutive words (plural endings aside).
@@ -104,18 +129,20 @@ fn field(name: &str, value: &str) -> Result<Vec<String>, LlmError> {
     Ok(w)
 }
 
-/// Turns the message content into a parse of `instruction`, or says why it is not one.
+/// Turns the message content into a parse of `instruction`, or says why it is not one; the
+/// error carries the content as the reply it quotes.
 pub(crate) fn interpret(content: &str, instruction: &str) -> Result<Parse, LlmError> {
+    read(content, instruction).map_err(|e| e.with_reply(content))
+}
+
+fn read(content: &str, instruction: &str) -> Result<Parse, LlmError> {
     if content.len() > MAX_CONTENT_BYTES {
         return Err(LlmError::format(format!(
             "the reply has {} bytes, at most {MAX_CONTENT_BYTES} are read",
             content.len()
         )));
     }
-    let text = json_text(content)?;
-    let raw: RawReply = serde_json::from_str(text).map_err(|e| LlmError::Schema {
-        message: format!("the reply object does not match the schema: {e}"),
-    })?;
+    let raw = raw_reply(json_text(content)?)?;
     let said = tokenize(instruction);
     let action = field("action", &raw.action)?;
     if !action.iter().all(|w| {
@@ -133,6 +160,7 @@ pub(crate) fn interpret(content: &str, instruction: &str) -> Result<Parse, LlmEr
         return Err(LlmError::Hallucinated {
             field: "source",
             phrase: source,
+            reply: String::new(),
         });
     }
     if raw.target.is_empty() {
@@ -151,6 +179,13 @@ pub(crate) fn interpret(content: &str, instruction: &str) -> Result<Parse, LlmEr
             return Err(LlmError::Hallucinated {
                 field: "reference",
                 phrase: r.join(" "),
+                reply: String::new(),
+            });
+        }
+        if source != ROBOT && same_phrase(&r, &words(&source)) {
+            return Err(LlmError::SelfReference {
+                phrase: r.join(" "),
+                reply: String::new(),
             });
         }
         if predicate.chars().count() > MAX_PHRASE_CHARS {
@@ -160,6 +195,7 @@ pub(crate) fn interpret(content: &str, instruction: &str) -> Result<Parse, LlmEr
         }
         let p = canonical_predicate(predicate).ok_or_else(|| LlmError::UnknownPredicate {
             predicate: predicate.clone(),
+            reply: String::new(),
         })?;
         target.push(Relation {
             reference: r.join(" "),
@@ -271,13 +307,59 @@ mod tests {
     }
 
     #[test]
+    fn text_that_is_not_json_and_json_of_the_wrong_shape_are_told_apart() {
+        for c in [
+            r#"{"action": "put", "source": "red cube", "target": [["blue rings", "left"]"#,
+            r#"{"action": "put", "source": "red cube", "target": [["blue rings", "left"]]} Hope this helps."#,
+            "Sure! {\"action\": \"put\"}",
+            r#"{'action': 'put'}"#,
+            "```json\n{\"action\": \"put\"",
+            "",
+        ] {
+            let e = err(c);
+            assert!(matches!(e, LlmError::Format { .. }), "{c}: {e:?}");
+            assert!(e.to_string().contains("is not valid JSON"), "{e}");
+        }
+        for c in [
+            "[1, 2]",
+            r#""put""#,
+            r#"{"action": "put", "source": "red cube", "target": [["blue rings", ["left"]]]}"#,
+            r#"{"action": "put", "source": "red cube", "target": {"blue rings": "left"}}"#,
+            r#"{"action": "put", "source": {"name": "red cube"}, "target": [["blue rings", "left"]]}"#,
+        ] {
+            let e = err(c);
+            assert!(matches!(e, LlmError::Schema { .. }), "{c}: {e:?}");
+            assert!(e.to_string().contains("does not match the schema"), "{e}");
+        }
+    }
+
+    #[test]
+    fn failing_replies_are_quoted_up_to_120_characters() {
+        let c = format!(r#"{{"action": "put", "source": "red cube", "target": [["{}", "left"]]}}"#, "green ".repeat(30));
+        let e = err(&c).to_string();
+        let quoted = e.split("; the reply was ").nth(1).expect("a quote");
+        let want: String = c.chars().take(crate::parse::llm::QUOTED_REPLY_CHARS).collect();
+        assert_eq!(quoted, format!("{want:?}..."));
+        assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn a_reference_that_names_the_moved_object_is_refused() {
+        let c = r#"{"action": "put", "source": "red cube", "target": [["red cubes", "left"]]}"#;
+        let e = interpret(c, "put the red cube left of the red cube").expect_err(c);
+        assert_eq!(e, LlmError::SelfReference { phrase: "red cubes".into(), reply: c.into() });
+        assert!(e.to_string().contains("names the object being moved"), "{e}");
+    }
+
+    #[test]
     fn unknown_predicates_are_named() {
         let c =
             r#"{"action": "put", "source": "red cube", "target": [["blue rings", "underneath"]]}"#;
         assert_eq!(
             err(c),
             LlmError::UnknownPredicate {
-                predicate: "underneath".into()
+                predicate: "underneath".into(),
+                reply: c.into(),
             }
         );
         let c = r#"{"action": "put", "source": "red cube", "target": [["blue rings", "to the left of"], ["gray bowl", "in front of"]]}"#;
@@ -293,7 +375,8 @@ mod tests {
             err(c),
             LlmError::Hallucinated {
                 field: "reference",
-                phrase: "green bowl".into()
+                phrase: "green bowl".into(),
+                reply: c.into(),
             }
         );
         // Every word is in the instruction, but not as one phrase.
