@@ -29,16 +29,15 @@ pub use status::{LingoStatus, lingo_status_name};
 pub const LINGO_WIRE_VERSION: u8 = 1;
 /// The largest valid request in bytes: a request buffer of this size holds any request.
 pub const LINGO_MAX_REQUEST_BYTES: usize = 7733;
-/// The largest reply in bytes: a reply buffer of this size always suffices for
-/// [`lingo_serve`].
+/// The largest reply in bytes: a reply buffer of this size always suffices for `lingo_serve`.
 pub const LINGO_MAX_REPLY_BYTES: usize = 207;
-/// Most relation steps in a query (`LingoQuery::n_steps`).
+/// Most relation steps in a query (`LingoQuery.n_steps`).
 pub const LINGO_MAX_STEPS: usize = 8;
-/// Most components in one step (`LingoStep::n_components`).
+/// Most components in one step (`LingoStep.n_components`).
 pub const LINGO_MAX_COMPONENTS: usize = 32;
-/// Most obstacles in a placement mask (`LingoMask::n_obstacles`).
+/// Most obstacles in a placement mask (`LingoMask.n_obstacles`).
 pub const LINGO_MAX_OBSTACLES: usize = 32;
-/// Most ranked alternatives (`LingoQuery::top_k`, the size of `LingoAnswer::alternatives`).
+/// Most ranked alternatives (`LingoQuery.top_k`, the size of `LingoAnswer.alternatives`).
 pub const LINGO_MAX_GOALS: usize = 8;
 /// Most grid cells (`nx * ny`).
 pub const LINGO_MAX_GRID_CELLS: u32 = 16_777_216;

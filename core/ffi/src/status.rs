@@ -85,7 +85,7 @@ impl From<ErrorCode> for LingoStatus {
 
 impl LingoStatus {
     /// Every status, in numeric order.
-    pub const ALL: [LingoStatus; 20] = [
+    pub(crate) const ALL: [LingoStatus; 20] = [
         LingoStatus::Ok,
         LingoStatus::NoSteps,
         LingoStatus::EmptyStep,
