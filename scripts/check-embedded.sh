@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Builds lingo-core for the embedded targets (Cortex-M4F, Cortex-M0+ with no atomic
 # compare-and-swap and no FPU, RISC-V RV32IMC) with no features and with each feature alone, and
-# shows with `cargo tree` that no std crate is pulled in for any of them. .ci/run installs the
-# targets (rustup target add).
+# shows with `cargo tree` that no std crate is pulled in for any of them; then the same for the
+# C ABI's static library (core/ffi). .ci/run installs the targets (rustup target add).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for target in thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imc-unknown-none-elf; do
@@ -27,4 +27,20 @@ for features in "" serde defmt; do
     fi
 done
 echo "lingo-core's tree for $target has no std crate and no std feature"
+done
+
+# The C ABI (core/ffi, its own workspace): the static library a C build links, for the same
+# three targets, release (panic = "abort", the profile a C team uses), with no std in its tree.
+for target in thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imc-unknown-none-elf; do
+    echo "-- lingo-core-ffi (staticlib) for $target"
+    cargo build --release --manifest-path core/ffi/Cargo.toml --target "$target"
+    lib=core/ffi/target/$target/release/liblingo_core_ffi.a
+    [ -f "$lib" ] || { echo "error: $lib was not built" >&2; exit 1; }
+    tree=$(cargo tree --manifest-path core/ffi/Cargo.toml --target "$target" -e normal,no-proc-macro --prefix none)
+    feats=$(cargo tree --manifest-path core/ffi/Cargo.toml --target "$target" -e normal,no-proc-macro,features --prefix none)
+    if echo "$feats" | grep -E 'feature "(std|alloc)"' || echo "$tree" | grep -Eq '^(std|libc|getrandom|rand) '; then
+        echo "error: a std crate or a std/alloc feature is in lingo-core-ffi's tree for $target" >&2
+        exit 1
+    fi
+    echo "   $lib: $(du -k "$lib" | cut -f1) KiB archive; no std crate, no std feature"
 done
