@@ -86,7 +86,8 @@ sizes "$rust_elf" >"$build/rust.sizes"
 bench_bss=$((16#$(arm-none-eabi-nm -S "$elf" | awk '$4 == "bench_query" { print $2 }')))
 panics=$(arm-none-eabi-nm -C "$elf" | grep -c 'core::panicking::' || true)
 
-python3 - "$vectors/expected.txt" "$build" "$nvec" "${bench_bss:-0}" "$panics" <<'PY'
+python3 - "$vectors/expected.txt" "$build" "$nvec" "${bench_bss:-0}" "$panics" <<'PY' \
+    || fail "a C reply is not bit-identical to the host's and the Rust image's, or a check failed (listed above)"
 """Compares the C image's replies with the host's and the Rust image's, and prints the figures."""
 import struct
 import sys
