@@ -5,14 +5,22 @@
 # -Wextra -Werror) linked against the host build of the static library: the firmware vectors'
 # replies equal to lingo-core's bit for bit, the plain-struct entry point equal to the wire one,
 # and every bad input answered with its status and the documented output state.
-# Needs cbindgen (cargo install cbindgen --locked) and gcc/g++; .ci/run installs them.
+# Needs cbindgen 0.29.4 (cargo install cbindgen --locked --version 0.29.4) and gcc/g++; .ci/run
+# installs them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bless=0
 [ "${1:-}" = "--bless" ] && bless=1
 
 missing=()
-command -v cbindgen >/dev/null || missing+=("cbindgen: cargo install cbindgen --locked")
+# The committed header is this cbindgen version's output; another version may format it
+# differently, so the check insists on it.
+cbindgen_version=0.29.4
+if ! command -v cbindgen >/dev/null; then
+    missing+=("cbindgen $cbindgen_version: cargo install cbindgen --locked --version $cbindgen_version")
+elif [ "$(cbindgen --version)" != "cbindgen $cbindgen_version" ]; then
+    missing+=("cbindgen $cbindgen_version (found $(cbindgen --version)): cargo install cbindgen --locked --force --version $cbindgen_version")
+fi
 command -v gcc >/dev/null || missing+=("gcc: apt-get install -y --no-install-recommends gcc libc6-dev")
 command -v g++ >/dev/null || missing+=("g++: apt-get install -y --no-install-recommends g++")
 if [ ${#missing[@]} -gt 0 ]; then

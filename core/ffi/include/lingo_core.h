@@ -384,6 +384,8 @@ extern "C" {
  * reply, as the wire format says). `reply` may overlap `request` (the reply is written after
  * the request has been read); neither may overlap `*reply_len`.
  *
+ * Stack: about 41 KB on a Cortex-M4F (measured by tests/firmware-c/run.sh); docs/c-abi.md.
+ *
  * Returns and leaves:
  * - `LINGO_STATUS_OK`: `reply[0..*reply_len]` holds the reply; bytes after it are untouched.
  * - `LINGO_STATUS_BUFFER_TOO_SMALL`: `*reply_len` is the size the reply needs; `reply` is
@@ -422,7 +424,8 @@ LingoStatus lingo_serve(const uint8_t *request,
  *   `LINGO_STATUS_NO_STEPS`, `LINGO_STATUS_EMPTY_STEP` for a rejected value;
  *   `LINGO_STATUS_NO_FEASIBLE_CELL` and `LINGO_STATUS_ZERO_DENSITY` when there is no goal.
  *
- * Stack: about 8 KiB for the validated request plus the search's own (docs/c-abi.md).
+ * Stack: about 45 KB on a Cortex-M4F (the validated request, 7.7 KB, and the search's own),
+ * measured by tests/firmware-c/run.sh; docs/c-abi.md.
  *
  * # Safety
  *
