@@ -391,6 +391,8 @@ static void goal_bad_input(void) {
     CASE(p.query.top_k = LINGO_MAX_GOALS + 1, LINGO_STATUS_TOO_MANY_GOALS);
     CASE(p.query.n_steps = 0, LINGO_STATUS_NO_STEPS);
     CASE(p.steps[1].n_components = 0, LINGO_STATUS_EMPTY_STEP);
+    CASE((p.steps[0].n_components = 0, p.components[1][0].kappa = NAN), LINGO_STATUS_EMPTY_STEP);
+    CASE((p.steps[1].n_components = 0, p.components[0][0].kappa = NAN), LINGO_STATUS_INVALID_VALUE);
     CASE(p.query.n_steps = LINGO_MAX_STEPS + 1, LINGO_STATUS_TOO_MANY_STEPS);
     CASE(p.steps[0].n_components = LINGO_MAX_COMPONENTS + 1, LINGO_STATUS_TOO_MANY_COMPONENTS);
     CASE(p.mask.n_obstacles = LINGO_MAX_OBSTACLES + 1, LINGO_STATUS_TOO_MANY_OBSTACLES);

@@ -211,6 +211,11 @@ unsafe fn request_of(q: &LingoQuery) -> Result<GoalRequest, LingoStatus> {
     };
     // SAFETY: the caller's promise on `q.steps`.
     let steps = unsafe { array(q.steps, q.n_steps, LINGO_MAX_STEPS, LingoStatus::TooManySteps)? };
+    // The order of the wire format's checks: no steps, then per step its capacity, its
+    // components and whether it is empty.
+    if steps.is_empty() {
+        return Err(LingoStatus::NoSteps);
+    }
     let mut combination = Combination::new();
     for step in steps {
         // SAFETY: the caller's promise on each step's component array.
@@ -222,12 +227,15 @@ unsafe fn request_of(q: &LingoQuery) -> Result<GoalRequest, LingoStatus> {
                 .map_err(|_| LingoStatus::InvalidValue)?;
             mixture.push(c).map_err(|_| LingoStatus::TooManyComponents)?;
         }
+        if mixture.is_empty() {
+            return Err(LingoStatus::EmptyStep);
+        }
         combination.push(mixture).map_err(|_| LingoStatus::TooManySteps)?;
     }
     let mut request =
         GoalRequest { request_id: 0, grid, mask, combination, top_k: q.top_k, min_separation: q.min_separation, with_entropy: false };
-    // The checks the types cannot make themselves (no steps, an empty step, `top_k`, the
-    // separation), in the wire format's order; `respond` makes them again.
+    // The checks the types cannot make themselves (`top_k`, the separation; the steps again),
+    // in the wire format's order; `respond` makes them again.
     request.validate().map_err(|e| LingoStatus::from(wire::ErrorCode::from(e)))?;
     request.with_entropy = flag(q.with_entropy)?;
     Ok(request)

@@ -318,6 +318,9 @@ fn goal_rejects_every_bad_input_with_its_status() {
     rejects(|q| q.query.top_k = 9, S::TooManyGoals);
     rejects(|q| { q.components.clear(); q.relink() }, S::NoSteps);
     rejects(|q| { q.components[1].clear(); q.relink() }, S::EmptyStep);
+    // The wire format's order: an empty step before a bad value in a later step.
+    rejects(|q| { q.components[0].clear(); q.components[1][0].kappa = f32::NAN; q.relink() }, S::EmptyStep);
+    rejects(|q| { q.components[1].clear(); q.components[0][0].kappa = f32::NAN; q.relink() }, S::InvalidValue);
     rejects(|q| { q.components = vec![q.components[0].clone(); 9]; q.relink() }, S::TooManySteps);
     rejects(|q| { q.components[0] = vec![q.components[0][0]; 33]; q.relink() }, S::TooManyComponents);
     rejects(|q| { q.obstacles = vec![q.obstacles[0]; 33]; q.relink() }, S::TooManyObstacles);
