@@ -44,13 +44,21 @@ llm_serve "$gguf" "$port" "$log"
 : >"$counts"
 python3 scripts/llm-count-proxy.py "$proxy_port" "$port" "$counts" &
 proxy_pid=$!
-sleep 0.5
-kill -0 "$proxy_pid" || { echo "error: the counting proxy did not start" >&2; exit 1; }
+for _ in $(seq 1 100); do
+    python3 -c "import socket, sys; socket.create_connection(('127.0.0.1', int(sys.argv[1])), 1).close()" \
+        "$proxy_port" 2>/dev/null && break
+    kill -0 "$proxy_pid" || { echo "error: the counting proxy exited" >&2; exit 1; }
+    sleep 0.1
+done
+python3 -c "import socket, sys; socket.create_connection(('127.0.0.1', int(sys.argv[1])), 1).close()" \
+    "$proxy_port" || { echo "error: the counting proxy does not listen on $proxy_port" >&2; exit 1; }
 echo "-- server on 127.0.0.1:$port behind the counting proxy on :$proxy_port (log $log) after $(( $(date +%s) - start )) s"
 
 export LINGO_LLM_BASE_URL="http://127.0.0.1:$proxy_port/v1"
 export LINGO_LLM_MODEL=lingo-test
-unset LINGO_LLM_API_KEY LINGO_LLM_TIMEOUT_S LINGO_LLM_MAX_TOKENS LINGO_LLM_RESPONSE_FORMAT
+unset LINGO_LLM_API_KEY LINGO_LLM_MAX_TOKENS LINGO_LLM_RESPONSE_FORMAT
+# Generous: a shared 2-core machine takes seconds per reply; the timeout check sets its own.
+export LINGO_LLM_TIMEOUT_S=120
 export LINGO_LLM_MAX_ATTEMPTS=3
 instruction="put the red cube to the left of the blue ring"
 
