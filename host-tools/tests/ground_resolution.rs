@@ -63,15 +63,15 @@ fn the_default_grid_is_chosen_from_the_cell_size_and_reported() {
     assert_eq!(r["grid"]["cells"], serde_json::json!([640, 320]));
     assert!(close(&r["grid"]["cell_size"][0], 0.0015625) && close(&r["grid"]["cell_size"][1], 0.0015625));
     assert_eq!((r["grid"]["coarse"].as_bool(), r["warnings"].as_array().map(Vec::len)), (Some(false), Some(0)));
-    // A 1.5 m x 0.75 m workspace around the same objects keeps the cell: more cells, and a
-    // goal near the objects at millimetre resolution, not a coarser grid.
+    // A 1.5 m x 0.75 m workspace around the same objects keeps the cell: more cells, not
+    // coarser ones. The goal may now lie beyond the old table's edge, but still left of the mug
+    // (#8 at x 0.30, 8 cm wide).
     let wide = scene_in("wide", [-0.25, -0.1], [1.25, 0.65]);
     let w = json(&ground(&wide, &["--json", "--top-k", "0"]));
     assert_eq!(w["grid"]["cells"], serde_json::json!([960, 480]));
-    assert!(close(&w["grid"]["cell_size"][0], 0.0015625));
-    let goal = |v: &serde_json::Value| [v["goal"][0].as_f64().unwrap(), v["goal"][1].as_f64().unwrap()];
-    let (a, b) = (goal(&r), goal(&w));
-    assert!((a[0] - b[0]).abs() < 0.01 && (a[1] - b[1]).abs() < 0.01, "{a:?} vs {b:?}");
+    assert!(close(&w["grid"]["cell_size"][0], 0.0015625) && close(&w["grid"]["cell_size"][1], 0.0015625));
+    let x = w["goal"][0].as_f64().unwrap();
+    assert!((-0.25..0.26).contains(&x), "goal x {x}");
     // --cell-size sets another size.
     let c = json(&ground(&table, &["--json", "--top-k", "0", "--cell-size", "0.005"]));
     assert_eq!(c["grid"]["cells"], serde_json::json!([200, 100]));
@@ -105,6 +105,6 @@ fn workspaces_that_cannot_be_right_exit_2_naming_the_workspace_and_the_limit() {
     let table = scene_in("cells", [0.0, 0.0], [1.0, 0.5]);
     refused(&ground(&table, &["--grid", "16x8"]), &["cells of 0.0625 x 0.0625 m (16 x 8)", "#21", "0.0200 m"]);
     refused(&ground(&table, &["--cell-size", "0.03"]), &["wider than the smallest object"]);
-    refused(&ground(&table, &["--cell-size", "-1"]), &["cell size -1"]);
+    refused(&ground(&table, &["--cell-size=-1"]), &["cell size -1"]);
     refused(&ground(&table, &["--cell-size", "0.01", "--grid", "64x32"]), &["--grid"]);
 }

@@ -153,19 +153,28 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     assert_eq!(code(&ask(&client, 9, |r| r.min_scene_sequence = 5)), ErrorCode::StaleScene);
 
     // Scenes: the latest wins, so each bad scene spoils the next request.
-    let cases: [(SceneEdit, ErrorCode); 6] = [
-        (|s| s.objects[2].feature[7] = f32::INFINITY, ErrorCode::InvalidScene),
-        (|s| s.object_count = 40, ErrorCode::InvalidScene),
-        (|s| s.objects[1].center = [f32::NAN, 0.1], ErrorCode::InvalidScene),
-        (|s| s.feature_dim = 100, ErrorCode::DimensionMismatch),
-        (|s| s.encoder_id.set("hash-v1-d192").unwrap(), ErrorCode::UnknownEncoder),
-        (|s| s.timestamp_ns -= 10_000_000_000, ErrorCode::StaleScene),
+    let cases: [(SceneEdit, ErrorCode, &str); 8] = [
+        (|s| s.objects[2].feature[7] = f32::INFINITY, ErrorCode::InvalidScene, ""),
+        (|s| s.object_count = 40, ErrorCode::InvalidScene, ""),
+        (|s| s.objects[1].center = [f32::NAN, 0.1], ErrorCode::InvalidScene, ""),
+        (|s| s.feature_dim = 100, ErrorCode::DimensionMismatch, ""),
+        (|s| s.encoder_id.set("hash-v1-d192").unwrap(), ErrorCode::UnknownEncoder, ""),
+        (|s| s.timestamp_ns -= 10_000_000_000, ErrorCode::StaleScene, ""),
+        // The resolution contract (docs/ground.md, "Grid and resolution"): a workspace beyond the
+        // model's frame range, and cells (the test grid's 1.56 cm) wider than an object.
+        (
+            |s| (s.workspace_min, s.workspace_max) = ([-1e6, -1e6], [1e6, 1e6]),
+            ErrorCode::InvalidScene,
+            "beyond the range the model supports",
+        ),
+        (|s| s.objects[0].size = [0.01, 0.01], ErrorCode::InvalidScene, "wider than the smallest object"),
     ];
-    for (i, (edit, want)) in cases.into_iter().enumerate() {
+    for (i, (edit, want, says)) in cases.into_iter().enumerate() {
         let seq = 100 + i as u64;
         publish_edited(&publisher, &scene, seq, edit);
         let r = ask(&client, seq, |_| {});
         assert_eq!(code(&r), want, "case {i}: {:?}", r.message);
+        assert!(r.message.display().contains(says), "case {i}: {:?}", r.message);
         assert_eq!(r.scene_sequence, seq);
     }
 
