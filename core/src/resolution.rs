@@ -89,7 +89,7 @@ impl core::fmt::Display for ResolutionError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             ResolutionError::OutOfRange => f.write_str("the workspace lies beyond the supported range"),
-            ResolutionError::BadCells => write!(f, "a grid must have from 1 to {MAX_GRID_CELLS} cells"),
+            ResolutionError::BadCells => write!(f, "a grid must have from 1 to {MAX_GRID_CELLS} cells (MAX_GRID_CELLS)"),
             ResolutionError::BadCellSize => f.write_str("the cell size must be a positive, finite number of metres"),
             ResolutionError::NoObjects => f.write_str("no objects to size the cells against"),
             ResolutionError::CellsTooCoarse(r) => write!(
