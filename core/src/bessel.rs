@@ -67,6 +67,50 @@ pub fn kappa_minus_log_i0(kappa: f64) -> f64 {
     }
 }
 
+/// `kappa - log I0(kappa)` in f32 arithmetic, for the per-component constant of the grid
+/// kernels: the same series and expansion as [`log_i0`], summed in f32 with compensation and
+/// stopped at 1e-9 relative, so that a Cortex-M4F prepares a component without emulating f64.
+/// Within 4e-6 absolute of [`kappa_minus_log_i0`] for kappa from 0 to 1e9 (a unit test checks
+/// it); `kappa >= 0` and finite.
+pub(crate) fn kappa_minus_log_i0_f32(kappa: f32) -> f32 {
+    let k = kappa;
+    if k <= SERIES_LIMIT as f32 {
+        let q = 0.25 * k * k;
+        let mut term = 1.0f32;
+        let mut tail = crate::mathf::CompensatedSum::new();
+        let mut n = 1.0f32;
+        loop {
+            term *= q / (n * n);
+            tail.add(term);
+            if term <= tail.value() * 1e-9 || n > 200.0 {
+                break;
+            }
+            n += 1.0;
+        }
+        // k - ln(1 + tail): for small k, ln(1 + t) ~ t keeps relative precision only through
+        // log1p; the absolute error of the f32 ln of 1 + t is what matters here (2e-7).
+        let t = tail.value();
+        let log_i0 = if t < 1e-3 { t * (1.0 - t * (0.5 - t * (1.0 / 3.0))) } else { crate::mathf::ln(1.0 + t) };
+        k - log_i0
+    } else {
+        let mut term = 1.0f32;
+        let mut sum = 1.0f32;
+        let mut n = 1.0f32;
+        while n < 30.0 {
+            let next = term * (2.0 * n - 1.0) * (2.0 * n - 1.0) / (8.0 * n * k);
+            if next >= term || next <= sum * 1e-9 {
+                sum += next;
+                break;
+            }
+            term = next;
+            sum += term;
+            n += 1.0;
+        }
+        const LN_2PI: f32 = 1.837_877;
+        0.5 * (LN_2PI + crate::mathf::ln(k)) - crate::mathf::ln(sum)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +134,19 @@ mod tests {
         }
         assert!(n > 2000, "table has only {n} rows");
         assert!(worst < 1e-12, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn the_f32_variant_follows_the_f64_one() {
+        let mut worst = 0.0f64;
+        let mut k = 0.0f64;
+        while k < 1e9 {
+            let want = kappa_minus_log_i0(k as f32 as f64);
+            let got = kappa_minus_log_i0_f32(k as f32) as f64;
+            worst = worst.max((got - want).abs());
+            k = if k < 100.0 { k + 0.013 } else { k * 1.01 };
+        }
+        assert!(worst < 4e-6, "worst absolute error {worst}");
     }
 
     #[test]

@@ -112,7 +112,7 @@ pub(crate) fn block_bound(prepared: &Prepared, r: &Rect, tails: &mut Tails) -> f
         let mut top = f32::NEG_INFINITY;
         for (slot, k) in v.iter_mut().zip(ks.iter()) {
             *slot = kernel_bound(k, r, false);
-            top = top.max(*slot);
+            top = fmax(top, *slot);
         }
         for (slot, k) in v.iter_mut().zip(ks.iter()) {
             if k.half_kappa > 0.0 && *slot >= top - ANGLE_CUTOFF {
@@ -167,15 +167,15 @@ pub(crate) fn kernel_bound(k: &Kernel, r: &Rect, angle: bool) -> f32 {
         return f32::NEG_INFINITY;
     }
     // The same formula as `Aabb::distance_range`, inlined to skip building a box.
-    let near_x = (r.x0 - k.cx).max(0.0).max(k.cx - r.x1);
-    let near_y = (r.y0 - k.cy).max(0.0).max(k.cy - r.y1);
-    let far_x = (k.cx - r.x0).abs().max((r.x1 - k.cx).abs());
-    let far_y = (k.cy - r.y0).abs().max((r.y1 - k.cy).abs());
+    let near_x = fmax(fmax(r.x0 - k.cx, 0.0), k.cx - r.x1);
+    let near_y = fmax(fmax(r.y0 - k.cy, 0.0), k.cy - r.y1);
+    let far_x = fmax((k.cx - r.x0).abs(), (r.x1 - k.cx).abs());
+    let far_y = fmax((k.cy - r.y0).abs(), (r.y1 - k.cy).abs());
     let near = crate::mathf::sqrt(near_x * near_x + near_y * near_y);
     let far = crate::mathf::sqrt(far_x * far_x + far_y * far_y);
     let lo = near * (1.0 - REL) - TINY;
     let hi = far * (1.0 + REL) + TINY;
-    let gap = (lo - k.mu_d).max(k.mu_d - hi).max(0.0);
+    let gap = fmax(fmax(lo - k.mu_d, k.mu_d - hi), 0.0);
     let z = gap * k.inv_sigma;
     let dist = 0.5 * z * z;
     let ang = if angle && k.half_kappa > 0.0 {
@@ -213,9 +213,23 @@ fn chord_lower(k: &Kernel, r: &Rect, near: f32) -> f32 {
         let inv = 1.0 / crate::mathf::sqrt(dx * dx + dy * dy);
         let du = dx * inv - k.mx;
         let dv = dy * inv - k.my;
-        c2 = c2.min(du * du + dv * dv);
+        c2 = fmin(c2, du * du + dv * dv);
     }
-    (crate::mathf::sqrt(c2) - CHORD_SLACK).max(0.0)
+    fmax(crate::mathf::sqrt(c2) - CHORD_SLACK, 0.0)
+}
+
+/// The larger of two values by one comparison. `f32::max` is a call to libm's `fmaxf` on a
+/// Cortex-M4F (about a dozen instructions, for NaN handling); the bounds never see a NaN on a
+/// tame problem, and where `b` is NaN this returns `a`, as `f32::max` does.
+#[inline(always)]
+fn fmax(a: f32, b: f32) -> f32 {
+    if b > a { b } else { a }
+}
+
+/// The smaller of two values by one comparison (see [`fmax`]).
+#[inline(always)]
+fn fmin(a: f32, b: f32) -> f32 {
+    if b < a { b } else { a }
 }
 
 /// Whether the ray `c + t m`, `t >= 0`, meets the closed box `[x0, x1] x [y0, y1]` (slab test).
@@ -232,8 +246,8 @@ fn ray_hits(cx: f32, mx: f32, x0: f32, x1: f32, cy: f32, my: f32, y0: f32, y1: f
         } else {
             let a = (lo - c) / m;
             let b = (hi - c) / m;
-            t0 = t0.max(a.min(b));
-            t1 = t1.min(a.max(b));
+            t0 = fmax(t0, fmin(a, b));
+            t1 = fmin(t1, fmax(a, b));
         }
     }
     t0 <= t1

@@ -8,6 +8,8 @@
 const LN2_HI: f32 = 0.693_145_75;
 const LN2_LO: f32 = 1.428_606_8e-6;
 const LOG2_E: f32 = core::f32::consts::LOG2_E;
+/// 1.5 * 2^23: adding it to an f32 of magnitude below 2^22 rounds it to an integer.
+const ROUND_MAGIC: f32 = 12_582_912.0;
 
 /// `e^x` in f32. Returns 0 below -87.3 (subnormals flushed), +inf above 88.7, NaN for NaN.
 #[inline]
@@ -21,8 +23,10 @@ pub fn exp(x: f32) -> f32 {
     if x > 88.72 {
         return f32::INFINITY;
     }
-    // x = n ln2 + r, |r| <= ln2 / 2.
-    let n = libm::roundf(x * LOG2_E);
+    // x = n ln2 + r, |r| <= ln2 / 2. n = x log2(e) rounded to an integer (ties to even) by
+    // adding and subtracting 1.5 * 2^23: two instructions, where `roundf` is an integer
+    // routine on a Cortex-M4F; |x log2 e| < 128, far inside the trick's range.
+    let n = (x * LOG2_E + ROUND_MAGIC) - ROUND_MAGIC;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     // Taylor to degree 7 on |r| <= 0.347: truncation error < 2e-8 relative.
     let p = 1.0
@@ -73,6 +77,47 @@ pub fn ln(x: f32) -> f32 {
     let ef = e as f32;
     ef * LN2_HI + (ef * LN2_LO + lnm)
 }
+
+/// `(sin x, cos x)` in f32 for |x| <= [`SIN_COS_LIMIT`]: reduction by multiples of pi/2 in
+/// three parts (Cody-Waite) and Taylor polynomials on |r| <= pi/4 (truncation below 2e-9), about
+/// 2e-7 absolute in all. Beyond the limit the argument is first reduced by whole turns in f64
+/// (a few emulated operations on a Cortex-M4F, no argument-reduction tables), accurate to
+/// about |x| 1e-16; NaN gives NaN.
+pub fn sin_cos(x: f32) -> (f32, f32) {
+    if x.is_nan() {
+        return (x, x);
+    }
+    if x.abs() > SIN_COS_LIMIT {
+        // Reduce by whole turns in f64 first: a handful of emulated operations, exact enough
+        // (|x| 2^-52 of a turn) for every f32, and no argument-reduction tables in flash.
+        const TAU: f64 = core::f64::consts::TAU;
+        let y = x as f64;
+        let turns = libm::round(y / TAU);
+        return sin_cos((y - turns * TAU) as f32);
+    }
+    const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
+    // pi/2 in three parts whose first two end in zero bits (fdlibm's rem_pio2f constants), so
+    // that q times each of them is exact for |q| < 128.
+    const PIO2_1: f32 = 1.570_785_5;
+    const PIO2_2: f32 = 1.080_427_3e-5;
+    const PIO2_3: f32 = 6.077_1e-11;
+    let q = (x * FRAC_2_PI + ROUND_MAGIC) - ROUND_MAGIC;
+    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+    let r2 = r * r;
+    let s = r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0)))));
+    let c = 1.0
+        + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0 + r2 * (-1.0 / 3_628_800.0)))));
+    match (q as i32) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// Largest |x| for which [`sin_cos`] reduces in f32 (at most 82 quarter turns, where the
+/// three-part pi/2 is exact).
+pub const SIN_COS_LIMIT: f32 = 128.0;
 
 /// The square root in f32, correctly rounded. On an Arm hard-float target (eabihf: an FPU) it is the
 /// single `VSQRT.F32` instruction (libm's `sqrtf` is an integer routine there, ~100
@@ -156,6 +201,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn sin_cos_is_accurate() {
+        let mut x = -128.0f32;
+        while x < 128.0 {
+            let (s, c) = sin_cos(x);
+            let (ws, wc) = ((x as f64).sin(), (x as f64).cos());
+            assert!((s as f64 - ws).abs() < 3e-7 && (c as f64 - wc).abs() < 3e-7, "sin_cos({x}) = ({s}, {c})");
+            x += 0.0071;
+        }
+        // Huge arguments (no angle the estimator produces) still give a unit vector.
+        let (s, c) = sin_cos(3e30);
+        assert!((s * s + c * c - 1.0).abs() < 1e-6);
+        for x in [0.0f32, core::f32::consts::PI, -core::f32::consts::PI, 127.9, -127.9, 1e5, -3.3e6] {
+            let (s, c) = sin_cos(x);
+            let (ws, wc) = ((x as f64).sin(), (x as f64).cos());
+            assert!((s as f64 - ws).abs() < 2e-6 && (c as f64 - wc).abs() < 2e-6, "sin_cos({x}) = ({s}, {c})");
+        }
+    }
+
+    #[test]
     fn exp_is_accurate() {
         let mut x = -87.0f32;
         while x < 88.0 {
@@ -167,6 +231,11 @@ mod tests {
         assert_eq!(exp(-200.0), 0.0);
         assert_eq!(exp(200.0), f32::INFINITY);
         assert_eq!(exp(0.0), 1.0);
+        // The rounding trick at exact halves and at the ends of the range.
+        for x in [0.5 * core::f32::consts::LN_2, -0.5 * core::f32::consts::LN_2, 88.7, -87.3, 1e-30, -1e-30] {
+            let (want, got) = ((x as f64).exp(), exp(x) as f64);
+            assert!(((got - want) / want).abs() < 3e-7, "exp({x}) = {got}, want {want}");
+        }
         assert!(exp(f32::NAN).is_nan());
     }
 

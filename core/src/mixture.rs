@@ -127,19 +127,15 @@ impl Combination {
         Ok(self.steps.iter().map(|m| m.log_density(x)).sum())
     }
 
-    /// The combination with every per-component constant folded, for grid evaluation.
+    /// The combination with every per-component constant folded, for grid evaluation. The
+    /// kernels are written in place: use as `let mut p = Prepared::new(); p.load(comb)?;`,
+    /// since a `Prepared` (8 KiB at full capacity) moved out through a `Result` would cost a
+    /// firmware's stack a second copy. Tests use this shorter form.
+    #[cfg(test)]
     pub(crate) fn prepare(&self) -> Result<Prepared, MixtureError> {
-        self.validate()?;
-        let mut steps = heapless::Vec::new();
-        for m in self.steps.iter() {
-            let mut ks = heapless::Vec::new();
-            for c in m.components() {
-                // Capacities match those of `Mixture`, so these pushes cannot fail.
-                let _ = ks.push(Kernel::new(c));
-            }
-            let _ = steps.push(ks);
-        }
-        Ok(Prepared { steps })
+        let mut prepared = Prepared::new();
+        prepared.load(self)?;
+        Ok(prepared)
     }
 }
 
@@ -150,6 +146,27 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
+    /// No steps yet (see [`Prepared::load`]).
+    pub(crate) const fn new() -> Self {
+        Prepared { steps: heapless::Vec::new() }
+    }
+
+    /// Validates `comb` and replaces the kernels by its kernels, step by step.
+    pub(crate) fn load(&mut self, comb: &Combination) -> Result<(), MixtureError> {
+        comb.validate()?;
+        self.steps.clear();
+        for m in comb.steps.iter() {
+            // Capacities match those of `Mixture`, so these pushes cannot fail.
+            let _ = self.steps.push(heapless::Vec::new());
+            if let Some(ks) = self.steps.last_mut() {
+                for c in m.components() {
+                    let _ = ks.push(Kernel::new(c));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// `sum_i logsumexp_j` at (x, y): the one per-cell function every grid path calls.
     #[inline]
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {

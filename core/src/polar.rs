@@ -172,28 +172,27 @@ pub(crate) struct Kernel {
     pub(crate) mx: f32,
     pub(crate) my: f32,
     pub(crate) half_kappa: f32,
-    pub(crate) kappa: f32,
-    pub(crate) mu_phi: f32,
     /// log w - log sigma - log(2 pi)/2 - log(2 pi) + (kappa - log I0(kappa)).
     pub(crate) c0: f32,
 }
 
 impl Kernel {
+    /// All in f32 (`mathf`, `bessel::kappa_minus_log_i0_f32`), so that preparing a
+    /// component costs a Cortex-M4F a few hundred instructions instead of tens of thousands of
+    /// emulated f64 ones; the constant is within about 5e-6 of its f64 value.
     pub(crate) fn new(c: &PolarComponent) -> Self {
-        let k = c.kappa as f64;
-        let c0 = c.log_weight as f64 - libm::log(c.sigma_d as f64) - 1.5 * LN_2PI + bessel::kappa_minus_log_i0(k);
-        let mu = c.mu_phi as f64;
+        let kml = bessel::kappa_minus_log_i0_f32(c.kappa);
+        let c0 = (c.log_weight - crate::mathf::ln(c.sigma_d)) + (kml - 1.5 * LN_2PI as f32);
+        let (my, mx) = crate::mathf::sin_cos(c.mu_phi);
         Kernel {
             cx: c.center.x,
             cy: c.center.y,
             mu_d: c.mu_d,
-            inv_sigma: (1.0 / c.sigma_d as f64) as f32,
-            mx: libm::cos(mu) as f32,
-            my: libm::sin(mu) as f32,
+            inv_sigma: 1.0 / c.sigma_d,
+            mx,
+            my,
             half_kappa: 0.5 * c.kappa,
-            kappa: c.kappa,
-            mu_phi: c.mu_phi,
-            c0: c0 as f32,
+            c0,
         }
     }
 

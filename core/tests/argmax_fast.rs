@@ -366,7 +366,7 @@ fn goal_search_on_full_grids() {
     let mask = PlacementMask::new(Vector::new(0.06, 0.04), true, &[]).unwrap();
     for (seed, mask) in [(4u64, None), (5, Some(&mask))] {
         let comb = spec.combination(seed).unwrap();
-        let p = Problem { grid: grid.clone(), comb, mask: mask.cloned() };
+        let p = Problem { grid, comb, mask: mask.cloned() };
         check_goal_search(&p, &all).unwrap();
     }
     let wide = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.2, 2.0, 0.5, 0.3).unwrap();

@@ -12,7 +12,7 @@ Method: from each root, follow the call graph (bl/blx and tail-call branches). A
 from inside a loop of a function reached this way (a natural loop of its control-flow graph:
 basic blocks from the branches, dominators, back edges) is per-cell: its callee and everything the callee calls run once per grid cell (or
 search node). Calls outside loops are once-per-search; functions named in PREPARATION (the
-documented per-component preparation, f64 on purpose) are not searched for loops. The script
+documented per-component preparation: f32 since issue 14, with an f64 reduction for angles beyond 128 rad) are not searched for loops. The script
 prints the per-cell functions and any double-precision routine among or below them, and exits 1
 when there is one.
 """
@@ -26,7 +26,7 @@ DOUBLE = re.compile(
     r"|libm::math::(exp|log|log1p|expm1|pow|cos|sin|tan|atan|atan2|sqrt|rem_pio2|k_sin|k_cos)(::\w+)*$"
     r"|fmax$|fmin$)"
 )
-PREPARATION = re.compile(r"(::prepare$|Kernel(>)?::new$)")
+PREPARATION = re.compile(r"(::prepare$|Prepared(>)?::load$|Kernel(>)?::new$)")
 # Paths that only run when a check fails (a bounds-check panic and its report): never per cell.
 COLD = re.compile(r"^(core::panicking::|core::slice::index::\w*fail|__rustc::rust_begin_unwind|core::option::\w*failed)")
 HEADER = re.compile(r"^([0-9a-f]+) <(.+)>:$")

@@ -3,7 +3,9 @@
 # (mps2-an386) on the committed goal requests, and passes only when every reply equals the
 # host's bit for bit. Also checks that the committed vectors are current, that the argmax's
 # per-cell path has no soft-float double routine, and prints flash, RAM, stack and
-# instruction figures. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
+# instruction figures, beside the budgets of issue 14 item 5; then builds the goal-only image
+# (--features goal-only: decode, argmax, encode), checks its replies to the goal-only vectors
+# against the host's the same way and prints its flash and stack. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
 # arm-none-eabi-size/objdump (binutils-arm-none-eabi) and python3; .ci/run installs them.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -96,17 +98,63 @@ read -r a_n a_s a_ix a_iy < <(bench argmax)
 read -r d_n d_s d_ix d_iy < <(bench argmax_dense)
 read -r k_n k_s _ _ < <(bench top_k3)
 read -r e_n e_s _ _ < <(bench entropy)
+read -r sg_n sg_s sg_ix sg_iy < <(bench search_goal)
+read -r st_n st_s st_ix st_iy < <(bench search_top3_entropy)
+[ "$sg_ix $sg_iy" = "$d_ix $d_iy" ] && [ "$st_ix $st_iy" = "$d_ix $d_iy" ] \
+    || fail "goal_search and argmax_dense disagree on the benchmark"
+# The stack of serving alone: the deepest VEC line (the benchmarks' harness adds its own frames).
+serve_stack=$(awk '$1 == "VEC" && $4 > m { m = $4 } END { print m + 0 }' "$log")
 [ "$a_ix $a_iy" = "$d_ix $d_iy" ] || fail "argmax and argmax_dense disagree on the benchmark: ($a_ix, $a_iy) vs ($d_ix, $d_iy)"
 cells=$((160 * 80))
 printf '  %-44s %12s\n' "flash: vector table + .text + .rodata + .data" "$((vt + text + ro + data)) B"
 printf '  %-44s %12s\n' "  of which .text / .rodata" "$text / $ro B"
 printf '  %-44s %12s\n' "static RAM: .data + .bss + .uninit" "$((data + bss + un)) B"
+printf '  %-44s %12s\n' "stack high-water, serving (deepest VEC)" "$serve_stack B"
 printf '  %-44s %12s\n' "stack high-water (deepest of all runs)" "$deepest B"
 printf '  %-44s %12s\n' "  of it, main's own frame" "$main_depth B"
 echo "  one goal, 160 x 80 grid, 3 steps x 7 components (instructions = SysTick ticks x 40):"
 printf '  %-44s %12s %8s\n' "  call" "instructions" "per cell"
+printf '  %-44s %12s %8s\n' "  goal_search, goal only" "$sg_n" "$((sg_n / cells))"
+printf '  %-44s %12s %8s\n' "  goal_search, top-3 + entropy (one call)" "$st_n" "$((st_n / cells))"
 printf '  %-44s %12s %8s\n' "  argmax (fast exact)" "$a_n" "$((a_n / cells))"
 printf '  %-44s %12s %8s\n' "  argmax_dense" "$d_n" "$((d_n / cells))"
 printf '  %-44s %12s %8s\n' "  top_k, k = 3 (for comparison)" "$k_n" "$((k_n / cells))"
 printf '  %-44s %12s %8s\n' "  entropy (for comparison)" "$e_n" "$((e_n / cells))"
+flash=$((vt + text + ro + data))
+
+echo "-- goal-only image (--features goal-only: decode, argmax, encode)"
+cargo build -q --release --target "$target" -p lingo-firmware --features goal-only
+glog=$scratch/qemu-goal-only.log
+status=0
+timeout "$qemu_timeout" qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
+    -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" >"$glog" 2>&1 || status=$?
+if [ "$status" -ne 0 ] || ! grep -q '^DONE ' "$glog"; then
+    tail -n 20 "$glog" >&2
+    fail "the goal-only image exited with status $status"
+fi
+# Every vector it answers (those asking for the goal alone, and those that fail to decode)
+# must equal the host's reply; it must answer at least the benchmark and the broken ones.
+if ! awk '
+    NR == FNR { if ($1 == "VEC") { got[$2] = $5; n++ } next }
+    $1 == "VEC" && ($2 in got) && got[$2] != $3 { printf "goal-only vector %s differs\n", $2; bad++ }
+    END { if (n < 5) { print "goal-only image answered only " n " vectors"; bad++ } exit bad > 0 }
+' "$glog" vectors/expected.txt >&2; then
+    fail "a goal-only reply is not bit-identical to the host's"
+fi
+g_answered=$(grep -c '^VEC ' "$glog")
+g_stack=$(awk '$1 == "VEC" && $4 > m { m = $4 } END { print m + 0 }' "$glog")
+g_flash=$(( $(sec .vector_table) + $(sec .text) + $(sec .rodata) + $(sec .data) ))
+printf '  %-44s %12s\n' "flash (of which the vectors: $(stat -c %s vectors/requests.bin) B)" "$g_flash B"
+printf '  %-44s %12s\n' "stack high-water, serving" "$g_stack B"
+printf '  %-44s %12s\n' "vectors answered, bit-identical" "$g_answered"
+# Rebuild the full image so that the ELF left behind is the one checked first.
+cargo build -q --release --target "$target" -p lingo-firmware
+
+echo "-- budgets (issue 14 item 5; figures, not yet gates)"
+verdict() { if [ "$1" -le "$2" ]; then echo ok; else echo OVER; fi; }
+printf '  %-44s %12s %12s %5s\n' "figure" "measured" "budget" ""
+printf '  %-44s %12s %12s %5s\n' "argmax (goal_search, goal only)" "$sg_n" 1500000 "$(verdict "$sg_n" 1500000)"
+printf '  %-44s %12s %12s %5s\n' "top-3 + entropy (goal_search)" "$st_n" 6000000 "$(verdict "$st_n" 6000000)"
+printf '  %-44s %12s %12s %5s\n' "stack high-water, serving (B)" "$serve_stack" 24576 "$(verdict "$serve_stack" 24576)"
+printf '  %-44s %12s %12s %5s\n' "goal-only image flash (B)" "$g_flash" 49152 "$(verdict "$g_flash" 49152)"
 echo "firmware check passed: $nvec vectors bit-identical under QEMU ($((SECONDS - start)) s)"

@@ -81,7 +81,8 @@ pub fn goal_search(
     mask: Option<&PlacementMask>,
     options: &SearchOptions,
 ) -> Result<GoalSearch, ArgmaxError> {
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return wild(comb, grid, mask, options);
     }

@@ -125,7 +125,8 @@ pub struct Goal {
 
 /// The dense reference: evaluates every allowed cell in index order; the first maximum wins.
 pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     let ws = grid.workspace();
     let mut best: Option<Goal> = None;
     let mut any_allowed = false;
@@ -160,7 +161,8 @@ pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask
 /// of its log-density (f32 rounding included) shows that it cannot hold the first maximum;
 /// the cells of the remaining blocks are evaluated with the dense path's per-cell function.
 pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return argmax_dense(comb, grid, mask);
     }
@@ -206,7 +208,8 @@ pub fn top_k(
     min_separation: f32,
 ) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
     let sep2 = top_k_args(k, min_separation)?;
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return top_k_dense(comb, grid, mask, k, min_separation);
     }
@@ -270,7 +273,8 @@ pub fn top_k_dense(
     min_separation: f32,
 ) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
     let sep2 = top_k_args(k, min_separation)?;
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     let ws = grid.workspace();
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
@@ -354,7 +358,8 @@ pub fn top_k_dense(
 /// result agrees with [`entropy_dense`] to about 1e-5 nats. The errors are those of
 /// [`entropy_dense`].
 pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return entropy_dense(comb, grid, mask);
     }
@@ -378,7 +383,8 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
 /// maximum.
 #[doc(hidden)]
 pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
-    let prepared = comb.prepare()?;
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
     let ws = grid.workspace();
     // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);
     // H = ln S - T / S.

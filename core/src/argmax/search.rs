@@ -126,7 +126,10 @@ fn disc_cover(goals: &[Goal], sep2: f32, r: &Rect) -> Cover {
         if (c - Point::new(far_x, far_y)).norm_squared() < sep2 {
             return Cover::None;
         }
-        let near = Point::new(c.x.clamp(r.x0, r.x1), c.y.clamp(r.y0, r.y1));
+        // Clamped by comparisons: `f32::clamp` may panic (min > max or NaN), and its message
+        // formats floats, which would bring all of core's float formatting into a firmware.
+        let clamp = |v: f32, lo: f32, hi: f32| if v < lo { lo } else if v > hi { hi } else { v };
+        let near = Point::new(clamp(c.x, r.x0, r.x1), clamp(c.y, r.y0, r.y1));
         if (c - near).norm_squared() < sep2 {
             cover = Cover::Some;
         }

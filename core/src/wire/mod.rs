@@ -215,7 +215,10 @@ pub fn decode_request(bytes: &[u8]) -> Result<GoalRequest, WireError> {
     }
 }
 
-/// The reason why a request body with a rejected value was rejected.
+/// The reason why a request body with a rejected value was rejected. Out of line: only
+/// failing messages need its second decoding, and its frame must not add to the stack of the
+/// decoding that succeeds.
+#[inline(never)]
 fn diagnose_request(body: &[u8]) -> WireError {
     let raw = match postcard::take_from_bytes::<raw::RawRequest>(body) {
         Ok((raw, rest)) => match no_trailing(rest) {
@@ -268,11 +271,31 @@ fn answer(req: &GoalRequest) -> Result<Answer, ErrorCode> {
 /// its error code and, when the id itself could be read, its id; the only error returned is
 /// [`WireError::BufferTooSmall`].
 pub fn serve<'b>(request: &[u8], reply: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
-    let out = match decode_request(request) {
-        Ok(req) => respond(&req),
+    let out = match decode_and_respond(request) {
+        Ok(out) => out,
         Err(e) => GoalReply { request_id: peek_request_id(request), result: Err(e.into()) },
     };
     encode_reply(&out, reply)
+}
+
+/// [`decode_request`] then [`respond`], with the request decoded once into this frame and
+/// answered by reference: moving the decoded request (7 KiB at full capacity) out through a
+/// `Result` would cost a firmware's stack a second copy.
+#[inline(never)]
+fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, WireError> {
+    let body = strip_version(bytes)?;
+    let mut de = postcard::Deserializer::from_bytes(body);
+    // Bound by reference, never moved: the request stays where deserialisation put it.
+    let decoded = GoalRequest::deserialize(&mut de);
+    match &decoded {
+        Ok(req) => {
+            no_trailing(de.finalize().map_err(de_error)?)?;
+            req.validate()?;
+            Ok(respond(req))
+        }
+        Err(postcard::Error::SerdeDeCustom) => Err(diagnose_request(body)),
+        Err(e) => Err(de_error(e.clone())),
+    }
 }
 
 /// The request id of a message of this version whose id field is intact, else 0.

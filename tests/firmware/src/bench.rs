@@ -1,7 +1,7 @@
 //! The timed calls, each kept out of line so that the disassembly check (hotpath.py) finds
 //! every grid search under a fixed name, whatever LTO inlines.
 
-use lingo_core::{ArgmaxError, Combination, Goal, Grid, MAX_GOALS, PlacementMask, RankedGoal};
+use lingo_core::{ArgmaxError, Combination, Goal, GoalSearch, Grid, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions};
 
 /// `lingo_core::argmax` (the fast exact search).
 #[inline(never)]
@@ -31,4 +31,15 @@ pub(crate) fn top_k(
 #[inline(never)]
 pub(crate) fn entropy(c: &Combination, g: &Grid, m: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     lingo_core::entropy(c, g, m)
+}
+
+/// `lingo_core::goal_search`: the one call the firmware's `wire::serve` makes.
+#[inline(never)]
+pub(crate) fn goal_search(
+    c: &Combination,
+    g: &Grid,
+    m: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    lingo_core::goal_search(c, g, m, options)
 }

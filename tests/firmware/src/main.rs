@@ -4,20 +4,29 @@
 //! Output, one line each (run.sh parses it): `LINGO-FW 1`; `CAL expected measured` (the
 //! instruction-count check); `VEC index instructions stack-bytes reply-hex` per request; `BENCH
 //! name instructions stack-bytes cell-ix cell-iy log-density-bits [entropy-bits]` for the calls
-//! timed on the first request (the 160 x 80, 3 x 7 benchmark); `STACK deepest region main-depth`; `DONE
+//! timed on the first request (the 160 x 80, 3 x 7 benchmark: `search_goal`,
+//! `search_top3_entropy`, then `argmax`, `argmax_dense`, `top_k3`, `entropy`); `STACK deepest
+//! region main-depth`; `DONE
 //! count`. A panic or a HardFault prints `PANIC`/`HARDFAULT` and exits non-zero.
 
 #![no_std]
 #![no_main]
 
+#[cfg(not(feature = "goal-only"))]
 mod bench;
+#[cfg(feature = "goal-only")]
+mod goal_only;
 mod icount;
 mod out;
 mod stack;
 
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use lingo_core::Goal;
-use lingo_core::wire::{self, MAX_REPLY_BYTES};
+#[cfg(not(feature = "goal-only"))]
+use lingo_core::SearchOptions;
+use lingo_core::wire::MAX_REPLY_BYTES;
+#[cfg(not(feature = "goal-only"))]
+use lingo_core::wire;
 use out::Line;
 
 /// The requests: a sequence of (u32 little-endian length, wire-format request), written by
@@ -36,6 +45,7 @@ fn next_record<'a>(rest: &mut &'a [u8]) -> Option<&'a [u8]> {
     Some(rec)
 }
 
+#[cfg_attr(feature = "goal-only", allow(dead_code))]
 /// Reports one timed call: its name, instructions, stack bytes and what it found.
 fn bench_line(name: &str, instructions: u64, stack: u32, goal: Option<Goal>, extra: Option<u32>) {
     let mut l = Line::new("BENCH");
@@ -69,15 +79,40 @@ fn main() -> ! {
     const CAL_LOOPS: u32 = 1_000_000;
     Line::new("CAL").dec(2 * CAL_LOOPS as u64).dec(icount::calibrate(CAL_LOOPS)).send();
 
-    let mut deepest = stack::high_water();
+    // The work is in functions of their own, so that main's frame holds no request or reply
+    // and the stack figure is the one a firmware's serving loop would see.
+    let deepest = stack::high_water();
+    let (count, served) = serve_all();
+    #[cfg(not(feature = "goal-only"))]
+    let benched = bench_first();
+    #[cfg(feature = "goal-only")]
+    let benched = 0;
+    Line::new("STACK").dec(deepest.max(served).max(benched) as u64).dec(region as u64).dec(stack::depth() as u64).send();
+    Line::new("DONE").dec(count).send();
+    out::exit(true)
+}
+
+/// Answers every embedded request with `wire::serve` and reports each reply; returns the count
+/// and the deepest stack of the calls.
+#[inline(never)]
+fn serve_all() -> (u64, u32) {
+    let mut deepest = 0;
     let mut rest = REQUESTS;
     let mut count = 0u64;
     let mut reply = [0u8; MAX_REPLY_BYTES];
-    let mut first: Option<&[u8]> = None;
     while let Some(request) = next_record(&mut rest) {
-        first.get_or_insert(request);
         // Decode, compute, encode: `serve` is the firmware's whole job.
+        #[cfg(not(feature = "goal-only"))]
         let (instructions, used, answered) = timed(|| wire::serve(request, &mut reply).map(|r| r.len()));
+        #[cfg(feature = "goal-only")]
+        let (instructions, used, answered) = match timed(|| goal_only::serve(request, &mut reply)) {
+            (n, used, Some(r)) => (n, used, r),
+            (_, _, None) => {
+                Line::new("SKIP").dec(count).send();
+                count += 1;
+                continue;
+            }
+        };
         deepest = deepest.max(used);
         let mut l = Line::new("VEC");
         l.dec(count).dec(instructions).dec(used as u64);
@@ -92,10 +127,27 @@ fn main() -> ! {
         Line::new("BADVECTORS").dec(rest.len() as u64).send();
         out::exit(false);
     }
+    (count, deepest)
+}
 
-    // The single-goal benchmark is the first request (host/ puts it there).
-    let Some(Ok(b)) = first.map(wire::decode_request) else { out::exit(false) };
+#[cfg(not(feature = "goal-only"))]
+/// Times the single-goal benchmark, the first request (host/ puts it there): the goal search
+/// alone and with top-3 and the entropy, then the separate calls it replaces. Returns the
+/// deepest stack of the calls.
+#[inline(never)]
+fn bench_first() -> u32 {
+    let mut rest = REQUESTS;
+    let Some(Ok(b)) = next_record(&mut rest).map(wire::decode_request) else { out::exit(false) };
     let (c, g, m) = (&b.combination, &b.grid, b.mask.as_ref());
+    let mut deepest = 0;
+    let (n, s, r) = timed(|| bench::goal_search(c, g, m, &SearchOptions::GOAL_ONLY));
+    bench_line("search_goal", n, s, r.ok().map(|f| f.goal), None);
+    deepest = deepest.max(s);
+    let top3 = SearchOptions { top_k: 3, min_separation: 0.05, entropy: true };
+    let (n, s, r) = timed(|| bench::goal_search(c, g, m, &top3));
+    let entropy = r.as_ref().ok().and_then(|f| f.entropy).map(f32::to_bits);
+    bench_line("search_top3_entropy", n, s, r.ok().map(|f| f.goal), entropy);
+    deepest = deepest.max(s);
     let (n, s, r) = timed(|| bench::argmax(c, g, m));
     bench_line("argmax", n, s, r.ok(), None);
     deepest = deepest.max(s);
@@ -107,11 +159,7 @@ fn main() -> ! {
     deepest = deepest.max(s);
     let (n, s, r) = timed(|| bench::entropy(c, g, m));
     bench_line("entropy", n, s, None, r.ok().map(f32::to_bits));
-    deepest = deepest.max(s);
-
-    Line::new("STACK").dec(deepest as u64).dec(region as u64).dec(stack::depth() as u64).send();
-    Line::new("DONE").dec(count).send();
-    out::exit(true)
+    deepest.max(s)
 }
 
 #[exception]
