@@ -10,6 +10,7 @@ pub mod eval;
 pub mod generate;
 pub mod grounder;
 pub mod rng;
+pub mod robust;
 pub mod scene_file;
 pub mod task;
 pub mod vocab;
