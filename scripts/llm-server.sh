@@ -62,11 +62,14 @@ llm_free_port() {
 }
 
 # Starts the server on 127.0.0.1:$2 with GGUF $1, logging to $3; sets LLM_SERVER_PID and waits
-# (at most $4 seconds, default 120) until /v1/models answers.
+# (at most $4 seconds, default 120) until /v1/models answers. One thread by default
+# (LINGO_LLM_THREADS): llama.cpp's worker threads spin at their barriers, so on a 2-core machine
+# shared with a build two threads run many times slower than one (1.8 s a token against 0.1 s
+# measured here).
 llm_serve() {
     local gguf="$1" port="$2" log="$3" wait_s="${4:-120}"
     "$(llm_python)" scripts/llm-serve.py --model "$gguf" --host 127.0.0.1 --port "$port" \
-        --n_ctx 2048 --n_threads "${LINGO_LLM_THREADS:-2}" --model_alias lingo-test >"$log" 2>&1 &
+        --n_ctx 2048 --n_threads "${LINGO_LLM_THREADS:-1}" --model_alias lingo-test >"$log" 2>&1 &
     LLM_SERVER_PID=$!
     local i
     for ((i = 0; i < wait_s * 4; i++)); do
