@@ -1,4 +1,4 @@
-//! `lingo bench generate|eval`: the command-line face of the suite.
+//! `lingo bench generate|eval|robust`: the command-line face of the suite.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -28,6 +28,9 @@ enum BenchCommand {
     Generate(GenerateArgs),
     /// Runs a grounder on test splits and scores it with each task's metric.
     Eval(EvalArgs),
+    /// The robustness suite: test episodes with perception noise, clutter, other workspaces
+    /// and table edges, scored against the true scene.
+    Robust(super::robust::RobustArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -104,11 +107,12 @@ pub fn run(args: BenchArgs) -> ExitCode {
     crate::ground::exit(match args.command {
         BenchCommand::Generate(a) => generate(a),
         BenchCommand::Eval(a) => eval(a),
+        BenchCommand::Robust(a) => super::robust::robust(a),
     })
 }
 
 /// The tasks a `--task` value names: `all`, one name, or several comma-separated.
-fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
+pub(super) fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
     if name == "all" {
         return Ok(Task::ALL.to_vec());
     }
@@ -140,7 +144,7 @@ fn generate(a: GenerateArgs) -> anyhow::Result<()> {
 }
 
 /// The text encoder named on the command line.
-fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
+pub(super) fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
     match name {
         "bow" => Ok(Box::new(BagOfWords::new(1024))),
         other => match other.parse::<crate::encoders::EncoderKind>() {
@@ -150,36 +154,68 @@ fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
     }
 }
 
-fn eval(a: EvalArgs) -> anyhow::Result<()> {
-    let tasks = tasks(&a.task)?;
-    let names: Vec<&str> = a.grounder.split(',').map(str::trim).collect();
+/// The grounder names of a `--grounder` value (comma-separated, none twice).
+pub(super) fn grounder_names(list: &str) -> anyhow::Result<Vec<&str>> {
+    let names: Vec<&str> = list.split(',').map(str::trim).collect();
     for (i, n) in names.iter().enumerate() {
         if names[..i].contains(n) {
             bail!("grounder '{n}' is named twice");
         }
     }
+    Ok(names)
+}
+
+/// The grounders `names` names: `enc` is the rules grounder's encoder (needed when it is
+/// named), `model` the lingo grounder's file (default [`default_model_path`]).
+pub(super) fn grounders<'a>(
+    names: &[&str],
+    enc: Option<&'a dyn TextEncoder>,
+    model: Option<&std::path::Path>,
+    containment: bool,
+) -> anyhow::Result<Vec<Box<dyn Grounder + 'a>>> {
+    let mut out: Vec<Box<dyn Grounder + 'a>> = Vec::new();
+    for name in names {
+        out.push(match *name {
+            "oracle" => Box::new(Oracle),
+            "rules" => Box::new(Rules::new(enc.context("the rules grounder's encoder")?)),
+            "lingo" => {
+                let path = model.map_or_else(default_model_path, std::path::Path::to_path_buf);
+                Box::new(Lingo::load(&path)?.with_containment(containment))
+            }
+            other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
+        });
+    }
+    if model.is_some() && !names.contains(&"lingo") {
+        bail!("--model is only used by --grounder lingo");
+    }
+    Ok(out)
+}
+
+/// The progress bar of a run of `total` groundings on stderr (hidden when `quiet` or when
+/// stderr is not a terminal).
+pub(super) fn progress(total: u64, quiet: bool) -> ProgressBar {
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg:34} [{bar:40}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    let tasks = tasks(&a.task)?;
+    let names = grounder_names(&a.grounder)?;
     let enc = if names.contains(&"rules") {
         Some(encoder(&a.encoder)?)
     } else {
         None
     };
-    let mut grounders: Vec<Box<dyn Grounder + '_>> = Vec::new();
-    for name in &names {
-        grounders.push(match *name {
-            "oracle" => Box::new(Oracle),
-            "rules" => Box::new(Rules::new(
-                enc.as_deref().context("the rules grounder's encoder")?,
-            )),
-            "lingo" => {
-                let path = a.model.clone().unwrap_or_else(default_model_path);
-                Box::new(Lingo::load(&path)?.with_containment(!a.no_containment))
-            }
-            other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
-        });
-    }
-    if a.model.is_some() && !names.contains(&"lingo") {
-        bail!("--model is only used by --grounder lingo");
-    }
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment)?;
     if a.against.is_some() && grounders.len() != 1 {
         bail!("--against compares one grounder with its record; name one grounder");
     }
@@ -206,16 +242,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         splits.push((task, episodes));
     }
     let total: u64 = splits.iter().map(|(_, e)| e.len() as u64).sum::<u64>() * grounders.len() as u64;
-    let bar = if a.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg:34} [{bar:40}] {pos}/{len} {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
+    let bar = progress(total, a.quiet);
     let mut runs: Vec<(&str, Vec<TaskResult>)> = Vec::new();
     for g in &grounders {
         let mut results: Vec<TaskResult> = Vec::new();

@@ -5,4 +5,5 @@
 pub mod cli;
 pub mod lingo;
 pub mod plot;
+pub mod robust;
 pub use lingo_suite::{check, dataset, episode, eval, generate, grounder, rng, task, vocab};

@@ -1,4 +1,5 @@
-//! The PNG plot of the score per number of relations (the paper's Fig. 5).
+//! The PNG plots of `lingo bench`: the score per number of relations (the paper's Fig. 5) and
+//! the robustness suite's score against each variant's level.
 
 use std::path::Path;
 use std::sync::Once;
@@ -8,6 +9,7 @@ use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
 use super::eval::TaskResult;
+use lingo_suite::robust::{LevelResult, Variant};
 
 /// An ASCII subset of DejaVu Sans (Bitstream Vera licence, see host-tools/assets/README.md),
 /// committed so the plot needs no system fonts.
@@ -104,6 +106,87 @@ pub fn plot_depths(path: &Path, grounder: &str, results: &[TaskResult]) -> anyho
     Ok(())
 }
 
+/// Draws the robustness suite: one panel per variant (score against level), a line per
+/// grounder, in the order of `results`.
+pub fn plot_robustness(path: &Path, results: &[LevelResult]) -> anyhow::Result<()> {
+    register()?;
+    let variants: Vec<Variant> = Variant::ALL
+        .into_iter()
+        .filter(|v| results.iter().any(|r| r.variant == *v))
+        .collect();
+    let mut grounders: Vec<&str> = Vec::new();
+    for r in results {
+        if !grounders.contains(&r.grounder.as_str()) {
+            grounders.push(&r.grounder);
+        }
+    }
+    if variants.is_empty() {
+        return Err(anyhow!("no variant was evaluated, nothing to plot"));
+    }
+    let err = |e: DrawingAreaErrorKind<_>| anyhow!("plot {}: {e}", path.display());
+    let cols = variants.len().min(4);
+    let rows = variants.len().div_ceil(cols);
+    let root = BitMapBackend::new(path, (400 * cols as u32, 330 * rows as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (title, body) = root.split_vertically(40);
+    title
+        .titled(
+            &format!("Robustness suite: score against the true scene ({})", grounders.join(", ")),
+            ("sans-serif", 24),
+        )
+        .map_err(err)?;
+    for (panel, v) in body.split_evenly((rows, cols)).iter().zip(&variants) {
+        let levels = v.levels();
+        let (lo, hi) = levels.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), l| {
+            (a.min(f64::from(*l)), b.max(f64::from(*l)))
+        });
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(v.name(), ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(40)
+            .build_cartesian_2d(lo - pad..hi + pad, 0.0f64..105.0)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(v.unit())
+            .y_desc("score")
+            .x_labels(6)
+            .y_labels(6)
+            .y_label_formatter(&|y| format!("{y:.0}"))
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        for (k, g) in grounders.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()].to_rgba();
+            let pts: Vec<(f64, f64)> = results
+                .iter()
+                .filter(|r| r.variant == *v && r.grounder == *g)
+                .map(|r| (f64::from(r.level), r.score))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
+                .map_err(err)?
+                .label(g.to_string())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
+                .map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +207,23 @@ mod tests {
         let eps = generate_split(Task::ParagonSimple, Split::Test, 2, None).unwrap();
         let r = evaluate(Task::ParagonSimple, &eps, &Oracle, &ProgressBar::hidden());
         assert!(plot_depths(&path, "oracle", &[r]).is_err());
+    }
+
+    #[test]
+    fn writes_the_robustness_panels_and_refuses_an_empty_plot() {
+        use lingo_suite::robust::{Variant, evaluate, perturb};
+        let eps = generate_split(Task::Composite, Split::Test, 4, None).unwrap();
+        let mut results = Vec::new();
+        for v in [Variant::Jitter, Variant::Edge] {
+            for &l in v.levels() {
+                let pairs: Vec<_> = eps.iter().map(|e| perturb(e, v, l).unwrap()).collect();
+                results.push(evaluate(v, l, &pairs, &Oracle, &ProgressBar::hidden()));
+            }
+        }
+        let path = std::env::temp_dir().join(format!("lingo-robust-plot-{}.png", std::process::id()));
+        plot_robustness(&path, &results).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        assert!(plot_robustness(&path, &[]).is_err());
     }
 }
