@@ -384,7 +384,7 @@ extern "C" {
  * reply, as the wire format says). `reply` may overlap `request` (the reply is written after
  * the request has been read); neither may overlap `*reply_len`.
  *
- * Stack: about 41 KB on a Cortex-M4F (measured by tests/firmware-c/run.sh); docs/c-abi.md.
+ * Stack: about 26 KB on a Cortex-M4F as tests/firmware-c/run.sh measured it; docs/c-abi.md.
  *
  * Returns and leaves:
  * - `LINGO_STATUS_OK`: `reply[0..*reply_len]` holds the reply; bytes after it are untouched.
@@ -424,8 +424,8 @@ LingoStatus lingo_serve(const uint8_t *request,
  *   `LINGO_STATUS_NO_STEPS`, `LINGO_STATUS_EMPTY_STEP` for a rejected value;
  *   `LINGO_STATUS_NO_FEASIBLE_CELL` and `LINGO_STATUS_ZERO_DENSITY` when there is no goal.
  *
- * Stack: about 45 KB on a Cortex-M4F (the validated request, 7.7 KB, and the search's own),
- * measured by tests/firmware-c/run.sh; docs/c-abi.md.
+ * Stack: about 38 KB on a Cortex-M4F (the validated request, 7.7 KB, and the search's own) as
+ * tests/firmware-c/run.sh measured it; docs/c-abi.md.
  *
  * # Safety
  *

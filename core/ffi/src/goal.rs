@@ -158,8 +158,8 @@ pub struct LingoAnswer {
 ///   `LINGO_STATUS_NO_STEPS`, `LINGO_STATUS_EMPTY_STEP` for a rejected value;
 ///   `LINGO_STATUS_NO_FEASIBLE_CELL` and `LINGO_STATUS_ZERO_DENSITY` when there is no goal.
 ///
-/// Stack: about 45 KB on a Cortex-M4F (the validated request, 7.7 KB, and the search's own),
-/// measured by tests/firmware-c/run.sh; docs/c-abi.md.
+/// Stack: about 38 KB on a Cortex-M4F (the validated request, 7.7 KB, and the search's own) as
+/// tests/firmware-c/run.sh measured it; docs/c-abi.md.
 ///
 /// # Safety
 ///

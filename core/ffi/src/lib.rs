@@ -63,7 +63,7 @@ const _: () = assert!(LINGO_MAX_GRID_CELLS == lingo_core::MAX_GRID_CELLS);
 /// reply, as the wire format says). `reply` may overlap `request` (the reply is written after
 /// the request has been read); neither may overlap `*reply_len`.
 ///
-/// Stack: about 41 KB on a Cortex-M4F (measured by tests/firmware-c/run.sh); docs/c-abi.md.
+/// Stack: about 26 KB on a Cortex-M4F as tests/firmware-c/run.sh measured it; docs/c-abi.md.
 ///
 /// Returns and leaves:
 /// - `LINGO_STATUS_OK`: `reply[0..*reply_len]` holds the reply; bytes after it are untouched.
