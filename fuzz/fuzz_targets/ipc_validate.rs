@@ -53,8 +53,11 @@ fuzz_target!(|data: &[u8]| {
                     (o.id, b.expect("a checked box"))
                 })
                 .collect();
-            let range = Aabb::new(Point::new(-0.5, -0.25), Point::new(1.5, 0.75)).expect("range");
-            let _ = choose_grid(ws, Resolution::default(), range, boxes);
+            // The shipped model's 2 m x 1 m range, centred on the workspace (as the pipeline does).
+            let c = ws.center();
+            if let Ok(range) = Aabb::new(Point::new(c.x - 1.0, c.y - 0.5), Point::new(c.x + 1.0, c.y + 0.5)) {
+                let _ = choose_grid(ws, Resolution::default(), range, boxes);
+            }
         }
     } else {
         let r = from_bytes::<GroundRequest>(body);

@@ -36,8 +36,10 @@ fuzz_target!(|data: &[u8]| {
         1 => Resolution::Cells(pair(head[1], head[2]), pair(head[3], head[4])),
         _ => Resolution::CellSize(f32::from_le_bytes([head[1], head[2], head[3], head[4]])),
     };
-    // The shipped model's range (no lingo.frame.range: half a table beyond the trained one).
-    let range = Aabb::new(Point::new(-0.5, -0.25), Point::new(1.5, 0.75)).expect("range");
+    // The shipped model's range (no lingo.frame.range: 2 m x 1 m), centred on the workspace as
+    // lingo-runtime's pipeline centres it.
+    let (c, h) = (workspace.center(), [1.0f32, 0.5f32]);
+    let Ok(range) = Aabb::new(Point::new(c.x - h[0], c.y - h[1]), Point::new(c.x + h[0], c.y + h[1])) else { return };
     match choose_grid(workspace, resolution, range, boxes.iter().copied()) {
         Ok((grid, report)) => {
             assert_eq!(report.cells, (grid.nx(), grid.ny()));

@@ -77,6 +77,41 @@ fn the_default_grid_is_chosen_from_the_cell_size_and_reported() {
     assert_eq!(c["grid"]["cells"], serde_json::json!([200, 100]));
 }
 
+/// examples/scene.json with every coordinate moved by `t`.
+fn translated(name: &str, t: [f64; 2]) -> String {
+    let text = std::fs::read_to_string(repo().join("examples/scene.json")).expect("example scene");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("example scene JSON");
+    let shift = |p: &mut serde_json::Value| {
+        for (k, d) in t.iter().enumerate() {
+            p[k] = serde_json::json!(p[k].as_f64().unwrap() + d);
+        }
+    };
+    shift(&mut v["workspace"]["min"]);
+    shift(&mut v["workspace"]["max"]);
+    for o in v["objects"].as_array_mut().unwrap() {
+        shift(&mut o["center"]);
+    }
+    let d = std::env::temp_dir().join(format!("lingo-resolution-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    let p = d.join(format!("{name}.json"));
+    std::fs::write(&p, v.to_string()).expect("write scene");
+    p.display().to_string()
+}
+
+#[test]
+fn the_goal_does_not_depend_on_the_frames_origin() {
+    // The README's table with its corner at (10, -4) m (a robot-base frame, say): the network
+    // sees the scene centred, so the goal moves with the scene, to within float rounding.
+    let home = json(&ground(&translated("home", [0.0, 0.0]), &["--json"]));
+    let away = json(&ground(&translated("away", [10.0, -4.0]), &["--json"]));
+    for (k, t) in [10.0, -4.0].iter().enumerate() {
+        let (a, b) = (home["goal"][k].as_f64().unwrap(), away["goal"][k].as_f64().unwrap());
+        assert!((b - t - a).abs() < 1e-4, "axis {k}: {a} at home, {b} away");
+    }
+    assert_eq!(home["grid"]["cells"], away["grid"]["cells"]);
+    assert_eq!(home["references"][0]["id"], away["references"][0]["id"]);
+}
+
 #[test]
 fn a_coarse_grid_is_a_warning_in_text_and_json() {
     let table = scene_in("coarse", [0.0, 0.0], [1.0, 0.5]);
@@ -93,14 +128,14 @@ fn a_coarse_grid_is_a_warning_in_text_and_json() {
 
 #[test]
 fn workspaces_that_cannot_be_right_exit_2_naming_the_workspace_and_the_limit() {
-    let range = "[-0.5, -0.25] .. [1.5, 0.75] m";
+    let range = "larger than the 2 x 1 m the model supports";
     // The cases: kilometre-wide and 1e30 m workspaces around the README's objects.
     let km = scene_in("km", [-1e6, -1e6], [1e6, 1e6]);
     refused(&ground(&km, &[]), &["[-1000000, -1000000] .. [1000000, 1000000] m", range, "lingo.frame.range"]);
     let huge = scene_in("huge", [-1e30, -1e30], [1e30, 1e30]);
-    refused(&ground(&huge, &["--json"]), &["beyond the range the model supports", range]);
+    refused(&ground(&huge, &["--json"]), &[range]);
     let field = scene_in("field", [0.0, 0.0], [100.0, 50.0]);
-    refused(&ground(&field, &[]), &["[0, 0] .. [100, 50] m", range]);
+    refused(&ground(&field, &[]), &["[0, 0] .. [100, 50] m is 100 x 50 m", range]);
     // Cells wider than the smallest object (the 2 cm marker, #21).
     let table = scene_in("cells", [0.0, 0.0], [1.0, 0.5]);
     refused(&ground(&table, &["--grid", "16x8"]), &["cells of 0.0625 x 0.0625 m (16 x 8)", "#21", "0.0200 m"]);

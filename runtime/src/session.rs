@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use lingo_core::{
     Aabb, Combination, Goal, Grid, MAX_GOALS, MAX_STEPS, Mixture, PlacementMask, Point, RankedGoal,
-    Scene, SearchOptions, build_edges, goal_search,
+    Scene, SearchOptions, Vector, build_edges, goal_search,
 };
 
 use crate::convert::to_mixture;
@@ -97,6 +97,20 @@ impl<'e> Session<'e> {
         boxes: &[Aabb],
         features: &[f32],
     ) -> Result<Self, RuntimeError> {
+        Self::from_boxes_shifted(estimator, boxes, features, Vector::new(0.0, 0.0))
+    }
+
+    /// [`Session::from_boxes`] with the network's positions shifted by `shift` (metres): node
+    /// `j` enters the model frame at `centre_j + shift`, while the mixtures, the edges and the
+    /// goal stay in the scene frame. The pipeline uses it to put the workspace's centre where
+    /// the model's frame range is centred, so that the goal does not depend on the scene
+    /// frame's origin. A zero shift is exactly [`Session::from_boxes`].
+    pub fn from_boxes_shifted(
+        estimator: &'e Estimator,
+        boxes: &[Aabb],
+        features: &[f32],
+        shift: Vector,
+    ) -> Result<Self, RuntimeError> {
         if boxes.is_empty() {
             return Err(RuntimeError::NoObjects);
         }
@@ -108,7 +122,7 @@ impl<'e> Session<'e> {
         }
         let meta = estimator.metadata();
         let centres: Vec<Point> = boxes.iter().map(Aabb::center).collect();
-        let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| meta.to_model([c.x, c.y])).collect();
+        let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| meta.to_model([c.x + shift.x, c.y + shift.y])).collect();
         let scene_edges = build_edges(boxes).map_err(|_| RuntimeError::TooManyObjects {
             found: boxes.len(),
             max: lingo_core::MAX_OBJECTS,

@@ -18,8 +18,9 @@
 //! 5. **Containment.** With [`PlacementOptions::containment`], the goal of an instruction with an
 //!    "in" relation is searched first on the grid restricted to the first "in" step's attended
 //!    object ([`Grid::within`]); when the footprint fits nowhere there, on the whole workspace.
-//! 6. **Resolution.** The grid is chosen from a cell size and the workspace is checked against
-//!    the model's frame range and the objects' sizes ([`resolution`]).
+//! 6. **Resolution and frame.** The grid is chosen from a cell size, the workspace is checked
+//!    against the size of the model's frame range and the cells against the objects, and the
+//!    network sees the scene centred on that range ([`resolution`]).
 
 mod cache;
 pub mod resolution;
@@ -240,12 +241,12 @@ pub enum PipelineError {
     },
     /// The workspace or a footprint is unusable (lingo-core's message).
     Geometry(String),
-    /// The workspace lies beyond the range the model's frame supports.
+    /// The workspace is larger than the range the model's frame supports.
     WorkspaceOutOfRange {
         /// The workspace given.
         workspace: Aabb,
-        /// The supported range, scene frame: (min, max) corners.
-        range: ([f32; 2], [f32; 2]),
+        /// The supported range's width and depth, metres.
+        range: [f32; 2],
     },
     /// A cell size that is not a positive finite number of metres.
     BadCellSize(f32),
@@ -311,15 +312,15 @@ impl std::fmt::Display for PipelineError {
                 write!(f, "the object to move {phrase:?} matches {} objects equally well (ids {ids:?})", ids.len())
             }
             PipelineError::Geometry(m) => f.write_str(m),
-            PipelineError::WorkspaceOutOfRange { workspace, range: (lo, hi) } => write!(
+            PipelineError::WorkspaceOutOfRange { workspace, range } => write!(
                 f,
-                "the workspace {} lies beyond the range the model supports, [{}, {}] .. [{}, {}] m \
-                 (its lingo.frame.range): is it in metres, in the model's scene frame?",
+                "the workspace {} is {} x {} m, larger than the {} x {} m the model supports \
+                 (its lingo.frame.range): is it in metres?",
                 resolution::show_box(workspace),
-                lo[0],
-                lo[1],
-                hi[0],
-                hi[1]
+                workspace.size().x,
+                workspace.size().y,
+                range[0],
+                range[1]
             ),
             PipelineError::BadCellSize(c) => write!(f, "cell size {c} is not a positive, finite number of metres"),
             PipelineError::CellsTooCoarse { workspace, report: r } => write!(
@@ -571,8 +572,8 @@ impl Pipeline {
             .collect::<Result<_, _>>()?;
         // Rule 6: the grid, before any step runs.
         let ids: Vec<(u32, Aabb)> = objects.iter().zip(&boxes).map(|(o, b)| (o.id, *b)).collect();
-        let (grid, report) = resolution::choose(scene.workspace, options.grid, self.estimator.metadata(), &ids)?;
-        let mut session = Session::from_boxes(&self.estimator, &boxes, &features)?;
+        let (grid, report, shift) = resolution::choose(scene.workspace, options.grid, self.estimator.metadata(), &ids)?;
+        let mut session = Session::from_boxes_shifted(&self.estimator, &boxes, &features, shift)?;
         // Rule 2: the moved object is never its own reference.
         let excluded = moved_index.filter(|_| objects.len() > 1);
         if let Some(i) = excluded {

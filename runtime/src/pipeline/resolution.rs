@@ -2,8 +2,14 @@
 //! with the range the model's frame supports (`lingo.frame.range`,
 //! [`crate::ModelMetadata::scene_range`]) and the messages the front ends print
 //! (docs/ground.md, "Grid and resolution").
+//!
+//! The network sees positions, so a scene is first **centred**: the frame shift moves the
+//! workspace's centre onto the centre of the model's range (zero for the default workspace), and
+//! the network's positions are taken there ([`crate::Session::from_boxes_shifted`]); mixtures,
+//! grid and goal stay in the caller's frame. The goal thus does not depend on where the scene
+//! frame's origin is, and the range limits the workspace's size, not its position.
 
-use lingo_core::{Aabb, Grid, Point, ResolutionError, choose_grid};
+use lingo_core::{Aabb, Grid, Point, ResolutionError, Vector, choose_grid};
 
 pub use lingo_core::resolution::{COARSE_FRACTION, DEFAULT_CELL_SIZE, GridReport, MAX_CELLS, Resolution};
 
@@ -26,19 +32,30 @@ pub(crate) fn show_box(b: &Aabb) -> String {
     format!("[{}, {}] .. [{}, {}] m", b.min().x, b.min().y, b.max().x, b.max().y)
 }
 
-/// Checks `workspace` against the model's frame range and chooses the grid for `resolution`;
-/// `objects` are the scene's boxes with their ids (at least one).
+/// The frame shift for `workspace`: the range's centre minus the workspace's (metres).
+pub fn frame_shift(workspace: Aabb, meta: &ModelMetadata) -> Vector {
+    let (lo, hi) = meta.scene_range();
+    let (w0, w1) = (workspace.min(), workspace.max());
+    Vector::new((lo[0] + hi[0]) / 2.0 - (w0.x + w1.x) / 2.0, (lo[1] + hi[1]) / 2.0 - (w0.y + w1.y) / 2.0)
+}
+
+/// Checks `workspace` against the model's frame range (centred, see the module docs) and
+/// chooses the grid for `resolution`; `objects` are the scene's boxes with their ids (at least
+/// one). Returns the grid, its report and the frame shift.
 pub(crate) fn choose(
     workspace: Aabb,
     resolution: Resolution,
     meta: &ModelMetadata,
     objects: &[(u32, Aabb)],
-) -> Result<(Grid, GridReport), PipelineError> {
+) -> Result<(Grid, GridReport, Vector), PipelineError> {
     let (lo, hi) = meta.scene_range();
-    let range = Aabb::new(Point::new(lo[0], lo[1]), Point::new(hi[0], hi[1]))
+    let shift = frame_shift(workspace, meta);
+    // The range as seen from the caller's frame: centred on the workspace.
+    let range = Aabb::new(Point::new(lo[0] - shift.x, lo[1] - shift.y), Point::new(hi[0] - shift.x, hi[1] - shift.y))
         .map_err(|e| PipelineError::Geometry(format!("the model's lingo.frame.range: {e}")))?;
-    choose_grid(workspace, resolution, range, objects.iter().copied()).map_err(|e| match e {
-        ResolutionError::OutOfRange => PipelineError::WorkspaceOutOfRange { workspace, range: (lo, hi) },
+    let size = [hi[0] - lo[0], hi[1] - lo[1]];
+    let chosen = choose_grid(workspace, resolution, range, objects.iter().copied()).map_err(|e| match e {
+        ResolutionError::OutOfRange => PipelineError::WorkspaceOutOfRange { workspace, range: size },
         ResolutionError::BadCellSize => match resolution {
             Resolution::CellSize(c) => PipelineError::BadCellSize(c),
             Resolution::Cells(..) => PipelineError::Geometry(e.to_string()),
@@ -50,7 +67,8 @@ pub(crate) fn choose(
             Resolution::CellSize(_) => PipelineError::Geometry(e.to_string()),
         },
         other => PipelineError::Geometry(format!("the grid over the workspace {}: {other}", show_box(&workspace))),
-    })
+    })?;
+    Ok((chosen.0, chosen.1, shift))
 }
 
 #[cfg(test)]
@@ -87,9 +105,15 @@ mod tests {
     fn the_messages_name_the_workspace_the_cells_and_the_limit() {
         let objects = [cube(7, 0.04)];
         let table = ws(0.0, 0.0, 1.0, 0.5);
-        let (_, r) = choose(table, Resolution::default(), &meta(), &objects).unwrap();
+        let (_, r, shift) = choose(table, Resolution::default(), &meta(), &objects).unwrap();
         assert!(warning(&r).is_none());
-        let (_, r) = choose(table, Resolution::Cells(64, 32), &meta(), &objects).unwrap();
+        // The default table is where the range is centred: no shift, to the bit.
+        assert_eq!((shift.x.to_bits(), shift.y.to_bits()), (0, 0));
+        // Any origin: a table 1.5 m x 0.6 m with its corner at (10, -4) m is centred.
+        let far = ws(10.0, -4.0, 11.5, -3.4);
+        let (_, _, shift) = choose(far, Resolution::default(), &meta(), &[(1, far)]).unwrap();
+        assert!((shift.x + 10.25).abs() < 1e-5 && (shift.y - 3.95).abs() < 1e-5, "{shift:?}");
+        let (_, r, _) = choose(table, Resolution::Cells(64, 32), &meta(), &objects).unwrap();
         let w = warning(&r).unwrap();
         assert!(w.contains("#7") && w.contains("0.0156 x 0.0156 m"), "{w}");
         let e = choose(table, Resolution::Cells(16, 8), &meta(), &objects).unwrap_err();
@@ -98,7 +122,10 @@ mod tests {
         let e = choose(ws(-1e6, -1e6, 1e6, 1e6), Resolution::default(), &meta(), &objects).unwrap_err();
         let m = e.to_string();
         assert!(m.contains("[-1000000, -1000000] .. [1000000, 1000000] m"), "{m}");
-        assert!(m.contains("[-0.5, -0.25] .. [1.5, 0.75] m") && m.contains("lingo.frame.range"), "{m}");
+        assert!(m.contains("2000000 x 2000000 m") && m.contains("2 x 1 m") && m.contains("lingo.frame.range"), "{m}");
+        // 2.1 m wide is too wide wherever it is; 2 m x 1 m anywhere is not.
+        assert!(choose(ws(5.0, 5.0, 7.1, 5.5), Resolution::default(), &meta(), &objects).is_err());
+        assert!(choose(ws(5.0, 5.0, 7.0, 6.0), Resolution::default(), &meta(), &[(1, ws(5.5, 5.5, 5.6, 5.6))]).is_ok());
         let e = choose(table, Resolution::CellSize(-1.0), &meta(), &objects).unwrap_err();
         assert!(matches!(e, PipelineError::BadCellSize(_)) && e.to_string().contains("-1"));
         let e = choose(table, Resolution::Cells(0, 3), &meta(), &objects).unwrap_err();

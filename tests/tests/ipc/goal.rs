@@ -165,7 +165,7 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
         (
             |s| (s.workspace_min, s.workspace_max) = ([-1e6, -1e6], [1e6, 1e6]),
             ErrorCode::InvalidScene,
-            "beyond the range the model supports",
+            "larger than the 2 x 1 m the model supports",
         ),
         (|s| s.objects[0].size = [0.01, 0.01], ErrorCode::InvalidScene, "wider than the smallest object"),
     ];
