@@ -121,20 +121,20 @@ pub fn table(grounders: &[&str], results: &[LevelResult]) -> String {
     let mut s = String::new();
     let _ = write!(s, "{:<12} {:>8} {:>5}", "variant", "level", "n");
     for g in grounders {
-        let _ = write!(s, "  {:>22}", format!("{g} score (succ) fail"));
+        let _ = write!(s, "  {:>24}", format!("{g} score (succ) fail"));
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "{}", "-".repeat(27 + 24 * grounders.len()));
+    let _ = writeln!(s, "{}", "-".repeat(27 + 26 * grounders.len()));
     let first = grounders.first().copied().unwrap_or_default();
     for r in results.iter().filter(|r| r.grounder == first) {
         let _ = write!(s, "{:<12} {:>8} {:>5}", r.variant.name(), r.variant.show(r.level), r.episodes);
         for g in grounders {
             match results.iter().find(|x| x.grounder == *g && x.variant == r.variant && x.level == r.level) {
                 Some(x) => {
-                    let _ = write!(s, "  {:>22}", format!("{:.1} ({:.1}) {:>4}", x.score, x.success, x.failures));
+                    let _ = write!(s, "  {:>24}", format!("{:.1} ({:.1}) {:>4}", x.score, x.success, x.failures));
                 }
                 None => {
-                    let _ = write!(s, "  {:>22}", "-");
+                    let _ = write!(s, "  {:>24}", "-");
                 }
             }
         }

@@ -52,7 +52,8 @@ pub enum Variant {
     Workspace,
     /// The whole table moved `level` metres in a random direction.
     Origin,
-    /// The table edge cut `level` metres beyond the goal on each side a relation points to.
+    /// The table edge cut `level` metres beyond the goal on each side a relation points to
+    /// (1 m leaves the 1 m table uncut: a cut never grows the table).
     Edge,
 }
 
@@ -107,7 +108,7 @@ impl Variant {
             Variant::Crowd => &[0.0, 12.0, 16.0, 20.0, 24.0],
             Variant::Workspace => &[0.5, 1.0, 2.0, 3.0],
             Variant::Origin => &[0.0, 0.25, 0.5, 1.0, 2.0],
-            Variant::Edge => &[0.2, 0.1, 0.05, 0.02, 0.01],
+            Variant::Edge => &[1.0, 0.2, 0.1, 0.05, 0.02, 0.01, 0.0],
         }
     }
 
@@ -134,6 +135,7 @@ impl Variant {
             Variant::Distractors | Variant::Crowd => format!("{level}"),
             Variant::Synonyms => format!("p={level}"),
             Variant::Workspace | Variant::Origin => format!("{level} m"),
+            Variant::Edge if level >= 1.0 => "uncut".into(),
             Variant::Edge => format!("{} cm", level * 100.0),
         }
     }

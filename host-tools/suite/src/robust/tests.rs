@@ -281,6 +281,9 @@ fn workspace_origin_and_edge_variants_keep_every_object_on_the_table() {
                     ),
                     _ => cut += usize::from(ws.area() < workspace(ep).area() - 1e-6),
                 }
+                if v == Variant::Edge && level >= 1.0 {
+                    assert_eq!(&p.truth, ep, "a 1 m strip leaves the table uncut");
+                }
                 // Translations and cuts keep the goal right; shrinking may break distances.
                 if !(v == Variant::Workspace && level < 1.0) {
                     let s = score_placement(&p.truth, Point::new(p.truth.goal[0], p.truth.goal[1]));
