@@ -199,6 +199,27 @@ fn a_missing_model_is_one_clear_error() {
     assert_eq!(err.trim(), "error: the model file /nonexistent/model.onnx does not exist", "{err}");
 }
 
+#[test]
+fn bad_grid_settings_exit_2_before_anything_is_served() {
+    let model = common::model().display().to_string();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--cell-size=-1"], "error: cell size -1: the cell size must be a positive, finite number of metres"),
+        (&["--cell-size", "inf"], "error: cell size inf:"),
+        (&["--grid", "8192x8192"], "error: the grid 8192x8192: a grid must have from 1 to 16777216 cells"),
+        (&["--grid", "64x32", "--cell-size", "0.01"], "cannot be used with"),
+    ];
+    for (flags, want) in cases {
+        let out = std::process::Command::new(common::DAEMON)
+            .args(["serve", "--model", &model, "--prefix", &common::prefix("badgrid")])
+            .args(flags)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.lines().count() == 1 && err.contains(want), "{flags:?}: {err}");
+    }
+}
+
 /// Sends one text-mode request; `edit` breaks it after a valid fill. A request that sets
 /// `min_scene_sequence` is sent again while the daemon has not taken that scene yet.
 fn ask_text(client: &GroundClient, seq: u64, edit: impl Fn(&mut GroundRequest)) -> GroundReply {
