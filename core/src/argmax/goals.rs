@@ -6,29 +6,34 @@
 //!
 //! Mass shares and the entropy need the normaliser `S = sum e^(v-m)` over every allowed cell,
 //! `T = sum e^(v-m) (v-m)` and each goal's disc sum `D_g`, relative to the maximum `m` (which
-//! the goal search has already found, exactly). A cell whose value is below
-//! `m + gap`, `gap = ln(MASS_EPS / cells)` (`cells` = nx ny, at least the allowed cells), adds
-//! less than `MASS_EPS / cells` to S, so all dropped cells together add less than
-//! `E_S = MASS_EPS`; and, since `|d| e^d` increases for `d < -1` and `gap < -1`, less than
-//! `E_T = MASS_EPS |gap|` to `|T|`. The pass drops whole blocks whose upper bound
-//! (`crate::bound::block_bound`, valid with f32 rounding) is below `m + gap`, and within the
-//! blocks it scans, cells whose partial sum over the first steps plus the bounds of the others
-//! already proves it (`eval_unless_below`); every other cell gets its exact value. The computed
-//! sums are therefore bounds from below; adding `E_S` (and `E_T`) gives bounds from above.
+//! the goal search has already found, exactly). The pass keeps a running lower bound `S_lo`
+//! of S (the sum of the cells kept so far, at least 1: the maximum cell contributes `e^0`) and
+//! leaves out every cell whose value is below `m + gap + ln S_lo`, `gap = ln(MASS_EPS / cells)`
+//! (`cells` = nx ny, at least the allowed cells): whole blocks whose upper bound
+//! (`crate::bound::block_bound`, valid with f32 rounding) is below it, and, in the blocks it
+//! scans, cells whose partial sum over the first steps plus the bounds of the others proves it
+//! (`eval_unless_below`). Every other cell gets its exact value. Blocks come with the higher
+//! bound first, so that `S_lo` grows early. A left-out cell adds less than
+//! `MASS_EPS S_lo / cells <= MASS_EPS S / cells` to S, so all of them together less than
+//! `E_S = MASS_EPS S`; and, since `|d| e^d` increases for `d < -1` and `gap + ln S_lo <=
+//! ln MASS_EPS < -1`, less than `E_T = MASS_EPS |gap| S` to `|T|`. The computed sums are
+//! therefore bounds from below; adding `E_S` (and `E_T`) gives bounds from above.
 //!
-//! With `S >= 1` (the maximum cell itself contributes `e^0`), the error of a mass share is at
-//! most `E_S / S <= MASS_EPS` = 1e-5, and the error of the entropy `H = ln S - T / S` at most
-//! `MASS_EPS max(1 + |gap|, ln cells)` <= 1e-5 (1 + 16.7 + 11.6) < 3e-4 nats on the largest
-//! grid (2^24 cells), to which f32 rounding (compensated sums, `mathf::exp` to 3e-7) adds
-//! about 1e-6. The contract is looser: shares within 1e-4 absolute and the entropy within
-//! 1e-3 nats of [`goal_search_dense`] (core/tests/goal_search.rs checks it on random,
-//! flat, near-uniform, masked, one-cell and extreme problems).
+//! So the error of a mass share is at most `E_S / S = MASS_EPS` = 2e-5, and the error of the
+//! entropy `H = ln S - T / S` at most `MASS_EPS max(1 + |gap|, ln cells)` <= 2e-5 (1 + 16.7 +
+//! 10.9) < 6e-4 nats on the largest grid (2^24 cells), to which f32 rounding (compensated
+//! sums, `mathf::exp` to 3e-7) adds about 1e-6. The contract is looser: shares within 1e-4
+//! absolute and the entropy within 1e-3 nats of [`goal_search_dense`]
+//! (core/tests/argmax_fast.rs checks it on random, flat, near-uniform, masked, one-cell and
+//! extreme problems; scripts/bench-argmax.sh prints the largest errors on realistic ones).
 //!
 //! Everything is deterministic: the same problem gives the same bits on every target, since
 //! the set of cells kept, their order and every operation are fixed by the problem alone.
 
 use super::search::{Search, any_allowed, for_each_live_cell};
 use super::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax_dense, best_of, entropy_dense, top_k_args, top_k_dense};
+use core::cell::Cell;
+
 use crate::bound;
 use crate::error::ArgmaxError;
 use crate::grid::Grid;
@@ -36,7 +41,7 @@ use crate::mathf::{self, CompensatedSum};
 use crate::mixture::{Combination, Prepared};
 
 /// The mass the bounded pass may leave out, relative to the normaliser (see the module docs).
-pub const MASS_EPS: f32 = 1e-5;
+pub const MASS_EPS: f32 = 2e-5;
 
 /// What [`goal_search`] computes besides the goal.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,7 +162,8 @@ struct Sums {
     discs: [f32; MAX_GOALS],
 }
 
-/// `ln(MASS_EPS / cells)`: cells further than this below the maximum may be left out.
+/// `ln(MASS_EPS / cells)`: with the normaliser's running lower bound `S_lo`, cells further
+/// than `gap + ln S_lo` below the maximum may be left out.
 pub(crate) fn mass_gap(grid: &Grid) -> f32 {
     let cells = grid.nx() as f32 * grid.ny() as f32;
     mathf::ln(MASS_EPS / cells)
@@ -173,10 +179,17 @@ fn bounded_mass(
     goals: &[Goal],
     sep2: f32,
 ) -> Sums {
-    let threshold = m + mass_gap(grid);
+    let gap = mass_gap(grid);
+    // Until the first cell is in, S >= 1 (the maximum cell's own e^0) is the lower bound.
+    let threshold = Cell::new(m + gap);
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let mut discs = [CompensatedSum::new(); MAX_GOALS];
-    for_each_live_cell(prepared, grid, mask, threshold, |p, v| {
+    // The threshold follows ln S_lo in steps of RAISE nats: a cheap test per cell, and a
+    // threshold below the exact one by less than RAISE only keeps more cells.
+    const RAISE: f32 = 0.25;
+    let mut raised_at = 1.0f32;
+    let step = mathf::exp(RAISE);
+    for_each_live_cell(prepared, grid, mask, &threshold, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
@@ -188,6 +201,11 @@ fn bounded_mass(
             if (g.point - p).norm_squared() <= sep2 {
                 sum.add(w);
             }
+        }
+        let lo = s.value();
+        if lo >= raised_at * step {
+            raised_at = lo;
+            threshold.set(m + gap + mathf::ln(lo));
         }
     });
     let mut out = Sums { s: s.value(), t: t.value(), discs: [0.0; MAX_GOALS] };

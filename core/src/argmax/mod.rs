@@ -231,7 +231,8 @@ pub fn top_k(
     let m = first.log_density;
     let mut total = CompensatedSum::new();
     let mut disc = [CompensatedSum::new(); MAX_GOALS];
-    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |p, v| {
+    let threshold = core::cell::Cell::new(zero_mass_threshold(m));
+    for_each_live_cell(&prepared, grid, mask, &threshold, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
@@ -365,7 +366,8 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
     }
     let m = best_of(&prepared, grid, mask)?.log_density;
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
-    for_each_live_cell(&prepared, grid, mask, zero_mass_threshold(m), |_, v| {
+    let threshold = core::cell::Cell::new(zero_mass_threshold(m));
+    for_each_live_cell(&prepared, grid, mask, &threshold, |_, v| {
         if v == f32::NEG_INFINITY {
             return;
         }

@@ -287,34 +287,49 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
 /// Calls `f(point, value)` for every allowed cell whose value may be at least `threshold`,
 /// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
 /// (`eval_unless_below` with the block's step bounds) that they are below it; every value
-/// passed is `eval`'s, bit for bit. Cells come block by block (row-major inside a block,
-/// blocks in a fixed depth-first order), each at most once. The problem must be tame.
+/// passed is `eval`'s, bit for bit. `threshold` is read before every block and every cell, so
+/// `f` may raise it as it goes (the goal search does, as its normaliser grows). Of a block's
+/// two halves the one with the higher bound comes first, so that the cells that carry the mass
+/// are met early; the order is fixed by the problem alone, and each cell comes at most once.
+/// The problem must be tame.
 pub(crate) fn for_each_live_cell(
     prepared: &Prepared,
     grid: &Grid,
     mask: Option<&PlacementMask>,
-    threshold: f32,
+    threshold: &core::cell::Cell<f32>,
     mut f: impl FnMut(Point, f32),
 ) {
     let ws = grid.workspace();
-    let mut stack: heapless::Vec<(Block, Cover), STACK> = heapless::Vec::new();
-    let root = Block::whole(grid);
-    let _ = stack.push((root, Cover::Some));
-    while let Some((block, parent_mask)) = stack.pop() {
+    // A block with its mask cover, bound and step bounds, or `None` when it has no live cell.
+    let live = |block: Block, parent: Cover| -> Option<(Block, Cover, f32, Tails)> {
         let r = block.rect(grid);
-        let cover = if parent_mask == Cover::All { Cover::All } else { mask_cover(mask, &ws, &r) };
+        let cover = if parent == Cover::All { Cover::All } else { mask_cover(mask, &ws, &r) };
         if cover == Cover::None {
-            continue;
+            return None;
         }
         let mut tails = [0.0; MAX_STEPS + 1];
-        if block_bound(prepared, &r, &mut tails) < threshold {
+        let bound = block_bound(prepared, &r, &mut tails);
+        (bound >= threshold.get()).then_some((block, cover, bound, tails))
+    };
+    let mut stack: heapless::Vec<(Block, Cover, f32, Tails), STACK> = heapless::Vec::new();
+    if let Some(root) = live(Block::whole(grid), Cover::Some) {
+        let _ = stack.push(root);
+    }
+    while let Some((block, cover, bound, tails)) = stack.pop() {
+        if bound < threshold.get() {
             continue;
         }
         if block.cells() > LEAF_CELLS * 4 && stack.len() + 2 <= STACK {
-            // Second half pushed first, so the first half (smaller indices) comes out next.
             let (a, b) = block.split();
-            let _ = stack.push((b, cover));
-            let _ = stack.push((a, cover));
+            let (a, b) = (live(a, cover), live(b, cover));
+            // The higher bound is pushed last, so it comes out next.
+            let (first, second) = match (&a, &b) {
+                (Some(x), Some(y)) if x.2 > y.2 => (b, a),
+                _ => (a, b),
+            };
+            for n in [first, second].into_iter().flatten() {
+                let _ = stack.push(n);
+            }
             continue;
         }
         for iy in block.iy0..block.iy1 {
@@ -324,7 +339,7 @@ pub(crate) fn for_each_live_cell(
                 if cover == Cover::Some && mask.is_some_and(|m| !m.allows(&ws, p)) {
                     continue;
                 }
-                if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold) {
+                if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold.get()) {
                     f(p, v);
                 }
             }

@@ -5,7 +5,11 @@
 //! `argmax_dense` and `argmax` (median of R runs per problem, release build), writes the
 //! problems as JSON, runs scripts/argmax_numpy.py on them (the vectorised numpy evaluation a
 //! Python user would write), and prints the medians, the ratios and whether every path found
-//! the same cell. Run it through scripts/bench-argmax.sh, which installs numpy first.
+//! the same cell. A second table, on the same problems and in the same run, times the one goal
+//! search (`goal_search`, top-3 5 cm apart and the entropy, one call) beside the separate calls
+//! it replaces (`argmax`, `top_k`, `entropy`), with the ratio, and reports the largest error of
+//! its mass shares and entropy against the dense reference (`goal_search_dense`). Run it
+//! through scripts/bench-argmax.sh, which installs numpy first.
 //!
 //! Usage: bench-argmax [--seeds S] [--repeats R] [--python PYTHON]. Exit status 0, 2 for bad
 //! arguments, 1 when a run fails (or the fast argmax disagrees with the dense one), with one
@@ -17,8 +21,23 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use lingo_core::testkit::Realistic;
-use lingo_core::{Combination, Grid, argmax, argmax_dense};
+use lingo_core::{
+    Combination, Grid, SearchOptions, argmax, argmax_dense, entropy, goal_search, goal_search_dense, top_k,
+};
 use serde_json::json;
+
+/// What the goal search is asked for in the second table.
+const SEARCH: SearchOptions = SearchOptions { top_k: 3, min_separation: 0.05, entropy: true };
+
+/// One problem of the second table: the two timings, whether the goals agree, the errors.
+struct SearchRow {
+    steps: usize,
+    separate: f64,
+    one: f64,
+    same: bool,
+    share_err: f64,
+    h_err: f64,
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -107,6 +126,7 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
     }
     let mut problems = Vec::new();
     let mut rust = Vec::new();
+    let mut search: Vec<SearchRow> = Vec::new();
     eprintln!("bench-argmax: {seeds} problems per M, {repeats} runs each, 640 x 320, N = 7");
     for steps in 1..=6 {
         let spec = Realistic::new(steps, 7);
@@ -116,6 +136,29 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
             let (tf, gf) = time(repeats, || argmax(&comb, &grid, None));
             let (gd, gf) = (gd?, gf?);
             rust.push((steps, td, tf, gd == gf, gd.cell));
+            let (ts, separate) = time(repeats, || {
+                let goal = argmax(&comb, &grid, None)?;
+                let ranked = top_k(&comb, &grid, None, 3, 0.05)?;
+                entropy(&comb, &grid, None).map(|h| (goal, ranked, h))
+            });
+            let (tg, one) = time(repeats, || goal_search(&comb, &grid, None, &SEARCH));
+            let (separate, one) = (separate?, one?);
+            let dense = goal_search_dense(&comb, &grid, None, &SEARCH)?;
+            let same = one.goal == separate.0
+                && one.alternatives.iter().map(|a| a.goal).eq(separate.1.iter().map(|a| a.goal))
+                && one.goal == dense.goal
+                && one.alternatives.iter().map(|a| a.goal).eq(dense.alternatives.iter().map(|a| a.goal));
+            let share_err = one
+                .alternatives
+                .iter()
+                .zip(dense.alternatives.iter())
+                .map(|(a, d)| (a.mass_share as f64 - d.mass_share as f64).abs())
+                .fold(0.0, f64::max);
+            let h_err = match (one.entropy, dense.entropy) {
+                (Some(a), Some(d)) => (a as f64 - d as f64).abs(),
+                _ => f64::INFINITY,
+            };
+            search.push(SearchRow { steps, separate: ts, one: tg, same, share_err, h_err });
             problems.push(problem_json(&format!("m{steps}-s{seed}"), &comb));
             eprint!(".");
             std::io::stderr().flush().ok();
@@ -184,8 +227,33 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
         );
     }
     println!("numpy evaluates in float64 with atan2/cos; Rust in f32 (same cell expected up to near-ties)");
+    println!();
+    println!("goal search on the same problems: top-3 (5 cm apart) + entropy, time for {seeds} problems");
+    println!(
+        "{:>2}  {:>22}  {:>16}  {:>9}  {:>9}  {:>14}  {:>14}",
+        "M", "argmax+top_k+entropy", "goal_search", "ratio", "same goals", "max |share err|", "max |H err|"
+    );
+    for steps in 1..=6 {
+        let rs: Vec<&SearchRow> = search.iter().filter(|r| r.steps == steps).collect();
+        let separate: f64 = rs.iter().map(|r| r.separate).sum();
+        let one: f64 = rs.iter().map(|r| r.one).sum();
+        println!(
+            "{:>2}  {:>20.2}ms  {:>14.2}ms  {:>8.1}x  {:>10}  {:>14.2e}  {:>14.2e}",
+            steps,
+            separate * 1e3,
+            one * 1e3,
+            separate / one,
+            if rs.iter().all(|r| r.same) { "yes" } else { "NO" },
+            rs.iter().map(|r| r.share_err).fold(0.0, f64::max),
+            rs.iter().map(|r| r.h_err).fold(0.0, f64::max),
+        );
+    }
+    println!("errors against goal_search_dense (dense top_k and entropy); contract: shares 1e-4, entropy 1e-3 nats");
     if rows.iter().any(|r| !r.agree_fast) {
         bail!("the fast argmax disagreed with the dense one");
+    }
+    if search.iter().any(|r| !r.same || r.share_err > 1e-4 || r.h_err > 1e-3) {
+        bail!("the goal search broke its contract against the dense reference");
     }
     Ok(())
 }
