@@ -244,6 +244,8 @@ pub struct EncoderReport {
     pub cosines: Vec<f32>,
     /// Encode latency, when timed.
     pub latency: Option<Latency>,
+    /// Label matching on the held-out pairs.
+    pub matching: super::matching::Matching,
 }
 
 /// Measures retrieval on every pool, the cosine table and (with a budget) latency.
@@ -269,12 +271,14 @@ pub fn report(
         }
         None => None,
     };
+    let matching = super::matching::matching(encoder, lingo_runtime::pipeline::DEFAULT_MIN_SIMILARITY)?;
     Ok(EncoderReport {
         id: encoder.id().to_owned(),
         dim: encoder.dim(),
         retrieval,
         cosines,
         latency,
+        matching,
     })
 }
 
@@ -317,6 +321,37 @@ pub fn format_reports(reports: &[EncoderReport], reference: Option<usize>) -> St
             );
         }
         out.push('\n');
+    }
+    if let Some(m) = reports.first().map(|r| &r.matching) {
+        let _ = writeln!(
+            out,
+            "\nLabel matching on held-out pairs (accepted synonym pairs / accepted distractor pairs; \
+             validation {} + {}, test {} + {}; threshold chosen on validation with at most {:.0}% of \
+             its distractors)\n",
+            m.counts[0],
+            m.counts[1],
+            m.counts[2],
+            m.counts[3],
+            100.0 * super::matching::MAX_DISTRACTOR_SHARE
+        );
+        let _ = writeln!(
+            out,
+            "| encoder | chosen threshold | validation | test | test at the pipeline's {} |\n|---|---|---|---|---|",
+            m.default
+        );
+    }
+    for r in reports {
+        let m = &r.matching;
+        let pct = |x: super::matching::Rates| format!("{:.1}% / {:.1}%", 100.0 * x.synonyms, 100.0 * x.distractors);
+        let _ = writeln!(
+            out,
+            "| {} | {:.3} | {} | {} | {} |",
+            r.id,
+            m.chosen,
+            pct(m.validation),
+            pct(m.test),
+            pct(m.test_at_default)
+        );
     }
     let _ = writeln!(out, "\nCosine similarity\n");
     let _ = write!(out, "| a | b |");

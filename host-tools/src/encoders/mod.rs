@@ -3,6 +3,7 @@
 
 mod cli_impl;
 pub mod eval;
+pub mod matching;
 pub mod vocab;
 
 pub use cli_impl::{EncodersCommand, run as cli};
