@@ -14,6 +14,9 @@ bash scripts/check-ipc-client.sh
 
 echo "== the generated C header of the IPC layouts compiles, and its asserts hold"
 bash scripts/check-c-header.sh
+
+echo "== lingo-core's C ABI: the header current, the host C test (replies bit-identical, every bad input)"
+bash scripts/check-ffi.sh
 bash scripts/check-python-client.sh
 
 echo "== workspace tests"
@@ -29,3 +32,9 @@ LINGO=target/debug/lingo bash scripts/check-model.sh
 
 echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
 bash tests/firmware/run.sh
+
+echo "== the C firmware under QEMU (lingo-core-ffi from C, replies bit-identical to the host's and the Rust image's)"
+bash tests/firmware-c/run.sh
+
+echo "== every fuzz target briefly from its seeds (wire, C ABI, scene files, IPC payloads)"
+bash scripts/fuzz-smoke.sh
