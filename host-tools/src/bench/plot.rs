@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::anyhow;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
@@ -23,6 +24,32 @@ const PALETTE: [RGBColor; 5] = [
     RGBColor(0, 0, 0),
     RGBColor(150, 60, 170),
 ];
+
+/// A chart of these plots: f64 axes on a PNG.
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// What drawing on it can fail with.
+type DrawError<'b> = DrawingAreaErrorKind<<BitMapBackend<'b> as DrawingBackend>::ErrorType>;
+
+/// One labelled line with a dot at each point.
+fn line<'b>(chart: &mut Chart<'b, 'b>, pts: Vec<(f64, f64)>, color: RGBAColor, label: String, dot: i32) -> Result<(), DrawError<'b>> {
+    chart
+        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+    chart.draw_series(pts.into_iter().map(|p| Circle::new(p, dot, color.filled())))?;
+    Ok(())
+}
+
+/// The legend, lower left on a pale box.
+fn legend<'b>(chart: &mut Chart<'b, 'b>, font: u32) -> Result<(), DrawError<'b>> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font))
+        .draw()
+}
 
 fn register() -> anyhow::Result<()> {
     static ONCE: Once = Once::new();
@@ -83,25 +110,9 @@ pub fn plot_depths(path: &Path, grounder: &str, results: &[TaskResult]) -> anyho
             .iter()
             .map(|d| (d.relations as f64, d.score))
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
-            .map_err(err)?
-            .label(r.task.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
-            });
-        chart
-            .draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled())))
-            .map_err(err)?;
+        line(&mut chart, pts, color, r.task.clone(), 5).map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, 16).map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -165,23 +176,9 @@ pub fn plot_robustness(path: &Path, results: &[LevelResult]) -> anyhow::Result<(
                 .filter(|r| r.variant == *v && r.grounder == *g)
                 .map(|r| (f64::from(r.level), r.score))
                 .collect();
-            chart
-                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
-                .map_err(err)?
-                .label(g.to_string())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-            chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
-                .map_err(err)?;
+            line(&mut chart, pts, color, g.to_string(), 4).map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, 13).map_err(err)?;
     }
     root.present().map_err(err)?;
     Ok(())
