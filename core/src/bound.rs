@@ -52,8 +52,11 @@ const TINY: f32 = 1e-15;
 const CHORD_SLACK: f32 = 1e-5;
 
 /// Kernels whose distance-only bound is this far (nats) below the step's largest one keep
-/// that looser bound (see [`block_bound`]).
-const ANGLE_CUTOFF: f32 = 30.0;
+/// that looser bound (see [`block_bound`]). Both are valid; the looser ones add at most
+/// ln(1 + 31 e^-8) < 0.011 nats to the step's bound, and skipping their chords (a ray test
+/// and four directions each) costs fewer block expansions than the chords themselves: the
+/// 160 x 80, 3 x 7 firmware benchmark takes 1.68 M instructions at 8, 1.80 M at 30.
+const ANGLE_CUTOFF: f32 = 8.0;
 
 /// Largest coordinate magnitude (metres) of centres, workspace and `mu_d` for the fast path.
 const COORD_LIMIT: f32 = 1e6;
@@ -107,8 +110,8 @@ pub(crate) fn block_bound(prepared: &Prepared, r: &Rect, tails: &mut Tails) -> f
     let mut steps = [0.0f32; MAX_STEPS];
     for (ks, out) in prepared.steps.iter().zip(steps.iter_mut()) {
         // The distance part alone first (cheap): a kernel far below the step's largest bound
-        // adds less than e^-ANGLE_CUTOFF to the logsumexp, so its angular part, which can only
-        // lower its bound, is not worth its cost. Both kinds of entries are valid bounds.
+        // adds less than e^-ANGLE_CUTOFF of the largest to the logsumexp, so its angular part,
+        // which can only lower its bound, is not worth its cost. Both kinds of entries are valid bounds.
         let mut top = f32::NEG_INFINITY;
         for (slot, k) in v.iter_mut().zip(ks.iter()) {
             *slot = kernel_bound(k, r, false);
