@@ -10,6 +10,9 @@
 #   - a response_format the server refuses (json_schema) is exit 1 after one request;
 #   - a server that dies mid-request is "the connection failed after the request was sent";
 #   - a server that is down is retried up to the attempts, then exit 1.
+# Time: about 25 s with .pydeps/llm in place; about 40 s for a new .pydeps/llm when pip's cache
+# (~/.cache/pip) holds the wheel it built before; with no such wheel, the llama.cpp build
+# (10.4 CPU-minutes measured, so about 5 to 6 minutes on 2 idle cores) comes first.
 # Requests are counted by a proxy in front of the server (scripts/llm-count-proxy.py) as they
 # arrive; the server's own access log writes a line only when a reply is finished.
 set -euo pipefail
@@ -150,7 +153,9 @@ for _ in $(seq 1 200); do
     sleep 0.05
 done
 [ "$(requests)" -gt "$before" ] || fail "$case: the request never reached the server"
-# The request has arrived; the server is still reading the prompt when it is killed.
+# The request has arrived; the server is still reading the prompt when it is killed. (disown:
+# no "Killed" job notice from this shell.)
+disown "$LLM_SERVER_PID" 2>/dev/null || true
 kill -9 "$LLM_SERVER_PID"
 wait "$client"
 status=$?
