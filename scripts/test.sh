@@ -27,6 +27,9 @@ echo "== benchmark suite smoke test: every task generated, oracle must score 100
 # The binary the workspace tests above already built (same features, so nothing recompiles).
 LINGO=target/debug/lingo bash scripts/bench-smoke.sh
 
+echo "== the llm parser against a real model server (llama-cpp-python 0.3.38 + SmolLM2-135M on 127.0.0.1)"
+LINGO=target/debug/lingo bash scripts/check-llm-server.sh
+
 echo "== the shipped model: size, and quick-subset scores within 3 points of its card"
 LINGO=target/debug/lingo bash scripts/check-model.sh
 

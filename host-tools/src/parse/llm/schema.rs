@@ -21,21 +21,10 @@ use crate::parse::rules::tokenize;
 /// instructions, and the enum stays small (at most this many spans per word).
 pub const MAX_SPAN_WORDS: usize = 6;
 
-/// lingo's canonical predicate names, the enum of the schema.
-pub const PREDICATES: [&str; 12] = [
-    "left",
-    "right",
-    "above",
-    "below",
-    "above-left",
-    "above-right",
-    "below-left",
-    "below-right",
-    "in",
-    "center",
-    "close",
-    "far",
-];
+/// lingo's canonical predicate names (lingo-core's `Predicate::ALL`), the enum of the schema.
+pub fn predicates() -> Vec<&'static str> {
+    lingo_core::Predicate::ALL.iter().map(|p| p.name()).collect()
+}
 
 /// How the reply is constrained (`LINGO_LLM_RESPONSE_FORMAT`, `--llm-response-format`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -154,7 +143,7 @@ pub fn reply_schema(instruction: &str) -> Value {
                     "type": "array",
                     "prefixItems": [
                         {"type": "string", "enum": spans},
-                        {"type": "string", "enum": PREDICATES},
+                        {"type": "string", "enum": predicates()},
                     ],
                     "minItems": 2,
                     "maxItems": 2,
@@ -199,7 +188,7 @@ mod tests {
         assert_eq!(pair[1]["enum"].as_array().unwrap().len(), 12);
         assert_eq!(v["additionalProperties"], json!(false));
         // Every enum predicate is one the reader maps to itself.
-        for name in PREDICATES {
+        for name in predicates() {
             assert_eq!(canonical_predicate(name).map(|p| p.to_string()), Some(name.to_string()));
         }
     }
