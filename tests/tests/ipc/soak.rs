@@ -1,7 +1,8 @@
 //! A bounded soak: 10,000 requests with sequence numbers through one client, none lost, none
 //! duplicated, every reply the same goal, and the daemon's resident memory flat. The daemon
-//! searches an 8 x 4 grid: the debug build's goal search on the usual 64 x 32 test grid would
-//! double the run time, and the soak is about the transport and the daemon's memory.
+//! searches a 32 x 16 grid: the debug build's goal search on the usual 64 x 32 test grid would
+//! double the run time, and the soak is about the transport and the daemon's memory (its 3.1 cm
+//! cells are still narrower than the scene's 5 cm objects, as the resolution contract asks).
 
 use std::collections::BTreeSet;
 use std::time::Duration;
@@ -22,7 +23,7 @@ const RSS_GROWTH_KB: u64 = 1024;
 #[test]
 fn ten_thousand_requests_none_lost_none_duplicated_memory_flat() {
     let prefix = common::prefix("soak");
-    let mut daemon = common::daemon_on_grid(&prefix, 3_600_000, (8, 4));
+    let mut daemon = common::daemon_on_grid(&prefix, 3_600_000, (32, 16));
     let ep = common::endpoint(&prefix, "test-soak");
     let client = GroundClient::new(&ep).unwrap();
     let enc = load_by_id(DEFAULT_ENCODER).unwrap();
