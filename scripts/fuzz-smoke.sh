@@ -17,7 +17,7 @@ export RUSTC_BOOTSTRAP=1
 targets=$(cargo fuzz list)
 [ -n "$targets" ] || { echo "no fuzz targets found" >&2; exit 1; }
 echo "-- building: $(echo $targets)"
-cargo fuzz build -O $targets >/dev/null 2>&1 || cargo fuzz build -O $targets
+cargo fuzz build -O >/dev/null 2>&1 || cargo fuzz build -O
 
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
