@@ -54,6 +54,28 @@ pub trait Zeroed: Sized {
         // SAFETY: `zero_in_place` initialised it.
         unsafe { b.assume_init() }
     }
+
+    /// The message's bytes, exactly its layout (docs/ipc.md): what a bridge sends.
+    fn as_bytes(&self) -> &[u8] {
+        // SAFETY: the implementors have no padding (the layout tests below), so every byte is
+        // initialised.
+        unsafe { core::slice::from_raw_parts((self as *const Self).cast::<u8>(), size_of::<Self>()) }
+    }
+
+    /// Writes `bytes` over `slot` and returns it as initialised, or `None` (leaving `slot`
+    /// untouched) when `bytes` is not exactly the layout's size. Any bit pattern is a value
+    /// (counts are clamped by every accessor); validation is still the receiver's job.
+    fn copy_in_place<'a>(slot: &'a mut core::mem::MaybeUninit<Self>, bytes: &[u8]) -> Option<&'a mut Self> {
+        if bytes.len() != size_of::<Self>() {
+            return None;
+        }
+        // SAFETY: `bytes` has exactly the size of `Self`, and every bit pattern of the
+        // implementors (integers, floats and arrays of them) is a valid value.
+        unsafe {
+            core::ptr::copy_nonoverlapping(bytes.as_ptr(), slot.as_mut_ptr().cast::<u8>(), bytes.len());
+            Some(slot.assume_init_mut())
+        }
+    }
 }
 
 /// Object flag: `feature` holds the object's visual feature (`feature_dim` values).
@@ -453,11 +475,15 @@ pub enum ErrorCode {
     UnknownSourceLabel = 11,
     /// `SOURCE_LABEL_KNOWN` names a label that two or more objects match equally well.
     AmbiguousSourceLabel = 12,
+    /// A bridge (lingo-bridge, docs/bridge.md) could not carry the request to the daemon's
+    /// host and back: no bridge there, no answer in time, or its queue full. The daemon never
+    /// sends it.
+    BridgeFailed = 13,
 }
 
 impl ErrorCode {
     /// Every code, in numeric order.
-    pub const ALL: [ErrorCode; 13] = [
+    pub const ALL: [ErrorCode; 14] = [
         ErrorCode::Ok,
         ErrorCode::NoScene,
         ErrorCode::StaleScene,
@@ -471,6 +497,7 @@ impl ErrorCode {
         ErrorCode::UnknownPredicate,
         ErrorCode::UnknownSourceLabel,
         ErrorCode::AmbiguousSourceLabel,
+        ErrorCode::BridgeFailed,
     ];
 
     /// The code for a wire value (`None` for a value this version does not know).
@@ -494,6 +521,7 @@ impl ErrorCode {
             ErrorCode::UnknownPredicate => "unknown-predicate",
             ErrorCode::UnknownSourceLabel => "unknown-source-label",
             ErrorCode::AmbiguousSourceLabel => "ambiguous-source-label",
+            ErrorCode::BridgeFailed => "bridge-failed",
         }
     }
 }

@@ -25,7 +25,7 @@ pub use messages::{
 };
 pub use service::{
     DEFAULT_PREFIX, EVENT_SETTINGS, EventSettings, Endpoint, GOAL_SETTINGS, GROUND_SETTINGS, GoalSubscriber, GroundClient,
-    Ipc, MAX_NODES, PubSubSettings, RequestResponseSettings, SCENE_SETTINGS, ScenePublisher, ServiceNames,
+    Ipc, MAX_NODES, drain, PubSubSettings, RequestResponseSettings, SCENE_SETTINGS, ScenePublisher, ServiceNames,
 };
 pub use validate::{ModelSpec, Rejection, check_request, check_scene};
 

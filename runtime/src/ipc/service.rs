@@ -202,7 +202,9 @@ impl Endpoint {
         self.node.try_cleanup_dead_nodes()
     }
 
-    pub(crate) fn scene_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, SceneGraph, ()>, IpcError> {
+    /// The scene service with [`SCENE_SETTINGS`] (for ports this module does not wrap, such as
+    /// a bridge's scene subscriber).
+    pub fn scene_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, SceneGraph, ()>, IpcError> {
         let c = SCENE_SETTINGS;
         self.node
             .service_builder(&service_name(&self.names.scene)?)
@@ -218,7 +220,9 @@ impl Endpoint {
             .map_err(setup("the scene service"))
     }
 
-    pub(crate) fn ground_service(
+    /// The grounding service with [`GROUND_SETTINGS`] (for ports this module does not wrap,
+    /// such as a bridge's server or client).
+    pub fn ground_service(
         &self,
     ) -> Result<request_response::PortFactory<Ipc, GroundRequest, (), GroundReply, ()>, IpcError> {
         let c = GROUND_SETTINGS;
@@ -234,7 +238,9 @@ impl Endpoint {
             .map_err(setup("the grounding service"))
     }
 
-    pub(crate) fn goal_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, GroundReply, ()>, IpcError> {
+    /// The goal service with [`GOAL_SETTINGS`] (for ports this module does not wrap, such as a
+    /// bridge's goal publisher).
+    pub fn goal_service(&self) -> Result<publish_subscribe::PortFactory<Ipc, GroundReply, ()>, IpcError> {
         let c = GOAL_SETTINGS;
         self.node
             .service_builder(&service_name(&self.names.goal)?)
@@ -250,7 +256,8 @@ impl Endpoint {
             .map_err(setup("the goal service"))
     }
 
-    pub(crate) fn event_service(&self, name: &str) -> Result<event::PortFactory<Ipc>, IpcError> {
+    /// The event service `name` with [`EVENT_SETTINGS`].
+    pub fn event_service(&self, name: &str) -> Result<event::PortFactory<Ipc>, IpcError> {
         self.node
             .service_builder(&service_name(name)?)
             .event()
@@ -261,17 +268,19 @@ impl Endpoint {
             .map_err(setup("an event service"))
     }
 
-    pub(crate) fn notifier(&self, name: &str) -> Result<Notifier<Ipc>, IpcError> {
+    /// A notifier of the event service `name`.
+    pub fn notifier(&self, name: &str) -> Result<Notifier<Ipc>, IpcError> {
         self.event_service(name)?.notifier_builder().create().map_err(setup("an event notifier"))
     }
 
-    pub(crate) fn listener(&self, name: &str) -> Result<Listener<Ipc>, IpcError> {
+    /// A listener of the event service `name`.
+    pub fn listener(&self, name: &str) -> Result<Listener<Ipc>, IpcError> {
         self.event_service(name)?.listener_builder().create().map_err(setup("an event listener"))
     }
 }
 
 /// Drains a listener's pending wake-ups without blocking.
-pub(crate) fn drain(listener: &Listener<Ipc>) -> Result<(), IpcError> {
+pub fn drain(listener: &Listener<Ipc>) -> Result<(), IpcError> {
     listener.try_wait(|_| {}).map(|_| ()).map_err(receive("an event"))
 }
 
