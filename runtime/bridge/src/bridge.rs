@@ -20,6 +20,7 @@ use lingo_runtime::ipc::{
     Endpoint, ErrorCode, GROUND_SETTINGS, GroundReply, GroundRequest, Ipc, IpcError, SceneGraph, Zeroed, drain,
 };
 use zenoh::Wait;
+use zenoh::qos::CongestionControl;
 use zenoh::query::{ConsolidationMode, Query, QueryTarget};
 
 use crate::config::{BridgeConfig, Keys, Role};
@@ -657,6 +658,8 @@ fn client_side(c: &BridgeConfig, session: &zenoh::Session, keys: &Keys, drops: &
                 .get(&keys.ground)
                 .payload(frame::encode(active.payload()))
                 .target(QueryTarget::BestMatching)
+                // Never dropped under a burst of local requests (at most 32 clients x 4).
+                .congestion_control(CongestionControl::Block)
                 .consolidation(ConsolidationMode::None)
                 .timeout(query_timeout)
                 .callback(move |reply| {

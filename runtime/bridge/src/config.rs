@@ -161,11 +161,16 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
+/// How long (microseconds) a blocked send waits for a peer that does not read before zenoh
+/// closes that peer's session.
+pub const BLOCK_BEFORE_CLOSE_US: u64 = 500_000;
+
 /// An endpoint's transport.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Proto {
     Tcp,
     Tls,
+    Quic,
 }
 
 /// Parses `tcp/HOST:PORT` or `tls/HOST:PORT` (HOST: an IPv4 address, `[IPv6]`, or a name) and
@@ -173,11 +178,12 @@ enum Proto {
 /// setting comes from the bridge's own flags.
 fn parse_endpoint(ep: &str) -> Result<(Proto, bool), ConfigError> {
     let bad = |why| ConfigError::BadEndpoint { endpoint: ep.to_owned(), why };
-    let (proto, addr) = ep.split_once('/').ok_or_else(|| bad("expected tcp/HOST:PORT or tls/HOST:PORT"))?;
+    let (proto, addr) = ep.split_once('/').ok_or_else(|| bad("expected tcp/, tls/ or quic/ HOST:PORT"))?;
     let proto = match proto {
         "tcp" => Proto::Tcp,
         "tls" => Proto::Tls,
-        _ => return Err(bad("only tcp/ and tls/ endpoints are supported")),
+        "quic" => Proto::Quic,
+        _ => return Err(bad("only tcp/, tls/ and quic/ endpoints are supported")),
     };
     if addr.contains(['#', '?', '/']) || addr.chars().any(char::is_whitespace) {
         return Err(bad("no metadata, configuration or path may follow HOST:PORT"));
@@ -200,8 +206,10 @@ fn check_endpoint(ep: &str, tls: Option<&TlsFiles>) -> Result<(), ConfigError> {
     match parse_endpoint(ep)? {
         (Proto::Tcp, true) => Ok(()),
         (Proto::Tcp, false) => Err(ConfigError::InsecureEndpoint { endpoint: ep.to_owned() }),
-        (Proto::Tls, _) if tls.is_none() => Err(ConfigError::TlsWithoutCertificates { endpoint: ep.to_owned() }),
-        (Proto::Tls, _) => Ok(()),
+        (Proto::Tls | Proto::Quic, _) if tls.is_none() => {
+            Err(ConfigError::TlsWithoutCertificates { endpoint: ep.to_owned() })
+        }
+        (Proto::Tls | Proto::Quic, _) => Ok(()),
     }
 }
 
@@ -226,6 +234,22 @@ impl Keys {
         let k = |s: &str| zenoh::key_expr::KeyExpr::try_from(format!("{prefix}/{s}")).map_err(bad);
         Ok(Keys { scene: k("scene")?, ground: k("ground")?, goal: k("goal")? })
     }
+}
+
+/// What the bridge warns about at start for settings it accepts: `tls/` endpoints, which zenoh
+/// 1.10.2 can drop under load in both directions at once (docs/bridge.md, "Transports").
+pub fn warnings(c: &BridgeConfig) -> Vec<String> {
+    c.listen
+        .iter()
+        .chain(&c.connect)
+        .filter(|ep| ep.starts_with("tls/"))
+        .map(|ep| {
+            format!(
+                "endpoint {ep:?}: zenoh 1.10.2's tls/ links fail under traffic in both directions at once \
+                 (\"handshake not complete\"); use quic/ for the same mutual TLS (docs/bridge.md)"
+            )
+        })
+        .collect()
 }
 
 /// Checks `c` and returns the zenoh configuration for it.
@@ -261,6 +285,10 @@ pub fn zenoh_config(c: &BridgeConfig) -> Result<zenoh::Config, ConfigError> {
     set("connect/retry", "{ period_init_ms: 250, period_max_ms: 1000, period_increase_factor: 2 }".into())?;
     let lease_ms = u64::try_from(c.lease.as_millis()).unwrap_or(u64::MAX);
     set("transport/link/tx/lease", lease_ms.to_string())?;
+    // Requests and their replies are sent blocking (never dropped under a burst); a peer that
+    // stops reading holds a sender at most this long before zenoh closes its session
+    // (default 5 s), so it cannot stall the bridge for the others.
+    set("transport/link/tx/queue/congestion_control/block/wait_before_close", BLOCK_BEFORE_CLOSE_US.to_string())?;
     if let Some(t) = &c.tls {
         for p in [&t.ca, &t.cert, &t.key] {
             std::fs::metadata(p)
@@ -302,9 +330,10 @@ mod tests {
         }
         assert!(matches!(check_endpoint("tls/10.0.0.2:7447", None), Err(ConfigError::TlsWithoutCertificates { .. })));
         assert_eq!(check_endpoint("tls/10.0.0.2:7447", Some(&tls())), Ok(()));
+        assert_eq!(check_endpoint("quic/10.0.0.2:7447", Some(&tls())), Ok(()));
+        assert!(matches!(check_endpoint("quic/127.0.0.1:7447", None), Err(ConfigError::TlsWithoutCertificates { .. })));
         for bad in [
             "udp/127.0.0.1:7447",
-            "quic/127.0.0.1:7447",
             "127.0.0.1:7447",
             "tcp/127.0.0.1",
             "tcp/127.0.0.1:99999",

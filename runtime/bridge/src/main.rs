@@ -101,6 +101,9 @@ fn main() -> ExitCode {
     if let Err(e) = lingo_runtime::ipc::ServiceNames::new(&c.prefix) {
         return refused(&e);
     }
+    for w in lingo_bridge::config::warnings(&c) {
+        eprintln!("lingo-bridge: warn: {w}");
+    }
     let session = match open_session(z) {
         Ok(s) => s,
         Err(e) => {

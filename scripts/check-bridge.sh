@@ -1,0 +1,194 @@
+#!/usr/bin/env bash
+# The zenoh bridge (runtime/bridge, docs/bridge.md) between two hosts: network namespaces joined
+# by a veth pair (scripts/bridge-lib.sh), perception, a client and the client-side bridge on A,
+# the daemon and the daemon-side bridge on B, mutual TLS between the bridges.
+#
+# Checks: the security rule refuses insecure settings (exit 2); a goal across the bridge equals
+# the one asked on B itself bit for bit, and goals reach a watcher on A; malformed and foreign
+# payloads, a request flood and a peer that never reads are counted and survived; a peer with a
+# certificate from another CA, or none, gets nothing; the link cut and restored, and the far
+# bridge killed and restarted: requests in flight fail with bridge-failed, not a hang, and
+# service resumes by itself; then 10,000 requests across the stable link with none lost,
+# duplicated or wrong. Needs root (CI runs as root).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$PWD"
+source scripts/bridge-lib.sh
+
+profile="${PROFILE:-debug}"
+soak="${LINGO_BRIDGE_SOAK:-10000}"
+flag=(); [ "$profile" = release ] && flag=(--release)
+echo "-- build the daemon, lingo, the bridge, its injector and the probe ($profile)"
+cargo build --quiet "${flag[@]}" -p lingo-runtime -p lingo-host-tools -p lingo-bridge --bins
+cargo build --quiet "${flag[@]}" -p lingo-bridge --example inject
+cargo build --quiet "${flag[@]}" -p lingo-tests --bin lingo-tests-bridge-probe
+bin="$root/target/$profile"
+daemon="$bin/lingo-runtime"; lingo="$bin/lingo"; bridge="$bin/lingo-bridge"
+inject="$bin/examples/inject"; probe="$bin/lingo-tests-bridge-probe"
+
+echo "-- the security rule: plain TCP beyond loopback, TLS without certificates, other transports: exit 2"
+refused() {
+    local want="$1"; shift
+    set +e; out="$("$bridge" "$@" 2>&1)"; rc=$?; set -e
+    [ "$rc" = 2 ] || bridge_fail "lingo-bridge $* exited $rc, not 2: $out"
+    grep -q -- "$want" <<< "$out" || bridge_fail "lingo-bridge $*: expected '$want' in: $out"
+    echo "   refused: $out"
+}
+refused "plain TCP beyond loopback" --role daemon --listen tcp/10.77.0.2:7447
+refused "plain TCP beyond loopback" --role daemon --listen tcp/0.0.0.0:7447
+refused "plain TCP beyond loopback" --role client --connect tcp/192.168.1.5:7447
+refused "are all required" --role daemon --listen tls/10.77.0.2:7447
+refused "are all required" --role client --connect quic/10.77.0.2:7447
+refused "only tcp/, tls/ and quic/" --role daemon --listen udp/127.0.0.1:7447
+refused "nothing to listen on" --role daemon
+refused "key prefix" --role daemon --listen tcp/127.0.0.1:7447 --key-prefix 'a/*'
+refused "cannot read" --role daemon --listen tls/127.0.0.1:7447 --tls-ca /nonexistent --tls-cert /nonexistent --tls-key /nonexistent
+
+W="$(mktemp -d /tmp/lingo-bridge-check.XXXXXX)"
+trap bridge_teardown EXIT
+bridge_setup "$W"
+C="$W/certs"
+prefix=lb
+port=7447
+tls_b=(--tls-ca "$C/ca.pem" --tls-cert "$C/b.pem" --tls-key "$C/b.key")
+tls_a=(--tls-ca "$C/ca.pem" --tls-cert "$C/a.pem" --tls-key "$C/a.key")
+scene="$W/scene.json"
+cat > "$scene" <<'EOF'
+{"objects": [
+  {"id": 20, "label": "red cube", "center": [0.20, 0.10], "size": [0.05, 0.05]},
+  {"id": 21, "label": "green ring", "center": [0.50, 0.30], "size": [0.05, 0.05]},
+  {"id": 22, "label": "cyan bowl", "center": [0.85, 0.35], "size": [0.12, 0.12]}
+]}
+EOF
+instruction="put the red cube left of the green ring"
+ask=(--prefix "$prefix" --instruction "$instruction")
+
+echo "-- host B ($B_IP): the daemon, and the daemon-side bridge listening on quic/$B_IP:$port"
+start daemon B "$NB" "$daemon" serve --model "$root/models/lingo-default.onnx" --prefix "$prefix" --grid 32x16 --log-level warn
+start bridge-b B "$NB" "$bridge" --role daemon --prefix "$prefix" --listen "quic/$B_IP:$port" "${tls_b[@]}"
+echo "-- host A ($A_IP): the client-side bridge connecting to it (and listening on A's loopback), perception at 10 Hz"
+start bridge-a A "$NA" "$bridge" --role client --prefix "$prefix" --connect "quic/$B_IP:$port" "${tls_a[@]}" \
+    --listen "tcp/127.0.0.1:$((port + 1))"
+start perception A "$NA" "$lingo" perceive --prefix "$prefix" --scene "$scene" --rate 10 --text
+
+echo "-- the goal across the bridge equals the goal asked on B itself, bit for bit"
+on A "$NA" "$probe" "${ask[@]}" --until-ok-s 60 --first-sequence 1000 > "$W/a.json"
+on B "$NB" "$probe" "${ask[@]}" --first-sequence 2000 > "$W/b.json"
+echo "   A: $(json "$W/a.json" resume.ms) ms to the first goal; reply $(json "$W/a.json" reply)"
+[ "$(json "$W/a.json" ok)" = 1 ] || bridge_fail "no goal across the bridge: $(cat "$W/a.json")"
+[ "$(json "$W/b.json" ok)" = 1 ] || bridge_fail "no goal on B: $(cat "$W/b.json")"
+[ "$(json "$W/a.json" reply)" = "$(json "$W/b.json" reply)" ] || bridge_fail "goals differ: A $(json "$W/a.json" reply) B $(json "$W/b.json" reply)"
+
+echo "-- goals reach a watcher on A"
+start watch A "$NA" "$lingo" watch --prefix "$prefix" --json --count 1
+sleep 1
+on A "$NA" "$probe" "${ask[@]}" --first-sequence 3000 > /dev/null
+for _ in $(seq 1 100); do kill -0 "${PIDS[watch]}" 2>/dev/null || break; sleep 0.1; done
+kill -0 "${PIDS[watch]}" 2>/dev/null && bridge_fail "the watcher on A got no goal"
+wait "${PIDS[watch]}" || bridge_fail "lingo watch failed: $(cat "$W/watch.log")"
+unset "PIDS[watch]"
+grep -q '"request_sequence":3000' "$W/watch.log" || bridge_fail "the watched goal is not request 3000: $(cat "$W/watch.log")"
+
+echo "-- malformed and foreign payloads on every key: counted, answered with errors, survived"
+on A "$NA" "$inject" garbage --connect "quic/$B_IP:$port" --key-prefix "$prefix" --count 50 "${tls_a[@]}" > "$W/garbage.json"
+echo "   to bridge B: $(cat "$W/garbage.json")"
+# Peers do not route for each other: bridge A's goal key is reached through its own listener.
+on A "$NA" "$inject" garbage --connect "tcp/127.0.0.1:$((port + 1))" --key-prefix "$prefix" --count 50 > "$W/garbage-a.json"
+echo "   to bridge A: $(cat "$W/garbage-a.json")"
+sleep 1.5  # the drop lines come at most once per kind and second
+for kind in truncated bad-magic foreign-type wrong-size; do
+    grep -q "dropped \[$kind" "$W/bridge-b.log" || bridge_fail "bridge B did not count $kind: $(tail "$W/bridge-b.log")"
+done
+for kind in truncated bad-magic foreign-type wrong-size; do
+    grep -q "dropped \[$kind.*a goal" "$W/bridge-a.log" || bridge_fail "bridge A did not count $kind goals: $(tail "$W/bridge-a.log")"
+done
+lines="$(grep -c "dropped \[" "$W/bridge-b.log")"
+[ "$lines" -lt 40 ] || bridge_fail "bridge B logged $lines drop lines for 1,000 drops: not rate-limited"
+for p in daemon bridge-a bridge-b; do alive "$p"; done
+
+echo "-- a flood of 2,000 requests at once: each one ends, with the daemon's reply or an error"
+flood() {
+    on A "$NA" "$inject" flood --connect "quic/$B_IP:$port" --key-prefix "$prefix" --count 2000 "${tls_a[@]}" > "$W/flood.json"
+    echo "   $(cat "$W/flood.json")"
+    [ "$(json "$W/flood.json" unanswered)" = 0 ] || bridge_fail "flood: some queries got no answer"
+    for p in daemon bridge-a bridge-b; do alive "$p"; done
+}
+flood
+echo "-- peers that connect and never read (a stalled subscriber on B, an idle TCP connection to A), while requests go on"
+start stall A "$NA" "$inject" stall --connect "quic/$B_IP:$port" --key-prefix "$prefix" --seconds 60 "${tls_a[@]}"
+start idle A "$NA" "$inject" idle --tcp "127.0.0.1:$((port + 1))" --seconds 60
+sleep 3
+on A "$NA" "$probe" "${ask[@]}" --requests 50 --first-sequence 4000 > "$W/idle.json"
+[ "$(json "$W/idle.json" ok)" = 50 ] || bridge_fail "requests beside peers that never read: $(cat "$W/idle.json")"
+stop idle KILL
+stop stall KILL
+
+echo "-- a peer with a certificate from another CA, or none: it gets nothing"
+start bridge-rogue C "$NA" "$bridge" --role client --prefix "$prefix" --connect "quic/$B_IP:$port" \
+    --tls-ca "$C/ca.pem" --tls-cert "$C/rogue.pem" --tls-key "$C/rogue.key"
+sleep 2
+on C "$NA" "$probe" "${ask[@]}" --requests 3 --first-sequence 5000 > "$W/rogue.json"
+echo "   rogue client: $(cat "$W/rogue.json" | cut -c1-200)"
+[ "$(json "$W/rogue.json" ok)" = 0 ] && [ "$(json "$W/rogue.json" bridge_failed)" = 3 ] \
+    || bridge_fail "a bridge with a rogue certificate got through: $(cat "$W/rogue.json")"
+stop bridge-rogue
+on A "$NA" "$inject" query --connect "quic/$B_IP:$port" --key-prefix "$prefix" --tls-ca "$C/ca.pem" > "$W/nocert.json" 2>&1 || true
+echo "   no client certificate: $(tail -1 "$W/nocert.json")"
+grep -q '"replies": 0' "$W/nocert.json" || bridge_fail "a peer without a certificate got a reply: $(cat "$W/nocert.json")"
+
+# inflight NAME FIRST_SEQ FAULT RESTORE: 300 requests from A in the background; FAULT after 1 s,
+# RESTORE 3 s later; every request must end with a goal or bridge-failed (none lost, none wrong),
+# some with bridge-failed; then service must resume by itself.
+inflight() {
+    local name="$1" first="$2" fault="$3" restore="$4"
+    on A "$NA" "$probe" "${ask[@]}" --requests 300 --top-k 0 --first-sequence "$first" > "$W/$name.json" &
+    local p=$!
+    sleep 1
+    eval "$fault"
+    local t0; t0=$(date +%s%N)
+    sleep 3
+    eval "$restore"
+    wait "$p" || bridge_fail "$name: the probe failed"
+    echo "   during: $(cut -c1-300 "$W/$name.json")"
+    [ "$(json "$W/$name.json" lost)" = 0 ] && [ "$(json "$W/$name.json" wrong)" = 0 ] && [ "$(json "$W/$name.json" other_errors)" = 0 ] \
+        || bridge_fail "$name: lost, wrong or unexpected replies"
+    [ "$(json "$W/$name.json" bridge_failed)" -gt 0 ] || bridge_fail "$name: no request failed while the fault lasted"
+    [ $(( $(json "$W/$name.json" ok) + $(json "$W/$name.json" bridge_failed) )) = 300 ] || bridge_fail "$name: replies missing"
+    on A "$NA" "$probe" "${ask[@]}" --until-ok-s 60 --requests 10 --first-sequence $((first + 1000)) > "$W/$name-after.json"
+    echo "   after: resumed $(json "$W/$name-after.json" resume.ms) ms after the probe began ($(json "$W/$name-after.json" resume.tries) tries)"
+    [ "$(json "$W/$name-after.json" ok)" = 10 ] || bridge_fail "$name: not resumed: $(cat "$W/$name-after.json")"
+    [ "$(json "$W/$name-after.json" reply)" = "$(json "$W/b.json" reply)" ] \
+        || bridge_fail "$name: another goal after the fault"
+}
+
+echo "-- the link cut for 3 s under load, then restored: in-flight requests end with bridge-failed, service resumes"
+inflight cut 6000 'ip -n "$NA" link set "$VA" down' 'ip -n "$NA" link set "$VA" up'
+
+echo "-- the far bridge killed (SIGKILL) under load and restarted 3 s later: the same"
+# Restarted with a queue of 16, so that the next flood overflows it.
+inflight killed 8000 'stop bridge-b KILL' \
+    'start bridge-b B "$NB" "$bridge" --role daemon --prefix "$prefix" --listen "quic/$B_IP:$port" "${tls_b[@]}" --queue 16'
+
+echo "-- a flood of 2,000 requests beyond the daemon-side queue of 16: the overflow answered and counted"
+flood
+[ "$(json "$W/flood.json" error_replies)" -gt 0 ] || bridge_fail "flood: the queue of 16 never overflowed"
+sleep 1
+grep -q "dropped \[queue-full" "$W/bridge-b.log" || bridge_fail "bridge B did not count queue-full"
+
+echo "-- $soak requests across the stable link: none lost, duplicated or wrong"
+on A "$NA" "$probe" "${ask[@]}" --requests "$soak" --top-k 0 --first-sequence 100000 > "$W/soak.json"
+echo "   $(cat "$W/soak.json" | cut -c1-240)"
+for k in lost wrong bridge_failed other_errors; do
+    [ "$(json "$W/soak.json" $k)" = 0 ] || bridge_fail "soak: $k = $(json "$W/soak.json" $k)"
+done
+[ "$(json "$W/soak.json" ok)" = "$soak" ] || bridge_fail "soak: not every request got a goal"
+for p in daemon bridge-a bridge-b perception; do alive "$p"; done
+
+echo "-- SIGTERM stops both bridges with status 0 and their counts"
+for p in bridge-a bridge-b; do
+    pid="${PIDS[$p]}"; kill -TERM "$pid"
+    wait "$pid" || bridge_fail "$p exited with status $? on SIGTERM"
+    unset "PIDS[$p]"
+    echo "   $p: $(grep 'stopped:' "$W/$p.log" | tail -1 | sed 's/^lingo-bridge: info: //')"
+done
+echo "bridge checks passed"

@@ -1,0 +1,165 @@
+//! `lingo-tests-bridge-probe`: the client of scripts/check-bridge.sh. Sends `--requests`
+//! grounding requests (text parsed by the rules parser, embedded with the default encoder) over
+//! iceoryx2 under `--prefix`, one after another, and prints one JSON line: how many came back
+//! with a goal, with `bridge-failed`, with another code, how many timed out, how many were
+//! wrong (a reply naming another request, a second reply to one request, or a goal differing
+//! from the first one), the round trip's p50 and p99, and the first reply's goal fields as
+//! bit patterns. `--until-ok-s S` first retries (each try counted apart) until a goal comes
+//! back, for at most S seconds, and reports how long that took: the time to resume after a
+//! fault.
+
+use std::collections::HashSet;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use lingo_host_tools::encoders::load_by_id;
+use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, fill_request};
+use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_runtime::ipc::{Endpoint, ErrorCode, GroundClient, GroundReply, IpcError};
+
+#[derive(Parser, Debug)]
+#[command(name = "lingo-tests-bridge-probe")]
+struct Args {
+    /// Service-name prefix.
+    #[arg(long)]
+    prefix: String,
+    /// The instruction every request carries.
+    #[arg(long, default_value = "put the cyan bowl above the chocolate and left of the silver spoon")]
+    instruction: String,
+    /// Requests to send.
+    #[arg(long, default_value_t = 1)]
+    requests: u64,
+    /// Ranked alternatives asked for.
+    #[arg(long, default_value_t = 3)]
+    top_k: u32,
+    /// Per-request timeout, milliseconds.
+    #[arg(long, default_value_t = 10_000)]
+    timeout_ms: u64,
+    /// Before the measured requests, retry until one gets a goal, for at most this long.
+    #[arg(long)]
+    until_ok_s: Option<f64>,
+    /// The first sequence number (each probe run should use its own range).
+    #[arg(long, default_value_t = 1)]
+    first_sequence: u64,
+}
+
+/// The goal fields that must agree bit for bit, as hex bit patterns.
+fn goal_bits(r: &GroundReply) -> serde_json::Value {
+    let f = |v: f32| format!("{:08x}", v.to_bits());
+    let alts: Vec<serde_json::Value> = r
+        .alternatives
+        .iter()
+        .take(r.alternative_count.min(8) as usize)
+        .map(|a| serde_json::json!([f(a.xy[0]), f(a.xy[1]), f(a.log_density), f(a.mass_share)]))
+        .collect();
+    serde_json::json!({
+        "goal": [f(r.goal[0]), f(r.goal[1])],
+        "log_density": f(r.log_density),
+        "entropy": f(r.entropy),
+        "cell": r.cell,
+        "step_count": r.step_count,
+        "flags": r.flags,
+        "source_id": r.source_id,
+        "alternatives": alts,
+    })
+}
+
+fn percentile(sorted: &[u64], p: f64) -> u64 {
+    if sorted.is_empty() {
+        return 0;
+    }
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    lingo_runtime::ipc::set_iceoryx2_log_level(lingo_runtime::ipc::IceoryxLogLevel::Error);
+    let ep = Endpoint::new(&a.prefix, &format!("lingo-bridge-probe-{}", std::process::id())).context("endpoint")?;
+    let enc = load_by_id(DEFAULT_ENCODER)?;
+    let parse = RulesParser.parse(&a.instruction)?;
+    let rels = embed_relations(&parse, enc.as_ref())?;
+    let client = GroundClient::new(&ep)?;
+    let timeout = Duration::from_millis(a.timeout_ms);
+    let mut seq = a.first_sequence;
+
+    let mut resume = serde_json::Value::Null;
+    if let Some(limit) = a.until_ok_s {
+        let start = Instant::now();
+        let mut tries = 0u64;
+        let mut last: String;
+        loop {
+            tries += 1;
+            match client.request(|r| fill_request(&rels, enc.as_ref(), seq, a.top_k, r), timeout) {
+                Ok(r) if r.is_ok() => break,
+                Ok(r) => last = format!("{}: {}", r.code().map_or("?", ErrorCode::name), r.message.display()),
+                Err(IpcError::Timeout { .. }) => last = "timeout".into(),
+                Err(e) => return Err(e.into()),
+            }
+            seq += 1;
+            if start.elapsed().as_secs_f64() > limit {
+                bail!("no goal within {limit} s ({tries} tries; last: {last})");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        seq += 1;
+        resume = serde_json::json!({ "tries": tries, "ms": start.elapsed().as_millis() as u64 });
+    }
+
+    let (mut ok, mut bridge_failed, mut other, mut lost, mut wrong) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    let mut seen = HashSet::new();
+    let mut first: Option<serde_json::Value> = None;
+    let mut last_error = String::new();
+    let mut rtt_us = Vec::with_capacity(a.requests as usize);
+    for _ in 0..a.requests {
+        let t = Instant::now();
+        let r = client.request(|r| fill_request(&rels, enc.as_ref(), seq, a.top_k, r), timeout);
+        let us = t.elapsed().as_micros() as u64;
+        match r {
+            Ok(r) => {
+                if r.request_sequence != seq || !seen.insert(r.request_sequence) {
+                    wrong += 1;
+                    eprintln!("request {seq}: a reply for {}", r.request_sequence);
+                } else if r.is_ok() {
+                    ok += 1;
+                    rtt_us.push(us);
+                    let bits = goal_bits(&r);
+                    if *first.get_or_insert_with(|| bits.clone()) != bits {
+                        wrong += 1;
+                        eprintln!("request {seq}: another goal {bits}");
+                    }
+                } else {
+                    if r.code() == Some(ErrorCode::BridgeFailed) {
+                        bridge_failed += 1;
+                    } else {
+                        other += 1;
+                    }
+                    last_error = format!("{}: {}", r.code().map_or("?", ErrorCode::name), r.message.display());
+                }
+            }
+            Err(IpcError::Timeout { .. }) => lost += 1,
+            Err(e) => return Err(e).with_context(|| format!("request {seq}")),
+        }
+        seq += 1;
+    }
+    rtt_us.sort_unstable();
+    println!(
+        "{}",
+        serde_json::json!({
+            "requests": a.requests,
+            "ok": ok,
+            "bridge_failed": bridge_failed,
+            "other_errors": other,
+            "lost": lost,
+            "wrong": wrong,
+            "last_error": last_error,
+            "p50_us": percentile(&rtt_us, 0.5),
+            "p99_us": percentile(&rtt_us, 0.99),
+            "resume": resume,
+            "next_sequence": seq,
+            "reply": first,
+        })
+    );
+    Ok(())
+}
