@@ -22,6 +22,9 @@ echo "-- build the daemon, lingo, the bridge, its injector and the probe ($profi
 cargo build --quiet "${flag[@]}" -p lingo-runtime -p lingo-host-tools -p lingo-bridge --bins
 cargo build --quiet "${flag[@]}" -p lingo-bridge --example inject
 cargo build --quiet "${flag[@]}" -p lingo-tests --bin lingo-tests-bridge-probe
+if cargo tree -p lingo-bridge -e normal --prefix none | grep -q '^tract'; then
+    bridge_fail "lingo-bridge compiles tract: it must depend on lingo-runtime's ipc feature only"
+fi
 bin="$root/target/$profile"
 daemon="$bin/lingo-runtime"; lingo="$bin/lingo"; bridge="$bin/lingo-bridge"
 inject="$bin/examples/inject"; probe="$bin/lingo-tests-bridge-probe"

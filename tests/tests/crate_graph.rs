@@ -29,6 +29,21 @@ const FORBIDDEN: &[(&str, &[&str], &str)] = &[
         "the runtime needs neither the benchmark suite nor training",
     ),
     (
+        "lingo-runtime",
+        &["lingo-bridge"],
+        "the daemon and the IPC clients never compile zenoh: the bridge is a crate of its own",
+    ),
+    (
+        "lingo-host-tools",
+        &["lingo-bridge"],
+        "the daemon and the IPC clients never compile zenoh: the bridge is a crate of its own",
+    ),
+    (
+        "lingo-bridge",
+        &["lingo-host-tools", "lingo-export", "lingo-suite"],
+        "the bridge carries layouts: lingo-runtime (ipc feature only; scripts/check-bridge.sh checks that no tract is built)",
+    ),
+    (
         "lingo-encoders",
         &["lingo-runtime", "lingo-export", "lingo-host-tools"],
         "the encoders crate sits below runtime, export and the CLI",
