@@ -172,6 +172,10 @@ echo "-- the far bridge killed (SIGKILL) under load and restarted 3 s later: the
 inflight killed 8000 'stop bridge-b KILL' \
     'start bridge-b B "$NB" "$bridge" --role daemon --prefix "$prefix" --listen "quic/$B_IP:$port" "${tls_b[@]}" --queue 16'
 
+echo "-- the daemon stopped under load and started again 3 s later: the same"
+inflight daemon 10000 'stop daemon' \
+    'start daemon B "$NB" "$daemon" serve --model "$root/models/lingo-default.onnx" --prefix "$prefix" --grid 32x16 --log-level warn'
+
 echo "-- a flood of 2,000 requests beyond the daemon-side queue of 16: the overflow answered and counted"
 flood
 [ "$(json "$W/flood.json" error_replies)" -gt 0 ] || bridge_fail "flood: the queue of 16 never overflowed"

@@ -23,6 +23,9 @@ echo "== workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
 
+echo "== the zenoh bridge between two hosts (network namespaces, mutual TLS): goals bit-identical, faults, bad peers, 10k soak"
+bash scripts/check-bridge.sh
+
 echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
 # The binary the workspace tests above already built (same features, so nothing recompiles).
 LINGO=target/debug/lingo bash scripts/bench-smoke.sh
