@@ -25,13 +25,7 @@ bridge_setup "$W"
 C="$W/certs"
 prefix=lb
 scene="$W/scene.json"
-cat > "$scene" <<'EOF'
-{"objects": [
-  {"id": 20, "label": "red cube", "center": [0.20, 0.10], "size": [0.05, 0.05]},
-  {"id": 21, "label": "green ring", "center": [0.50, 0.30], "size": [0.05, 0.05]},
-  {"id": 22, "label": "cyan bowl", "center": [0.85, 0.35], "size": [0.12, 0.12]}
-]}
-EOF
+bridge_scene "$scene"
 ask=(--prefix "$prefix" --instruction "put the red cube left of the green ring" --top-k "$top_k")
 
 start daemon B "$NB" "$bin/lingo-runtime" serve --model "$root/models/lingo-default.onnx" --prefix "$prefix" --grid "$grid" --log-level warn

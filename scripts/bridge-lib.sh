@@ -59,6 +59,18 @@ bridge_certs() {
     done
 }
 
+# bridge_scene FILE: the scene both scripts publish (three objects, 5 cm and larger, so that a
+# 32 x 16 grid's 3.1 cm cells pass the resolution contract and the debug daemon answers fast).
+bridge_scene() {
+    cat > "$1" <<'EOF'
+{"objects": [
+  {"id": 20, "label": "red cube", "center": [0.20, 0.10], "size": [0.05, 0.05]},
+  {"id": 21, "label": "green ring", "center": [0.50, 0.30], "size": [0.05, 0.05]},
+  {"id": 22, "label": "cyan bowl", "center": [0.85, 0.35], "size": [0.12, 0.12]}
+]}
+EOF
+}
+
 # on SIDE NS CMD...: runs CMD in namespace NS with the working directory of SIDE (its
 # iceoryx2 domain). NS "-" runs it outside the namespaces (loopback runs).
 on() {

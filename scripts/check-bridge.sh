@@ -56,13 +56,7 @@ port=7447
 tls_b=(--tls-ca "$C/ca.pem" --tls-cert "$C/b.pem" --tls-key "$C/b.key")
 tls_a=(--tls-ca "$C/ca.pem" --tls-cert "$C/a.pem" --tls-key "$C/a.key")
 scene="$W/scene.json"
-cat > "$scene" <<'EOF'
-{"objects": [
-  {"id": 20, "label": "red cube", "center": [0.20, 0.10], "size": [0.05, 0.05]},
-  {"id": 21, "label": "green ring", "center": [0.50, 0.30], "size": [0.05, 0.05]},
-  {"id": 22, "label": "cyan bowl", "center": [0.85, 0.35], "size": [0.12, 0.12]}
-]}
-EOF
+bridge_scene "$scene"
 instruction="put the red cube left of the green ring"
 ask=(--prefix "$prefix" --instruction "$instruction")
 
