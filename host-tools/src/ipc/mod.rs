@@ -261,10 +261,13 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
         })?;
     if !reply.is_ok() {
         let code = reply.code().map_or_else(|| format!("error {}", reply.error), |c| c.to_string());
-        return Err(refusal(
-            reply.code(),
-            format!("the daemon refused the request: {code}: {}", reply.message.display()),
-        ));
+        // A bridge (docs/bridge.md), not the daemon, answers bridge-failed.
+        let who = if reply.code() == Some(ErrorCode::BridgeFailed) {
+            "the bridge could not carry the request"
+        } else {
+            "the daemon refused the request"
+        };
+        return Err(refusal(reply.code(), format!("{who}: {code}: {}", reply.message.display())));
     }
     if reply.request_sequence != sequence {
         return Err(failure(anyhow::anyhow!(
