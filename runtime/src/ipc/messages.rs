@@ -730,7 +730,7 @@ mod tests {
         for c in ErrorCode::ALL {
             assert_eq!(ErrorCode::from_u32(c as u32), Some(c));
         }
-        assert_eq!(ErrorCode::from_u32(13), None);
+        assert_eq!(ErrorCode::from_u32(14), None);
         let mut r = GroundReply::boxed_zeroed();
         r.alternative_count = 2;
         r.set_error(ErrorCode::StaleScene, "old");
