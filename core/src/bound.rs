@@ -24,6 +24,7 @@
 //! scan (exact by definition) for problems outside them.
 
 use crate::geometry::Aabb;
+use crate::lanes::{self, LANES, Lanes};
 use crate::mixture::{MAX_COMPONENTS, MAX_STEPS, Prepared};
 use crate::polar::{Kernel, log_sum_exp};
 
@@ -155,11 +156,81 @@ pub(crate) fn eval_unless_below(prepared: &Prepared, x: f32, y: f32, tails: &Tai
             *slot = k.eval(x, y);
         }
         total += log_sum_exp(&v[..ks.len()]);
-        if total + REL_TOTAL * total.abs() + tails[i + 1] < best {
+        if step_margin(total, tails[i + 1]) < best {
             return None;
         }
     }
     Some(total)
+}
+
+/// The early-exit test's upper bound of a cell's value from its partial sum `total` over the
+/// first steps and the bound `tail` of the others: the one rule of [`eval_unless_below`] and
+/// [`eval_group`].
+#[inline(always)]
+fn step_margin(total: f32, tail: f32) -> f32 {
+    total + REL_TOTAL * total.abs() + tail
+}
+
+/// `!(a < b)`: the early-exit test passed (NaN never exits, as in [`eval_unless_below`]).
+#[inline(always)]
+fn not_below(a: f32, b: f32) -> bool {
+    a.partial_cmp(&b) != Some(core::cmp::Ordering::Less)
+}
+
+/// The values of [`eval_group`]'s lanes and, per lane, the smallest early-exit bound met on
+/// the way (`step_margin` after each step).
+pub(crate) struct Group {
+    pub(crate) values: Lanes,
+    pub(crate) margins: Lanes,
+}
+
+impl Group {
+    /// Lane `l`'s value as [`eval_unless_below`] with the limit `best` returns it: `None`
+    /// exactly when one of the lane's early-exit bounds is below `best`. Any `best` at least
+    /// the `limit` the group was evaluated with gives the scalar answer, so callers may raise
+    /// their limit lane by lane as the scalar loop would have.
+    #[inline(always)]
+    pub(crate) fn value(&self, l: usize, best: f32) -> Option<f32> {
+        not_below(self.margins[l], best).then_some(self.values[l])
+    }
+}
+
+/// [`eval_unless_below`] for the first `count` lanes of `(xs, ys)` at once (`crate::lanes`):
+/// every step is evaluated for every lane, and the walk over the steps stops once each of the
+/// `count` lanes is proved below `limit`, in which case the result is `None` (each lane's
+/// scalar answer would have been `None` too). Otherwise [`Group::value`] gives each lane's
+/// scalar answer, bit for bit.
+#[inline]
+pub(crate) fn eval_group(
+    prepared: &Prepared,
+    xs: &Lanes,
+    ys: &Lanes,
+    count: usize,
+    tails: &Tails,
+    limit: f32,
+) -> Option<Group> {
+    let mut total = [0.0f32; LANES];
+    let mut margins = [f32::INFINITY; LANES];
+    let mut v: lanes::StepValues = [[0.0; LANES]; MAX_COMPONENTS];
+    for (i, ks) in prepared.steps.iter().enumerate() {
+        for (row, k) in v.iter_mut().zip(ks.iter()) {
+            *row = lanes::kernel(k, xs, ys);
+        }
+        let lse = lanes::log_sum_exp(&v[..ks.len()]);
+        let mut live = false;
+        for l in 0..LANES {
+            total[l] += lse[l];
+            let c = step_margin(total[l], tails[i + 1]);
+            if c < margins[l] {
+                margins[l] = c;
+            }
+            live |= l < count && not_below(margins[l], limit);
+        }
+        if !live {
+            return None;
+        }
+    }
+    Some(Group { values: total, margins })
 }
 
 /// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs); with

@@ -14,6 +14,7 @@ mod bound;
 mod error;
 mod geometry;
 mod grid;
+mod lanes;
 pub mod mathf;
 mod mixture;
 mod polar;
@@ -25,11 +26,12 @@ mod scene;
 pub mod wire;
 
 pub use argmax::{
-    Goal, GoalSearch, MASS_EPS, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, argmax, argmax_dense, entropy,
+    Goal, GoalSearch, MASS_EPS, MAX_GOALS, PlacementMask, RankedGoal, SEARCH_LANES, SearchOptions, argmax, argmax_dense,
+    entropy,
     goal_search, top_k,
 };
 #[doc(hidden)]
-pub use argmax::{entropy_dense, goal_search_dense, testkit, top_k_dense};
+pub use argmax::{entropy_dense, goal_search_dense, goal_search_scalar, testkit, top_k_dense};
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 pub use error::{ArgmaxError, CapacityError, Field, GridError, MixtureError, ValueError};

@@ -23,10 +23,24 @@ pub fn exp(x: f32) -> f32 {
     if x > 88.72 {
         return f32::INFINITY;
     }
+    exp_in_range(x)
+}
+
+/// Whether [`exp`] takes its polynomial path (`exp_in_range`) for `x`.
+#[inline(always)]
+pub(crate) fn exp_takes_polynomial(x: f32) -> bool {
+    (-87.33..=88.72).contains(&x)
+}
+
+/// [`exp`]'s polynomial path, for `-87.33 <= x <= 88.72`: the one formula that the scalar
+/// `exp` and the lanes of `crate::lanes` both run, so their results agree bit for bit.
+#[inline(always)]
+pub(crate) fn exp_in_range(x: f32) -> f32 {
     // x = n ln2 + r, |r| <= ln2 / 2. n = x log2(e) rounded to an integer (ties to even) by
     // adding and subtracting 1.5 * 2^23: two instructions, where `roundf` is an integer
     // routine on a Cortex-M4F; |x log2 e| < 128, far inside the trick's range.
-    let n = (x * LOG2_E + ROUND_MAGIC) - ROUND_MAGIC;
+    let shifted = x * LOG2_E + ROUND_MAGIC;
+    let n = shifted - ROUND_MAGIC;
     let r = (x - n * LN2_HI) - n * LN2_LO;
     // Taylor to degree 7 on |r| <= 0.347: truncation error < 2e-8 relative.
     let p = 1.0
@@ -35,7 +49,10 @@ pub fn exp(x: f32) -> f32 {
                 + r * (1.0 / 6.0
                     + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
     // Scale by 2^n in two halves so that n = 128 or n = -126 do not overflow the exponent field.
-    let n = n as i32;
+    // `shifted` lies in [2^23, 2^24), where the unit in the last place is 1, so its bits are
+    // those of 1.5 * 2^23 plus n: the integer n without a float-to-integer conversion (which
+    // would not vectorise in `crate::lanes`).
+    let n = shifted.to_bits() as i32 - ROUND_MAGIC.to_bits() as i32;
     let h = n / 2;
     let s1 = f32::from_bits(((h + 127) as u32) << 23);
     let s2 = f32::from_bits(((n - h + 127) as u32) << 23);
@@ -54,6 +71,13 @@ pub fn ln(x: f32) -> f32 {
     if x == f32::INFINITY {
         return x;
     }
+    ln_positive(x)
+}
+
+/// [`ln`] for finite `x > 0` (subnormals included): the one formula that the scalar `ln` and
+/// the lanes of `crate::lanes` both run.
+#[inline(always)]
+pub(crate) fn ln_positive(x: f32) -> f32 {
     let mut bits = x.to_bits();
     let mut e: i32 = 0;
     if bits < 0x0080_0000 {
@@ -216,6 +240,24 @@ mod tests {
             let (s, c) = sin_cos(x);
             let (ws, wc) = ((x as f64).sin(), (x as f64).cos());
             assert!((s as f64 - ws).abs() < 2e-6 && (c as f64 - wc).abs() < 2e-6, "sin_cos({x}) = ({s}, {c})");
+        }
+    }
+
+    #[test]
+    fn exp_reads_the_integer_from_the_bits() {
+        // The integer part of the range reduction, read from the bits of the shifted value,
+        // is the rounded float converted to an integer, over the whole polynomial range.
+        let mut x = -87.33f32;
+        let step = (88.72f32 + 87.33) / 2_000_000.0;
+        while x <= 88.72 {
+            let shifted = x * LOG2_E + ROUND_MAGIC;
+            let from_bits = shifted.to_bits() as i32 - ROUND_MAGIC.to_bits() as i32;
+            assert_eq!(from_bits, (shifted - ROUND_MAGIC) as i32, "x = {x}");
+            x += step;
+        }
+        for x in [-87.33f32, 88.72, 0.0, -0.0, 0.346, -0.347, 0.5 * core::f32::consts::LN_2] {
+            let shifted = x * LOG2_E + ROUND_MAGIC;
+            assert_eq!(shifted.to_bits() as i32 - ROUND_MAGIC.to_bits() as i32, (shifted - ROUND_MAGIC) as i32);
         }
     }
 

@@ -201,7 +201,14 @@ impl Kernel {
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
         let dx = x - self.cx;
         let dy = y - self.cy;
-        let r = crate::mathf::sqrt(dx * dx + dy * dy);
+        self.eval_at(dx, dy, crate::mathf::sqrt(dx * dx + dy * dy))
+    }
+
+    /// The rest of [`Kernel::eval`] from the offset `(dx, dy)` to the centre and its length
+    /// `r = sqrt(dx dx + dy dy)`: shared with the lanes of `crate::lanes`, which take the
+    /// square roots of several cells at once.
+    #[inline(always)]
+    pub(crate) fn eval_at(&self, dx: f32, dy: f32, r: f32) -> f32 {
         let (ux, uy) = if r > 0.0 { (dx / r, dy / r) } else { (1.0, 0.0) };
         let z = (r - self.mu_d) * self.inv_sigma;
         let du = ux - self.mx;

@@ -10,7 +10,7 @@ use lingo_core::rng::SplitMix64;
 use lingo_core::testkit::Realistic;
 use lingo_core::{
     Aabb, ArgmaxError, Combination, Goal, Grid, MAX_GOALS, Mixture, PlacementMask, Point, PolarComponent, RankedGoal,
-    SearchOptions, Vector, argmax, argmax_dense, entropy, entropy_dense, goal_search, goal_search_dense, top_k,
+    SearchOptions, Vector, argmax, argmax_dense, entropy, entropy_dense, goal_search, goal_search_dense, goal_search_scalar, top_k,
     top_k_dense,
 };
 use proptest::prelude::*;
@@ -81,6 +81,18 @@ fn check_entropy(p: &Problem) -> Result<(), TestCaseError> {
 /// reference's.
 fn check_goal_search(p: &Problem, options: &SearchOptions) -> Result<(), TestCaseError> {
     let fast = goal_search(&p.comb, &p.grid, p.mask.as_ref(), options);
+    // Cells evaluated several at a time (the host's lanes) and one at a time (firmware) give
+    // the same bits: goals, shares and entropy.
+    let scalar = goal_search_scalar(&p.comb, &p.grid, p.mask.as_ref(), options);
+    prop_assert_eq!(format!("{fast:?}"), format!("{scalar:?}"), "lanes and scalar paths differ");
+    if let (Ok(a), Ok(b)) = (&fast, &scalar) {
+        let bits = |g: &lingo_core::GoalSearch| {
+            let mut v: Vec<u32> = vec![g.goal.log_density.to_bits(), g.entropy.map_or(0, f32::to_bits)];
+            v.extend(g.alternatives.iter().flat_map(|r| [r.goal.log_density.to_bits(), r.mass_share.to_bits()]));
+            v
+        };
+        prop_assert_eq!(bits(a), bits(b));
+    }
     let dense = goal_search_dense(&p.comb, &p.grid, p.mask.as_ref(), options);
     let (f, d) = match (&fast, &dense) {
         (Ok(f), Ok(d)) => (f, d),

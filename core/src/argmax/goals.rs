@@ -37,8 +37,14 @@ use core::cell::Cell;
 use crate::bound;
 use crate::error::ArgmaxError;
 use crate::grid::Grid;
+use crate::lanes;
 use crate::mathf::{self, CompensatedSum};
 use crate::mixture::{Combination, Prepared};
+
+/// How many cells the grid searches evaluate at once on this target: 8 on x86_64 and aarch64
+/// hosts (SSE / NEON square roots, the rest vectorised by the compiler), 1 elsewhere
+/// (firmware). Either way every value is the scalar one, bit for bit.
+pub const SEARCH_LANES: usize = if lanes::ENABLED { lanes::LANES } else { 1 };
 
 /// The mass the bounded pass may leave out, relative to the normaliser (see the module docs).
 pub const MASS_EPS: f32 = 2e-5;
@@ -86,19 +92,42 @@ pub fn goal_search(
     mask: Option<&PlacementMask>,
     options: &SearchOptions,
 ) -> Result<GoalSearch, ArgmaxError> {
+    search_with(comb, grid, mask, options, lanes::ENABLED)
+}
+
+/// [`goal_search`] with every cell evaluated one at a time, as on targets without the lanes
+/// (`crate::lanes::ENABLED`): the same bits, kept for tests and for benchmarks that compare the
+/// two paths in one run.
+#[doc(hidden)]
+pub fn goal_search_scalar(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    search_with(comb, grid, mask, options, false)
+}
+
+fn search_with(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+    lanes: bool,
+) -> Result<GoalSearch, ArgmaxError> {
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
         return wild(comb, grid, mask, options);
     }
-    let goal = best_of(&prepared, grid, mask)?;
+    let goal = best_of(&prepared, grid, mask, lanes)?;
     let sep2 = if options.top_k > 0 { top_k_args(options.top_k, options.min_separation)? } else { 0.0 };
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     if options.top_k > 0 {
         // The goal is the best cell with nothing excluded: the first alternative.
         let _ = goals.push(goal);
         while goals.len() < options.top_k {
-            match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2 }).run() {
+            match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2, lanes }).run() {
                 // `top_k <= MAX_GOALS`, so this push cannot fail.
                 Some(g) => {
                     let _ = goals.push(g);
@@ -111,7 +140,7 @@ pub fn goal_search(
     if goals.is_empty() && !options.entropy {
         return Ok(out);
     }
-    let sums = bounded_mass(&prepared, grid, mask, goal.log_density, &goals, sep2);
+    let sums = bounded_mass(&prepared, grid, mask, goal.log_density, &goals, sep2, lanes);
     for (g, d) in goals.iter().zip(sums.discs.iter()) {
         let _ = out.alternatives.push(RankedGoal { goal: *g, mass_share: (d / sums.s).min(1.0) });
     }
@@ -178,6 +207,7 @@ fn bounded_mass(
     m: f32,
     goals: &[Goal],
     sep2: f32,
+    lanes: bool,
 ) -> Sums {
     let gap = mass_gap(grid);
     // Until the first cell is in, S >= 1 (the maximum cell's own e^0) is the lower bound.
@@ -189,7 +219,7 @@ fn bounded_mass(
     const RAISE: f32 = 0.25;
     let mut raised_at = 1.0f32;
     let step = mathf::exp(RAISE);
-    for_each_live_cell(prepared, grid, mask, &threshold, |p, v| {
+    for_each_live_cell(prepared, grid, mask, &threshold, lanes, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }

@@ -12,9 +12,10 @@ mod goals;
 mod search;
 pub mod testkit;
 
-pub use goals::{GoalSearch, MASS_EPS, SearchOptions, goal_search, goal_search_dense};
+pub use goals::{GoalSearch, MASS_EPS, SEARCH_LANES, SearchOptions, goal_search, goal_search_dense, goal_search_scalar};
 
 use crate::bound;
+use crate::lanes;
 use crate::error::{ArgmaxError, Field, ValueError, finite};
 use crate::geometry::{Aabb, Point, Vector};
 use crate::grid::{Cell, Grid};
@@ -166,12 +167,18 @@ pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> 
     if !bound::tame(&prepared, &grid.workspace()) {
         return argmax_dense(comb, grid, mask);
     }
-    best_of(&prepared, grid, mask)
+    best_of(&prepared, grid, mask, lanes::ENABLED)
 }
 
-/// The search of [`argmax`] on a prepared tame problem, with the dense path's errors.
-pub(crate) fn best_of(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
-    match (Search { prepared, grid, mask, exclude: &[], sep2: 0.0 }).run() {
+/// The search of [`argmax`] on a prepared tame problem, with the dense path's errors; `lanes`
+/// evaluates cells several at a time (`crate::lanes`), with the same result.
+pub(crate) fn best_of(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    lanes: bool,
+) -> Result<Goal, ArgmaxError> {
+    match (Search { prepared, grid, mask, exclude: &[], sep2: 0.0, lanes }).run() {
         Some(g) => Ok(g),
         None if any_allowed(grid, mask) => Err(ArgmaxError::ZeroDensity),
         None => Err(ArgmaxError::NoFeasibleCell),
@@ -215,7 +222,7 @@ pub fn top_k(
     }
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
-        match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2 }).run() {
+        match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2, lanes: lanes::ENABLED }).run() {
             Some(g) => {
                 // `k <= MAX_GOALS`, so this push cannot fail.
                 let _ = goals.push(g);
@@ -232,7 +239,7 @@ pub fn top_k(
     let mut total = CompensatedSum::new();
     let mut disc = [CompensatedSum::new(); MAX_GOALS];
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, &threshold, |p, v| {
+    for_each_live_cell(&prepared, grid, mask, &threshold, lanes::ENABLED, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
@@ -364,10 +371,10 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
     if !bound::tame(&prepared, &grid.workspace()) {
         return entropy_dense(comb, grid, mask);
     }
-    let m = best_of(&prepared, grid, mask)?.log_density;
+    let m = best_of(&prepared, grid, mask, lanes::ENABLED)?.log_density;
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, &threshold, |_, v| {
+    for_each_live_cell(&prepared, grid, mask, &threshold, lanes::ENABLED, |_, v| {
         if v == f32::NEG_INFINITY {
             return;
         }

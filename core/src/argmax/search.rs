@@ -13,7 +13,8 @@
 //! result is the largest value with the smallest index among its equals, as in the dense scan.
 
 use super::{Goal, PlacementMask};
-use crate::bound::{Rect, Tails, block_bound, eval_unless_below};
+use crate::bound::{Rect, Tails, block_bound, eval_group, eval_unless_below};
+use crate::lanes::{LANES, Lanes};
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
 use crate::mixture::MAX_STEPS;
@@ -156,6 +157,18 @@ struct Best {
 }
 
 impl Best {
+    /// Takes cell `(ix, iy)` at `p` with value `v` when it beats the incumbent: larger, or equal
+    /// with a smaller row-major index.
+    #[inline(always)]
+    fn offer(&mut self, v: f32, ix: u16, iy: u16, p: Point, nx: u32) {
+        let index = iy as u32 * nx + ix as u32;
+        if v > f32::NEG_INFINITY && (v > self.value || (v == self.value && index < self.index)) {
+            self.value = v;
+            self.index = index;
+            self.goal = Some(Goal { cell: Cell { ix, iy }, point: p, log_density: v });
+        }
+    }
+
     /// True when no cell of a block with this bound and first index can beat the incumbent.
     fn prunes(&self, bound: f32, min_index: u32) -> bool {
         // A block whose bound is -inf has only -inf cells, which never become the goal.
@@ -171,6 +184,60 @@ pub(crate) struct Search<'a> {
     pub(crate) mask: Option<&'a PlacementMask>,
     pub(crate) exclude: &'a [Goal],
     pub(crate) sep2: f32,
+    /// Evaluate cells [`LANES`] at a time (`crate::lanes`; same values, same goal).
+    pub(crate) lanes: bool,
+}
+
+/// Cells waiting to be evaluated together (`crate::lanes`), in the order they were met.
+struct Batch {
+    xs: Lanes,
+    ys: Lanes,
+    cells: [(u16, u16); LANES],
+    len: usize,
+}
+
+impl Batch {
+    fn new() -> Self {
+        Batch { xs: [0.0; LANES], ys: [0.0; LANES], cells: [(0, 0); LANES], len: 0 }
+    }
+
+    /// Adds a cell; true when the batch is full.
+    #[inline(always)]
+    fn push(&mut self, ix: u16, iy: u16, p: Point) -> bool {
+        if let (Some(x), Some(y), Some(c)) =
+            (self.xs.get_mut(self.len), self.ys.get_mut(self.len), self.cells.get_mut(self.len))
+        {
+            (*x, *y, *c) = (p.x, p.y, (ix, iy));
+            self.len += 1;
+        }
+        self.len == LANES
+    }
+
+    /// Evaluates the batch against `limit(state)` (read once for the batch, then once per
+    /// lane, as the scalar loop reads it once per cell) and hands each lane that passes to
+    /// `take`, in order, which may raise the limit; then empties the batch.
+    #[inline(always)]
+    fn flush<S>(
+        &mut self,
+        prepared: &Prepared,
+        tails: &Tails,
+        state: &mut S,
+        limit: impl Fn(&S) -> f32,
+        mut take: impl FnMut(&mut S, u16, u16, Point, f32),
+    ) {
+        if self.len == 0 {
+            return;
+        }
+        if let Some(g) = eval_group(prepared, &self.xs, &self.ys, self.len, tails, limit(state)) {
+            for l in 0..self.len {
+                if let Some(v) = g.value(l, limit(state)) {
+                    let (ix, iy) = self.cells[l];
+                    take(state, ix, iy, Point::new(self.xs[l], self.ys[l]), v);
+                }
+            }
+        }
+        self.len = 0;
+    }
 }
 
 impl Search<'_> {
@@ -242,6 +309,12 @@ impl Search<'_> {
     fn scan(&self, n: &Node, best: &mut Best) {
         let ws = self.grid.workspace();
         let nx = self.grid.nx() as u32;
+        let mut batch = Batch::new();
+        // The batch reads the incumbent before the batch and before each of its lanes, and
+        // updates it lane by lane, as the scalar loop does cell by cell.
+        let flush = |batch: &mut Batch, best: &mut Best| {
+            batch.flush(self.prepared, &n.tails, best, |b| b.value, |b, ix, iy, p, v| b.offer(v, ix, iy, p, nx));
+        };
         for iy in n.block.iy0..n.block.iy1 {
             let y = self.grid.y_of(iy);
             for ix in n.block.ix0..n.block.ix1 {
@@ -255,17 +328,19 @@ impl Search<'_> {
                 if n.discs == Cover::Some && self.exclude.iter().any(|g| (g.point - p).norm_squared() < self.sep2) {
                     continue;
                 }
+                if self.lanes {
+                    if batch.push(ix, iy, p) {
+                        flush(&mut batch, best);
+                    }
+                    continue;
+                }
                 // Cells that provably stay below the incumbent are dropped part way; the
                 // others get `eval`'s exact value.
                 let Some(v) = eval_unless_below(self.prepared, x, y, &n.tails, best.value) else { continue };
-                let index = iy as u32 * nx + ix as u32;
-                if v > f32::NEG_INFINITY && (v > best.value || (v == best.value && index < best.index)) {
-                    best.value = v;
-                    best.index = index;
-                    best.goal = Some(Goal { cell: Cell { ix, iy }, point: p, log_density: v });
-                }
+                best.offer(v, ix, iy, p, nx);
             }
         }
+        flush(&mut batch, best);
     }
 }
 
@@ -297,6 +372,7 @@ pub(crate) fn for_each_live_cell(
     grid: &Grid,
     mask: Option<&PlacementMask>,
     threshold: &core::cell::Cell<f32>,
+    lanes: bool,
     mut f: impl FnMut(Point, f32),
 ) {
     let ws = grid.workspace();
@@ -332,6 +408,7 @@ pub(crate) fn for_each_live_cell(
             }
             continue;
         }
+        let mut batch = Batch::new();
         for iy in block.iy0..block.iy1 {
             let y = grid.y_of(iy);
             for ix in block.ix0..block.ix1 {
@@ -339,11 +416,18 @@ pub(crate) fn for_each_live_cell(
                 if cover == Cover::Some && mask.is_some_and(|m| !m.allows(&ws, p)) {
                     continue;
                 }
+                if lanes {
+                    if batch.push(ix, iy, p) {
+                        batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
+                    }
+                    continue;
+                }
                 if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold.get()) {
                     f(p, v);
                 }
             }
         }
+        batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
     }
 }
 

@@ -22,7 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use lingo_core::testkit::Realistic;
 use lingo_core::{
-    Combination, Grid, SearchOptions, argmax, argmax_dense, entropy, goal_search, goal_search_dense, top_k,
+    Combination, Grid, SearchOptions, argmax, argmax_dense, entropy, goal_search, goal_search_dense, goal_search_scalar, top_k,
 };
 use serde_json::json;
 
@@ -34,6 +34,13 @@ struct SearchRow {
     steps: usize,
     separate: f64,
     one: f64,
+    /// `goal_search` with every cell evaluated alone (`goal_search_scalar`, firmware's path).
+    scalar: f64,
+    /// The goal alone (`SearchOptions::GOAL_ONLY`): lanes, then scalar.
+    goal_only: f64,
+    goal_only_scalar: f64,
+    /// Lanes and scalar gave the same bits.
+    same_bits: bool,
     same: bool,
     share_err: f64,
     h_err: f64,
@@ -142,7 +149,12 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
                 entropy(&comb, &grid, None).map(|h| (goal, ranked, h))
             });
             let (tg, one) = time(repeats, || goal_search(&comb, &grid, None, &SEARCH));
+            let (tsc, scalar) = time(repeats, || goal_search_scalar(&comb, &grid, None, &SEARCH));
+            let (tgo, only) = time(repeats, || goal_search(&comb, &grid, None, &SearchOptions::GOAL_ONLY));
+            let (tgos, only_scalar) = time(repeats, || goal_search_scalar(&comb, &grid, None, &SearchOptions::GOAL_ONLY));
             let (separate, one) = (separate?, one?);
+            let same_bits = format!("{one:?}") == format!("{:?}", scalar?)
+                && format!("{:?}", only?) == format!("{:?}", only_scalar?);
             let dense = goal_search_dense(&comb, &grid, None, &SEARCH)?;
             let same = one.goal == separate.0
                 && one.alternatives.iter().map(|a| a.goal).eq(separate.1.iter().map(|a| a.goal))
@@ -158,7 +170,18 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
                 (Some(a), Some(d)) => (a as f64 - d as f64).abs(),
                 _ => f64::INFINITY,
             };
-            search.push(SearchRow { steps, separate: ts, one: tg, same, share_err, h_err });
+            search.push(SearchRow {
+                steps,
+                separate: ts,
+                one: tg,
+                scalar: tsc,
+                goal_only: tgo,
+                goal_only_scalar: tgos,
+                same_bits,
+                same,
+                share_err,
+                h_err,
+            });
             problems.push(problem_json(&format!("m{steps}-s{seed}"), &comb));
             eprint!(".");
             std::io::stderr().flush().ok();
@@ -249,8 +272,36 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
         );
     }
     println!("errors against goal_search_dense (dense top_k and entropy); contract: shares 1e-4, entropy 1e-3 nats");
+    println!();
+    println!(
+        "goal_search with cells in {} lanes vs one at a time (firmware's path), same problems, time for {seeds} problems",
+        lingo_core::SEARCH_LANES
+    );
+    println!(
+        "{:>2}  {:>16}  {:>16}  {:>7}  {:>16}  {:>16}  {:>7}  {:>9}",
+        "M", "top-3+H scalar", "top-3+H lanes", "ratio", "goal scalar", "goal lanes", "ratio", "same bits"
+    );
+    for steps in 1..=6 {
+        let rs: Vec<&SearchRow> = search.iter().filter(|r| r.steps == steps).collect();
+        let sum = |f: &dyn Fn(&SearchRow) -> f64| rs.iter().map(|r| f(r)).sum::<f64>();
+        let (sc, one, gs, go) = (sum(&|r| r.scalar), sum(&|r| r.one), sum(&|r| r.goal_only_scalar), sum(&|r| r.goal_only));
+        println!(
+            "{:>2}  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>9}",
+            steps,
+            sc * 1e3,
+            one * 1e3,
+            sc / one,
+            gs * 1e3,
+            go * 1e3,
+            gs / go,
+            if rs.iter().all(|r| r.same_bits) { "yes" } else { "NO" },
+        );
+    }
     if rows.iter().any(|r| !r.agree_fast) {
         bail!("the fast argmax disagreed with the dense one");
+    }
+    if search.iter().any(|r| !r.same_bits) {
+        bail!("the lanes and the scalar path gave different bits");
     }
     if search.iter().any(|r| !r.same || r.share_err > 1e-4 || r.h_err > 1e-3) {
         bail!("the goal search broke its contract against the dense reference");

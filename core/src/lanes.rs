@@ -1,0 +1,254 @@
+//! Several cells at once: the per-cell function `Prepared::eval` over [`LANES`] points, lane for
+//! lane the same operations in the same order as the scalar code, so that every lane's value is
+//! the scalar value bit for bit.
+//!
+//! The formulas are not written twice: each lane runs the scalar code's own inline pieces
+//! (`mathf::exp_in_range`, `mathf::ln_positive`, `Kernel::eval_at`), with the scalar branches
+//! turned into selects, which the compiler vectorises. Only the square root needs the
+//! instruction set, since `libm::sqrtf` is one call per value: SSE `sqrtps` on x86_64 and NEON
+//! `fsqrt` on aarch64, both correctly rounded as IEEE 754 requires, as is `libm::sqrtf`.
+//! Rust never contracts `a * b + c` into a fused multiply-add, so the lanes round exactly as
+//! the scalar code does.
+//!
+//! The grid searches use the lanes on targets listed in [`ENABLED`] (hosts); firmware keeps the
+//! scalar path, which is smaller and needs no vector unit.
+
+use crate::mathf;
+use crate::mixture::MAX_COMPONENTS;
+use crate::polar::Kernel;
+
+/// Cells evaluated together.
+pub(crate) const LANES: usize = 8;
+
+/// One value per lane.
+pub(crate) type Lanes = [f32; LANES];
+
+/// Whether the grid searches use the lanes on this target (they are exact everywhere; the
+/// scalar path is smaller, which matters on a microcontroller).
+pub(crate) const ENABLED: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
+
+/// `mathf::exp` in every lane.
+#[inline(always)]
+pub(crate) fn exp(x: &Lanes) -> Lanes {
+    let mut out = [0.0f32; LANES];
+    for (o, &x) in out.iter_mut().zip(x.iter()) {
+        let poly = mathf::exp_takes_polynomial(x);
+        let v = mathf::exp_in_range(if poly { x } else { 0.0 });
+        *o = if poly {
+            v
+        } else if x.is_nan() {
+            x
+        } else if x < 0.0 {
+            0.0
+        } else {
+            f32::INFINITY
+        };
+    }
+    out
+}
+
+/// `mathf::ln` in every lane.
+#[inline(always)]
+pub(crate) fn ln(x: &Lanes) -> Lanes {
+    let mut out = [0.0f32; LANES];
+    for (o, &x) in out.iter_mut().zip(x.iter()) {
+        let finite = x > 0.0 && x < f32::INFINITY;
+        let v = mathf::ln_positive(if finite { x } else { 1.0 });
+        *o = if finite {
+            v
+        } else if x.is_nan() || x < 0.0 {
+            f32::NAN
+        } else if x == 0.0 {
+            f32::NEG_INFINITY
+        } else {
+            x
+        };
+    }
+    out
+}
+
+/// `mathf::sqrt` in every lane.
+#[inline(always)]
+pub(crate) fn sqrt(x: &Lanes) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{__m128, _mm_sqrt_ps};
+        let mut out = [0.0f32; LANES];
+        for (o, i) in out.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
+            let q = [i[0], i[1], i[2], i[3]];
+            // SAFETY: SSE is part of the x86_64 baseline; `[f32; 4]` and `__m128` are both 16
+            // bytes of four f32 in lane order, so the two transmutes only reinterpret them.
+            #[allow(unused_unsafe)]
+            let r: [f32; 4] = unsafe { core::mem::transmute(_mm_sqrt_ps(core::mem::transmute::<[f32; 4], __m128>(q))) };
+            o.copy_from_slice(&r);
+        }
+        out
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        use core::arch::aarch64::{float32x4_t, vsqrtq_f32};
+        let mut out = [0.0f32; LANES];
+        for (o, i) in out.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
+            let q = [i[0], i[1], i[2], i[3]];
+            // SAFETY: NEON is part of the aarch64 baseline; `[f32; 4]` and `float32x4_t` are
+            // both 16 bytes of four f32 in lane order.
+            #[allow(unused_unsafe)]
+            let r: [f32; 4] =
+                unsafe { core::mem::transmute(vsqrtq_f32(core::mem::transmute::<[f32; 4], float32x4_t>(q))) };
+            o.copy_from_slice(&r);
+        }
+        out
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        let mut out = [0.0f32; LANES];
+        for (o, &x) in out.iter_mut().zip(x.iter()) {
+            *o = mathf::sqrt(x);
+        }
+        out
+    }
+}
+
+/// `Kernel::eval` at each lane's point.
+#[inline(always)]
+pub(crate) fn kernel(k: &Kernel, xs: &Lanes, ys: &Lanes) -> Lanes {
+    let mut dx = [0.0f32; LANES];
+    let mut dy = [0.0f32; LANES];
+    let mut d2 = [0.0f32; LANES];
+    for l in 0..LANES {
+        dx[l] = xs[l] - k.cx;
+        dy[l] = ys[l] - k.cy;
+        d2[l] = dx[l] * dx[l] + dy[l] * dy[l];
+    }
+    let r = sqrt(&d2);
+    let mut out = [0.0f32; LANES];
+    for l in 0..LANES {
+        out[l] = k.eval_at(dx[l], dy[l], r[l]);
+    }
+    out
+}
+
+/// `polar::log_sum_exp` over the rows of `v` (one row per kernel), lane by lane: the same
+/// maximum rule, the same order of the sum.
+#[inline(always)]
+pub(crate) fn log_sum_exp(v: &[Lanes]) -> Lanes {
+    let mut m = [f32::NEG_INFINITY; LANES];
+    for row in v {
+        for l in 0..LANES {
+            if row[l] > m[l] {
+                m[l] = row[l];
+            }
+        }
+    }
+    let mut s = [0.0f32; LANES];
+    for row in v {
+        let mut d = [0.0f32; LANES];
+        for l in 0..LANES {
+            d[l] = row[l] - m[l];
+        }
+        let e = exp(&d);
+        for l in 0..LANES {
+            s[l] += e[l];
+        }
+    }
+    let lns = ln(&s);
+    let mut out = [0.0f32; LANES];
+    for l in 0..LANES {
+        out[l] = if m[l] == f32::NEG_INFINITY { m[l] } else { m[l] + lns[l] };
+    }
+    out
+}
+
+/// Room for one step's kernel values.
+pub(crate) type StepValues = [Lanes; MAX_COMPONENTS];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Point;
+    use crate::polar::{PolarComponent, log_sum_exp as lse_scalar};
+    use crate::rng::SplitMix64;
+
+    fn same(a: f32, b: f32) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn exp_and_ln_lanes_are_the_scalar_functions() {
+        let specials = [
+            0.0f32, -0.0, 1.0, -1.0, 88.72, 88.73, -87.33, -87.34, 1e-45, 1e-39, 3.0e38, f32::INFINITY,
+            f32::NEG_INFINITY, f32::NAN, f32::MIN_POSITIVE, 0.5, 2.0, core::f32::consts::SQRT_2,
+        ];
+        let mut rng = SplitMix64::new(7);
+        let mut values: heapless::Vec<f32, 4096> = heapless::Vec::new();
+        for &s in &specials {
+            let _ = values.push(s);
+        }
+        while values.len() < 4096 {
+            let u = rng.next_f32();
+            let _ = values.push(match values.len() % 4 {
+                0 => (u - 0.5) * 200.0,
+                1 => f32::from_bits(rng.next_u64() as u32),
+                2 => u * 40.0,
+                _ => (u - 0.5) * 1e-3,
+            });
+        }
+        for chunk in values.chunks_exact(LANES) {
+            let mut x = [0.0f32; LANES];
+            x.copy_from_slice(chunk);
+            let (e, l, r) = (exp(&x), ln(&x), sqrt(&x));
+            for i in 0..LANES {
+                assert!(same(e[i], mathf::exp(x[i])), "exp({:e})", x[i]);
+                assert!(same(l[i], mathf::ln(x[i])), "ln({:e})", x[i]);
+                assert!(same(r[i], mathf::sqrt(x[i])), "sqrt({:e})", x[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn kernel_and_log_sum_exp_lanes_are_the_scalar_ones() {
+        let mut rng = SplitMix64::new(11);
+        for round in 0..200 {
+            let mut ks: heapless::Vec<Kernel, 8> = heapless::Vec::new();
+            for _ in 0..(1 + round % 8) {
+                let c = PolarComponent::new(
+                    Point::new(rng.next_f32(), rng.next_f32() * 0.5),
+                    (rng.next_f32() - 0.5) * 6.0,
+                    rng.next_f32() * 0.4,
+                    1e-3 + rng.next_f32() * 0.2,
+                    (rng.next_f32() - 0.5) * 7.0,
+                    if round % 5 == 0 { 0.0 } else { rng.next_f32() * 10f32.powi(round % 9) },
+                )
+                .unwrap();
+                let _ = ks.push(Kernel::new(&c));
+            }
+            let mut xs = [0.0f32; LANES];
+            let mut ys = [0.0f32; LANES];
+            for l in 0..LANES {
+                xs[l] = rng.next_f32();
+                ys[l] = rng.next_f32() * 0.5;
+            }
+            // A lane exactly on a centre takes the r = 0 branch.
+            xs[0] = ks[0].cx;
+            ys[0] = ks[0].cy;
+            let mut rows = [[0.0f32; LANES]; 8];
+            for (row, k) in rows.iter_mut().zip(ks.iter()) {
+                *row = kernel(k, &xs, &ys);
+                for l in 0..LANES {
+                    assert!(same(row[l], k.eval(xs[l], ys[l])));
+                }
+            }
+            let lse = log_sum_exp(&rows[..ks.len()]);
+            for l in 0..LANES {
+                let mut col = [0.0f32; 8];
+                for (c, row) in col.iter_mut().zip(rows.iter()) {
+                    *c = row[l];
+                }
+                assert!(same(lse[l], lse_scalar(&col[..ks.len()])));
+            }
+        }
+        // All -inf (zero weights) gives -inf, as the scalar function does.
+        let rows = [[f32::NEG_INFINITY; LANES]; 3];
+        assert!(log_sum_exp(&rows).iter().all(|&v| v == f32::NEG_INFINITY));
+    }
+}
