@@ -3,7 +3,10 @@
 # onnxruntime (same file, same inputs, one thread) at N = 7 and N = 32 with their ratio; the
 # daemon end to end over iceoryx2 (scene published -> goal received) at N = 7, M = 3: latency
 # p50/p99 and sustained throughput of one client; the daemon's resident memory. Installs
-# onnxruntime and numpy into the project-local .pydeps/bench first.
+# onnxruntime and numpy into the project-local .pydeps/bench first. With
+# LINGO_BENCH_BASELINE=PATH (another `lingo-runtime` binary, e.g. an earlier revision's release
+# build; docs/ipc.md, Benchmarks) that daemon is measured first in the same run and both rows
+# are printed with their ratios.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dest=.pydeps/bench
@@ -16,5 +19,12 @@ cargo build --quiet --release -p lingo-runtime --bin lingo-runtime --example ben
 out=target/bench-ipc
 mkdir -p "$out"
 target/release/examples/bench_ipc prepare "$out"
+rm -f "$out"/baseline.json
+if [ -n "${LINGO_BENCH_BASELINE:-}" ]; then
+    # Another daemon binary (an earlier revision's release build) measured in the same run,
+    # first, with the same model, scene and requests.
+    [ -x "$LINGO_BENCH_BASELINE" ] || { echo "error: LINGO_BENCH_BASELINE=$LINGO_BENCH_BASELINE is not an executable" >&2; exit 2; }
+    target/release/examples/bench_ipc e2e "$out" "$LINGO_BENCH_BASELINE" baseline
+fi
 target/release/examples/bench_ipc e2e "$out" target/release/lingo-runtime
 PYTHONPATH="$dest" python3 scripts/bench_ort.py "$out"

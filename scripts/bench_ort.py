@@ -65,19 +65,27 @@ def main():
         p50, p99 = times[len(times) // 2], times[round((len(times) - 1) * 0.99)]
         print(f"| {n} | {e} | {row['p50_us']:.1f} | {p50:.1f} | {row['p99_us']:.1f} | {p99:.1f} | {p50 / row['p50_us']:.2f} |")
     print()
+    base_path = d / "baseline.json"
+    base = json.loads(base_path.read_text()) if base_path.exists() else None
     print(f"End to end over iceoryx2 (scene published -> goal received), N = {e2e['n']}, M = {e2e['m']}, "
           f"grid {e2e['grid']}, {e2e['runs']} requests, one client:")
     print()
-    print("| latency p50 (us) | latency p99 (us) | daemon compute p50 (us) | throughput (requests/s) | daemon VmRSS start / end (kB) | daemon VmHWM (kB) |")
-    print("|---|---|---|---|---|---|")
-    print(f"| {e2e['p50_us']:.1f} | {e2e['p99_us']:.1f} | {e2e['compute_p50_us']:.1f} | {e2e['throughput_per_s']:.1f} "
-          f"| {e2e['rss_start_kb']} / {e2e['rss_end_kb']} | {e2e['hwm_kb']} |")
+    print("| daemon | latency p50 (us) | latency p99 (us) | daemon compute p50 (us) | throughput (requests/s) | daemon VmRSS start / end (kB) | daemon VmHWM (kB) |")
+    print("|---|---|---|---|---|---|---|")
+    rows = ([("baseline", base)] if base else []) + [("this build", e2e)]
+    for name, r in rows:
+        print(f"| {name} | {r['p50_us']:.1f} | {r['p99_us']:.1f} | {r['compute_p50_us']:.1f} | {r['throughput_per_s']:.1f} "
+              f"| {r['rss_start_kb']} / {r['rss_end_kb']} | {r['hwm_kb']} |")
+    if base:
+        print(f"| baseline / this build | {base['p50_us'] / e2e['p50_us']:.2f}x | {base['p99_us'] / e2e['p99_us']:.2f}x "
+              f"| {base['compute_p50_us'] / e2e['compute_p50_us']:.2f}x | {e2e['throughput_per_s'] / base['throughput_per_s']:.2f}x | | |")
     print()
-    print("The same grounding in one process, median of 20 (what the daemon's compute time is made of):")
+    print(f"Transport (latency minus the daemon's compute, p50): {e2e['p50_us'] - e2e['compute_p50_us']:.1f} us.")
+    print("The same grounding in this build, in one process, median of 20 (what the daemon's compute time is made of):")
     print()
-    print("| 3 estimator steps (us) | argmax (us) | top-3 + entropy (us) |")
-    print("|---|---|---|")
-    print(f"| {e2e['steps_us']:.1f} | {e2e['argmax_us']:.1f} | {e2e['ranking_us']:.1f} |")
+    print("| 3 estimator steps (us) | goal search: goal + top-3 + entropy (us) |")
+    print("|---|---|")
+    print(f"| {e2e['steps_us']:.1f} | {e2e['argmax_us']:.1f} |")
 
 
 if __name__ == "__main__":

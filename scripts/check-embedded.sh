@@ -29,6 +29,12 @@ done
 echo "lingo-core's tree for $target has no std crate and no std feature"
 done
 
+# aarch64 bare metal (Cortex-A, no std): the target where lingo-core's grid searches run their
+# NEON lanes (core/src/lanes.rs) rather than the scalar path, so that path is compiled here too.
+echo "-- lingo-core for aarch64-unknown-none (the NEON lanes)"
+cargo build -p lingo-core --target aarch64-unknown-none
+cargo build -p lingo-core --target aarch64-unknown-none --features serde
+
 # The C ABI (core/ffi, its own workspace): the static library a C build links, for the same
 # three targets, release (panic = "abort", the profile a C team uses), with no std in its tree.
 for target in thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imc-unknown-none-elf; do

@@ -209,6 +209,62 @@ pub(crate) fn eval_group(
     tails: &Tails,
     limit: f32,
 ) -> Option<Group> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        eval_group_on(lanes::isa(), prepared, xs, ys, count, tails, limit)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        eval_group_body(prepared, xs, ys, count, tails, limit)
+    }
+}
+
+/// [`eval_group`] compiled for `isa`, which this CPU must support (tests compare every
+/// supported one with the scalar path).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn eval_group_on(
+    isa: lanes::Isa,
+    prepared: &Prepared,
+    xs: &Lanes,
+    ys: &Lanes,
+    count: usize,
+    tails: &Tails,
+    limit: f32,
+) -> Option<Group> {
+    /// # Safety
+    /// The CPU must support AVX-512 F and VL.
+    #[target_feature(enable = "avx512f,avx512vl,avx2")]
+    unsafe fn avx512(p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group_body(p, xs, ys, n, t, l)
+    }
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2(p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group_body(p, xs, ys, n, t, l)
+    }
+    match isa {
+        // SAFETY: `isa` is one that `lanes::isa` found on this CPU (or below it).
+        lanes::Isa::Avx512 if lanes::isa() == lanes::Isa::Avx512 => unsafe {
+            avx512(prepared, xs, ys, count, tails, limit)
+        },
+        // SAFETY: as above; AVX-512 CPUs have AVX2.
+        lanes::Isa::Avx2 if lanes::isa() != lanes::Isa::Base => unsafe { avx2(prepared, xs, ys, count, tails, limit) },
+        _ => eval_group_body(prepared, xs, ys, count, tails, limit),
+    }
+}
+
+/// The one body of [`eval_group`], inlined into each instruction-set version.
+#[inline(always)]
+fn eval_group_body(
+    prepared: &Prepared,
+    xs: &Lanes,
+    ys: &Lanes,
+    count: usize,
+    tails: &Tails,
+    limit: f32,
+) -> Option<Group> {
     let mut total = [0.0f32; LANES];
     let mut margins = [f32::INFINITY; LANES];
     let mut v: lanes::StepValues = [[0.0; LANES]; MAX_COMPONENTS];
@@ -496,6 +552,50 @@ mod tests {
                     prop_assert_eq!(full.map(f32::to_bits), Some(v.to_bits()));
                 }
             }
+            // The same cells LANES at a time (with a partial last group), on every instruction
+            // set this CPU has: each lane's answer is `eval_unless_below`'s, for the limit the
+            // group was evaluated with and for a higher one.
+            let cells: heapless::Vec<(f32, f32), 1600> =
+                (iy.0..iy.1).flat_map(|j| (ix.0..ix.1).map(move |i| (grid.x_of(i), grid.y_of(j)))).collect();
+            for chunk in cells.chunks(LANES) {
+                let (mut xs, mut ys) = ([0.0f32; LANES], [0.0f32; LANES]);
+                for (l, &(x, y)) in chunk.iter().enumerate() {
+                    (xs[l], ys[l]) = (x, y);
+                }
+                for limit in [f32::NEG_INFINITY, m - 1.0, m] {
+                    for isa in isas() {
+                        let g = group_on(isa, &prepared, &xs, &ys, chunk.len(), &tails, limit);
+                        for (l, &(x, y)) in chunk.iter().enumerate() {
+                            for best in [limit, m] {
+                                let want = eval_unless_below(&prepared, x, y, &tails, best).map(f32::to_bits);
+                                let got = g.as_ref().and_then(|g| g.value(l, best)).map(f32::to_bits);
+                                prop_assert_eq!(got, want, "{:?} lane {} limit {} best {}", isa, l, limit, best);
+                            }
+                        }
+                    }
+                }
+            }
         }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn isas() -> heapless::Vec<lanes::Isa, 3> {
+        use lanes::Isa;
+        [Isa::Base, Isa::Avx2, Isa::Avx512].into_iter().filter(|&i| i as u8 <= lanes::isa() as u8).collect()
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    fn isas() -> [(); 1] {
+        [()]
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn group_on(isa: lanes::Isa, p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group_on(isa, p, xs, ys, n, t, l)
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    fn group_on(_: (), p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group(p, xs, ys, n, t, l)
     }
 }

@@ -11,14 +11,20 @@
 //! the scalar code does.
 //!
 //! The grid searches use the lanes on targets listed in [`ENABLED`] (hosts); firmware keeps the
-//! scalar path, which is smaller and needs no vector unit.
+//! scalar path, which is smaller and needs no vector unit. On x86_64 the same code is also
+//! compiled for AVX2 and for AVX-512 and chosen at run time ([`isa`]): wider registers, the
+//! same operations, so the same bits (the compiler contracts nothing into fused multiply-adds
+//! there either).
+
+#[cfg(target_arch = "x86_64")]
+use core::sync::atomic::{AtomicU8, Ordering};
 
 use crate::mathf;
 use crate::mixture::MAX_COMPONENTS;
 use crate::polar::Kernel;
 
-/// Cells evaluated together.
-pub(crate) const LANES: usize = 8;
+/// Cells evaluated together: one AVX-512 register, two AVX2 ones, four SSE ones.
+pub(crate) const LANES: usize = 16;
 
 /// One value per lane.
 pub(crate) type Lanes = [f32; LANES];
@@ -26,6 +32,76 @@ pub(crate) type Lanes = [f32; LANES];
 /// Whether the grid searches use the lanes on this target (they are exact everywhere; the
 /// scalar path is smaller, which matters on a microcontroller).
 pub(crate) const ENABLED: bool = cfg!(any(target_arch = "x86_64", target_arch = "aarch64"));
+
+/// The instruction sets the lanes are compiled for on x86_64.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg(target_arch = "x86_64")]
+pub(crate) enum Isa {
+    /// SSE2, the x86_64 baseline.
+    Base = 1,
+    /// AVX2.
+    Avx2 = 2,
+    /// AVX-512 F and VL.
+    Avx512 = 3,
+}
+
+#[cfg(target_arch = "x86_64")]
+static ISA: AtomicU8 = AtomicU8::new(0);
+
+/// The widest instruction set this CPU and its operating system support, found once with
+/// CPUID and XGETBV (no std needed, so firmware-style hosts and the C ABI get it too).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn isa() -> Isa {
+    match ISA.load(Ordering::Relaxed) {
+        1 => return Isa::Base,
+        2 => return Isa::Avx2,
+        3 => return Isa::Avx512,
+        _ => {}
+    }
+    let found = detect();
+    ISA.store(found as u8, Ordering::Relaxed);
+    found
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detect() -> Isa {
+    use core::arch::x86_64::{__cpuid, __cpuid_count};
+    // SAFETY: CPUID exists on every x86_64 CPU.
+    #[allow(unused_unsafe)]
+    let (max_leaf, leaf1) = unsafe { (__cpuid(0).eax, __cpuid(1)) };
+    let osxsave = leaf1.ecx & (1 << 27) != 0;
+    let avx = leaf1.ecx & (1 << 28) != 0;
+    if max_leaf < 7 || !osxsave || !avx {
+        return Isa::Base;
+    }
+    // SAFETY: leaf 7 exists (max_leaf >= 7); XGETBV is available because OSXSAVE is set.
+    #[allow(unused_unsafe)]
+    let (leaf7, xcr0) = unsafe { (__cpuid_count(7, 0), xgetbv0()) };
+    // The OS saves the SSE and AVX state (bits 1, 2), and for AVX-512 the opmask and upper
+    // ZMM state too (bits 5, 6, 7).
+    let ymm = xcr0 & 0b110 == 0b110;
+    let zmm = xcr0 & 0b1110_0110 == 0b1110_0110;
+    let avx2 = leaf7.ebx & (1 << 5) != 0;
+    let avx512 = leaf7.ebx & (1 << 16) != 0 && leaf7.ebx & (1 << 31) != 0;
+    if ymm && zmm && avx2 && avx512 {
+        Isa::Avx512
+    } else if ymm && avx2 {
+        Isa::Avx2
+    } else {
+        Isa::Base
+    }
+}
+
+/// XCR0, the state components the operating system saves.
+///
+/// # Safety
+/// The CPU must report OSXSAVE (CPUID.1:ECX bit 27).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "xsave")]
+unsafe fn xgetbv0() -> u64 {
+    // SAFETY: the caller has checked OSXSAVE, so XGETBV exists and XCR0 is readable.
+    unsafe { core::arch::x86_64::_xgetbv(0) }
+}
 
 /// `mathf::exp` in every lane.
 #[inline(always)]
@@ -203,6 +279,14 @@ mod tests {
                 assert!(same(r[i], mathf::sqrt(x[i])), "sqrt({:e})", x[i]);
             }
         }
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_instruction_set_is_found_once() {
+        let first = isa();
+        assert_eq!(isa(), first);
+        assert!(matches!(first, Isa::Base | Isa::Avx2 | Isa::Avx512));
     }
 
     #[test]

@@ -5,8 +5,9 @@
 //! `bench_ipc prepare DIR`: writes DIR/model.onnx (the model `lingo-export init --encoder-dim
 //! 384 --dh 64 --seed 42` writes), the step inputs for N = 7 and N = 32 as raw little-endian
 //! files, and DIR/tract.json with the tract step times.
-//! `bench_ipc e2e DIR DAEMON`: starts `DAEMON serve --model DIR/model.onnx`, plays perception
-//! and client at N = 7, M = 3, and writes DIR/e2e.json (latency percentiles, throughput, RSS).
+//! `bench_ipc e2e DIR DAEMON [NAME]`: starts `DAEMON serve --model DIR/model.onnx`, plays
+//! perception and client at N = 7, M = 3, and writes DIR/NAME.json (default `e2e`: latency
+//! percentiles, throughput, RSS); scripts/bench-ipc.sh runs it for a baseline daemon too.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
@@ -131,7 +132,7 @@ fn rss(pid: u32) -> Result<(u64, u64), Error> {
     Ok((kb("VmRSS:"), kb("VmHWM:")))
 }
 
-fn e2e(dir: &Path, daemon_bin: &Path) -> Result<(), Error> {
+fn e2e(dir: &Path, daemon_bin: &Path, name: &str) -> Result<(), Error> {
     set_iceoryx2_log_level(IceoryxLogLevel::Error);
     let prefix = format!("lingo-bench-{}", std::process::id());
     let log = std::fs::File::create(dir.join("daemon.log"))?;
@@ -143,13 +144,13 @@ fn e2e(dir: &Path, daemon_bin: &Path) -> Result<(), Error> {
         .stdout(Stdio::null())
         .stderr(log)
         .spawn()?;
-    let result = drive(&prefix, daemon.id(), dir);
+    let result = drive(&prefix, daemon.id(), dir, name);
     let _ = daemon.kill();
     let _ = daemon.wait();
     result
 }
 
-fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
+fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
     let ep = Endpoint::new(prefix, "bench-ipc")?;
     let publisher = ScenePublisher::new(&ep)?;
     let client = GroundClient::new(&ep)?;
@@ -257,7 +258,7 @@ fn drive(prefix: &str, pid: u32, dir: &Path) -> Result<(), Error> {
         percentile(&argmax_us, 0.5),
         percentile(&ranking_us, 0.5)
     );
-    std::fs::write(dir.join("e2e.json"), json)?;
+    std::fs::write(dir.join(format!("{name}.json")), json)?;
     Ok(())
 }
 
@@ -266,9 +267,12 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.as_slice() {
         [cmd, dir] if cmd == "prepare" => prepare(&PathBuf::from(dir)),
-        [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon)),
+        [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon), "e2e"),
+        [cmd, dir, daemon, name] if cmd == "e2e" && !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') => {
+            e2e(&PathBuf::from(dir), &PathBuf::from(daemon), name)
+        }
         _ => {
-            eprintln!("error: usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON");
+            eprintln!("error: usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON [NAME (letters, digits, -)]");
             return ExitCode::from(2);
         }
     };

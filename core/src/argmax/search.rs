@@ -328,7 +328,8 @@ impl Search<'_> {
                 if n.discs == Cover::Some && self.exclude.iter().any(|g| (g.point - p).norm_squared() < self.sep2) {
                     continue;
                 }
-                if self.lanes {
+                // `ENABLED` first: a constant, so firmware builds drop the lane code entirely.
+                if crate::lanes::ENABLED && self.lanes {
                     if batch.push(ix, iy, p) {
                         flush(&mut batch, best);
                     }
@@ -340,7 +341,9 @@ impl Search<'_> {
                 best.offer(v, ix, iy, p, nx);
             }
         }
-        flush(&mut batch, best);
+        if crate::lanes::ENABLED {
+            flush(&mut batch, best);
+        }
     }
 }
 
@@ -416,7 +419,7 @@ pub(crate) fn for_each_live_cell(
                 if cover == Cover::Some && mask.is_some_and(|m| !m.allows(&ws, p)) {
                     continue;
                 }
-                if lanes {
+                if crate::lanes::ENABLED && lanes {
                     if batch.push(ix, iy, p) {
                         batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
                     }
@@ -427,7 +430,9 @@ pub(crate) fn for_each_live_cell(
                 }
             }
         }
-        batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
+        if crate::lanes::ENABLED {
+            batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
+        }
     }
 }
 
