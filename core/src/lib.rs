@@ -26,7 +26,8 @@ mod scene;
 pub mod wire;
 
 pub use argmax::{
-    Goal, GoalSearch, MASS_EPS, MAX_GOALS, PlacementMask, RankedGoal, SEARCH_LANES, SearchOptions, argmax, argmax_dense,
+    Goal, GoalSearch, MASS_EPS, MASS_TILES, MAX_GOALS, MassPass, PlacementMask, RankedGoal, SEARCH_LANES, SearchOptions,
+    Staged, TileSums, argmax, argmax_dense, goal_search_staged,
     entropy,
     goal_search, top_k,
 };

@@ -10,7 +10,7 @@ use lingo_core::rng::SplitMix64;
 use lingo_core::testkit::Realistic;
 use lingo_core::{
     Aabb, ArgmaxError, Combination, Goal, Grid, MAX_GOALS, Mixture, PlacementMask, Point, PolarComponent, RankedGoal,
-    SearchOptions, Vector, argmax, argmax_dense, entropy, entropy_dense, goal_search, goal_search_dense, goal_search_scalar, top_k,
+    SearchOptions, Vector, argmax, argmax_dense, entropy, entropy_dense, goal_search, goal_search_dense, goal_search_scalar, goal_search_staged, top_k, MASS_TILES, Staged, TileSums,
     top_k_dense,
 };
 use proptest::prelude::*;
@@ -92,6 +92,20 @@ fn check_goal_search(p: &Problem, options: &SearchOptions) -> Result<(), TestCas
             v
         };
         prop_assert_eq!(bits(a), bits(b));
+        // In stages, with the tiles' sums computed in reverse order (as threads might finish
+        // them), the same bits again.
+        match goal_search_staged(&p.comb, &p.grid, p.mask.as_ref(), options).unwrap() {
+            Staged::Done(g) => prop_assert_eq!(bits(&g), bits(a)),
+            Staged::Mass(pass) => {
+                prop_assert!(pass.tiles() >= 1 && pass.tiles() <= MASS_TILES);
+                let mut sums: Vec<TileSums> = (0..pass.tiles()).rev().map(|i| pass.tile(i).unwrap()).collect();
+                sums.reverse();
+                prop_assert!(pass.tile(pass.tiles()).is_none());
+                prop_assert_eq!(bits(&pass.finish(&sums)), bits(a));
+                // Tiles left out are computed by `finish`.
+                prop_assert_eq!(bits(&pass.finish(&sums[..sums.len() / 2])), bits(a));
+            }
+        }
     }
     let dense = goal_search_dense(&p.comb, &p.grid, p.mask.as_ref(), options);
     let (f, d) = match (&fast, &dense) {

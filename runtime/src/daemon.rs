@@ -50,6 +50,10 @@ pub struct ServeArgs {
     /// Minimum distance between ranked alternatives, metres (default: 0.05).
     #[arg(long)]
     pub min_separation: Option<f32>,
+    /// Threads for the goal search, 1 to 64, or 0 for one per core (default: 0). Replies are
+    /// the same bits for every count.
+    #[arg(long)]
+    pub search_threads: Option<usize>,
     /// error, warn, info (default) or debug.
     #[arg(long)]
     pub log_level: Option<LogLevel>,
@@ -72,6 +76,8 @@ pub struct ConfigFile {
     pub cell_size_m: Option<f32>,
     /// Minimum distance between ranked alternatives, metres.
     pub min_separation: Option<f32>,
+    /// Threads for the goal search, 0 for one per core.
+    pub search_threads: Option<usize>,
     /// Log level.
     pub log_level: Option<String>,
     /// Dead-node cleanup interval, milliseconds.
@@ -97,6 +103,10 @@ impl ConfigFile {
         Ok(c)
     }
 }
+
+/// The most goal-search threads a config may ask for (more would only wait on each other: the
+/// mass pass has `lingo_core::MASS_TILES` tiles).
+pub const MAX_SEARCH_THREADS: usize = 64;
 
 /// Everything the daemon needs, resolved from the defaults, the file and the flags.
 #[derive(Clone, Debug, PartialEq)]
@@ -146,10 +156,14 @@ impl Settings {
             bail!("min_separation {min_separation} must be finite and non-negative");
         }
         let staleness = args.staleness_ms.or(file.staleness_ms).map(Duration::from_millis).unwrap_or(d.staleness);
+        let search_threads = args.search_threads.or(file.search_threads).unwrap_or(d.search_threads);
+        if search_threads > MAX_SEARCH_THREADS {
+            bail!("search_threads {search_threads} is over the limit of {MAX_SEARCH_THREADS} (0 means one per core)");
+        }
         Ok(Settings {
             model: args.model.clone().or(file.model.clone()).unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL)),
             prefix: args.prefix.clone().or(file.service_prefix.clone()).unwrap_or_else(|| DEFAULT_PREFIX.into()),
-            ground: ServiceConfig { staleness, grid, min_separation },
+            ground: ServiceConfig { staleness, grid, min_separation, search_threads },
             log_level,
             housekeeping: Duration::from_millis(file.housekeeping_ms.unwrap_or(1000).max(10)),
         })
@@ -317,6 +331,14 @@ mod tests {
         assert_eq!(Settings::resolve(&args, &file).unwrap().ground.grid, Resolution::CellSize(0.002));
         let none = ConfigFile::default();
         assert_eq!(Settings::resolve(&ServeArgs::default(), &none).unwrap().ground.grid, Resolution::default());
+        assert_eq!(Settings::resolve(&ServeArgs::default(), &none).unwrap().ground.search_threads, 0);
+        let two = ConfigFile::parse("search_threads = 2", false).unwrap();
+        assert_eq!(Settings::resolve(&ServeArgs::default(), &two).unwrap().ground.search_threads, 2);
+        let flag = ServeArgs { search_threads: Some(1), ..ServeArgs::default() };
+        assert_eq!(Settings::resolve(&flag, &two).unwrap().ground.search_threads, 1);
+        let many = ConfigFile::parse("search_threads = 65", false).unwrap();
+        let err = Settings::resolve(&ServeArgs::default(), &many).unwrap_err().to_string();
+        assert!(err.contains("search_threads 65 is over the limit of 64"), "{err}");
     }
 
     #[test]

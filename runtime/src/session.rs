@@ -5,9 +5,10 @@
 use std::time::{Duration, Instant};
 
 use lingo_core::{
-    Aabb, Combination, Goal, Grid, MAX_GOALS, MAX_STEPS, Mixture, PlacementMask, Point, RankedGoal,
-    Scene, SearchOptions, Vector, build_edges, goal_search,
+    Aabb, Combination, Goal, GoalSearch, Grid, MAX_GOALS, MAX_STEPS, Mixture, PlacementMask, Point, RankedGoal,
+    Scene, SearchOptions, Staged, TileSums, Vector, build_edges, goal_search_staged,
 };
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::convert::to_mixture;
 use crate::error::RuntimeError;
@@ -33,13 +34,79 @@ pub struct GroundOptions {
     pub top_k: usize,
     /// Minimum distance between ranked alternatives, metres.
     pub min_separation: f32,
+    /// Threads for the goal search's mass pass (its tiles, `lingo_core::Staged`): 0 for one
+    /// per core the process may use. The result is the same bits for every count.
+    pub threads: usize,
 }
 
 impl GroundOptions {
-    /// Three alternatives at least 5 cm apart, no mask.
+    /// Three alternatives at least 5 cm apart, no mask, one thread per core.
     pub fn new(grid: Grid) -> Self {
-        GroundOptions { grid, mask: None, top_k: 3, min_separation: 0.05 }
+        GroundOptions { grid, mask: None, top_k: 3, min_separation: 0.05, threads: 0 }
     }
+}
+
+/// `lingo_core::goal_search` with the mass pass's tiles spread over `threads` threads (0: one
+/// per available core, at most one per tile); the same result as the one-thread call, bit
+/// for bit, since each tile's sums depend on the tile alone and are combined in tile order.
+pub fn goal_search_threaded(
+    comb: &Combination,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+    threads: usize,
+) -> Result<GoalSearch, lingo_core::ArgmaxError> {
+    let pass = match goal_search_staged(comb, grid, mask, options)? {
+        Staged::Done(found) => return Ok(found),
+        Staged::Mass(pass) => pass,
+    };
+    let tiles = pass.tiles();
+    let threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get),
+        n => n,
+    }
+    .min(tiles);
+    if threads <= 1 {
+        return Ok(pass.finish(&[]));
+    }
+    // Tiles are handed out one at a time (the mass is rarely spread evenly), and each result
+    // goes to its tile's slot; this thread works too.
+    let next = AtomicUsize::new(0);
+    let mut sums = vec![TileSums::default(); tiles];
+    let work = |out: &mut Vec<(usize, TileSums)>| {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            match pass.tile(i) {
+                Some(t) => out.push((i, t)),
+                None => break,
+            }
+        }
+    };
+    std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    work(&mut out);
+                    out
+                })
+            })
+            .collect();
+        let mut mine = Vec::new();
+        work(&mut mine);
+        // A tile cannot panic on a checked problem; should one, that thread's tiles are
+        // recomputed by `finish` instead of being lost.
+        let theirs = helpers.into_iter().flat_map(|h| h.join().unwrap_or_default());
+        let mut done = vec![false; tiles];
+        for (i, t) in mine.into_iter().chain(theirs) {
+            sums[i] = t;
+            done[i] = true;
+        }
+        if let Some(first_missing) = done.iter().position(|d| !d) {
+            sums.truncate(first_missing);
+        }
+    });
+    Ok(pass.finish(&sums))
 }
 
 /// One relation step as run: its raw outputs, its mixture and how long it took.
@@ -226,7 +293,7 @@ impl<'e> Session<'e> {
         // combination once and shares the maximum (lingo_core::goal_search).
         let search = SearchOptions { top_k: options.top_k, min_separation: options.min_separation, entropy: true };
         let start = Instant::now();
-        let found = goal_search(&comb, &options.grid, mask, &search)?;
+        let found = goal_search_threaded(&comb, &options.grid, mask, &search, options.threads)?;
         let argmax_time = start.elapsed();
         let Some(entropy) = found.entropy else { unreachable!("the search was asked for the entropy") };
         Ok(Grounding {
@@ -262,5 +329,39 @@ impl Estimator {
             session.step(*r)?;
         }
         session.ground(options)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lingo_core::testkit::Realistic;
+    use lingo_core::{Vector, goal_search};
+
+    #[test]
+    fn threaded_search_is_the_same_bits_for_every_thread_count() {
+        let grid = Grid::new(lingo_core::default_workspace(), 160, 80).unwrap();
+        let mask = PlacementMask::new(Vector::new(0.06, 0.04), true, &[]).unwrap();
+        let all = SearchOptions { top_k: 3, min_separation: 0.05, entropy: true };
+        let only = SearchOptions::GOAL_ONLY;
+        for (seed, steps) in [(1u64, 1usize), (2, 3), (3, 6)] {
+            let comb = Realistic::new(steps, 7).combination(seed).unwrap();
+            for (mask, options) in [(None, &all), (Some(&mask), &all), (None, &only)] {
+                let one = goal_search(&comb, &grid, mask, options).unwrap();
+                for threads in [0, 1, 2, 3, 5, 64] {
+                    let t = goal_search_threaded(&comb, &grid, mask, options, threads).unwrap();
+                    // Debug formatting shows every f32 exactly (shortest round-trip form).
+                    assert_eq!(format!("{t:?}"), format!("{one:?}"), "seed {seed}, {threads} threads");
+                    assert_eq!(t.entropy.map(f32::to_bits), one.entropy.map(f32::to_bits));
+                }
+            }
+        }
+        // Errors are the one-thread call's.
+        let blocked = PlacementMask::new(Vector::new(2.0, 2.0), true, &[]).unwrap();
+        let comb = Realistic::new(2, 7).combination(9).unwrap();
+        assert_eq!(
+            goal_search_threaded(&comb, &grid, Some(&blocked), &all, 2),
+            goal_search(&comb, &grid, Some(&blocked), &all)
+        );
     }
 }

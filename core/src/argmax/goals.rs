@@ -27,10 +27,17 @@
 //! (core/tests/argmax_fast.rs checks it on random, flat, near-uniform, masked, one-cell and
 //! extreme problems; scripts/bench-argmax.sh prints the largest errors on realistic ones).
 //!
+//! The pass runs over [`MASS_TILES`] fixed tiles of the grid (halves of halves, by the grid
+//! alone), each with its own running `S_lo`: at least 1 (the maximum cell lies in some tile)
+//! and then the tile's own kept sum, both at most S, so every left-out cell is still below
+//! `MASS_EPS S / cells` and the bounds above hold unchanged. The tiles' sums are added in tile
+//! order. The tiles let a caller run the pass on threads ([`Staged`]) with the bits of the
+//! sequential pass.
+//!
 //! Everything is deterministic: the same problem gives the same bits on every target, since
 //! the set of cells kept, their order and every operation are fixed by the problem alone.
 
-use super::search::{Search, any_allowed, for_each_live_cell};
+use super::search::{Block, Search, for_each_live_cell};
 use super::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax_dense, best_of, entropy_dense, top_k_args, top_k_dense};
 use core::cell::Cell;
 
@@ -120,14 +127,43 @@ fn search_with(
     if !bound::tame(&prepared, &grid.workspace()) {
         return wild(comb, grid, mask, options);
     }
-    let goal = best_of(&prepared, grid, mask, lanes)?;
+    let found = find_goals(&prepared, grid, mask, options, lanes)?;
+    if found.goals.is_empty() && !options.entropy {
+        return Ok(found.answer(options, None));
+    }
+    // The tiles one after the other; `MassPass` runs the same tiles on threads, with the same
+    // result for any number of them.
+    let mut total = Totals::default();
+    for tile in mass_tiles(grid) {
+        total.add(&tile_sums(&prepared, grid, mask, tile, &found, lanes));
+    }
+    Ok(found.answer(options, Some(total)))
+}
+
+/// The goal and the alternatives, found before the mass pass, and the squared separation.
+#[derive(Clone, Debug)]
+struct Found {
+    goal: Goal,
+    goals: heapless::Vec<Goal, MAX_GOALS>,
+    sep2: f32,
+}
+
+/// The searches of [`goal_search`] before its mass pass, on a prepared tame problem.
+fn find_goals(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+    lanes: bool,
+) -> Result<Found, ArgmaxError> {
+    let goal = best_of(prepared, grid, mask, lanes)?;
     let sep2 = if options.top_k > 0 { top_k_args(options.top_k, options.min_separation)? } else { 0.0 };
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     if options.top_k > 0 {
         // The goal is the best cell with nothing excluded: the first alternative.
         let _ = goals.push(goal);
         while goals.len() < options.top_k {
-            match (Search { prepared: &prepared, grid, mask, exclude: &goals, sep2, lanes }).run() {
+            match (Search { prepared, grid, mask, exclude: &goals, sep2, lanes }).run() {
                 // `top_k <= MAX_GOALS`, so this push cannot fail.
                 Some(g) => {
                     let _ = goals.push(g);
@@ -136,18 +172,156 @@ fn search_with(
             }
         }
     }
-    let mut out = GoalSearch { goal, alternatives: heapless::Vec::new(), entropy: None };
-    if goals.is_empty() && !options.entropy {
-        return Ok(out);
+    Ok(Found { goal, goals, sep2 })
+}
+
+impl Found {
+    /// The result from the summed tiles (`None` when no mass pass was needed).
+    fn answer(&self, options: &SearchOptions, total: Option<Totals>) -> GoalSearch {
+        let mut out = GoalSearch { goal: self.goal, alternatives: heapless::Vec::new(), entropy: None };
+        let Some(total) = total else { return out };
+        let (s, t) = (total.s.value(), total.t.value());
+        for (g, d) in self.goals.iter().zip(total.discs.iter()) {
+            let _ = out.alternatives.push(RankedGoal { goal: *g, mass_share: (d.value() / s).min(1.0) });
+        }
+        if options.entropy {
+            out.entropy = Some((mathf::ln(s) - t / s).max(0.0));
+        }
+        out
     }
-    let sums = bounded_mass(&prepared, grid, mask, goal.log_density, &goals, sep2, lanes);
-    for (g, d) in goals.iter().zip(sums.discs.iter()) {
-        let _ = out.alternatives.push(RankedGoal { goal: *g, mass_share: (d / sums.s).min(1.0) });
+}
+
+/// The tiles of the mass pass: the grid halved along its longer side [`MASS_TILE_LEVELS`]
+/// times (as the searches split blocks), first halves first. Fixed by the grid alone, so the
+/// sums, and the bits of every share and of the entropy, do not depend on how many threads
+/// run the tiles.
+fn mass_tiles(grid: &Grid) -> heapless::Vec<Block, MASS_TILES> {
+    let mut tiles: heapless::Vec<Block, MASS_TILES> = heapless::Vec::new();
+    let _ = tiles.push(Block::whole(grid));
+    for _ in 0..MASS_TILE_LEVELS {
+        let mut next: heapless::Vec<Block, MASS_TILES> = heapless::Vec::new();
+        for b in &tiles {
+            // At most 2^MASS_TILE_LEVELS = MASS_TILES blocks, so these pushes cannot fail.
+            if b.cells() > 1 {
+                let (first, second) = b.split();
+                let _ = next.push(first);
+                let _ = next.push(second);
+            } else {
+                let _ = next.push(*b);
+            }
+        }
+        tiles = next;
     }
-    if options.entropy {
-        out.entropy = Some((mathf::ln(sums.s) - sums.t / sums.s).max(0.0));
+    tiles
+}
+
+/// How many times the grid is halved into mass tiles.
+const MASS_TILE_LEVELS: u32 = 4;
+
+/// The most mass tiles: 2^[`MASS_TILE_LEVELS`].
+pub const MASS_TILES: usize = 1 << MASS_TILE_LEVELS;
+
+/// [`goal_search`] in stages, for callers that run the mass pass's tiles on threads (the
+/// runtime does): [`goal_search_staged`] prepares the problem and finds the goal and the
+/// alternatives; when shares or the entropy are asked for, the mass pass remains, as
+/// [`MassPass::tiles`] independent tiles. [`MassPass::finish`] combines their sums in tile
+/// order, so the result is [`goal_search`]'s, bit for bit, whichever thread ran which tile.
+#[derive(Debug)]
+// A `Done` result is small and the pass is used in place; boxing would need a heap.
+#[allow(clippy::large_enum_variant)]
+pub enum Staged<'a> {
+    /// Nothing is left to compute.
+    Done(GoalSearch),
+    /// The mass pass remains.
+    Mass(MassPass<'a>),
+}
+
+/// The mass pass of a [`goal_search`] (see [`Staged`]). It holds the prepared problem (about
+/// 8 KiB), is `Sync`, and each [`MassPass::tile`] call only reads it.
+#[derive(Debug)]
+pub struct MassPass<'a> {
+    prepared: Prepared,
+    grid: &'a Grid,
+    mask: Option<&'a PlacementMask>,
+    options: SearchOptions,
+    found: Found,
+    tiles: heapless::Vec<Block, MASS_TILES>,
+    lanes: bool,
+}
+
+/// One tile's sums (relative to the maximum): the normaliser, the entropy's sum and the disc
+/// sums of the alternatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TileSums {
+    s: f32,
+    t: f32,
+    discs: [f32; MAX_GOALS],
+}
+
+/// The tiles' sums added in tile order (compensated).
+#[derive(Clone, Copy, Debug, Default)]
+struct Totals {
+    s: CompensatedSum,
+    t: CompensatedSum,
+    discs: [CompensatedSum; MAX_GOALS],
+}
+
+impl Totals {
+    fn add(&mut self, tile: &TileSums) {
+        self.s.add(tile.s);
+        self.t.add(tile.t);
+        for (sum, d) in self.discs.iter_mut().zip(tile.discs.iter()) {
+            sum.add(*d);
+        }
     }
-    Ok(out)
+}
+
+/// The first stage of [`goal_search`] (see [`Staged`]): the same errors, and with
+/// [`MassPass::finish`] the same result, bit for bit.
+pub fn goal_search_staged<'a>(
+    comb: &Combination,
+    grid: &'a Grid,
+    mask: Option<&'a PlacementMask>,
+    options: &SearchOptions,
+) -> Result<Staged<'a>, ArgmaxError> {
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
+    if !bound::tame(&prepared, &grid.workspace()) {
+        return wild(comb, grid, mask, options).map(Staged::Done);
+    }
+    let lanes = lanes::ENABLED;
+    let found = find_goals(&prepared, grid, mask, options, lanes)?;
+    if found.goals.is_empty() && !options.entropy {
+        return Ok(Staged::Done(found.answer(options, None)));
+    }
+    let tiles = mass_tiles(grid);
+    Ok(Staged::Mass(MassPass { prepared, grid, mask, options: *options, found, tiles, lanes }))
+}
+
+impl MassPass<'_> {
+    /// How many tiles the pass has (at most [`MASS_TILES`]).
+    pub fn tiles(&self) -> usize {
+        self.tiles.len()
+    }
+
+    /// The sums of tile `i` (`None` past the last tile).
+    pub fn tile(&self, i: usize) -> Option<TileSums> {
+        let tile = *self.tiles.get(i)?;
+        Some(tile_sums(&self.prepared, self.grid, self.mask, tile, &self.found, self.lanes))
+    }
+
+    /// The result from the tiles' sums: `sums[i]` must be `tile(i)`; tiles missing from `sums`
+    /// are computed here.
+    pub fn finish(&self, sums: &[TileSums]) -> GoalSearch {
+        let mut total = Totals::default();
+        for i in 0..self.tiles() {
+            match sums.get(i) {
+                Some(t) => total.add(t),
+                None => total.add(&self.tile(i).unwrap_or_default()),
+            }
+        }
+        self.found.answer(&self.options, Some(total))
+    }
 }
 
 /// The answer for a problem outside `bound::tame`: the dense references, kept out of line so
@@ -181,16 +355,6 @@ pub fn goal_search_dense(
     Ok(GoalSearch { goal, alternatives, entropy })
 }
 
-/// The sums of one bounded pass, relative to the maximum.
-struct Sums {
-    /// `S`, at least 1.
-    s: f32,
-    /// `T` (<= 0).
-    t: f32,
-    /// The disc sums `D_g`, one per goal.
-    discs: [f32; MAX_GOALS],
-}
-
 /// `ln(MASS_EPS / cells)`: with the normaliser's running lower bound `S_lo`, cells further
 /// than `gap + ln S_lo` below the maximum may be left out.
 pub(crate) fn mass_gap(grid: &Grid) -> f32 {
@@ -198,19 +362,20 @@ pub(crate) fn mass_gap(grid: &Grid) -> f32 {
     mathf::ln(MASS_EPS / cells)
 }
 
-/// One pass over the cells that can matter (module docs). `m` must be the maximum over every
-/// allowed cell (the goal's log-density), `goals` the alternatives.
-fn bounded_mass(
+/// One tile's pass over the cells that can matter (module docs); `found.goal` must be the
+/// maximum over every allowed cell of the grid.
+fn tile_sums(
     prepared: &Prepared,
     grid: &Grid,
     mask: Option<&PlacementMask>,
-    m: f32,
-    goals: &[Goal],
-    sep2: f32,
+    tile: Block,
+    found: &Found,
     lanes: bool,
-) -> Sums {
+) -> TileSums {
+    let (m, goals, sep2) = (found.goal.log_density, &found.goals[..], found.sep2);
     let gap = mass_gap(grid);
-    // Until the first cell is in, S >= 1 (the maximum cell's own e^0) is the lower bound.
+    // Until the tile's first cells are in, S >= 1 (the maximum cell's own e^0, wherever it
+    // lies) is the lower bound; after that the tile's own sum, which is at most S.
     let threshold = Cell::new(m + gap);
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let mut discs = [CompensatedSum::new(); MAX_GOALS];
@@ -219,7 +384,7 @@ fn bounded_mass(
     const RAISE: f32 = 0.25;
     let mut raised_at = 1.0f32;
     let step = mathf::exp(RAISE);
-    for_each_live_cell(prepared, grid, mask, &threshold, lanes, |p, v| {
+    for_each_live_cell(prepared, grid, mask, tile, &threshold, lanes, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
@@ -238,12 +403,10 @@ fn bounded_mass(
             threshold.set(m + gap + mathf::ln(lo));
         }
     });
-    let mut out = Sums { s: s.value(), t: t.value(), discs: [0.0; MAX_GOALS] };
+    let mut out = TileSums { s: s.value(), t: t.value(), discs: [0.0; MAX_GOALS] };
     for (o, d) in out.discs.iter_mut().zip(discs.iter()) {
         *o = d.value();
     }
-    // The maximum cell itself is kept and contributes e^0 = 1.
-    debug_assert!(out.s >= 1.0 || !any_allowed(grid, mask));
     out
 }
 

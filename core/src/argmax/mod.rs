@@ -12,7 +12,10 @@ mod goals;
 mod search;
 pub mod testkit;
 
-pub use goals::{GoalSearch, MASS_EPS, SEARCH_LANES, SearchOptions, goal_search, goal_search_dense, goal_search_scalar};
+pub use goals::{
+    GoalSearch, MASS_EPS, MASS_TILES, MassPass, SEARCH_LANES, SearchOptions, Staged, TileSums, goal_search, goal_search_dense,
+    goal_search_scalar, goal_search_staged,
+};
 
 use crate::bound;
 use crate::lanes;
@@ -22,7 +25,7 @@ use crate::grid::{Cell, Grid};
 use crate::mathf::{self, CompensatedSum};
 use crate::mixture::{Combination, Prepared};
 use crate::scene::MAX_OBJECTS;
-use search::{Search, any_allowed, for_each_live_cell};
+use search::{Block, Search, any_allowed, for_each_live_cell};
 
 /// How far (nats) below the maximum a cell's log-density must be for its term of a normaliser
 /// relative to the maximum to be exactly zero: the f32 `mathf::exp` returns 0 below -87.33.
@@ -239,7 +242,7 @@ pub fn top_k(
     let mut total = CompensatedSum::new();
     let mut disc = [CompensatedSum::new(); MAX_GOALS];
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, &threshold, lanes::ENABLED, |p, v| {
+    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, |p, v| {
         if v == f32::NEG_INFINITY {
             return;
         }
@@ -374,7 +377,7 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
     let m = best_of(&prepared, grid, mask, lanes::ENABLED)?.log_density;
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, &threshold, lanes::ENABLED, |_, v| {
+    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, |_, v| {
         if v == f32::NEG_INFINITY {
             return;
         }

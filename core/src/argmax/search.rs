@@ -30,8 +30,8 @@ const LEAF_CELLS: u32 = 32;
 const STACK: usize = 40;
 
 /// Columns `ix0..ix1` and rows `iy0..iy1` (half-open, never empty).
-#[derive(Clone, Copy, Debug)]
-struct Block {
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Block {
     ix0: u16,
     ix1: u16,
     iy0: u16,
@@ -39,11 +39,11 @@ struct Block {
 }
 
 impl Block {
-    fn whole(grid: &Grid) -> Self {
+    pub(crate) fn whole(grid: &Grid) -> Self {
         Block { ix0: 0, ix1: grid.nx(), iy0: 0, iy1: grid.ny() }
     }
 
-    fn cells(&self) -> u32 {
+    pub(crate) fn cells(&self) -> u32 {
         (self.ix1 - self.ix0) as u32 * (self.iy1 - self.iy0) as u32
     }
 
@@ -65,7 +65,7 @@ impl Block {
     }
 
     /// The two halves of the longer side (in cells); the first holds the smaller indices.
-    fn split(&self) -> (Block, Block) {
+    pub(crate) fn split(&self) -> (Block, Block) {
         if self.ix1 - self.ix0 >= self.iy1 - self.iy0 {
             let mid = self.ix0 + (self.ix1 - self.ix0) / 2;
             (Block { ix1: mid, ..*self }, Block { ix0: mid, ..*self })
@@ -362,7 +362,8 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
     }
 }
 
-/// Calls `f(point, value)` for every allowed cell whose value may be at least `threshold`,
+/// Calls `f(point, value)` for every allowed cell of `root` (a block of `grid`, usually
+/// `Block::whole`) whose value may be at least `threshold`,
 /// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
 /// (`eval_unless_below` with the block's step bounds) that they are below it; every value
 /// passed is `eval`'s, bit for bit. `threshold` is read before every block and every cell, so
@@ -374,6 +375,7 @@ pub(crate) fn for_each_live_cell(
     prepared: &Prepared,
     grid: &Grid,
     mask: Option<&PlacementMask>,
+    root: Block,
     threshold: &core::cell::Cell<f32>,
     lanes: bool,
     mut f: impl FnMut(Point, f32),
@@ -391,7 +393,7 @@ pub(crate) fn for_each_live_cell(
         (bound >= threshold.get()).then_some((block, cover, bound, tails))
     };
     let mut stack: heapless::Vec<(Block, Cover, f32, Tails), STACK> = heapless::Vec::new();
-    if let Some(root) = live(Block::whole(grid), Cover::Some) {
+    if let Some(root) = live(root, Cover::Some) {
         let _ = stack.push(root);
     }
     while let Some((block, cover, bound, tails)) = stack.pop() {

@@ -29,14 +29,22 @@ pub struct ServiceConfig {
     pub grid: Resolution,
     /// Minimum distance between ranked alternatives, metres.
     pub min_separation: f32,
+    /// Threads for the goal search's mass pass, 0 for one per core (the replies' bits do not
+    /// depend on it).
+    pub search_threads: usize,
 }
 
 impl Default for ServiceConfig {
     /// 2 s staleness, 1.5625 mm cells (640 x 320 on the default workspace), alternatives 5 cm
-    /// apart.
+    /// apart, one search thread per core.
     fn default() -> Self {
         let p = PlacementOptions::default();
-        ServiceConfig { staleness: Duration::from_secs(2), grid: p.grid, min_separation: p.min_separation }
+        ServiceConfig {
+            staleness: Duration::from_secs(2),
+            grid: p.grid,
+            min_separation: p.min_separation,
+            search_threads: p.threads,
+        }
     }
 }
 
@@ -152,6 +160,7 @@ fn fill(
         grid: config.grid,
         top_k: (req.top_k as usize).min(MAX_ALTERNATIVES),
         min_separation: config.min_separation,
+        threads: config.search_threads,
         ..PlacementOptions::default()
     };
     let scene_input = SceneInput { workspace, objects: &objects };

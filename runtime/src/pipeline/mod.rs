@@ -118,8 +118,8 @@ impl<'a> RelationInput<'a> {
 pub struct PlacementOptions {
     /// How the grid over the workspace is chosen (default: 1.5625 mm cells, [`resolution`]).
     pub grid: Resolution,
-    /// Ranked candidates (at most lingo-core's `MAX_GOALS`; 0 for none, which also skips
-    /// the entropy).
+    /// Ranked candidates (at most lingo-core's `MAX_GOALS`; 0 for none; the entropy is
+    /// computed either way).
     pub top_k: usize,
     /// Least distance between candidates, metres.
     pub min_separation: f32,
@@ -127,6 +127,9 @@ pub struct PlacementOptions {
     pub containment: bool,
     /// Least label similarity for a phrase to name the moved object.
     pub min_similarity: f32,
+    /// Threads for the goal search's mass pass, 0 for one per core
+    /// ([`crate::GroundOptions::threads`]); the same bits for every count.
+    pub threads: usize,
 }
 
 impl Default for PlacementOptions {
@@ -139,6 +142,7 @@ impl Default for PlacementOptions {
             min_separation: 0.05,
             containment: true,
             min_similarity: DEFAULT_MIN_SIMILARITY,
+            threads: 0,
         }
     }
 }
@@ -624,6 +628,7 @@ impl Pipeline {
             mask: Some(mask.clone()),
             top_k: options.top_k,
             min_separation: options.min_separation,
+            threads: options.threads,
         };
         let workspace = scene.workspace;
         let no_cell = |e: RuntimeError| match e {
