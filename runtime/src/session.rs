@@ -83,13 +83,17 @@ pub fn goal_search_threaded(
         }
     };
     std::thread::scope(|scope| {
+        // A thread the system refuses to start is simply not there: the others take its tiles.
         let helpers: Vec<_> = (1..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut out = Vec::new();
-                    work(&mut out);
-                    out
-                })
+            .filter_map(|_| {
+                std::thread::Builder::new()
+                    .name("lingo-search".into())
+                    .spawn_scoped(scope, || {
+                        let mut out = Vec::new();
+                        work(&mut out);
+                        out
+                    })
+                    .ok()
             })
             .collect();
         let mut mine = Vec::new();

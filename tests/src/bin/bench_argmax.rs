@@ -8,8 +8,11 @@
 //! the same cell. A second table, on the same problems and in the same run, times the one goal
 //! search (`goal_search`, top-3 5 cm apart and the entropy, one call) beside the separate calls
 //! it replaces (`argmax`, `top_k`, `entropy`), with the ratio, and reports the largest error of
-//! its mass shares and entropy against the dense reference (`goal_search_dense`). Run it
-//! through scripts/bench-argmax.sh, which installs numpy first.
+//! its mass shares and entropy against the dense reference (`goal_search_dense`). A third
+//! table times `goal_search` with one cell at a time (`goal_search_scalar`, firmware's path),
+//! with 16 cells at a time (the host's lanes) and with the lanes and the mass pass's tiles on
+//! every core (`lingo_runtime::goal_search_threaded`), and fails unless all three give the same
+//! bits. Run it through scripts/bench-argmax.sh, which installs numpy first.
 //!
 //! Usage: bench-argmax [--seeds S] [--repeats R] [--python PYTHON]. Exit status 0, 2 for bad
 //! arguments, 1 when a run fails (or the fast argmax disagrees with the dense one), with one
@@ -21,6 +24,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use lingo_core::testkit::Realistic;
+use lingo_runtime::goal_search_threaded;
 use lingo_core::{
     Combination, Grid, SearchOptions, argmax, argmax_dense, entropy, goal_search, goal_search_dense, goal_search_scalar, top_k,
 };
@@ -39,6 +43,8 @@ struct SearchRow {
     /// The goal alone (`SearchOptions::GOAL_ONLY`): lanes, then scalar.
     goal_only: f64,
     goal_only_scalar: f64,
+    /// `goal_search` with the mass pass's tiles on every core (lingo-runtime).
+    threaded: f64,
     /// Lanes and scalar gave the same bits.
     same_bits: bool,
     same: bool,
@@ -152,8 +158,10 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
             let (tsc, scalar) = time(repeats, || goal_search_scalar(&comb, &grid, None, &SEARCH));
             let (tgo, only) = time(repeats, || goal_search(&comb, &grid, None, &SearchOptions::GOAL_ONLY));
             let (tgos, only_scalar) = time(repeats, || goal_search_scalar(&comb, &grid, None, &SearchOptions::GOAL_ONLY));
+            let (tth, threaded) = time(repeats, || goal_search_threaded(&comb, &grid, None, &SEARCH, 0));
             let (separate, one) = (separate?, one?);
             let same_bits = format!("{one:?}") == format!("{:?}", scalar?)
+                && format!("{one:?}") == format!("{:?}", threaded?)
                 && format!("{:?}", only?) == format!("{:?}", only_scalar?);
             let dense = goal_search_dense(&comb, &grid, None, &SEARCH)?;
             let same = one.goal == separate.0
@@ -177,6 +185,7 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
                 scalar: tsc,
                 goal_only: tgo,
                 goal_only_scalar: tgos,
+                threaded: tth,
                 same_bits,
                 same,
                 share_err,
@@ -274,23 +283,37 @@ fn run(Options { seeds, repeats, python }: Options) -> Result<()> {
     println!("errors against goal_search_dense (dense top_k and entropy); contract: shares 1e-4, entropy 1e-3 nats");
     println!();
     println!(
-        "goal_search with cells in {} lanes vs one at a time (firmware's path), same problems, time for {seeds} problems",
+        "goal_search with cells in {} lanes vs one at a time (firmware's path), and the lanes with the mass pass on \
+         threads (lingo-runtime's goal_search_threaded); same problems, time for {seeds} problems, ratios to scalar",
         lingo_core::SEARCH_LANES
     );
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
     println!(
-        "{:>2}  {:>16}  {:>16}  {:>7}  {:>16}  {:>16}  {:>7}  {:>9}",
-        "M", "top-3+H scalar", "top-3+H lanes", "ratio", "goal scalar", "goal lanes", "ratio", "same bits"
+        "{:>2}  {:>16}  {:>16}  {:>7}  {:>18}  {:>7}  {:>16}  {:>16}  {:>7}  {:>9}",
+        "M",
+        "top-3+H scalar",
+        "top-3+H lanes",
+        "ratio",
+        format!("lanes, {cores} threads"),
+        "ratio",
+        "goal scalar",
+        "goal lanes",
+        "ratio",
+        "same bits"
     );
     for steps in 1..=6 {
         let rs: Vec<&SearchRow> = search.iter().filter(|r| r.steps == steps).collect();
         let sum = |f: &dyn Fn(&SearchRow) -> f64| rs.iter().map(|r| f(r)).sum::<f64>();
         let (sc, one, gs, go) = (sum(&|r| r.scalar), sum(&|r| r.one), sum(&|r| r.goal_only_scalar), sum(&|r| r.goal_only));
+        let th = sum(&|r| r.threaded);
         println!(
-            "{:>2}  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>9}",
+            "{:>2}  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>16.2}ms  {:>6.2}x  {:>14.2}ms  {:>14.2}ms  {:>6.2}x  {:>9}",
             steps,
             sc * 1e3,
             one * 1e3,
             sc / one,
+            th * 1e3,
+            sc / th,
             gs * 1e3,
             go * 1e3,
             gs / go,
