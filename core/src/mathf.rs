@@ -11,16 +11,21 @@ const LOG2_E: f32 = core::f32::consts::LOG2_E;
 /// 1.5 * 2^23: adding it to an f32 of magnitude below 2^22 rounds it to an integer.
 const ROUND_MAGIC: f32 = 12_582_912.0;
 
+/// Below this [`exp`] returns 0 (its result would be subnormal).
+const EXP_LOW: f32 = -87.33;
+/// Above this [`exp`] returns +inf.
+const EXP_HIGH: f32 = 88.72;
+
 /// `e^x` in f32. Returns 0 below -87.3 (subnormals flushed), +inf above 88.7, NaN for NaN.
 #[inline]
 pub fn exp(x: f32) -> f32 {
     if x.is_nan() {
         return x;
     }
-    if x < -87.33 {
+    if x < EXP_LOW {
         return 0.0;
     }
-    if x > 88.72 {
+    if x > EXP_HIGH {
         return f32::INFINITY;
     }
     exp_in_range(x)
@@ -29,10 +34,10 @@ pub fn exp(x: f32) -> f32 {
 /// Whether [`exp`] takes its polynomial path (`exp_in_range`) for `x`.
 #[inline(always)]
 pub(crate) fn exp_takes_polynomial(x: f32) -> bool {
-    (-87.33..=88.72).contains(&x)
+    (EXP_LOW..=EXP_HIGH).contains(&x)
 }
 
-/// [`exp`]'s polynomial path, for `-87.33 <= x <= 88.72`: the one formula that the scalar
+/// [`exp`]'s polynomial path, for `EXP_LOW <= x <= EXP_HIGH`: the one formula that the scalar
 /// `exp` and the lanes of `crate::lanes` both run, so their results agree bit for bit.
 #[inline(always)]
 pub(crate) fn exp_in_range(x: f32) -> f32 {

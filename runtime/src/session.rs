@@ -72,44 +72,31 @@ pub fn goal_search_threaded(
     // Tiles are handed out one at a time (the mass is rarely spread evenly), and each result
     // goes to its tile's slot; this thread works too.
     let next = AtomicUsize::new(0);
-    let mut sums = vec![TileSums::default(); tiles];
-    let work = |out: &mut Vec<(usize, TileSums)>| {
-        loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            match pass.tile(i) {
-                Some(t) => out.push((i, t)),
-                None => break,
-            }
-        }
-    };
+    let mut slots: Vec<Option<TileSums>> = vec![None; tiles];
     std::thread::scope(|scope| {
-        // A thread the system refuses to start is simply not there: the others take its tiles.
+        let run = || {
+            let mut out = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                match pass.tile(i) {
+                    Some(t) => out.push((i, t)),
+                    None => break out,
+                }
+            }
+        };
+        // A thread the system refuses to start is simply not there: the others take its
+        // tiles. A helper cannot panic on a checked problem; should one, its tiles are left
+        // to `finish`, which computes every tile it is not given.
         let helpers: Vec<_> = (1..threads)
-            .filter_map(|_| {
-                std::thread::Builder::new()
-                    .name("lingo-search".into())
-                    .spawn_scoped(scope, || {
-                        let mut out = Vec::new();
-                        work(&mut out);
-                        out
-                    })
-                    .ok()
-            })
+            .filter_map(|_| std::thread::Builder::new().name("lingo-search".into()).spawn_scoped(scope, run).ok())
             .collect();
-        let mut mine = Vec::new();
-        work(&mut mine);
-        // A tile cannot panic on a checked problem; should one, that thread's tiles are
-        // recomputed by `finish` instead of being lost.
-        let theirs = helpers.into_iter().flat_map(|h| h.join().unwrap_or_default());
-        let mut done = vec![false; tiles];
-        for (i, t) in mine.into_iter().chain(theirs) {
-            sums[i] = t;
-            done[i] = true;
-        }
-        if let Some(first_missing) = done.iter().position(|d| !d) {
-            sums.truncate(first_missing);
+        let mine = run();
+        for (i, t) in mine.into_iter().chain(helpers.into_iter().flat_map(|h| h.join().unwrap_or_default())) {
+            slots[i] = Some(t);
         }
     });
+    // `finish` takes the tiles in order and computes those after the first gap itself.
+    let sums: Vec<TileSums> = slots.into_iter().map_while(|s| s).collect();
     Ok(pass.finish(&sums))
 }
 

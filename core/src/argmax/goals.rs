@@ -132,7 +132,8 @@ fn search_with(
         return Ok(found.answer(options, None));
     }
     // The tiles one after the other; `MassPass` runs the same tiles on threads, with the same
-    // result for any number of them.
+    // result for any number of them. This path does not build a `MassPass`: that would move
+    // the 8 KiB `Prepared` into it, a second copy on a firmware's stack.
     let mut total = Totals::default();
     for tile in mass_tiles(grid) {
         total.add(&tile_sums(&prepared, grid, mask, tile, &found, lanes));
