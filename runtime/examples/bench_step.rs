@@ -1,8 +1,10 @@
-//! Bench command: per-step tract latency of the estimator for several scene sizes, and the
-//! argmax on the default grid, printed as a table; then the step at N = 7 and N = 32 run three
-//! ways from the same file, to show where the time goes: tract's `plan.run` with a fresh
-//! `SimpleState` per run (what `Estimator::run_step` did before), one state reused across
-//! runs, and a plan optimised with N and E fixed to the scene's values.
+//! Bench command: per-step latency of the estimator for several scene sizes, through
+//! `Session::step` on the plan optimised for the scene's N (what the runtime uses) beside the
+//! symbolic plan (every N and E; `Estimator::set_node_count_plans(0)`), and the argmax on the
+//! default grid, printed as a table; then the step at N = 7 and N = 32 run three ways from the
+//! same file on the symbolic plan, to show where the time goes: tract's `plan.run` with a fresh
+//! `SimpleState` per run, one state reused across runs, and a plan optimised with N and E both
+//! fixed; last the symbolic plan's slowest nodes and op kinds.
 //!
 //! `cargo run --release -p lingo-runtime --example bench_step [-- MODEL.onnx ENCODER_ID]`.
 //! Without a file it builds, in memory, the model `lingo-export init --encoder-dim 384 --dh 64
@@ -96,8 +98,9 @@ fn time_runs(mut run: impl FnMut() -> TractResult<TVec<TValue>>) -> Result<f64, 
 }
 
 /// Per-node times of the symbolic plan: each node's eval timed through tract's
-/// `run_plan_with_eval` hook; the eight slowest by median, and the node count.
-type Profile = (Vec<(String, String, f64)>, usize);
+/// `run_plan_with_eval` hook; the eight slowest by median, the node count, and the eight op
+/// kinds with the largest sums.
+type Profile = (Vec<(String, String, f64)>, usize, Vec<(String, (usize, f64))>);
 
 /// A node's name, op name and per-run times (us).
 type NodeTimes = (String, String, Vec<f64>);
@@ -126,10 +129,19 @@ fn profile(plan: &Arc<TypedRunnableModel>, inputs: &TVec<TValue>) -> Result<Prof
         .collect();
     let count = rows.len();
     let total: f64 = rows.iter().map(|r| r.2).sum();
+    let mut by_op: HashMap<String, (usize, f64)> = HashMap::new();
+    for r in &rows {
+        let e = by_op.entry(r.1.clone()).or_default();
+        e.0 += 1;
+        e.1 += r.2;
+    }
+    let mut by_op: Vec<(String, (usize, f64))> = by_op.into_iter().collect();
+    by_op.sort_by(|a, b| b.1.1.total_cmp(&a.1.1));
+    by_op.truncate(8);
     rows.sort_by(|a, b| b.2.total_cmp(&a.2));
     rows.truncate(8);
     rows.push(("(sum of all node medians)".into(), String::new(), total));
-    Ok((rows, count))
+    Ok((rows, count, by_op))
 }
 
 /// The step three ways (see the file's doc comment); medians in microseconds.
@@ -180,6 +192,13 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
         println!("|---|---|---|");
         for (name, op, us) in top.0 {
             println!("| {name} | {op} | {us:.1} |");
+        }
+        println!();
+        println!("N = {n}: the eight op kinds that take the most time (sum of node medians)");
+        println!("| op | nodes | us |");
+        println!("|---|---|---|");
+        for (op, (count, us)) in top.2 {
+            println!("| {op} | {count} | {us:.1} |");
         }
     }
     Ok(())
@@ -242,16 +261,23 @@ fn run(model: Option<(Vec<u8>, String)>) -> Result<(), Box<dyn std::error::Error
     let mut rng = SplitMix64::new(1);
     let mut v = |len: usize| -> Vec<f32> { (0..len).map(|_| rng.normal() as f32).collect() };
     let grid = Grid::new(default_workspace(), DEFAULT_NX, DEFAULT_NY)?;
-    println!("| N | E | step median (us) | step mean (us) | step p95 (us) | argmax {DEFAULT_NX}x{DEFAULT_NY}, 1 step (us) |");
-    println!("|---|---|---|---|---|---|");
+    // The same file with every step on the symbolic plan: the baseline of the first columns.
+    let symbolic = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim })?;
+    symbolic.set_node_count_plans(0);
+    println!(
+        "| N | E | step median, plan for N (us) | step median, symbolic plan (us) | symbolic / for N | step p95, plan for N (us) | step p95, symbolic (us) | first step at N (ms) | argmax {DEFAULT_NX}x{DEFAULT_NY}, 1 step (us) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
     for n in SIZES {
         let b = boxes(n);
         let features = v(n * dim);
         let (r, p) = (v(dim), v(dim));
         let rel = Relation { ref_emb: &r, pred_emb: &p };
-        let mut times = Vec::with_capacity(RUNS);
+        let (mut times, mut sym_times) = (Vec::with_capacity(RUNS), Vec::with_capacity(RUNS));
         let mut edges = 0;
         let mut argmax = Vec::new();
+        // The first step at this N builds its plan.
+        let first = Session::from_boxes(&est, &b, &features)?.step(rel)?.elapsed;
         for i in 0..WARMUP + RUNS {
             // A fresh session each time so every step is a first step (state zero).
             let mut s = Session::from_boxes(&est, &b, &features)?;
@@ -265,9 +291,22 @@ fn run(model: Option<(Vec<u8>, String)>) -> Result<(), Box<dyn std::error::Error
             }
             edges = build_edges(&b)?.len();
         }
-        let (med, mean, p95) = stats(times);
+        // The baseline in its own loop: the two plans hold separate weights, and alternating
+        // them would time cache misses.
+        for i in 0..WARMUP + RUNS {
+            let sym = Session::from_boxes(&symbolic, &b, &features)?.step(rel)?.elapsed;
+            if i >= WARMUP {
+                sym_times.push(sym);
+            }
+        }
+        let (med, _, p95) = stats(times);
+        let (sym_med, _, sym_p95) = stats(sym_times);
         let (amed, _, _) = stats(argmax);
-        println!("| {n} | {edges} | {med:.1} | {mean:.1} | {p95:.1} | {amed:.1} |");
+        println!(
+            "| {n} | {edges} | {med:.1} | {sym_med:.1} | {:.2}x | {p95:.1} | {sym_p95:.1} | {:.1} | {amed:.1} |",
+            sym_med / med,
+            first.as_secs_f64() * 1e3
+        );
     }
     where_the_time_goes(&bytes, est.metadata())
 }

@@ -2,18 +2,37 @@
 //! then running one relation step at a time on prepared graph inputs.
 
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use tract_onnx::prelude::*;
 
 use crate::contract::{self, EncoderSpec, ModelMetadata, OUTPUTS};
 use crate::error::{RuntimeError, tract};
 
-/// A loaded, checked and optimised estimator: one tract plan for every N and E.
+/// How many plans specialised to one node count N an [`Estimator`] keeps by default.
+pub const NODE_COUNT_PLANS: usize = 8;
+
+/// A loaded, checked and optimised estimator.
+///
+/// It holds one tract plan for every N and E, and plans optimised for one node count N (E
+/// stays symbolic), built the first time a scene of that size is stepped and kept for the
+/// [`NODE_COUNT_PLANS`] sizes used most recently. A plan for one N runs a step in about 0.8 of
+/// the symbolic plan's time and takes about 25 ms to build (docs/runtime.md). Every step of a
+/// given N runs on the same plan, so a request gives the same bits each time it is asked.
+/// Clones share the plans.
 #[derive(Debug, Clone)]
 pub struct Estimator {
     plan: Arc<TypedRunnableModel>,
+    model: Arc<InferenceModel>,
+    sized: Arc<Mutex<SizedPlans>>,
     meta: ModelMetadata,
+}
+
+/// The plans for one node count, most recently used last.
+#[derive(Debug)]
+struct SizedPlans {
+    capacity: usize,
+    plans: Vec<(usize, Arc<TypedRunnableModel>)>,
 }
 
 /// The per-scene inputs of the graph (`node_xy`, `node_feat`, `edge_index`, `edge_pred`),
@@ -81,14 +100,59 @@ impl Estimator {
         let onnx = tract_onnx::onnx();
         let meta = contract::metadata(&proto, encoder)?;
         contract::interface(&proto, &meta)?;
-        let plan = onnx
-            .model_for_proto_model(&proto)
-            .map_err(tract("reading the graph"))?
+        let model = onnx.model_for_proto_model(&proto).map_err(tract("reading the graph"))?;
+        let plan = model
+            .clone()
             .into_optimized()
             .map_err(tract("optimising the graph"))?
             .into_runnable()
             .map_err(tract("planning the graph"))?;
-        Ok(Estimator { plan, meta })
+        let sized = SizedPlans { capacity: NODE_COUNT_PLANS, plans: Vec::new() };
+        Ok(Estimator { plan, model: Arc::new(model), sized: Arc::new(Mutex::new(sized)), meta })
+    }
+
+    /// Keeps at most `capacity` plans specialised to one node count (0: every step runs on
+    /// the symbolic plan). Each costs about as much memory as the symbolic plan (the packed
+    /// weights, 7 MB for the default model). Applies to every clone.
+    pub fn set_node_count_plans(&self, capacity: usize) {
+        let mut sized = self.sized.lock().unwrap_or_else(PoisonError::into_inner);
+        sized.capacity = capacity;
+        let excess = sized.plans.len().saturating_sub(capacity);
+        sized.plans.drain(..excess);
+    }
+
+    /// The plan that runs steps on `n` nodes: the one optimised for `n`, built on first use;
+    /// the symbolic plan when none is kept or tract could not specialise the graph (then that
+    /// choice is kept too, so the same `n` always runs on the same plan).
+    fn plan_for(&self, n: usize) -> Arc<TypedRunnableModel> {
+        // Only whole entries are pushed or removed under the lock, so a poisoned lock still
+        // guards a consistent list.
+        let mut sized = self.sized.lock().unwrap_or_else(PoisonError::into_inner);
+        if sized.capacity == 0 {
+            return self.plan.clone();
+        }
+        if let Some(at) = sized.plans.iter().position(|(k, _)| *k == n) {
+            let entry = sized.plans.remove(at);
+            let plan = entry.1.clone();
+            sized.plans.push(entry);
+            return plan;
+        }
+        let plan = self.specialise(n).unwrap_or_else(|_| self.plan.clone());
+        if sized.plans.len() >= sized.capacity {
+            sized.plans.remove(0);
+        }
+        sized.plans.push((n, plan.clone()));
+        plan
+    }
+
+    fn specialise(&self, n: usize) -> TractResult<Arc<TypedRunnableModel>> {
+        let d_in = self.meta.encoder_dim;
+        (*self.model)
+            .clone()
+            .with_input_fact(0, InferenceFact::dt_shape(f32::datum_type(), tvec![n, 2]))?
+            .with_input_fact(1, InferenceFact::dt_shape(f32::datum_type(), tvec![n, d_in]))?
+            .into_optimized()?
+            .into_runnable()
     }
 
     /// The file's checked metadata.
@@ -181,7 +245,7 @@ impl Estimator {
             graph.edge_index.clone(),
             graph.edge_pred.clone(),
         ];
-        let out = self.plan.run(inputs).map_err(tract("running a step"))?;
+        let out = self.plan_for(graph.n).run(inputs).map_err(tract("running a step"))?;
         let n = graph.n;
         let read = |i: usize, shape: &[usize]| -> Result<Vec<f32>, RuntimeError> {
             let output = OUTPUTS[i];

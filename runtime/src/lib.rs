@@ -42,7 +42,7 @@ pub use convert::to_mixture;
 #[cfg(feature = "estimator")]
 pub use error::RuntimeError;
 #[cfg(feature = "estimator")]
-pub use estimator::{Estimator, GraphInputs, StepOutputs};
+pub use estimator::{Estimator, GraphInputs, NODE_COUNT_PLANS, StepOutputs};
 #[cfg(feature = "estimator")]
 pub use pipeline::{
     GridReport, LoadError, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions,

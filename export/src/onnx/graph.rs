@@ -11,7 +11,7 @@ use crate::nn::attention::Attention;
 use crate::nn::encoding::frequencies;
 use crate::nn::gine::Gine;
 use crate::nn::gps::GpsLayer;
-use crate::nn::heads::Head;
+use crate::nn::heads::{Head, Heads};
 use crate::nn::{FeatureNorm, GraphNorm, LEAKY_SLOPE, LN_EPS, Linear};
 
 /// Names of the graph inputs, in order.
@@ -107,42 +107,57 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     let dst = b.op("Gather", &[&edge_index, &one_i], vec![int("axis", 0)], None);
     let axis1 = b.i64s("axes.one", &[1], &[1]);
     let dst = b.op("Unsqueeze", &[&dst, &axis1], vec![], None);
-    let table = b.f32s(
-        "edge_predicate_table",
-        &[est.table().len(), d_in],
+    let table = Tensor::from_slice(
         est.table().embeddings(),
-    );
-    let edge_feat = b.op("Gather", &[&table, &edge_pred], vec![int("axis", 0)], None);
+        (est.table().len(), d_in),
+        &candle_core::Device::Cpu,
+    )?;
+    let zeros = {
+        let shape = b.op("Shape", &[&h], vec![], None);
+        b.op(
+            "ConstantOfShape",
+            &[&shape],
+            vec![tensor("value", f32_tensor("zero", &[1], &[0.0]))],
+            None,
+        )
+    };
     let edges = Edges {
         src,
         dst,
-        feat: edge_feat,
+        pred: edge_pred,
+        table,
+        zeros,
     };
 
     for layer in &est.layers {
         h = gps(&mut b, &h, &edges, layer, d)?;
     }
 
-    let heads = &est.heads;
-    let flat_shape = b.i64s("shape.flat", &[1], &[-1]);
-    let w = head(&mut b, &h, &heads.weight, None)?;
-    let w = b.op("Reshape", &[&w, &flat_shape], vec![], None);
-    b.op("LogSoftmax", &[&w], vec![int("axis", 0)], Some(OUTPUTS[0]));
-    let mu = head(&mut b, &h, &heads.mu_d, None)?;
-    let mu = b.op("Reshape", &[&mu, &flat_shape], vec![], None);
-    softplus(&mut b, &mu, Some(OUTPUTS[1]));
-    let var = head(&mut b, &h, &heads.var_d, None)?;
-    let var = b.op("Reshape", &[&var, &flat_shape], vec![], None);
-    let var = softplus(&mut b, &var, None);
-    let eps = b.scalar("head.eps", HEAD_EPS as f32);
-    let var = b.op("Add", &[&var, &eps], vec![], None);
+
+    let y = heads(&mut b, &h, &est.heads)?;
+    // Columns of y: mu_d, var_d, 1 / kappa (through softplus), the weight logit, direction.
+    let sp = softplus(&mut b, &y, None);
+    let eps = b.f32s(
+        "head.eps",
+        &[HEAD_COLUMNS],
+        &[0.0, HEAD_EPS as f32, HEAD_EPS as f32, 0.0, 0.0, 0.0],
+    );
+    let sp = b.op("Add", &[&sp, &eps], vec![], None);
+    let column = |b: &mut GraphBuilder, x: &str, i: i64, out: Option<&str>| {
+        let i = b.i64s("head.column", &[], &[i]);
+        b.op("Gather", &[x, &i], vec![int("axis", 1)], out)
+    };
+    column(&mut b, &sp, 0, Some(OUTPUTS[1]));
+    let var = column(&mut b, &sp, 1, None);
     b.op("Sqrt", &[&var], vec![], Some(OUTPUTS[2]));
-    head(&mut b, &h, &heads.direction, Some(OUTPUTS[3]))?;
-    let ik = head(&mut b, &h, &heads.inv_kappa, None)?;
-    let ik = b.op("Reshape", &[&ik, &flat_shape], vec![], None);
-    let ik = softplus(&mut b, &ik, None);
-    let ik = b.op("Add", &[&ik, &eps], vec![], None);
+    let ik = column(&mut b, &sp, 2, None);
     b.op("Reciprocal", &[&ik], vec![], Some(OUTPUTS[4]));
+    let w = column(&mut b, &y, 3, None);
+    b.op("LogSoftmax", &[&w], vec![int("axis", 0)], Some(OUTPUTS[0]));
+    let starts = b.i64s("head.dir.start", &[1], &[4]);
+    let ends = b.i64s("head.dir.end", &[1], &[6]);
+    let axes = b.i64s("head.dir.axis", &[1], &[1]);
+    b.op("Slice", &[&y, &starts, &ends, &axes], vec![], Some(OUTPUTS[3]));
     b.op(
         "ReduceMax",
         &[&h],
@@ -153,23 +168,50 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     Ok(b.finish("lingo_estimator"))
 }
 
-/// The edge values shared by every GINE layer.
+/// The edge values shared by every GINE layer, and the zeros their messages are summed into.
 struct Edges {
     src: String,
     dst: String,
-    feat: String,
+    /// `edge_pred`, the row of each edge in the predicate table.
+    pred: String,
+    /// The predicate embeddings [P, d_in]; each layer bakes its edge projection into them.
+    table: Tensor,
+    /// Zeros of the node features' shape [N, d].
+    zeros: String,
 }
+
+/// Columns of the fused head output: mu_d, var_d, 1 / kappa, the weight logit, direction x, y.
+const HEAD_COLUMNS: usize = 6;
 
 /// Gemm with the [out, in] weight (transB = 1) and the bias, if any.
 fn linear(b: &mut GraphBuilder, x: &str, lin: &Linear, out: Option<&str>) -> Result<String> {
-    let dims = lin.weight.dims().to_vec();
-    let w = b.f32s("weight", &dims, &values(&lin.weight)?);
+    gemm(b, x, &lin.weight, lin.bias.as_ref(), out)
+}
+
+/// Gemm of `x` with an [out, in] weight (transB = 1) and an optional [out] bias.
+fn gemm(
+    b: &mut GraphBuilder,
+    x: &str,
+    weight: &Tensor,
+    bias: Option<&Tensor>,
+    out: Option<&str>,
+) -> Result<String> {
+    let dims = weight.dims().to_vec();
+    let w = b.f32s("weight", &dims, &values(weight)?);
     let mut inputs = vec![x.to_string(), w];
-    if let Some(bias) = &lin.bias {
+    if let Some(bias) = bias {
         inputs.push(b.f32s("bias", &[dims[0]], &values(bias)?));
     }
     let refs: Vec<&str> = inputs.iter().map(String::as_str).collect();
     Ok(b.op("Gemm", &refs, vec![int("transB", 1)], out))
+}
+
+/// A layer's bias, or zeros of its output size where it has none.
+fn bias_or_zeros(lin: &Linear) -> Result<Tensor> {
+    Ok(match &lin.bias {
+        Some(bias) => bias.clone(),
+        None => Tensor::zeros(lin.weight.dims()[0], lin.weight.dtype(), lin.weight.device())?,
+    })
 }
 
 fn leaky(b: &mut GraphBuilder, x: &str) -> String {
@@ -230,22 +272,19 @@ fn graph_norm(b: &mut GraphBuilder, x: &str, n: &GraphNorm) -> Result<String> {
 }
 
 /// GINE: messages ReLU(x_src + W_e e + b_e) summed into their destinations with ScatterND
-/// (reduction "add", honoured by tract from 0.23), then the node MLP.
+/// (reduction "add", honoured by tract from 0.23), then the node MLP. `W_e e + b_e` depends
+/// only on the edge's predicate, so the projection is applied to the predicate table here and
+/// each edge gathers its projected row.
 fn gine(b: &mut GraphBuilder, x: &str, edges: &Edges, g: &Gine) -> Result<String> {
     let xs = b.op("Gather", &[x, &edges.src], vec![int("axis", 0)], None);
-    let el = linear(b, &edges.feat, &g.edge, None)?;
+    let projected = g.edge.forward(&edges.table.to_dtype(g.edge.weight.dtype())?)?;
+    let table = b.f32s("edge.table", projected.dims(), &values(&projected)?);
+    let el = b.op("Gather", &[&table, &edges.pred], vec![int("axis", 0)], None);
     let m = b.op("Add", &[&xs, &el], vec![], None);
     let m = b.op("Relu", &[&m], vec![], None);
-    let shape = b.op("Shape", &[x], vec![], None);
-    let zeros = b.op(
-        "ConstantOfShape",
-        &[&shape],
-        vec![tensor("value", f32_tensor("zero", &[1], &[0.0]))],
-        None,
-    );
     let agg = b.op(
         "ScatterND",
-        &[&zeros, &edges.dst, &m],
+        &[&edges.zeros, &edges.dst, &m],
         vec![string("reduction", "add")],
         None,
     );
@@ -255,26 +294,32 @@ fn gine(b: &mut GraphBuilder, x: &str, edges: &Edges, g: &Gine) -> Result<String
     linear(b, &h, &g.mlp2, None)
 }
 
+/// Multi-head attention with q, k and v as one Gemm; the score scale is baked into q's rows.
 fn attention(b: &mut GraphBuilder, x: &str, a: &Attention, d: usize) -> Result<String> {
     let heads = a.heads as i64;
     let dh = (d / a.heads) as i64;
-    let split = b.i64s("shape.heads", &[3], &[-1, heads, dh]);
-    let merge = b.i64s("shape.merge", &[2], &[-1, d as i64]);
-    let q = linear(b, x, &a.q, None)?;
-    let k = linear(b, x, &a.k, None)?;
-    let v = linear(b, x, &a.v, None)?;
-    let q = b.op("Reshape", &[&q, &split], vec![], None);
-    let q = b.op("Transpose", &[&q], vec![ints("perm", &[1, 0, 2])], None);
-    let k = b.op("Reshape", &[&k, &split], vec![], None);
-    let k = b.op("Transpose", &[&k], vec![ints("perm", &[1, 2, 0])], None);
-    let v = b.op("Reshape", &[&v, &split], vec![], None);
-    let v = b.op("Transpose", &[&v], vec![ints("perm", &[1, 0, 2])], None);
+    let scale = a.scale(d);
+    let weight = Tensor::cat(&[(&a.q.weight * scale)?, a.k.weight.clone(), a.v.weight.clone()], 0)?;
+    let bias = Tensor::cat(
+        &[(bias_or_zeros(&a.q)? * scale)?, bias_or_zeros(&a.k)?, bias_or_zeros(&a.v)?],
+        0,
+    )?;
+    let qkv = gemm(b, x, &weight, Some(&bias), None)?;
+    // [N, 3 d] -> [3, heads, N, dh]
+    let split = b.i64s("shape.qkv", &[4], &[-1, 3, heads, dh]);
+    let qkv = b.op("Reshape", &[&qkv, &split], vec![], None);
+    let qkv = b.op("Transpose", &[&qkv], vec![ints("perm", &[1, 2, 0, 3])], None);
+    let mut part = |i: i64| {
+        let i = b.i64s("idx.qkv", &[], &[i]);
+        b.op("Gather", &[&qkv, &i], vec![int("axis", 0)], None)
+    };
+    let (q, k, v) = (part(0), part(1), part(2));
+    let k = b.op("Transpose", &[&k], vec![ints("perm", &[0, 2, 1])], None);
     let scores = b.op("MatMul", &[&q, &k], vec![], None);
-    let scale = b.scalar("attn.scale", a.scale(d) as f32);
-    let scores = b.op("Mul", &[&scores, &scale], vec![], None);
     let weights = b.op("Softmax", &[&scores], vec![int("axis", -1)], None);
     let o = b.op("MatMul", &[&weights, &v], vec![], None);
     let o = b.op("Transpose", &[&o], vec![ints("perm", &[1, 0, 2])], None);
+    let merge = b.i64s("shape.merge", &[2], &[-1, d as i64]);
     let o = b.op("Reshape", &[&o, &merge], vec![], None);
     linear(b, &o, &a.out, None)
 }
@@ -294,8 +339,31 @@ fn gps(b: &mut GraphBuilder, x: &str, edges: &Edges, l: &GpsLayer, d: usize) -> 
     graph_norm(b, &h, &l.norm_out)
 }
 
-fn head(b: &mut GraphBuilder, x: &str, h: &Head, out: Option<&str>) -> Result<String> {
-    let y = linear(b, x, &h.l1, None)?;
+/// The five heads as one Gemm-LeakyRelu-Gemm: their first layers side by side, their second
+/// layers as one block-diagonal matrix, so the output's columns are those of [`HEAD_COLUMNS`].
+fn heads(b: &mut GraphBuilder, x: &str, h: &Heads) -> Result<String> {
+    let order: [&Head; 5] = [&h.mu_d, &h.var_d, &h.inv_kappa, &h.weight, &h.direction];
+    let w1: Vec<Tensor> = order.iter().map(|h| h.l1.weight.clone()).collect();
+    let b1 = order.iter().map(|h| bias_or_zeros(&h.l1)).collect::<Result<Vec<_>>>()?;
+    let y = gemm(b, x, &Tensor::cat(&w1, 0)?, Some(&Tensor::cat(&b1, 0)?), None)?;
     let y = leaky(b, &y);
-    linear(b, &y, &h.l2, out)
+    let hidden: usize = order.iter().map(|h| h.l2.weight.dims()[1]).sum();
+    let mut w2 = vec![0f32; HEAD_COLUMNS * hidden];
+    let mut b2 = Vec::with_capacity(HEAD_COLUMNS);
+    let (mut row, mut col) = (0, 0);
+    for head in order {
+        let (outs, ins) = head.l2.weight.dims2()?;
+        let w = values(&head.l2.weight)?;
+        for o in 0..outs {
+            w2[(row + o) * hidden + col..(row + o) * hidden + col + ins]
+                .copy_from_slice(&w[o * ins..(o + 1) * ins]);
+        }
+        b2.extend(values(&bias_or_zeros(&head.l2)?)?);
+        row += outs;
+        col += ins;
+    }
+    debug_assert_eq!((row, col), (HEAD_COLUMNS, hidden));
+    let w = b.f32s("heads.weight", &[HEAD_COLUMNS, hidden], &w2);
+    let bias = b.f32s("heads.bias", &[HEAD_COLUMNS], &b2);
+    Ok(b.op("Gemm", &[&y, &w, &bias], vec![int("transB", 1)], None))
 }

@@ -113,3 +113,44 @@ fn the_state_is_carried_between_steps() {
     assert_ne!(first.log_w, second.log_w);
     assert_eq!(session.steps().len(), 2);
 }
+
+#[test]
+fn plans_for_one_node_count_agree_with_the_symbolic_plan_and_repeat_their_bits() {
+    let net = common::network(&["in", "near"], 19);
+    let bytes = common::bytes(&net);
+    let sized = Estimator::from_bytes(&bytes, common::spec()).expect("load");
+    let symbolic = Estimator::from_bytes(&bytes, common::spec()).expect("load");
+    symbolic.set_node_count_plans(0);
+    let mut rng = SplitMix64::new(5);
+    let (r, p) = (common::normals(&mut rng, D_IN), common::normals(&mut rng, D_IN));
+    let scenes = [common::scene1(), common::scene7()];
+    let features: Vec<Vec<f32>> = scenes.iter().map(|s| common::normals(&mut rng, s.len() * D_IN)).collect();
+    let step = |est: &Estimator, i: usize| {
+        let mut session = Session::new(est, &scenes[i], &features[i]).expect("session");
+        session.step(Relation { ref_emb: &r, pred_emb: &p }).expect("step").outputs.clone()
+    };
+    let first: Vec<_> = (0..scenes.len()).map(|i| step(&sized, i)).collect();
+    for (i, got) in first.iter().enumerate() {
+        let want = step(&symbolic, i);
+        let dir = |o: &lingo_runtime::StepOutputs| o.direction.iter().flatten().copied().collect::<Vec<f32>>();
+        for (name, w, g) in [
+            ("log_w", &want.log_w, &got.log_w),
+            ("mu_d", &want.mu_d, &got.mu_d),
+            ("sigma_d", &want.sigma_d, &got.sigma_d),
+            ("direction", &dir(&want), &dir(got)),
+            ("kappa", &want.kappa, &got.kappa),
+            ("state_out", &want.state, &got.state),
+        ] {
+            let d = worst(w, g);
+            assert!(d <= TOLERANCE, "scene {i}: {name} differs between the plans by {d:e}");
+        }
+    }
+    // One plan kept: each scene's steps evict the other's plan, and the rebuilt plan gives
+    // the same bits as the first.
+    sized.set_node_count_plans(1);
+    for _ in 0..2 {
+        for (i, want) in first.iter().enumerate() {
+            assert_eq!(&step(&sized, i), want, "scene {i} after its plan was rebuilt");
+        }
+    }
+}
