@@ -25,7 +25,7 @@
 
 use crate::geometry::Aabb;
 use crate::lanes::{self, LANES, Lanes};
-use crate::mixture::{MAX_COMPONENTS, MAX_STEPS, Prepared};
+use crate::mixture::{CellGeometry, MAX_COMPONENTS, MAX_STEPS, Prepared};
 use crate::polar::{Kernel, log_sum_exp};
 
 /// Relative slack of one kernel's bound. f32's unit roundoff is 2^-24 ~ 6e-8; the kernel
@@ -150,11 +150,11 @@ pub(crate) fn block_bound(prepared: &Prepared, r: &Rect, tails: &mut Tails) -> f
 #[inline]
 pub(crate) fn eval_unless_below(prepared: &Prepared, x: f32, y: f32, tails: &Tails, best: f32) -> Option<f32> {
     let mut total = 0.0f32;
+    let mut geo = CellGeometry::default();
+    prepared.geometry(x, y, &mut geo);
     let mut v = [0.0f32; MAX_COMPONENTS];
     for (i, ks) in prepared.steps.iter().enumerate() {
-        for (slot, k) in v.iter_mut().zip(ks.iter()) {
-            *slot = k.eval(x, y);
-        }
+        prepared.step_values(i, x, y, &geo, &mut v);
         total += log_sum_exp(&v[..ks.len()]);
         if step_margin(total, tails[i + 1]) < best {
             return None;
@@ -268,10 +268,13 @@ fn eval_group_body(
     let mut total = [0.0f32; LANES];
     let mut margins = [f32::INFINITY; LANES];
     let mut v: lanes::StepValues = [[0.0; LANES]; MAX_COMPONENTS];
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    let mut geo = lanes::GroupGeometry::new();
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    let mut geo = ();
+    group_geometry(prepared, xs, ys, &mut geo);
     for (i, ks) in prepared.steps.iter().enumerate() {
-        for (row, k) in v.iter_mut().zip(ks.iter()) {
-            *row = lanes::kernel(k, xs, ys);
-        }
+        step_rows(prepared, &geo, i, xs, ys, &mut v);
         let lse = lanes::log_sum_exp(&v[..ks.len()]);
         let mut live = false;
         for l in 0..LANES {
@@ -287,6 +290,51 @@ fn eval_group_body(
         }
     }
     Some(Group { values: total, margins })
+}
+
+/// Each lane's distance and direction to every shared centre of `prepared` (empty when the
+/// centres are not shared).
+/// (Filled in place: the 6 KiB would otherwise be copied out.)
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+#[inline(always)]
+fn group_geometry(prepared: &Prepared, xs: &Lanes, ys: &Lanes, geo: &mut lanes::GroupGeometry) {
+    if prepared.shared.all {
+        for &(cx, cy) in prepared.shared.centres.iter() {
+            // As many slots as centres, so this push cannot fail.
+            let _ = geo.push(lanes::geometry(cx, cy, xs, ys));
+        }
+    }
+}
+
+#[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+#[inline(always)]
+fn group_geometry(_: &Prepared, _: &Lanes, _: &Lanes, _: &mut ()) {}
+
+/// Step `step`'s kernel values in every lane into `v`: from the shared geometry `geo` where
+/// there is one, otherwise kernel by kernel (the same values).
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+#[inline(always)]
+fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
+    let ks = &prepared.steps[step];
+    if prepared.shared.all {
+        for ((row, k), &c) in v.iter_mut().zip(ks.iter()).zip(prepared.shared.centre_of[step].iter()) {
+            if let Some(g) = geo.get(usize::from(c)) {
+                *row = lanes::kernel_at(k, g);
+            }
+        }
+    } else {
+        for (row, k) in v.iter_mut().zip(ks.iter()) {
+            *row = lanes::kernel(k, xs, ys);
+        }
+    }
+}
+
+#[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+#[inline(always)]
+fn step_rows(prepared: &Prepared, _: &(), step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
+    for (row, k) in v.iter_mut().zip(prepared.steps[step].iter()) {
+        *row = lanes::kernel(k, xs, ys);
+    }
 }
 
 /// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs); with
@@ -572,6 +620,55 @@ mod tests {
                                 prop_assert_eq!(got, want, "{:?} lane {} limit {} best {}", isa, l, limit, best);
                             }
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Lanes share each centre's distance and direction between the kernels of every step
+    /// around it; the values stay the scalar kernels' bit for bit, and a combination with more
+    /// distinct centres than slots works them out per kernel.
+    #[test]
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    fn shared_centres_give_each_kernels_own_values() {
+        let mut rng = crate::rng::SplitMix64::new(21);
+        let centres: [Point; 6] = core::array::from_fn(|_| Point::new(rng.next_f32(), rng.next_f32() * 0.5));
+        let comp = |rng: &mut crate::rng::SplitMix64, at: Point| {
+            let (w, mu, sigma) = (rng.next_f32() - 2.0, rng.next_f32() * 0.3, 0.01 + rng.next_f32() * 0.1);
+            PolarComponent::new(at, w, mu, sigma, rng.next_f32() * 6.0 - 3.0, rng.next_f32() * 50.0).unwrap()
+        };
+        // Three steps over five centres (the second without one of them, in another order),
+        // and a sixth centre only the last step has.
+        let steps: [Mixture; 3] = [
+            Mixture::from_components(&[0, 1, 2, 3, 4].map(|i| comp(&mut rng, centres[i]))).unwrap(),
+            Mixture::from_components(&[4, 3, 2, 0].map(|i| comp(&mut rng, centres[i]))).unwrap(),
+            Mixture::from_components(&[5, 0, 1, 2, 3, 4].map(|i| comp(&mut rng, centres[i]))).unwrap(),
+        ];
+        let shared = Combination::from_steps(&steps).unwrap().prepare().unwrap();
+        assert!(shared.shared.all);
+        assert_eq!(shared.shared.centres.len(), 6);
+        let mut own = shared.clone();
+        own.shared.all = false;
+        let mut random = |_| {
+            let a: [Point; MAX_COMPONENTS] = core::array::from_fn(|_| Point::new(rng.next_f32(), rng.next_f32()));
+            Mixture::from_components(&a.map(|p| comp(&mut rng, p))).unwrap()
+        };
+        let many = Combination::from_steps(&[random(0), random(1)]).unwrap().prepare().unwrap();
+        assert!(!many.shared.all, "64 distinct centres do not fit the 32 slots");
+        let tails = [f32::INFINITY; MAX_STEPS + 1];
+        for round in 0..25 {
+            let (mut xs, mut ys) = ([0.0f32; LANES], [0.0f32; LANES]);
+            for l in 0..LANES {
+                // Some lanes sit on a centre (r = 0).
+                let p = if (l + round) % 5 == 0 { centres[(l + round) % 6] } else { Point::new(rng.next_f32(), rng.next_f32() * 0.5) };
+                (xs[l], ys[l]) = (p.x, p.y);
+            }
+            for prepared in [&shared, &own, &many] {
+                for isa in isas() {
+                    let g = group_on(isa, prepared, &xs, &ys, LANES, &tails, f32::NEG_INFINITY).unwrap();
+                    for l in 0..LANES {
+                        assert_eq!(g.values[l].to_bits(), prepared.eval(xs[l], ys[l]).to_bits(), "{:?} lane {l}", isa);
                     }
                 }
             }

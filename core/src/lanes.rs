@@ -21,7 +21,7 @@ use core::sync::atomic::{AtomicU8, Ordering};
 
 use crate::mathf;
 use crate::mixture::MAX_COMPONENTS;
-use crate::polar::Kernel;
+use crate::polar::{Kernel, direction};
 
 /// Cells evaluated together: one AVX-512 register, two AVX2 ones, four SSE ones.
 pub(crate) const LANES: usize = 16;
@@ -185,24 +185,45 @@ pub(crate) fn sqrt(x: &Lanes) -> Lanes {
     }
 }
 
-/// `Kernel::eval` at each lane's point.
+/// Each lane's direction and distance `(ux, uy, r)` from the centre `(cx, cy)`, as
+/// `Kernel::eval` works them out (`polar::direction`).
 #[inline(always)]
-pub(crate) fn kernel(k: &Kernel, xs: &Lanes, ys: &Lanes) -> Lanes {
+pub(crate) fn geometry(cx: f32, cy: f32, xs: &Lanes, ys: &Lanes) -> [Lanes; 3] {
     let mut dx = [0.0f32; LANES];
     let mut dy = [0.0f32; LANES];
     let mut d2 = [0.0f32; LANES];
     for l in 0..LANES {
-        dx[l] = xs[l] - k.cx;
-        dy[l] = ys[l] - k.cy;
+        dx[l] = xs[l] - cx;
+        dy[l] = ys[l] - cy;
         d2[l] = dx[l] * dx[l] + dy[l] * dy[l];
     }
     let r = sqrt(&d2);
+    let mut ux = [0.0f32; LANES];
+    let mut uy = [0.0f32; LANES];
+    for l in 0..LANES {
+        (ux[l], uy[l]) = direction(dx[l], dy[l], r[l]);
+    }
+    [ux, uy, r]
+}
+
+/// `Kernel::eval_at` in every lane, from [`geometry`].
+#[inline(always)]
+pub(crate) fn kernel_at(k: &Kernel, g: &[Lanes; 3]) -> Lanes {
     let mut out = [0.0f32; LANES];
     for l in 0..LANES {
-        out[l] = k.eval_at(dx[l], dy[l], r[l]);
+        out[l] = k.eval_at(g[0][l], g[1][l], g[2][l]);
     }
     out
 }
+
+/// `Kernel::eval` at each lane's point.
+#[inline(always)]
+pub(crate) fn kernel(k: &Kernel, xs: &Lanes, ys: &Lanes) -> Lanes {
+    kernel_at(k, &geometry(k.cx, k.cy, xs, ys))
+}
+
+/// Every lane's [`geometry`] for each centre of `p`, when they are shared.
+pub(crate) type GroupGeometry = heapless::Vec<[Lanes; 3], MAX_COMPONENTS>;
 
 /// `polar::log_sum_exp` over the rows of `v` (one row per kernel), lane by lane: the same
 /// maximum rule, the same order of the sum.

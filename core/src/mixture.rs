@@ -139,16 +139,50 @@ impl Combination {
     }
 }
 
-/// Kernels of every component of every step (see [`Combination::prepare`]).
+/// Kernels of every component of every step (see [`Combination::prepare`]), and on the targets
+/// with the lanes of `crate::lanes` (x86_64, aarch64), the distinct centres they sit on: one
+/// per scene object in a combination the runtime builds, shared by every step, so that a
+/// cell's distance and direction to each centre are worked out once for all steps (the same
+/// values each kernel would work out itself, so every result is bit for bit the same). Other
+/// targets (firmware's) keep one evaluation per kernel: on a Cortex-M4F a square root or a
+/// division is one instruction, and the bookkeeping cost more than it saved (37.7 M instead of
+/// 36.0 M instructions for the firmware's top-3 + entropy benchmark).
 #[derive(Clone, Debug)]
 pub(crate) struct Prepared {
     pub(crate) steps: heapless::Vec<heapless::Vec<Kernel, MAX_COMPONENTS>, MAX_STEPS>,
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    pub(crate) shared: SharedCentres,
+}
+
+/// A cell's direction and distance `(ux, uy, r)` to each shared centre of a [`Prepared`].
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+pub(crate) type CellGeometry = heapless::Vec<(f32, f32, f32), MAX_COMPONENTS>;
+/// Nothing on targets without lanes.
+#[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+pub(crate) type CellGeometry = ();
+
+/// The distinct kernel centres of a [`Prepared`], on the targets with lanes.
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+#[derive(Clone, Debug)]
+pub(crate) struct SharedCentres {
+    /// The distinct centres (bit for bit), in the order first met; filled only while there are
+    /// at most [`MAX_COMPONENTS`] of them.
+    pub(crate) centres: heapless::Vec<(f32, f32), MAX_COMPONENTS>,
+    /// `centre_of[i][j]`: the index in `centres` of kernel j of step i, when `shared`.
+    pub(crate) centre_of: [[u8; MAX_COMPONENTS]; MAX_STEPS],
+    /// Whether every kernel's centre is in `centres`; otherwise each kernel works out its own
+    /// distance and direction (the same values: they depend on the centre alone).
+    pub(crate) all: bool,
 }
 
 impl Prepared {
     /// No steps yet (see [`Prepared::load`]).
     pub(crate) const fn new() -> Self {
-        Prepared { steps: heapless::Vec::new() }
+        Prepared {
+            steps: heapless::Vec::new(),
+            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+            shared: SharedCentres { centres: heapless::Vec::new(), centre_of: [[0; MAX_COMPONENTS]; MAX_STEPS], all: true },
+        }
     }
 
     /// Validates `comb` and replaces the kernels by its kernels, step by step.
@@ -164,21 +198,88 @@ impl Prepared {
                 }
             }
         }
+        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+        self.shared.load(&self.steps);
         Ok(())
+    }
+
+    /// The cell's direction and distance `(ux, uy, r)` to every shared centre into the empty
+    /// `geo` (nothing when the centres are not shared).
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    #[inline(always)]
+    pub(crate) fn geometry(&self, x: f32, y: f32, geo: &mut CellGeometry) {
+        if self.shared.all {
+            for &(cx, cy) in self.shared.centres.iter() {
+                let (dx, dy) = (x - cx, y - cy);
+                let r = crate::mathf::sqrt(dx * dx + dy * dy);
+                let (ux, uy) = crate::polar::direction(dx, dy, r);
+                // As many slots as centres, so this push cannot fail.
+                let _ = geo.push((ux, uy, r));
+            }
+        }
+    }
+
+    /// Nothing to share on targets without lanes (see [`Prepared`]).
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    #[inline(always)]
+    pub(crate) fn geometry(&self, _: f32, _: f32, _: &mut CellGeometry) {}
+
+    /// Step `step`'s kernel values at (x, y) into `v`, from the cell's [`Prepared::geometry`]
+    /// where the centres are shared: bit for bit `Kernel::eval`'s, which works the same
+    /// values out per kernel.
+    #[inline(always)]
+    pub(crate) fn step_values(&self, step: usize, x: f32, y: f32, geo: &CellGeometry, v: &mut [f32; MAX_COMPONENTS]) {
+        let ks = &self.steps[step];
+        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+        if self.shared.all {
+            for ((slot, k), &c) in v.iter_mut().zip(ks.iter()).zip(self.shared.centre_of[step].iter()) {
+                if let Some(&(ux, uy, r)) = geo.get(usize::from(c)) {
+                    *slot = k.eval_at(ux, uy, r);
+                }
+            }
+            return;
+        }
+        let _ = geo;
+        for (slot, k) in v.iter_mut().zip(ks.iter()) {
+            *slot = k.eval(x, y);
+        }
     }
 
     /// `sum_i logsumexp_j` at (x, y): the one per-cell function every grid path calls.
     #[inline]
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
         let mut total = 0.0f32;
+        let mut geo = CellGeometry::default();
+        self.geometry(x, y, &mut geo);
         let mut v = [0.0f32; MAX_COMPONENTS];
-        for ks in self.steps.iter() {
-            for (slot, k) in v.iter_mut().zip(ks.iter()) {
-                *slot = k.eval(x, y);
-            }
+        for (i, ks) in self.steps.iter().enumerate() {
+            self.step_values(i, x, y, &geo, &mut v);
             total += log_sum_exp(&v[..ks.len()]);
         }
         total
+    }
+}
+
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+impl SharedCentres {
+    fn load(&mut self, steps: &[heapless::Vec<Kernel, MAX_COMPONENTS>]) {
+        self.centres.clear();
+        self.all = true;
+        for (i, ks) in steps.iter().enumerate() {
+            for (j, k) in ks.iter().enumerate() {
+                let key = (k.cx.to_bits(), k.cy.to_bits());
+                let at = self.centres.iter().position(|&(x, y)| (x.to_bits(), y.to_bits()) == key);
+                let at = match at {
+                    Some(at) => at,
+                    None if self.centres.push((k.cx, k.cy)).is_ok() => self.centres.len() - 1,
+                    None => {
+                        self.all = false;
+                        0
+                    }
+                };
+                self.centre_of[i][j] = at as u8;
+            }
+        }
     }
 }
 

@@ -199,21 +199,35 @@ impl Kernel {
     /// The log-density at (x, y). At the centre itself the angle is taken as 0 (atan2(0, 0)).
     #[inline]
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
-        let dx = x - self.cx;
-        let dy = y - self.cy;
-        self.eval_at(dx, dy, crate::mathf::sqrt(dx * dx + dy * dy))
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        let r = crate::mathf::sqrt(dx * dx + dy * dy);
+        let (ux, uy) = direction(dx, dy, r);
+        self.eval_at(ux, uy, r)
     }
 
-    /// The rest of [`Kernel::eval`] from the offset `(dx, dy)` to the centre and its length
-    /// `r = sqrt(dx dx + dy dy)`: shared with the lanes of `crate::lanes`, which take the
-    /// square roots of several cells at once.
+    /// The rest of [`Kernel::eval`] from the point's [`direction`] `(ux, uy)` seen from the
+    /// centre and its distance `r`: these depend on the centre alone, so the grid paths work
+    /// them out once per centre and cell for every kernel of every step around that centre
+    /// (`Prepared::eval`, and the lanes of `crate::lanes`).
     #[inline(always)]
-    pub(crate) fn eval_at(&self, dx: f32, dy: f32, r: f32) -> f32 {
-        let (ux, uy) = if r > 0.0 { (dx / r, dy / r) } else { (1.0, 0.0) };
+    pub(crate) fn eval_at(&self, ux: f32, uy: f32, r: f32) -> f32 {
         let z = (r - self.mu_d) * self.inv_sigma;
         let du = ux - self.mx;
         let dv = uy - self.my;
         self.c0 - 0.5 * z * z - self.half_kappa * (du * du + dv * dv)
+    }
+}
+
+/// The unit direction of the offset `(dx, dy)` whose length is `r = sqrt(dx dx + dy dy)`:
+/// `(dx, dy) / r` through one reciprocal, and `(1, 0)` at `r = 0` (atan2(0, 0) = 0). A nonzero
+/// `r` is at least sqrt of the smallest subnormal (about 3.7e-23), so `1 / r` stays finite.
+#[inline(always)]
+pub(crate) fn direction(dx: f32, dy: f32, r: f32) -> (f32, f32) {
+    if r > 0.0 {
+        let inv = 1.0 / r;
+        (dx * inv, dy * inv)
+    } else {
+        (1.0, 0.0)
     }
 }
 

@@ -363,6 +363,11 @@ pub(crate) fn mass_gap(grid: &Grid) -> f32 {
     mathf::ln(MASS_EPS / cells)
 }
 
+/// Leaves of the mass pass's block walk: the pass keeps most of the cells of a broad
+/// distribution, where a block's bound rarely prunes and costs about as much as evaluating a
+/// few of its cells.
+const MASS_LEAF_CELLS: u32 = 1024;
+
 /// One tile's pass over the cells that can matter (module docs); `found.goal` must be the
 /// maximum over every allowed cell of the grid.
 fn tile_sums(
@@ -385,12 +390,11 @@ fn tile_sums(
     const RAISE: f32 = 0.25;
     let mut raised_at = 1.0f32;
     let step = mathf::exp(RAISE);
-    for_each_live_cell(prepared, grid, mask, tile, &threshold, lanes, |p, v| {
+    for_each_live_cell(prepared, grid, mask, tile, &threshold, lanes, MASS_LEAF_CELLS, m, |p, v, w| {
         if v == f32::NEG_INFINITY {
             return;
         }
         let d = v - m;
-        let w = mathf::exp(d);
         s.add(w);
         t.add(w * d);
         for (sum, g) in discs.iter_mut().zip(goals.iter()) {

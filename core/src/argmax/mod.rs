@@ -242,11 +242,10 @@ pub fn top_k(
     let mut total = CompensatedSum::new();
     let mut disc = [CompensatedSum::new(); MAX_GOALS];
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, |p, v| {
+    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, search::WALK_LEAF_CELLS, m, |p, v, w| {
         if v == f32::NEG_INFINITY {
             return;
         }
-        let w = mathf::exp(v - m);
         total.add(w);
         for (d, g) in disc.iter_mut().zip(goals.iter()) {
             if (g.point - p).norm_squared() <= sep2 {
@@ -377,12 +376,11 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
     let m = best_of(&prepared, grid, mask, lanes::ENABLED)?.log_density;
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
     let threshold = core::cell::Cell::new(zero_mass_threshold(m));
-    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, |_, v| {
+    for_each_live_cell(&prepared, grid, mask, Block::whole(grid), &threshold, lanes::ENABLED, search::WALK_LEAF_CELLS, m, |_, v, w| {
         if v == f32::NEG_INFINITY {
             return;
         }
         let d = v - m;
-        let w = mathf::exp(d);
         s.add(w);
         t.add(w * d);
     });

@@ -24,6 +24,10 @@ use crate::mixture::Prepared;
 /// much as a few cell evaluations, so smaller leaves would spend more on bounds than they save.
 const LEAF_CELLS: u32 = 32;
 
+/// Blocks of at most this many cells are walked cell by cell by [`for_each_live_cell`] when
+/// it is not told otherwise.
+pub(crate) const WALK_LEAF_CELLS: u32 = LEAF_CELLS * 4;
+
 /// Capacity of the depth-first stack. Each split halves the longer side of a block, so at most
 /// 16 + 16 splits lead from the whole grid (sides below 2^16) to one cell, and each level
 /// leaves at most one sibling on the stack.
@@ -238,6 +242,36 @@ impl Batch {
         }
         self.len = 0;
     }
+
+    /// [`Batch::flush`] for [`for_each_live_cell`]: each lane that passes goes to `take` with
+    /// its value v and `exp(v - shift)`, the exponentials worked out in lanes
+    /// (`lanes::exp`, which is `mathf::exp` bit for bit).
+    #[inline(always)]
+    fn flush_shifted(
+        &mut self,
+        prepared: &Prepared,
+        tails: &Tails,
+        threshold: &core::cell::Cell<f32>,
+        shift: f32,
+        take: &mut impl FnMut(Point, f32, f32),
+    ) {
+        if self.len == 0 {
+            return;
+        }
+        if let Some(g) = eval_group(prepared, &self.xs, &self.ys, self.len, tails, threshold.get()) {
+            let mut d = [0.0f32; LANES];
+            for (d, v) in d.iter_mut().zip(g.values.iter()) {
+                *d = v - shift;
+            }
+            let w = crate::lanes::exp(&d);
+            for (l, &w) in w.iter().enumerate().take(self.len) {
+                if let Some(v) = g.value(l, threshold.get()) {
+                    take(Point::new(self.xs[l], self.ys[l]), v, w);
+                }
+            }
+        }
+        self.len = 0;
+    }
 }
 
 impl Search<'_> {
@@ -362,8 +396,9 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
     }
 }
 
-/// Calls `f(point, value)` for every allowed cell of `root` (a block of `grid`, usually
-/// `Block::whole`) whose value may be at least `threshold`,
+/// Calls `f(point, value, exp(value - shift))` for every allowed cell of `root` (a block of `grid`, usually
+/// `Block::whole`) whose value may be at least `threshold`, splitting blocks down to at most
+/// `leaf_cells` cells (blocks that are not split further any more are walked whole),
 /// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
 /// (`eval_unless_below` with the block's step bounds) that they are below it; every value
 /// passed is `eval`'s, bit for bit. `threshold` is read before every block and every cell, so
@@ -371,6 +406,8 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
 /// two halves the one with the higher bound comes first, so that the cells that carry the mass
 /// are met early; the order is fixed by the problem alone, and each cell comes at most once.
 /// The problem must be tame.
+// The walk's inputs are each read in the loop; a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn for_each_live_cell(
     prepared: &Prepared,
     grid: &Grid,
@@ -378,7 +415,9 @@ pub(crate) fn for_each_live_cell(
     root: Block,
     threshold: &core::cell::Cell<f32>,
     lanes: bool,
-    mut f: impl FnMut(Point, f32),
+    leaf_cells: u32,
+    shift: f32,
+    mut f: impl FnMut(Point, f32, f32),
 ) {
     let ws = grid.workspace();
     // A block with its mask cover, bound and step bounds, or `None` when it has no live cell.
@@ -400,7 +439,7 @@ pub(crate) fn for_each_live_cell(
         if bound < threshold.get() {
             continue;
         }
-        if block.cells() > LEAF_CELLS * 4 && stack.len() + 2 <= STACK {
+        if block.cells() > leaf_cells && stack.len() + 2 <= STACK {
             let (a, b) = block.split();
             let (a, b) = (live(a, cover), live(b, cover));
             // The higher bound is pushed last, so it comes out next.
@@ -423,17 +462,17 @@ pub(crate) fn for_each_live_cell(
                 }
                 if crate::lanes::ENABLED && lanes {
                     if batch.push(ix, iy, p) {
-                        batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
+                        batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
                     }
                     continue;
                 }
                 if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold.get()) {
-                    f(p, v);
+                    f(p, v, crate::mathf::exp(v - shift));
                 }
             }
         }
         if crate::lanes::ENABLED {
-            batch.flush(prepared, &tails, &mut f, |_| threshold.get(), |f, _, _, p, v| f(p, v));
+            batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
         }
     }
 }
