@@ -109,18 +109,37 @@ pub(crate) type Tails = [f32; MAX_STEPS + 1];
 pub(crate) fn block_bound(prepared: &Prepared, r: &Rect, tails: &mut Tails) -> f32 {
     let mut v = [0.0f32; MAX_COMPONENTS];
     let mut steps = [0.0f32; MAX_STEPS];
-    for (ks, out) in prepared.steps.iter().zip(steps.iter_mut()) {
+    // Each shared centre's view of the rectangle, for the kernels of every step around it.
+    let shared = &prepared.shared;
+    let mut views: heapless::Vec<CentreView, MAX_COMPONENTS> = heapless::Vec::new();
+    if shared.all {
+        for &(cx, cy) in shared.centres.iter() {
+            // As many slots as centres, so this push cannot fail.
+            let _ = views.push(CentreView::new(cx, cy, r));
+        }
+    }
+    let mut dist = [0.0f32; MAX_COMPONENTS];
+    for (i, (ks, out)) in prepared.steps.iter().zip(steps.iter_mut()).enumerate() {
+        let centre_of = &shared.centre_of[i];
         // The distance part alone first (cheap): a kernel far below the step's largest bound
         // adds less than e^-ANGLE_CUTOFF of the largest to the logsumexp, so its angular part,
         // which can only lower its bound, is not worth its cost. Both kinds of entries are valid bounds.
         let mut top = f32::NEG_INFINITY;
-        for (slot, k) in v.iter_mut().zip(ks.iter()) {
-            *slot = kernel_bound(k, r, false);
+        for (j, ((slot, d), k)) in v.iter_mut().zip(dist.iter_mut()).zip(ks.iter()).enumerate() {
+            *d = match views.get(usize::from(centre_of[j])) {
+                Some(view) => distance_exponent(k, view),
+                None => distance_exponent(k, &CentreView::new(k.cx, k.cy, r)),
+            };
+            *slot = finish_bound(k, *d, 0.0);
             top = fmax(top, *slot);
         }
-        for (slot, k) in v.iter_mut().zip(ks.iter()) {
+        for (j, ((slot, &d), k)) in v.iter_mut().zip(dist.iter()).zip(ks.iter()).enumerate() {
             if k.half_kappa > 0.0 && *slot >= top - ANGLE_CUTOFF {
-                *slot = kernel_bound(k, r, true);
+                let ang = match views.get_mut(usize::from(centre_of[j])) {
+                    Some(view) => angle_exponent(k, view, r),
+                    None => angle_exponent(k, &mut CentreView::new(k.cx, k.cy, r), r),
+                };
+                *slot = finish_bound(k, d, ang);
             }
         }
         let l = log_sum_exp(&v[..ks.len()]);
@@ -337,31 +356,94 @@ fn step_rows(prepared: &Prepared, _: &(), step: usize, xs: &Lanes, ys: &Lanes, v
     }
 }
 
+/// What the bounds of the kernels around one centre share over a rectangle `r`: the range of
+/// distances from the centre to `r`, widened for `eval`'s rounding, the slack of the ray test,
+/// and, once a kernel needs them, the unit directions to the four corners. Worked out once per
+/// centre and block for every step's kernels around it (the same values each kernel would
+/// work out on its own, so every bound is the same either way).
+#[derive(Clone, Copy)]
+pub(crate) struct CentreView {
+    cx: f32,
+    cy: f32,
+    /// The computed distance from the centre to `r`.
+    near: f32,
+    lo: f32,
+    hi: f32,
+    /// The inflation of `r` for the ray test (see [`chord_lower`]).
+    e: f32,
+    corners: Option<[(f32, f32); 4]>,
+}
+
+impl CentreView {
+    #[inline]
+    pub(crate) fn new(cx: f32, cy: f32, r: &Rect) -> Self {
+        // The same formula as `Aabb::distance_range`, inlined to skip building a box.
+        let near_x = fmax(fmax(r.x0 - cx, 0.0), cx - r.x1);
+        let near_y = fmax(fmax(r.y0 - cy, 0.0), cy - r.y1);
+        let far_x = fmax((cx - r.x0).abs(), (r.x1 - cx).abs());
+        let far_y = fmax((cy - r.y0).abs(), (r.y1 - cy).abs());
+        let near = crate::mathf::sqrt(near_x * near_x + near_y * near_y);
+        let far = crate::mathf::sqrt(far_x * far_x + far_y * far_y);
+        // Inflate the rectangle so that the rounding of the slab test can only report a hit
+        // too many (which costs tightness), never one too few (which would break the bound).
+        let e = REL * (r.x0.abs() + r.x1.abs() + r.y0.abs() + r.y1.abs() + cx.abs() + cy.abs()) + TINY;
+        CentreView { cx, cy, near, lo: near * (1.0 - REL) - TINY, hi: far * (1.0 + REL) + TINY, e, corners: None }
+    }
+
+    /// The unit directions from the centre to the corners of `r` (the rectangle of
+    /// [`CentreView::new`]), worked out on first use.
+    #[inline]
+    fn corners(&mut self, r: &Rect) -> [(f32, f32); 4] {
+        if let Some(c) = self.corners {
+            return c;
+        }
+        let unit = |x: f32, y: f32| {
+            let (dx, dy) = (x - self.cx, y - self.cy);
+            let inv = 1.0 / crate::mathf::sqrt(dx * dx + dy * dy);
+            (dx * inv, dy * inv)
+        };
+        let c = [unit(r.x0, r.y0), unit(r.x1, r.y0), unit(r.x0, r.y1), unit(r.x1, r.y1)];
+        self.corners = Some(c);
+        c
+    }
+}
+
 /// An upper bound of `Kernel::eval` over every f32 point of `r` (see the module docs); with
 /// `angle` false the angular part is left out, which gives a looser bound that is cheaper.
-#[inline]
+/// [`block_bound`] composes the same pieces with each centre's view shared between kernels.
+#[cfg(test)]
 pub(crate) fn kernel_bound(k: &Kernel, r: &Rect, angle: bool) -> f32 {
-    if k.c0 == f32::NEG_INFINITY {
-        return f32::NEG_INFINITY;
-    }
-    // The same formula as `Aabb::distance_range`, inlined to skip building a box.
-    let near_x = fmax(fmax(r.x0 - k.cx, 0.0), k.cx - r.x1);
-    let near_y = fmax(fmax(r.y0 - k.cy, 0.0), k.cy - r.y1);
-    let far_x = fmax((k.cx - r.x0).abs(), (r.x1 - k.cx).abs());
-    let far_y = fmax((k.cy - r.y0).abs(), (r.y1 - k.cy).abs());
-    let near = crate::mathf::sqrt(near_x * near_x + near_y * near_y);
-    let far = crate::mathf::sqrt(far_x * far_x + far_y * far_y);
-    let lo = near * (1.0 - REL) - TINY;
-    let hi = far * (1.0 + REL) + TINY;
-    let gap = fmax(fmax(lo - k.mu_d, k.mu_d - hi), 0.0);
+    let mut view = CentreView::new(k.cx, k.cy, r);
+    let dist = distance_exponent(k, &view);
+    let ang = if angle { angle_exponent(k, &mut view, r) } else { 0.0 };
+    finish_bound(k, dist, ang)
+}
+
+/// The least distance exponent `0.5 z^2` of the kernel over the view's rectangle.
+#[inline(always)]
+fn distance_exponent(k: &Kernel, view: &CentreView) -> f32 {
+    let gap = fmax(fmax(view.lo - k.mu_d, k.mu_d - view.hi), 0.0);
     let z = gap * k.inv_sigma;
-    let dist = 0.5 * z * z;
-    let ang = if angle && k.half_kappa > 0.0 {
-        let c = chord_lower(k, r, near);
+    0.5 * z * z
+}
+
+/// The least angular exponent `half_kappa |u - m|^2` of the kernel over `r`.
+#[inline(always)]
+fn angle_exponent(k: &Kernel, view: &mut CentreView, r: &Rect) -> f32 {
+    if k.half_kappa > 0.0 {
+        let c = chord_lower(k, view, r);
         k.half_kappa * c * c
     } else {
         0.0
-    };
+    }
+}
+
+/// The kernel's bound from its least exponents.
+#[inline(always)]
+fn finish_bound(k: &Kernel, dist: f32, ang: f32) -> f32 {
+    if k.c0 == f32::NEG_INFINITY {
+        return f32::NEG_INFINITY;
+    }
     // Shrinking the subtracted magnitude and adding a relative margin on everything keeps the
     // bound above `c0 - dist - ang` as `eval` rounds it.
     let s = (dist + ang) * (1.0 - REL);
@@ -370,27 +452,21 @@ pub(crate) fn kernel_bound(k: &Kernel, r: &Rect, angle: bool) -> f32 {
 
 /// A lower bound of `|u - m|` over the unit directions u from the kernel's centre to the points
 /// of `r` (m the kernel's direction), minus the slack for the directions `eval` computes.
-/// `near` is the computed distance from the centre to `r`.
 #[inline]
-fn chord_lower(k: &Kernel, r: &Rect, near: f32) -> f32 {
-    if near <= TINY {
+fn chord_lower(k: &Kernel, view: &mut CentreView, r: &Rect) -> f32 {
+    if view.near <= TINY {
         // The centre is in the rectangle, on its boundary or too close for directions to mean
         // anything (at the centre itself `eval` takes u = (1, 0)): every direction is possible.
         return 0.0;
     }
-    // Inflate the rectangle so that the rounding of the slab test below can only report a hit
-    // too many (which costs tightness), never one too few (which would break the bound).
-    let e = REL * (r.x0.abs() + r.x1.abs() + r.y0.abs() + r.y1.abs() + k.cx.abs() + k.cy.abs()) + TINY;
-    if ray_hits(k.cx, k.mx, r.x0 - e, r.x1 + e, k.cy, k.my, r.y0 - e, r.y1 + e) {
+    let e = view.e;
+    if ray_hits(view.cx, k.mx, r.x0 - e, r.x1 + e, view.cy, k.my, r.y0 - e, r.y1 + e) {
         return 0.0;
     }
     let mut c2 = f32::INFINITY;
-    for (x, y) in [(r.x0, r.y0), (r.x1, r.y0), (r.x0, r.y1), (r.x1, r.y1)] {
-        let dx = x - k.cx;
-        let dy = y - k.cy;
-        let inv = 1.0 / crate::mathf::sqrt(dx * dx + dy * dy);
-        let du = dx * inv - k.mx;
-        let dv = dy * inv - k.my;
+    for (ux, uy) in view.corners(r) {
+        let du = ux - k.mx;
+        let dv = uy - k.my;
         c2 = fmin(c2, du * du + dv * dv);
     }
     fmax(crate::mathf::sqrt(c2) - CHORD_SLACK, 0.0)
@@ -473,7 +549,7 @@ mod tests {
         // subtends directions on both sides of +-pi and must get chord 0.
         let k = kernel(0.5, 0.25, 0.0, 0.1, 0.05, core::f32::consts::PI, 1e6);
         let straddle = Rect { x0: 0.2, x1: 0.3, y0: 0.2, y1: 0.3 };
-        assert_eq!(chord_lower(&k, &straddle, 0.2), 0.0);
+        assert_eq!(chord_lower(&k, &mut CentreView::new(k.cx, k.cy, &straddle), &straddle), 0.0);
         let b = kernel_bound(&k, &straddle, true);
         assert!(b >= k.eval(0.25, 0.25) && b >= k.eval(0.3, 0.2), "{b}");
         // The centre on the rectangle's edge: every direction is possible.

@@ -139,18 +139,19 @@ impl Combination {
     }
 }
 
-/// Kernels of every component of every step (see [`Combination::prepare`]), and on the targets
-/// with the lanes of `crate::lanes` (x86_64, aarch64), the distinct centres they sit on: one
-/// per scene object in a combination the runtime builds, shared by every step, so that a
-/// cell's distance and direction to each centre are worked out once for all steps (the same
-/// values each kernel would work out itself, so every result is bit for bit the same). Other
-/// targets (firmware's) keep one evaluation per kernel: on a Cortex-M4F a square root or a
-/// division is one instruction, and the bookkeeping cost more than it saved (37.7 M instead of
-/// 36.0 M instructions for the firmware's top-3 + entropy benchmark).
+/// Kernels of every component of every step (see [`Combination::prepare`]), and the distinct
+/// centres they sit on: one per scene object in a combination the runtime builds, shared by
+/// every step. A block bound works each centre's view of its rectangle out once for all the
+/// kernels around it (`bound::CentreView`), and on the targets with the lanes of
+/// `crate::lanes` (x86_64, aarch64) so does a cell's distance and direction to each centre.
+/// These are the same values each kernel would work out itself, so every result is bit for
+/// bit the same. Other targets (firmware's) keep one cell evaluation per kernel: on a
+/// Cortex-M4F a square root or a division is one instruction, and the bookkeeping cost more
+/// than it saved (37.7 M instead of 36.0 M instructions for the firmware's top-3 + entropy
+/// benchmark).
 #[derive(Clone, Debug)]
 pub(crate) struct Prepared {
     pub(crate) steps: heapless::Vec<heapless::Vec<Kernel, MAX_COMPONENTS>, MAX_STEPS>,
-    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
     pub(crate) shared: SharedCentres,
 }
 
@@ -161,8 +162,7 @@ pub(crate) type CellGeometry = heapless::Vec<(f32, f32, f32), MAX_COMPONENTS>;
 #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
 pub(crate) type CellGeometry = ();
 
-/// The distinct kernel centres of a [`Prepared`], on the targets with lanes.
-#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+/// The distinct kernel centres of a [`Prepared`].
 #[derive(Clone, Debug)]
 pub(crate) struct SharedCentres {
     /// The distinct centres (bit for bit), in the order first met; filled only while there are
@@ -180,7 +180,6 @@ impl Prepared {
     pub(crate) const fn new() -> Self {
         Prepared {
             steps: heapless::Vec::new(),
-            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
             shared: SharedCentres { centres: heapless::Vec::new(), centre_of: [[0; MAX_COMPONENTS]; MAX_STEPS], all: true },
         }
     }
@@ -198,7 +197,6 @@ impl Prepared {
                 }
             }
         }
-        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
         self.shared.load(&self.steps);
         Ok(())
     }
@@ -260,7 +258,6 @@ impl Prepared {
     }
 }
 
-#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
 impl SharedCentres {
     fn load(&mut self, steps: &[heapless::Vec<Kernel, MAX_COMPONENTS>]) {
         self.centres.clear();
