@@ -2,7 +2,8 @@
 # The runtime benchmarks of issue 6 in one run (release build): one estimator step with tract vs
 # onnxruntime (same file, same inputs, one thread) at N = 7 and N = 32 with their ratio; the
 # daemon end to end over iceoryx2 (scene published -> goal received) at N = 7, M = 3: latency
-# p50/p99 and sustained throughput of one client; the daemon's resident memory. Installs
+# p50/p99 and sustained throughput of one client, and p50/p99 with top_k 0; the daemon's
+# resident memory. Installs
 # onnxruntime and numpy into the project-local .pydeps/bench first. With
 # LINGO_BENCH_BASELINE=PATH (another `lingo-runtime` binary, e.g. an earlier revision's release
 # build; docs/ipc.md, Benchmarks) that daemon is measured first in the same run and both rows

@@ -80,6 +80,16 @@ def main():
         print(f"| baseline / this build | {base['p50_us'] / e2e['p50_us']:.2f}x | {base['p99_us'] / e2e['p99_us']:.2f}x "
               f"| {base['compute_p50_us'] / e2e['compute_p50_us']:.2f}x | {e2e['throughput_per_s'] / base['throughput_per_s']:.2f}x | | |")
     print()
+    print("The same with top_k 0 (the goal only; the reply still carries the entropy), 1000 requests:")
+    print()
+    print("| daemon | latency p50 (us) | latency p99 (us) | daemon compute p50 (us) |")
+    print("|---|---|---|---|")
+    for name, r in rows:
+        print(f"| {name} | {r['top0_p50_us']:.1f} | {r['top0_p99_us']:.1f} | {r['top0_compute_p50_us']:.1f} |")
+    if base:
+        print(f"| baseline / this build | {base['top0_p50_us'] / e2e['top0_p50_us']:.2f}x | {base['top0_p99_us'] / e2e['top0_p99_us']:.2f}x "
+              f"| {base['top0_compute_p50_us'] / e2e['top0_compute_p50_us']:.2f}x |")
+    print()
     print(f"Transport (latency minus the daemon's compute, p50): {e2e['p50_us'] - e2e['compute_p50_us']:.1f} us.")
     print("The same grounding in this build, in one process, median of 20 (what the daemon's compute time is made of):")
     print()

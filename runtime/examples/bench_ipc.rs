@@ -170,12 +170,12 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
             Ok(())
         })
     };
-    let ask = |seq: u64, min_scene: u64| {
+    let ask_k = |seq: u64, min_scene: u64, top_k: u32| {
         client.request(
             |r| {
                 r.begin(seq, ENCODER, DIM)?;
                 r.min_scene_sequence = min_scene;
-                r.top_k = 3;
+                r.top_k = top_k;
                 for (re, pe) in &relations {
                     r.push_relation("object", lingo_core::Predicate::Left, re, pe)?;
                 }
@@ -184,6 +184,7 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
             Duration::from_secs(30),
         )
     };
+    let ask = |seq: u64, min_scene: u64| ask_k(seq, min_scene, 3);
     // The daemon may still be loading the model: the first request waits for it.
     let start = Instant::now();
     loop {
@@ -234,6 +235,26 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
     }
     latency.sort_by(f64::total_cmp);
     compute.sort_by(f64::total_cmp);
+    // The same with top_k 0: the goal (and the entropy the reply always carries) only.
+    let mut goal_latency = Vec::with_capacity(E2E_RUNS);
+    let mut goal_compute = Vec::with_capacity(E2E_RUNS);
+    for i in 0..E2E_WARMUP + E2E_RUNS {
+        scene_seq += 1;
+        seq += 1;
+        let t0 = Instant::now();
+        publish(scene_seq)?;
+        let reply = ask_k(seq, scene_seq, 0)?;
+        let dt = t0.elapsed();
+        if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != seq {
+            return Err(format!("bad top_k 0 reply at {i}: {:?}", reply.message).into());
+        }
+        if i >= E2E_WARMUP {
+            goal_latency.push(dt.as_secs_f64() * 1e6);
+            goal_compute.push(f64::from(reply.compute_us));
+        }
+    }
+    goal_latency.sort_by(f64::total_cmp);
+    goal_compute.sort_by(f64::total_cmp);
     let start = Instant::now();
     let mut done = 0u64;
     while start.elapsed() < THROUGHPUT_FOR {
@@ -250,13 +271,17 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
         "{{\"n\": 7, \"m\": 3, \"grid\": \"640x320\", \"runs\": {E2E_RUNS}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \
          \"compute_p50_us\": {:.1}, \"throughput_per_s\": {per_s:.1}, \"throughput_requests\": {done}, \
          \"rss_start_kb\": {rss_start}, \"rss_end_kb\": {rss_end}, \"hwm_kb\": {hwm}, \
-         \"steps_us\": {:.1}, \"argmax_us\": {:.1}, \"ranking_us\": {:.1}}}",
+         \"steps_us\": {:.1}, \"argmax_us\": {:.1}, \"ranking_us\": {:.1}, \
+         \"top0_p50_us\": {:.1}, \"top0_p99_us\": {:.1}, \"top0_compute_p50_us\": {:.1}}}",
         percentile(&latency, 0.5),
         percentile(&latency, 0.99),
         percentile(&compute, 0.5),
         percentile(&steps_us, 0.5),
         percentile(&argmax_us, 0.5),
-        percentile(&ranking_us, 0.5)
+        percentile(&ranking_us, 0.5),
+        percentile(&goal_latency, 0.5),
+        percentile(&goal_latency, 0.99),
+        percentile(&goal_compute, 0.5)
     );
     std::fs::write(dir.join(format!("{name}.json")), json)?;
     Ok(())
