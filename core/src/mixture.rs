@@ -208,11 +208,8 @@ impl Prepared {
     pub(crate) fn geometry(&self, x: f32, y: f32, geo: &mut CellGeometry) {
         if self.shared.all {
             for &(cx, cy) in self.shared.centres.iter() {
-                let (dx, dy) = (x - cx, y - cy);
-                let r = crate::mathf::sqrt(dx * dx + dy * dy);
-                let (ux, uy) = crate::polar::direction(dx, dy, r);
                 // As many slots as centres, so this push cannot fail.
-                let _ = geo.push((ux, uy, r));
+                let _ = geo.push(crate::polar::seen_from(cx, cy, x, y));
             }
         }
     }

@@ -199,9 +199,7 @@ impl Kernel {
     /// The log-density at (x, y). At the centre itself the angle is taken as 0 (atan2(0, 0)).
     #[inline]
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {
-        let (dx, dy) = (x - self.cx, y - self.cy);
-        let r = crate::mathf::sqrt(dx * dx + dy * dy);
-        let (ux, uy) = direction(dx, dy, r);
+        let (ux, uy, r) = seen_from(self.cx, self.cy, x, y);
         self.eval_at(ux, uy, r)
     }
 
@@ -216,6 +214,16 @@ impl Kernel {
         let dv = uy - self.my;
         self.c0 - 0.5 * z * z - self.half_kappa * (du * du + dv * dv)
     }
+}
+
+/// The point (x, y) seen from the centre (cx, cy): its [`direction`] `(ux, uy)` and its
+/// distance `r`, as every kernel around that centre needs them.
+#[inline(always)]
+pub(crate) fn seen_from(cx: f32, cy: f32, x: f32, y: f32) -> (f32, f32, f32) {
+    let (dx, dy) = (x - cx, y - cy);
+    let r = crate::mathf::sqrt(dx * dx + dy * dy);
+    let (ux, uy) = direction(dx, dy, r);
+    (ux, uy, r)
 }
 
 /// The unit direction of the offset `(dx, dy)` whose length is `r = sqrt(dx dx + dy dy)`:

@@ -215,46 +215,34 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
     for v in [&mut steps_us, &mut argmax_us, &mut ranking_us] {
         v.sort_by(f64::total_cmp);
     }
-    let mut latency = Vec::with_capacity(E2E_RUNS);
-    let mut compute = Vec::with_capacity(E2E_RUNS);
+    // Latency and the daemon's compute time over E2E_RUNS requests after a warm-up, each with
+    // a fresh scene, sorted.
+    let mut measure = |top_k: u32, seq: &mut u64| -> Result<(Vec<f64>, Vec<f64>), Error> {
+        let mut latency = Vec::with_capacity(E2E_RUNS);
+        let mut compute = Vec::with_capacity(E2E_RUNS);
+        for i in 0..E2E_WARMUP + E2E_RUNS {
+            scene_seq += 1;
+            *seq += 1;
+            let t0 = Instant::now();
+            publish(scene_seq)?;
+            let reply = ask_k(*seq, scene_seq, top_k)?;
+            let dt = t0.elapsed();
+            if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != *seq {
+                return Err(format!("bad reply at {i} (top_k {top_k}): {:?}", reply.message).into());
+            }
+            if i >= E2E_WARMUP {
+                latency.push(dt.as_secs_f64() * 1e6);
+                compute.push(f64::from(reply.compute_us));
+            }
+        }
+        latency.sort_by(f64::total_cmp);
+        compute.sort_by(f64::total_cmp);
+        Ok((latency, compute))
+    };
     let mut seq = 1u64;
-    for i in 0..E2E_WARMUP + E2E_RUNS {
-        scene_seq += 1;
-        seq += 1;
-        let t0 = Instant::now();
-        publish(scene_seq)?;
-        let reply = ask(seq, scene_seq)?;
-        let dt = t0.elapsed();
-        if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != seq {
-            return Err(format!("bad reply at {i}: {:?}", reply.message).into());
-        }
-        if i >= E2E_WARMUP {
-            latency.push(dt.as_secs_f64() * 1e6);
-            compute.push(f64::from(reply.compute_us));
-        }
-    }
-    latency.sort_by(f64::total_cmp);
-    compute.sort_by(f64::total_cmp);
+    let (latency, compute) = measure(3, &mut seq)?;
     // The same with top_k 0: the goal (and the entropy the reply always carries) only.
-    let mut goal_latency = Vec::with_capacity(E2E_RUNS);
-    let mut goal_compute = Vec::with_capacity(E2E_RUNS);
-    for i in 0..E2E_WARMUP + E2E_RUNS {
-        scene_seq += 1;
-        seq += 1;
-        let t0 = Instant::now();
-        publish(scene_seq)?;
-        let reply = ask_k(seq, scene_seq, 0)?;
-        let dt = t0.elapsed();
-        if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != seq {
-            return Err(format!("bad top_k 0 reply at {i}: {:?}", reply.message).into());
-        }
-        if i >= E2E_WARMUP {
-            goal_latency.push(dt.as_secs_f64() * 1e6);
-            goal_compute.push(f64::from(reply.compute_us));
-        }
-    }
-    goal_latency.sort_by(f64::total_cmp);
-    goal_compute.sort_by(f64::total_cmp);
+    let (goal_latency, goal_compute) = measure(0, &mut seq)?;
     let start = Instant::now();
     let mut done = 0u64;
     while start.elapsed() < THROUGHPUT_FOR {
