@@ -41,7 +41,10 @@ mod hash;
 mod minilm;
 mod static_enc;
 mod table;
+pub mod retrofit;
+pub mod wordnet;
 mod wordpiece;
+mod words;
 
 use std::fmt;
 use std::str::FromStr;
@@ -52,6 +55,7 @@ pub use hash::HashEncoder;
 pub use minilm::MiniLm;
 pub use static_enc::{StaticEncoder, VOCAB_TXT};
 pub use table::{StaticTable, TableError, Weighting};
+pub use words::{WordTable, WordTableError, MAX_KEY_WORDS};
 
 /// The longest token sequence `minilm` sees, [CLS] and [SEP] included; longer text is truncated.
 pub const MAX_TOKENS: usize = 128;

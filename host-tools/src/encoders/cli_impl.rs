@@ -11,7 +11,7 @@ use clap::Subcommand;
 use super::eval::{EncoderReport, Pool, format_reports, report, retrieval, retrieval_set};
 use super::{EncoderFiles, EncoderKind, MiniLm, StaticEncoder, TextEncoder, load};
 use lingo_encoders::distill::{build_table, embed_vocabulary};
-use lingo_encoders::{EncodeError, StaticTable, Weighting};
+use lingo_encoders::{EncodeError, StaticTable, Weighting, WordTable};
 
 use crate::ground::{CliError, failure};
 
@@ -26,6 +26,10 @@ pub enum EncodersCommand {
         /// Measure this static table file instead of the embedded one.
         #[arg(long)]
         table: Option<PathBuf>,
+        /// Also measure `static` with this word table over it (a `static-v2` candidate from
+        /// `lingo encoders retrofit`).
+        #[arg(long)]
+        words: Option<PathBuf>,
         /// Milliseconds of timing per encoder (0: no latency table).
         #[arg(long, default_value_t = 2000)]
         latency_ms: u64,
@@ -47,6 +51,47 @@ pub enum EncodersCommand {
         compare: Vec<usize>,
         /// Where to write the table.
         #[arg(long, default_value = "models/static-encoder.bin")]
+        out: PathBuf,
+    },
+    /// Builds the word table of `static-v2` by retrofitting the static table's word vectors to
+    /// WordNet (Debian's wordnet-base); prints the retrieval and label-matching report of
+    /// `static` and the result side by side.
+    Retrofit {
+        /// The WordNet 3.0 database folder.
+        #[arg(long, default_value = "/usr/share/wordnet")]
+        wordnet: PathBuf,
+        /// Root senses of the domain, comma-separated (NLTK-style names).
+        #[arg(long, value_delimiter = ',', default_values_t = lingo_encoders::retrofit::DEFAULT_ROOTS.map(String::from))]
+        roots: Vec<String>,
+        /// Root senses below which sibling synsets repel, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = lingo_encoders::retrofit::DEFAULT_REPEL_ROOTS.map(String::from))]
+        repel_roots: Vec<String>,
+        /// Cosine under which two words of one synset pull.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().synonym_margin)]
+        synonym_margin: f32,
+        /// Cosine under which a word and its hypernym's words pull.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().hypernym_margin)]
+        hypernym_margin: f32,
+        /// Cosine over which sibling words push.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().repel_margin)]
+        repel_margin: f32,
+        /// Weight of the pull back to the start vectors.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().keep)]
+        keep: f32,
+        /// Weight of the repelling term.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().repel)]
+        repel: f32,
+        /// Step size.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().step)]
+        step: f32,
+        /// Gradient steps.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().epochs)]
+        epochs: usize,
+        /// The most keys kept.
+        #[arg(long, default_value_t = lingo_encoders::retrofit::Options::default().max_keys)]
+        max_keys: usize,
+        /// Where to write the word table.
+        #[arg(long, default_value = "models/static-words.bin")]
         out: PathBuf,
     },
     /// Encodes one phrase and prints the encoder id, the dimension and the vector as JSON.
@@ -106,9 +151,38 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
         EncodersCommand::Eval {
             encoders,
             table,
+            words,
             latency_ms,
             misses,
-        } => eval(&encoders, table, latency_ms, misses),
+        } => eval(&encoders, table, words, latency_ms, misses),
+        EncodersCommand::Retrofit {
+            wordnet,
+            roots,
+            repel_roots,
+            synonym_margin,
+            hypernym_margin,
+            repel_margin,
+            keep,
+            repel,
+            step,
+            epochs,
+            max_keys,
+            out,
+        } => {
+            let opts = lingo_encoders::retrofit::Options {
+                roots,
+                repel_roots,
+                synonym_margin,
+                hypernym_margin,
+                repel_margin,
+                keep,
+                repel,
+                step,
+                epochs,
+                max_keys,
+            };
+            retrofit(&wordnet, &opts, &out)
+        }
         EncodersCommand::Distill {
             dims,
             weighting,
@@ -223,9 +297,14 @@ fn json_vector(v: &[f32]) -> anyhow::Result<String> {
     Ok(s)
 }
 
+fn read_file(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))
+}
+
 fn eval(
     kinds: &[EncoderKind],
     table: Option<PathBuf>,
+    words: Option<PathBuf>,
     latency_ms: u64,
     misses: bool,
 ) -> anyhow::Result<()> {
@@ -252,6 +331,15 @@ fn eval(
         }
         reports.push(report(encoder.as_ref(), budget)?);
     }
+    if let Some(path) = words {
+        let table = match &table {
+            Some(t) => StaticTable::parse(read_file(t)?)?,
+            None => StaticEncoder::embedded()?.table().clone(),
+        };
+        let encoder = StaticEncoder::with_words(table, WordTable::parse(read_file(&path)?)?)?;
+        eprintln!("{}: loaded", encoder.id());
+        reports.push(report(&encoder, budget)?);
+    }
     println!("{}", format_reports(&reports, reference));
     if misses {
         for r in &reports {
@@ -268,6 +356,47 @@ fn eval(
             }
         }
     }
+    Ok(())
+}
+
+fn retrofit(
+    wordnet: &std::path::Path,
+    opts: &lingo_encoders::retrofit::Options,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let t = Instant::now();
+    let wn = lingo_encoders::wordnet::WordNet::load(wordnet)?;
+    eprintln!("read {} WordNet synsets in {:.1} s", wn.synsets.len(), t.elapsed().as_secs_f64());
+    let base = StaticEncoder::embedded()?;
+    let t = Instant::now();
+    let (words, r) = lingo_encoders::retrofit::retrofit(&wn, &base, opts)?;
+    eprintln!(
+        "retrofit: {} synsets, {} keys ({} left out), {} synonym + {} hypernym pairs (mean cosine {:.3} -> {:.3}), \
+         {} repelling pairs ({:.3} -> {:.3}), {:.1} s",
+        r.synsets,
+        r.keys,
+        r.skipped,
+        r.attract.0,
+        r.attract.1,
+        r.attract_cosine.0,
+        r.attract_cosine.1,
+        r.repel,
+        r.repel_cosine.0,
+        r.repel_cosine.1,
+        t.elapsed().as_secs_f64()
+    );
+    let encoder = StaticEncoder::with_words(base.table().clone(), words.clone())?;
+    let reports = vec![report(&base, None)?, report(&encoder, None)?];
+    println!("{}", format_reports(&reports, Some(0)));
+    std::fs::write(out, words.to_bytes()).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    println!(
+        "wrote {} ({} bytes, {} keys; with the static table {} bytes; id {})",
+        out.display(),
+        words.to_bytes().len(),
+        words.len(),
+        words.to_bytes().len() + base.table().to_bytes().len() + lingo_encoders::VOCAB_TXT.len(),
+        encoder.id()
+    );
     Ok(())
 }
 

@@ -1,0 +1,424 @@
+//! The word table of `static-v2`, made by retrofitting the static table's word vectors to
+//! WordNet (Faruqui et al. 2015, with the repelling term of attract-repel, Mrkšić et al. 2017).
+//!
+//! 1. The domain: every noun synset below the root senses (colours, shapes, solids,
+//!    containers, tableware, furniture, coverings, devices, toys, implements, equipment by
+//!    default), every adjective synset that shares a word with one of them ("red" the colour
+//!    gives the adjective synset red / cherry / crimson / scarlet ...), and the satellites and
+//!    heads of those adjectives ("jet" / "ebony" of "black").
+//! 2. Its words become keys as the encoder's pre-tokenizer splits them ("cherry-red" ->
+//!    "cherry - red"); a key of more than [`MAX_KEY_WORDS`] words, one with an unknown token, or
+//!    a compound that starts with a domain adjective ("black box", "red carpet": labels are
+//!    "colour object", and such a label must keep its parts) is left out.
+//! 3. Pairs: words of one synset attract with a synonym margin, words of a synset and its
+//!    direct hypernym (or its adjective head) with a hypernym margin; words of sibling synsets
+//!    below the repel roots (two hyponyms of one colour) and antonyms repel, unless they also
+//!    attract or are one key.
+//! 4. Each key starts at the static encoder's vector of the key alone (what `static-v1` gives
+//!    it). Full-batch gradient steps on the unit sphere: a pair under its attract margin pulls,
+//!    a pair over the repel margin pushes (each averaged over the key's pairs of that kind),
+//!    and a pull back to the start vector keeps what the distillation knew. Deterministic.
+
+use std::collections::{HashMap, HashSet};
+
+use super::static_enc::StaticEncoder;
+use super::wordnet::{Pos, Relation, WordNet};
+use super::words::{MAX_KEY_WORDS, WordTable};
+use super::{TextEncoder, normalize};
+
+/// The default root senses of the domain.
+pub const DEFAULT_ROOTS: [&str; 9] = [
+    "color.n.01",
+    "shape.n.02",
+    "solid.n.03",
+    "container.n.01",
+    "tableware.n.01",
+    "furniture.n.01",
+    "covering.n.02",
+    "device.n.01",
+    "toy.n.01",
+];
+
+/// The default roots below which sibling synsets repel: all of the domain. (Colours alone
+/// measured better on retrieval, 45.3% against 40.5% on `all`, but the hypernym pulls then
+/// draw every object towards every other: 16% of validation synonyms accepted within the
+/// distractor budget against 33%.)
+pub const DEFAULT_REPEL_ROOTS: [&str; 9] = DEFAULT_ROOTS;
+
+/// The retrofit's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Root senses of the domain (NLTK-style names, e.g. "color.n.01").
+    pub roots: Vec<String>,
+    /// Root senses below which sibling synsets repel.
+    pub repel_roots: Vec<String>,
+    /// Cosine under which two words of one synset pull.
+    pub synonym_margin: f32,
+    /// Cosine under which a word and its hypernym's words pull.
+    pub hypernym_margin: f32,
+    /// Cosine over which sibling words push.
+    pub repel_margin: f32,
+    /// Weight of the pull back to the start vector.
+    pub keep: f32,
+    /// Weight of the repelling term against the attracting one.
+    pub repel: f32,
+    /// Step size.
+    pub step: f32,
+    /// Gradient steps.
+    pub epochs: usize,
+    /// The most keys kept (the ones with the most pairs first); the table grows by about
+    /// 4 + D + 10 bytes a key.
+    pub max_keys: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            roots: DEFAULT_ROOTS.iter().map(|s| (*s).to_owned()).collect(),
+            repel_roots: DEFAULT_REPEL_ROOTS.iter().map(|s| (*s).to_owned()).collect(),
+            synonym_margin: 0.9,
+            hypernym_margin: 0.75,
+            repel_margin: 0.3,
+            keep: 0.1,
+            repel: 8.0,
+            step: 0.2,
+            epochs: 60,
+            max_keys: 9_000,
+        }
+    }
+}
+
+/// What a retrofit did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// Domain synsets.
+    pub synsets: usize,
+    /// Keys in the table.
+    pub keys: usize,
+    /// Keys left out (too long, unknown tokens, colour compounds, over `max_keys`).
+    pub skipped: usize,
+    /// Attracting pairs (synonym, hypernym).
+    pub attract: (usize, usize),
+    /// Repelling pairs.
+    pub repel: usize,
+    /// Mean cosine of the attracting pairs before and after.
+    pub attract_cosine: (f32, f32),
+    /// Mean cosine of the repelling pairs before and after.
+    pub repel_cosine: (f32, f32),
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn mean_cosine(x: &[Vec<f32>], pairs: &[(usize, usize, f32)]) -> f32 {
+    if pairs.is_empty() {
+        return 0.0;
+    }
+    pairs.iter().map(|&(i, j, _)| dot(&x[i], &x[j])).sum::<f32>() / pairs.len() as f32
+}
+
+/// Retrofits `base`'s word vectors to `wn`; the result extends `base`'s table.
+pub fn retrofit(wn: &WordNet, base: &StaticEncoder, opts: &Options) -> anyhow::Result<(WordTable, Report)> {
+    anyhow::ensure!(base.words().is_none(), "retrofit starts from a static-v1 table, not a static-v2 one");
+    // 1. The domain.
+    let mut in_domain = vec![false; wn.synsets.len()];
+    for root in &opts.roots {
+        for s in wn.below(wn.sense(root)?) {
+            in_domain[s] = true;
+        }
+    }
+    // Adjective heads that are values of a domain noun ("chromatic" of "color"), and their
+    // satellites ("red / cherry / crimson ...", "jet / ebony / ..." are satellites of such
+    // heads). Other senses of the same words ("blue" as sad) stay out.
+    let mut heads = Vec::new();
+    for (s, synset) in wn.synsets.iter().enumerate() {
+        if synset.pos == Pos::Adjective
+            && !synset.satellite
+            && synset.pointers.iter().any(|&(r, t)| r == Relation::Attribute && in_domain[t])
+        {
+            heads.push(s);
+        }
+    }
+    let mut satellites_of: HashMap<usize, Vec<usize>> = HashMap::new();
+    for &h in &heads {
+        in_domain[h] = true;
+        for &(r, t) in &wn.synsets[h].pointers {
+            if r == Relation::Similar && wn.synsets[t].satellite {
+                in_domain[t] = true;
+                satellites_of.entry(h).or_default().push(t);
+            }
+        }
+    }
+    let domain: Vec<usize> = (0..wn.synsets.len()).filter(|&s| in_domain[s]).collect();
+    let mut repels_below = vec![false; wn.synsets.len()];
+    for root in &opts.repel_roots {
+        for s in wn.below(wn.sense(root)?) {
+            repels_below[s] = true;
+        }
+    }
+    let adjective_words: HashSet<String> = domain
+        .iter()
+        .filter(|&&s| wn.synsets[s].pos == Pos::Adjective)
+        .flat_map(|&s| wn.synsets[s].words.iter().filter(|w| !w.contains(' ')).cloned())
+        .collect();
+
+    // 2. Keys.
+    let mut key_of_word: HashMap<&str, Option<String>> = HashMap::new();
+    let mut skipped = HashSet::new();
+    for &s in &domain {
+        for w in &wn.synsets[s].words {
+            key_of_word.entry(w.as_str()).or_insert_with(|| {
+                let parts = base.words_of(w).ok()?;
+                let key = parts.iter().map(|p| p.0.as_str()).collect::<Vec<_>>().join(" ");
+                let first_is_adjective = parts.len() > 1 && adjective_words.contains(&parts[0].0);
+                let ok = base.encode(&key).is_ok()
+                    && parts.len() <= MAX_KEY_WORDS
+                    && key.len() <= 255
+                    && !first_is_adjective
+                    && !parts.iter().any(|p| p.0 == "[UNK]");
+                if !ok {
+                    skipped.insert(w.clone());
+                }
+                ok.then_some(key)
+            });
+        }
+    }
+    let mut keys: Vec<String> = key_of_word.values().flatten().cloned().collect();
+    keys.sort();
+    keys.dedup();
+    let index: HashMap<&str, usize> = keys.iter().enumerate().map(|(i, k)| (k.as_str(), i)).collect();
+    let ids_of = |s: usize| -> Vec<usize> {
+        let mut v: Vec<usize> = wn.synsets[s]
+            .words
+            .iter()
+            .filter_map(|w| key_of_word.get(w.as_str()).cloned().flatten())
+            .map(|k| index[k.as_str()])
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+
+    // 3. Pairs, as (i, j) with i < j.
+    let mut synonym = HashSet::new();
+    let mut hypernym = HashSet::new();
+    let mut repel = HashSet::new();
+    let ordered = |a: usize, b: usize| if a < b { (a, b) } else { (b, a) };
+    let mut children: HashMap<usize, Vec<usize>> = HashMap::new();
+    for &s in &domain {
+        let ids = ids_of(s);
+        for (k, &a) in ids.iter().enumerate() {
+            for &b in &ids[k + 1..] {
+                synonym.insert((a, b));
+            }
+        }
+        for &(relation, t) in &wn.synsets[s].pointers {
+            if !in_domain[t] {
+                continue;
+            }
+            match relation {
+                Relation::Hypernym => {
+                    for &a in &ids {
+                        for b in ids_of(t) {
+                            if a != b {
+                                hypernym.insert(ordered(a, b));
+                            }
+                        }
+                    }
+                    if repels_below[t] {
+                        children.entry(t).or_default().push(s);
+                    }
+                }
+                Relation::Antonym => {
+                    for &a in &ids {
+                        for b in ids_of(t) {
+                            if a != b {
+                                repel.insert(ordered(a, b));
+                            }
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    // Satellites of one head are different values of its noun (red, blue, amber of
+    // "chromatic"): siblings, when that noun is below a repel root.
+    let mut groups: Vec<Vec<usize>> = children.into_values().collect();
+    for (h, list) in satellites_of {
+        if wn.synsets[h].pointers.iter().any(|&(r, t)| r == Relation::Attribute && repels_below[t]) {
+            groups.push(list);
+        }
+    }
+    groups.sort();
+    for list in &groups {
+        let groups: Vec<Vec<usize>> = list.iter().map(|&s| ids_of(s)).collect();
+        for (g, a_ids) in groups.iter().enumerate() {
+            for b_ids in &groups[g + 1..] {
+                for &a in a_ids {
+                    for &b in b_ids {
+                        if a != b {
+                            repel.insert(ordered(a, b));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    hypernym.retain(|p| !synonym.contains(p));
+    repel.retain(|p| !synonym.contains(p) && !hypernym.contains(p));
+
+    // Keep the best-connected keys within the budget.
+    let mut degree = vec![0usize; keys.len()];
+    for &(a, b) in synonym.iter().chain(&hypernym).chain(&repel) {
+        degree[a] += 1;
+        degree[b] += 1;
+    }
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_by(|&a, &b| degree[b].cmp(&degree[a]).then(keys[a].cmp(&keys[b])));
+    let kept: HashSet<usize> = order.iter().take(opts.max_keys).copied().collect();
+    let dropped = keys.len() - kept.len();
+    let sorted = |set: HashSet<(usize, usize)>, margin: f32| -> Vec<(usize, usize, f32)> {
+        let mut v: Vec<(usize, usize, f32)> = set
+            .into_iter()
+            .filter(|(a, b)| kept.contains(a) && kept.contains(b))
+            .map(|(a, b)| (a, b, margin))
+            .collect();
+        v.sort_by_key(|x| (x.0, x.1));
+        v
+    };
+    let synonym = sorted(synonym, opts.synonym_margin);
+    let hypernym = sorted(hypernym, opts.hypernym_margin);
+    let repel = sorted(repel, opts.repel_margin);
+    let attract: Vec<(usize, usize, f32)> = synonym.iter().chain(&hypernym).copied().collect();
+
+    // 4. Start vectors and gradient steps.
+    let dims = base.dim();
+    let start: Vec<Vec<f32>> = keys
+        .iter()
+        .map(|k| base.encode(k).map_err(|e| e.context(format!("encoding the key {k:?}"))))
+        .collect::<anyhow::Result<_>>()?;
+    let mut x = start.clone();
+    let mut attract_degree = vec![0f32; keys.len()];
+    let mut repel_degree = vec![0f32; keys.len()];
+    for &(a, b, _) in &attract {
+        attract_degree[a] += 1.0;
+        attract_degree[b] += 1.0;
+    }
+    for &(a, b, _) in &repel {
+        repel_degree[a] += 1.0;
+        repel_degree[b] += 1.0;
+    }
+    let before = (mean_cosine(&x, &attract), mean_cosine(&x, &repel));
+    let mut grad = vec![vec![0f32; dims]; keys.len()];
+    for _ in 0..opts.epochs {
+        grad.iter_mut().for_each(|g| g.iter_mut().for_each(|v| *v = 0.0));
+        for &(a, b, margin) in &attract {
+            if dot(&x[a], &x[b]) < margin {
+                let (wa, wb) = (1.0 / attract_degree[a], 1.0 / attract_degree[b]);
+                for d in 0..dims {
+                    grad[a][d] -= wa * x[b][d];
+                    grad[b][d] -= wb * x[a][d];
+                }
+            }
+        }
+        for &(a, b, margin) in &repel {
+            if dot(&x[a], &x[b]) > margin {
+                let (wa, wb) = (opts.repel / repel_degree[a], opts.repel / repel_degree[b]);
+                for d in 0..dims {
+                    grad[a][d] += wa * x[b][d];
+                    grad[b][d] += wb * x[a][d];
+                }
+            }
+        }
+        for (k, xk) in x.iter_mut().enumerate() {
+            for d in 0..dims {
+                xk[d] -= opts.step * (grad[k][d] + opts.keep * (xk[d] - start[k][d]));
+            }
+            normalize(xk);
+        }
+    }
+    let after = (mean_cosine(&x, &attract), mean_cosine(&x, &repel));
+    let entries: Vec<(String, Vec<f32>)> = order
+        .iter()
+        .take(opts.max_keys)
+        .map(|&k| (keys[k].clone(), x[k].clone()))
+        .collect();
+    let table_sha = super::files::sha256_array(base.table().to_bytes());
+    let words = WordTable::build(&entries, dims, table_sha, wn.source_sha256())?;
+    let report = Report {
+        synsets: domain.len(),
+        keys: words.len(),
+        skipped: skipped.len() + dropped,
+        attract: (synonym.len(), hypernym.len()),
+        repel: repel.len(),
+        attract_cosine: (before.0, after.0),
+        repel_cosine: (before.1, after.1),
+    };
+    Ok((words, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cosine;
+
+    /// colour > (red, crimson), (blue, azure), (green); antonyms none.
+    const NOUN: &str = "00000001 07 n 01 colour 0 003 ~ 00000002 n 0000 ~ 00000003 n 0000 ~ 00000004 n 0000 | c\n\
+        00000002 07 n 02 red 0 crimson 0 001 @ 00000001 n 0000 | r\n\
+        00000003 07 n 02 blue 0 azure 0 001 @ 00000001 n 0000 | b\n\
+        00000004 07 n 02 green 0 green_box 0 001 @ 00000001 n 0000 | g\n";
+    const INDEX: &str = "colour n 1 1 ~ 1 0 00000001\n";
+
+    fn options() -> Options {
+        Options { roots: vec!["colour.n.01".into()], repel_roots: vec!["colour.n.01".into()], ..Options::default() }
+    }
+
+    #[test]
+    fn synonyms_pull_together_and_siblings_apart() {
+        let wn = WordNet::parse(NOUN, "", INDEX, "").unwrap();
+        let base = StaticEncoder::embedded().unwrap();
+        let (words, report) = retrofit(&wn, &base, &options()).unwrap();
+        // "green box" starts with a domain word... of a noun, not an adjective, so it is kept.
+        assert_eq!(report.keys, 7, "{report:?}");
+        let v = StaticEncoder::with_words(base.table().clone(), words.clone()).unwrap();
+        assert!(v.id().starts_with("static-v2-d192-"));
+        let before = |a: &str, b: &str| cosine(&base.encode(a).unwrap(), &base.encode(b).unwrap());
+        let after = |a: &str, b: &str| cosine(&v.encode(a).unwrap(), &v.encode(b).unwrap());
+        assert!(after("red", "crimson") > before("red", "crimson") + 0.1, "{} {}", after("red", "crimson"), before("red", "crimson"));
+        assert!(after("red", "crimson") >= 0.85);
+        // Siblings end at or under the repel margin (they may start under it).
+        assert!(after("red", "blue") <= 0.3 + 0.05, "{}", after("red", "blue"));
+        assert!(after("crimson", "azure") < before("crimson", "azure"));
+        assert!(after("crimson", "azure") <= 0.3 + 0.05);
+        // A word outside the table is read from its WordPiece rows, one unit vector per word.
+        let mut want = vec![0.0f32; v.dim()];
+        let crimson = words.vector(words.find("crimson").unwrap());
+        let mut cup = base.encode("cup").unwrap();
+        normalize(&mut cup);
+        let mut c = crimson.clone();
+        normalize(&mut c);
+        want.iter_mut().zip(c.iter().zip(&cup)).for_each(|(w, (a, b))| *w = a + b);
+        normalize(&mut want);
+        let got = v.encode("Crimson CUP").unwrap();
+        assert!(got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-5));
+        // The compound is one key, read as one word.
+        assert!(words.find("green box").is_some());
+        assert_eq!(v.encode("green box").unwrap(), { let mut g = words.vector(words.find("green box").unwrap()); normalize(&mut g); g });
+        // Deterministic.
+        let (again, _) = retrofit(&wn, &base, &options()).unwrap();
+        assert_eq!(again.to_bytes(), words.to_bytes());
+    }
+
+    #[test]
+    fn bad_roots_and_tables_are_errors() {
+        let wn = WordNet::parse(NOUN, "", INDEX, "").unwrap();
+        let base = StaticEncoder::embedded().unwrap();
+        let bad = Options { roots: vec!["colour.n.02".into()], ..options() };
+        assert!(retrofit(&wn, &base, &bad).unwrap_err().to_string().contains("colour.n.02"));
+        let (words, _) = retrofit(&wn, &base, &options()).unwrap();
+        let other = crate::StaticTable::quantise(&[1.0; 192 * 2], 192, crate::Weighting::None, [0; 32], [0; 32]).unwrap();
+        assert!(StaticEncoder::with_words(other, words).is_err());
+    }
+}

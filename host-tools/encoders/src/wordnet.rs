@@ -1,0 +1,289 @@
+//! A strict reader of the WordNet 3.0 database files (Princeton's `data.*` and `index.*`
+//! format, as Debian's `wordnet-base` installs them under /usr/share/wordnet): the noun and
+//! adjective synsets, their words and the pointers between them. `lingo encoders retrofit`
+//! reads it; nothing at run time does.
+//!
+//! A data line is `offset lex_filenum ss_type w_cnt (word lex_id)* p_cnt (symbol offset pos
+//! source/target)* | gloss`; an index line is `lemma pos synset_cnt p_cnt symbol* sense_cnt
+//! tagsense_cnt offset*`, offsets in sense order (wndb(5WN)). Lines starting with two spaces
+//! are the licence. Any other malformed line is an error naming the file and line.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+/// The parts of speech read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Pos {
+    /// `n`.
+    Noun,
+    /// `a` (heads) and `s` (satellites).
+    Adjective,
+}
+
+impl Pos {
+    fn letter(self) -> &'static str {
+        match self {
+            Self::Noun => "n",
+            Self::Adjective => "a",
+        }
+    }
+
+    fn file(self) -> &'static str {
+        match self {
+            Self::Noun => "noun",
+            Self::Adjective => "adj",
+        }
+    }
+}
+
+/// The pointer kinds the retrofit uses; the others are skipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Relation {
+    /// `@` and `@i`: the target is a hypernym (or the class of an instance).
+    Hypernym,
+    /// `~` and `~i`: the target is a hyponym (or an instance).
+    Hyponym,
+    /// `&`: adjective similar to (satellite to head and back).
+    Similar,
+    /// `!`: antonym.
+    Antonym,
+    /// `=`: the noun an adjective is a value of ("chromatic" of "color") and back.
+    Attribute,
+}
+
+/// One synset.
+#[derive(Debug, Clone)]
+pub struct Synset {
+    /// Its part of speech.
+    pub pos: Pos,
+    /// For an adjective: whether it is a satellite (`s`).
+    pub satellite: bool,
+    /// Its words: lower case, `_` as a space, adjective markers such as `(p)` removed.
+    pub words: Vec<String>,
+    /// Its pointers to noun and adjective synsets (indices into [`WordNet::synsets`]).
+    pub pointers: Vec<(Relation, usize)>,
+}
+
+/// The noun and adjective synsets of a WordNet database.
+#[derive(Debug, Clone)]
+pub struct WordNet {
+    /// Every synset read.
+    pub synsets: Vec<Synset>,
+    /// (part of speech, lemma) -> synsets in sense order.
+    senses: HashMap<(Pos, String), Vec<usize>>,
+    /// sha256 over data.noun, data.adj, index.noun and index.adj, in that order.
+    source_sha256: [u8; 32],
+}
+
+/// The files read, in the order their bytes are hashed.
+const FILES: [&str; 4] = ["data.noun", "data.adj", "index.noun", "index.adj"];
+
+fn bad(file: &str, line: usize, what: &str) -> anyhow::Error {
+    anyhow::anyhow!("WordNet {file} line {line}: {what}")
+}
+
+/// A lemma as this reader keeps it.
+fn lemma(raw: &str) -> String {
+    let raw = match raw.find('(') {
+        Some(i) if raw.ends_with(')') => &raw[..i],
+        _ => raw,
+    };
+    raw.replace('_', " ").to_lowercase()
+}
+
+impl WordNet {
+    /// Reads the database in `dir` (e.g. /usr/share/wordnet).
+    pub fn load(dir: &Path) -> anyhow::Result<Self> {
+        let mut texts = Vec::new();
+        let mut hasher = Sha256::new();
+        for name in FILES {
+            let path = dir.join(name);
+            let bytes = std::fs::read(&path).map_err(|e| {
+                anyhow::anyhow!(
+                    "cannot read {} ({e}); install Debian's wordnet-base or pass --wordnet DIR",
+                    path.display()
+                )
+            })?;
+            hasher.update(&bytes);
+            // The 3.0 files are ASCII apart from a few Latin-1 glosses, which are not read.
+            texts.push(bytes.iter().map(|&b| b as char).collect::<String>());
+        }
+        let mut wn = Self::parse(&texts[0], &texts[1], &texts[2], &texts[3])?;
+        wn.source_sha256 = hasher.finalize().into();
+        Ok(wn)
+    }
+
+    /// Parses the four files' texts.
+    pub fn parse(data_noun: &str, data_adj: &str, index_noun: &str, index_adj: &str) -> anyhow::Result<Self> {
+        // Pass 1: synsets and their raw pointers; pass 2: resolve the pointers.
+        let mut synsets = Vec::new();
+        let mut by_offset: HashMap<(Pos, u32), usize> = HashMap::new();
+        let mut raw_pointers: Vec<Vec<(Relation, Pos, u32)>> = Vec::new();
+        for (pos, text, file) in [(Pos::Noun, data_noun, FILES[0]), (Pos::Adjective, data_adj, FILES[1])] {
+            for (i, line) in text.lines().enumerate() {
+                if line.starts_with("  ") || line.is_empty() {
+                    continue;
+                }
+                let n = i + 1;
+                let head = line.split(" | ").next().unwrap_or(line);
+                let f: Vec<&str> = head.split_ascii_whitespace().collect();
+                let field = |k: usize| f.get(k).copied().ok_or_else(|| bad(file, n, "too few fields"));
+                let offset: u32 = field(0)?.parse().map_err(|_| bad(file, n, "bad synset offset"))?;
+                let ss_type = field(2)?;
+                let satellite = match (pos, ss_type) {
+                    (Pos::Noun, "n") | (Pos::Adjective, "a") => false,
+                    (Pos::Adjective, "s") => true,
+                    _ => return Err(bad(file, n, "unexpected synset type")),
+                };
+                let w_cnt = usize::from_str_radix(field(3)?, 16).map_err(|_| bad(file, n, "bad word count"))?;
+                let mut k = 4;
+                let mut words = Vec::with_capacity(w_cnt);
+                for _ in 0..w_cnt {
+                    words.push(lemma(field(k)?));
+                    k += 2;
+                }
+                let p_cnt: usize = field(k)?.parse().map_err(|_| bad(file, n, "bad pointer count"))?;
+                k += 1;
+                let mut pointers = Vec::new();
+                for _ in 0..p_cnt {
+                    let (symbol, target, tpos) = (field(k)?, field(k + 1)?, field(k + 2)?);
+                    field(k + 3)?;
+                    k += 4;
+                    let relation = match symbol {
+                        "@" | "@i" => Relation::Hypernym,
+                        "~" | "~i" => Relation::Hyponym,
+                        "&" => Relation::Similar,
+                        "!" => Relation::Antonym,
+                        "=" => Relation::Attribute,
+                        _ => continue,
+                    };
+                    let tpos = match tpos {
+                        "n" => Pos::Noun,
+                        "a" | "s" => Pos::Adjective,
+                        _ => continue,
+                    };
+                    let target: u32 = target.parse().map_err(|_| bad(file, n, "bad pointer offset"))?;
+                    pointers.push((relation, tpos, target));
+                }
+                by_offset.insert((pos, offset), synsets.len());
+                synsets.push(Synset { pos, satellite, words, pointers: Vec::new() });
+                raw_pointers.push(pointers);
+            }
+        }
+        for (s, raw) in synsets.iter_mut().zip(raw_pointers) {
+            for (relation, pos, offset) in raw {
+                let target = by_offset.get(&(pos, offset)).ok_or_else(|| {
+                    anyhow::anyhow!("WordNet: a pointer names {} synset {offset:08}, which is not in the data", pos.letter())
+                })?;
+                s.pointers.push((relation, *target));
+            }
+        }
+        let mut senses = HashMap::new();
+        for (pos, text, file) in [(Pos::Noun, index_noun, FILES[2]), (Pos::Adjective, index_adj, FILES[3])] {
+            for (i, line) in text.lines().enumerate() {
+                if line.starts_with("  ") || line.is_empty() {
+                    continue;
+                }
+                let n = i + 1;
+                let f: Vec<&str> = line.split_ascii_whitespace().collect();
+                let field = |k: usize| f.get(k).copied().ok_or_else(|| bad(file, n, "too few fields"));
+                let synset_cnt: usize = field(2)?.parse().map_err(|_| bad(file, n, "bad synset count"))?;
+                let p_cnt: usize = field(3)?.parse().map_err(|_| bad(file, n, "bad pointer count"))?;
+                let first = 4 + p_cnt + 2;
+                let mut list = Vec::with_capacity(synset_cnt);
+                for k in first..first + synset_cnt {
+                    let offset: u32 = field(k)?.parse().map_err(|_| bad(file, n, "bad synset offset"))?;
+                    let s = by_offset.get(&(pos, offset)).ok_or_else(|| bad(file, n, "names a synset not in the data"))?;
+                    list.push(*s);
+                }
+                senses.insert((pos, lemma(field(0)?)), list);
+            }
+        }
+        Ok(Self { synsets, senses, source_sha256: [0; 32] })
+    }
+
+    /// The synset named like NLTK's `lemma.pos.NN` ("color.n.01": the first noun sense of
+    /// "color").
+    pub fn sense(&self, name: &str) -> anyhow::Result<usize> {
+        let parts: Vec<&str> = name.rsplitn(3, '.').collect();
+        let [number, pos, word] = parts[..] else {
+            anyhow::bail!("`{name}` is not a sense name like color.n.01");
+        };
+        let pos = match pos {
+            "n" => Pos::Noun,
+            "a" | "s" => Pos::Adjective,
+            _ => anyhow::bail!("`{name}`: only nouns (n) and adjectives (a) are read"),
+        };
+        let number: usize = number.parse().map_err(|_| anyhow::anyhow!("`{name}`: bad sense number"))?;
+        let list = self
+            .senses
+            .get(&(pos, lemma(word)))
+            .ok_or_else(|| anyhow::anyhow!("`{name}`: WordNet has no {} `{word}`", pos.file()))?;
+        number
+            .checked_sub(1)
+            .and_then(|k| list.get(k))
+            .copied()
+            .ok_or_else(|| anyhow::anyhow!("`{name}`: `{word}` has {} {} senses", list.len(), pos.file()))
+    }
+
+    /// `root` and every synset below it along hyponym pointers.
+    pub fn below(&self, root: usize) -> Vec<usize> {
+        let mut seen = vec![false; self.synsets.len()];
+        let mut stack = vec![root];
+        let mut out = Vec::new();
+        while let Some(s) = stack.pop() {
+            if std::mem::replace(&mut seen[s], true) {
+                continue;
+            }
+            out.push(s);
+            stack.extend(self.synsets[s].pointers.iter().filter(|p| p.0 == Relation::Hyponym).map(|p| p.1));
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// sha256 of the files read (zero when parsed from texts).
+    pub fn source_sha256(&self) -> [u8; 32] {
+        self.source_sha256
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOUN: &str = "  1 This software and database is being provided\n\
+        00000001 03 n 01 colour 0 001 ~ 00000002 n 0000 | a visual attribute\n\
+        00000002 07 n 02 red 0 redness 0 002 @ 00000001 n 0000 + 00000003 a 0101 | red colour\n";
+    const ADJ: &str = "00000003 00 s 02 red 0 cherry(a) 0 001 = 00000002 n 0000 | coloured red\n";
+    const INDEX_NOUN: &str = "colour n 1 1 ~ 1 0 00000001  \nred n 1 1 @ 1 0 00000002  \n";
+    const INDEX_ADJ: &str = "red a 1 0 1 0 00000003  \n";
+
+    #[test]
+    fn synsets_words_pointers_and_senses() {
+        let wn = WordNet::parse(NOUN, ADJ, INDEX_NOUN, INDEX_ADJ).unwrap();
+        assert_eq!(wn.synsets.len(), 3);
+        let colour = wn.sense("colour.n.01").unwrap();
+        let red = wn.sense("red.n.01").unwrap();
+        assert_eq!(wn.synsets[red].words, ["red", "redness"]);
+        assert_eq!(wn.synsets[red].pointers, [(Relation::Hypernym, colour)]);
+        assert_eq!(wn.below(colour), [colour, red]);
+        let adj = wn.sense("red.a.01").unwrap();
+        assert!(wn.synsets[adj].satellite);
+        assert_eq!(wn.synsets[adj].words, ["red", "cherry"]);
+        assert!(wn.sense("red.n.02").is_err() && wn.sense("blue.n.01").is_err() && wn.sense("red").is_err());
+    }
+
+    #[test]
+    fn malformed_lines_name_the_file_and_line() {
+        let e = WordNet::parse("00000001 03 n 0g x 0 000 | g\n", ADJ, "", "").unwrap_err().to_string();
+        assert!(e.contains("data.noun line 1"), "{e}");
+        let dangling = "00000001 03 n 01 colour 0 001 ~ 00000009 n 0000 | x\n";
+        let e = WordNet::parse(dangling, "", "", "").unwrap_err().to_string();
+        assert!(e.contains("00000009"), "{e}");
+        let e = WordNet::parse(NOUN, ADJ, "colour n 1 0 1 0 00000009\n", "").unwrap_err().to_string();
+        assert!(e.contains("index.noun line 1"), "{e}");
+    }
+}
