@@ -6,7 +6,7 @@
 //! vectors of the encoder's dimension. A model stores the encoder's `id` and `dim` in its
 //! metadata so that it is never run with the wrong encoder ([`load_by_id`] refuses a mismatch).
 //!
-//! Three encoders implement [`TextEncoder`]:
+//! Four encoders implement [`TextEncoder`]:
 //! - `minilm` ([`MiniLm`]): paraphrase-MiniLM-L3-v2 run through tract, BERT WordPiece
 //!   tokenisation from the `tokenizers` crate, mean pooling over the tokens (including [CLS] and
 //!   [SEP], as sentence-transformers does), L2-normalised. 384 dimensions. It needs the files
@@ -14,6 +14,9 @@
 //! - `static` ([`StaticEncoder`], the default): a token-embedding table distilled from `minilm`
 //!   (Model2Vec's technique) and compiled into the binary from `models/`; tokenise, look up,
 //!   mean-pool, normalise. No setup step, no tract at run time.
+//! - `static-v2` ([`StaticEncoder::embedded_v2`]): the same table with a word table over it,
+//!   whole-word vectors retrofitted to WordNet (`lingo encoders retrofit`,
+//!   models/static-encoder.md); one unit vector per word, summed and normalised.
 //! - `hash` ([`HashEncoder`]): hashed word unigrams, bigrams and character 3-5-grams; no files
 //!   at all, and no notion of meaning (a last resort and a test baseline).
 //!
@@ -118,25 +121,32 @@ pub enum EncoderKind {
     MiniLm,
     /// The committed static table distilled from `minilm`.
     Static,
+    /// The static table with the committed WordNet word table over it.
+    StaticV2,
     /// Hashed n-grams.
     Hash,
 }
 
 impl EncoderKind {
     /// All kinds, in the order reports list them.
-    pub const ALL: [EncoderKind; 3] = [EncoderKind::MiniLm, EncoderKind::Static, EncoderKind::Hash];
+    pub const ALL: [EncoderKind; 4] = [EncoderKind::MiniLm, EncoderKind::Static, EncoderKind::StaticV2, EncoderKind::Hash];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
         match self {
             Self::MiniLm => "minilm",
             Self::Static => "static",
+            Self::StaticV2 => "static-v2",
             Self::Hash => "hash",
         }
     }
 
-    /// The kind whose ids start with `id`'s first dash-separated word.
+    /// The kind whose ids start with `id`'s first dash-separated word (`static-v2-...` ids
+    /// are [`EncoderKind::StaticV2`]).
     pub fn of_id(id: &str) -> Option<Self> {
+        if id.starts_with("static-v2-") {
+            return Some(Self::StaticV2);
+        }
         id.split('-').next().and_then(|k| k.parse().ok())
     }
 }
@@ -154,14 +164,16 @@ impl FromStr for EncoderKind {
         match s {
             "minilm" => Ok(Self::MiniLm),
             "static" => Ok(Self::Static),
+            "static-v2" => Ok(Self::StaticV2),
             "hash" => Ok(Self::Hash),
-            _ => anyhow::bail!("unknown text encoder `{s}` (expected minilm, static or hash)"),
+            _ => anyhow::bail!("unknown text encoder `{s}` (expected minilm, static, static-v2 or hash)"),
         }
     }
 }
 
 /// Loads an encoder of the given kind with its default files: `minilm` from
-/// [`EncoderFiles::locate`], `static` from the table compiled into the binary, `hash` with
+/// [`EncoderFiles::locate`], `static` from the table compiled into the binary, `static-v2`
+/// from that table and the word table compiled in, `hash` with
 /// [`HashEncoder::DEFAULT_DIM`] dimensions.
 pub fn load(kind: EncoderKind) -> anyhow::Result<Box<dyn TextEncoder>> {
     Ok(match kind {
@@ -172,6 +184,7 @@ pub fn load(kind: EncoderKind) -> anyhow::Result<Box<dyn TextEncoder>> {
             "the minilm encoder is not in this build (lingo-encoders without its `minilm` feature)"
         ),
         EncoderKind::Static => Box::new(StaticEncoder::embedded()?),
+        EncoderKind::StaticV2 => Box::new(StaticEncoder::embedded_v2()?),
         EncoderKind::Hash => Box::new(HashEncoder::new(HashEncoder::DEFAULT_DIM)?),
     })
 }
@@ -240,6 +253,7 @@ mod tests {
             EncoderKind::of_id("static-v1-d192-0123abcd"),
             Some(EncoderKind::Static)
         );
+        assert_eq!(EncoderKind::of_id("static-v2-d192-0123abcd"), Some(EncoderKind::StaticV2));
         assert_eq!(
             EncoderKind::of_id("minilm-l3-v2"),
             Some(EncoderKind::MiniLm)
@@ -253,6 +267,10 @@ mod tests {
         assert!(load_by_id("clip-vit-b32").is_err());
         // A static id with another table hash must not silently load this build's table.
         assert!(load_by_id("static-v1-d192-00000000").is_err());
+        let v2 = load(EncoderKind::StaticV2).unwrap();
+        assert!(v2.id().starts_with("static-v2-d192-"));
+        assert_eq!(load_by_id(v2.id()).unwrap().id(), v2.id());
+        assert!(load_by_id("static-v2-d192-00000000").is_err());
         let h = load_by_id("hash-v1-d64").unwrap();
         assert_eq!(h.dim(), 64);
     }

@@ -20,6 +20,9 @@ pub const VOCAB_TXT: &[u8] = include_bytes!("../../../models/bert-base-uncased-v
 /// The committed static table.
 const TABLE: &[u8] = include_bytes!("../../../models/static-encoder.bin");
 
+/// The committed word table of `static-v2` (`lingo encoders retrofit`).
+const WORDS: &[u8] = include_bytes!("../../../models/static-words.bin");
+
 /// A static token-embedding table as a [`TextEncoder`].
 pub struct StaticEncoder {
     tokenizer: Tokenizer,
@@ -48,6 +51,12 @@ impl StaticEncoder {
             table.source_sha256()
         );
         Self::from_table(table)
+    }
+
+    /// `static-v2`: the embedded table with the embedded word table over it.
+    pub fn embedded_v2() -> anyhow::Result<Self> {
+        let base = Self::embedded()?;
+        Self::with_words(base.table, WordTable::parse(WORDS)?)
     }
 
     /// An encoder over any table indexed by the committed BERT-uncased vocabulary (used to

@@ -65,7 +65,7 @@ struct EvalArgs {
     /// models/lingo-default.onnx).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Text encoder of the rules grounder: static (the embedded default), minilm (needs
+    /// Text encoder of the rules grounder: static (the embedded default), static-v2, minilm (needs
     /// scripts/fetch-encoders.sh), hash, or bow (the suite's plain bag of words).
     #[arg(long, default_value = "static")]
     encoder: String,
@@ -149,7 +149,7 @@ pub(super) fn encoder(name: &str) -> anyhow::Result<Box<dyn TextEncoder>> {
         "bow" => Ok(Box::new(BagOfWords::new(1024))),
         other => match other.parse::<crate::encoders::EncoderKind>() {
             Ok(kind) => crate::encoders::load(kind),
-            Err(_) => bail!("unknown text encoder '{other}'; known: static, minilm, hash, bow"),
+            Err(_) => bail!("unknown text encoder '{other}'; known: static, static-v2, minilm, hash, bow"),
         },
     }
 }

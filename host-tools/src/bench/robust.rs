@@ -35,7 +35,7 @@ pub struct RobustArgs {
     /// models/lingo-default.onnx).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Text encoder of the rules grounder: static, minilm, hash or bow.
+    /// Text encoder of the rules grounder: static, static-v2, minilm, hash or bow.
     #[arg(long, default_value = "static")]
     encoder: String,
     /// Print {"episodes_per_task", "tasks", "results": [...]} on stdout instead of the table.

@@ -21,7 +21,7 @@ pub enum EncodersCommand {
     /// Retrieval accuracy under synonym swaps, cosine tables and encode latency, as Markdown.
     Eval {
         /// Encoders to measure, comma-separated (minilm needs scripts/fetch-encoders.sh).
-        #[arg(long, value_delimiter = ',', default_value = "minilm,static,hash")]
+        #[arg(long, value_delimiter = ',', default_value = "minilm,static,static-v2,hash")]
         encoders: Vec<EncoderKind>,
         /// Measure this static table file instead of the embedded one.
         #[arg(long)]
@@ -109,7 +109,7 @@ pub enum EncodersCommand {
     /// (`error: line 3: empty line ...`). Empty input prints nothing.
     #[command(verbatim_doc_comment)]
     Encode {
-        /// minilm, static or hash.
+        /// minilm, static, static-v2 or hash.
         #[arg(long, default_value = "static")]
         encoder: EncoderKind,
         /// Read phrases from stdin, one per line; print one JSON line per phrase.
