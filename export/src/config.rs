@@ -20,7 +20,15 @@ pub struct EstimatorConfig {
     pub dropout: f32,
     /// Dropout on the attention weights (training only).
     pub attn_dropout: f32,
+    /// Estimator v2: the network takes a per-node geometry input `node_geom` [N, 3] = (box
+    /// width, box depth in model units, moved flag), projected to D_H and added to the node's
+    /// visual embedding. Off: the network, its parameters and its ONNX file are those of
+    /// format 1 without the input.
+    pub node_geom: bool,
 }
+
+/// Values per node of the geometry input: width, depth (model units), moved flag.
+pub const NODE_GEOM_DIM: usize = 3;
 
 impl EstimatorConfig {
     /// The single-predicate reference defaults (K = 4, L = 2, 2 heads, dropout 0.1) for the
@@ -34,6 +42,7 @@ impl EstimatorConfig {
             heads: 2,
             dropout: 0.1,
             attn_dropout: 0.1,
+            node_geom: false,
         }
     }
 

@@ -4,7 +4,7 @@
 
 use candle_core::{DType, Device, Tensor};
 
-use crate::config::EstimatorConfig;
+use crate::config::{EstimatorConfig, NODE_GEOM_DIM};
 use crate::error::{Error, InputError, Result};
 use crate::nn::encoding::positional_encoding;
 use crate::nn::gine::GraphEdges;
@@ -20,6 +20,16 @@ pub const DEFAULT_PREDICATES: [&str; 2] = ["in", "near"];
 /// Added to var_d before the square root, and to softplus before the reciprocal of the kappa
 /// head (REFERENCE.md 2).
 pub const HEAD_EPS: f64 = 1e-9;
+
+/// The name of the geometry projection's weight, the one parameter a network built with
+/// [`EstimatorConfig::node_geom`] adds: a checkpoint that holds it was trained with the option
+/// ([`crate::ParamStore::contains`]).
+pub const GEOM_WEIGHT: &str = "input.geom_proj.weight";
+
+/// One node's geometry for a network built with [`EstimatorConfig::node_geom`]:
+/// `[width, depth, moved]`, the full footprint in model units (metres / metres per unit,
+/// [`crate::Frame::size_to_model`]) and 1.0 for the object being placed, 0.0 for the others.
+pub type NodeGeom = [f32; NODE_GEOM_DIM];
 
 /// The edge predicates and their text embeddings, [P, d_in] row-major. The table is baked
 /// into the ONNX file, so edges cross the contract as predicate ids only.
@@ -154,6 +164,8 @@ pub struct Network {
     pub(crate) state_proj: Linear,
     pub(crate) layers: Vec<GpsLayer>,
     pub(crate) heads: Heads,
+    /// `node_geom` [N, 3] -> D_H, added to the visual embedding (estimator v2 only).
+    pub(crate) geom_proj: Option<Linear>,
 }
 
 impl Network {
@@ -191,6 +203,12 @@ impl Network {
             })
             .collect::<Result<Vec<_>>>()?;
         let heads = Heads::new(ps, "heads", d)?;
+        // Created last, so that the other parameters of a seeded network are those of the
+        // same seed without the option.
+        let geom_proj = match config.node_geom {
+            true => Some(Linear::new(ps, "input.geom_proj", NODE_GEOM_DIM, d_h, false)?),
+            false => None,
+        };
         params.check_all_used()?;
         Ok(Network {
             config,
@@ -205,6 +223,7 @@ impl Network {
             state_proj,
             layers,
             heads,
+            geom_proj,
         })
     }
 
@@ -237,7 +256,7 @@ impl Network {
         )?)
     }
 
-    fn check(&self, x: &StepInputs, state: &Tensor) -> Result<()> {
+    fn check(&self, x: &StepInputs, node_geom: &[NodeGeom], state: &Tensor) -> Result<()> {
         let (n, d_in) = (x.node_xy.len(), self.config.d_in);
         let shape = |input, expected: Vec<usize>, got: Vec<usize>| -> Result<()> {
             if expected == got {
@@ -257,6 +276,9 @@ impl Network {
         shape("ref_emb", vec![d_in], vec![x.ref_emb.len()])?;
         shape("pred_emb", vec![d_in], vec![x.pred_emb.len()])?;
         shape("state", vec![self.config.d_state()], state.dims().to_vec())?;
+        if self.config.node_geom {
+            shape("node_geom", vec![n, NODE_GEOM_DIM], vec![node_geom.len(), NODE_GEOM_DIM])?;
+        }
         for (i, e) in x.edges.iter().enumerate() {
             for node in [e.src, e.dst] {
                 if node >= n {
@@ -280,14 +302,28 @@ impl Network {
 
     /// One relation step. `state` is the previous step's [`StepTensors::state`] (or
     /// [`Network::zero_state`]); a training loop detaches it between steps. `train` supplies
-    /// dropout masks; `None` is evaluation mode, the network the ONNX file holds.
+    /// dropout masks; `None` is evaluation mode, the network the ONNX file holds. A network
+    /// built with [`EstimatorConfig::node_geom`] needs [`Network::forward_step_with_geom`].
     pub fn forward_step(
         &self,
         x: &StepInputs,
         state: &Tensor,
         train: Option<&DropoutRng>,
     ) -> Result<StepTensors> {
-        self.check(x, state)?;
+        self.forward_step_with_geom(x, &[], state, train)
+    }
+
+    /// [`Network::forward_step`] with each node's geometry (one [`NodeGeom`] per node). Only a
+    /// network built with [`EstimatorConfig::node_geom`] reads it (and then requires one row
+    /// per node); others ignore it, so one prepared dataset serves both kinds of network.
+    pub fn forward_step_with_geom(
+        &self,
+        x: &StepInputs,
+        node_geom: &[NodeGeom],
+        state: &Tensor,
+        train: Option<&DropoutRng>,
+    ) -> Result<StepTensors> {
+        self.check(x, node_geom, state)?;
         let (dev, dt) = (&Device::Cpu, self.params.dtype());
         let (n, d_in, d_h) = (x.node_xy.len(), self.config.d_in, self.config.d_h);
         let f = |v: &[f32], shape: &[usize]| -> Result<Tensor> {
@@ -296,9 +332,13 @@ impl Network {
 
         let xy: Vec<f32> = x.node_xy.iter().flatten().copied().collect();
         let pe = positional_encoding(&f(&xy, &[n, 2])?, self.config.k)?;
-        let viz = self
+        let mut viz = self
             .viz_proj
             .forward(&self.viz_norm.forward(&f(&x.node_feat, &[n, d_in])?)?)?;
+        if let Some(geom_proj) = &self.geom_proj {
+            let g: Vec<f32> = node_geom.iter().flatten().copied().collect();
+            viz = (viz + geom_proj.forward(&f(&g, &[n, NODE_GEOM_DIM])?)?)?;
+        }
         let broadcast =
             |t: Tensor| -> Result<Tensor> { Ok(t.broadcast_as((n, d_h))?.contiguous()?) };
         let r = broadcast(
@@ -401,8 +441,14 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn small(dtype: DType, seed: u64) -> Result<Network> {
+        small_with(dtype, seed, false)
+    }
+
+    /// [`small`] with or without [`EstimatorConfig::node_geom`].
+    pub(crate) fn small_with(dtype: DType, seed: u64, node_geom: bool) -> Result<Network> {
         let mut config = EstimatorConfig::new(6, 4);
         config.k = 2;
+        config.node_geom = node_geom;
         let table = EdgeTable::placeholder(&DEFAULT_PREDICATES, 6, 1);
         let ps = ParamStore::seeded(seed, dtype);
         let est = Network::new(config, table, ps)?;
@@ -476,6 +522,69 @@ pub(crate) mod tests {
             Err(Error::Input(InputError::Shape { input: "state", .. }))
         ));
         Ok(())
+    }
+
+    /// Random geometry: sizes in [0, 0.5) model units, node `moved` flagged.
+    pub(crate) fn geometry(rng: &mut SplitMix64, n: usize, moved: Option<usize>) -> Vec<NodeGeom> {
+        (0..n)
+            .map(|j| {
+                let w = rng.uniform_f64(0.0, 0.5) as f32;
+                let h = rng.uniform_f64(0.0, 0.5) as f32;
+                [w, h, if Some(j) == moved { 1.0 } else { 0.0 }]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn node_geom_adds_one_projection_and_moves_the_outputs() -> Result<()> {
+        let plain = Network::seeded(EstimatorConfig::new(6, 4), EdgeTable::placeholder(&DEFAULT_PREDICATES, 6, 1), 3)?;
+        let config = EstimatorConfig { node_geom: true, ..EstimatorConfig::new(6, 4) };
+        let geom = Network::seeded(config, EdgeTable::placeholder(&DEFAULT_PREDICATES, 6, 1), 3)?;
+        // The option adds exactly one [D_H, 3] weight, created last, so every other parameter
+        // is the plain network's of the same seed.
+        let (a, b) = (plain.params.named(), geom.params.named());
+        assert_eq!(b.len(), a.len() + 1);
+        assert_eq!(b[a.len()].0, GEOM_WEIGHT);
+        assert_eq!(b[a.len()].1.dims(), &[4, NODE_GEOM_DIM]);
+        for ((na, va), (nb, vb)) in a.iter().zip(b) {
+            assert_eq!(na, nb);
+            assert_eq!(va.as_tensor().flatten_all()?.to_vec1::<f32>()?, vb.as_tensor().flatten_all()?.to_vec1::<f32>()?);
+        }
+        let mut rng = SplitMix64::new(4);
+        let x = scene(&mut rng, 6, 4, 3, 2);
+        let g = geometry(&mut rng, 4, Some(2));
+        let s = geom.zero_state()?;
+        let w = |g: &[NodeGeom]| -> Result<Vec<f32>> { Ok(geom.forward_step_with_geom(&x, g, &s, None)?.log_w.to_vec1()?) };
+        let base = w(&g)?;
+        // A size and the moved flag each change the outputs.
+        let mut wider = g.clone();
+        wider[0][0] += 0.3;
+        assert_ne!(w(&wider)?, base);
+        let mut other = g.clone();
+        other[2][2] = 0.0;
+        other[1][2] = 1.0;
+        assert_ne!(w(&other)?, base);
+        // The geometry is required (one row per node); the plain network ignores it.
+        assert!(matches!(
+            geom.forward_step(&x, &s, None),
+            Err(Error::Input(InputError::Shape { input: "node_geom", .. }))
+        ));
+        let p = plain.forward_step(&x, &s, None)?.log_w.to_vec1::<f32>()?;
+        assert_eq!(plain.forward_step_with_geom(&x, &g, &s, None)?.log_w.to_vec1::<f32>()?, p);
+        Ok(())
+    }
+
+    #[test]
+    fn the_geometry_projection_has_correct_gradients() -> Result<()> {
+        let est = small_with(DType::F64, 6, true)?;
+        let mut rng = SplitMix64::new(7);
+        let x = scene(&mut rng, 6, 4, 5, 2);
+        let g = geometry(&mut rng, 4, Some(1));
+        let f = || {
+            let o = est.forward_step_with_geom(&x, &g, &est.zero_state()?, None)?;
+            Ok(project(&o.log_w, 1)?.add(&project(&o.mu_d, 2)?)?.add(&project(&o.state, 3)?)?)
+        };
+        assert_gradients(est.params.named(), &f, 1e-4)
     }
 
     #[test]

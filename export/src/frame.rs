@@ -33,6 +33,14 @@ impl Frame {
         1.0 / self.scale[0]
     }
 
+    /// A scene-frame size (width, depth, metres) in model units: divided by
+    /// [`Frame::metres_per_unit`], the one factor between the frames' lengths (the runtime
+    /// divides by `lingo.frame.metres_per_unit` the same way).
+    pub fn size_to_model(&self, size: [f32; 2]) -> [f32; 2] {
+        let m = self.metres_per_unit();
+        [size[0] / m, size[1] / m]
+    }
+
     /// Whether the frame is usable: finite, positive and isotropic scale, finite offset.
     pub fn is_valid(&self) -> bool {
         let s = self.scale;
@@ -50,6 +58,7 @@ mod tests {
         assert_eq!(f.to_model([0.0, 0.0]), [-1.0, -0.5]);
         assert_eq!(f.to_model([1.0, 0.5]), [1.0, 0.5]);
         assert_eq!(f.metres_per_unit(), 0.5);
+        assert_eq!(f.size_to_model([0.04, 0.25]), [0.08, 0.5]);
         assert!(f.is_valid());
         assert!(
             !Frame {

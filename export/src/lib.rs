@@ -22,10 +22,11 @@ mod train;
 #[cfg(test)]
 mod gradcheck;
 
-pub use config::EstimatorConfig;
+pub use config::{EstimatorConfig, NODE_GEOM_DIM};
 pub use error::{ConfigError, Error, InputError, Result};
 pub use estimator::{
-    DEFAULT_PREDICATES, GraphEdge, EdgeTable, Network, HEAD_EPS, StepInputs, StepTensors,
+    DEFAULT_PREDICATES, GEOM_WEIGHT, GraphEdge, EdgeTable, Network, HEAD_EPS, NodeGeom, StepInputs,
+    StepTensors,
 };
 pub use frame::Frame;
 pub use loss::{LossWeights, StepLoss, StepTarget, step_loss};

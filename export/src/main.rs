@@ -51,6 +51,12 @@ enum Command {
         /// Seed of the weights and of the placeholder edge-predicate embeddings.
         #[arg(long, default_value_t = 42)]
         seed: u64,
+        /// Estimator v2: add the `node_geom` input [N, 3] (box width and depth in model units,
+        /// moved flag), projected and added to each node's visual embedding; the metadata
+        /// declares it as `lingo.inputs.node_geom` (docs/onnx-contract.md). Off: a file
+        /// without the input, as before.
+        #[arg(long)]
+        node_geom: bool,
         /// Output file.
         #[arg(long)]
         out: PathBuf,
@@ -77,12 +83,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             layers,
             heads,
             seed,
+            node_geom,
             out,
         } => {
             let config = EstimatorConfig {
                 k,
                 layers,
                 heads,
+                node_geom,
                 ..EstimatorConfig::new(encoder_dim, dh)
             };
             config.validate().map_err(bad_input)?;
@@ -94,7 +102,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 training_data_digest: None,
                 provenance: format!(
                     "untrained: lingo-export init --encoder-dim {encoder_dim} --dh {dh} --k {k} --layers {layers} \
-                     --heads {heads} --seed {seed}; edge-predicate embeddings are seeded placeholders"
+                     --heads {heads} --seed {seed}{}; edge-predicate embeddings are seeded placeholders",
+                    if node_geom { " --node-geom" } else { "" }
                 ),
             };
             onnx::write_model(&est, &info, &out)

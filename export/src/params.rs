@@ -67,6 +67,13 @@ impl ParamStore {
         Ok(Self::from_tensors(tensors, dtype))
     }
 
+    /// Whether the store was loaded from tensors that include `name` (false for a seeded
+    /// store). `lingo-export onnx` reads a checkpoint's options this way, e.g.
+    /// [`crate::GEOM_WEIGHT`] for a network with `node_geom`.
+    pub fn contains(&self, name: &str) -> bool {
+        matches!(&self.source, Source::Loaded(map) if map.contains_key(name))
+    }
+
     /// Writes every parameter to a safetensors file.
     pub fn save(&self, path: &Path) -> Result<()> {
         let map: HashMap<String, Tensor> = self
@@ -219,6 +226,7 @@ mod tests {
         let path = dir.join("p.safetensors");
         a.save(&path)?;
         let mut c = ParamStore::load(&path, DType::F32)?;
+        assert!(c.contains("w") && !c.contains("v") && !a.contains("w"));
         c.get("w", &[4, 5], Init::Const(0.0))?;
         c.check_all_used()?;
         assert_eq!(c.digest()?, a.digest()?);

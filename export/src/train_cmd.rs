@@ -72,6 +72,12 @@ pub(crate) struct TrainArgs {
     /// Validation grid, `NXxNY` (the full grid is 640x320).
     #[arg(long, default_value = "160x80")]
     val_grid: String,
+    /// Estimator v2: train a network with the `node_geom` input (each object's box width and
+    /// depth in model units and a flag on the episode's moved object, added to its visual
+    /// embedding), so that it can learn containment and to leave the moved object out of the
+    /// references. The checkpoint holds the extra weight and the ONNX file the extra input.
+    #[arg(long)]
+    node_geom: bool,
 }
 
 /// The options of `lingo-export onnx`.
@@ -93,6 +99,11 @@ pub(crate) struct OnnxArgs {
     /// Hidden size D_H of the run.
     #[arg(long, default_value_t = 64)]
     dh: usize,
+    /// Require a checkpoint trained with `--node-geom`. Without the flag the checkpoint
+    /// decides: one that holds the geometry projection gives a file with the `node_geom`
+    /// input either way.
+    #[arg(long)]
+    node_geom: bool,
     /// Output file.
     #[arg(long)]
     out: PathBuf,
@@ -109,7 +120,17 @@ pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
     let params = lingo_export::ParamStore::load(&a.checkpoint, candle_core::DType::F32)
         .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
         .map_err(bad_input)?;
-    let est = lingo_export::Network::new(EstimatorConfig::new(encoder.dim(), a.dh), table, params)
+    // The checkpoint records the option: its geometry projection is there or not.
+    let node_geom = params.contains(lingo_export::GEOM_WEIGHT);
+    if a.node_geom && !node_geom {
+        return Err(bad_input(anyhow::anyhow!(
+            "checkpoint {}: --node-geom was given, but the checkpoint has no {} (it was trained without --node-geom)",
+            a.checkpoint.display(),
+            lingo_export::GEOM_WEIGHT
+        )));
+    }
+    let config = EstimatorConfig { node_geom, ..EstimatorConfig::new(encoder.dim(), a.dh) };
+    let est = lingo_export::Network::new(config, table, params)
         .with_context(|| format!("checkpoint {}", a.checkpoint.display()))
         .map_err(bad_input)?;
     let info = ModelInfo {
@@ -117,11 +138,12 @@ pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
         frame: Frame::REFERENCE,
         training_data_digest: Some(data_digest(encoder.id(), &train_eps)?),
         provenance: format!(
-            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {} ({} train episodes)",
+            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {}{} ({} train episodes)",
             a.checkpoint.display(),
             a.tasks,
             a.encoder,
             a.dh,
+            if node_geom { " --node-geom" } else { "" },
             train_eps.len()
         ),
     };
@@ -218,7 +240,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
     let steps: usize = train.iter().map(|g| g.steps.len()).sum();
     let t_max = if a.t_max == 0 { (steps * a.epochs).max(1) } else { a.t_max };
     let cfg = FitConfig {
-        estimator: EstimatorConfig::new(encoder.dim(), a.dh),
+        estimator: EstimatorConfig { node_geom: a.node_geom, ..EstimatorConfig::new(encoder.dim(), a.dh) },
         optim: OptimConfig {
             lr: a.lr,
             t_max,
@@ -250,7 +272,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         training_data_digest: Some(digest),
         provenance: format!(
             "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --t-max {} --loss {} \
-             --val-grid {}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
+             --val-grid {}{}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
             a.tasks,
             a.encoder,
             a.epochs,
@@ -261,6 +283,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
             a.loss,
             a.val_grid,
             a.init.as_ref().map(|p| format!(" --init {}", p.display())).unwrap_or_default(),
+            if a.node_geom { " --node-geom" } else { "" },
             train_eps.len(),
             val_eps.len(),
             result.best_epoch,

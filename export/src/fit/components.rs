@@ -98,7 +98,7 @@ pub fn ground(
     let mut state = est.zero_state()?;
     let mut comb = Combination::new();
     for step in &g.steps {
-        let out = est.forward_step(&step.inputs, &state, None)?;
+        let out = est.forward_step_with_geom(&step.inputs, &step.node_geom, &state, None)?;
         comb.push(to_components(
             &StepValues::from_outputs(&out)?,
             &g.centres,

@@ -1,6 +1,7 @@
 //! Benchmark episodes as estimator inputs: node centres in the model frame, node features and
 //! phrase embeddings from a text encoder (cached per distinct string), scene-graph edges from
-//! lingo-core's `build_edges`, and the supervision of each relation step.
+//! lingo-core's `build_edges`, each node's geometry (box size in model units and the moved
+//! flag, read by a network with `node_geom`), and the supervision of each relation step.
 
 use std::collections::HashMap;
 
@@ -10,7 +11,7 @@ use lingo_suite::episode::Episode;
 use lingo_encoders::TextEncoder;
 use sha2::{Digest, Sha256};
 
-use crate::estimator::{DEFAULT_PREDICATES, GraphEdge, EdgeTable, StepInputs};
+use crate::estimator::{DEFAULT_PREDICATES, GraphEdge, EdgeTable, NodeGeom, StepInputs};
 use crate::frame::Frame;
 use crate::loss::StepTarget;
 
@@ -85,6 +86,11 @@ impl<'a> EmbeddingCache<'a> {
 pub struct GraphStep {
     /// The step's inputs (node data repeated so that each step is self-contained).
     pub inputs: StepInputs,
+    /// Each node's (width, depth, moved), model units: its scene-file size through
+    /// [`Frame::size_to_model`], and 1.0 for the episode's moved object (`Episode::target`),
+    /// 0.0 for the others (all 0.0 when the moved object is not in the scene). Only a network
+    /// with `node_geom` reads it ([`crate::Network::forward_step_with_geom`]).
+    pub node_geom: Vec<NodeGeom>,
     /// The true reference index and the goal, model frame.
     pub target: StepTarget,
 }
@@ -133,6 +139,14 @@ pub fn prepare(
     let boxes: Vec<Aabb> = objects.iter().map(|o| o.bbox()).collect::<Result<_, _>>()?;
     let centres: Vec<[f32; 2]> = boxes.iter().map(|b| [b.center().x, b.center().y]).collect();
     let node_xy: Vec<[f32; 2]> = centres.iter().map(|c| frame.to_model(*c)).collect();
+    // The scene file's own sizes, as the runtime's pipeline reads `ObjectInput::size`.
+    let node_geom: Vec<NodeGeom> = objects
+        .iter()
+        .map(|o| {
+            let [w, h] = frame.size_to_model(o.size);
+            [w, h, if o.id == ep.target { 1.0 } else { 0.0 }]
+        })
+        .collect();
     let mut node_feat = Vec::with_capacity(objects.len() * d_in);
     for o in objects {
         let f = match &o.feature {
@@ -178,6 +192,7 @@ pub fn prepare(
                 pred_emb: cache.get(s.predicate.phrase())?,
                 edges: edges.clone(),
             },
+            node_geom: node_geom.clone(),
             target: StepTarget { reference, goal },
         });
     }
@@ -224,6 +239,14 @@ mod tests {
                 for xy in &s.inputs.node_xy {
                     assert!(xy[0].abs() <= 1.0 && xy[1].abs() <= 0.5);
                 }
+                // Sizes in model units (the reference frame doubles metres); the moved object
+                // alone is flagged.
+                assert_eq!(s.node_geom.len(), n);
+                for (o, g) in ep.scene.objects.iter().zip(&s.node_geom) {
+                    assert_eq!([g[0], g[1]], [2.0 * o.size[0], 2.0 * o.size[1]]);
+                    assert_eq!(g[2], if o.id == ep.target { 1.0 } else { 0.0 });
+                }
+                assert_eq!(s.node_geom.iter().filter(|g| g[2] == 1.0).count(), 1);
             }
         }
         // The cache holds each distinct string once, so it is smaller than the lookups made.

@@ -194,7 +194,7 @@ pub fn fit(
         for &i in &order {
             let mut state = est.zero_state()?;
             for s in &train[i].steps {
-                let out = est.forward_step(&s.inputs, &state, Some(&dropout))?;
+                let out = est.forward_step_with_geom(&s.inputs, &s.node_geom, &state, Some(&dropout))?;
                 let loss = step_loss(&out, &s.inputs.node_xy, &s.target, cfg.loss)?;
                 let value = loss.total.to_dtype(DType::F64)?.to_scalar::<f64>()?;
                 if !value.is_finite() {

@@ -6,6 +6,7 @@ use tract_onnx::pb::GraphProto;
 
 use super::builder::{Dim, Elem, GraphBuilder, f32_tensor, float, int, ints, string, tensor};
 use crate::error::Result;
+use crate::config::NODE_GEOM_DIM;
 use crate::estimator::{Network, HEAD_EPS};
 use crate::nn::attention::Attention;
 use crate::nn::encoding::frequencies;
@@ -24,6 +25,10 @@ pub const INPUTS: [&str; 7] = [
     "edge_index",
     "edge_pred",
 ];
+/// The extra input of a network with `node_geom` (estimator v2), declared after [`INPUTS`]:
+/// f32 [N, 3], each node's (width, depth, moved); the metadata key
+/// [`super::keys::INPUT_NODE_GEOM`] declares it.
+pub const NODE_GEOM_INPUT: &str = "node_geom";
 /// Names of the graph outputs, in order.
 pub const OUTPUTS: [&str; 6] = [
     "log_w",
@@ -51,6 +56,10 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     let state_in = b.input(INPUTS[4], Elem::F32, &[Dim::Fixed(d)]);
     let edge_index = b.input(INPUTS[5], Elem::I64, &[Dim::Fixed(2), e]);
     let edge_pred = b.input(INPUTS[6], Elem::I64, &[e]);
+    let node_geom = est
+        .geom_proj
+        .as_ref()
+        .map(|_| b.input(NODE_GEOM_INPUT, Elem::F32, &[n, Dim::Fixed(NODE_GEOM_DIM)]));
     b.output(OUTPUTS[0], Elem::F32, &[n]);
     b.output(OUTPUTS[1], Elem::F32, &[n]);
     b.output(OUTPUTS[2], Elem::F32, &[n]);
@@ -69,7 +78,16 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
 
     // Projections; the per-step vectors become [1, D_H] rows broadcast to [N, D_H].
     let viz = feature_norm(&mut b, &feat, &est.viz_norm)?;
-    let viz = linear(&mut b, &viz, &est.viz_proj, None)?;
+    let viz = match (&est.geom_proj, &node_geom) {
+        // viz_proj(x) + geom_proj(g) = [x, g] [W_viz, W_geom]^T: one Gemm over the normalised
+        // features and the geometry side by side.
+        (Some(geom_proj), Some(g)) => {
+            let x = b.op("Concat", &[&viz, g], vec![int("axis", 1)], None);
+            let w = Tensor::cat(&[&est.viz_proj.weight, &geom_proj.weight], 1)?;
+            gemm(&mut b, &x, &w, None, None)?
+        }
+        _ => linear(&mut b, &viz, &est.viz_proj, None)?,
+    };
     let row_in = b.i64s("shape.row_in", &[2], &[1, d_in as i64]);
     let row_state = b.i64s("shape.row_state", &[2], &[1, d as i64]);
     let r = b.op("Reshape", &[&ref_emb, &row_in], vec![], None);

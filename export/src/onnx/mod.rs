@@ -12,7 +12,7 @@ use prost::Message;
 use tract_onnx::pb::{ModelProto, OperatorSetIdProto, StringStringEntryProto};
 
 pub use builder::{Dim, Elem};
-pub use graph::{INPUTS, OUTPUTS};
+pub use graph::{INPUTS, NODE_GEOM_INPUT, OUTPUTS};
 
 use crate::error::{Error, Result};
 use crate::estimator::Network;
@@ -57,7 +57,13 @@ pub mod keys {
     pub const LAYERS: &str = "lingo.layers";
     /// Attention heads.
     pub const HEADS: &str = "lingo.heads";
+    /// Present only in a file whose graph takes the `node_geom` input (estimator v2): the
+    /// meaning of its three columns, [`super::NODE_GEOM_COLUMNS`].
+    pub const INPUT_NODE_GEOM: &str = "lingo.inputs.node_geom";
 }
+
+/// The value of [`keys::INPUT_NODE_GEOM`]: box width and depth (model units), moved flag.
+pub const NODE_GEOM_COLUMNS: &str = "w,h,moved";
 
 /// What the writer records beside the network itself.
 #[derive(Clone, Debug, PartialEq)]
@@ -129,6 +135,9 @@ pub fn metadata(est: &Network, info: &ModelInfo) -> Result<BTreeMap<String, Stri
     put(keys::K, c.k.to_string());
     put(keys::LAYERS, c.layers.to_string());
     put(keys::HEADS, c.heads.to_string());
+    if c.node_geom {
+        put(keys::INPUT_NODE_GEOM, NODE_GEOM_COLUMNS.to_string());
+    }
     Ok(m)
 }
 
@@ -240,6 +249,7 @@ mod tests {
         assert_eq!(s.inputs, INPUTS);
         assert_eq!(s.outputs, OUTPUTS);
         let m = &s.metadata;
+        assert!(!m.contains_key(keys::INPUT_NODE_GEOM));
         assert_eq!(m[keys::FORMAT_VERSION], "1");
         assert_eq!(m[keys::ENCODER_ID], "test-encoder");
         assert_eq!(m[keys::ENCODER_DIM], "6");
@@ -255,6 +265,22 @@ mod tests {
         );
         // Every parameter value is in the file, plus the edge table and a few small constants.
         assert!(s.constant_values > est.params().count() + est.table().embeddings().len());
+        Ok(())
+    }
+
+    #[test]
+    fn a_node_geom_network_declares_its_input_and_key() -> Result<()> {
+        let est = crate::estimator::tests::small_with(DType::F32, 1, true)?;
+        let s = summarize(&model_bytes(&est, &info())?)?;
+        let mut want: Vec<&str> = INPUTS.to_vec();
+        want.push(NODE_GEOM_INPUT);
+        assert_eq!(s.inputs, want);
+        assert_eq!(s.outputs, OUTPUTS);
+        assert_eq!(s.metadata[keys::INPUT_NODE_GEOM], "w,h,moved");
+        assert_eq!(s.metadata[keys::FORMAT_VERSION], "1");
+        // The plain network of the same seed: one node fewer (the Concat before the Gemm).
+        let plain = summarize(&model_bytes(&small(DType::F32, 1)?, &info())?)?;
+        assert_eq!(s.nodes, plain.nodes + 1);
         Ok(())
     }
 

@@ -1,14 +1,15 @@
 //! Parity of the written ONNX file with the candle network: random weights (seeded), random
 //! scenes including one node without edges, no edges at all and duplicate edge destinations,
 //! three chained steps each; tract's run of the file must match candle within 1e-4 on every
-//! output.
+//! output. A network with `node_geom` (estimator v2) is held to the same tolerance, with each
+//! scene's geometry as its extra input.
 
 use std::path::PathBuf;
 
-use lingo_export::onnx::{self, INPUTS, ModelInfo, OUTPUTS};
+use lingo_export::onnx::{self, INPUTS, ModelInfo, NODE_GEOM_INPUT, OUTPUTS};
 use lingo_export::{
-    DEFAULT_PREDICATES, Draws, GraphEdge, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64,
-    StepInputs,
+    DEFAULT_PREDICATES, Draws, GraphEdge, EdgeTable, Network, EstimatorConfig, Frame, NodeGeom,
+    SplitMix64, StepInputs,
 };
 use tract_onnx::prelude::*;
 
@@ -98,14 +99,27 @@ fn scenes(d_in: usize) -> Vec<(&'static str, StepInputs)> {
     ]
 }
 
-fn inputs(x: &StepInputs, state: &[f32]) -> TractResult<TVec<TValue>> {
+/// Box sizes from 0 to 0.7 model units (4 cm objects to 35 cm containers) and, except in the
+/// first scene, one moved node.
+fn geometry(rng: &mut SplitMix64, n: usize, scene: usize) -> Vec<NodeGeom> {
+    let moved = (scene > 0).then(|| rng.below(n));
+    (0..n)
+        .map(|j| {
+            let w = rng.uniform_f64(0.0, 0.7) as f32;
+            let h = rng.uniform_f64(0.0, 0.7) as f32;
+            [w, h, if Some(j) == moved { 1.0 } else { 0.0 }]
+        })
+        .collect()
+}
+
+fn inputs(x: &StepInputs, geom: &[NodeGeom], state: &[f32]) -> TractResult<TVec<TValue>> {
     let (n, e) = (x.node_xy.len(), x.edges.len());
     let xy: Vec<f32> = x.node_xy.iter().flatten().copied().collect();
     let mut index: Vec<i64> = x.edges.iter().map(|e| e.src as i64).collect();
     index.extend(x.edges.iter().map(|e| e.dst as i64));
     let pred: Vec<i64> = x.edges.iter().map(|e| e.predicate as i64).collect();
     let d_in = x.ref_emb.len();
-    Ok(tvec![
+    let mut v: TVec<TValue> = tvec![
         Tensor::from_shape(&[n, 2], &xy)?.into(),
         Tensor::from_shape(&[n, d_in], &x.node_feat)?.into(),
         Tensor::from_shape(&[d_in], &x.ref_emb)?.into(),
@@ -113,7 +127,12 @@ fn inputs(x: &StepInputs, state: &[f32]) -> TractResult<TVec<TValue>> {
         Tensor::from_shape(&[state.len()], state)?.into(),
         Tensor::from_shape(&[2, e], &index)?.into(),
         Tensor::from_shape(&[e], &pred)?.into(),
-    ])
+    ];
+    if !geom.is_empty() {
+        let g: Vec<f32> = geom.iter().flatten().copied().collect();
+        v.push(Tensor::from_shape(&[n, 3], &g)?.into());
+    }
+    Ok(v)
 }
 
 fn flat(t: &candle_core::Tensor) -> Vec<f32> {
@@ -149,12 +168,17 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
         .into_optimized()?
         .into_runnable()?;
     let mut worst = [0.0f32; 6];
-    for (label, x) in scenes(d_in) {
+    let mut geom_rng = SplitMix64::new(seed + 3);
+    for (i, (label, x)) in scenes(d_in).into_iter().enumerate() {
+        let geom = match est.config().node_geom {
+            true => geometry(&mut geom_rng, x.node_xy.len(), i),
+            false => Vec::new(),
+        };
         let mut state_c = est.zero_state()?;
         let mut state_t = vec![0.0f32; est.config().d_state()];
         for step in 0..3 {
-            let out = est.forward_step(&x, &state_c, None)?;
-            let got = plan.run(inputs(&x, &state_t)?)?;
+            let out = est.forward_step_with_geom(&x, &geom, &state_c, None)?;
+            let got = plan.run(inputs(&x, &geom, &state_t)?)?;
             assert_eq!(got.len(), OUTPUTS.len());
             let want = [
                 &out.log_w,
@@ -199,8 +223,9 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
         .map(|(n, w)| format!("{n} {w:.1e}"))
         .collect();
     eprintln!(
-        "parity d_in={d_in} d_h={}: worst |candle - tract|: {}",
+        "parity d_in={d_in} d_h={} node_geom={}: worst |candle - tract|: {}",
         est.config().d_h,
+        est.config().node_geom,
         per.join(", ")
     );
     Ok(worst)
@@ -217,6 +242,38 @@ fn tract_matches_candle_on_a_small_network() -> TractResult<()> {
 #[test]
 fn tract_matches_candle_at_the_default_sizes() -> TractResult<()> {
     check(EstimatorConfig::new(384, 64), 42)?;
+    Ok(())
+}
+
+#[test]
+fn tract_matches_candle_with_node_geom() -> TractResult<()> {
+    let mut c = EstimatorConfig::new(16, 8);
+    c.k = 3;
+    c.node_geom = true;
+    check(c.clone(), 7)?;
+    check(EstimatorConfig { node_geom: true, ..EstimatorConfig::new(384, 64) }, 42)?;
+    Ok(())
+}
+
+#[test]
+fn a_node_geom_file_takes_node_geom_last_with_symbolic_n() -> TractResult<()> {
+    let config = EstimatorConfig { node_geom: true, ..EstimatorConfig::new(16, 8) };
+    let est = Network::seeded(config, EdgeTable::placeholder(&DEFAULT_PREDICATES, 16, 1), 3)?;
+    let info = ModelInfo {
+        encoder_id: "x".into(),
+        frame: Frame::REFERENCE,
+        training_data_digest: None,
+        provenance: String::new(),
+    };
+    let bytes = onnx::model_bytes(&est, &info)?;
+    let model = tract_onnx::onnx().model_for_read(&mut &bytes[..])?.into_typed()?;
+    let outlets = model.input_outlets()?;
+    let names: Vec<String> = outlets.iter().map(|o| model.node(o.node).name.clone()).collect();
+    let mut want: Vec<&str> = INPUTS.to_vec();
+    want.push(NODE_GEOM_INPUT);
+    assert_eq!(names, want);
+    let shape = format!("{:?}", model.outlet_fact(outlets[7])?.shape);
+    assert!(shape.contains('N') && shape.contains('3'), "node_geom shape {shape}");
     Ok(())
 }
 
