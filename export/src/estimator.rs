@@ -580,9 +580,15 @@ pub(crate) mod tests {
         let mut rng = SplitMix64::new(7);
         let x = scene(&mut rng, 6, 4, 5, 2);
         let g = geometry(&mut rng, 4, Some(1));
+        // A non-zero previous state, so that the state projection receives a gradient.
+        let state = est.forward_step_with_geom(&x, &g, &est.zero_state()?, None)?.state.detach();
         let f = || {
-            let o = est.forward_step_with_geom(&x, &g, &est.zero_state()?, None)?;
-            Ok(project(&o.log_w, 1)?.add(&project(&o.mu_d, 2)?)?.add(&project(&o.state, 3)?)?)
+            let o = est.forward_step_with_geom(&x, &g, &state, None)?;
+            let mut total = project(&o.log_w, 1)?;
+            for (t, seed) in [(&o.mu_d, 2), (&o.sigma_d, 3), (&o.direction, 4), (&o.kappa, 5), (&o.state, 6)] {
+                total = total.add(&project(t, seed)?)?;
+            }
+            Ok(total)
         };
         assert_gradients(est.params.named(), &f, 1e-4)
     }

@@ -159,7 +159,9 @@ fn check(config: EstimatorConfig, seed: u64) -> TractResult<[f32; 6]> {
         training_data_digest: None,
         provenance: "tests/parity.rs".into(),
     };
-    let path = temp_model(&format!("parity-{seed}.onnx"));
+    // Tests run in parallel: the file name tells the two kinds of network apart.
+    let geom = if est.config().node_geom { "-geom" } else { "" };
+    let path = temp_model(&format!("parity-{seed}{geom}.onnx"));
     onnx::write_model(&est, &info, &path)?;
 
     // One optimised plan for every N and E: the symbolic dimensions must stay symbolic.
