@@ -189,3 +189,54 @@ fn init_starts_from_a_checkpoint_and_a_mismatched_one_is_an_error() -> anyhow::R
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }
+
+#[test]
+fn a_node_geom_network_trains_and_its_checkpoint_records_the_option() -> anyhow::Result<()> {
+    let t = tiny()?;
+    let dir = std::env::temp_dir().join(format!("lingo-fit-geom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let ckpt = dir.join("best.safetensors");
+    let cfg = FitConfig {
+        estimator: EstimatorConfig {
+            node_geom: true,
+            ..EstimatorConfig::new(t.d_in, 8)
+        },
+        checkpoint: Some(ckpt.clone()),
+        ..config(t.d_in, 1e-3)
+    };
+    let a = run(&t, &cfg)?;
+    assert_eq!(a.epochs.len(), 2);
+    assert!(
+        a.epochs[1].train_loss < a.epochs[0].train_loss,
+        "loss did not decrease: {:?}",
+        a.epochs
+    );
+    assert!(a.best.config().node_geom);
+    // The geometry reaches the loss: its projection was trained away from its seeded value.
+    let seeded = Network::seeded(cfg.estimator.clone(), t.table.clone(), cfg.seed)?;
+    let weight = |n: &Network| -> anyhow::Result<Vec<f32>> {
+        let (_, v) = n
+            .params()
+            .named()
+            .iter()
+            .find(|(name, _)| name == crate::GEOM_WEIGHT)
+            .context("no geometry weight")?;
+        Ok(v.as_tensor().flatten_all()?.to_vec1::<f32>()?)
+    };
+    assert_ne!(weight(&a.best)?, weight(&seeded)?);
+    // Same seed, same run.
+    let b = run(&t, &FitConfig { checkpoint: None, ..cfg.clone() })?;
+    assert_eq!(a.final_digest, b.final_digest);
+    // The checkpoint holds the extra weight, so it says which network it belongs to: it does
+    // not load into a network without the option.
+    assert!(ParamStore::load(&ckpt, DType::F32)?.contains(crate::GEOM_WEIGHT));
+    let plain = FitConfig {
+        init: Some(ckpt),
+        checkpoint: None,
+        ..config(t.d_in, 1e-3)
+    };
+    let err = run(&t, &plain).expect_err("a node_geom checkpoint loaded into a plain network");
+    assert!(format!("{err:#}").contains(crate::GEOM_WEIGHT), "{err:#}");
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
