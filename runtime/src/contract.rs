@@ -16,6 +16,14 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Names of the contract inputs, in the order the plan takes them.
 pub const INPUTS: [&str; 7] =
     ["node_xy", "node_feat", "ref_emb", "pred_emb", "state_in", "edge_index", "edge_pred"];
+/// The extra input of an estimator-v2 file, after [`INPUTS`]: f32 [N, 3], each node's box
+/// width and depth (model units) and moved flag. A file has it exactly when its metadata
+/// declares it under [`NODE_GEOM_KEY`].
+pub const NODE_GEOM_INPUT: &str = "node_geom";
+/// The metadata key that declares [`NODE_GEOM_INPUT`]; its value is [`NODE_GEOM_COLUMNS`].
+pub const NODE_GEOM_KEY: &str = "lingo.inputs.node_geom";
+/// The columns of [`NODE_GEOM_INPUT`], the only value [`NODE_GEOM_KEY`] may have.
+pub const NODE_GEOM_COLUMNS: &str = "w,h,moved";
 /// Names of the contract outputs, in the order the plan returns them.
 pub const OUTPUTS: [&str; 6] = ["log_w", "mu_d", "sigma_d", "direction", "kappa", "state_out"];
 
@@ -46,6 +54,7 @@ fn spec(name: &str) -> (i32, &'static [Axis]) {
         "state_in" | "state_out" => (FLOAT, &[DState]),
         "edge_index" => (INT64, &[Fixed(2), Sym("E")]),
         "edge_pred" => (INT64, &[Sym("E")]),
+        NODE_GEOM_INPUT => (FLOAT, &[Sym("N"), Fixed(3)]),
         // log_w, mu_d, sigma_d, kappa.
         _ => (FLOAT, &[Sym("N")]),
     }
@@ -80,6 +89,9 @@ pub struct ModelMetadata {
     /// `[xmin, ymin, xmax, ymax]` where the network's positions are supported. A workspace
     /// beyond it is refused (docs/onnx-contract.md, "Frame").
     pub frame_range: [f32; 4],
+    /// Whether the file declares [`NODE_GEOM_KEY`] (estimator v2): its graph then takes
+    /// [`NODE_GEOM_INPUT`] after the format-1 inputs. Absent: fed exactly as before.
+    pub node_geom: bool,
     /// Every metadata entry of the file, `lingo.*` or not.
     pub all: BTreeMap<String, String>,
 }
@@ -91,6 +103,15 @@ impl ModelMetadata {
             self.frame_scale[0] * p[0] + self.frame_offset[0],
             self.frame_scale[1] * p[1] + self.frame_offset[1],
         ]
+    }
+
+    /// A scene-frame size (width, depth, metres) in model units: divided by
+    /// [`ModelMetadata::metres_per_unit`], the one factor between the frames' lengths (the
+    /// inverse of what turns mu_d and sigma_d into metres), as lingo-export's
+    /// `Frame::size_to_model` does for training.
+    pub fn size_to_model(&self, size: [f32; 2]) -> [f32; 2] {
+        let m = self.metres_per_unit;
+        [size[0] / m, size[1] / m]
     }
 
     /// [`ModelMetadata::frame_range`] in the scene frame (metres): `(min, max)` corners.
@@ -197,6 +218,11 @@ pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<M
             }
         }
     };
+    let node_geom = match all.get(NODE_GEOM_KEY) {
+        None => false,
+        Some(v) if v == NODE_GEOM_COLUMNS => true,
+        Some(v) => return Err(bad(NODE_GEOM_KEY, v, "expected `w,h,moved`")),
+    };
     Ok(ModelMetadata {
         format_version,
         encoder_id,
@@ -208,6 +234,7 @@ pub(crate) fn metadata(proto: &ModelProto, encoder: EncoderSpec<'_>) -> Result<M
         metres_per_unit,
         edge_predicates,
         frame_range,
+        node_geom,
         all,
     })
 }
@@ -311,7 +338,16 @@ pub(crate) fn interface(proto: &ModelProto, meta: &ModelMetadata) -> Result<(), 
     let constants: BTreeSet<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
     let inputs: Vec<&ValueInfoProto> =
         graph.input.iter().filter(|i| !constants.contains(i.name.as_str())).collect();
-    check_list(&inputs, &INPUTS, meta, true)?;
+    // The metadata and the graph must agree on the estimator-v2 input before anything else.
+    let has_geom = inputs.iter().any(|i| i.name == NODE_GEOM_INPUT);
+    if has_geom != meta.node_geom {
+        return Err(RuntimeError::NodeGeomMismatch { declared: meta.node_geom });
+    }
+    let mut contract: Vec<&'static str> = INPUTS.to_vec();
+    if meta.node_geom {
+        contract.push(NODE_GEOM_INPUT);
+    }
+    check_list(&inputs, &contract, meta, true)?;
     let outputs: Vec<&ValueInfoProto> = graph.output.iter().collect();
     check_list(&outputs, &OUTPUTS, meta, false)
 }
@@ -398,6 +434,8 @@ mod tests {
         assert_eq!(m.predicate_id("near"), Some(1));
         assert_eq!(m.predicate_id("on"), None);
         assert_eq!(m.d_h, None);
+        assert!(!m.node_geom);
+        assert_eq!(m.size_to_model([0.04, 0.25]), [0.08, 0.5]);
         // No `lingo.frame.range`: the default, half a table beyond the trained one.
         assert_eq!(m.frame_range, DEFAULT_FRAME_RANGE);
         assert_eq!(m.scene_range(), ([-0.5, -0.25], [1.5, 0.75]));
@@ -415,6 +453,21 @@ mod tests {
             assert!(
                 matches!(metadata(&proto(&e), ENC), Err(RuntimeError::BadMetadata { key: "lingo.frame.range", .. })),
                 "{v}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_node_geom_key_is_read_and_checked() {
+        let mut e = good();
+        e.push((NODE_GEOM_KEY, "w,h,moved"));
+        assert!(metadata(&proto(&e), ENC).unwrap().node_geom);
+        for v in ["", "w,h", "h,w,moved", "w, h, moved", "1"] {
+            let mut e = good();
+            e.push((NODE_GEOM_KEY, v));
+            assert!(
+                matches!(metadata(&proto(&e), ENC), Err(RuntimeError::BadMetadata { key: NODE_GEOM_KEY, .. })),
+                "{v:?}"
             );
         }
     }

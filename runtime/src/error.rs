@@ -125,6 +125,12 @@ pub enum RuntimeError {
         /// The width declared by the graph.
         graph: usize,
     },
+    /// The metadata and the graph disagree on the estimator-v2 input: `lingo.inputs.node_geom`
+    /// is declared and the graph has no `node_geom` input (`declared`), or the reverse.
+    NodeGeomMismatch {
+        /// Whether the metadata declares the input.
+        declared: bool,
+    },
     /// tract failed to analyse, optimise or run the graph.
     Tract {
         /// What the runtime was doing.
@@ -167,6 +173,38 @@ pub enum RuntimeError {
         step: Option<usize>,
         /// The position of the first bad value.
         index: usize,
+    },
+    /// The model takes `node_geom` (estimator v2) and no geometry was given.
+    NodeGeomRequired,
+    /// Geometry was given to a model without the `node_geom` input.
+    NodeGeomNotAccepted,
+    /// The geometry does not have one row per node.
+    NodeGeomLength {
+        /// N.
+        expected: usize,
+        /// Rows given.
+        found: usize,
+    },
+    /// A node's box width or depth is negative.
+    NegativeSize {
+        /// The node.
+        node: usize,
+        /// The size given (model units).
+        size: f32,
+    },
+    /// A node's moved flag is neither 0 nor 1.
+    MovedFlag {
+        /// The node.
+        node: usize,
+        /// The flag given.
+        value: f32,
+    },
+    /// More than one node is flagged as moved.
+    SeveralMoved {
+        /// The first flagged node.
+        first: usize,
+        /// The second.
+        second: usize,
     },
     /// No relation step was given.
     NoSteps,
@@ -280,6 +318,12 @@ impl fmt::Display for RuntimeError {
                 f,
                 "`{tensor}` is {graph} wide in the graph but lingo.encoder.dim is {metadata}"
             ),
+            E::NodeGeomMismatch { declared: true } => f.write_str(
+                "the metadata declares `node_geom` (lingo.inputs.node_geom) but the graph has no such input",
+            ),
+            E::NodeGeomMismatch { declared: false } => f.write_str(
+                "the graph has a `node_geom` input that the metadata does not declare (lingo.inputs.node_geom)",
+            ),
             E::Tract { stage, source } => write!(f, "tract failed while {stage}: {source:#}"),
             E::NoObjects => f.write_str("the scene has no object"),
             E::TooManyObjects { found, max } => {
@@ -296,6 +340,18 @@ impl fmt::Display for RuntimeError {
             }
             E::NonFiniteInput { what, step: None, index } => {
                 write!(f, "`{what}` value {index} is NaN or infinite")
+            }
+            E::NodeGeomRequired => {
+                f.write_str("the model takes node geometry (`node_geom`: sizes and moved flag) and none was given")
+            }
+            E::NodeGeomNotAccepted => f.write_str("node geometry was given to a model without a `node_geom` input"),
+            E::NodeGeomLength { expected, found } => {
+                write!(f, "`node_geom` has {found} rows, expected one per node ({expected})")
+            }
+            E::NegativeSize { node, size } => write!(f, "node {node}: box size {size} is negative"),
+            E::MovedFlag { node, value } => write!(f, "node {node}: moved flag {value} is neither 0 nor 1"),
+            E::SeveralMoved { first, second } => {
+                write!(f, "nodes {first} and {second} are both flagged as moved; at most one object moves")
             }
             E::NoSteps => f.write_str("no relation step was given"),
             E::BadExclusion { node, nodes } if *nodes == 1 => write!(

@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use tract_onnx::prelude::*;
 
-use crate::contract::{self, EncoderSpec, ModelMetadata, OUTPUTS};
+use crate::contract::{self, EncoderSpec, INPUTS, ModelMetadata, OUTPUTS};
 use crate::error::{RuntimeError, tract};
 
 /// How many plans specialised to one node count N an [`Estimator`] keeps by default.
@@ -35,8 +35,13 @@ struct SizedPlans {
     plans: Vec<(usize, Arc<TypedRunnableModel>)>,
 }
 
-/// The per-scene inputs of the graph (`node_xy`, `node_feat`, `edge_index`, `edge_pred`),
-/// built once and reused by every relation step.
+/// One node's geometry for an estimator-v2 model (`node_geom`): `[width, depth, moved]`, the
+/// box's full footprint in model units ([`ModelMetadata::size_to_model`]) and 1.0 for the
+/// object being placed, 0.0 for the others.
+pub type NodeGeom = [f32; 3];
+
+/// The per-scene inputs of the graph (`node_xy`, `node_feat`, `edge_index`, `edge_pred`, and
+/// `node_geom` for a model that takes it), built once and reused by every relation step.
 #[derive(Debug, Clone)]
 pub struct GraphInputs {
     n: usize,
@@ -44,6 +49,7 @@ pub struct GraphInputs {
     node_feat: TValue,
     edge_index: TValue,
     edge_pred: TValue,
+    node_geom: Option<TValue>,
 }
 
 impl GraphInputs {
@@ -147,12 +153,14 @@ impl Estimator {
 
     fn specialise(&self, n: usize) -> TractResult<Arc<TypedRunnableModel>> {
         let d_in = self.meta.encoder_dim;
-        (*self.model)
+        let mut model = (*self.model)
             .clone()
             .with_input_fact(0, InferenceFact::dt_shape(f32::datum_type(), tvec![n, 2]))?
-            .with_input_fact(1, InferenceFact::dt_shape(f32::datum_type(), tvec![n, d_in]))?
-            .into_optimized()?
-            .into_runnable()
+            .with_input_fact(1, InferenceFact::dt_shape(f32::datum_type(), tvec![n, d_in]))?;
+        if self.meta.node_geom {
+            model = model.with_input_fact(INPUTS.len(), InferenceFact::dt_shape(f32::datum_type(), tvec![n, 3]))?;
+        }
+        model.into_optimized()?.into_runnable()
     }
 
     /// The file's checked metadata.
@@ -160,13 +168,26 @@ impl Estimator {
         &self.meta
     }
 
-    /// Builds the per-scene inputs. `node_xy` is in the **model frame**; `edges` are
-    /// (source, destination, predicate id) triples. Indices are checked here because the
-    /// graph does not check them (docs/onnx-contract.md, Edges).
+    /// Builds the per-scene inputs of a model without `node_geom`. `node_xy` is in the **model
+    /// frame**; `edges` are (source, destination, predicate id) triples. Indices are checked
+    /// here because the graph does not check them (docs/onnx-contract.md, Edges).
     pub fn graph_inputs(
         &self,
         node_xy: &[[f32; 2]],
         node_feat: &[f32],
+        edges: &[(usize, usize, usize)],
+    ) -> Result<GraphInputs, RuntimeError> {
+        self.graph_inputs_with_geom(node_xy, node_feat, None, edges)
+    }
+
+    /// [`Estimator::graph_inputs`] with each node's geometry, which a model with `node_geom`
+    /// ([`ModelMetadata::node_geom`]) requires and any other model refuses. The rows are
+    /// checked: one per node, finite, sizes >= 0, flags exactly 0 or 1, at most one moved node.
+    pub fn graph_inputs_with_geom(
+        &self,
+        node_xy: &[[f32; 2]],
+        node_feat: &[f32],
+        node_geom: Option<&[NodeGeom]>,
         edges: &[(usize, usize, usize)],
     ) -> Result<GraphInputs, RuntimeError> {
         let (n, d_in) = (node_xy.len(), self.meta.encoder_dim);
@@ -185,6 +206,12 @@ impl Estimator {
         if let Some(index) = node_xy.iter().flatten().position(|v| !v.is_finite()) {
             return Err(RuntimeError::NonFiniteInput { what: "node_xy", step: None, index });
         }
+        let node_geom = match (node_geom, self.meta.node_geom) {
+            (None, false) => None,
+            (Some(_), false) => return Err(RuntimeError::NodeGeomNotAccepted),
+            (None, true) => return Err(RuntimeError::NodeGeomRequired),
+            (Some(g), true) => Some(check_geometry(g, n)?),
+        };
         let p = self.meta.edge_predicates.len();
         if let Some(bad) = edges.iter().position(|&(s, d, k)| s >= n || d >= n || k >= p) {
             return Err(RuntimeError::EdgeIndex { edge: bad, nodes: n, predicates: p });
@@ -201,6 +228,7 @@ impl Estimator {
             node_feat: t(Tensor::from_shape(&[n, d_in], node_feat))?,
             edge_index: t(Tensor::from_shape(&[2, e], &index))?,
             edge_pred: t(Tensor::from_shape(&[e], &pred))?,
+            node_geom: node_geom.map(|g| t(Tensor::from_shape(&[n, 3], &g))).transpose()?,
         })
     }
 
@@ -236,7 +264,7 @@ impl Estimator {
             });
         }
         let t = |r: TractResult<Tensor>| r.map(TValue::from).map_err(tract("building the inputs"));
-        let inputs = tvec![
+        let mut inputs = tvec![
             graph.node_xy.clone(),
             graph.node_feat.clone(),
             t(Tensor::from_shape(&[d_in], ref_emb))?,
@@ -245,6 +273,8 @@ impl Estimator {
             graph.edge_index.clone(),
             graph.edge_pred.clone(),
         ];
+        // Only a model with `node_geom` has it (graph_inputs_with_geom), last.
+        inputs.extend(graph.node_geom.clone());
         let out = self.plan_for(graph.n).run(inputs).map_err(tract("running a step"))?;
         let n = graph.n;
         let read = |i: usize, shape: &[usize]| -> Result<Vec<f32>, RuntimeError> {
@@ -276,4 +306,30 @@ impl Estimator {
             state: read(5, &[self.meta.d_state])?,
         })
     }
+}
+
+/// Checks estimator-v2 geometry for `n` nodes and flattens it row-major.
+fn check_geometry(geom: &[NodeGeom], n: usize) -> Result<Vec<f32>, RuntimeError> {
+    if geom.len() != n {
+        return Err(RuntimeError::NodeGeomLength { expected: n, found: geom.len() });
+    }
+    if let Some(index) = geom.iter().flatten().position(|v| !v.is_finite()) {
+        return Err(RuntimeError::NonFiniteInput { what: "node_geom", step: None, index });
+    }
+    let mut moved = None;
+    for (node, &[w, h, flag]) in geom.iter().enumerate() {
+        if let Some(size) = [w, h].into_iter().find(|s| *s < 0.0) {
+            return Err(RuntimeError::NegativeSize { node, size });
+        }
+        if flag != 0.0 && flag != 1.0 {
+            return Err(RuntimeError::MovedFlag { node, value: flag });
+        }
+        if flag == 1.0 {
+            if let Some(first) = moved {
+                return Err(RuntimeError::SeveralMoved { first, second: node });
+            }
+            moved = Some(node);
+        }
+    }
+    Ok(geom.iter().flatten().copied().collect())
 }

@@ -36,13 +36,16 @@ pub mod daemon;
 pub mod ipc;
 
 #[cfg(feature = "estimator")]
-pub use contract::{DEFAULT_FRAME_RANGE, EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, OUTPUTS, declared_encoder};
+pub use contract::{
+    DEFAULT_FRAME_RANGE, EncoderSpec, FORMAT_VERSION, INPUTS, ModelMetadata, NODE_GEOM_COLUMNS, NODE_GEOM_INPUT, NODE_GEOM_KEY,
+    OUTPUTS, declared_encoder,
+};
 #[cfg(feature = "estimator")]
 pub use convert::to_mixture;
 #[cfg(feature = "estimator")]
 pub use error::RuntimeError;
 #[cfg(feature = "estimator")]
-pub use estimator::{Estimator, GraphInputs, NODE_COUNT_PLANS, StepOutputs};
+pub use estimator::{Estimator, GraphInputs, NODE_COUNT_PLANS, NodeGeom, StepOutputs};
 #[cfg(feature = "estimator")]
 pub use pipeline::{
     GridReport, LoadError, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions,

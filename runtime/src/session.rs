@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::convert::to_mixture;
 use crate::error::RuntimeError;
-use crate::estimator::{Estimator, GraphInputs, StepOutputs};
+use crate::estimator::{Estimator, GraphInputs, NodeGeom, StepOutputs};
 
 /// One (reference, predicate) pair, already embedded by the caller's encoder.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -169,6 +169,20 @@ impl<'e> Session<'e> {
         features: &[f32],
         shift: Vector,
     ) -> Result<Self, RuntimeError> {
+        Self::with_geometry(estimator, boxes, features, shift, None)
+    }
+
+    /// [`Session::from_boxes_shifted`] with each node's geometry (width, depth in model units,
+    /// moved flag), which a model with `node_geom` requires and any other refuses
+    /// ([`Estimator::graph_inputs_with_geom`]). The pipeline builds it from the objects' sizes
+    /// and the moved object.
+    pub fn with_geometry(
+        estimator: &'e Estimator,
+        boxes: &[Aabb],
+        features: &[f32],
+        shift: Vector,
+        node_geom: Option<&[NodeGeom]>,
+    ) -> Result<Self, RuntimeError> {
         if boxes.is_empty() {
             return Err(RuntimeError::NoObjects);
         }
@@ -191,7 +205,7 @@ impl<'e> Session<'e> {
             let id = meta.predicate_id(name).ok_or(RuntimeError::UnknownEdgePredicate { name })?;
             edges.push((usize::from(e.src), usize::from(e.dst), id));
         }
-        let graph = estimator.graph_inputs(&node_xy, features, &edges)?;
+        let graph = estimator.graph_inputs_with_geom(&node_xy, features, node_geom, &edges)?;
         Ok(Session {
             estimator,
             centres,
@@ -204,9 +218,10 @@ impl<'e> Session<'e> {
 
     /// Keeps object `node` (the one being moved) out of the reference mixtures of the steps run
     /// from now on: its component is dropped and the other weights are renormalised, since an
-    /// object is never placed relative to itself. The network has no input that says which
-    /// object moves, so without this it can put weight on the moved object when the reference
-    /// and the moved object look alike (unseen colours, same shape). The graph still contains
+    /// object is never placed relative to itself. A format-1 network has no input that says
+    /// which object moves (an estimator-v2 one has the moved flag of `node_geom`, and the rule
+    /// holds for it all the same), so without this it can put weight on the moved object when
+    /// the reference and the moved object look alike (unseen colours, same shape). The graph still contains
     /// the node, and each [`StepRecord`]'s `outputs` stay the network's own. A scene with a
     /// single object has nothing else to refer to, so there the call is an error.
     pub fn exclude_reference(&mut self, node: usize) -> Result<(), RuntimeError> {

@@ -21,6 +21,10 @@
 //! 6. **Resolution and frame.** The grid is chosen from a cell size, the workspace is checked
 //!    against the size of the model's frame range and the cells against the objects, and the
 //!    network sees the scene centred on that range ([`resolution`]).
+//! 7. **Geometry (estimator v2).** A model with `node_geom` ([`crate::ModelMetadata::node_geom`])
+//!    gets each object's [`ObjectInput::size`] in model units
+//!    ([`crate::ModelMetadata::size_to_model`]) and a flag on the moved object (rule 2's
+//!    object; none when it is not in the scene); any other model is fed exactly as before.
 
 mod cache;
 pub mod resolution;
@@ -36,7 +40,9 @@ pub use cache::EmbeddingCache;
 pub use resolution::{GridReport, Resolution};
 pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role};
 
-use crate::{EncoderSpec, Estimator, GroundOptions, Grounding, Relation, RuntimeError, Session, StepOutputs, declared_encoder};
+use crate::{
+    EncoderSpec, Estimator, GroundOptions, Grounding, NodeGeom, Relation, RuntimeError, Session, StepOutputs, declared_encoder,
+};
 
 /// The environment variable that overrides the default model path.
 pub const MODEL_ENV: &str = "LINGO_MODEL";
@@ -577,7 +583,19 @@ impl Pipeline {
         // Rule 6: the grid, before any step runs.
         let ids: Vec<(u32, Aabb)> = objects.iter().zip(&boxes).map(|(o, b)| (o.id, *b)).collect();
         let (grid, report, shift) = resolution::choose(scene.workspace, options.grid, self.estimator.metadata(), &ids)?;
-        let mut session = Session::from_boxes_shifted(&self.estimator, &boxes, &features, shift)?;
+        // Rule 7: the geometry of an estimator-v2 model.
+        let meta = self.estimator.metadata();
+        let node_geom: Option<Vec<NodeGeom>> = meta.node_geom.then(|| {
+            objects
+                .iter()
+                .enumerate()
+                .map(|(i, o)| {
+                    let [w, h] = meta.size_to_model(o.size);
+                    [w, h, if Some(i) == moved_index { 1.0 } else { 0.0 }]
+                })
+                .collect()
+        });
+        let mut session = Session::with_geometry(&self.estimator, &boxes, &features, shift, node_geom.as_deref())?;
         // Rule 2: the moved object is never its own reference.
         let excluded = moved_index.filter(|_| objects.len() > 1);
         if let Some(i) = excluded {

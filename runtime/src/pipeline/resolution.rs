@@ -89,6 +89,7 @@ mod tests {
             metres_per_unit: 0.5,
             edge_predicates: vec!["near".into()],
             frame_range: crate::DEFAULT_FRAME_RANGE,
+            node_geom: false,
             all: Default::default(),
         }
     }

@@ -26,6 +26,15 @@ pub(crate) fn network(predicates: &[&str], seed: u64) -> Network {
     net
 }
 
+/// [`network`] with the estimator-v2 `node_geom` input.
+pub(crate) fn geom_network(predicates: &[&str], seed: u64) -> Network {
+    let table = EdgeTable::placeholder(predicates, D_IN, seed + 1);
+    let config = EstimatorConfig { node_geom: true, ..EstimatorConfig::new(D_IN, D_H) };
+    let net = Network::seeded(config, table, seed).expect("network");
+    net.params().perturb(seed + 2, 0.05).expect("perturb");
+    net
+}
+
 pub(crate) fn info() -> ModelInfo {
     ModelInfo {
         encoder_id: ENCODER.into(),

@@ -3,6 +3,7 @@
 
 mod common;
 mod contract;
+mod geometry;
 mod layout;
 mod parity;
 mod session;
