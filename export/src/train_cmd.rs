@@ -12,6 +12,7 @@ use lingo_export::fit::{FitConfig, fit, load_split};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{EstimatorConfig, Frame, LossWeights, OptimConfig};
 use lingo_suite::episode::Episode;
+use lingo_suite::robust::{self, Variant};
 use lingo_suite::task::{Split, Task};
 use lingo_encoders::{EncoderKind, load};
 
@@ -23,7 +24,7 @@ pub(crate) struct TrainArgs {
     /// Comma-separated task names, or `all`.
     #[arg(long)]
     tasks: String,
-    /// Text encoder: minilm, static or hash.
+    /// Text encoder: minilm, static, static-v2 or hash.
     #[arg(long, default_value = "static")]
     encoder: String,
     /// Epochs.
@@ -78,6 +79,54 @@ pub(crate) struct TrainArgs {
     /// references. The checkpoint holds the extra weight and the ONNX file the extra input.
     #[arg(long)]
     node_geom: bool,
+    /// Train on what perception delivers: comma-separated VARIANT:LEVEL of the robustness
+    /// suite (`lingo bench robust`, e.g. `jitter:0.01,synonyms:0.5,distractors:2`). Train
+    /// episode i is seen through variant i mod (V + 1), the last slot clean, so the data stays
+    /// the same size; the goals and checks stay the true ones. The digest covers the episodes
+    /// as seen.
+    #[arg(long, value_parser = parse_augment)]
+    augment: Option<Augment>,
+}
+
+/// The `--augment` perturbations, in the order given.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Augment {
+    spec: String,
+    variants: Vec<(Variant, f32)>,
+}
+
+fn parse_augment(s: &str) -> anyhow::Result<Augment> {
+    let mut variants = Vec::new();
+    for item in s.split(',') {
+        let (name, level) = item
+            .split_once(':')
+            .ok_or_else(|| anyhow::anyhow!("{item:?} is not VARIANT:LEVEL (e.g. jitter:0.01)"))?;
+        let variant = Variant::from_name(name.trim()).ok_or_else(|| Variant::unknown(name.trim()))?;
+        let level: f32 = level
+            .trim()
+            .parse()
+            .ok()
+            .filter(|l: &f32| l.is_finite() && *l >= 0.0)
+            .ok_or_else(|| anyhow::anyhow!("{item:?}: the level must be a finite number >= 0"))?;
+        variants.push((variant, level));
+    }
+    Ok(Augment { spec: s.to_string(), variants })
+}
+
+/// Train episode i as variant i mod (V + 1) delivers it ([`lingo_suite::robust::perturb`]'s
+/// `seen`); the last slot of each cycle is the episode as generated.
+fn augmented(eps: Vec<Episode>, augment: Option<&Augment>) -> anyhow::Result<Vec<Episode>> {
+    let Some(a) = augment else { return Ok(eps) };
+    let cycle = a.variants.len() + 1;
+    eps.into_iter()
+        .enumerate()
+        .map(|(i, ep)| match a.variants.get(i % cycle) {
+            Some(&(variant, level)) if robust::applies(variant, &ep) => Ok(robust::perturb(&ep, variant, level)
+                .with_context(|| format!("--augment {}: episode {} of {}", variant.name(), ep.index, ep.task))?
+                .seen),
+            _ => Ok(ep),
+        })
+        .collect()
 }
 
 /// The options of `lingo-export onnx`.
@@ -93,7 +142,7 @@ pub(crate) struct OnnxArgs {
     /// Training episodes per task of the run (default: the suite's train size).
     #[arg(long)]
     train_n: Option<u32>,
-    /// Text encoder of the run: minilm, static or hash.
+    /// Text encoder of the run: minilm, static, static-v2 or hash.
     #[arg(long, default_value = "static")]
     encoder: String,
     /// Hidden size D_H of the run.
@@ -104,6 +153,9 @@ pub(crate) struct OnnxArgs {
     /// input either way.
     #[arg(long)]
     node_geom: bool,
+    /// The run's `--augment` (the digest is of the episodes as seen).
+    #[arg(long, value_parser = parse_augment)]
+    augment: Option<Augment>,
     /// Output file.
     #[arg(long)]
     out: PathBuf,
@@ -113,7 +165,7 @@ pub(crate) struct OnnxArgs {
 pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
     let tasks = parse_tasks(&a.tasks)?;
     let encoder = load(encoder_kind(&a.encoder)?)?;
-    let train_eps = load_split(&tasks, Split::Train, a.train_n, None)?;
+    let train_eps = augmented(load_split(&tasks, Split::Train, a.train_n, None)?, a.augment.as_ref())?;
     let mut cache = EmbeddingCache::new(encoder.as_ref());
     let table = cache.edge_table()?;
     // A checkpoint that cannot be read, or does not fit --dh and the encoder, is bad input.
@@ -138,12 +190,13 @@ pub(crate) fn onnx_from_checkpoint(a: OnnxArgs) -> anyhow::Result<()> {
         frame: Frame::REFERENCE,
         training_data_digest: Some(data_digest(encoder.id(), &train_eps)?),
         provenance: format!(
-            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {}{} ({} train episodes)",
+            "lingo-export onnx --checkpoint {} --tasks {} --encoder {} --dh {}{}{} ({} train episodes)",
             a.checkpoint.display(),
             a.tasks,
             a.encoder,
             a.dh,
             if node_geom { " --node-geom" } else { "" },
+            a.augment.as_ref().map(|x| format!(" --augment {}", x.spec)).unwrap_or_default(),
             train_eps.len()
         ),
     };
@@ -156,7 +209,7 @@ fn encoder_kind(name: &str) -> anyhow::Result<EncoderKind> {
     EncoderKind::ALL
         .into_iter()
         .find(|k| k.name() == name)
-        .ok_or_else(|| bad_input(anyhow::anyhow!("unknown encoder {name:?} (minilm, static, hash)")))
+        .ok_or_else(|| bad_input(anyhow::anyhow!("unknown encoder {name:?} (minilm, static, static-v2, hash)")))
 }
 
 fn parse_tasks(s: &str) -> anyhow::Result<Vec<Task>> {
@@ -217,7 +270,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
     let split = |split, n| {
         load_split(&tasks, split, n, a.data.as_deref()).map_err(|e| if a.data.is_some() { bad_input(e) } else { e })
     };
-    let train_eps = split(Split::Train, a.train_n)?;
+    let train_eps = augmented(split(Split::Train, a.train_n)?, a.augment.as_ref())?;
     let val_eps = split(Split::Val, a.val_n)?;
     let mut cache = EmbeddingCache::new(encoder.as_ref());
     let train = graphs(&train_eps, &mut cache, &frame)?;
@@ -272,7 +325,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         training_data_digest: Some(digest),
         provenance: format!(
             "lingo-export train --tasks {} --encoder {} --epochs {} --dh {} --seed {} --lr {} --t-max {} --loss {} \
-             --val-grid {}{}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
+             --val-grid {}{}{}{} ({} train / {} val episodes); best epoch {} of {}, val score {:.4}",
             a.tasks,
             a.encoder,
             a.epochs,
@@ -284,6 +337,7 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
             a.val_grid,
             a.init.as_ref().map(|p| format!(" --init {}", p.display())).unwrap_or_default(),
             if a.node_geom { " --node-geom" } else { "" },
+            a.augment.as_ref().map(|x| format!(" --augment {}", x.spec)).unwrap_or_default(),
             train_eps.len(),
             val_eps.len(),
             result.best_epoch,
@@ -303,4 +357,36 @@ pub(crate) fn run(a: TrainArgs) -> anyhow::Result<()> {
         path.display()
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn augment_specs_parse_strictly() {
+        let a = parse_augment("jitter:0.01, synonyms:0.5").unwrap();
+        assert_eq!(a.variants, [(Variant::Jitter, 0.01), (Variant::Synonyms, 0.5)]);
+        for bad in ["jitter", "wobble:1", "jitter:-1", "jitter:nan", "jitter:0.01,"] {
+            assert!(parse_augment(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn augmented_episodes_cycle_through_the_variants_and_keep_their_goals() {
+        let eps = load_split(&[Task::Composite], Split::Train, Some(6), None).unwrap();
+        let a = parse_augment("jitter:0.02,distractors:2").unwrap();
+        let seen = augmented(eps.clone(), Some(&a)).unwrap();
+        assert_eq!(seen.len(), eps.len());
+        for (i, (s, e)) in seen.iter().zip(&eps).enumerate() {
+            assert_eq!((s.goal, &s.parse), (e.goal, &e.parse));
+            let centres = |x: &Episode| x.scene.objects.iter().map(|o| o.center).collect::<Vec<_>>();
+            match i % 3 {
+                0 => assert!(centres(s) != centres(e) && s.scene.objects.len() == e.scene.objects.len()),
+                1 => assert_eq!(s.scene.objects.len(), e.scene.objects.len() + 2),
+                _ => assert_eq!(s, e),
+            }
+        }
+        assert_eq!(augmented(eps.clone(), None).unwrap(), eps);
+    }
 }

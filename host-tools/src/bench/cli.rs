@@ -91,6 +91,10 @@ struct EvalArgs {
     /// centres where the footprint fits inside the container the estimator picked.
     #[arg(long)]
     no_containment: bool,
+    /// lingo grounder: let the network alone keep the moved object out of the references
+    /// (rule 2 of the pipeline off), to measure whether an estimator-v2 model learned it.
+    #[arg(long)]
+    no_exclusion: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -172,6 +176,7 @@ pub(super) fn grounders<'a>(
     enc: Option<&'a dyn TextEncoder>,
     model: Option<&std::path::Path>,
     containment: bool,
+    exclusion: bool,
 ) -> anyhow::Result<Vec<Box<dyn Grounder + 'a>>> {
     let mut out: Vec<Box<dyn Grounder + 'a>> = Vec::new();
     for name in names {
@@ -180,7 +185,7 @@ pub(super) fn grounders<'a>(
             "rules" => Box::new(Rules::new(enc.context("the rules grounder's encoder")?)),
             "lingo" => {
                 let path = model.map_or_else(default_model_path, std::path::Path::to_path_buf);
-                Box::new(Lingo::load(&path)?.with_containment(containment))
+                Box::new(Lingo::load(&path)?.with_containment(containment).with_exclusion(exclusion))
             }
             other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
         });
@@ -215,7 +220,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment)?;
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment, !a.no_exclusion)?;
     if a.against.is_some() && grounders.len() != 1 {
         bail!("--against compares one grounder with its record; name one grounder");
     }

@@ -37,6 +37,13 @@ impl Lingo {
         self
     }
 
+    /// Whether the moved object is left out of the references (default true; false leaves it
+    /// to the network, to measure whether an estimator-v2 model learned it).
+    pub fn with_exclusion(mut self, exclude: bool) -> Self {
+        self.options.exclusion = exclude;
+        self
+    }
+
     /// The same grounder on an `nx` x `ny` grid.
     pub fn with_grid(mut self, nx: u16, ny: u16) -> Self {
         self.options.grid = Resolution::Cells(nx, ny);

@@ -131,6 +131,10 @@ pub struct PlacementOptions {
     pub min_separation: f32,
     /// Whether an "in" relation restricts the goal to its container first (rule 5).
     pub containment: bool,
+    /// Whether the moved object is left out of the references (rule 2). Off, the network alone
+    /// decides (an estimator-v2 model sees which object moves); for measuring that, not for
+    /// use.
+    pub exclusion: bool,
     /// Least label similarity for a phrase to name the moved object.
     pub min_similarity: f32,
     /// Threads for the goal search's mass pass, 0 for one per core
@@ -140,13 +144,14 @@ pub struct PlacementOptions {
 
 impl Default for PlacementOptions {
     /// 1.5625 mm cells (640 x 320 on the default workspace), three candidates 5 cm apart,
-    /// containment on, threshold 0.6.
+    /// containment and exclusion on, threshold 0.6.
     fn default() -> Self {
         PlacementOptions {
             grid: Resolution::default(),
             top_k: 3,
             min_separation: 0.05,
             containment: true,
+            exclusion: true,
             min_similarity: DEFAULT_MIN_SIMILARITY,
             threads: 0,
         }
@@ -597,7 +602,7 @@ impl Pipeline {
         });
         let mut session = Session::with_geometry(&self.estimator, &boxes, &features, shift, node_geom.as_deref())?;
         // Rule 2: the moved object is never its own reference.
-        let excluded = moved_index.filter(|_| objects.len() > 1);
+        let excluded = moved_index.filter(|_| options.exclusion && objects.len() > 1);
         if let Some(i) = excluded {
             session.exclude_reference(i)?;
         }
