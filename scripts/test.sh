@@ -33,6 +33,9 @@ LINGO=target/debug/lingo bash scripts/bench-smoke.sh
 echo "== the llm parser against a real model server (llama-cpp-python 0.3.38 + SmolLM2-135M on 127.0.0.1)"
 LINGO=target/debug/lingo bash scripts/check-llm-server.sh
 
+echo "== the static-v2 word table rebuilds byte for byte from WordNet"
+LINGO=target/debug/lingo bash scripts/check-words.sh
+
 echo "== the shipped model: size, and quick-subset scores within 3 points of its card"
 LINGO=target/debug/lingo bash scripts/check-model.sh
 

@@ -11,8 +11,9 @@ use crate::encoders::TextEncoder;
 use crate::parse::Parse;
 use crate::scene_file::SceneFile;
 
-/// The encoder the clients use unless told otherwise: the static table compiled into `lingo`.
-pub const DEFAULT_ENCODER: &str = "static-v1-d192-93a0be2f";
+/// The encoder the clients use unless told otherwise: the default model's, `static-v2` (the
+/// static table and its WordNet word table, both compiled into `lingo`).
+pub const DEFAULT_ENCODER: &str = "static-v2-d192-c202dbf9";
 
 /// One object as the scene graph carries it.
 #[derive(Clone, Debug, PartialEq)]

@@ -127,7 +127,7 @@ def main(prefix: str, scene_file: str, ground_json: str, ready: str, n: int) -> 
         check(e.code == L.ErrorCode.UNKNOWN_SOURCE_LABEL, f"GroundingError({e.code!r}, {e.message!r})")
     for what, enc, dim, code in [
         ("embedded mode, another encoder", "not-the-models-encoder", 192, L.ErrorCode.UNKNOWN_ENCODER),
-        ("embedded mode, the model's encoder, 8 values", "static-v1-d192-93a0be2f", 8, L.ErrorCode.DIMENSION_MISMATCH),
+        ("embedded mode, the model's encoder, 8 values", "static-v2-d192-c202dbf9", 8, L.ErrorCode.DIMENSION_MISMATCH),
     ]:
         try:
             client.ground_embedded([("chocolate", "above", [0.1] * dim, [0.2] * dim)], enc, source_label=SOURCE)
