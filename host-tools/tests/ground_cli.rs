@@ -169,7 +169,7 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     assert!(f(&refs[0]["similarity"]) >= 0.6);
     assert!(f(&v["entropy"]).is_finite() && f(&v["entropy"]) > 0.0);
     assert!(f(&v["log_density"]).is_finite());
-    assert_eq!(v["model"]["encoder"], "static-v2-d192-c202dbf9");
+    assert_eq!(v["model"]["encoder"], "static-v1-d192-93a0be2f");
     assert!(f(&v["timings_ms"]["total"]) > 0.0);
 
     let top = v["top_k"].as_array().unwrap();
