@@ -122,6 +122,18 @@ impl Weighting {
     }
 }
 
+/// Appends `row` as int8 to `out` and returns its scale, max |x| / 127 (0 for a zero or
+/// non-finite row, whose bytes are then all 0): value = scale x int8. The static table's rows
+/// and the word table's vectors are quantised alike.
+pub(crate) fn quantise_row(row: &[f32], out: &mut Vec<u8>) -> f32 {
+    let max = row.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    let scale = if max > 0.0 && max.is_finite() { max / 127.0 } else { 0.0 };
+    out.extend(row.iter().map(|&x| {
+        if scale == 0.0 { 0u8 } else { (x / scale).round().clamp(-127.0, 127.0) as i8 as u8 }
+    }));
+    scale
+}
+
 /// A decoded static table (the int8 rows stay in the file's bytes).
 #[derive(Debug, Clone)]
 pub struct StaticTable {
@@ -221,20 +233,7 @@ impl StaticTable {
         bytes.extend_from_slice(&[0u8; 8]);
         let mut quantised = Vec::with_capacity(vocab_size * dims);
         for row in rows.chunks(dims) {
-            let max = row.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-            let scale = if max > 0.0 && max.is_finite() {
-                max / 127.0
-            } else {
-                0.0
-            };
-            bytes.extend_from_slice(&scale.to_le_bytes());
-            quantised.extend(row.iter().map(|&x| {
-                if scale == 0.0 {
-                    0u8
-                } else {
-                    (x / scale).round().clamp(-127.0, 127.0) as i8 as u8
-                }
-            }));
+            bytes.extend_from_slice(&quantise_row(row, &mut quantised).to_le_bytes());
         }
         bytes.extend_from_slice(&quantised);
         Self::parse(bytes)

@@ -28,6 +28,7 @@ use std::borrow::Cow;
 use std::fmt;
 
 use super::files::{hex, sha256_bytes};
+use super::table::quantise_row;
 
 /// The file's first eight bytes.
 const MAGIC: [u8; 8] = *b"LINGOSWD";
@@ -220,12 +221,7 @@ impl WordTable {
                     v.len()
                 )));
             }
-            let max = v.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-            let scale = if max > 0.0 && max.is_finite() { max / 127.0 } else { 0.0 };
-            bytes.extend_from_slice(&scale.to_le_bytes());
-            rows.extend(v.iter().map(|&x| {
-                if scale == 0.0 { 0u8 } else { (x / scale).round().clamp(-127.0, 127.0) as i8 as u8 }
-            }));
+            bytes.extend_from_slice(&quantise_row(v, &mut rows).to_le_bytes());
         }
         bytes.extend_from_slice(&rows);
         for (i, (key, _)) in order.iter().enumerate() {
