@@ -7,7 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 model="${MODEL:-models/lingo-default.onnx}"
-encoder="${ENCODER_ID:-static-v1-d192-93a0be2f}"
+# Each file is run with the encoder id it declares unless ENCODER_ID is set.
+encoder=(${ENCODER_ID:+"$ENCODER_ID"})
 cargo build --quiet --release -p lingo-runtime --example bench_step
 bench=target/release/examples/bench_step
 out=target/bench-step
@@ -15,11 +16,11 @@ mkdir -p "$out"
 if [ -n "${LINGO_STEP_BASELINE:-}" ]; then
     [ -f "$LINGO_STEP_BASELINE" ] || { echo "error: LINGO_STEP_BASELINE=$LINGO_STEP_BASELINE is not a file" >&2; exit 2; }
     echo "## baseline: $LINGO_STEP_BASELINE"
-    "$bench" "$LINGO_STEP_BASELINE" "$encoder" | tee "$out/baseline.md"
+    "$bench" "$LINGO_STEP_BASELINE" "${encoder[@]}" | tee "$out/baseline.md"
     echo
 fi
 echo "## $model"
-"$bench" "$model" "$encoder" | tee "$out/model.md"
+"$bench" "$model" "${encoder[@]}" | tee "$out/model.md"
 if [ -n "${LINGO_STEP_BASELINE:-}" ]; then
     echo
     echo "## step median, this model against the baseline (symbolic plan there, as it ran then)"

@@ -6,9 +6,11 @@
 //! `SimpleState` per run, one state reused across runs, and a plan optimised with N and E both
 //! fixed; last the symbolic plan's slowest nodes and op kinds.
 //!
-//! `cargo run --release -p lingo-runtime --example bench_step [-- MODEL.onnx ENCODER_ID]`.
-//! Without a file it builds, in memory, the model `lingo-export init --encoder-dim 384 --dh 64
-//! --seed 42` writes (same weights, same placeholder edge table).
+//! `cargo run --release -p lingo-runtime --example bench_step [-- MODEL.onnx [ENCODER_ID]]`
+//! (the encoder id defaults to the one the file declares). Without a file it builds, in memory,
+//! the model `lingo-export init --encoder-dim 384 --dh 64 --seed 42` writes (same weights, same
+//! placeholder edge table). An estimator-v2 file (`node_geom`) gets each lattice box's size and
+//! a moved flag on node 0, as the pipeline gives them.
 
 use std::collections::HashMap;
 use std::cell::RefCell;
@@ -18,7 +20,7 @@ use std::time::{Duration, Instant};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, DEFAULT_NX, DEFAULT_NY, Grid, Point, Vector, build_edges, default_workspace};
-use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, ModelMetadata, Relation, Session};
+use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, ModelMetadata, NodeGeom, Relation, Session, declared_encoder};
 use tract_onnx::prelude::*;
 
 const SIZES: [usize; 4] = [1, 7, 20, 32];
@@ -56,7 +58,30 @@ fn stats(mut t: Vec<Duration>) -> (f64, f64, f64) {
     (us(t[t.len() / 2]), mean, us(t[t.len() * 95 / 100]))
 }
 
-/// The seven contract inputs for `n` lattice boxes, built as `Session` builds them.
+/// The geometry of `boxes` for a `node_geom` model (sizes in model units, node 0 moved), or
+/// `None` for a model without that input.
+fn geometry(meta: &ModelMetadata, boxes: &[Aabb]) -> Option<Vec<NodeGeom>> {
+    meta.node_geom.then(|| {
+        boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let size = b.size();
+                let [w, h] = meta.size_to_model([size.x, size.y]);
+                [w, h, if i == 0 { 1.0 } else { 0.0 }]
+            })
+            .collect()
+    })
+}
+
+/// A session over `boxes` as the pipeline opens it (with the geometry a `node_geom` model needs).
+fn session<'e>(est: &'e Estimator, boxes: &[Aabb], features: &[f32]) -> Result<Session<'e>, lingo_runtime::RuntimeError> {
+    let geom = geometry(est.metadata(), boxes);
+    Session::with_geometry(est, boxes, features, Vector::new(0.0, 0.0), geom.as_deref())
+}
+
+/// The contract inputs for `n` lattice boxes (seven, and `node_geom` last for a v2 model),
+/// built as `Session` builds them.
 fn raw_inputs(
     meta: &ModelMetadata,
     n: usize,
@@ -71,18 +96,19 @@ fn raw_inputs(
     let pred: Vec<i64> = edges.iter().map(|e| meta.predicate_id(e.predicate.name()).expect("predicate") as i64).collect();
     let e = edges.len();
     let t = |shape: &[usize], data: &[f32]| Tensor::from_shape(shape, data).map(TValue::from);
-    Ok((
-        tvec![
-            t(&[n, 2], &xy)?,
-            t(&[n, d], &v(n * d))?,
-            t(&[d], &v(d))?,
-            t(&[d], &v(d))?,
-            t(&[meta.d_state], &vec![0.0; meta.d_state])?,
-            Tensor::from_shape(&[2, e], &index).map(TValue::from)?,
-            Tensor::from_shape(&[e], &pred).map(TValue::from)?,
-        ],
-        e,
-    ))
+    let mut inputs = tvec![
+        t(&[n, 2], &xy)?,
+        t(&[n, d], &v(n * d))?,
+        t(&[d], &v(d))?,
+        t(&[d], &v(d))?,
+        t(&[meta.d_state], &vec![0.0; meta.d_state])?,
+        Tensor::from_shape(&[2, e], &index).map(TValue::from)?,
+        Tensor::from_shape(&[e], &pred).map(TValue::from)?,
+    ];
+    if let Some(g) = geometry(meta, &b) {
+        inputs.push(t(&[n, 3], &g.concat())?);
+    }
+    Ok((inputs, e))
 }
 
 fn time_runs(mut run: impl FnMut() -> TractResult<TVec<TValue>>) -> Result<f64, Box<dyn std::error::Error>> {
@@ -162,7 +188,7 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
         let reused = time_runs(|| state.run(inputs.clone()))?;
         let start = Instant::now();
         let (d, ds) = (meta.encoder_dim, meta.d_state);
-        let shapes: [(DatumType, Vec<usize>); 7] = [
+        let mut shapes: Vec<(DatumType, Vec<usize>)> = vec![
             (f32::datum_type(), vec![n, 2]),
             (f32::datum_type(), vec![n, d]),
             (f32::datum_type(), vec![d]),
@@ -171,6 +197,9 @@ fn where_the_time_goes(bytes: &[u8], meta: &ModelMetadata) -> Result<(), Box<dyn
             (i64::datum_type(), vec![2, e]),
             (i64::datum_type(), vec![e]),
         ];
+        if meta.node_geom {
+            shapes.push((f32::datum_type(), vec![n, 3]));
+        }
         let mut fixed_model = onnx.model_for_read(&mut &bytes[..])?;
         for (i, (dt, shape)) in shapes.into_iter().enumerate() {
             fixed_model = fixed_model.with_input_fact(i, InferenceFact::dt_shape(dt, shape))?;
@@ -210,15 +239,28 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let model = match args.as_slice() {
         [] => None,
-        [path, id] => match std::fs::read(path) {
-            Ok(bytes) => Some((bytes, id.clone())),
-            Err(e) => {
-                eprintln!("error: cannot read {path}: {e}");
-                return ExitCode::from(2);
-            }
-        },
+        [path, rest @ ..] if rest.len() <= 1 => {
+            let bytes = match std::fs::read(path) {
+                Ok(bytes) => bytes,
+                Err(e) => {
+                    eprintln!("error: cannot read {path}: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let id = match rest.first() {
+                Some(id) => id.clone(),
+                None => match declared_encoder(&bytes) {
+                    Ok((id, _)) => id,
+                    Err(e) => {
+                        eprintln!("error: {path}: {e}");
+                        return ExitCode::from(2);
+                    }
+                },
+            };
+            Some((bytes, id))
+        }
         _ => {
-            eprintln!("error: usage: bench_step [MODEL.onnx ENCODER_ID]");
+            eprintln!("error: usage: bench_step [MODEL.onnx [ENCODER_ID]]");
             return ExitCode::from(2);
         }
     };
@@ -277,10 +319,10 @@ fn run(model: Option<(Vec<u8>, String)>) -> Result<(), Box<dyn std::error::Error
         let mut edges = 0;
         let mut argmax = Vec::new();
         // The first step at this N builds its plan.
-        let first = Session::from_boxes(&est, &b, &features)?.step(rel)?.elapsed;
+        let first = session(&est, &b, &features)?.step(rel)?.elapsed;
         for i in 0..WARMUP + RUNS {
             // A fresh session each time so every step is a first step (state zero).
-            let mut s = Session::from_boxes(&est, &b, &features)?;
+            let mut s = session(&est, &b, &features)?;
             let rec = s.step(rel)?;
             if i >= WARMUP {
                 times.push(rec.elapsed);
@@ -294,7 +336,7 @@ fn run(model: Option<(Vec<u8>, String)>) -> Result<(), Box<dyn std::error::Error
         // The baseline in its own loop: the two plans hold separate weights, and alternating
         // them would time cache misses.
         for i in 0..WARMUP + RUNS {
-            let sym = Session::from_boxes(&symbolic, &b, &features)?.step(rel)?.elapsed;
+            let sym = session(&symbolic, &b, &features)?.step(rel)?.elapsed;
             if i >= WARMUP {
                 sym_times.push(sym);
             }
