@@ -345,7 +345,7 @@ pub fn retrofit(wn: &WordNet, base: &StaticEncoder, opts: &Options) -> anyhow::R
         .take(opts.max_keys)
         .map(|&k| (keys[k].clone(), x[k].clone()))
         .collect();
-    let table_sha = super::files::sha256_array(base.table().to_bytes());
+    let table_sha = base.table().sha256();
     let words = WordTable::build(&entries, dims, table_sha, wn.source_sha256())?;
     let report = Report {
         synsets: domain.len(),

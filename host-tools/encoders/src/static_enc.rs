@@ -83,7 +83,7 @@ impl StaticEncoder {
     /// table and its dimension). Its id is `static-v2-d<D>-<hash>`, the hash the first eight hex
     /// digits of the sha256 of both files' bytes, table first.
     pub fn with_words(table: StaticTable, words: WordTable) -> anyhow::Result<Self> {
-        words.check_table(table.to_bytes())?;
+        words.check_table_sha256(&table.sha256())?;
         anyhow::ensure!(
             words.dims() == table.dims(),
             "the word table has {} dimensions but the static table {}",

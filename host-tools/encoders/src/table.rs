@@ -144,6 +144,8 @@ pub struct StaticTable {
     source_sha256: [u8; 32],
     vocab_sha256: [u8; 32],
     scales: Vec<f32>,
+    /// sha256 of the file's bytes, computed once when parsed.
+    sha256: [u8; 32],
 }
 
 fn u32_at(bytes: &[u8], at: usize) -> u32 {
@@ -197,6 +199,7 @@ impl StaticTable {
             }
             scales.push(s);
         }
+        let sha256 = super::files::sha256_array(&bytes);
         Ok(Self {
             bytes,
             vocab_size,
@@ -205,6 +208,7 @@ impl StaticTable {
             source_sha256,
             vocab_sha256,
             scales,
+            sha256,
         })
     }
 
@@ -277,7 +281,12 @@ impl StaticTable {
 
     /// The first eight hex digits of the file's sha256, which tie an encoder id to this table.
     pub fn short_hash(&self) -> String {
-        sha256_bytes(&self.bytes)[..8].to_owned()
+        hex(&self.sha256)[..8].to_owned()
+    }
+
+    /// The sha256 of the file's bytes.
+    pub fn sha256(&self) -> [u8; 32] {
+        self.sha256
     }
 
     /// Adds row `id` (dequantised) into `acc`; false if `id` is out of range.

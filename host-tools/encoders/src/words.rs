@@ -27,7 +27,7 @@
 use std::borrow::Cow;
 use std::fmt;
 
-use super::files::{hex, sha256_bytes};
+use super::files::hex;
 use super::table::quantise_row;
 
 /// The file's first eight bytes.
@@ -264,7 +264,12 @@ impl WordTable {
 
     /// Checks that `table_bytes` is the static table this word table extends.
     pub fn check_table(&self, table_bytes: &[u8]) -> Result<(), WordTableError> {
-        let found = sha256_bytes(table_bytes);
+        self.check_table_sha256(&super::files::sha256_array(table_bytes))
+    }
+
+    /// [`WordTable::check_table`] for a table whose sha256 is known.
+    pub fn check_table_sha256(&self, table_sha256: &[u8; 32]) -> Result<(), WordTableError> {
+        let found = hex(table_sha256);
         let expected = hex(&self.table_sha256);
         if found == expected { Ok(()) } else { Err(WordTableError::TableMismatch { expected, found }) }
     }
