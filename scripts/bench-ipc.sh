@@ -2,8 +2,9 @@
 # The runtime benchmarks of issue 6 in one run (release build): one estimator step with tract vs
 # onnxruntime (same file, same inputs, one thread) at N = 7 and N = 32 with their ratio; the
 # daemon end to end over iceoryx2 (scene published -> goal received) at N = 7, M = 3: latency
-# p50/p99 and sustained throughput of one client, and p50/p99 with top_k 0; the daemon's
-# resident memory. Installs
+# p50/p99 and sustained throughput of one client, and p50/p99 with top_k 0 with and without the
+# entropy; the daemon's resident memory. Two workloads: the `init` model (random weights, the
+# same file for every revision) and the shipped model in text mode (what a user runs). Installs
 # onnxruntime and numpy into the project-local .pydeps/bench first. With
 # LINGO_BENCH_BASELINE=PATH (another `lingo-runtime` binary, e.g. an earlier revision's release
 # build; docs/ipc.md, Benchmarks) that daemon is measured first in the same run and both rows
@@ -20,12 +21,23 @@ cargo build --quiet --release -p lingo-runtime --bin lingo-runtime --example ben
 out=target/bench-ipc
 mkdir -p "$out"
 target/release/examples/bench_ipc prepare "$out"
-rm -f "$out"/baseline.json
+rm -f "$out"/baseline*.json "$out"/e2e*.json
 if [ -n "${LINGO_BENCH_BASELINE:-}" ]; then
     # Another daemon binary (an earlier revision's release build) measured in the same run,
-    # first, with the same model, scene and requests.
+    # first, with the same model, scene and requests. It is driven by its own revision's
+    # bench_ipc when LINGO_BENCH_BASELINE_CLIENT names it (needed when that revision's message
+    # layouts differ from this one's: the client could not open its services).
     [ -x "$LINGO_BENCH_BASELINE" ] || { echo "error: LINGO_BENCH_BASELINE=$LINGO_BENCH_BASELINE is not an executable" >&2; exit 2; }
-    target/release/examples/bench_ipc e2e "$out" "$LINGO_BENCH_BASELINE" baseline
+    client="${LINGO_BENCH_BASELINE_CLIENT:-target/release/examples/bench_ipc}"
+    [ -x "$client" ] || { echo "error: LINGO_BENCH_BASELINE_CLIENT=$client is not an executable" >&2; exit 2; }
+    "$client" e2e "$out" "$LINGO_BENCH_BASELINE" baseline
+    mv "$out"/baseline.json "$out"/baseline-e2e.json
+    # A client from before the shipped workload existed answers its usage line (exit 2).
+    if "$client" e2e-shipped "$out" "$LINGO_BENCH_BASELINE" baseline-e2e-shipped 2>"$out"/baseline-shipped.err; then :
+    elif [ $? -eq 2 ]; then echo "note: the baseline's client has no shipped workload; that table has no baseline row"
+    else cat "$out"/baseline-shipped.err >&2; exit 1
+    fi
 fi
 target/release/examples/bench_ipc e2e "$out" target/release/lingo-runtime
+target/release/examples/bench_ipc e2e-shipped "$out" target/release/lingo-runtime
 PYTHONPATH="$dest" python3 scripts/bench_ort.py "$out"

@@ -2,8 +2,9 @@
 
 Runs one estimator step with onnxruntime (one thread, all graph optimisations) on the model
 file and the inputs `bench_ipc prepare DIR` wrote, checks that it computes what tract computed
-(log_w within 1e-4), then prints the step comparison, the end-to-end figures (DIR/e2e.json)
-and the daemon's memory as one Markdown table set.
+(log_w within 1e-4), then prints the step comparison, the end-to-end figures of both workloads (DIR/e2e.json,
+DIR/e2e-shipped.json, and DIR/baseline-*.json for a baseline daemon) and the daemon's memory as
+one Markdown table set.
 """
 
 import json
@@ -25,7 +26,6 @@ def load(base, name, dtype, shape):
 def main():
     d = Path(sys.argv[1])
     tract = json.loads((d / "tract.json").read_text())
-    e2e = json.loads((d / "e2e.json").read_text())
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     opts.inter_op_num_threads = 1
@@ -65,9 +65,20 @@ def main():
         p50, p99 = times[len(times) // 2], times[round((len(times) - 1) * 0.99)]
         print(f"| {n} | {e} | {row['p50_us']:.1f} | {p50:.1f} | {row['p99_us']:.1f} | {p99:.1f} | {p50 / row['p50_us']:.2f} |")
     print()
-    base_path = d / "baseline.json"
-    base = json.loads(base_path.read_text()) if base_path.exists() else None
-    print(f"End to end over iceoryx2 (scene published -> goal received), N = {e2e['n']}, M = {e2e['m']}, "
+    for workload, title in [("e2e", "the `init` model (random weights: broad mixtures, the goal search's worst case), "
+                                     "random features and embeddings, embedded mode"),
+                            ("e2e-shipped", "the shipped model (models/lingo-default.onnx), examples/scene.json's labels and "
+                                            "three text relations, text mode (the daemon embeds, through its cache)")]:
+        path = d / f"{workload}.json"
+        if not path.exists():
+            continue
+        base_path = d / f"baseline-{workload}.json"
+        base = json.loads(base_path.read_text()) if base_path.exists() else None
+        print_e2e(title, json.loads(path.read_text()), base)
+
+
+def print_e2e(title, e2e, base):
+    print(f"End to end over iceoryx2 (scene published -> goal received), {title}; N = {e2e['n']}, M = {e2e['m']}, "
           f"grid {e2e['grid']}, {e2e['runs']} requests, one client:")
     print()
     print("| daemon | latency p50 (us) | latency p99 (us) | daemon compute p50 (us) | throughput (requests/s) | daemon VmRSS start / end (kB) | daemon VmHWM (kB) |")
@@ -80,14 +91,19 @@ def main():
         print(f"| baseline / this build | {base['p50_us'] / e2e['p50_us']:.2f}x | {base['p99_us'] / e2e['p99_us']:.2f}x "
               f"| {base['compute_p50_us'] / e2e['compute_p50_us']:.2f}x | {e2e['throughput_per_s'] / base['throughput_per_s']:.2f}x | | |")
     print()
-    print("The same with top_k 0 (the goal only; the reply still carries the entropy), 1000 requests:")
+    print("The same with top_k 0, 1000 requests each: with the entropy, and without it (REQUEST_NO_ENTROPY: the goal alone):")
     print()
-    print("| daemon | latency p50 (us) | latency p99 (us) | daemon compute p50 (us) |")
-    print("|---|---|---|---|")
+    print("| daemon | request | latency p50 (us) | latency p99 (us) | daemon compute p50 (us) |")
+    print("|---|---|---|---|---|")
     for name, r in rows:
-        print(f"| {name} | {r['top0_p50_us']:.1f} | {r['top0_p99_us']:.1f} | {r['top0_compute_p50_us']:.1f} |")
+        print(f"| {name} | top_k 0 | {r['top0_p50_us']:.1f} | {r['top0_p99_us']:.1f} | {r['top0_compute_p50_us']:.1f} |")
+        if "goal_only_p50_us" in r:
+            print(f"| {name} | top_k 0, no entropy | {r['goal_only_p50_us']:.1f} | {r['goal_only_p99_us']:.1f} "
+                  f"| {r['goal_only_compute_p50_us']:.1f} |")
+        else:
+            print(f"| {name} | top_k 0, no entropy | (no such request in that build) | | |")
     if base:
-        print(f"| baseline / this build | {base['top0_p50_us'] / e2e['top0_p50_us']:.2f}x | {base['top0_p99_us'] / e2e['top0_p99_us']:.2f}x "
+        print(f"| baseline / this build | top_k 0 | {base['top0_p50_us'] / e2e['top0_p50_us']:.2f}x | {base['top0_p99_us'] / e2e['top0_p99_us']:.2f}x "
               f"| {base['top0_compute_p50_us'] / e2e['top0_compute_p50_us']:.2f}x |")
     print()
     print(f"Transport (latency minus the daemon's compute, p50): {e2e['p50_us'] - e2e['compute_p50_us']:.1f} us.")
@@ -96,6 +112,7 @@ def main():
     print("| 3 estimator steps (us) | goal search: goal + top-3 + entropy (us) |")
     print("|---|---|")
     print(f"| {e2e['steps_us']:.1f} | {e2e['argmax_us']:.1f} |")
+    print()
 
 
 if __name__ == "__main__":

@@ -8,6 +8,13 @@
 //! `bench_ipc e2e DIR DAEMON [NAME]`: starts `DAEMON serve --model DIR/model.onnx`, plays
 //! perception and client at N = 7, M = 3, and writes DIR/NAME.json (default `e2e`: latency
 //! percentiles, throughput, RSS); scripts/bench-ipc.sh runs it for a baseline daemon too.
+//! The `init` model's weights are random, so its mixtures are broad: the goal search's
+//! worst case, and the same file for every revision.
+//! `bench_ipc e2e-shipped DIR DAEMON [NAME]`: the same on what a user runs, the shipped model
+//! (models/lingo-default.onnx, or $LINGO_MODEL) in text mode: the 7 labelled objects of
+//! examples/scene.json, "the cyan bowl" moved, and three text relations the daemon embeds
+//! (its embedding cache warm after the first request, as in a running system). Writes
+//! DIR/NAME.json (default `e2e-shipped`).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
@@ -16,9 +23,14 @@ use std::time::{Duration, Instant};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
-use lingo_runtime::ipc::{Endpoint, GroundClient, IceoryxLogLevel, ScenePublisher, now_ns, set_iceoryx2_log_level};
+use lingo_runtime::ipc::{
+    Endpoint, GroundClient, IceoryxLogLevel, REQUEST_NO_ENTROPY, ScenePublisher, now_ns, set_iceoryx2_log_level,
+};
 use lingo_runtime::core::{Grid, default_workspace};
-use lingo_runtime::{EncoderSpec, Estimator, GroundOptions, Relation, Session};
+use lingo_runtime::{
+    EncoderSpec, Estimator, GroundOptions, Moved, ObjectInput, ObjectRef, Pipeline, PlacementOptions, Relation,
+    RelationInput, SceneInput, Session,
+};
 
 type Error = Box<dyn std::error::Error>;
 
@@ -132,25 +144,57 @@ fn rss(pid: u32) -> Result<(u64, u64), Error> {
     Ok((kb("VmRSS:"), kb("VmHWM:")))
 }
 
-fn e2e(dir: &Path, daemon_bin: &Path, name: &str) -> Result<(), Error> {
+/// What the daemon is asked to ground.
+#[derive(Clone, Copy, PartialEq)]
+enum Workload {
+    /// The `init` model (DIR/model.onnx), random features and embeddings, embedded mode.
+    Init,
+    /// The shipped model, examples/scene.json's labels and text relations, text mode.
+    Shipped,
+}
+
+/// The shipped workload's scene (examples/scene.json): id, label, centre, size.
+const SCENE: [(u32, &str, [f32; 2], [f32; 2]); 7] = [
+    (1, "cyan bowl", [0.16, 0.12], [0.12, 0.12]),
+    (2, "chocolate bar", [0.44, 0.15], [0.10, 0.05]),
+    (3, "silver spoon", [0.76, 0.30], [0.14, 0.03]),
+    (5, "red apple", [0.60, 0.41], [0.07, 0.07]),
+    (8, "green mug", [0.30, 0.40], [0.08, 0.08]),
+    (13, "yellow banana", [0.84, 0.10], [0.16, 0.05]),
+    (21, "black marker", [0.08, 0.37], [0.12, 0.02]),
+];
+/// The moved object's id and the three relations: "put the cyan bowl above the chocolate, left
+/// of the silver spoon and below the green mug".
+const MOVED: u32 = 1;
+const RELATIONS: [(&str, lingo_core::Predicate); 3] = [
+    ("chocolate", lingo_core::Predicate::Above),
+    ("silver spoon", lingo_core::Predicate::Left),
+    ("green mug", lingo_core::Predicate::Below),
+];
+
+fn e2e(dir: &Path, daemon_bin: &Path, name: &str, workload: Workload) -> Result<(), Error> {
     set_iceoryx2_log_level(IceoryxLogLevel::Error);
     let prefix = format!("lingo-bench-{}", std::process::id());
-    let log = std::fs::File::create(dir.join("daemon.log"))?;
+    let log = std::fs::File::create(dir.join(format!("{name}.daemon.log")))?;
+    let model = match workload {
+        Workload::Init => dir.join("model.onnx"),
+        Workload::Shipped => lingo_runtime::pipeline::default_model_path(),
+    };
     let mut daemon = Command::new(daemon_bin)
         .args(["serve", "--model"])
-        .arg(dir.join("model.onnx"))
+        .arg(&model)
         .args(["--prefix", &prefix, "--staleness-ms", "3600000"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(log)
         .spawn()?;
-    let result = drive(&prefix, daemon.id(), dir, name);
+    let result = drive(&prefix, daemon.id(), dir, name, workload, &model);
     let _ = daemon.kill();
     let _ = daemon.wait();
     result
 }
 
-fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
+fn drive(prefix: &str, pid: u32, dir: &Path, name: &str, workload: Workload, model: &Path) -> Result<(), Error> {
     let ep = Endpoint::new(prefix, "bench-ipc")?;
     let publisher = ScenePublisher::new(&ep)?;
     let client = GroundClient::new(&ep)?;
@@ -161,30 +205,51 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
     let relations: Vec<(Vec<f32>, Vec<f32>)> = (0..3).map(|_| (v(DIM), v(DIM))).collect();
     let mut scene_seq = 0u64;
     let publish = |seq: u64| {
-        publisher.publish(|s| {
-            s.begin(seq, now_ns(), ([0.0, 0.0], [1.0, 0.5]), ENCODER, DIM)?;
-            for (i, (bx, f)) in b.iter().zip(&features).enumerate() {
-                let (c, z) = (bx.center(), bx.size());
-                s.push_object(i as u32, [c.x, c.y], [z.x, z.y], f)?;
+        publisher.publish(|s| match workload {
+            Workload::Init => {
+                s.begin(seq, now_ns(), ([0.0, 0.0], [1.0, 0.5]), ENCODER, DIM)?;
+                for (i, (bx, f)) in b.iter().zip(&features).enumerate() {
+                    let (c, z) = (bx.center(), bx.size());
+                    s.push_object(i as u32, [c.x, c.y], [z.x, z.y], f)?;
+                }
+                Ok(())
             }
-            Ok(())
+            Workload::Shipped => {
+                s.begin(seq, now_ns(), ([0.0, 0.0], [1.0, 0.5]), "", 0)?;
+                for (id, label, c, z) in SCENE {
+                    s.push_labelled(id, c, z, label, None)?;
+                }
+                Ok(())
+            }
         })
     };
-    let ask_k = |seq: u64, min_scene: u64, top_k: u32| {
+    let ask_k = |seq: u64, min_scene: u64, top_k: u32, options: u32| {
         client.request(
             |r| {
-                r.begin(seq, ENCODER, DIM)?;
+                match workload {
+                    Workload::Init => {
+                        r.begin(seq, ENCODER, DIM)?;
+                        for (re, pe) in &relations {
+                            r.push_relation("object", lingo_core::Predicate::Left, re, pe)?;
+                        }
+                    }
+                    Workload::Shipped => {
+                        r.begin(seq, "", 0)?;
+                        r.set_source_id(MOVED);
+                        for (reference, predicate) in RELATIONS {
+                            r.push_text_relation(reference, predicate)?;
+                        }
+                    }
+                }
                 r.min_scene_sequence = min_scene;
                 r.top_k = top_k;
-                for (re, pe) in &relations {
-                    r.push_relation("object", lingo_core::Predicate::Left, re, pe)?;
-                }
+                r.options = options;
                 Ok(())
             },
             Duration::from_secs(30),
         )
     };
-    let ask = |seq: u64, min_scene: u64| ask_k(seq, min_scene, 3);
+    let ask = |seq: u64, min_scene: u64| ask_k(seq, min_scene, 3, 0);
     // The daemon may still be loading the model: the first request waits for it.
     let start = Instant::now();
     loop {
@@ -199,25 +264,47 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
     }
     let (rss_start, _) = rss(pid)?;
     // Where the daemon's time goes: the same grounding in this process, split by phase.
-    let est = Estimator::load(dir.join("model.onnx"), EncoderSpec { id: ENCODER, dim: DIM })?;
-    let grid = Grid::new(default_workspace(), 640, 320)?;
     let (mut steps_us, mut argmax_us, mut ranking_us) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..20 {
-        let mut session = Session::from_boxes(&est, &b, &features.concat())?;
-        for (re, pe) in &relations {
-            session.step(Relation { ref_emb: re, pred_emb: pe })?;
+    match workload {
+        Workload::Init => {
+            let est = Estimator::load(model, EncoderSpec { id: ENCODER, dim: DIM })?;
+            let grid = Grid::new(default_workspace(), 640, 320)?;
+            for _ in 0..20 {
+                let mut session = Session::from_boxes(&est, &b, &features.concat())?;
+                for (re, pe) in &relations {
+                    session.step(Relation { ref_emb: re, pred_emb: pe })?;
+                }
+                let g = session.ground(&GroundOptions::new(grid))?;
+                steps_us.push(g.step_times.iter().map(|t| t.as_secs_f64() * 1e6).sum::<f64>());
+                argmax_us.push(g.argmax_time.as_secs_f64() * 1e6);
+                ranking_us.push(g.ranking_time.as_secs_f64() * 1e6);
+            }
         }
-        let g = session.ground(&GroundOptions::new(grid))?;
-        steps_us.push(g.step_times.iter().map(|t| t.as_secs_f64() * 1e6).sum::<f64>());
-        argmax_us.push(g.argmax_time.as_secs_f64() * 1e6);
-        ranking_us.push(g.ranking_time.as_secs_f64() * 1e6);
+        Workload::Shipped => {
+            // The daemon's own path: the pipeline with the service's default options.
+            let pipeline = Pipeline::load(model)?;
+            let objects: Vec<ObjectInput<'_>> = SCENE
+                .iter()
+                .map(|&(id, label, center, size)| ObjectInput { id, center, size, label: Some(label), feature: None })
+                .collect();
+            let scene = SceneInput { workspace: default_workspace(), objects: &objects };
+            let moved = Moved { object: Some(ObjectRef::Id(MOVED)), footprint: None };
+            let rels: Vec<RelationInput<'_>> = RELATIONS.iter().map(|&(r, p)| RelationInput::text(p, r)).collect();
+            let options = PlacementOptions::default();
+            for _ in 0..20 {
+                let placed = pipeline.ground(&scene, &moved, &rels, &options)?;
+                steps_us.push(placed.steps.iter().map(|s| s.elapsed.as_secs_f64() * 1e6).sum::<f64>());
+                argmax_us.push(placed.grounding.argmax_time.as_secs_f64() * 1e6);
+                ranking_us.push(placed.grounding.ranking_time.as_secs_f64() * 1e6);
+            }
+        }
     }
     for v in [&mut steps_us, &mut argmax_us, &mut ranking_us] {
         v.sort_by(f64::total_cmp);
     }
     // Latency and the daemon's compute time over E2E_RUNS requests after a warm-up, each with
     // a fresh scene, sorted.
-    let mut measure = |top_k: u32, seq: &mut u64| -> Result<(Vec<f64>, Vec<f64>), Error> {
+    let mut measure = |top_k: u32, options: u32, seq: &mut u64| -> Result<(Vec<f64>, Vec<f64>), Error> {
         let mut latency = Vec::with_capacity(E2E_RUNS);
         let mut compute = Vec::with_capacity(E2E_RUNS);
         for i in 0..E2E_WARMUP + E2E_RUNS {
@@ -225,7 +312,7 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
             *seq += 1;
             let t0 = Instant::now();
             publish(scene_seq)?;
-            let reply = ask_k(*seq, scene_seq, top_k)?;
+            let reply = ask_k(*seq, scene_seq, top_k, options)?;
             let dt = t0.elapsed();
             if !reply.is_ok() || reply.scene_sequence != scene_seq || reply.request_sequence != *seq {
                 return Err(format!("bad reply at {i} (top_k {top_k}): {:?}", reply.message).into());
@@ -240,9 +327,11 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
         Ok((latency, compute))
     };
     let mut seq = 1u64;
-    let (latency, compute) = measure(3, &mut seq)?;
-    // The same with top_k 0: the goal (and the entropy the reply always carries) only.
-    let (goal_latency, goal_compute) = measure(0, &mut seq)?;
+    let (latency, compute) = measure(3, 0, &mut seq)?;
+    // The same with top_k 0: the goal and the entropy.
+    let (goal_latency, goal_compute) = measure(0, 0, &mut seq)?;
+    // top_k 0 without the entropy (REQUEST_NO_ENTROPY): the goal alone, no mass pass.
+    let (only_latency, only_compute) = measure(0, REQUEST_NO_ENTROPY, &mut seq)?;
     let start = Instant::now();
     let mut done = 0u64;
     while start.elapsed() < THROUGHPUT_FOR {
@@ -260,7 +349,9 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
          \"compute_p50_us\": {:.1}, \"throughput_per_s\": {per_s:.1}, \"throughput_requests\": {done}, \
          \"rss_start_kb\": {rss_start}, \"rss_end_kb\": {rss_end}, \"hwm_kb\": {hwm}, \
          \"steps_us\": {:.1}, \"argmax_us\": {:.1}, \"ranking_us\": {:.1}, \
-         \"top0_p50_us\": {:.1}, \"top0_p99_us\": {:.1}, \"top0_compute_p50_us\": {:.1}}}",
+         \"top0_p50_us\": {:.1}, \"top0_p99_us\": {:.1}, \"top0_compute_p50_us\": {:.1}, \
+         \"goal_only_p50_us\": {:.1}, \"goal_only_p99_us\": {:.1}, \"goal_only_compute_p50_us\": {:.1}, \
+         \"model\": \"{}\"}}",
         percentile(&latency, 0.5),
         percentile(&latency, 0.99),
         percentile(&compute, 0.5),
@@ -269,7 +360,14 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str) -> Result<(), Error> {
         percentile(&ranking_us, 0.5),
         percentile(&goal_latency, 0.5),
         percentile(&goal_latency, 0.99),
-        percentile(&goal_compute, 0.5)
+        percentile(&goal_compute, 0.5),
+        percentile(&only_latency, 0.5),
+        percentile(&only_latency, 0.99),
+        percentile(&only_compute, 0.5),
+        match workload {
+            Workload::Init => "init",
+            Workload::Shipped => "shipped",
+        }
     );
     std::fs::write(dir.join(format!("{name}.json")), json)?;
     Ok(())
@@ -280,12 +378,20 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.as_slice() {
         [cmd, dir] if cmd == "prepare" => prepare(&PathBuf::from(dir)),
-        [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon), "e2e"),
-        [cmd, dir, daemon, name] if cmd == "e2e" && !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') => {
-            e2e(&PathBuf::from(dir), &PathBuf::from(daemon), name)
+        [cmd, dir, daemon] if cmd == "e2e" => e2e(&PathBuf::from(dir), &PathBuf::from(daemon), "e2e", Workload::Init),
+        [cmd, dir, daemon] if cmd == "e2e-shipped" => {
+            e2e(&PathBuf::from(dir), &PathBuf::from(daemon), "e2e-shipped", Workload::Shipped)
+        }
+        [cmd, dir, daemon, name]
+            if (cmd == "e2e" || cmd == "e2e-shipped")
+                && !name.is_empty()
+                && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') =>
+        {
+            let workload = if cmd == "e2e" { Workload::Init } else { Workload::Shipped };
+            e2e(&PathBuf::from(dir), &PathBuf::from(daemon), name, workload)
         }
         _ => {
-            eprintln!("error: usage: bench_ipc prepare DIR | bench_ipc e2e DIR DAEMON [NAME (letters, digits, -)]");
+            eprintln!("error: usage: bench_ipc prepare DIR | bench_ipc e2e|e2e-shipped DIR DAEMON [NAME (letters, digits, -)]");
             return ExitCode::from(2);
         }
     };

@@ -37,12 +37,15 @@ pub struct GroundOptions {
     /// Threads for the goal search's mass pass (its tiles, `lingo_core::Staged`): 0 for one
     /// per core the process may use. The result is the same bits for every count.
     pub threads: usize,
+    /// Whether to compute the entropy. Without it and with `top_k` 0 the search is the goal's
+    /// alone, with no mass pass over the grid.
+    pub entropy: bool,
 }
 
 impl GroundOptions {
-    /// Three alternatives at least 5 cm apart, no mask, one thread per core.
+    /// Three alternatives at least 5 cm apart and the entropy, no mask, one thread per core.
     pub fn new(grid: Grid) -> Self {
-        GroundOptions { grid, mask: None, top_k: 3, min_separation: 0.05, threads: 0 }
+        GroundOptions { grid, mask: None, top_k: 3, min_separation: 0.05, threads: 0, entropy: true }
     }
 }
 
@@ -118,8 +121,8 @@ pub struct Grounding {
     pub goal: Goal,
     /// Up to `top_k` distinct goals, best first, with their mass shares.
     pub alternatives: heapless::Vec<RankedGoal, MAX_GOALS>,
-    /// Entropy (nats) of the grid distribution.
-    pub entropy: f32,
+    /// Entropy (nats) of the grid distribution, when asked for ([`GroundOptions::entropy`]).
+    pub entropy: Option<f32>,
     /// The per-step mixtures, in step order (for plots).
     pub mixtures: Vec<Mixture>,
     /// Time of each step (tract run and conversion).
@@ -297,15 +300,15 @@ impl<'e> Session<'e> {
         let mask = options.mask.as_ref();
         // One search for the goal, the alternatives and the entropy: it prepares the
         // combination once and shares the maximum (lingo_core::goal_search).
-        let search = SearchOptions { top_k: options.top_k, min_separation: options.min_separation, entropy: true };
+        let search =
+            SearchOptions { top_k: options.top_k, min_separation: options.min_separation, entropy: options.entropy };
         let start = Instant::now();
         let found = goal_search_threaded(&comb, &options.grid, mask, &search, options.threads)?;
         let argmax_time = start.elapsed();
-        let Some(entropy) = found.entropy else { unreachable!("the search was asked for the entropy") };
         Ok(Grounding {
             goal: found.goal,
             alternatives: found.alternatives,
-            entropy,
+            entropy: found.entropy,
             mixtures,
             step_times: self.steps.iter().map(|s| s.elapsed).collect(),
             argmax_time,

@@ -25,8 +25,9 @@ impl Lingo {
     /// cells: 640 x 320 on the suite's table).
     pub fn load(path: &Path) -> anyhow::Result<Self> {
         let pipeline = Pipeline::load(path)?;
-        // The suite scores the goal alone: no ranked alternatives.
-        let options = PlacementOptions { top_k: 0, ..PlacementOptions::default() };
+        // The suite scores the goal alone: no ranked alternatives and no entropy, so the
+        // search is the goal's branch and bound without a pass over the grid.
+        let options = PlacementOptions { top_k: 0, entropy: false, ..PlacementOptions::default() };
         Ok(Lingo { pipeline, options })
     }
 

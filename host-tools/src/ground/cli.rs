@@ -130,7 +130,7 @@ struct Report<'a> {
     source: Option<&'a ObjectMatch>,
     references: Vec<ReferenceOut<'a>>,
     log_density: f32,
-    entropy: f32,
+    entropy: Option<f32>,
     top_k: Vec<RankedOut>,
     mask: MaskOut<'a>,
     grid: GridOut,
@@ -354,7 +354,9 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
     if !ranked.is_empty() {
         out.push_str(&format!("top-{}: {}\n", ranked.len(), ranked.join(", ")));
     }
-    out.push_str(&format!("entropy: {:.3} nats\n", g.grounding.entropy));
+    if let Some(h) = g.grounding.entropy {
+        out.push_str(&format!("entropy: {h:.3} nats\n"));
+    }
     if let Some(c) = candidates {
         out.push_str(&explain::table(c));
     }

@@ -10,7 +10,8 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use lingo_runtime::ipc::{
-    DEFAULT_PREFIX, Endpoint, ErrorCode, GroundReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_SOURCE,
+    DEFAULT_PREFIX, Endpoint, ErrorCode, GroundReply, GoalSubscriber, GroundClient, IpcError, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE,
+    REQUEST_NO_ENTROPY,
     ScenePublisher, now_ns,
 };
 
@@ -84,6 +85,10 @@ pub struct SendArgs {
     /// Name no moved object: the goal is a point (the daemon does not match the source).
     #[arg(long)]
     pub no_source: bool,
+    /// Ask for no entropy (`REQUEST_NO_ENTROPY`): with `--top-k 0` the daemon searches the
+    /// goal alone, without a pass over the whole grid.
+    #[arg(long)]
+    pub no_entropy: bool,
     /// Text mode: send the phrases and let the daemon embed them with its model's encoder.
     #[arg(long)]
     pub text: bool,
@@ -202,7 +207,7 @@ fn reply_json(reply: &GroundReply, parse: Option<&crate::parse::Parse>) -> serde
     let mut v = serde_json::json!({
         "goal": reply.goal,
         "log_density": reply.log_density,
-        "entropy": reply.entropy,
+        "entropy": entropy(reply),
         "cell": reply.cell,
         "alternatives": alternatives,
         "request_sequence": reply.request_sequence,
@@ -218,10 +223,16 @@ fn reply_json(reply: &GroundReply, parse: Option<&crate::parse::Parse>) -> serde
     v
 }
 
+/// The reply's entropy, `None` when the request asked for none.
+fn entropy(reply: &GroundReply) -> Option<f32> {
+    (reply.flags & REPLY_NO_ENTROPY == 0).then_some(reply.entropy)
+}
+
 fn reply_line(reply: &GroundReply) -> String {
+    let entropy = entropy(reply).map_or_else(|| "-".to_string(), |h| format!("{h:.3}"));
     format!(
-        "goal ({:.4}, {:.4}) log-density {:.3} entropy {:.3} request {} scene {}",
-        reply.goal[0], reply.goal[1], reply.log_density, reply.entropy, reply.request_sequence, reply.scene_sequence
+        "goal ({:.4}, {:.4}) log-density {:.3} entropy {entropy} request {} scene {}",
+        reply.goal[0], reply.goal[1], reply.log_density, reply.request_sequence, reply.scene_sequence
     )
 }
 
@@ -250,6 +261,9 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
                     r.set_source_id(id);
                 } else if !a.no_source && parse.source != ROBOT_SOURCE {
                     r.set_source_label(&parse.source)?;
+                }
+                if a.no_entropy {
+                    r.options |= REQUEST_NO_ENTROPY;
                 }
                 Ok(())
             },

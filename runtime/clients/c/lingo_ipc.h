@@ -9,7 +9,7 @@
 
 #define LINGO_IPC_LAYOUT_VERSION 2
 #define LINGO_SCENE_GRAPH_TYPE_NAME "lingo::SceneGraph/2-34915184"
-#define LINGO_GROUND_REQUEST_TYPE_NAME "lingo::GroundRequest/2-ccd803b4"
+#define LINGO_GROUND_REQUEST_TYPE_NAME "lingo::GroundRequest/2-ac3842bc"
 #define LINGO_GROUND_REPLY_TYPE_NAME "lingo::GroundReply/2-f970abb5"
 
 #define LINGO_ENCODER_ID_LEN 48u
@@ -24,7 +24,9 @@
 #define LINGO_PHRASE_LEN 64u
 #define LINGO_RELATION_EMBEDDED 1u
 #define LINGO_REPLY_CONTAINED 2u
+#define LINGO_REPLY_NO_ENTROPY 4u
 #define LINGO_REPLY_SOURCE 1u
+#define LINGO_REQUEST_NO_ENTROPY 1u
 #define LINGO_SOURCE_ID_KNOWN 1u
 #define LINGO_SOURCE_LABEL_KNOWN 4u
 #define LINGO_SOURCE_SIZE_KNOWN 2u
@@ -177,7 +179,7 @@ typedef struct lingo_GroundRequest {
     uint32_t top_k;
     lingo_FixedStr48 encoder_id;
     lingo_FixedStr64 source_label;
-    uint32_t reserved;
+    uint32_t options;
     lingo_RelationEntry relations[8];
 } lingo_GroundRequest;
 _Static_assert(sizeof(lingo_GroundRequest) == 25352, "lingo_GroundRequest: size 25352");
@@ -192,7 +194,7 @@ _Static_assert(offsetof(lingo_GroundRequest, source_size) == 32, "lingo_GroundRe
 _Static_assert(offsetof(lingo_GroundRequest, top_k) == 40, "lingo_GroundRequest.top_k: offset 40");
 _Static_assert(offsetof(lingo_GroundRequest, encoder_id) == 44, "lingo_GroundRequest.encoder_id: offset 44");
 _Static_assert(offsetof(lingo_GroundRequest, source_label) == 96, "lingo_GroundRequest.source_label: offset 96");
-_Static_assert(offsetof(lingo_GroundRequest, reserved) == 164, "lingo_GroundRequest.reserved: offset 164");
+_Static_assert(offsetof(lingo_GroundRequest, options) == 164, "lingo_GroundRequest.options: offset 164");
 _Static_assert(offsetof(lingo_GroundRequest, relations) == 168, "lingo_GroundRequest.relations: offset 168");
 
 typedef struct lingo_AlternativeEntry {

@@ -11,7 +11,8 @@ use lingo_core::{Aabb, Point, Predicate, Vector};
 
 use super::messages::{
     AlternativeEntry, ErrorCode, GroundReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE, OBJECT_LABEL,
-    RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN,
+    RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE, REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN,
+    SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN,
     SceneGraph,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
@@ -161,6 +162,7 @@ fn fill(
         top_k: (req.top_k as usize).min(MAX_ALTERNATIVES),
         min_separation: config.min_separation,
         threads: config.search_threads,
+        entropy: req.options & REQUEST_NO_ENTROPY == 0,
         ..PlacementOptions::default()
     };
     let scene_input = SceneInput { workspace, objects: &objects };
@@ -171,7 +173,7 @@ fn fill(
     out.goal = [g.goal.point.x, g.goal.point.y];
     out.log_density = g.goal.log_density;
     out.cell = [u32::from(g.goal.cell.ix), u32::from(g.goal.cell.iy)];
-    out.entropy = g.entropy;
+    out.entropy = g.entropy.unwrap_or(f32::NAN);
     out.alternative_count = g.alternatives.len() as u32;
     for (slot, a) in out.alternatives.iter_mut().zip(&g.alternatives) {
         *slot = AlternativeEntry {
@@ -187,6 +189,9 @@ fn fill(
     }
     if placed.contained {
         out.flags |= REPLY_CONTAINED;
+    }
+    if g.entropy.is_none() {
+        out.flags |= REPLY_NO_ENTROPY;
     }
     Ok(())
 }

@@ -17,7 +17,7 @@ use super::fixed_str::FixedStr;
 use super::messages::{
     AlternativeEntry, ENCODER_ID_LEN, ErrorCode, GroundReply, GroundRequest, LABEL_LEN, MAX_ALTERNATIVES,
     MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, MESSAGE_LEN, OBJECT_FEATURE, OBJECT_LABEL, ObjectEntry, PHRASE_LEN,
-    RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, RelationEntry, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN,
+    RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE, REQUEST_NO_ENTROPY, RelationEntry, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN,
     SOURCE_SIZE_KNOWN, SceneGraph,
 };
 use super::service::{EVENT_SETTINGS, GOAL_SETTINGS, GROUND_SETTINGS, SCENE_SETTINGS};
@@ -123,7 +123,7 @@ pub fn layouts() -> Vec<Layout> {
             (top_k, "u32", 1),
             (encoder_id, s48, 1),
             (source_label, s64, 1),
-            (reserved, "u32", 1),
+            (options, "u32", 1),
             (relations, "RelationEntry", MAX_RELATIONS),
         ]),
         layout!(AlternativeEntry, "AlternativeEntry", [
@@ -247,7 +247,8 @@ pub fn descriptor() -> serde_json::Value {
             "PHRASE_LEN": PHRASE_LEN, "MESSAGE_LEN": MESSAGE_LEN,
             "OBJECT_FEATURE": OBJECT_FEATURE, "OBJECT_LABEL": OBJECT_LABEL, "RELATION_EMBEDDED": RELATION_EMBEDDED,
             "SOURCE_ID_KNOWN": SOURCE_ID_KNOWN, "SOURCE_SIZE_KNOWN": SOURCE_SIZE_KNOWN, "SOURCE_LABEL_KNOWN": SOURCE_LABEL_KNOWN,
-            "REPLY_SOURCE": REPLY_SOURCE, "REPLY_CONTAINED": REPLY_CONTAINED,
+            "REPLY_SOURCE": REPLY_SOURCE, "REPLY_CONTAINED": REPLY_CONTAINED, "REPLY_NO_ENTROPY": REPLY_NO_ENTROPY,
+            "REQUEST_NO_ENTROPY": REQUEST_NO_ENTROPY,
         },
         "predicates": lingo_core::Predicate::ALL.iter().map(|p| json!({"code": p.code(), "name": p.name(), "phrase": p.phrase()})).collect::<Vec<_>>(),
         "error_codes": ErrorCode::ALL.iter().map(|c| json!({"code": *c as u32, "name": c.name()})).collect::<Vec<_>>(),

@@ -322,10 +322,15 @@ pub const SOURCE_SIZE_KNOWN: u32 = 2;
 /// labels; no match, or two equally good matches, is an error reply).
 pub const SOURCE_LABEL_KNOWN: u32 = 4;
 
+/// Request option: leave the entropy out (the reply's `entropy` is NaN and `REPLY_NO_ENTROPY`
+/// is set). With `top_k` 0 the goal search is then the goal's alone, without the mass pass
+/// over the grid that the entropy and the alternatives' shares need.
+pub const REQUEST_NO_ENTROPY: u32 = 1;
+
 /// An instruction parsed and embedded by the client: the grounding service's request.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("lingo::GroundRequest/2-ccd803b4")]
+#[type_name("lingo::GroundRequest/2-ac3842bc")]
 pub struct GroundRequest {
     /// The client's sequence number, echoed in the reply.
     pub sequence: u64,
@@ -349,8 +354,8 @@ pub struct GroundRequest {
     pub encoder_id: FixedStr<ENCODER_ID_LEN>,
     /// The moved object's label, when `SOURCE_LABEL_KNOWN`.
     pub source_label: FixedStr<LABEL_LEN>,
-    /// Reserved, zero (keeps the layout free of padding).
-    pub reserved: u32,
+    /// `REQUEST_NO_ENTROPY`, or 0 (the entropy is computed). Unknown bits are refused.
+    pub options: u32,
     /// The relations; the first `relation_count` are valid.
     pub relations: [RelationEntry; MAX_RELATIONS],
 }
@@ -561,7 +566,8 @@ pub struct GroundReply {
     pub goal: [f32; 2],
     /// `sum_i log Z_i` at the goal.
     pub log_density: f32,
-    /// Entropy (nats) of the grid distribution.
+    /// Entropy (nats) of the grid distribution; NaN when the request asked for none
+    /// (`REPLY_NO_ENTROPY`).
     pub entropy: f32,
     /// The goal's grid cell (ix, iy).
     pub cell: [u32; 2],
@@ -575,7 +581,7 @@ pub struct GroundReply {
     pub message: FixedStr<MESSAGE_LEN>,
     /// The moved object's id, when `REPLY_SOURCE` (a label in the request resolved to it).
     pub source_id: u32,
-    /// `REPLY_SOURCE` | `REPLY_CONTAINED`, or 0.
+    /// `REPLY_SOURCE` | `REPLY_CONTAINED` | `REPLY_NO_ENTROPY`, or 0.
     pub flags: u32,
     /// Reserved, zero (keeps the layout free of padding).
     pub reserved: u32,
@@ -585,6 +591,8 @@ pub struct GroundReply {
 pub const REPLY_SOURCE: u32 = 1;
 /// Reply flag: the goal was searched inside the container of an "in" relation.
 pub const REPLY_CONTAINED: u32 = 2;
+/// Reply flag: the request asked for no entropy (`REQUEST_NO_ENTROPY`); `entropy` is NaN.
+pub const REPLY_NO_ENTROPY: u32 = 4;
 
 impl Zeroed for GroundReply {}
 

@@ -20,7 +20,8 @@ pub use error::IpcError;
 pub use messages::{
     AlternativeEntry, BadLength, ENCODER_ID_LEN, ErrorCode, FillError, FixedStr, Full, GroundReply, GroundRequest,
     LABEL_LEN, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, MESSAGE_LEN, OBJECT_FEATURE, OBJECT_LABEL,
-    ObjectEntry, PHRASE_LEN, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_SOURCE, RelationEntry, SOURCE_ID_KNOWN,
+    ObjectEntry, PHRASE_LEN, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE, REQUEST_NO_ENTROPY,
+    RelationEntry, SOURCE_ID_KNOWN,
     SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph, TooLong, Zeroed, now_ns,
 };
 pub use service::{

@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 
 use super::messages::{
     ErrorCode, FixedStr, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS, MAX_RELATIONS, OBJECT_FEATURE,
-    OBJECT_LABEL, RELATION_EMBEDDED, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
+    OBJECT_LABEL, RELATION_EMBEDDED, REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
 };
 
 /// Why a payload was refused: the reply's error code and message.
@@ -154,6 +154,9 @@ pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<
     }
     if r.top_k as usize > MAX_ALTERNATIVES {
         return bad(format!("top_k {} is over {MAX_ALTERNATIVES}", r.top_k));
+    }
+    if r.options & !REQUEST_NO_ENTROPY != 0 {
+        return bad(format!("unknown options bits {:#x}", r.options));
     }
     if r.source_flags & !(SOURCE_ID_KNOWN | SOURCE_SIZE_KNOWN | SOURCE_LABEL_KNOWN) != 0 {
         return bad(format!("unknown source_flags bits {:#x}", r.source_flags));

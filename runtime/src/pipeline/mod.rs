@@ -124,8 +124,7 @@ impl<'a> RelationInput<'a> {
 pub struct PlacementOptions {
     /// How the grid over the workspace is chosen (default: 1.5625 mm cells, [`resolution`]).
     pub grid: Resolution,
-    /// Ranked candidates (at most lingo-core's `MAX_GOALS`; 0 for none; the entropy is
-    /// computed either way).
+    /// Ranked candidates (at most lingo-core's `MAX_GOALS`; 0 for none).
     pub top_k: usize,
     /// Least distance between candidates, metres.
     pub min_separation: f32,
@@ -140,11 +139,14 @@ pub struct PlacementOptions {
     /// Threads for the goal search's mass pass, 0 for one per core
     /// ([`crate::GroundOptions::threads`]); the same bits for every count.
     pub threads: usize,
+    /// Whether to compute the entropy ([`crate::GroundOptions::entropy`]): with `top_k` 0 and
+    /// no entropy the search is the goal's alone.
+    pub entropy: bool,
 }
 
 impl Default for PlacementOptions {
     /// 1.5625 mm cells (640 x 320 on the default workspace), three candidates 5 cm apart,
-    /// containment and exclusion on, threshold 0.6.
+    /// containment and exclusion on, threshold 0.6, the entropy computed.
     fn default() -> Self {
         PlacementOptions {
             grid: Resolution::default(),
@@ -154,6 +156,7 @@ impl Default for PlacementOptions {
             exclusion: true,
             min_similarity: DEFAULT_MIN_SIMILARITY,
             threads: 0,
+            entropy: true,
         }
     }
 }
@@ -652,6 +655,7 @@ impl Pipeline {
             top_k: options.top_k,
             min_separation: options.min_separation,
             threads: options.threads,
+            entropy: options.entropy,
         };
         let workspace = scene.workspace;
         let no_cell = |e: RuntimeError| match e {

@@ -53,7 +53,16 @@ fn grounding_returns_goal_alternatives_entropy_mixtures_and_timings() {
     assert_eq!(g.alternatives[0].goal, g.goal);
     let shares: f32 = g.alternatives.iter().map(|a| a.mass_share).sum();
     assert!(g.alternatives.iter().all(|a| (0.0..=1.0).contains(&a.mass_share)) && shares <= 1.0 + 1e-5);
-    assert!(g.entropy.is_finite() && g.entropy >= 0.0);
+    let h = g.entropy.expect("the entropy was asked for");
+    assert!(h.is_finite() && h >= 0.0);
+    // Without the entropy and the alternatives the search is the goal's alone: the same goal.
+    let goal_only = GroundOptions { top_k: 0, entropy: false, ..GroundOptions::new(grid()) };
+    let g0 = est.ground(&scene, &x.features, &x.relations(), &goal_only).expect("ground");
+    assert_eq!((g0.goal, g0.entropy, g0.alternatives.len()), (g.goal, None, 0));
+    // The alternatives without the entropy: the same alternatives and shares.
+    let ranked = GroundOptions { entropy: false, ..GroundOptions::new(grid()) };
+    let g3 = est.ground(&scene, &x.features, &x.relations(), &ranked).expect("ground");
+    assert_eq!((&g3.alternatives, g3.entropy), (&g.alternatives, None));
     // Component centres are the objects' centres in scene metres.
     for (c, o) in g.mixtures[0].components().iter().zip(scene.objects()) {
         assert_eq!(c.center(), o.bbox.center());

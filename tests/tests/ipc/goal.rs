@@ -53,7 +53,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     // Same code, same floats: equal to the bit (JSON prints f32 exactly).
     assert_eq!(f32s(&reply["goal"]), vec![g.goal.point.x, g.goal.point.y], "{reply}");
     assert_eq!(reply["log_density"].as_f64().unwrap() as f32, g.goal.log_density);
-    assert_eq!(reply["entropy"].as_f64().unwrap() as f32, g.entropy);
+    assert_eq!(Some(reply["entropy"].as_f64().unwrap() as f32), g.entropy);
     assert_eq!(reply["cell"], serde_json::json!([g.goal.cell.ix, g.goal.cell.iy]));
     let alts = reply["alternatives"].as_array().unwrap();
     assert_eq!(alts.len(), g.alternatives.len());
@@ -151,6 +151,24 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     });
     assert_eq!(code(&r), ErrorCode::UnknownSource);
     assert_eq!(code(&ask(&client, 9, |r| r.min_scene_sequence = 5)), ErrorCode::StaleScene);
+    let r = ask(&client, 10, |r| r.options = 2);
+    assert_eq!(code(&r), ErrorCode::InvalidRequest);
+    assert!(r.message.display().contains("unknown options bits 0x2"), "{:?}", r.message);
+    // No entropy: the same goal and alternatives, the entropy NaN and flagged; with top_k 0 the
+    // goal alone (no pass over the grid), still the same goal.
+    use lingo_runtime::ipc::{REPLY_NO_ENTROPY, REQUEST_NO_ENTROPY};
+    let no_h = ask(&client, 11, |r| r.options = REQUEST_NO_ENTROPY);
+    assert!(no_h.is_ok(), "{:?}", no_h.message);
+    assert_eq!((no_h.goal, no_h.cell, no_h.alternatives()), (ok.goal, ok.cell, ok.alternatives()));
+    assert!(no_h.entropy.is_nan() && no_h.flags & REPLY_NO_ENTROPY != 0);
+    assert!(ok.entropy.is_finite() && ok.flags & REPLY_NO_ENTROPY == 0);
+    let goal_only = ask(&client, 12, |r| {
+        r.options = REQUEST_NO_ENTROPY;
+        r.top_k = 0;
+    });
+    assert!(goal_only.is_ok(), "{:?}", goal_only.message);
+    assert_eq!((goal_only.goal, goal_only.alternative_count), (ok.goal, 0));
+    assert!(goal_only.entropy.is_nan() && goal_only.flags & REPLY_NO_ENTROPY != 0);
 
     // Scenes: the latest wins, so each bad scene spoils the next request.
     let cases: [(SceneEdit, ErrorCode, &str); 8] = [

@@ -205,7 +205,7 @@ class Goal:
 
     goal: Point
     log_density: float
-    entropy: float
+    entropy: Optional[float]
     cell: Tuple[int, int]
     alternatives: List[Alternative]
     request_sequence: int
@@ -223,7 +223,7 @@ class Goal:
         return cls(
             goal=(r.goal[0], r.goal[1]),
             log_density=r.log_density,
-            entropy=r.entropy,
+            entropy=None if r.flags & CONSTANTS["REPLY_NO_ENTROPY"] else r.entropy,
             cell=(r.cell[0], r.cell[1]),
             alternatives=[
                 Alternative((a.xy[0], a.xy[1]), a.log_density, a.mass_share) for a in list(r.alternatives)[:n]
@@ -488,12 +488,15 @@ class GroundClient:
         min_scene_sequence: int = 0,
         source_size: Optional[Point] = None,
         sequence: Optional[int] = None,
+        entropy: bool = True,
     ) -> Goal:
         """Text mode: ``relations`` as (reference phrase, predicate name) in instruction order;
         the daemon embeds the phrases with its model's encoder.
 
         ``source_label`` or ``source_id`` (not both) names the moved object, which leaves the
-        reference mixtures and whose footprint the goal keeps clear. Raises ValueError for bad
+        reference mixtures and whose footprint the goal keeps clear. ``entropy=False`` asks for
+        no entropy (the goal's ``entropy`` is then None); with ``top_k=0`` as well the daemon
+        searches the goal alone, without a pass over the whole grid. Raises ValueError for bad
         input (nothing sent), :class:`GroundingError` for an error reply, TimeoutError when no
         reply came within ``timeout`` seconds (no daemon running, or it died).
         """
@@ -507,7 +510,7 @@ class GroundClient:
                 e.flags = 0
                 _write_str(e.reference, ref)
 
-        return self._ground(fill, source_label, source_id, source_size, top_k, timeout, min_scene_sequence, sequence)
+        return self._ground(fill, source_label, source_id, source_size, top_k, timeout, min_scene_sequence, sequence, entropy)
 
     def ground_embedded(
         self,
@@ -520,6 +523,7 @@ class GroundClient:
         min_scene_sequence: int = 0,
         source_size: Optional[Point] = None,
         sequence: Optional[int] = None,
+        entropy: bool = True,
     ) -> Goal:
         """Embedded mode: ``relations`` as (reference phrase, predicate, reference embedding,
         predicate embedding), every embedding of the same length, made by ``encoder_id`` (the
@@ -559,7 +563,7 @@ class GroundClient:
                 e.flags = CONSTANTS["RELATION_EMBEDDED"]
                 _write_str(e.reference, ref)
 
-        return self._ground(fill, source_label, source_id, source_size, top_k, timeout, min_scene_sequence, sequence)
+        return self._ground(fill, source_label, source_id, source_size, top_k, timeout, min_scene_sequence, sequence, entropy)
 
     # -- plumbing --
 
@@ -588,7 +592,10 @@ class GroundClient:
         timeout: float,
         min_scene_sequence: int,
         sequence: Optional[int],
+        entropy: bool,
     ) -> Goal:
+        if not isinstance(entropy, bool):
+            raise ValueError(f"entropy: {entropy!r} is not a bool")
         if source_label is not None and source_id is not None:
             raise ValueError("source_label: the moved object is named both by label and by id")
         label = None if source_label is None else _text("source_label", source_label, LABEL_LEN)
@@ -609,6 +616,7 @@ class GroundClient:
             r.sequence = seq
             r.min_scene_sequence = min_scene_sequence
             r.top_k = top_k
+            r.options = 0 if entropy else CONSTANTS["REQUEST_NO_ENTROPY"]
             flags = 0
             if sid is not None:
                 flags |= CONSTANTS["SOURCE_ID_KNOWN"]

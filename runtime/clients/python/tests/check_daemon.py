@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import math
 import os
 import struct
 import sys
@@ -136,6 +137,10 @@ def main(prefix: str, scene_file: str, ground_json: str, ready: str, n: int) -> 
             check(e.code == code, f"{what} -> {e.code!r}: {e.message!r}")
     again = client.ground(RELATIONS, source_label=SOURCE, top_k=3, timeout=5.0)
     check(f32(*again.goal) == f32(*goal.goal), "after the bad requests a good one gets the same goal")
+    check(goal.entropy is not None and math.isfinite(goal.entropy), f"the reply carries the entropy {goal.entropy}")
+    only = client.ground(RELATIONS, source_label=SOURCE, top_k=0, entropy=False, timeout=5.0)
+    check(f32(*only.goal) == f32(*goal.goal) and only.entropy is None and not only.alternatives,
+          f"entropy=False, top_k=0: the goal alone, the same goal (entropy {only.entropy})")
 
     # 3. A mirror with error/step_count swapped computes another name and cannot connect.
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

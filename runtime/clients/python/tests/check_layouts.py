@@ -78,6 +78,7 @@ def main() -> int:
         ("source_label", lambda: c.ground([("a", "left")], source_label="y" * 65)),
         ("source_label", lambda: c.ground([("a", "left")], source_label="a", source_id=1)),
         ("top_k", lambda: c.ground([("a", "left")], top_k=9)),
+        ("entropy", lambda: c.ground([("a", "left")], entropy=0)),
         ("source_size[0]", lambda: c.ground([("a", "left")], source_size=(math.nan, 1.0))),
         ("timeout", lambda: c.ground([("a", "left")], timeout=math.inf)),
         ("relations[0].ref_emb[1]", lambda: c.ground_embedded([("a", "left", [0.0, math.inf], [0.0, 0.0])], "enc")),
