@@ -21,7 +21,11 @@ fn encode(args: &[&str], stdin: &[u8]) -> Output {
         .spawn()
         .expect("run lingo");
     let mut pipe = child.stdin.take().unwrap();
-    pipe.write_all(stdin).unwrap();
+    // A usage error exits before reading its input: a closed pipe is then no failure.
+    match pipe.write_all(stdin) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        other => other.unwrap(),
+    }
     drop(pipe);
     child.wait_with_output().unwrap()
 }
