@@ -464,7 +464,7 @@ pub enum ErrorCode {
     /// The scene's or the request's dimension is not the model's.
     DimensionMismatch = 5,
     /// The request is malformed (no relation or more than 8, NaN or infinity in an
-    /// embedding, top_k over 8, bad strings, bad source footprint).
+    /// embedding, top_k over 8, unknown flag or option bits, bad strings, bad source footprint).
     InvalidRequest = 6,
     /// `SOURCE_ID_KNOWN` names an id the scene does not have.
     UnknownSource = 7,
