@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 use lingo_export::onnx::{self, ModelInfo};
 use lingo_export::{DEFAULT_PREDICATES, Draws, EdgeTable, Network, EstimatorConfig, Frame, SplitMix64};
 use lingo_runtime::core::{Aabb, Point, Vector, build_edges};
+use lingo_suite::scene_file::SceneFile;
 use lingo_runtime::ipc::{
     Endpoint, GroundClient, IceoryxLogLevel, REQUEST_NO_ENTROPY, ScenePublisher, now_ns, set_iceoryx2_log_level,
 };
@@ -153,19 +154,15 @@ enum Workload {
     Shipped,
 }
 
-/// The shipped workload's scene (examples/scene.json): id, label, centre, size.
-const SCENE: [(u32, &str, [f32; 2], [f32; 2]); 7] = [
-    (1, "cyan bowl", [0.16, 0.12], [0.12, 0.12]),
-    (2, "chocolate bar", [0.44, 0.15], [0.10, 0.05]),
-    (3, "silver spoon", [0.76, 0.30], [0.14, 0.03]),
-    (5, "red apple", [0.60, 0.41], [0.07, 0.07]),
-    (8, "green mug", [0.30, 0.40], [0.08, 0.08]),
-    (13, "yellow banana", [0.84, 0.10], [0.16, 0.05]),
-    (21, "black marker", [0.08, 0.37], [0.12, 0.02]),
-];
-/// The moved object's id and the three relations: "put the cyan bowl above the chocolate, left
-/// of the silver spoon and below the green mug".
-const MOVED: u32 = 1;
+/// The shipped workload's scene file, read with the scene-file parser.
+fn scene_file() -> Result<SceneFile, Error> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scene.json");
+    Ok(SceneFile::parse(&std::fs::read_to_string(&path)?)?)
+}
+
+/// The moved object's label and the three relations: "put the cyan bowl above the chocolate,
+/// left of the silver spoon and below the green mug".
+const MOVED: &str = "cyan bowl";
 const RELATIONS: [(&str, lingo_core::Predicate); 3] = [
     ("chocolate", lingo_core::Predicate::Above),
     ("silver spoon", lingo_core::Predicate::Left),
@@ -203,6 +200,9 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str, workload: Workload, mod
     let b = boxes(7);
     let features: Vec<Vec<f32>> = (0..7).map(|_| v(DIM)).collect();
     let relations: Vec<(Vec<f32>, Vec<f32>)> = (0..3).map(|_| (v(DIM), v(DIM))).collect();
+    let file = scene_file()?;
+    let moved_id = file.objects.iter().find(|o| o.label == MOVED).map(|o| o.id).ok_or("examples/scene.json has no cyan bowl")?;
+    let (ws_min, ws_max) = (file.workspace.min, file.workspace.max);
     let mut scene_seq = 0u64;
     let publish = |seq: u64| {
         publisher.publish(|s| match workload {
@@ -215,9 +215,9 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str, workload: Workload, mod
                 Ok(())
             }
             Workload::Shipped => {
-                s.begin(seq, now_ns(), ([0.0, 0.0], [1.0, 0.5]), "", 0)?;
-                for (id, label, c, z) in SCENE {
-                    s.push_labelled(id, c, z, label, None)?;
+                s.begin(seq, now_ns(), (ws_min, ws_max), "", 0)?;
+                for o in &file.objects {
+                    s.push_labelled(o.id, o.center, o.size, &o.label, None)?;
                 }
                 Ok(())
             }
@@ -235,7 +235,7 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str, workload: Workload, mod
                     }
                     Workload::Shipped => {
                         r.begin(seq, "", 0)?;
-                        r.set_source_id(MOVED);
+                        r.set_source_id(moved_id);
                         for (reference, predicate) in RELATIONS {
                             r.push_text_relation(reference, predicate)?;
                         }
@@ -283,12 +283,13 @@ fn drive(prefix: &str, pid: u32, dir: &Path, name: &str, workload: Workload, mod
         Workload::Shipped => {
             // The daemon's own path: the pipeline with the service's default options.
             let pipeline = Pipeline::load(model)?;
-            let objects: Vec<ObjectInput<'_>> = SCENE
+            let objects: Vec<ObjectInput<'_>> = file
+                .objects
                 .iter()
-                .map(|&(id, label, center, size)| ObjectInput { id, center, size, label: Some(label), feature: None })
+                .map(|o| ObjectInput { id: o.id, center: o.center, size: o.size, label: Some(&o.label), feature: None })
                 .collect();
-            let scene = SceneInput { workspace: default_workspace(), objects: &objects };
-            let moved = Moved { object: Some(ObjectRef::Id(MOVED)), footprint: None };
+            let scene = SceneInput { workspace: file.workspace_box()?, objects: &objects };
+            let moved = Moved { object: Some(ObjectRef::Id(moved_id)), footprint: None };
             let rels: Vec<RelationInput<'_>> = RELATIONS.iter().map(|&(r, p)| RelationInput::text(p, r)).collect();
             let options = PlacementOptions::default();
             for _ in 0..20 {
