@@ -103,15 +103,10 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     let count = b.op("Gather", &[&shape, &first], vec![int("axis", 0)], None);
     let one = b.i64s("shape.one", &[1], &[1]);
     let n_by_1 = b.op("Concat", &[&count, &one], vec![int("axis", 0)], None);
-    let r = b.op("Expand", &[&r, &n_by_1], vec![], None);
-    let p = b.op("Expand", &[&p, &n_by_1], vec![], None);
-    let s = b.op("Expand", &[&s, &n_by_1], vec![], None);
-    let mut h = b.op(
-        "Concat",
-        &[&pe, &viz, &r, &p, &s],
-        vec![int("axis", 1)],
-        None,
-    );
+    // The three per-step rows side by side, broadcast once.
+    let rps = b.op("Concat", &[&r, &p, &s], vec![int("axis", 1)], None);
+    let rps = b.op("Expand", &[&rps, &n_by_1], vec![], None);
+    let mut h = side_by_side(&mut b, &[(&pe, c.pe_dim()), (&viz, c.d_h), (&rps, 3 * c.d_h)], d);
 
     // Edges: source and destination rows of edge_index, and the baked predicate embeddings.
     let zero_i = b.i64s("idx.zero", &[], &[0]);
@@ -176,14 +171,54 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     let ends = b.i64s("head.dir.end", &[1], &[6]);
     let axes = b.i64s("head.dir.axis", &[1], &[1]);
     b.op("Slice", &[&y, &starts, &ends, &axes], vec![], Some(OUTPUTS[3]));
-    b.op(
-        "ReduceMax",
-        &[&h],
-        vec![ints("axes", &[0]), int("keepdims", 0)],
-        Some(OUTPUTS[5]),
-    );
+    state_max(&mut b, &h, d, OUTPUTS[5]);
 
     Ok(b.finish("lingo_estimator"))
+}
+
+/// The [N, w_i] parts side by side as one [N, d] tensor (the widths sum to d), written as each
+/// part zero-padded to d columns and the padded parts added (exact: each column has one
+/// nonzero term). Not a Concat: tract 0.23 splits a Gemm whose input is a Concat into one
+/// product per part and sums them, which at N = 7 made the first layer's q, k, v Gemm take
+/// 112 us instead of 41.
+fn side_by_side(b: &mut GraphBuilder, parts: &[(&str, usize)], d: usize) -> String {
+    debug_assert_eq!(parts.iter().map(|p| p.1).sum::<usize>(), d);
+    let mut sum: Option<String> = None;
+    let mut at = 0;
+    for &(part, w) in parts {
+        let pads = b.i64s("pad.cols", &[4], &[0, at as i64, 0, (d - at - w) as i64]);
+        let padded = b.op("Pad", &[part, &pads], vec![], None);
+        sum = Some(match sum {
+            None => padded,
+            Some(s) => b.op("Add", &[&s, &padded], vec![], None),
+        });
+        at += w;
+    }
+    sum.unwrap_or_default()
+}
+
+/// Window of each of [`state_max`]'s two pools: the max is over all nodes up to 64^2 = 4096.
+const STATE_POOL: usize = 64;
+
+/// `state_out`, the max over the nodes of `h` [N, d], for N up to 4096: `h` as
+/// [1, d, N], two MaxPools of window and stride [`STATE_POOL`] with an end pad of one less
+/// (each leaves ceil(L / 64) windows, so one for N <= 4096; ONNX pads never win a max), then
+/// the first window as [d]. Tract 0.23 runs ReduceMax over nodes element by element, 45 us at
+/// N = 7; the pools take about 4 us. Beyond 4096 nodes this would be the max over the first
+/// 4096: docs/onnx-contract.md states the limit, and lingo-core caps scenes at 32 objects.
+fn state_max(b: &mut GraphBuilder, h: &str, d: usize, out: &str) {
+    let ht = b.op("Transpose", &[h], vec![ints("perm", &[1, 0])], None);
+    let axis0 = b.i64s("axes.zero", &[1], &[0]);
+    let mut m = b.op("Unsqueeze", &[&ht, &axis0], vec![], None);
+    let w = STATE_POOL as i64;
+    for _ in 0..2 {
+        let attrs = vec![ints("kernel_shape", &[w]), ints("strides", &[w]), ints("pads", &[0, w - 1])];
+        m = b.op("MaxPool", &[&m], attrs, None);
+    }
+    let first = b.i64s("idx.zero", &[], &[0]);
+    let m = b.op("Gather", &[&m, &first], vec![int("axis", 2)], None);
+    let flat = b.i64s("shape.state", &[1], &[d as i64]);
+    b.op("Reshape", &[&m, &flat], vec![], Some(out));
 }
 
 /// The edge values shared by every GINE layer, and the zeros their messages are summed into.
@@ -271,18 +306,25 @@ fn feature_norm(b: &mut GraphBuilder, x: &str, n: &FeatureNorm) -> Result<String
     ))
 }
 
-/// One mean and one variance over the whole [N, d] tensor, then the per-channel affine.
+/// One mean and one variance over the whole [N, d] tensor, then the per-channel affine: the
+/// tensor flattened to one row of N d values, LayerNormalization over it (no affine: scale 1,
+/// bias 0, one value each), back to [N, d], then the per-channel scale and bias. Tract runs
+/// the row through its fused two-pass layer norm instead of separate reductions and
+/// broadcasts.
 fn graph_norm(b: &mut GraphBuilder, x: &str, n: &GraphNorm) -> Result<String> {
     let d = n.weight.dims()[0];
-    let all = || vec![ints("axes", &[0, 1]), int("keepdims", 1)];
-    let mean = b.op("ReduceMean", &[x], all(), None);
-    let xc = b.op("Sub", &[x, &mean], vec![], None);
-    let sq = b.op("Mul", &[&xc, &xc], vec![], None);
-    let var = b.op("ReduceMean", &[&sq], all(), None);
-    let eps = b.scalar("gn.eps", LN_EPS as f32);
-    let var = b.op("Add", &[&var, &eps], vec![], None);
-    let sd = b.op("Sqrt", &[&var], vec![], None);
-    let y = b.op("Div", &[&xc, &sd], vec![], None);
+    let row = b.i64s("gn.row", &[2], &[1, -1]);
+    let flat = b.op("Reshape", &[x, &row], vec![], None);
+    let one = b.f32s("gn.one", &[1], &[1.0]);
+    let zero = b.f32s("gn.zero", &[1], &[0.0]);
+    let y = b.op(
+        "LayerNormalization",
+        &[&flat, &one, &zero],
+        vec![int("axis", -1), float("epsilon", LN_EPS as f32)],
+        None,
+    );
+    let back = b.i64s("gn.rows", &[2], &[-1, d as i64]);
+    let y = b.op("Reshape", &[&y, &back], vec![], None);
     let w = b.f32s("gn.weight", &[d], &values(&n.weight)?);
     let bias = b.f32s("gn.bias", &[d], &values(&n.bias)?);
     let y = b.op("Mul", &[&y, &w], vec![], None);

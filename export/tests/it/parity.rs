@@ -88,6 +88,7 @@ fn scenes(d_in: usize) -> Vec<(&'static str, StepInputs)> {
         },
     ];
     let e20 = random_edges(&mut rng, 20, 45);
+    let e70 = random_edges(&mut rng, 70, 140);
     vec![
         ("one node, no edges", scene(&mut rng, d_in, 1, vec![])),
         ("7 nodes, no edges", scene(&mut rng, d_in, 7, vec![])),
@@ -96,6 +97,8 @@ fn scenes(d_in: usize) -> Vec<(&'static str, StepInputs)> {
             scene(&mut rng, d_in, 7, dup),
         ),
         ("20 nodes, 45 edges", scene(&mut rng, d_in, 20, e20)),
+        // More nodes than one window of the state's max pools (graph.rs, `state_max`).
+        ("70 nodes, 140 edges", scene(&mut rng, d_in, 70, e70)),
     ]
 }
 
