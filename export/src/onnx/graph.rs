@@ -143,7 +143,7 @@ pub(crate) fn build(est: &Network) -> Result<GraphProto> {
     };
 
     for layer in &est.layers {
-        h = gps(&mut b, &h, &edges, layer, d)?;
+        h = gps(&mut b, &h, &edges, &n_by_1, layer, d)?;
     }
 
 
@@ -308,10 +308,13 @@ fn feature_norm(b: &mut GraphBuilder, x: &str, n: &FeatureNorm) -> Result<String
 
 /// One mean and one variance over the whole [N, d] tensor, then the per-channel affine: the
 /// tensor flattened to one row of N d values, LayerNormalization over it (no affine: scale 1,
-/// bias 0, one value each), back to [N, d], then the per-channel scale and bias. Tract runs
-/// the row through its fused two-pass layer norm instead of separate reductions and
-/// broadcasts.
-fn graph_norm(b: &mut GraphBuilder, x: &str, n: &GraphNorm) -> Result<String> {
+/// bias 0, one value each), back to [N, d], then the per-channel scale and bias Tiled to N rows
+/// (`rows` is the [N, 1] repeats). Tract runs the row through its fused two-pass layer norm
+/// instead of separate reductions and broadcasts, and with the scale and bias as full [N, d]
+/// operands (constants in a plan for one N) it fuses Mul and Add into one aligned pass: a
+/// [1, d] operand with d = 274 is no multiple of its vector width, so it would take the
+/// generic broadcast, 3.3 us per op at N = 7.
+fn graph_norm(b: &mut GraphBuilder, x: &str, rows: &str, n: &GraphNorm) -> Result<String> {
     let d = n.weight.dims()[0];
     let row = b.i64s("gn.row", &[2], &[1, -1]);
     let flat = b.op("Reshape", &[x, &row], vec![], None);
@@ -325,8 +328,10 @@ fn graph_norm(b: &mut GraphBuilder, x: &str, n: &GraphNorm) -> Result<String> {
     );
     let back = b.i64s("gn.rows", &[2], &[-1, d as i64]);
     let y = b.op("Reshape", &[&y, &back], vec![], None);
-    let w = b.f32s("gn.weight", &[d], &values(&n.weight)?);
-    let bias = b.f32s("gn.bias", &[d], &values(&n.bias)?);
+    let w = b.f32s("gn.weight", &[1, d], &values(&n.weight)?);
+    let w = b.op("Tile", &[&w, rows], vec![], None);
+    let bias = b.f32s("gn.bias", &[1, d], &values(&n.bias)?);
+    let bias = b.op("Tile", &[&bias, rows], vec![], None);
     let y = b.op("Mul", &[&y, &w], vec![], None);
     Ok(b.op("Add", &[&y, &bias], vec![], None))
 }
@@ -384,19 +389,19 @@ fn attention(b: &mut GraphBuilder, x: &str, a: &Attention, d: usize) -> Result<S
     linear(b, &o, &a.out, None)
 }
 
-fn gps(b: &mut GraphBuilder, x: &str, edges: &Edges, l: &GpsLayer, d: usize) -> Result<String> {
+fn gps(b: &mut GraphBuilder, x: &str, edges: &Edges, rows: &str, l: &GpsLayer, d: usize) -> Result<String> {
     let local = gine(b, x, edges, &l.gine)?;
     let local = b.op("Add", &[&local, x], vec![], None);
-    let local = graph_norm(b, &local, &l.norm_local)?;
+    let local = graph_norm(b, &local, rows, &l.norm_local)?;
     let global = attention(b, x, &l.attn, d)?;
     let global = b.op("Add", &[&global, x], vec![], None);
-    let global = graph_norm(b, &global, &l.norm_attn)?;
+    let global = graph_norm(b, &global, rows, &l.norm_attn)?;
     let h = b.op("Add", &[&local, &global], vec![], None);
     let ff = linear(b, &h, &l.ff1, None)?;
     let ff = leaky(b, &ff);
     let ff = linear(b, &ff, &l.ff2, None)?;
     let h = b.op("Add", &[&h, &ff], vec![], None);
-    graph_norm(b, &h, &l.norm_out)
+    graph_norm(b, &h, rows, &l.norm_out)
 }
 
 /// The five heads as one Gemm-LeakyRelu-Gemm: their first layers side by side, their second
