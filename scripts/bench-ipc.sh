@@ -8,7 +8,9 @@
 # onnxruntime and numpy into the project-local .pydeps/bench first. With
 # LINGO_BENCH_BASELINE=PATH (another `lingo-runtime` binary, e.g. an earlier revision's release
 # build; docs/ipc.md, Benchmarks) that daemon is measured first in the same run and both rows
-# are printed with their ratios.
+# are printed with their ratios. LINGO_BENCH_BASELINE_MODEL=FILE.onnx gives the baseline's
+# shipped workload that model file instead of this checkout's (e.g. the file an earlier revision
+# shipped: `git show REV:models/lingo-default.onnx > /tmp/old.onnx`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dest=.pydeps/bench
@@ -33,7 +35,13 @@ if [ -n "${LINGO_BENCH_BASELINE:-}" ]; then
     "$client" e2e "$out" "$LINGO_BENCH_BASELINE" baseline
     mv "$out"/baseline.json "$out"/baseline-e2e.json
     # A client from before the shipped workload existed answers its usage line (exit 2).
-    if "$client" e2e-shipped "$out" "$LINGO_BENCH_BASELINE" baseline-e2e-shipped 2>"$out"/baseline-shipped.err; then :
+    if [ -n "${LINGO_BENCH_BASELINE_MODEL:-}" ]; then
+        [ -f "$LINGO_BENCH_BASELINE_MODEL" ] || { echo "error: LINGO_BENCH_BASELINE_MODEL=$LINGO_BENCH_BASELINE_MODEL is not a file" >&2; exit 2; }
+        baseline_model=(env LINGO_MODEL="$LINGO_BENCH_BASELINE_MODEL")
+    else
+        baseline_model=()
+    fi
+    if ${baseline_model[@]+"${baseline_model[@]}"} "$client" e2e-shipped "$out" "$LINGO_BENCH_BASELINE" baseline-e2e-shipped 2>"$out"/baseline-shipped.err; then :
     elif [ $? -eq 2 ]; then echo "note: the baseline's client has no shipped workload; that table has no baseline row"
     else cat "$out"/baseline-shipped.err >&2; exit 1
     fi
