@@ -51,6 +51,9 @@ enum Damage {
     Trailing,
     /// `top_k` (the byte before the separation and the entropy flag) is above `MAX_GOALS`.
     TooManyGoals,
+    /// The last component's spread is negative: a value its type rejects, so that the
+    /// decoder's diagnosis (the second, unchecked decoding that names it) runs.
+    BadValue,
 }
 
 /// One case: grid size, relation steps, components per step and the options.
@@ -102,6 +105,7 @@ fn cases() -> Vec<Case> {
         Case { damage: Damage::Truncated, ..case("error-truncated", (16, 8), (2, 2), Obstacles, 1, true) },
         Case { damage: Damage::Trailing, ..case("error-trailing-byte", (16, 8), (1, 2), None, 0, true) },
         Case { damage: Damage::TooManyGoals, ..case("error-top-k-9", (16, 8), (1, 2), None, 3, false) },
+        Case { damage: Damage::BadValue, ..case("error-bad-sigma", (160, 80), (3, 7), Obstacles, 3, true) },
     ]
 }
 
@@ -185,6 +189,14 @@ fn encode(c: &Case, req: &GoalRequest) -> Vec<u8> {
             assert_eq!(bytes[at], c.top_k, "top_k sits before the separation and the flag");
             bytes[at] = 9;
         }
+        Damage::BadValue => {
+            // Before top_k, the separation and the flag (6 bytes) ends the last component:
+            // ... sigma_d, mu_phi, kappa (4 bytes each).
+            let at = bytes.len() - 6 - 12;
+            let last = req.combination.steps().last().and_then(|m| m.components().last()).expect("a component");
+            assert_eq!(bytes[at..at + 4], last.sigma_d().to_le_bytes(), "sigma_d sits 18 bytes from the end");
+            bytes[at..at + 4].copy_from_slice(&(-1.0f32).to_le_bytes());
+        }
     }
     bytes
 }
@@ -264,6 +276,7 @@ mod tests {
             ("error-truncated", E::Truncated),
             ("error-trailing-byte", E::TrailingBytes),
             ("error-top-k-9", E::TooManyGoals),
+            ("error-bad-sigma", E::InvalidValue),
         ];
         let all = cases();
         for (name, code) in want {
