@@ -112,13 +112,7 @@ impl Combination {
 
     /// Checks that there is at least one step and that no step is empty.
     pub fn validate(&self) -> Result<(), MixtureError> {
-        if self.steps.is_empty() {
-            return Err(MixtureError::NoSteps);
-        }
-        if let Some(step) = self.steps.iter().position(Mixture::is_empty) {
-            return Err(MixtureError::EmptyMixture { step });
-        }
-        Ok(())
+        check_steps(self.steps.iter().map(Mixture::len))
     }
 
     /// `sum_i log Z_i(x)`, the log of the unnormalised product.
@@ -136,6 +130,19 @@ impl Combination {
         let mut prepared = Prepared::new();
         prepared.load(self)?;
         Ok(prepared)
+    }
+}
+
+/// The rule for a combination's shape, from its steps' component counts in order: at least one
+/// step, and no empty step. [`Combination::validate`] and a [`Prepared`] filled straight from
+/// the wire ([`Prepared::validate`]) both check it here.
+fn check_steps(lens: impl ExactSizeIterator<Item = usize>) -> Result<(), MixtureError> {
+    if lens.len() == 0 {
+        return Err(MixtureError::NoSteps);
+    }
+    match lens.enumerate().find(|&(_, n)| n == 0) {
+        Some((step, _)) => Err(MixtureError::EmptyMixture { step }),
+        None => Ok(()),
     }
 }
 
@@ -187,7 +194,7 @@ impl Prepared {
     /// Validates `comb` and replaces the kernels by its kernels, step by step.
     pub(crate) fn load(&mut self, comb: &Combination) -> Result<(), MixtureError> {
         comb.validate()?;
-        self.steps.clear();
+        self.clear();
         for m in comb.steps.iter() {
             // Capacities match those of `Mixture`, so these pushes cannot fail.
             let _ = self.steps.push(heapless::Vec::new());
@@ -197,8 +204,41 @@ impl Prepared {
                 }
             }
         }
-        self.shared.load(&self.steps);
+        self.finish();
         Ok(())
+    }
+
+    /// Drops every step, to be filled again with [`Prepared::begin_step`] and
+    /// [`Prepared::push`], then [`Prepared::finish`]: the same kernels as [`Prepared::load`] of
+    /// the combination of those components, for a caller that never holds that combination
+    /// (the wire decoder: `wire::serve` streams a request's components in here).
+    pub(crate) fn clear(&mut self) {
+        self.steps.clear();
+    }
+
+    /// Opens a new, empty step; false when [`MAX_STEPS`] are open already.
+    #[cfg(feature = "serde")]
+    pub(crate) fn begin_step(&mut self) -> bool {
+        self.steps.push(heapless::Vec::new()).is_ok()
+    }
+
+    /// Appends the kernel of `c` to the last step; false when there is no step or it holds
+    /// [`MAX_COMPONENTS`] already.
+    #[cfg(feature = "serde")]
+    pub(crate) fn push(&mut self, c: &PolarComponent) -> bool {
+        self.steps.last_mut().is_some_and(|ks| ks.push(Kernel::new(c)).is_ok())
+    }
+
+    /// Lists the shared centres of the steps pushed; call once after the last push.
+    pub(crate) fn finish(&mut self) {
+        self.shared.load(&self.steps);
+    }
+
+    /// The shape rule of [`Combination::validate`] (at least one step, none empty), for the
+    /// steps pushed.
+    #[cfg(feature = "serde")]
+    pub(crate) fn validate(&self) -> Result<(), MixtureError> {
+        check_steps(self.steps.iter().map(|ks| ks.len()))
     }
 
     /// The cell's direction and distance `(ux, uy, r)` to every shared centre into the empty

@@ -201,6 +201,15 @@ fn reply() -> impl Strategy<Value = GoalReply> {
     (any::<u32>(), result).prop_map(|(request_id, result)| GoalReply { request_id, result })
 }
 
+/// A valid request on a grid small enough to answer in a test: every capacity, mask and
+/// option as [`request`] draws them.
+fn small_request() -> impl Strategy<Value = GoalRequest> {
+    (request(), 1u16..=48, 1u16..=24).prop_map(|(mut req, nx, ny)| {
+        req.grid = Grid::new(req.grid.workspace(), nx, ny).unwrap();
+        req
+    })
+}
+
 /// Random bytes, half of them after a correct version byte so decoding gets further.
 fn bytes() -> impl Strategy<Value = Vec<u8>> {
     let raw = proptest::collection::vec(any::<u8>(), 0..300);
@@ -234,6 +243,25 @@ proptest! {
         let bytes = wire::encode_reply(&reply, &mut buf).unwrap();
         prop_assert!(bytes.len() <= MAX_REPLY_BYTES);
         prop_assert_eq!(wire::decode_reply(bytes), Ok(reply));
+    }
+
+    /// `serve` (which decodes the components straight into the search's kernels) replies to
+    /// a valid request's bytes exactly as `respond` answers the request, and to a corrupted
+    /// copy as `respond` answers what `decode_request` makes of it, or with its error's code.
+    #[test]
+    fn serve_replies_as_respond_answers(req in small_request(), at in any::<prop::sample::Index>(), byte in any::<u8>()) {
+        let mut buf = [0u8; MAX_REQUEST_BYTES];
+        let bytes = wire::encode_request(&req, &mut buf).unwrap();
+        let mut out = [0u8; MAX_REPLY_BYTES];
+        prop_assert_eq!(wire::decode_reply(wire::serve(bytes, &mut out).unwrap()), Ok(wire::respond(&req)));
+        let i = at.index(bytes.len());
+        bytes[i] = byte;
+        let want = match wire::decode_request(bytes) {
+            Ok(r) if r.grid.len() > 4096 => return Ok(()),
+            Ok(r) => wire::respond(&r).result,
+            Err(e) => Err(ErrorCode::from(e)),
+        };
+        prop_assert_eq!(wire::decode_reply(wire::serve(bytes, &mut out).unwrap()).unwrap().result, want);
     }
 
     /// Corrupting one byte of a valid request gives a valid request or a named error.

@@ -38,7 +38,10 @@
 //! the set of cells kept, their order and every operation are fixed by the problem alone.
 
 use super::search::{Block, Search, for_each_live_cell};
-use super::{Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax_dense, best_of, entropy_dense, top_k_args, top_k_dense};
+use super::{
+    Goal, MAX_GOALS, PlacementMask, RankedGoal, argmax_dense_prepared, best_of, entropy_dense_prepared, top_k_args,
+    top_k_dense_prepared,
+};
 use core::cell::Cell;
 
 use crate::bound;
@@ -78,12 +81,12 @@ impl SearchOptions {
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct GoalSearch {
-    /// The goal, bit for bit that of [`crate::argmax`] and [`argmax_dense`].
+    /// The goal, bit for bit that of [`crate::argmax`] and [`crate::argmax_dense`].
     pub goal: Goal,
-    /// Up to `top_k` distinct goals, best first, those of [`top_k_dense`] bit for bit, with
+    /// Up to `top_k` distinct goals, best first, those of [`crate::top_k_dense`] bit for bit, with
     /// mass shares within 1e-4 of its shares.
     pub alternatives: heapless::Vec<RankedGoal, MAX_GOALS>,
-    /// The entropy (nats) when asked for, within 1e-3 of [`entropy_dense`].
+    /// The entropy (nats) when asked for, within 1e-3 of [`crate::entropy_dense`].
     pub entropy: Option<f32>,
 }
 
@@ -124,21 +127,52 @@ fn search_with(
 ) -> Result<GoalSearch, ArgmaxError> {
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
-    if !bound::tame(&prepared, &grid.workspace()) {
-        return wild(comb, grid, mask, options);
+    search_prepared(&prepared, grid, mask, options, lanes)
+}
+
+/// [`goal_search`] of a combination already prepared (and so valid): what `wire::serve`
+/// calls with the kernels it decoded a request's components into, so that the request's
+/// combination never sits on the stack beside them.
+#[cfg(feature = "serde")]
+pub(crate) fn goal_search_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    search_prepared(prepared, grid, mask, options, lanes::ENABLED)
+}
+
+fn search_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+    lanes: bool,
+) -> Result<GoalSearch, ArgmaxError> {
+    if !bound::tame(prepared, &grid.workspace()) {
+        return wild(prepared, grid, mask, options);
     }
-    let found = find_goals(&prepared, grid, mask, options, lanes)?;
+    let found = find_goals(prepared, grid, mask, options, lanes)?;
     if found.goals.is_empty() && !options.entropy {
         return Ok(found.answer(options, None));
     }
-    // The tiles one after the other; `MassPass` runs the same tiles on threads, with the same
-    // result for any number of them. This path does not build a `MassPass`: that would move
-    // the 8 KiB `Prepared` into it, a second copy on a firmware's stack.
+    let total = mass_pass(prepared, grid, mask, &found, lanes);
+    Ok(found.answer(options, Some(total)))
+}
+
+/// The tiles one after the other; `MassPass` runs the same tiles on threads, with the same
+/// result for any number of them. This path does not build a `MassPass`: that would move the
+/// 8 KiB `Prepared` into it, a second copy on a firmware's stack. Out of line, so that the
+/// block walk's fixed stack (2 KiB) and the goal searches' (`Search::run`) are never on a
+/// firmware's stack together.
+#[inline(never)]
+fn mass_pass(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>, found: &Found, lanes: bool) -> Totals {
     let mut total = Totals::default();
     for tile in mass_tiles(grid) {
-        total.add(&tile_sums(&prepared, grid, mask, tile, &found, lanes));
+        total.add(&tile_sums(prepared, grid, mask, tile, found, lanes));
     }
-    Ok(found.answer(options, Some(total)))
+    total
 }
 
 /// The goal and the alternatives, found before the mass pass, and the squared separation.
@@ -288,7 +322,7 @@ pub fn goal_search_staged<'a>(
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
-        return wild(comb, grid, mask, options).map(Staged::Done);
+        return wild(&prepared, grid, mask, options).map(Staged::Done);
     }
     let lanes = lanes::ENABLED;
     let found = find_goals(&prepared, grid, mask, options, lanes)?;
@@ -325,20 +359,21 @@ impl MassPass<'_> {
     }
 }
 
-/// The answer for a problem outside `bound::tame`: the dense references, kept out of line so
-/// that their frames do not add to [`goal_search`]'s stack on the usual path.
+/// The answer for a problem outside `bound::tame`: [`goal_search_dense`] on the kernels
+/// already prepared, kept out of line so that its frames do not add to [`goal_search`]'s stack
+/// on the usual path.
 #[inline(never)]
 fn wild(
-    comb: &Combination,
+    prepared: &Prepared,
     grid: &Grid,
     mask: Option<&PlacementMask>,
     options: &SearchOptions,
 ) -> Result<GoalSearch, ArgmaxError> {
-    goal_search_dense(comb, grid, mask, options)
+    dense_prepared(prepared, grid, mask, options)
 }
 
-/// The dense reference of [`goal_search`]: [`argmax_dense`], [`top_k_dense`] and
-/// [`entropy_dense`], each scanning every cell, with the same errors in the same order.
+/// The dense reference of [`goal_search`]: [`crate::argmax_dense`], [`crate::top_k_dense`]
+/// and [`crate::entropy_dense`], each scanning every cell, with the same errors in the same order.
 #[doc(hidden)]
 pub fn goal_search_dense(
     comb: &Combination,
@@ -346,13 +381,26 @@ pub fn goal_search_dense(
     mask: Option<&PlacementMask>,
     options: &SearchOptions,
 ) -> Result<GoalSearch, ArgmaxError> {
-    let goal = argmax_dense(comb, grid, mask)?;
+    // The combination's errors come first either way: `argmax_dense` would prepare it first.
+    let mut prepared = Prepared::new();
+    prepared.load(comb)?;
+    dense_prepared(&prepared, grid, mask, options)
+}
+
+/// [`goal_search_dense`] on a prepared (and therefore valid) combination.
+fn dense_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    options: &SearchOptions,
+) -> Result<GoalSearch, ArgmaxError> {
+    let goal = argmax_dense_prepared(prepared, grid, mask)?;
     let alternatives = if options.top_k > 0 {
-        top_k_dense(comb, grid, mask, options.top_k, options.min_separation)?
+        top_k_dense_prepared(prepared, grid, mask, options.top_k, options.min_separation)?
     } else {
         heapless::Vec::new()
     };
-    let entropy = if options.entropy { Some(entropy_dense(comb, grid, mask)?) } else { None };
+    let entropy = if options.entropy { Some(entropy_dense_prepared(prepared, grid, mask)?) } else { None };
     Ok(GoalSearch { goal, alternatives, entropy })
 }
 
@@ -418,6 +466,7 @@ fn tile_sums(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::argmax::argmax_dense;
     use crate::geometry::{Point, Vector};
     use crate::grid::default_workspace;
     use crate::mixture::Mixture;

@@ -16,6 +16,8 @@ pub use goals::{
     GoalSearch, MASS_EPS, MASS_TILES, MassPass, SEARCH_LANES, SearchOptions, Staged, TileSums, goal_search, goal_search_dense,
     goal_search_scalar, goal_search_staged,
 };
+#[cfg(feature = "serde")]
+pub(crate) use goals::goal_search_prepared;
 
 use crate::bound;
 use crate::lanes;
@@ -131,6 +133,15 @@ pub struct Goal {
 pub fn argmax_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
+    argmax_dense_prepared(&prepared, grid, mask)
+}
+
+/// [`argmax_dense`] on a prepared (and therefore valid) combination.
+pub(crate) fn argmax_dense_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+) -> Result<Goal, ArgmaxError> {
     let ws = grid.workspace();
     let mut best: Option<Goal> = None;
     let mut any_allowed = false;
@@ -168,7 +179,7 @@ pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> 
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
-        return argmax_dense(comb, grid, mask);
+        return argmax_dense_prepared(&prepared, grid, mask);
     }
     best_of(&prepared, grid, mask, lanes::ENABLED)
 }
@@ -221,7 +232,7 @@ pub fn top_k(
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
-        return top_k_dense(comb, grid, mask, k, min_separation);
+        return top_k_dense_prepared(&prepared, grid, mask, k, min_separation);
     }
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
@@ -282,9 +293,21 @@ pub fn top_k_dense(
     k: usize,
     min_separation: f32,
 ) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
-    let sep2 = top_k_args(k, min_separation)?;
+    top_k_args(k, min_separation)?;
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
+    top_k_dense_prepared(&prepared, grid, mask, k, min_separation)
+}
+
+/// [`top_k_dense`] on a prepared (and therefore valid) combination.
+pub(crate) fn top_k_dense_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+    k: usize,
+    min_separation: f32,
+) -> Result<heapless::Vec<RankedGoal, MAX_GOALS>, ArgmaxError> {
+    let sep2 = top_k_args(k, min_separation)?;
     let ws = grid.workspace();
     let mut goals: heapless::Vec<Goal, MAX_GOALS> = heapless::Vec::new();
     while goals.len() < k {
@@ -371,7 +394,7 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
     if !bound::tame(&prepared, &grid.workspace()) {
-        return entropy_dense(comb, grid, mask);
+        return entropy_dense_prepared(&prepared, grid, mask);
     }
     let m = best_of(&prepared, grid, mask, lanes::ENABLED)?.log_density;
     let (mut s, mut t) = (CompensatedSum::new(), CompensatedSum::new());
@@ -395,6 +418,15 @@ pub fn entropy(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) ->
 pub fn entropy_dense(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<f32, ArgmaxError> {
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
+    entropy_dense_prepared(&prepared, grid, mask)
+}
+
+/// [`entropy_dense`] on a prepared (and therefore valid) combination.
+pub(crate) fn entropy_dense_prepared(
+    prepared: &Prepared,
+    grid: &Grid,
+    mask: Option<&PlacementMask>,
+) -> Result<f32, ArgmaxError> {
     let ws = grid.workspace();
     // Streaming: with m the running max, S = sum e^(v-m), T = sum e^(v-m) (v-m);
     // H = ln S - T / S.

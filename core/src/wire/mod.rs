@@ -36,15 +36,19 @@
 
 mod code;
 mod raw;
+mod stream;
 
 use serde::{Deserialize, Serialize};
 
 pub use self::code::ErrorCode;
 pub use crate::error::WireError;
 
-use crate::argmax::{Goal, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, goal_search};
+use crate::argmax::{
+    Goal, GoalSearch, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, goal_search, goal_search_prepared,
+};
+use crate::error::MixtureError;
 use crate::grid::{Grid, MAX_GRID_CELLS};
-use crate::mixture::{Combination, MAX_COMPONENTS, MAX_STEPS};
+use crate::mixture::{Combination, MAX_COMPONENTS, MAX_STEPS, Prepared};
 use crate::scene::MAX_OBJECTS;
 
 /// The format version, the first byte of every message. A decoder accepts only its own.
@@ -114,15 +118,27 @@ pub struct GoalRequest {
 impl GoalRequest {
     /// Checks the values the field types do not check themselves, in field order.
     pub fn validate(&self) -> Result<(), WireError> {
-        if let Some(mask) = &self.mask {
-            raw::check_footprint(mask.footprint(), mask.keep_inside())?;
-        }
-        self.combination.validate().map_err(WireError::Mixture)?;
-        if usize::from(self.top_k) > MAX_GOALS {
-            return Err(WireError::TooManyGoals);
-        }
-        raw::check_separation(self.min_separation)
+        check_request(self.mask.as_ref(), || self.combination.validate(), self.top_k, self.min_separation)
     }
+}
+
+/// The checks of [`GoalRequest::validate`], in field order, for the fields of a request
+/// however it is held: `combination` checks the shape of its steps (`Combination::validate`,
+/// or `Prepared::validate` for the kernels [`serve`] decodes the components into).
+fn check_request(
+    mask: Option<&PlacementMask>,
+    combination: impl FnOnce() -> Result<(), MixtureError>,
+    top_k: u8,
+    min_separation: f32,
+) -> Result<(), WireError> {
+    if let Some(mask) = mask {
+        raw::check_footprint(mask.footprint(), mask.keep_inside())?;
+    }
+    combination().map_err(WireError::Mixture)?;
+    if usize::from(top_k) > MAX_GOALS {
+        return Err(WireError::TooManyGoals);
+    }
+    raw::check_separation(min_separation)
 }
 
 /// The computed answer to a request.
@@ -200,6 +216,9 @@ pub fn encode_reply<'b>(reply: &GoalReply, buf: &'b mut [u8]) -> Result<&'b mut 
 }
 
 /// Decodes and validates one request that fills `bytes` exactly.
+// Out of line: serde moves the combination through temporaries of its own (17 KiB of frame on
+// a Cortex-M4F), which must not stay on the stack of a caller that goes on to search.
+#[inline(never)]
 pub fn decode_request(bytes: &[u8]) -> Result<GoalRequest, WireError> {
     let body = strip_version(bytes)?;
     match postcard::take_from_bytes::<GoalRequest>(body) {
@@ -260,42 +279,77 @@ pub fn respond(req: &GoalRequest) -> GoalReply {
 
 fn answer(req: &GoalRequest) -> Result<Answer, ErrorCode> {
     req.validate()?;
-    let options =
-        SearchOptions { top_k: usize::from(req.top_k), min_separation: req.min_separation, entropy: req.with_entropy };
-    let found = goal_search(&req.combination, &req.grid, req.mask.as_ref(), &options)?;
-    Ok(Answer { goal: found.goal, alternatives: found.alternatives, entropy: found.entropy })
+    let options = search_options(req.top_k, req.min_separation, req.with_entropy);
+    Ok(into_answer(goal_search(&req.combination, &req.grid, req.mask.as_ref(), &options)?))
+}
+
+/// What a request's `top_k`, `min_separation` and `with_entropy` ask the goal search for.
+fn search_options(top_k: u8, min_separation: f32, with_entropy: bool) -> SearchOptions {
+    SearchOptions { top_k: usize::from(top_k), min_separation, entropy: with_entropy }
+}
+
+fn into_answer(found: GoalSearch) -> Answer {
+    Answer { goal: found.goal, alternatives: found.alternatives, entropy: found.entropy }
 }
 
 /// The firmware's whole job: decode the request in `request`, compute the reply and encode it
 /// into `reply` (give it [`MAX_REPLY_BYTES`]). A request that fails to decode gets a reply with
 /// its error code and, when the id itself could be read, its id; the only error returned is
 /// [`WireError::BufferTooSmall`].
+///
+/// The reply is `respond(&decode_request(request)?)`'s, or the error of `decode_request`, but
+/// the request is never held whole: its components are decoded one at a time straight into the
+/// goal search's kernels (`stream.rs`), so that a firmware's stack holds the kernels and not
+/// the combination beside them.
 pub fn serve<'b>(request: &[u8], reply: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
     let out = match decode_and_respond(request) {
         Ok(out) => out,
-        Err(e) => GoalReply { request_id: peek_request_id(request), result: Err(e.into()) },
+        Err(refused) => {
+            let e = match refused {
+                Refused::Wire(e) => e,
+                // Out here, where the kernels' frame is gone: the diagnosis decodes again.
+                Refused::Value => strip_version(request).map_or_else(|e| e, diagnose_request),
+            };
+            GoalReply { request_id: peek_request_id(request), result: Err(e.into()) }
+        }
     };
     encode_reply(&out, reply)
 }
 
-/// [`decode_request`] then [`respond`], with the request decoded once into this frame and
-/// answered by reference: moving the decoded request (7 KiB at full capacity) out through a
-/// `Result` would cost a firmware's stack a second copy.
-#[inline(never)]
-fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, WireError> {
-    let body = strip_version(bytes)?;
-    let mut de = postcard::Deserializer::from_bytes(body);
-    // Bound by reference, never moved: the request stays where deserialisation put it.
-    let decoded = GoalRequest::deserialize(&mut de);
-    match &decoded {
-        Ok(req) => {
-            no_trailing(de.finalize().map_err(de_error)?)?;
-            req.validate()?;
-            Ok(respond(req))
-        }
-        Err(postcard::Error::SerdeDeCustom) => Err(diagnose_request(body)),
-        Err(e) => Err(de_error(e.clone())),
+/// Why [`decode_and_respond`] gave no reply: an error, or a value that a validating type
+/// rejected, for [`diagnose_request`] to name.
+enum Refused {
+    Wire(WireError),
+    Value,
+}
+
+impl From<WireError> for Refused {
+    fn from(e: WireError) -> Self {
+        Refused::Wire(e)
     }
+}
+
+/// [`decode_request`] then [`respond`], with the request's components decoded straight into
+/// the kernels in this frame (`stream::decode`), which the goal search reads by reference.
+#[inline(never)]
+fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, Refused> {
+    let body = strip_version(bytes)?;
+    let mut prepared = Prepared::new();
+    let head = match stream::decode(body, &mut prepared) {
+        Ok((head, rest)) => {
+            no_trailing(rest)?;
+            head
+        }
+        Err(postcard::Error::SerdeDeCustom) => return Err(Refused::Value),
+        Err(e) => return Err(de_error(e).into()),
+    };
+    check_request(head.mask.as_ref(), || prepared.validate(), head.top_k, head.min_separation)?;
+    let options = search_options(head.top_k, head.min_separation, head.with_entropy);
+    let result = match goal_search_prepared(&prepared, &head.grid, head.mask.as_ref(), &options) {
+        Ok(found) => Ok(into_answer(found)),
+        Err(e) => Err(ErrorCode::from(e)),
+    };
+    Ok(GoalReply { request_id: head.request_id, result })
 }
 
 /// The request id of a message of this version whose id field is intact, else 0.
@@ -541,6 +595,56 @@ mod tests {
         assert_eq!(replied(&bad_top_k), (9, ErrorCode::TooManyGoals));
         let mut tiny = [0u8; 4];
         assert_eq!(serve(&bytes, &mut tiny), Err(WireError::BufferTooSmall));
+    }
+
+    #[test]
+    fn serve_decodes_the_kernels_that_prepare_makes() {
+        let obstacle = Aabb::new(Point::new(0.35, 0.2), Point::new(0.45, 0.3)).unwrap();
+        let mut mixed = request(small_grid());
+        mixed.mask = Some(PlacementMask::new(Vector::new(0.04, 0.04), true, &[obstacle]).unwrap());
+        let steps: [Mixture; MAX_STEPS] = core::array::from_fn(|i| {
+            let cs: [PolarComponent; MAX_COMPONENTS] =
+                core::array::from_fn(|j| comp(0.01 * (i + j) as f32, -0.1 * j as f32));
+            Mixture::from_components(&cs).unwrap()
+        });
+        let mut full = request(small_grid());
+        full.combination = Combination::from_steps(&steps).unwrap();
+        full.top_k = 0;
+        for req in [request(small_grid()), mixed, full] {
+            let mut buf = [0u8; MAX_REQUEST_BYTES];
+            let bytes = encode_request(&req, &mut buf).unwrap();
+            let mut streamed = Prepared::new();
+            let (head, rest) = stream::decode(strip_version(bytes).unwrap(), &mut streamed).unwrap();
+            assert!(rest.is_empty());
+            // Every kernel and shared centre bit for bit (Debug prints floats exactly).
+            let loaded = req.combination.prepare().unwrap();
+            assert_eq!(format!("{streamed:?}"), format!("{loaded:?}"));
+            assert_eq!(streamed.validate(), Ok(()));
+            assert_eq!((head.request_id, head.grid, head.mask.as_ref()), (req.request_id, req.grid, req.mask.as_ref()));
+            let options = (head.top_k, head.min_separation, head.with_entropy);
+            assert_eq!(options, (req.top_k, req.min_separation, req.with_entropy));
+            let mut out = [0u8; MAX_REPLY_BYTES];
+            assert_eq!(decode_reply(serve(bytes, &mut out).unwrap()), Ok(respond(&req)));
+        }
+    }
+
+    #[test]
+    fn serve_answers_a_wild_request_with_the_dense_references() {
+        // A spread this small is outside the fast path's magnitudes (`bound::tame`).
+        let sharp = PolarComponent::new(Point::new(0.5, 0.25), 0.0, 0.1, 1e-12, 0.0, 4.0).unwrap();
+        let mut req = request(small_grid());
+        let step = Mixture::from_components(&[comp(0.3, 0.0), sharp]).unwrap();
+        req.combination = Combination::from_steps(&[step]).unwrap();
+        assert!(!crate::bound::tame(&req.combination.prepare().unwrap(), &req.grid.workspace()));
+        let mut buf = [0u8; MAX_REQUEST_BYTES];
+        let bytes = encode_request(&req, &mut buf).unwrap();
+        let mut out = [0u8; MAX_REPLY_BYTES];
+        let reply = decode_reply(serve(bytes, &mut out).unwrap()).unwrap();
+        assert_eq!(reply, respond(&req));
+        let options = SearchOptions { top_k: 3, min_separation: 0.1, entropy: true };
+        let dense = crate::argmax::goal_search_dense(&req.combination, &req.grid, None, &options).unwrap();
+        let answer = reply.result.unwrap();
+        assert_eq!((answer.goal, answer.alternatives, answer.entropy), (dense.goal, dense.alternatives, dense.entropy));
     }
 
     #[test]

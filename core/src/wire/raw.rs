@@ -104,13 +104,54 @@ pub(super) struct RawComponent {
     pub(super) kappa: f32,
 }
 
-/// The wire shape of a request body (everything after the version byte).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+impl RawComponent {
+    fn check(&self) -> Result<PolarComponent, ValueError> {
+        let center = Point::new(self.center[0], self.center[1]);
+        PolarComponent::new(center, self.log_weight, self.mu_d, self.sigma_d, self.mu_phi, self.kappa)
+    }
+}
+
+/// The wire shape of a [`crate::Mixture`] (a sequence of [`RawComponent`]s) as the diagnosis
+/// needs it: how many components there are, and the first value their type rejects. Each
+/// component is checked as it is read and then dropped, so that the diagnosis never holds the
+/// combination (7 KiB at full capacity).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct RawMixture {
+    pub(super) len: usize,
+    pub(super) rejected: Option<ValueError>,
+}
+
+impl<'de> Deserialize<'de> for RawMixture {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Checking;
+        impl<'de> Visitor<'de> for Checking {
+            type Value = RawMixture;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str("a sequence of polar components")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawMixture, A::Error> {
+                let mut out = RawMixture::default();
+                while let Some(c) = seq.next_element::<RawComponent>()? {
+                    out.len = out.len.saturating_add(1);
+                    if out.rejected.is_none() {
+                        out.rejected = c.check().err();
+                    }
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_seq(Checking)
+    }
+}
+
+/// The wire shape of a request body (everything after the version byte), its combination
+/// summarised ([`RawMixture`]).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 pub(super) struct RawRequest {
     pub(super) request_id: u32,
     pub(super) grid: RawGrid,
     pub(super) mask: Option<RawMask>,
-    pub(super) combination: Bounded<Bounded<RawComponent, MAX_COMPONENTS>, MAX_STEPS>,
+    pub(super) combination: Bounded<RawMixture, MAX_STEPS>,
     pub(super) top_k: u8,
     pub(super) min_separation: f32,
     pub(super) with_entropy: bool,
@@ -162,14 +203,13 @@ impl RawRequest {
             return Err(WireError::Mixture(MixtureError::NoSteps));
         }
         for (step, mixture) in steps.iter().enumerate() {
-            let components = mixture
-                .fitting()
-                .ok_or(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }))?;
-            for c in components {
-                let center = Point::new(c.center[0], c.center[1]);
-                PolarComponent::new(center, c.log_weight, c.mu_d, c.sigma_d, c.mu_phi, c.kappa)?;
+            if mixture.len > MAX_COMPONENTS {
+                return Err(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }));
             }
-            if components.is_empty() {
+            if let Some(e) = mixture.rejected {
+                return Err(e.into());
+            }
+            if mixture.len == 0 {
                 return Err(WireError::Mixture(MixtureError::EmptyMixture { step }));
             }
         }
@@ -217,7 +257,10 @@ impl RawReply {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wire::{WIRE_VERSION, decode_request, no_trailing, strip_version};
+    use crate::wire::{
+        MAX_REPLY_BYTES, WIRE_VERSION, decode_reply, decode_request, no_trailing, peek_request_id, respond, serve,
+        strip_version,
+    };
     use proptest::prelude::*;
 
     /// A request built from plain std vectors, so that tests can also write more steps,
@@ -254,8 +297,14 @@ mod tests {
             let fields = (WIRE_VERSION, self.id, self.grid, &self.mask, &self.steps, self.top_k, self.sep, self.entropy);
             postcard::to_allocvec(&fields).unwrap()
         }
+        /// `decode_request`'s verdict; `serve` must refuse with the same code.
         fn decode(&self) -> Result<(), WireError> {
-            decode_request(&self.bytes()).map(|_| ())
+            let bytes = self.bytes();
+            let r = decode_request(&bytes).map(|_| ());
+            if let Err(e) = r {
+                assert_eq!(served(&bytes), Some(Err(ErrorCode::from(e))), "serve of {self:?}");
+            }
+            r
         }
     }
 
@@ -268,6 +317,50 @@ mod tests {
         let (raw, rest) = postcard::take_from_bytes::<RawRequest>(body).map_err(crate::wire::de_error)?;
         no_trailing(rest)?;
         raw.check()
+    }
+
+    /// The diagnosis as it stood before [`RawMixture`]: every component kept (in std vectors,
+    /// past every capacity), then each value checked in field order. An oracle for
+    /// [`RawRequest::check`], which checks components as they are read.
+    fn kept_reference(bytes: &[u8]) -> Result<(), WireError> {
+        type Kept = (u32, RawGrid, Option<([f32; 2], bool, Vec<RawAabb>)>, Vec<Vec<RawComponent>>, u8, f32, bool);
+        let body = strip_version(bytes)?;
+        let (kept, rest) = postcard::take_from_bytes::<Kept>(body).map_err(crate::wire::de_error)?;
+        no_trailing(rest)?;
+        let (_, grid, mask, steps, top_k, sep, _) = kept;
+        let ws = grid.workspace.check().map_err(|e| WireError::Grid(GridError::Workspace(e)))?;
+        Grid::new(ws, grid.nx, grid.ny).map_err(WireError::Grid)?;
+        if let Some((footprint, keep_inside, obstacles)) = mask {
+            check_footprint(Vector::new(footprint[0], footprint[1]), keep_inside)?;
+            if obstacles.len() > MAX_OBJECTS {
+                return Err(WireError::TooManyObstacles);
+            }
+            for o in &obstacles {
+                o.check()?;
+            }
+        }
+        if steps.len() > MAX_STEPS {
+            return Err(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_STEPS }));
+        }
+        if steps.is_empty() {
+            return Err(WireError::Mixture(MixtureError::NoSteps));
+        }
+        for (step, components) in steps.iter().enumerate() {
+            if components.len() > MAX_COMPONENTS {
+                return Err(WireError::Mixture(MixtureError::CapacityExceeded { capacity: MAX_COMPONENTS }));
+            }
+            for c in components {
+                let center = Point::new(c.center[0], c.center[1]);
+                PolarComponent::new(center, c.log_weight, c.mu_d, c.sigma_d, c.mu_phi, c.kappa)?;
+            }
+            if components.is_empty() {
+                return Err(WireError::Mixture(MixtureError::EmptyMixture { step }));
+            }
+        }
+        if usize::from(top_k) > MAX_GOALS {
+            return Err(WireError::TooManyGoals);
+        }
+        check_separation(sep)
     }
 
     #[test]
@@ -366,6 +459,8 @@ mod tests {
             mutate(&mut l);
             assert_eq!(l.decode(), Err(*want), "case {i}: {l:?}");
             assert_eq!(reference(&l.bytes()), Err(*want), "case {i} (reference)");
+            assert_eq!(kept_reference(&l.bytes()), Err(*want), "case {i} (kept reference)");
+            assert_eq!(served(&l.bytes()), Some(Err(ErrorCode::from(*want))), "case {i} (serve)");
         }
     }
 
@@ -393,6 +488,7 @@ mod tests {
         let bytes = valid().bytes();
         for cut in 0..bytes.len() {
             assert_eq!(decode_request(&bytes[..cut]), Err(WireError::Truncated), "cut at {cut}");
+            assert_eq!(served(&bytes[..cut]), Some(Err(ErrorCode::Truncated)), "serve, cut at {cut}");
         }
         let mut long = bytes.clone();
         long.extend([1, 2, 3]);
@@ -463,10 +559,45 @@ mod tests {
             }
             let fast = decode_request(&bytes).map(|_| ());
             prop_assert_eq!(fast, reference(&bytes));
+            prop_assert_eq!(fast, kept_reference(&bytes));
             if let Err(WireError::Malformed(reason)) = fast {
                 prop_assert!(!reason.starts_with("undiagnosed"));
             }
         }
+
+        /// `serve`, which decodes the components straight into kernels, answers exactly as
+        /// `respond` answers what `decode_request` decodes, and refuses what it refuses with
+        /// the same code.
+        #[test]
+        fn serve_agrees_with_decode_then_respond(l in loose(), flip in proptest::option::of((any::<prop::sample::Index>(), any::<u8>()))) {
+            let mut bytes = l.bytes();
+            if let Some((at, byte)) = flip {
+                let i = at.index(bytes.len());
+                bytes[i] = byte;
+            }
+            let want = match decode_request(&bytes) {
+                Ok(req) if req.grid.len() > 4096 => return Ok(()),
+                Ok(req) => {
+                    let reply = respond(&req);
+                    prop_assert_eq!(reply.request_id, req.request_id);
+                    reply.result
+                }
+                Err(e) => Err(ErrorCode::from(e)),
+            };
+            prop_assert_eq!(served(&bytes), Some(want));
+        }
+    }
+
+    /// `serve`'s reply to `bytes` (`None` for a grid too large to answer quickly), its id
+    /// checked against the request's.
+    fn served(bytes: &[u8]) -> Option<Result<Answer, ErrorCode>> {
+        if decode_request(bytes).is_ok_and(|r| r.grid.len() > 4096) {
+            return None;
+        }
+        let mut out = [0u8; MAX_REPLY_BYTES];
+        let reply = decode_reply(serve(bytes, &mut out).unwrap()).unwrap();
+        assert_eq!(reply.request_id, peek_request_id(bytes));
+        Some(reply.result)
     }
 
     #[test]

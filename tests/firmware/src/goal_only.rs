@@ -12,17 +12,24 @@ use lingo_core::wire::{self, Answer, GoalReply};
 /// alternatives or the entropy; `Some(Err(_))` only when `reply` is too small.
 #[inline(never)]
 pub(crate) fn serve(request: &[u8], reply: &mut [u8]) -> Option<Result<usize, wire::WireError>> {
-    let out = match wire::decode_request(request) {
+    // Bound by reference: the request stays where `decode_request` put it.
+    let decoded = wire::decode_request(request);
+    let out = match &decoded {
         Ok(req) if req.top_k > 0 || req.with_entropy => return None,
-        Ok(req) => {
-            let result = lingo_core::argmax(&req.combination, &req.grid, req.mask.as_ref())
-                .map(|goal| Answer { goal, alternatives: heapless::Vec::new(), entropy: None })
-                .map_err(Into::into);
-            GoalReply { request_id: req.request_id, result }
-        }
-        Err(e) => GoalReply { request_id: peek_id(request), result: Err(e.into()) },
+        Ok(req) => answer(req),
+        Err(e) => GoalReply { request_id: peek_id(request), result: Err((*e).into()) },
     };
     Some(wire::encode_reply(&out, reply).map(|r| r.len()))
+}
+
+/// The goal of a decoded request, out of line: the search's kernels (8.8 KiB) and its fixed
+/// stack are not on the stack while `decode_request` runs, nor its frame while they are.
+#[inline(never)]
+fn answer(req: &wire::GoalRequest) -> GoalReply {
+    let result = lingo_core::argmax(&req.combination, &req.grid, req.mask.as_ref())
+        .map(|goal| Answer { goal, alternatives: heapless::Vec::new(), entropy: None })
+        .map_err(Into::into);
+    GoalReply { request_id: req.request_id, result }
 }
 
 /// The request id as `wire::serve` reports it for a request that fails to decode: the varint
