@@ -222,7 +222,9 @@ pub(crate) fn kernel(k: &Kernel, xs: &Lanes, ys: &Lanes) -> Lanes {
     kernel_at(k, &geometry(k.cx, k.cy, xs, ys))
 }
 
-/// Every lane's [`geometry`] for each centre of `p`, when they are shared.
+/// Every lane's [`geometry`] for each centre of `p`, when they are shared (the hosts whose
+/// lanes have a vector square root; elsewhere each kernel computes its own).
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
 pub(crate) type GroupGeometry = heapless::Vec<[Lanes; 3], MAX_COMPONENTS>;
 
 /// `polar::log_sum_exp` over the rows of `v` (one row per kernel), lane by lane: the same
