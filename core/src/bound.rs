@@ -330,7 +330,10 @@ fn group_geometry(prepared: &Prepared, xs: &Lanes, ys: &Lanes, geo: &mut lanes::
 fn group_geometry(_: &Prepared, _: &Lanes, _: &Lanes, _: &mut ()) {}
 
 /// Step `step`'s kernel values in every lane into `v`: from the shared geometry `geo` where
-/// there is one, otherwise kernel by kernel (the same values).
+/// there is one, otherwise kernel by kernel (the same values). Each kernel goes through
+/// `black_box`, a codegen hint only: without it LLVM vectorises this loop across the kernels
+/// (gathering their fields and scattering the rows) instead of across the lanes, and a
+/// 640 x 320 top-3 + entropy search at M = 3 took 7.9 ms instead of 7.3 (same bits).
 #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
 #[inline(always)]
 fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
@@ -338,12 +341,12 @@ fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: usize, xs: &
     if prepared.shared.all {
         for ((row, k), &c) in v.iter_mut().zip(ks.iter()).zip(prepared.shared.centre_of[step].iter()) {
             if let Some(g) = geo.get(usize::from(c)) {
-                *row = lanes::kernel_at(k, g);
+                *row = lanes::kernel_at(core::hint::black_box(k), g);
             }
         }
     } else {
         for (row, k) in v.iter_mut().zip(ks.iter()) {
-            *row = lanes::kernel(k, xs, ys);
+            *row = lanes::kernel(core::hint::black_box(k), xs, ys);
         }
     }
 }
