@@ -298,12 +298,17 @@ fn feature_norm(b: &mut GraphBuilder, x: &str, n: &FeatureNorm) -> Result<String
     let d = n.weight.dims()[0];
     let w = b.f32s("ln.weight", &[d], &values(&n.weight)?);
     let bias = b.f32s("ln.bias", &[d], &values(&n.bias)?);
-    Ok(b.op(
+    Ok(layer_norm(b, x, &w, &bias))
+}
+
+/// LayerNormalization over the last axis of `x` with the network's epsilon ([`LN_EPS`]).
+fn layer_norm(b: &mut GraphBuilder, x: &str, scale: &str, bias: &str) -> String {
+    b.op(
         "LayerNormalization",
-        &[x, &w, &bias],
+        &[x, scale, bias],
         vec![int("axis", -1), float("epsilon", LN_EPS as f32)],
         None,
-    ))
+    )
 }
 
 /// One mean and one variance over the whole [N, d] tensor, then the per-channel affine: the
@@ -320,12 +325,7 @@ fn graph_norm(b: &mut GraphBuilder, x: &str, rows: &str, n: &GraphNorm) -> Resul
     let flat = b.op("Reshape", &[x, &row], vec![], None);
     let one = b.f32s("gn.one", &[1], &[1.0]);
     let zero = b.f32s("gn.zero", &[1], &[0.0]);
-    let y = b.op(
-        "LayerNormalization",
-        &[&flat, &one, &zero],
-        vec![int("axis", -1), float("epsilon", LN_EPS as f32)],
-        None,
-    );
+    let y = layer_norm(b, &flat, &one, &zero);
     let back = b.i64s("gn.rows", &[2], &[-1, d as i64]);
     let y = b.op("Reshape", &[&y, &back], vec![], None);
     let w = b.f32s("gn.weight", &[1, d], &values(&n.weight)?);
