@@ -383,6 +383,11 @@ fn daemon_side(c: &BridgeConfig, session: &zenoh::Session, keys: &Keys, drops: &
         let mut i = 0;
         while i < in_flight.len() {
             let f = &in_flight[i];
+            // Whether the daemon's side was still there, read before the receive: a daemon that
+            // answers and then drops the request is disconnected only after its reply is
+            // queued, so a receive after this reading sees that reply (read the other way
+            // round, the reply could land between the two and be called lost).
+            let connected = f.pending.is_connected();
             let done = match f.pending.receive() {
                 Ok(Some(resp)) => {
                     let r: &GroundReply = resp.payload();
@@ -406,7 +411,7 @@ fn daemon_side(c: &BridgeConfig, session: &zenoh::Session, keys: &Keys, drops: &
                     stats.failed += 1;
                     true
                 }
-                Ok(None) if !f.pending.is_connected() => {
+                Ok(None) if !connected => {
                     reply_err(&f.query, "the daemon went away before answering");
                     stats.failed += 1;
                     true
