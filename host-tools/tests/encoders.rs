@@ -137,9 +137,9 @@ fn static_retrieval_reaches_ninety_percent_of_minilm() {
     let h = HashEncoder::new(HashEncoder::DEFAULT_DIM).unwrap();
     for pool in [Pool::All, Pool::Shapes, Pool::PaperAll] {
         let set = retrieval_set(pool);
-        let rm = retrieval(&m, &set).unwrap().accuracy();
-        let rs = retrieval(&s, &set).unwrap().accuracy();
-        let rh = retrieval(&h, &set).unwrap().accuracy();
+        let rm = retrieval(&m, &set, false).unwrap().accuracy();
+        let rs = retrieval(&s, &set, false).unwrap().accuracy();
+        let rh = retrieval(&h, &set, false).unwrap().accuracy();
         println!(
             "{}: minilm {rm:.3} static {rs:.3} hash {rh:.3}",
             pool.name()

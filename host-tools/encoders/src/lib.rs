@@ -40,6 +40,7 @@
 pub mod distill;
 mod files;
 mod hash;
+pub mod lexicon;
 #[cfg(feature = "minilm")]
 mod minilm;
 mod static_enc;
@@ -54,6 +55,7 @@ use std::str::FromStr;
 
 pub use files::{DIR_ENV, EncoderFiles, FileCheckError};
 pub use hash::HashEncoder;
+pub use lexicon::{Cover, Lexicon, Link};
 #[cfg(feature = "minilm")]
 pub use minilm::MiniLm;
 pub use static_enc::{StaticEncoder, VOCAB_TXT};

@@ -118,12 +118,23 @@ fn mean_cosine(x: &[Vec<f32>], pairs: &[(usize, usize, f32)]) -> f32 {
     pairs.iter().map(|&(i, j, _)| dot(&x[i], &x[j])).sum::<f32>() / pairs.len() as f32
 }
 
-/// Retrofits `base`'s word vectors to `wn`; the result extends `base`'s table.
-pub fn retrofit(wn: &WordNet, base: &StaticEncoder, opts: &Options) -> anyhow::Result<(WordTable, Report)> {
-    anyhow::ensure!(base.words().is_none(), "retrofit starts from a static-v1 table, not a static-v2 one");
-    // 1. The domain.
+/// The synsets a retrofit or a lexicon covers.
+#[derive(Debug, Clone)]
+pub struct Domain {
+    /// Per synset of the database: whether it is in the domain.
+    pub in_domain: Vec<bool>,
+    /// The adjective heads that are values of a domain noun, with their satellites.
+    pub satellites_of: HashMap<usize, Vec<usize>>,
+    /// The domain's synsets, ascending.
+    pub synsets: Vec<usize>,
+}
+
+/// The domain below `roots` (NLTK-style sense names): every noun below a root, the adjective
+/// heads that are values of one of them ("chromatic" of "color") and those heads' satellites
+/// ("red / cherry / crimson ..."). Other senses of the same words ("blue" as sad) stay out.
+pub fn domain(wn: &WordNet, roots: &[String]) -> anyhow::Result<Domain> {
     let mut in_domain = vec![false; wn.synsets.len()];
-    for root in &opts.roots {
+    for root in roots {
         for s in wn.below(wn.sense(root)?) {
             in_domain[s] = true;
         }
@@ -150,7 +161,15 @@ pub fn retrofit(wn: &WordNet, base: &StaticEncoder, opts: &Options) -> anyhow::R
             }
         }
     }
-    let domain: Vec<usize> = (0..wn.synsets.len()).filter(|&s| in_domain[s]).collect();
+    let synsets: Vec<usize> = (0..wn.synsets.len()).filter(|&s| in_domain[s]).collect();
+    Ok(Domain { in_domain, satellites_of, synsets })
+}
+
+/// Retrofits `base`'s word vectors to `wn`; the result extends `base`'s table.
+pub fn retrofit(wn: &WordNet, base: &StaticEncoder, opts: &Options) -> anyhow::Result<(WordTable, Report)> {
+    anyhow::ensure!(base.words().is_none(), "retrofit starts from a static-v1 table, not a static-v2 one");
+    // 1. The domain.
+    let Domain { in_domain, satellites_of, synsets: domain } = self::domain(wn, &opts.roots)?;
     let mut repels_below = vec![false; wn.synsets.len()];
     for root in &opts.repel_roots {
         for s in wn.below(wn.sense(root)?) {

@@ -95,6 +95,10 @@ struct EvalArgs {
     /// (rule 2 of the pipeline off), to measure whether an estimator-v2 model learned it.
     #[arg(long)]
     no_exclusion: bool,
+    /// lingo grounder: embed every reference phrase as it is, even where the lexicon matches
+    /// it to one label text (rule 8 of the pipeline off), to measure what that rule is worth.
+    #[arg(long)]
+    no_canonical_references: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -177,6 +181,7 @@ pub(super) fn grounders<'a>(
     model: Option<&std::path::Path>,
     containment: bool,
     exclusion: bool,
+    canonical: bool,
 ) -> anyhow::Result<Vec<Box<dyn Grounder + 'a>>> {
     let mut out: Vec<Box<dyn Grounder + 'a>> = Vec::new();
     for name in names {
@@ -185,7 +190,7 @@ pub(super) fn grounders<'a>(
             "rules" => Box::new(Rules::new(enc.context("the rules grounder's encoder")?)),
             "lingo" => {
                 let path = model.map_or_else(default_model_path, std::path::Path::to_path_buf);
-                Box::new(Lingo::load(&path)?.with_containment(containment).with_exclusion(exclusion))
+                Box::new(Lingo::load(&path)?.with_containment(containment).with_exclusion(exclusion).with_canonical_references(canonical))
             }
             other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
         });
@@ -220,7 +225,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment, !a.no_exclusion)?;
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment, !a.no_exclusion, !a.no_canonical_references)?;
     if a.against.is_some() && grounders.len() != 1 {
         bail!("--against compares one grounder with its record; name one grounder");
     }

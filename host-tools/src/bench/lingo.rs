@@ -45,6 +45,13 @@ impl Lingo {
         self
     }
 
+    /// Whether a reference phrase the lexicon matches to one label text is embedded as that
+    /// label (default true; false embeds every phrase as it is).
+    pub fn with_canonical_references(mut self, canonical: bool) -> Self {
+        self.options.canonical_references = canonical;
+        self
+    }
+
     /// The same grounder on an `nx` x `ny` grid.
     pub fn with_grid(mut self, nx: u16, ny: u16) -> Self {
         self.options.grid = Resolution::Cells(nx, ny);

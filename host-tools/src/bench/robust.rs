@@ -68,7 +68,7 @@ pub fn robust(a: RobustArgs) -> anyhow::Result<()> {
         bail!("--n must be at least 1");
     }
     let enc = if names.contains(&"rules") { Some(encoder(&a.encoder)?) } else { None };
-    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), true, true)?;
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), true, true, true)?;
     let mut episodes = Vec::new();
     for &task in &tasks {
         episodes.extend(dataset::generate_split(task, Split::Test, a.n, None)?);

@@ -94,6 +94,20 @@ pub enum EncodersCommand {
         #[arg(long, default_value = "models/static-words.bin")]
         out: PathBuf,
     },
+    /// Builds the lexicon label matching uses (which words name which, from WordNet 3.0:
+    /// Debian's wordnet-base) and writes it as text (models/lexicon.tsv, compiled into
+    /// `lingo`); deterministic, so CI rebuilds it and compares the bytes.
+    Lexicon {
+        /// The WordNet 3.0 database folder.
+        #[arg(long, default_value = "/usr/share/wordnet")]
+        wordnet: PathBuf,
+        /// Root senses of the domain, comma-separated (NLTK-style names).
+        #[arg(long, value_delimiter = ',', default_values_t = lingo_encoders::retrofit::DEFAULT_ROOTS.map(String::from))]
+        roots: Vec<String>,
+        /// Where to write the lexicon.
+        #[arg(long, default_value = "models/lexicon.tsv")]
+        out: PathBuf,
+    },
     /// Encodes one phrase and prints the encoder id, the dimension and the vector as JSON.
     ///
     /// Prints one line, `{"id": ID, "dim": D, "vector": [..]}`. Every float is written in the
@@ -183,6 +197,7 @@ pub fn run(command: EncodersCommand) -> anyhow::Result<()> {
             };
             retrofit(&wordnet, &opts, &out)
         }
+        EncodersCommand::Lexicon { wordnet, roots, out } => lexicon(&wordnet, &roots, &out),
         EncodersCommand::Distill {
             dims,
             weighting,
@@ -329,7 +344,8 @@ fn eval(
         if kind == EncoderKind::MiniLm {
             reference = Some(reports.len());
         }
-        reports.push(report(encoder.as_ref(), budget)?);
+        reports.push(report(encoder.as_ref(), budget, false)?);
+        reports.push(report(encoder.as_ref(), None, true)?);
     }
     if let Some(path) = words {
         let table = match &table {
@@ -338,7 +354,8 @@ fn eval(
         };
         let encoder = StaticEncoder::with_words(table, WordTable::parse(read_file(&path)?)?)?;
         eprintln!("{}: loaded", encoder.id());
-        reports.push(report(&encoder, budget)?);
+        reports.push(report(&encoder, budget, false)?);
+        reports.push(report(&encoder, None, true)?);
     }
     println!("{}", format_reports(&reports, reference));
     if misses {
@@ -356,6 +373,24 @@ fn eval(
             }
         }
     }
+    Ok(())
+}
+
+fn lexicon(wordnet: &std::path::Path, roots: &[String], out: &std::path::Path) -> anyhow::Result<()> {
+    let wn = lingo_encoders::wordnet::WordNet::load(wordnet)?;
+    let entries = lingo_encoders::lexicon::build(&wn, roots)?;
+    let sha: String = wn.source_sha256().iter().map(|b| format!("{b:02x}")).collect();
+    let comments = [
+        "lingo's lexicon: which words name which (host-tools/encoders/src/lexicon.rs has the format).".to_string(),
+        "Made by `lingo encoders lexicon` from WordNet 3.0 (Princeton University; models/WORDNET-LICENSE).".to_string(),
+        format!("WordNet files sha256 {sha}"),
+        format!("roots {}; hypernym depth {}", roots.join(","), lingo_encoders::lexicon::MAX_DEPTH),
+    ];
+    let text = lingo_encoders::Lexicon::format(&comments, &entries);
+    // What is written must read back.
+    let lex = lingo_encoders::Lexicon::parse(&text)?;
+    std::fs::write(out, &text).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
+    println!("wrote {} ({} bytes, {} keys)", out.display(), text.len(), lex.len());
     Ok(())
 }
 
@@ -386,7 +421,7 @@ fn retrofit(
         t.elapsed().as_secs_f64()
     );
     let encoder = StaticEncoder::with_words(base.table().clone(), words.clone())?;
-    let reports = vec![report(&base, None)?, report(&encoder, None)?];
+    let reports = vec![report(&base, None, false)?, report(&encoder, None, false)?];
     println!("{}", format_reports(&reports, Some(0)));
     std::fs::write(out, words.to_bytes()).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))?;
     println!(
@@ -422,7 +457,7 @@ fn distill(
         let sets: Vec<_> = Pool::ALL.iter().map(|&p| retrieval_set(p)).collect();
         let score = |e: &dyn TextEncoder| -> anyhow::Result<Vec<f64>> {
             sets.iter()
-                .map(|s| Ok(retrieval(e, s)?.accuracy()))
+                .map(|s| Ok(retrieval(e, s, false)?.accuracy()))
                 .collect()
         };
         let base = score(&minilm)?;

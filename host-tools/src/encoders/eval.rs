@@ -17,6 +17,8 @@ use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 use super::vocab::paper_synonyms;
+use lingo_runtime::pipeline::Score;
+
 use super::{TextEncoder, cosine};
 use crate::bench::vocab::{GOOGLE_SEEN, SHAPES, SYNONYMS, all_colors, synonyms};
 
@@ -127,8 +129,9 @@ impl Retrieval {
     }
 }
 
-/// Measures nearest-label retrieval of `set` with `encoder`.
-pub fn retrieval(encoder: &dyn TextEncoder, set: &RetrievalSet) -> anyhow::Result<Retrieval> {
+/// Measures nearest-label retrieval of `set` with `encoder`: by cosine alone, or (`lexicon`)
+/// ranked as the pipeline ranks labels ([`Score::rank`]: a lexicon cover first).
+pub fn retrieval(encoder: &dyn TextEncoder, set: &RetrievalSet, lexicon: bool) -> anyhow::Result<Retrieval> {
     let labels: Vec<&str> = set.labels.iter().map(String::as_str).collect();
     let queries: Vec<&str> = set.queries.iter().map(|(q, _)| q.as_str()).collect();
     let label_vecs = encoder.encode_batch(&labels)?;
@@ -136,20 +139,24 @@ pub fn retrieval(encoder: &dyn TextEncoder, set: &RetrievalSet) -> anyhow::Resul
     let mut correct = 0;
     let mut misses = Vec::new();
     for ((query, want), qv) in set.queries.iter().zip(&query_vecs) {
-        let mut best = (0usize, f32::NEG_INFINITY);
+        let mut best: Option<(usize, Score)> = None;
         for (i, lv) in label_vecs.iter().enumerate() {
-            let c = cosine(qv, lv);
-            if c > best.1 {
-                best = (i, c);
+            let mut s = Score::of(qv, query, lv, &set.labels[i]);
+            if !lexicon {
+                s.cover = None;
+            }
+            if best.as_ref().is_none_or(|b| s.rank(&b.1) == std::cmp::Ordering::Greater) {
+                best = Some((i, s));
             }
         }
-        if best.0 == *want {
+        let best = best.map_or(0, |b| b.0);
+        if best == *want {
             correct += 1;
         } else {
             misses.push((
                 query.clone(),
                 set.labels[*want].clone(),
-                set.labels[best.0].clone(),
+                set.labels[best].clone(),
             ));
         }
     }
@@ -248,14 +255,16 @@ pub struct EncoderReport {
     pub matching: super::matching::Matching,
 }
 
-/// Measures retrieval on every pool, the cosine table and (with a budget) latency.
+/// Measures retrieval on every pool, the cosine table and (with a budget) latency; with
+/// `lexicon`, retrieval and matching as the pipeline matches (the row is named "ID + lexicon").
 pub fn report(
     encoder: &dyn TextEncoder,
     latency_budget: Option<Duration>,
+    lexicon: bool,
 ) -> anyhow::Result<EncoderReport> {
     let retrieval = Pool::ALL
         .iter()
-        .map(|&p| retrieval(encoder, &retrieval_set(p)))
+        .map(|&p| retrieval(encoder, &retrieval_set(p), lexicon))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let cosines = cosine_table(encoder, &COSINE_PAIRS)?;
     let latency = match latency_budget {
@@ -271,9 +280,9 @@ pub fn report(
         }
         None => None,
     };
-    let matching = super::matching::matching(encoder, lingo_runtime::pipeline::DEFAULT_MIN_SIMILARITY)?;
+    let matching = super::matching::matching(encoder, lingo_runtime::pipeline::DEFAULT_MIN_SIMILARITY, lexicon)?;
     Ok(EncoderReport {
-        id: encoder.id().to_owned(),
+        id: if lexicon { format!("{} + lexicon", encoder.id()) } else { encoder.id().to_owned() },
         dim: encoder.dim(),
         retrieval,
         cosines,
@@ -429,7 +438,7 @@ mod tests {
         // "grey" for "gray" shares character n-grams; a word-level synonym shares nothing, so
         // the hash encoder must do far worse than perfect yet better than nothing.
         let e = HashEncoder::new(256).unwrap();
-        let r = retrieval(&e, &retrieval_set(Pool::Shapes)).unwrap();
+        let r = retrieval(&e, &retrieval_set(Pool::Shapes), false).unwrap();
         assert!(
             r.correct > 0 && r.correct < r.total,
             "{} of {}",
@@ -442,7 +451,7 @@ mod tests {
     #[test]
     fn report_formats_every_encoder() {
         let e = HashEncoder::new(64).unwrap();
-        let rep = report(&e, None).unwrap();
+        let rep = report(&e, None, false).unwrap();
         let text = format_reports(&[rep], Some(0));
         assert!(text.contains("hash-v1-d64"));
         assert!(text.contains("scarlet hexahedron"));

@@ -7,7 +7,9 @@
 //! The pairs are `data/matching-pairs.tsv` (colours, household objects and shapes; no word of
 //! the suite's or the paper's synonym lists; validation and test use disjoint synonym words).
 
-use super::{TextEncoder, cosine};
+use lingo_runtime::pipeline::Score;
+
+use super::TextEncoder;
 
 /// The pair list, compiled in.
 const PAIRS: &str = include_str!("data/matching-pairs.tsv");
@@ -84,27 +86,37 @@ pub struct Matching {
     pub counts: [usize; 4],
 }
 
-/// Each pair's (validation, synonym, cosine of label and phrase) under `encoder`.
-fn scores(encoder: &dyn TextEncoder) -> anyhow::Result<Vec<(bool, bool, f32)>> {
+/// Each pair's (validation, synonym, score of label and phrase) under `encoder`: the cosine
+/// alone, or with `lexicon` the pipeline's [`Score`] (a pair the lexicon covers is accepted at
+/// every threshold).
+fn scores(encoder: &dyn TextEncoder, lexicon: bool) -> anyhow::Result<Vec<(bool, bool, Score)>> {
     pairs()?
         .iter()
-        .map(|p| Ok((p.validation, p.synonym, cosine(&encoder.encode(&p.label)?, &encoder.encode(&p.phrase)?))))
+        .map(|p| {
+            let (v, q) = (encoder.encode(&p.label)?, encoder.encode(&p.phrase)?);
+            let mut score = Score::of(&q, &p.phrase, &v, &p.label);
+            if !lexicon {
+                score.cover = None;
+            }
+            Ok((p.validation, p.synonym, score))
+        })
         .collect()
 }
 
-fn rates(scored: &[(bool, bool, f32)], validation: bool, t: f32) -> Rates {
+fn rates(scored: &[(bool, bool, Score)], validation: bool, t: f32) -> Rates {
     let share = |synonym: bool| {
-        let rows: Vec<f32> = scored.iter().filter(|r| r.0 == validation && r.1 == synonym).map(|r| r.2).collect();
-        rows.iter().filter(|&&c| c >= t).count() as f64 / rows.len().max(1) as f64
+        let rows: Vec<&Score> = scored.iter().filter(|r| r.0 == validation && r.1 == synonym).map(|r| &r.2).collect();
+        rows.iter().filter(|s| s.accepted(t)).count() as f64 / rows.len().max(1) as f64
     };
     Rates { synonyms: share(true), distractors: share(false) }
 }
 
-/// Measures `encoder` on the held-out pairs; `default` is the pipeline's threshold.
-pub fn matching(encoder: &dyn TextEncoder, default: f32) -> anyhow::Result<Matching> {
-    let scored = scores(encoder)?;
+/// Measures `encoder` on the held-out pairs, by cosine alone or (`lexicon`) as the pipeline
+/// matches; `default` is the pipeline's threshold.
+pub fn matching(encoder: &dyn TextEncoder, default: f32, lexicon: bool) -> anyhow::Result<Matching> {
+    let scored = scores(encoder, lexicon)?;
     // Candidates: every validation cosine (and just above the largest, which accepts nothing).
-    let mut candidates: Vec<f32> = scored.iter().filter(|r| r.0).map(|r| r.2).collect();
+    let mut candidates: Vec<f32> = scored.iter().filter(|r| r.0).map(|r| r.2.cosine).collect();
     candidates.push(candidates.iter().copied().fold(f32::NEG_INFINITY, f32::max).next_up());
     candidates.sort_by(f32::total_cmp);
     let mut chosen = *candidates.last().unwrap_or(&1.0);
@@ -162,11 +174,11 @@ mod tests {
     #[test]
     fn the_threshold_is_chosen_on_validation_within_the_distractor_budget() {
         let hash = lingo_encoders::HashEncoder::new(lingo_encoders::HashEncoder::DEFAULT_DIM).unwrap();
-        let m = matching(&hash, 0.6).unwrap();
+        let m = matching(&hash, 0.6, false).unwrap();
         assert!(m.validation.distractors <= MAX_DISTRACTOR_SHARE);
         assert_eq!(m.counts.iter().sum::<usize>(), pairs().unwrap().len());
         // No threshold on a fine sweep does better on validation within the budget.
-        let scored = scores(&hash).unwrap();
+        let scored = scores(&hash, false).unwrap();
         for k in -1000..=1000 {
             let r = rates(&scored, true, k as f32 / 1000.0);
             assert!(r.distractors > MAX_DISTRACTOR_SHARE || r.synonyms <= m.validation.synonyms, "{k}: {r:?} vs {m:?}");

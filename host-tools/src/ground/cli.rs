@@ -309,6 +309,11 @@ fn report<'a>(
     }
 }
 
+/// How a phrase that is not its label's own text matched: " (the lexicon's links; similarity)".
+fn how(m: &ObjectMatch) -> String {
+    if m.phrase.trim().eq_ignore_ascii_case(&m.label) { String::new() } else { format!(" ({})", m.how()) }
+}
+
 fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &GroundArgs) -> String {
     let goal = g.grounding.goal.point;
     let mut out = format!("goal: ({:.4}, {:.4}) m\n", goal.x, goal.y);
@@ -320,15 +325,10 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
         .target
         .iter()
         .zip(&g.references)
-        .map(|(r, m)| {
-            format!(
-                "{} {:?} -> #{} {:?}",
-                r.predicate, r.reference, m.id, m.label
-            )
-        })
+        .map(|(r, m)| format!("{} {:?} -> #{} {:?}{}", r.predicate, r.reference, m.id, m.label, how(m)))
         .collect();
     let source = match &g.source {
-        Some(s) => format!("{:?} -> #{} {:?}", s.phrase, s.id, s.label),
+        Some(s) => format!("{:?} -> #{} {:?}{}", s.phrase, s.id, s.label, how(s)),
         None => "robot".to_string(),
     };
     out.push_str(&format!(

@@ -25,6 +25,12 @@
 //!    gets each object's [`ObjectInput::size`] in model units
 //!    ([`crate::ModelMetadata::size_to_model`]) and a flag on the moved object (rule 2's
 //!    object; none when it is not in the scene); any other model is fed exactly as before.
+//! 8. **Canonical references.** A text reference that the lexicon matches to labels of one
+//!    text ([`Labels::canonical`]: every word names a word of the label, "scarlet hexahedron"
+//!    for "red cube") is embedded as that label, so the network sees the words it was trained
+//!    on; a phrase the lexicon matches to no label, or to labels of different texts, is
+//!    embedded as it is and the network's attention decides
+//!    ([`PlacementOptions::canonical_references`]).
 
 mod cache;
 pub mod resolution;
@@ -38,7 +44,7 @@ use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 
 pub use cache::EmbeddingCache;
 pub use resolution::{GridReport, Resolution};
-pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role};
+pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score};
 
 use crate::{
     EncoderSpec, Estimator, GroundOptions, Grounding, NodeGeom, Relation, RuntimeError, Session, StepOutputs, declared_encoder,
@@ -136,6 +142,9 @@ pub struct PlacementOptions {
     pub exclusion: bool,
     /// Least label similarity for a phrase to name the moved object.
     pub min_similarity: f32,
+    /// Whether a text reference that the lexicon matches to one label text is embedded as that
+    /// label (rule 8). Off, the phrase itself is embedded; for measuring, not for use.
+    pub canonical_references: bool,
     /// Threads for the goal search's mass pass, 0 for one per core
     /// ([`crate::GroundOptions::threads`]); the same bits for every count.
     pub threads: usize,
@@ -146,7 +155,7 @@ pub struct PlacementOptions {
 
 impl Default for PlacementOptions {
     /// 1.5625 mm cells (640 x 320 on the default workspace), three candidates 5 cm apart,
-    /// containment and exclusion on, threshold 0.6, the entropy computed.
+    /// containment, exclusion and canonical references on, threshold 0.6, the entropy computed.
     fn default() -> Self {
         PlacementOptions {
             grid: Resolution::default(),
@@ -155,6 +164,7 @@ impl Default for PlacementOptions {
             containment: true,
             exclusion: true,
             min_similarity: DEFAULT_MIN_SIMILARITY,
+            canonical_references: true,
             threads: 0,
             entropy: true,
         }
@@ -562,6 +572,13 @@ impl Pipeline {
                 Some(m.index)
             }
         };
+        // Rule 8: canonical references, against the labels (the moved object left out as rule 2
+        // leaves it out).
+        let excluded = moved_index.filter(|_| options.exclusion && objects.len() > 1);
+        let labels = match options.canonical_references && objects.iter().any(|o| o.label.is_some()) {
+            true => Some(self.labels(scene)?),
+            false => None,
+        };
         let mut embedded = Vec::with_capacity(relations.len());
         for (k, r) in relations.iter().enumerate() {
             embedded.push(match r.embeddings {
@@ -574,7 +591,10 @@ impl Pipeline {
                     (re.into(), pe.into())
                 }
                 None => (
-                    self.embed(r.reference, || format!("the reference of relation {k}"))?,
+                    self.embed(
+                        labels.as_ref().and_then(|l| l.canonical(r.reference, excluded)).unwrap_or(r.reference),
+                        || format!("the reference of relation {k}"),
+                    )?,
                     self.embed(r.predicate.phrase(), || format!("the predicate of relation {k}"))?,
                 ),
             });
@@ -605,7 +625,6 @@ impl Pipeline {
         });
         let mut session = Session::with_geometry(&self.estimator, &boxes, &features, shift, node_geom.as_deref())?;
         // Rule 2: the moved object is never its own reference.
-        let excluded = moved_index.filter(|_| options.exclusion && objects.len() > 1);
         if let Some(i) = excluded {
             session.exclude_reference(i)?;
         }

@@ -1,11 +1,15 @@
 //! Phrases to scene objects, the one rule every front end uses (`lingo ground`'s source and
-//! references, the daemon's moved object named by label): the source phrase and each reference phrase are matched to the
-//! object whose label is most similar under the text encoder (cosine similarity); a phrase
-//! whose best similarity is below the threshold matches nothing and is a bad-input error.
+//! references, the daemon's moved object named by label, the pipeline's canonical references):
+//! a phrase is matched first by the lexicon ([`lingo_encoders::Lexicon::cover`]: every word of
+//! the phrase names a word of the label, "scarlet crate" for "red box"), then by the text
+//! encoder's cosine similarity ([`Score`]). A phrase that covers some label matches the
+//! cheapest cover, whatever its cosine; one that covers none matches the most similar label,
+//! and matches nothing (a bad-input error) when that similarity is below the threshold.
 
+use std::cmp::Ordering;
 use std::fmt;
 
-use lingo_encoders::{TextEncoder, cosine};
+use lingo_encoders::{Cover, Lexicon, TextEncoder, cosine};
 
 /// The default least cosine similarity between a phrase and an object's label (docs/ground.md
 /// gives the measurements behind it, for the default static encoder).
@@ -31,6 +35,57 @@ pub struct ObjectMatch {
     pub similarity: f32,
     /// Every object as good as the best (ids; more than one when labels repeat).
     pub ties: Vec<u32>,
+    /// The lexicon's word-by-word cover that decided the match, when one did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lexicon: Option<Cover>,
+}
+
+impl ObjectMatch {
+    /// How the phrase was matched, for people: the cover's links, or the similarity.
+    pub fn how(&self) -> String {
+        match &self.lexicon {
+            Some(c) => format!("{c}; similarity {:.2}", self.similarity),
+            None => format!("similarity {:.2}", self.similarity),
+        }
+    }
+}
+
+/// How well a phrase names one label: the lexicon's cover, if any, and the cosine of their
+/// encodings. The one ranking every match uses (the pipeline and `lingo encoders eval`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Score {
+    /// The lexicon's cheapest cover of the label by the phrase.
+    pub cover: Option<Cover>,
+    /// Cosine similarity of the two encodings.
+    pub cosine: f32,
+}
+
+impl Score {
+    /// Scores `phrase` (encoded as `q`) against `label` (encoded as `v`).
+    pub fn of(q: &[f32], phrase: &str, v: &[f32], label: &str) -> Score {
+        Score { cover: Lexicon::embedded().cover(phrase, label), cosine: cosine(q, v) }
+    }
+
+    /// Whether the phrase is accepted for the label at `threshold`: a cover always is,
+    /// otherwise the cosine must reach it.
+    pub fn accepted(&self, threshold: f32) -> bool {
+        self.cover.is_some() || self.cosine >= threshold
+    }
+
+    /// Ranking: a cover before none, the cheaper cover first, then the higher cosine.
+    pub fn rank(&self, other: &Score) -> Ordering {
+        match (&self.cover, &other.cover) {
+            (Some(a), Some(b)) => b.cost.cmp(&a.cost).then(self.cosine.total_cmp(&other.cosine)),
+            (Some(_), None) => Ordering::Greater,
+            (None, Some(_)) => Ordering::Less,
+            (None, None) => self.cosine.total_cmp(&other.cosine),
+        }
+    }
+
+    /// Whether `other` ranks as well as this score, cosines within `TIE`.
+    fn ties_with(&self, other: &Score) -> bool {
+        self.cover.as_ref().map(|c| c.cost) == other.cover.as_ref().map(|c| c.cost) && other.cosine >= self.cosine - TIE
+    }
 }
 
 /// Which phrase of the parse failed to match.
@@ -140,47 +195,54 @@ impl Labels {
         exclude: Option<usize>,
         threshold: f32,
     ) -> Result<ObjectMatch, NoMatch> {
-        let sims: Vec<(usize, f32)> = self
-            .vectors
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| Some(*i) != exclude)
-            .map(|(i, v)| (i, cosine(q, v)))
-            .collect();
+        let score = |i: usize| Score::of(q, phrase, &self.vectors[i], &self.labels[i]);
+        let scores: Vec<(usize, Score)> =
+            (0..self.vectors.len()).filter(|i| Some(*i) != exclude).map(|i| (i, score(i))).collect();
         // The first of equal maxima wins, so file order breaks exact ties.
-        let best = sims
-            .iter()
-            .copied()
-            .fold(None::<(usize, f32)>, |b, (i, s)| match b {
-                Some((_, bs)) if bs >= s => b,
-                _ => Some((i, s)),
-            });
+        let best = scores.iter().fold(None::<&(usize, Score)>, |b, x| match b {
+            Some(b) if b.1.rank(&x.1) != Ordering::Less => Some(b),
+            _ => Some(x),
+        });
         // When nothing else matches, say so if the phrase names the excluded (moved) object.
         let moved = exclude.filter(|&i| i < self.vectors.len()).and_then(|i| {
-            let s = cosine(q, &self.vectors[i]);
-            let beaten = best.is_some_and(|(_, b)| b > s);
-            (s >= threshold && !beaten).then(|| self.labels[i].clone())
+            let s = score(i);
+            let beaten = best.is_some_and(|(_, b)| b.rank(&s) == Ordering::Greater);
+            (s.accepted(threshold) && !beaten).then(|| self.labels[i].clone())
         });
-        let Some((index, similarity)) = best else {
+        let Some((index, best)) = best.cloned() else {
             return Err(NoMatch { role, phrase: phrase.to_string(), closest: None, threshold, moved });
         };
         let label = &self.labels[index];
-        if similarity < threshold {
-            return Err(NoMatch { role, phrase: phrase.to_string(), closest: Some((label.clone(), similarity)), threshold, moved });
+        if !best.accepted(threshold) {
+            return Err(NoMatch { role, phrase: phrase.to_string(), closest: Some((label.clone(), best.cosine)), threshold, moved });
         }
-        let ties = sims
-            .iter()
-            .filter(|(_, s)| *s >= similarity - TIE)
-            .map(|(i, _)| self.ids[*i])
-            .collect();
+        let ties = scores.iter().filter(|(_, s)| best.ties_with(s)).map(|(i, _)| self.ids[*i]).collect();
         Ok(ObjectMatch {
             phrase: phrase.to_string(),
             id: self.ids[index],
             index,
             label: label.clone(),
-            similarity,
+            similarity: best.cosine,
             ties,
+            lexicon: best.cover,
         })
+    }
+
+    /// The label text the network should see for reference `phrase`: the label the phrase
+    /// covers when its cheapest covers (the object at `exclude` left out) all carry one label
+    /// text ("scarlet hexahedron" -> "red cube", twins included); `None` when no label is
+    /// covered or the cheapest covers disagree ("the cube" with a red and a blue cube), and
+    /// the phrase itself is embedded.
+    pub fn canonical(&self, phrase: &str, exclude: Option<usize>) -> Option<&str> {
+        let lexicon = Lexicon::embedded();
+        let covers: Vec<(usize, u32)> = (0..self.labels.len())
+            .filter(|i| Some(*i) != exclude)
+            .filter_map(|i| lexicon.cover(phrase, &self.labels[i]).map(|c| (i, c.cost)))
+            .collect();
+        let least = covers.iter().map(|c| c.1).min()?;
+        let mut best = covers.iter().filter(|c| c.1 == least).map(|c| self.labels[c.0].as_str());
+        let first = best.next()?;
+        best.all(|l| l == first).then_some(first)
     }
 }
 
@@ -250,6 +312,28 @@ mod tests {
             .unwrap_err();
         assert_eq!(e.closest, None);
         assert_eq!(e.to_string(), "the reference \"cup\" names the object being moved (\"cup\"); a reference must be another object in the scene");
+    }
+
+    #[test]
+    fn the_lexicon_matches_synonyms_the_cosine_misses_and_says_how() {
+        let enc = StaticEncoder::embedded_v2().unwrap();
+        let labels = Labels::new(&enc, [(1, "red box"), (2, "blue box"), (3, "green ball"), (4, "red cube")]).unwrap();
+        let t = DEFAULT_MIN_SIMILARITY;
+        let m = labels.resolve(&enc, "scarlet crate", Role::Reference, None, t).unwrap().unwrap();
+        assert_eq!((m.id, m.ties.clone()), (1, vec![1]));
+        let cover = m.lexicon.clone().expect("a lexicon cover");
+        assert_eq!(cover.links[1].relation, lingo_encoders::lexicon::Relation::KindOf);
+        assert!(m.how().starts_with("WordNet: \"scarlet\" for \"red\""), "{}", m.how());
+        assert!(m.similarity < 0.9, "the cosine alone would not have been sure: {}", m.similarity);
+        // The same words: no lexicon note beyond "the same words"; a cover beats a higher cosine.
+        let m = labels.resolve(&enc, "red box", Role::Reference, None, t).unwrap().unwrap();
+        assert_eq!((m.id, m.lexicon.map(|c| c.cost)), (1, Some(0)));
+        // Canonical text for the network: one label text, or none when covers disagree.
+        assert_eq!(labels.canonical("the scarlet crate", None), Some("red box"));
+        assert_eq!(labels.canonical("scarlet crate", Some(0)), None, "the moved object is left out");
+        assert_eq!(labels.canonical("purple elephant", None), None);
+        let twins = Labels::new(&enc, [(1, "red cube"), (2, "red cube"), (3, "blue cube")]).unwrap();
+        assert_eq!(twins.canonical("scarlet block", None), Some("red cube"));
     }
 
     #[test]

@@ -1,0 +1,427 @@
+//! The lexicon: which words can name which, read from WordNet 3.0 (issue 13 item 2). Label
+//! matching by cosine alone cannot tell "scarlet crate" for "red box" from "blue box" for "red
+//! box" (the shared noun dominates both phrase vectors); the lexicon says outright that scarlet
+//! is a kind of red and a crate a kind of box, and that blue is neither.
+//!
+//! # What it holds
+//! For every word (or compound of up to [`MAX_KEY_WORDS`] words) of the retrofit's domain
+//! ([`crate::retrofit::domain`]: colours, shapes, solids, containers, tableware, furniture,
+//! coverings, devices, toys, and the colour adjectives), the words it can name: the words of its
+//! own synsets at depth 0 and the words of their hypernyms up to [`MAX_DEPTH`] steps up, each at
+//! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
+//! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
+//! the similar-to link goes to a head such as "chromatic", which would make every colour name
+//! every other. A synset outside the domain that holds a domain word adds its words as that
+//! word's synonyms at depth 0 ("hoop" for the shape "ring", through {hoop, ring}): measured, it
+//! raised synonym-swap retrieval from 46.5% to 50.2% and left the held-out distractors as
+//! they were (models/static-encoder.md).
+//!
+//! # File format (`models/lexicon.tsv`, compiled in)
+//! UTF-8 text. Lines starting with `#` are comments (the provenance: the WordNet files' sha256,
+//! the roots, the depth). Every other line is `key TAB name:depth,name:depth,...`: keys lower
+//! case, single spaces between words, strictly ascending (byte order), no key twice; a key's
+//! names strictly ascending by (depth, name), each depth 0 to [`MAX_DEPTH`], the key itself
+//! never listed. Any other line is an error naming the line. `lingo encoders lexicon` writes
+//! it, deterministically; `scripts/check-words.sh` rebuilds it in CI and compares the bytes.
+//!
+//! # Matching a phrase to a label ([`Lexicon::cover`])
+//! Both are split into units: lower case, whitespace-separated words, the articles "the", "a"
+//! and "an" dropped, and the longest run of up to three words that is a key taken as one unit
+//! ("mobile phone"). The phrase covers the label when its units pair one to one with the
+//! label's units, each pair linked: the same word; the phrase word names the label word
+//! (`crimson` names `red` at depth 1: a kind of red); or the label word names the phrase word
+//! (`vessel` for `bowl`: the phrase is more general). The cover's cost ranks matches: 0 for the
+//! same word, 1 for a synonym, 1 + depth for a kind of the label word, 3 + depth for a more
+//! general word, summed over the pairs; the cheapest pairing is kept.
+
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::fmt;
+use std::sync::OnceLock;
+
+use serde::Serialize;
+
+use crate::retrofit::domain;
+use crate::wordnet::{Relation as Pointer, WordNet};
+use crate::words::MAX_KEY_WORDS;
+
+/// The most hypernym steps a name is reached by.
+pub const MAX_DEPTH: u8 = 2;
+
+/// The most units a phrase or label may have for a cover to be searched (pairings are tried
+/// exhaustively: 5! = 120).
+pub const MAX_UNITS: usize = 5;
+
+/// The committed lexicon, compiled in.
+const EMBEDDED: &str = include_str!("../../../models/lexicon.tsv");
+
+/// Words never counted as units.
+const ARTICLES: [&str; 3] = ["the", "a", "an"];
+
+/// How a phrase word names a label word.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Relation {
+    /// The same word.
+    Same,
+    /// Words of one WordNet synset ("grey" for "gray").
+    Synonym,
+    /// The phrase word is a kind of the label word, `depth` hypernym steps below it ("crimson"
+    /// for "red").
+    KindOf,
+    /// The phrase word is more general, the label word `depth` steps below it ("vessel" for
+    /// "bowl").
+    MoreGeneral,
+}
+
+impl fmt::Display for Relation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Relation::Same => "the same word",
+            Relation::Synonym => "a synonym",
+            Relation::KindOf => "a kind of it",
+            Relation::MoreGeneral => "more general",
+        })
+    }
+}
+
+/// One pair of a cover.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Link {
+    /// The phrase's unit.
+    pub phrase: String,
+    /// The label's unit.
+    pub label: String,
+    /// How they relate.
+    pub relation: Relation,
+    /// Hypernym steps between them (0 for the same word and synonyms).
+    pub depth: u8,
+}
+
+impl Link {
+    fn cost(&self) -> u32 {
+        let d = u32::from(self.depth);
+        match self.relation {
+            Relation::Same => 0,
+            Relation::Synonym => 1,
+            Relation::KindOf => 1 + d,
+            Relation::MoreGeneral => 3 + d,
+        }
+    }
+}
+
+impl fmt::Display for Link {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.relation {
+            Relation::Same => write!(f, "{:?}", self.label),
+            _ => write!(f, "{:?} for {:?}: {}", self.phrase, self.label, self.relation),
+        }
+    }
+}
+
+/// A phrase's word-by-word cover of a label.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Cover {
+    /// One link per label unit, in the label's order.
+    pub links: Vec<Link>,
+    /// The sum of the links' costs (lower is closer; 0 only for the same words).
+    pub cost: u32,
+}
+
+impl fmt::Display for Cover {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self.links.iter().filter(|l| l.relation != Relation::Same).map(Link::to_string).collect();
+        if parts.is_empty() {
+            f.write_str("the same words")
+        } else {
+            write!(f, "WordNet: {}", parts.join("; "))
+        }
+    }
+}
+
+/// The lexicon: key -> (name, depth) in ascending (depth, name) order.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Lexicon {
+    names: HashMap<String, Vec<(String, u8)>>,
+    longest: usize,
+}
+
+fn well_formed(key: &str) -> bool {
+    !key.is_empty()
+        && key.split(' ').all(|w| !w.is_empty())
+        && key.split(' ').count() <= MAX_KEY_WORDS
+        && key.chars().all(|c| c == ' ' || c == '-' || c == '\'' || c == '.' || c.is_ascii_lowercase() || c.is_ascii_digit())
+}
+
+impl Lexicon {
+    /// The committed lexicon (models/lexicon.tsv), parsed once.
+    pub fn embedded() -> &'static Lexicon {
+        static LEXICON: OnceLock<Lexicon> = OnceLock::new();
+        // The committed file is checked by this crate's tests and by CI's rebuild.
+        LEXICON.get_or_init(|| Lexicon::parse(EMBEDDED).expect("models/lexicon.tsv is well formed"))
+    }
+
+    /// Parses a lexicon file strictly (any malformed line is an error naming it).
+    pub fn parse(text: &str) -> anyhow::Result<Self> {
+        let mut names = HashMap::new();
+        let mut last: Option<&str> = None;
+        let mut longest = 1;
+        for (i, line) in text.lines().enumerate() {
+            if line.starts_with('#') {
+                continue;
+            }
+            let bad = |what: &str| anyhow::anyhow!("lexicon line {}: {what}: {line:?}", i + 1);
+            let (key, list) = line.split_once('\t').ok_or_else(|| bad("no tab"))?;
+            if !well_formed(key) {
+                return Err(bad("malformed key"));
+            }
+            if last.is_some_and(|l| l >= key) {
+                return Err(bad("keys out of order or repeated"));
+            }
+            last = Some(key);
+            let mut entries: Vec<(String, u8)> = Vec::new();
+            for item in list.split(',') {
+                let (name, depth) = item.rsplit_once(':').ok_or_else(|| bad("a name without its depth"))?;
+                let depth: u8 = depth.parse().map_err(|_| bad("a depth that is not a number"))?;
+                if depth > MAX_DEPTH || !well_formed(name) || name == key {
+                    return Err(bad("a bad name or depth"));
+                }
+                if entries.last().is_some_and(|(n, d)| (*d, n.as_str()) >= (depth, name)) {
+                    return Err(bad("names out of order or repeated"));
+                }
+                entries.push((name.to_string(), depth));
+            }
+            longest = longest.max(key.split(' ').count());
+            names.insert(key.to_string(), entries);
+        }
+        anyhow::ensure!(!names.is_empty(), "the lexicon has no entries");
+        Ok(Lexicon { names, longest })
+    }
+
+    /// Writes entries (key -> names) in the file format, with `comments` first.
+    pub fn format(comments: &[String], entries: &[(String, Vec<(String, u8)>)]) -> String {
+        let mut out = String::new();
+        for c in comments {
+            out.push_str("# ");
+            out.push_str(c);
+            out.push('\n');
+        }
+        for (key, list) in entries {
+            out.push_str(key);
+            out.push('\t');
+            let items: Vec<String> = list.iter().map(|(n, d)| format!("{n}:{d}")).collect();
+            out.push_str(&items.join(","));
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Number of keys.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether there are no keys (never, for a parsed lexicon).
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// The least depth at which `word` names `name` (0 for a synonym), if it does.
+    pub fn names(&self, word: &str, name: &str) -> Option<u8> {
+        self.names.get(word)?.iter().find(|(n, _)| n == name).map(|(_, d)| *d)
+    }
+
+    /// How phrase unit `p` relates to label unit `l`, if at all.
+    pub fn link(&self, p: &str, l: &str) -> Option<Link> {
+        let link = |relation, depth| Some(Link { phrase: p.to_string(), label: l.to_string(), relation, depth });
+        if p == l {
+            return link(Relation::Same, 0);
+        }
+        match (self.names(p, l), self.names(l, p)) {
+            (Some(0), _) | (_, Some(0)) => link(Relation::Synonym, 0),
+            (Some(d), _) => link(Relation::KindOf, d),
+            (None, Some(d)) => link(Relation::MoreGeneral, d),
+            (None, None) => None,
+        }
+    }
+
+    /// `text` as units: lower-case words without articles, the longest key run as one unit.
+    pub fn units(&self, text: &str) -> Vec<String> {
+        let lower = text.to_lowercase();
+        let words: Vec<&str> = lower.split_whitespace().filter(|w| !ARTICLES.contains(w)).collect();
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < words.len() {
+            let n = (2..=self.longest.min(words.len() - i))
+                .rev()
+                .find(|&n| self.names.contains_key(&words[i..i + n].join(" ")))
+                .unwrap_or(1);
+            out.push(words[i..i + n].join(" "));
+            i += n;
+        }
+        out
+    }
+
+    /// The cheapest word-by-word cover of `label` by `phrase`, if every unit of each pairs
+    /// with a linked unit of the other.
+    pub fn cover(&self, phrase: &str, label: &str) -> Option<Cover> {
+        let (p, l) = (self.units(phrase), self.units(label));
+        if p.len() != l.len() || p.is_empty() || p.len() > MAX_UNITS {
+            return None;
+        }
+        // links[i][j]: label unit i with phrase unit j.
+        let links: Vec<Vec<Option<Link>>> = l.iter().map(|lw| p.iter().map(|pw| self.link(pw, lw)).collect()).collect();
+        let mut best: Option<(u32, Vec<usize>)> = None;
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        permute(&mut order, 0, &mut |perm| {
+            let mut cost = 0;
+            for (i, &j) in perm.iter().enumerate() {
+                match &links[i][j] {
+                    Some(link) => cost += link.cost(),
+                    None => return,
+                }
+            }
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                best = Some((cost, perm.to_vec()));
+            }
+        });
+        let (cost, perm) = best?;
+        let links = perm.iter().enumerate().map(|(i, &j)| links[i][j].clone().expect("a linked pair")).collect();
+        Some(Cover { links, cost })
+    }
+}
+
+/// Builds the lexicon's entries from `wn` for the domain below `roots` (see the module
+/// documentation), keys ascending; deterministic.
+pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<(String, u8)>)>> {
+    let d = domain(wn, roots)?;
+    let mut names: BTreeMap<&str, BTreeMap<&str, u8>> = BTreeMap::new();
+    for &s in &d.synsets {
+        // The synset and its hypernyms inside the domain, each at its least depth.
+        let mut reach = vec![(s, 0u8)];
+        let mut seen = HashSet::from([s]);
+        let mut frontier = vec![s];
+        for depth in 1..=MAX_DEPTH {
+            let mut next = Vec::new();
+            for &x in &frontier {
+                for &(r, t) in &wn.synsets[x].pointers {
+                    if r == Pointer::Hypernym && d.in_domain[t] && seen.insert(t) {
+                        next.push(t);
+                        reach.push((t, depth));
+                    }
+                }
+            }
+            frontier = next;
+        }
+        for w in wn.synsets[s].words.iter().filter(|w| well_formed(w)) {
+            let entry = names.entry(w.as_str()).or_default();
+            for &(t, depth) in &reach {
+                for n in wn.synsets[t].words.iter().filter(|n| well_formed(n) && *n != w) {
+                    let e = entry.entry(n.as_str()).or_insert(depth);
+                    *e = (*e).min(depth);
+                }
+            }
+        }
+    }
+    // Synsets outside the domain that hold a domain word: their words are synonyms of it.
+    let domain_words: HashSet<&str> = names.keys().copied().collect();
+    for (s, synset) in wn.synsets.iter().enumerate() {
+        if d.in_domain[s] || !synset.words.iter().any(|w| domain_words.contains(w.as_str())) {
+            continue;
+        }
+        for w in synset.words.iter().filter(|w| well_formed(w)) {
+            let entry = names.entry(w.as_str()).or_default();
+            for n in synset.words.iter().filter(|n| well_formed(n) && *n != w) {
+                entry.entry(n.as_str()).or_insert(0);
+            }
+        }
+    }
+    Ok(names
+        .into_iter()
+        .filter(|(_, list)| !list.is_empty())
+        .map(|(key, list)| {
+            let mut list: Vec<(String, u8)> = list.into_iter().map(|(n, d)| (n.to_string(), d)).collect();
+            list.sort_by(|a, b| (a.1, &a.0).cmp(&(b.1, &b.0)));
+            (key.to_string(), list)
+        })
+        .collect())
+}
+
+/// Calls `f` with every permutation of `v[k..]` (Heap-free recursive swaps; `v` is restored).
+fn permute(v: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+    if k == v.len() {
+        f(v);
+        return;
+    }
+    for i in k..v.len() {
+        v.swap(k, i);
+        permute(v, k + 1, f);
+        v.swap(k, i);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = "# a test lexicon\n\
+        bowl\tvessel:1,container:2\n\
+        crimson\tred:1\n\
+        grey\tgray:0\n\
+        mobile phone\tcellphone:0,phone:2\n\
+        scarlet\tred:0\n\
+        vessel\tcontainer:1\n";
+
+    #[test]
+    fn strict_parse_names_the_line() {
+        let bad = [
+            ("b\tx:0\na\ty:0\n", "out of order"),
+            ("a\tx:3\n", "bad name or depth"),
+            ("a\tx\n", "without its depth"),
+            ("a x\n", "no tab"),
+            ("A\tx:0\n", "malformed key"),
+            ("a\ty:1,x:1\n", "names out of order"),
+            ("a\ta:1\n", "bad name or depth"),
+            ("# only comments\n", "no entries"),
+        ];
+        for (text, what) in bad {
+            let e = Lexicon::parse(text).unwrap_err().to_string();
+            assert!(e.contains(what), "{text:?}: {e}");
+        }
+        let e = Lexicon::parse("# c\nb\tx:0\na\tx:0\n").unwrap_err().to_string();
+        assert!(e.contains("line 3"), "{e}");
+    }
+
+    fn small() -> Lexicon {
+        Lexicon::parse(SMALL).unwrap()
+    }
+
+    #[test]
+    fn covers_pair_every_unit_and_rank_by_cost() {
+        let lex = small();
+        let c = lex.cover("the scarlet bowl", "red bowl").unwrap();
+        assert_eq!((c.cost, c.links[0].relation, c.links[1].relation), (1, Relation::Synonym, Relation::Same));
+        assert_eq!(lex.cover("crimson bowl", "red bowl").unwrap().cost, 2);
+        let general = lex.cover("red vessel", "red bowl").unwrap();
+        assert_eq!((general.links[1].relation, general.cost), (Relation::MoreGeneral, 4));
+        assert_eq!(lex.cover("blue bowl", "red bowl"), None);
+        assert_eq!(lex.cover("red", "red bowl"), None, "every label unit needs a partner");
+        assert_eq!(lex.cover("red bowl cup", "red bowl"), None, "and every phrase unit");
+        assert_eq!(lex.cover("bowl scarlet", "red bowl").unwrap().cost, 1, "any order");
+        assert_eq!(lex.units("A Mobile Phone"), ["mobile phone"]);
+        assert_eq!(lex.cover("grey mobile phone", "gray phone").unwrap().cost, 4);
+        assert_eq!(lex.cover("red bowl", "red bowl").unwrap().to_string(), "the same words");
+        assert_eq!(
+            lex.cover("crimson bowl", "red bowl").unwrap().to_string(),
+            "WordNet: \"crimson\" for \"red\": a kind of it"
+        );
+    }
+
+    #[test]
+    fn the_committed_lexicon_parses_and_knows_the_suite_colours() {
+        let lex = Lexicon::embedded();
+        assert!(lex.len() > 1000);
+        assert!(lex.cover("scarlet crate", "red box").is_some());
+        assert!(lex.cover("blue box", "red box").is_none());
+        assert!(lex.cover("red cube", "red box").is_none());
+    }
+}
