@@ -11,10 +11,14 @@
 //! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
 //! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
 //! the similar-to link goes to a head such as "chromatic", which would make every colour name
-//! every other. A synset outside the domain that holds a domain word adds its words as that
-//! word's synonyms at depth 0 ("hoop" for the shape "ring", through {hoop, ring}): measured, it
-//! raised synonym-swap retrieval from 46.5% to 50.2% and left the held-out distractors as
-//! they were (models/static-encoder.md).
+//! every other. Two more rules, each measured (models/static-encoder.md):
+//! - **Colour modifiers.** A two-part colour compound whose second part is a colour noun
+//!   ("cobalt blue", "olive green", "coal-black", "sky-blue") lends its first word the colours
+//!   the compound names, at least one step down: "cobalt" names "blue", "coal" names "black".
+//! - **Artifacts outside the domain.** An artifact synset outside the domain that holds a
+//!   domain word adds its words as that word's synonyms at depth 0 ("hoop" for the shape
+//!   "ring", through {hoop, ring}). Other synsets are left out: they bring slang and people
+//!   ({jet, green} as a drug, {jade, nag}).
 //!
 //! # File format (`models/lexicon.tsv`, compiled in)
 //! UTF-8 text. Lines starting with `#` are comments (the provenance: the WordNet files' sha256,
@@ -322,16 +326,44 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
             }
         }
     }
-    // Synsets outside the domain that hold a domain word: their words are synonyms of it.
+    // Colour modifiers: a two-part colour compound ("cobalt blue", "coal-black") whose head
+    // is a colour noun lends its first word the names of that head ("cobalt" names "blue"),
+    // at least one step down (the modifier is a kind of the colour, not the colour itself).
+    let mut colour_word = HashSet::new();
+    for s in wn.below(wn.sense("color.n.01")?) {
+        colour_word.extend(wn.synsets[s].words.iter().map(String::as_str));
+    }
+    let mut lent: Vec<(&str, &str, u8)> = Vec::new();
+    for (&key, list) in &names {
+        let parts: Vec<&str> = key.split([' ', '-']).collect();
+        if let [w, x] = parts[..]
+            && colour_word.contains(x)
+            && well_formed(w)
+            && w != x
+            && let Some(&d) = list.get(x)
+        {
+            for (&n, &dn) in list.iter().filter(|(n, _)| colour_word.contains(*n) && **n != w) {
+                lent.push((w, n, dn.max(d).max(1)));
+            }
+        }
+    }
+    for (w, n, d) in lent {
+        let e = names.entry(w).or_default().entry(n).or_insert(d);
+        *e = (*e).min(d);
+    }
+    // Artifacts outside the domain that hold a domain word: their words are synonyms of it
+    // ({hoop, ring}). Other synsets are left out: they bring slang and people ({jet, green}
+    // as a drug, {jade, nag}).
+    let artifact: HashSet<usize> = wn.below(wn.sense("artifact.n.01")?).into_iter().collect();
     let domain_words: HashSet<&str> = names.keys().copied().collect();
     for (s, synset) in wn.synsets.iter().enumerate() {
-        if d.in_domain[s] || !synset.words.iter().any(|w| domain_words.contains(w.as_str())) {
+        if d.in_domain[s] || !artifact.contains(&s) || !synset.words.iter().any(|w| domain_words.contains(w.as_str())) {
             continue;
         }
         for w in synset.words.iter().filter(|w| well_formed(w)) {
             let entry = names.entry(w.as_str()).or_default();
             for n in synset.words.iter().filter(|n| well_formed(n) && *n != w) {
-                entry.entry(n.as_str()).or_insert(0);
+                entry.insert(n.as_str(), 0);
             }
         }
     }
@@ -423,5 +455,11 @@ mod tests {
         assert!(lex.cover("scarlet crate", "red box").is_some());
         assert!(lex.cover("blue box", "red box").is_none());
         assert!(lex.cover("red cube", "red box").is_none());
+        // Colour modifiers and artifacts outside the domain.
+        assert!(lex.cover("coal bowl", "black bowl").is_some());
+        assert!(lex.cover("cobalt cube", "blue cube").is_some());
+        assert!(lex.cover("hoop", "ring").is_some());
+        assert!(lex.cover("jet cup", "green cup").is_none(), "no slang synsets");
+        assert!(lex.cover("yellow bowl", "red bowl").is_none(), "colours stay apart");
     }
 }

@@ -124,16 +124,42 @@ pub struct EmbeddedRelation {
     pub pred_emb: Vec<f32>,
 }
 
-/// Embeds every (reference, predicate) pair of a parse.
+/// Embeds every (reference, predicate) pair of a parse, each phrase as it is. In embedded mode
+/// the daemon takes these vectors as given: the pipeline's canonical references (rule 8,
+/// docs/runtime.md) are the client's to apply, with [`embed_relations_in`].
 pub fn embed_relations(parse: &Parse, encoder: &dyn TextEncoder) -> anyhow::Result<Vec<EmbeddedRelation>> {
+    embed_with(parse, encoder, |phrase| phrase)
+}
+
+/// [`embed_relations`] for a client that knows the scene: each reference is embedded as the
+/// pipeline would embed it in text mode (`lingo_runtime::pipeline::canonical` against the
+/// scene's labels, the moved object `moved` left out when the scene has another object), so
+/// the daemon's goal equals `lingo ground`'s.
+pub fn embed_relations_in(
+    parse: &Parse,
+    encoder: &dyn TextEncoder,
+    scene: &SceneFile,
+    moved: Option<u32>,
+) -> anyhow::Result<Vec<EmbeddedRelation>> {
+    let labels: Vec<Option<&str>> = scene.objects.iter().map(|o| Some(o.label.as_str())).collect();
+    let exclude = moved.and_then(|id| scene.objects.iter().position(|o| o.id == id)).filter(|_| labels.len() > 1);
+    embed_with(parse, encoder, |phrase| lingo_runtime::pipeline::canonical(&labels, phrase, exclude).unwrap_or(phrase))
+}
+
+fn embed_with<'p>(
+    parse: &'p Parse,
+    encoder: &dyn TextEncoder,
+    text: impl Fn(&'p str) -> &'p str,
+) -> anyhow::Result<Vec<EmbeddedRelation>> {
     parse
         .target
         .iter()
         .map(|r| {
+            let t = text(&r.reference);
             Ok(EmbeddedRelation {
                 reference: r.reference.clone(),
                 predicate: r.predicate,
-                ref_emb: encoder.encode(&r.reference).with_context(|| format!("encoding `{}`", r.reference))?,
+                ref_emb: encoder.encode(t).with_context(|| format!("encoding `{t}`"))?,
                 pred_emb: encoder.encode(r.predicate.phrase())?,
             })
         })

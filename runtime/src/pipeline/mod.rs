@@ -26,7 +26,7 @@
 //!    ([`crate::ModelMetadata::size_to_model`]) and a flag on the moved object (rule 2's
 //!    object; none when it is not in the scene); any other model is fed exactly as before.
 //! 8. **Canonical references.** A text reference that the lexicon matches to labels of one
-//!    text ([`Labels::canonical`]: every word names a word of the label, "scarlet hexahedron"
+//!    text ([`canonical`]: every word names a word of the label, "scarlet hexahedron"
 //!    for "red cube") is embedded as that label, so the network sees the words it was trained
 //!    on; a phrase the lexicon matches to no label, or to labels of different texts, is
 //!    embedded as it is and the network's attention decides
@@ -44,7 +44,7 @@ use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 
 pub use cache::EmbeddingCache;
 pub use resolution::{GridReport, Resolution};
-pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score};
+pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score, canonical};
 
 use crate::{
     EncoderSpec, Estimator, GroundOptions, Grounding, NodeGeom, Relation, RuntimeError, Session, StepOutputs, declared_encoder,
@@ -575,10 +575,7 @@ impl Pipeline {
         // Rule 8: canonical references, against the labels (the moved object left out as rule 2
         // leaves it out).
         let excluded = moved_index.filter(|_| options.exclusion && objects.len() > 1);
-        let labels = match options.canonical_references && objects.iter().any(|o| o.label.is_some()) {
-            true => Some(self.labels(scene)?),
-            false => None,
-        };
+        let label_texts: Vec<Option<&str>> = objects.iter().map(|o| o.label).collect();
         let mut embedded = Vec::with_capacity(relations.len());
         for (k, r) in relations.iter().enumerate() {
             embedded.push(match r.embeddings {
@@ -592,7 +589,11 @@ impl Pipeline {
                 }
                 None => (
                     self.embed(
-                        labels.as_ref().and_then(|l| l.canonical(r.reference, excluded)).unwrap_or(r.reference),
+                        options
+                            .canonical_references
+                            .then(|| resolve::canonical(&label_texts, r.reference, excluded))
+                            .flatten()
+                            .unwrap_or(r.reference),
                         || format!("the reference of relation {k}"),
                     )?,
                     self.embed(r.predicate.phrase(), || format!("the predicate of relation {k}"))?,

@@ -227,23 +227,26 @@ impl Labels {
             lexicon: best.cover,
         })
     }
+}
 
-    /// The label text the network should see for reference `phrase`: the label the phrase
-    /// covers when its cheapest covers (the object at `exclude` left out) all carry one label
-    /// text ("scarlet hexahedron" -> "red cube", twins included); `None` when no label is
-    /// covered or the cheapest covers disagree ("the cube" with a red and a blue cube), and
-    /// the phrase itself is embedded.
-    pub fn canonical(&self, phrase: &str, exclude: Option<usize>) -> Option<&str> {
-        let lexicon = Lexicon::embedded();
-        let covers: Vec<(usize, u32)> = (0..self.labels.len())
-            .filter(|i| Some(*i) != exclude)
-            .filter_map(|i| lexicon.cover(phrase, &self.labels[i]).map(|c| (i, c.cost)))
-            .collect();
-        let least = covers.iter().map(|c| c.1).min()?;
-        let mut best = covers.iter().filter(|c| c.1 == least).map(|c| self.labels[c.0].as_str());
-        let first = best.next()?;
-        best.all(|l| l == first).then_some(first)
-    }
+/// The label text the network should see for reference `phrase`, among `labels` (object
+/// order; `None` for an object without one): the label the phrase covers when its cheapest
+/// covers (the object at `exclude` left out) all carry one label text ("scarlet hexahedron" ->
+/// "red cube", twins included); `None` when no label is covered or the cheapest covers
+/// disagree ("the cube" with a red and a blue cube), and the phrase itself is embedded. Only
+/// the texts are read: nothing is encoded.
+pub fn canonical<'a>(labels: &[Option<&'a str>], phrase: &str, exclude: Option<usize>) -> Option<&'a str> {
+    let lexicon = Lexicon::embedded();
+    let covers: Vec<(&'a str, u32)> = labels
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != exclude)
+        .filter_map(|(_, l)| l.and_then(|l| lexicon.cover(phrase, l).map(|c| (l, c.cost))))
+        .collect();
+    let least = covers.iter().map(|c| c.1).min()?;
+    let mut best = covers.iter().filter(|c| c.1 == least).map(|c| c.0);
+    let first = best.next()?;
+    best.all(|l| l == first).then_some(first)
 }
 
 #[cfg(test)]
@@ -329,11 +332,13 @@ mod tests {
         let m = labels.resolve(&enc, "red box", Role::Reference, None, t).unwrap().unwrap();
         assert_eq!((m.id, m.lexicon.map(|c| c.cost)), (1, Some(0)));
         // Canonical text for the network: one label text, or none when covers disagree.
-        assert_eq!(labels.canonical("the scarlet crate", None), Some("red box"));
-        assert_eq!(labels.canonical("scarlet crate", Some(0)), None, "the moved object is left out");
-        assert_eq!(labels.canonical("purple elephant", None), None);
-        let twins = Labels::new(&enc, [(1, "red cube"), (2, "red cube"), (3, "blue cube")]).unwrap();
-        assert_eq!(twins.canonical("scarlet block", None), Some("red cube"));
+        let texts = [Some("red box"), Some("blue box"), Some("green ball"), None];
+        assert_eq!(canonical(&texts, "the scarlet crate", None), Some("red box"));
+        assert_eq!(canonical(&texts, "scarlet crate", Some(0)), None, "the moved object is left out");
+        assert_eq!(canonical(&texts, "purple elephant", None), None);
+        let twins = [Some("red cube"), Some("red cube"), Some("blue cube")];
+        assert_eq!(canonical(&twins, "scarlet block", None), Some("red cube"));
+        assert_eq!(canonical(&twins, "cube", None), None, "covers of two label texts");
     }
 
     #[test]

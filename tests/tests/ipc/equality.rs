@@ -8,7 +8,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use lingo_encoders::load_by_id;
-use lingo_host_tools::ipc::embed::{embed_relations, embed_scene, fill_request, fill_text_request, text_scene};
+use lingo_host_tools::ipc::embed::{embed_relations_in, embed_scene, fill_request, fill_text_request, text_scene};
 use lingo_host_tools::parse::{Parse, Parser as _, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{ErrorCode, GroundReply, GroundClient, ScenePublisher, now_ns};
@@ -68,7 +68,11 @@ impl Asker<'_> {
     fn ask(&mut self, file: &SceneFile, parse: &Parse, source: Source<'_>, text: bool) -> GroundReply {
         let enc = load_by_id(lingo_host_tools::ipc::embed::DEFAULT_ENCODER).unwrap();
         let scene = if text { text_scene(file, None).unwrap() } else { embed_scene(file, enc.as_ref()).unwrap() };
-        let relations = embed_relations(parse, enc.as_ref()).unwrap();
+        let moved = match source {
+            Source::Id(id) => Some(id),
+            Source::Robot | Source::Label(_) => None,
+        };
+        let relations = embed_relations_in(parse, enc.as_ref(), file, moved).unwrap();
         self.sequence += 1;
         let seq = self.sequence;
         self.publisher.publish(|s| scene.fill(seq, now_ns(), s)).unwrap();
