@@ -11,7 +11,10 @@
 //! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
 //! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
 //! the similar-to link goes to a head such as "chromatic", which would make every colour name
-//! every other. Two more rules, each measured (models/static-encoder.md):
+//! every other. Three more rules, each measured (models/static-encoder.md):
+//! - **Compound heads.** A noun compound is a kind of its last word, so every word of its
+//!   synset names that word one step up: "cube" names "hexahedron" through {cube, regular
+//!   hexahedron}.
 //! - **Colour modifiers.** A two-part colour compound whose second part is a colour noun
 //!   ("cobalt blue", "olive green", "coal-black", "sky-blue") lends its first word the colours
 //!   the compound names, at least one step down: "cobalt" names "blue", "coal" names "black".
@@ -326,6 +329,21 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
             }
         }
     }
+    // Compound heads: a noun compound is a kind of its last word ("regular hexahedron" is a
+    // hexahedron), so every word of its synset names that word one step up ("cube" names
+    // "hexahedron" through {cube, regular hexahedron}).
+    for &s in &d.synsets {
+        let synset = &wn.synsets[s];
+        if synset.pos != crate::wordnet::Pos::Noun {
+            continue;
+        }
+        for head in synset.words.iter().filter_map(|w| w.rsplit_once(' ').map(|(_, h)| h)).filter(|h| well_formed(h)) {
+            for w in synset.words.iter().filter(|w| well_formed(w) && w.as_str() != head) {
+                let e = names.entry(w.as_str()).or_default().entry(head).or_insert(1);
+                *e = (*e).min(1);
+            }
+        }
+    }
     // Colour modifiers: a two-part colour compound ("cobalt blue", "coal-black") whose head
     // is a colour noun lends its first word the names of that head ("cobalt" names "blue"),
     // at least one step down (the modifier is a kind of the colour, not the colour itself).
@@ -459,6 +477,7 @@ mod tests {
         assert!(lex.cover("coal bowl", "black bowl").is_some());
         assert!(lex.cover("cobalt cube", "blue cube").is_some());
         assert!(lex.cover("hoop", "ring").is_some());
+        assert_eq!(lex.cover("scarlet hexahedron", "red cube").map(|c| c.links[1].relation), Some(Relation::MoreGeneral));
         assert!(lex.cover("jet cup", "green cup").is_none(), "no slang synsets");
         assert!(lex.cover("yellow bowl", "red bowl").is_none(), "colours stay apart");
     }
