@@ -270,6 +270,35 @@ fn text_output_starts_with_the_goal_and_explains() {
 }
 
 #[test]
+fn a_synonym_match_says_which_label_and_how_in_text_and_json() {
+    // "crimson apple" names the scene's "red apple" through the WordNet lexicon.
+    let instruction = "put the cyan bowl left of the crimson apple";
+    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), instruction]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        stdout.contains("left \"crimson apple\" -> #5 \"red apple\" (WordNet: \"crimson\" for \"red\": a synonym; similarity 0."),
+        "{stdout}"
+    );
+    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--json", instruction]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v["references"][0];
+    assert_eq!((r["id"].as_u64(), r["label"].as_str()), (Some(5), Some("red apple")));
+    assert!(f(&r["similarity"]) > 0.0 && f(&r["similarity"]) <= 1.0, "{r}");
+    let links = r["lexicon"]["links"].as_array().unwrap();
+    assert_eq!(links[0]["phrase"], "crimson");
+    assert_eq!(links[0]["label"], "red");
+    assert_eq!(links[0]["relation"], "synonym");
+    assert_eq!(links[1]["relation"], "same");
+    // An exact label has the same-word cover; a phrase no label covers has no `lexicon` field.
+    assert_eq!(v["source"]["lexicon"]["cost"], 0);
+    let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--json", INSTRUCTION]);
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["references"][0].get("lexicon").is_none(), "\"chocolate\" for \"chocolate bar\" is the cosine's: {v}");
+}
+
+#[test]
 fn the_model_can_come_from_the_environment_and_the_robot_has_no_footprint() {
     let out = lingo_env(
         &[
