@@ -155,7 +155,10 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     assert_eq!(code(&r), ErrorCode::InvalidRequest);
     assert!(r.message.display().contains("unknown options bits 0x2"), "{:?}", r.message);
     // No entropy: the same goal and alternatives, the entropy NaN and flagged; with top_k 0 the
-    // goal alone (no pass over the grid), still the same goal.
+    // goal alone (no pass over the grid), still the same goal. The same scene again with a
+    // fresh timestamp: ten requests under a loaded debug build can outlast the 8 s staleness
+    // limit of scene 1.
+    publisher.publish(|s| scene.fill(2, now_ns(), s)).unwrap();
     use lingo_runtime::ipc::{REPLY_NO_ENTROPY, REQUEST_NO_ENTROPY};
     let no_h = ask(&client, 11, |r| r.options = REQUEST_NO_ENTROPY);
     assert!(no_h.is_ok(), "{:?}", no_h.message);
