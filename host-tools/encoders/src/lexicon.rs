@@ -11,7 +11,7 @@
 //! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
 //! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
 //! the similar-to link goes to a head such as "chromatic", which would make every colour name
-//! every other. Three more rules, each measured (models/static-encoder.md):
+//! every other. Four more rules, each measured (models/static-encoder.md):
 //! - **Compound heads.** A noun compound is a kind of its last word, so every word of its
 //!   synset names that word one step up: "cube" names "hexahedron" through {cube, regular
 //!   hexahedron}.
@@ -21,7 +21,19 @@
 //! - **Artifacts outside the domain.** An artifact synset outside the domain that holds a
 //!   domain word adds its words as that word's synonyms at depth 0 ("hoop" for the shape
 //!   "ring", through {hoop, ring}). Other synsets are left out: they bring slang and people
-//!   ({jet, green} as a drug, {jade, nag}).
+//!   ({jet, green} as a drug, {jade, nag}). Such a synset's compounds name their heads, as
+//!   above ("cellphone" names "phone" through {cellphone, mobile phone}), and the words of its
+//!   direct hyponyms name its words one step up ("dice" names "cube" through {die, dice}
+//!   below {cube, square block}); neither for a word of the domain, whose own sense wins
+//!   ("bowl" of {bowling ball, bowl} names no ball).
+//! - **Colour adjectives.** The satellites of "chromatic" and "achromatic" ("aureate / gilded
+//!   / gilt / gold / golden", "lavender / lilac", "snow-white / snowy"), which the domain
+//!   leaves out (their heads are values of "hue", not of a colour noun): their words name each
+//!   other, and what a colour noun among them names through WordNet's own links ("golden"
+//!   names "yellow" through the colour "gold", "lilac" "purple" through "lavender"); a
+//!   hyphenated word ending in a colour makes the synset's words, and its own first part when
+//!   that is no colour word, name that colour one step up ("snow-white": "snowy" and "snow"
+//!   name "white").
 //!
 //! # File format (`models/lexicon.tsv`, compiled in)
 //! UTF-8 text. Lines starting with `#` are comments (the provenance: the WordNet files' sha256,
@@ -320,15 +332,21 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
             frontier = next;
         }
         for w in wn.synsets[s].words.iter().filter(|w| well_formed(w)) {
-            let entry = names.entry(w.as_str()).or_default();
+            names.entry(w.as_str()).or_default();
             for &(t, depth) in &reach {
                 for n in wn.synsets[t].words.iter().filter(|n| well_formed(n) && *n != w) {
-                    let e = entry.entry(n.as_str()).or_insert(depth);
-                    *e = (*e).min(depth);
+                    offer(&mut names, w, n, depth);
                 }
             }
         }
     }
+    let mut colour_word = HashSet::new();
+    for s in wn.below(wn.sense("color.n.01")?) {
+        colour_word.extend(wn.synsets[s].words.iter().map(String::as_str));
+    }
+    // What the domain's words name through WordNet's own links, before the rules below
+    // infer more: the colour adjectives borrow from these only.
+    let linked = names.clone();
     // Compound heads: a noun compound is a kind of its last word ("regular hexahedron" is a
     // hexahedron), so every word of its synset names that word one step up ("cube" names
     // "hexahedron" through {cube, regular hexahedron}).
@@ -337,20 +355,11 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
         if synset.pos != crate::wordnet::Pos::Noun {
             continue;
         }
-        for head in synset.words.iter().filter_map(|w| w.rsplit_once(' ').map(|(_, h)| h)).filter(|h| well_formed(h)) {
-            for w in synset.words.iter().filter(|w| well_formed(w) && w.as_str() != head) {
-                let e = names.entry(w.as_str()).or_default().entry(head).or_insert(1);
-                *e = (*e).min(1);
-            }
-        }
+        compound_heads(&synset.words, |_| false, &mut names);
     }
     // Colour modifiers: a two-part colour compound ("cobalt blue", "coal-black") whose head
     // is a colour noun lends its first word the names of that head ("cobalt" names "blue"),
     // at least one step down (the modifier is a kind of the colour, not the colour itself).
-    let mut colour_word = HashSet::new();
-    for s in wn.below(wn.sense("color.n.01")?) {
-        colour_word.extend(wn.synsets[s].words.iter().map(String::as_str));
-    }
     let mut lent: Vec<(&str, &str, u8)> = Vec::new();
     for (&key, list) in &names {
         let parts: Vec<&str> = key.split([' ', '-']).collect();
@@ -366,8 +375,7 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
         }
     }
     for (w, n, d) in lent {
-        let e = names.entry(w).or_default().entry(n).or_insert(d);
-        *e = (*e).min(d);
+        offer(&mut names, w, n, d);
     }
     // Artifacts outside the domain that hold a domain word: their words are synonyms of it
     // ({hoop, ring}). Other synsets are left out: they bring slang and people ({jet, green}
@@ -384,7 +392,27 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
                 entry.insert(n.as_str(), 0);
             }
         }
+        // Their compound heads, as for the domain's nouns ({cellphone, mobile phone} makes
+        // "cellphone" name "phone"), but not for the domain's words, whose own sense wins
+        // ("bowl" of {bowling ball, bowl} names no ball).
+        compound_heads(&synset.words, |w| domain_words.contains(w), &mut names);
+        // Their direct hyponyms are kinds of them ({die, dice} below {cube, square block}),
+        // except a hyponym holding a domain word: that is another sense of the word.
+        for &(r, t) in &synset.pointers {
+            let kind = &wn.synsets[t].words;
+            if r != Pointer::Hyponym || kind.iter().any(|w| domain_words.contains(w.as_str())) {
+                continue;
+            }
+            for w in kind.iter().filter(|w| well_formed(w)) {
+                for n in synset.words.iter().filter(|n| well_formed(n) && *n != w) {
+                    offer(&mut names, w, n, 1);
+                }
+            }
+        }
     }
+    // Last, after the colour modifiers (which would read "golden-brown" as "golden" naming
+    // brown) and the artifacts (whose words are those of the domain before this rule).
+    colour_adjectives(wn, &colour_word, &linked, &mut names)?;
     Ok(names
         .into_iter()
         .filter(|(_, list)| !list.is_empty())
@@ -394,6 +422,95 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
             (key.to_string(), list)
         })
         .collect())
+}
+
+/// Records that `word` names `name` at `depth`, unless it does at a lesser depth already.
+fn offer<'w>(names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>, word: &'w str, name: &'w str, depth: u8) {
+    let e = names.entry(word).or_default().entry(name).or_insert(depth);
+    *e = (*e).min(depth);
+}
+
+/// The compound-head rule for one synset's `words`: every word names the last word of each
+/// compound among them one step up, except the words `skip` keeps out.
+fn compound_heads<'w>(words: &'w [String], skip: impl Fn(&str) -> bool, names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>) {
+    for head in words.iter().filter_map(|w| w.rsplit_once(' ').map(|(_, h)| h)).filter(|h| well_formed(h)) {
+        for w in words.iter().filter(|w| well_formed(w) && w.as_str() != head && !skip(w)) {
+            offer(names, w, head, 1);
+        }
+    }
+}
+
+/// The colour adjectives: the satellites of "chromatic" and "achromatic" ("aureate / gilded /
+/// gilt / gold / golden", "lavender / lilac / lilac-colored", "snow-white / snowy"). The
+/// domain leaves them out: their heads are values of "hue", not of a colour noun. Their words
+/// name each other (depth 0), and each colour noun of the synset lends them what WordNet's own
+/// links make it name (not what the compound-head and modifier rules infer): "gold",
+/// the colour, makes "golden" name "yellow", and "lavender" makes "lilac" name "purple". A
+/// hyphenated word ending in a colour noun is a kind of that colour, one step up: "snow-white"
+/// makes "snowy" name "white", and its first part, when no colour word itself, too ("snow").
+fn colour_adjectives<'w>(
+    wn: &'w WordNet,
+    colour_word: &HashSet<&'w str>,
+    linked: &BTreeMap<&'w str, BTreeMap<&'w str, u8>>,
+    names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>,
+) -> anyhow::Result<()> {
+    let mut adjective_words: HashSet<&str> = HashSet::new();
+    let mut modifiers: Vec<(&str, &str)> = Vec::new();
+    for head in ["chromatic.a.03", "achromatic.a.01"] {
+        for &(r, s) in &wn.synsets[wn.sense(head)?].pointers {
+            let synset = &wn.synsets[s];
+            if r != Pointer::Similar || !synset.satellite {
+                continue;
+            }
+            let words: Vec<&str> = synset.words.iter().map(String::as_str).filter(|w| well_formed(w)).collect();
+            adjective_words.extend(words.iter().copied());
+            // What the synset's colour nouns name, each at its least depth.
+            let mut reach: BTreeMap<&str, u8> = BTreeMap::new();
+            let mut reached = |n: &'w str, d: u8| {
+                if d <= MAX_DEPTH && colour_word.contains(n) {
+                    let e = reach.entry(n).or_insert(d);
+                    *e = (*e).min(d);
+                }
+            };
+            for &w in &words {
+                if colour_word.contains(w) {
+                    for (&n, &d) in linked.get(w).into_iter().flatten() {
+                        reached(n, d);
+                    }
+                }
+                if let Some((x, tail)) = w.rsplit_once('-')
+                    && colour_word.contains(tail)
+                {
+                    reached(tail, 1);
+                    for (&n, &d) in linked.get(tail).into_iter().flatten() {
+                        reached(n, d + 1);
+                    }
+                    if well_formed(x) && !colour_word.contains(x) {
+                        modifiers.push((x, tail));
+                    }
+                }
+            }
+            for &w in &words {
+                for &n in words.iter().filter(|&&n| n != w) {
+                    offer(names, w, n, 0);
+                }
+                for (&n, &d) in reach.iter().filter(|(n, _)| **n != w) {
+                    offer(names, w, n, d);
+                }
+            }
+        }
+    }
+    // The first part of "snow-white" is a kind of white, unless it is a colour word itself
+    // ("rust" of "rust-red" has its own synset, {rust, rusty, rust-brown}).
+    for (x, tail) in modifiers.into_iter().filter(|(x, _)| !adjective_words.contains(x)) {
+        offer(names, x, tail, 1);
+        for (&n, &d) in linked.get(tail).into_iter().flatten() {
+            if d < MAX_DEPTH && colour_word.contains(n) {
+                offer(names, x, n, d + 1);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Calls `f` with every permutation of `v[k..]` (Heap-free recursive swaps; `v` is restored).
@@ -480,5 +597,26 @@ mod tests {
         assert_eq!(lex.cover("scarlet hexahedron", "red cube").map(|c| c.links[1].relation), Some(Relation::MoreGeneral));
         assert!(lex.cover("jet cup", "green cup").is_none(), "no slang synsets");
         assert!(lex.cover("yellow bowl", "red bowl").is_none(), "colours stay apart");
+    }
+
+    #[test]
+    fn colour_adjectives_and_artifact_kinds_and_heads_cover_the_issue_examples() {
+        let lex = Lexicon::embedded();
+        // Issue 13's examples: "golden block" for "yellow cube", "violet tin" for "purple can".
+        assert!(lex.cover("golden block", "yellow cube").is_some());
+        assert!(lex.cover("violet tin", "purple can").is_some());
+        // "violet" is a synonym of the adjective "purple", only a kind of blue through the
+        // compound {violet, reddish blue}: purple is the cheaper cover.
+        let purple = lex.cover("violet cube", "purple cube").unwrap().cost;
+        assert!(purple < lex.cover("violet cube", "blue cube").map_or(u32::MAX, |c| c.cost));
+        assert!(lex.cover("lilac bowl", "purple bowl").is_some(), "through the colour lavender");
+        assert!(lex.cover("snowy cup", "white cup").is_some() && lex.cover("snow cup", "white cup").is_some());
+        assert!(lex.cover("rust ring", "brown ring").is_some(), "{{rust, rusty, rust-brown}}");
+        assert!(lex.cover("dice", "cube").is_some(), "{{die, dice}} below {{cube, square block}}");
+        assert!(lex.cover("red cellphone", "red phone").is_some(), "{{cellphone, mobile phone}}");
+        // The guards: another sense of a domain word, and inferred names not borrowed.
+        assert!(lex.cover("bowl", "ball").is_none() && lex.cover("ball", "bowl").is_none());
+        assert!(lex.cover("blue hat", "purple hat").is_none());
+        assert!(lex.cover("golden cup", "brown cup").is_none(), "golden-brown lends golden nothing");
     }
 }
