@@ -20,9 +20,13 @@ use crate::common::{self, CLIENT};
 /// A grid small enough for debug builds, the same on both sides.
 const GRID: (u16, u16) = (128, 64);
 /// Episodes per task (20 tasks); some are refused by `lingo ground` (a synonym below the
-/// similarity threshold), and at least [`MIN_COMPARED`] must be compared.
-const PER_TASK: u32 = 12;
-const MIN_COMPARED: usize = 200;
+/// similarity threshold), and at least [`MIN_COMPARED`] must be compared. Each case is a
+/// `lingo ground` process and two daemon requests, about 4 s in a debug build: 12 per task
+/// took 20 minutes of CI's 2-core run.
+const PER_TASK: u32 = 6;
+const MIN_COMPARED: usize = 100;
+/// `lingo ground` processes run at once (the daemon is asked afterwards, one case at a time).
+const GROUND_JOBS: usize = 2;
 
 fn shipped_model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/lingo-default.onnx")
@@ -150,10 +154,19 @@ fn the_daemon_in_embedded_and_text_mode_equals_lingo_ground_bit_for_bit() {
             cases.push((format!("{} #{}", task.name(), ep.index), path, ep.instruction.clone()));
         }
     }
+    // The reports first, GROUND_JOBS processes at a time, in case order.
+    let chunk = cases.len().div_ceil(GROUND_JOBS);
+    let reports: Vec<Option<serde_json::Value>> = std::thread::scope(|scope| {
+        let jobs: Vec<_> = cases
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().map(|(_, path, i)| lingo_ground(path, i)).collect::<Vec<_>>()))
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().expect("a lingo ground job panicked")).collect()
+    });
     let (mut compared, mut by_label, mut refused) = (0usize, 0usize, Vec::new());
     let mut families = std::collections::BTreeSet::new();
-    for (i, (name, path, instruction)) in cases.iter().enumerate() {
-        let Some(report) = lingo_ground(path, instruction) else {
+    for (i, ((name, path, instruction), report)) in cases.iter().zip(reports).enumerate() {
+        let Some(report) = report else {
             assert!(i > 0, "lingo ground refused the README example");
             refused.push(name.clone());
             continue;
