@@ -309,9 +309,12 @@ impl Lexicon {
     }
 }
 
+/// One key of the lexicon and the words it names, each with its depth.
+pub type Entry = (String, Vec<(String, u8)>);
+
 /// Builds the lexicon's entries from `wn` for the domain below `roots` (see the module
 /// documentation), keys ascending; deterministic.
-pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<(String, u8)>)>> {
+pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
     let d = domain(wn, roots)?;
     let mut names: BTreeMap<&str, BTreeMap<&str, u8>> = BTreeMap::new();
     for &s in &d.synsets {
@@ -426,7 +429,12 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<(String, Vec<
 
 /// Records that `word` names `name` at `depth`, unless it does at a lesser depth already.
 fn offer<'w>(names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>, word: &'w str, name: &'w str, depth: u8) {
-    let e = names.entry(word).or_default().entry(name).or_insert(depth);
+    least(names.entry(word).or_default(), name, depth);
+}
+
+/// Keeps the least depth of `name` in `list`.
+fn least<'w>(list: &mut BTreeMap<&'w str, u8>, name: &'w str, depth: u8) {
+    let e = list.entry(name).or_insert(depth);
     *e = (*e).min(depth);
 }
 
@@ -468,8 +476,7 @@ fn colour_adjectives<'w>(
             let mut reach: BTreeMap<&str, u8> = BTreeMap::new();
             let mut reached = |n: &'w str, d: u8| {
                 if d <= MAX_DEPTH && colour_word.contains(n) {
-                    let e = reach.entry(n).or_insert(d);
-                    *e = (*e).min(d);
+                    least(&mut reach, n, d);
                 }
             };
             for &w in &words {
