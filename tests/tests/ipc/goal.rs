@@ -124,7 +124,9 @@ fn code(r: &GroundReply) -> ErrorCode {
 #[test]
 fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     let prefix = common::prefix("bad");
-    let mut daemon = common::daemon(&prefix, 8_000);
+    // A staleness limit far above what a loaded debug build takes between two requests (CI once
+    // saw scene 1 outlive an 8 s limit by request 8), and a stale case far above the limit.
+    let mut daemon = common::daemon(&prefix, 120_000);
     let ep = common::endpoint(&prefix, "test-bad-payloads");
     let client = GroundClient::new(&ep).unwrap();
     let publisher = ScenePublisher::new(&ep).unwrap();
@@ -156,8 +158,7 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
     assert!(r.message.display().contains("unknown options bits 0x2"), "{:?}", r.message);
     // No entropy: the same goal and alternatives, the entropy NaN and flagged; with top_k 0 the
     // goal alone (no pass over the grid), still the same goal. The same scene again with a
-    // fresh timestamp: ten requests under a loaded debug build can outlast the 8 s staleness
-    // limit of scene 1.
+    // fresh timestamp, so that the later requests never lean on scene 1's age.
     publisher.publish(|s| scene.fill(2, now_ns(), s)).unwrap();
     use lingo_runtime::ipc::{REPLY_NO_ENTROPY, REQUEST_NO_ENTROPY};
     let no_h = ask(&client, 11, |r| r.options = REQUEST_NO_ENTROPY);
@@ -180,7 +181,7 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
         (|s| s.objects[1].center = [f32::NAN, 0.1], ErrorCode::InvalidScene, ""),
         (|s| s.feature_dim = 100, ErrorCode::DimensionMismatch, ""),
         (|s| s.encoder_id.set("hash-v1-d192").unwrap(), ErrorCode::UnknownEncoder, ""),
-        (|s| s.timestamp_ns -= 10_000_000_000, ErrorCode::StaleScene, ""),
+        (|s| s.timestamp_ns -= 3_600_000_000_000, ErrorCode::StaleScene, "over the 120.000 s limit"),
         // The resolution contract (docs/ground.md, "Grid and resolution"): a workspace beyond the
         // model's frame range, and cells (the test grid's 1.56 cm) wider than an object.
         (
@@ -270,7 +271,7 @@ fn ask_text(client: &GroundClient, seq: u64, edit: impl Fn(&mut GroundRequest)) 
 fn every_bad_text_payload_gets_its_code_and_the_daemon_keeps_serving() {
     use lingo_runtime::ipc::FixedStr;
     let prefix = common::prefix("badtext");
-    let mut daemon = common::daemon(&prefix, 8_000);
+    let mut daemon = common::daemon(&prefix, 120_000);
     let ep = common::endpoint(&prefix, "test-bad-text");
     let client = GroundClient::new(&ep).unwrap();
     let publisher = ScenePublisher::new(&ep).unwrap();
