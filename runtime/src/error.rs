@@ -216,6 +216,14 @@ pub enum RuntimeError {
         /// Nodes in the scene.
         nodes: usize,
     },
+    /// [`crate::Session::step_among`] named a node the scene lacks (`node`), or kept no object
+    /// once the excluded one was left out (`node` is `None`).
+    BadRestriction {
+        /// The node out of range, if that was the fault.
+        node: Option<usize>,
+        /// Nodes in the scene.
+        nodes: usize,
+    },
     /// More relation steps than a combination can hold.
     TooManySteps {
         /// The limit (`lingo_core::MAX_STEPS`).
@@ -360,6 +368,12 @@ impl fmt::Display for RuntimeError {
             ),
             E::BadExclusion { node, nodes } => {
                 write!(f, "object {node} cannot be excluded: the scene has {nodes} objects")
+            }
+            E::BadRestriction { node: Some(node), nodes } => {
+                write!(f, "a step cannot be restricted to object {node}: the scene has {nodes} objects")
+            }
+            E::BadRestriction { node: None, .. } => {
+                f.write_str("a step restricted to no object besides the moved one has nothing to refer to")
             }
             E::TooManySteps { max } => write!(f, "at most {max} relation steps are supported"),
             E::UnknownEdgePredicate { name } => {

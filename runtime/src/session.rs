@@ -246,33 +246,51 @@ impl<'e> Session<'e> {
 
     /// Runs the next relation step, conditioned on the steps before it.
     pub fn step(&mut self, relation: Relation<'_>) -> Result<&StepRecord, RuntimeError> {
+        self.step_among(relation, None)
+    }
+
+    /// [`Session::step`] with the step's reference mixture restricted to the objects `among`
+    /// (object indices), when given: the other components are dropped and the kept weights
+    /// renormalised, as [`Session::exclude_reference`] does for the moved object (which stays
+    /// out either way). The network runs on every node and its state carries forward unchanged;
+    /// only the mixture this step adds to the product changes. The pipeline passes the objects
+    /// whose label the lexicon matched to the reference (docs/runtime.md, rule 9). An empty
+    /// restriction, or one naming only the excluded object or a node out of range, is an error
+    /// ([`RuntimeError::BadRestriction`]), and no step is run.
+    pub fn step_among(&mut self, relation: Relation<'_>, among: Option<&[usize]>) -> Result<&StepRecord, RuntimeError> {
         let step = self.steps.len();
         if step >= MAX_STEPS {
             return Err(RuntimeError::TooManySteps { max: MAX_STEPS });
+        }
+        let n = self.centres.len();
+        if let Some(&node) = among.and_then(|a| a.iter().find(|&&j| j >= n)) {
+            return Err(RuntimeError::BadRestriction { node: Some(node), nodes: n });
+        }
+        let idx: Vec<usize> =
+            (0..n).filter(|j| Some(*j) != self.exclude && among.is_none_or(|a| a.contains(j))).collect();
+        if idx.is_empty() {
+            return Err(RuntimeError::BadRestriction { node: None, nodes: n });
         }
         let start = Instant::now();
         let outputs =
             self.estimator.run_step(&self.graph, relation.ref_emb, relation.pred_emb, &self.state, step)?;
         let mpu = self.estimator.metadata().metres_per_unit;
-        let mixture = match self.exclude {
-            None => to_mixture(&outputs, &self.centres, mpu, step)?,
-            Some(ex) => {
-                let keep = |j: &usize| *j != ex;
-                let idx: Vec<usize> = (0..self.centres.len()).filter(keep).collect();
-                // Renormalise the kept log-weights (log-sum-exp, shifted by the largest).
-                let top = idx.iter().map(|&j| outputs.log_w[j]).fold(f32::NEG_INFINITY, f32::max);
-                let lse = top + idx.iter().map(|&j| (outputs.log_w[j] - top).exp()).sum::<f32>().ln();
-                let kept = StepOutputs {
-                    log_w: idx.iter().map(|&j| outputs.log_w[j] - lse).collect(),
-                    mu_d: idx.iter().map(|&j| outputs.mu_d[j]).collect(),
-                    sigma_d: idx.iter().map(|&j| outputs.sigma_d[j]).collect(),
-                    direction: idx.iter().map(|&j| outputs.direction[j]).collect(),
-                    kappa: idx.iter().map(|&j| outputs.kappa[j]).collect(),
-                    state: Vec::new(),
-                };
-                let centres: Vec<Point> = idx.iter().map(|&j| self.centres[j]).collect();
-                to_mixture(&kept, &centres, mpu, step)?
-            }
+        let mixture = if idx.len() == n {
+            to_mixture(&outputs, &self.centres, mpu, step)?
+        } else {
+            // Renormalise the kept log-weights (log-sum-exp, shifted by the largest).
+            let top = idx.iter().map(|&j| outputs.log_w[j]).fold(f32::NEG_INFINITY, f32::max);
+            let lse = top + idx.iter().map(|&j| (outputs.log_w[j] - top).exp()).sum::<f32>().ln();
+            let kept = StepOutputs {
+                log_w: idx.iter().map(|&j| outputs.log_w[j] - lse).collect(),
+                mu_d: idx.iter().map(|&j| outputs.mu_d[j]).collect(),
+                sigma_d: idx.iter().map(|&j| outputs.sigma_d[j]).collect(),
+                direction: idx.iter().map(|&j| outputs.direction[j]).collect(),
+                kappa: idx.iter().map(|&j| outputs.kappa[j]).collect(),
+                state: Vec::new(),
+            };
+            let centres: Vec<Point> = idx.iter().map(|&j| self.centres[j]).collect();
+            to_mixture(&kept, &centres, mpu, step)?
         };
         let elapsed = start.elapsed();
         self.state.clone_from(&outputs.state);

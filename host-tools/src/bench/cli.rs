@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::dataset;
 use super::eval::{TaskResult, comparison_table, depth_table, evaluate, table};
 use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
-use super::lingo::{Lingo, default_model_path};
+use super::lingo::{Lingo, Switches, default_model_path};
 use super::plot::plot_depths;
 use super::task::{Split, Task};
 use crate::encoders::TextEncoder;
@@ -99,6 +99,11 @@ struct EvalArgs {
     /// it to one label text (rule 8 of the pipeline off), to measure what that rule is worth.
     #[arg(long)]
     no_canonical_references: bool,
+    /// lingo grounder: let the network's attention weigh every object in a step whose reference
+    /// the lexicon matched to one label text (rule 9 of the pipeline off), to measure what
+    /// keeping only that label's objects is worth.
+    #[arg(long)]
+    no_pinned_references: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -179,9 +184,7 @@ pub(super) fn grounders<'a>(
     names: &[&str],
     enc: Option<&'a dyn TextEncoder>,
     model: Option<&std::path::Path>,
-    containment: bool,
-    exclusion: bool,
-    canonical: bool,
+    switches: Switches,
 ) -> anyhow::Result<Vec<Box<dyn Grounder + 'a>>> {
     let mut out: Vec<Box<dyn Grounder + 'a>> = Vec::new();
     for name in names {
@@ -190,7 +193,7 @@ pub(super) fn grounders<'a>(
             "rules" => Box::new(Rules::new(enc.context("the rules grounder's encoder")?)),
             "lingo" => {
                 let path = model.map_or_else(default_model_path, std::path::Path::to_path_buf);
-                Box::new(Lingo::load(&path)?.with_containment(containment).with_exclusion(exclusion).with_canonical_references(canonical))
+                Box::new(Lingo::load(&path)?.with_switches(switches))
             }
             other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
         });
@@ -225,7 +228,17 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), !a.no_containment, !a.no_exclusion, !a.no_canonical_references)?;
+    let grounders = grounders(
+        &names,
+        enc.as_deref(),
+        a.model.as_deref(),
+        Switches {
+            containment: !a.no_containment,
+            exclusion: !a.no_exclusion,
+            canonical_references: !a.no_canonical_references,
+            pinned_references: !a.no_pinned_references,
+        },
+    )?;
     if a.against.is_some() && grounders.len() != 1 {
         bail!("--against compares one grounder with its record; name one grounder");
     }

@@ -13,6 +13,35 @@ pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 use super::episode::Episode;
 use super::grounder::Grounder;
 
+/// Which of the pipeline's placement rules the `lingo` grounder applies (docs/runtime.md, "The
+/// grounding pipeline"); each is [`PlacementOptions`]'s switch of the same name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Switches {
+    /// Rule 5: an "in" relation restricts the goal to centres where the footprint fits inside
+    /// the container (off: the whole table, as the estimator alone).
+    pub containment: bool,
+    /// Rule 2: the moved object is left out of the references (off: the network decides, to
+    /// measure whether an estimator-v2 model learned it).
+    pub exclusion: bool,
+    /// Rule 8: a reference the lexicon matches to one label text is embedded as that label.
+    pub canonical_references: bool,
+    /// Rule 9: such a step's mixture keeps only the objects with that label.
+    pub pinned_references: bool,
+}
+
+impl Default for Switches {
+    /// Every rule on, as in [`PlacementOptions::default`].
+    fn default() -> Self {
+        let o = PlacementOptions::default();
+        Switches {
+            containment: o.containment,
+            exclusion: o.exclusion,
+            canonical_references: o.canonical_references,
+            pinned_references: o.pinned_references,
+        }
+    }
+}
+
 /// The trained estimator as a suite grounder.
 #[derive(Debug)]
 pub struct Lingo {
@@ -31,24 +60,14 @@ impl Lingo {
         Ok(Lingo { pipeline, options })
     }
 
-    /// Whether an "in" relation restricts the goal to centres where the footprint fits inside
-    /// the container (default true; false searches the whole table, as the estimator alone).
-    pub fn with_containment(mut self, contain: bool) -> Self {
-        self.options.containment = contain;
-        self
-    }
-
-    /// Whether the moved object is left out of the references (default true; false leaves it
-    /// to the network, to measure whether an estimator-v2 model learned it).
-    pub fn with_exclusion(mut self, exclude: bool) -> Self {
-        self.options.exclusion = exclude;
-        self
-    }
-
-    /// Whether a reference phrase the lexicon matches to one label text is embedded as that
-    /// label (default true; false embeds every phrase as it is).
-    pub fn with_canonical_references(mut self, canonical: bool) -> Self {
-        self.options.canonical_references = canonical;
+    /// The grounder with the pipeline's rules switched as `switches` says (every one on by
+    /// default; off only to measure what a rule is worth).
+    pub fn with_switches(mut self, switches: Switches) -> Self {
+        let Switches { containment, exclusion, canonical_references, pinned_references } = switches;
+        self.options.containment = containment;
+        self.options.exclusion = exclusion;
+        self.options.canonical_references = canonical_references;
+        self.options.pinned_references = pinned_references;
         self
     }
 

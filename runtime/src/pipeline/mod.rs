@@ -145,6 +145,10 @@ pub struct PlacementOptions {
     /// Whether a text reference that the lexicon matches to one label text is embedded as that
     /// label (rule 8). Off, the phrase itself is embedded; for measuring, not for use.
     pub canonical_references: bool,
+    /// Whether a step whose reference the lexicon matched to one label text (rule 8) keeps only
+    /// the objects with that label in its mixture (rule 9). Off, the network's attention alone
+    /// weighs the objects; for measuring, not for use.
+    pub pinned_references: bool,
     /// Threads for the goal search's mass pass, 0 for one per core
     /// ([`crate::GroundOptions::threads`]); the same bits for every count.
     pub threads: usize,
@@ -165,6 +169,7 @@ impl Default for PlacementOptions {
             exclusion: true,
             min_similarity: DEFAULT_MIN_SIMILARITY,
             canonical_references: true,
+            pinned_references: true,
             threads: 0,
             entropy: true,
         }
@@ -577,7 +582,15 @@ impl Pipeline {
         let excluded = moved_index.filter(|_| options.exclusion && objects.len() > 1);
         let label_texts: Vec<Option<&str>> = objects.iter().map(|o| o.label).collect();
         let mut embedded = Vec::with_capacity(relations.len());
+        // Rule 9: the objects a step's mixture keeps, when its reference phrase was matched
+        // (rule 8), whether or not the caller embedded the phrase itself.
+        let mut pinned: Vec<Option<Vec<usize>>> = Vec::with_capacity(relations.len());
         for (k, r) in relations.iter().enumerate() {
+            let canon =
+                options.canonical_references.then(|| resolve::canonical(&label_texts, r.reference, excluded)).flatten();
+            pinned.push(canon.filter(|_| options.pinned_references).map(|c| {
+                (0..objects.len()).filter(|&i| Some(i) != excluded && label_texts[i] == Some(c)).collect()
+            }));
             embedded.push(match r.embeddings {
                 Some((re, pe)) => {
                     for v in [re, pe] {
@@ -589,11 +602,7 @@ impl Pipeline {
                 }
                 None => (
                     self.embed(
-                        options
-                            .canonical_references
-                            .then(|| resolve::canonical(&label_texts, r.reference, excluded))
-                            .flatten()
-                            .unwrap_or(r.reference),
+                        canon.unwrap_or(r.reference),
                         || format!("the reference of relation {k}"),
                     )?,
                     self.embed(r.predicate.phrase(), || format!("the predicate of relation {k}"))?,
@@ -630,16 +639,17 @@ impl Pipeline {
             session.exclude_reference(i)?;
         }
         let mut steps = Vec::with_capacity(relations.len());
-        for (ref_emb, pred_emb) in &embedded {
-            let rec = session.step(Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] })?;
-            // Rule 3: attention, the first of equal maxima winning.
+        for ((ref_emb, pred_emb), among) in embedded.iter().zip(&pinned) {
+            let among = among.as_deref();
+            let rec = session.step_among(Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] }, among)?;
+            // Rule 3: attention, the first of equal maxima winning (among rule 9's objects).
             let (attended, log_w) = rec
                 .outputs
                 .log_w
                 .iter()
                 .copied()
                 .enumerate()
-                .filter(|(i, _)| Some(*i) != excluded)
+                .filter(|(i, _)| Some(*i) != excluded && among.is_none_or(|a| a.contains(i)))
                 .fold((0, f32::NEG_INFINITY), |b, (i, w)| if w > b.1 { (i, w) } else { b });
             steps.push(PlacedStep {
                 outputs: rec.outputs.clone(),

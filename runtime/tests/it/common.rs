@@ -83,3 +83,14 @@ pub(crate) fn scene7() -> Scene {
 pub(crate) fn scene1() -> Scene {
     Scene::from_objects(default_workspace(), &[object(1, [0.4, 0.3], [0.05, 0.05])]).expect("scene")
 }
+
+/// A pipeline over `net`'s file, with a hash encoder of the model's dimension (and that encoder).
+pub(crate) fn pipeline(net: &Network) -> (lingo_runtime::Pipeline, lingo_encoders::HashEncoder) {
+    use lingo_encoders::{HashEncoder, TextEncoder};
+    let enc = HashEncoder::new(D_IN).expect("encoder");
+    let mut info = info();
+    info.encoder_id = enc.id().to_string();
+    let bytes = onnx::model_bytes(net, &info).expect("bytes");
+    let est = lingo_runtime::Estimator::from_bytes(&bytes, EncoderSpec { id: enc.id(), dim: D_IN }).expect("load");
+    (lingo_runtime::Pipeline::new(est, Box::new(HashEncoder::new(D_IN).expect("encoder"))).expect("pipeline"), enc)
+}

@@ -2,11 +2,11 @@
 //! agree, the geometry a caller gives is checked, and the pipeline feeds each object's size
 //! in model units and the moved flag on the moved object's node.
 
-use lingo_encoders::{HashEncoder, TextEncoder};
+use lingo_encoders::TextEncoder;
 use lingo_export::SplitMix64;
 use lingo_runtime::core::{Aabb, Predicate, Vector, default_workspace};
 use lingo_runtime::{
-    Estimator, Moved, NODE_GEOM_KEY, NodeGeom, ObjectInput, ObjectRef, Pipeline, PlacementOptions, RelationInput,
+    Estimator, Moved, NODE_GEOM_KEY, NodeGeom, ObjectInput, ObjectRef, PlacementOptions, RelationInput,
     RuntimeError, SceneInput, Session,
 };
 use tract_onnx::pb::ModelProto;
@@ -135,19 +135,9 @@ fn geometry_is_required_by_node_geom_models_only_and_checked() {
     session(&geom, Some(&g)).expect("a zero size and one moved node");
 }
 
-/// A pipeline over an estimator-v2 model, with a hash encoder of the model's dimension.
-fn pipeline(net: &lingo_export::Network) -> (Pipeline, HashEncoder) {
-    let enc = HashEncoder::new(D_IN).expect("encoder");
-    let mut info = common::info();
-    info.encoder_id = enc.id().to_string();
-    let bytes = lingo_export::onnx::model_bytes(net, &info).expect("bytes");
-    let est = Estimator::from_bytes(&bytes, lingo_runtime::EncoderSpec { id: enc.id(), dim: D_IN }).expect("load");
-    (Pipeline::new(est, Box::new(HashEncoder::new(D_IN).expect("encoder"))).expect("pipeline"), enc)
-}
-
 #[test]
 fn the_pipeline_feeds_sizes_in_model_units_and_flags_the_moved_object() {
-    let (p, enc) = pipeline(&common::geom_network(&["in", "near"], 5));
+    let (p, enc) = common::pipeline(&common::geom_network(&["in", "near"], 5));
     let labels = ["brown box", "red cube", "blue ring", "green bowl", "gray cube", "cyan ring", "yellow bowl"];
     let b = boxes();
     let objects: Vec<ObjectInput<'_>> = common::scene7()
@@ -224,7 +214,7 @@ fn the_pipeline_feeds_sizes_in_model_units_and_flags_the_moved_object() {
 fn a_plain_model_through_the_pipeline_ignores_geometry() {
     // The same seed without the option: the pipeline feeds it the format-1 inputs, and its
     // outputs do not depend on the sizes beyond what the boxes' centres and edges say.
-    let (p, _) = pipeline(&common::network(&["in", "near"], 5));
+    let (p, _) = common::pipeline(&common::network(&["in", "near"], 5));
     assert!(!p.estimator().metadata().node_geom);
     let objects = [
         ObjectInput { id: 1, center: [0.2, 0.2], size: [0.05, 0.05], label: Some("red cube"), feature: None },

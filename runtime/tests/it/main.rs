@@ -6,4 +6,5 @@ mod contract;
 mod geometry;
 mod layout;
 mod parity;
+mod pinning;
 mod session;

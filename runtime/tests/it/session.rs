@@ -183,3 +183,42 @@ fn steps_do_not_depend_on_earlier_steps_across_sizes_and_edge_free_scenes() {
         }
     }
 }
+
+#[test]
+fn a_restricted_step_keeps_only_the_named_objects_renormalised_and_the_state_is_the_networks() {
+    let est = estimator(&["in", "near"]);
+    let scene = common::scene7();
+    let x = Inputs::new(7, 2);
+    let rels = x.relations();
+    let centres: Vec<Point> = scene.boxes().iter().map(Aabb::center).collect();
+    let mut full = Session::new(&est, &scene, &x.features).expect("session");
+    let mut pinned = Session::new(&est, &scene, &x.features).expect("session");
+    pinned.exclude_reference(4).expect("exclude");
+    // Nodes 2, 4 and 5 named; 4 is the excluded one, so 2 and 5 are kept.
+    let a = full.step(rels[0]).expect("step").clone();
+    let b = pinned.step_among(rels[0], Some(&[5, 4, 2])).expect("step").clone();
+    assert_eq!(a.outputs, b.outputs, "the network runs on every node, as without the restriction");
+    let kept: Vec<Point> = b.mixture.components().iter().map(|c| c.center()).collect();
+    assert_eq!(kept, vec![centres[2], centres[5]]);
+    let lse = (a.outputs.log_w[2].exp() + a.outputs.log_w[5].exp()).ln();
+    for (c, j) in b.mixture.components().iter().zip([2, 5]) {
+        assert!((c.log_weight() - (a.outputs.log_w[j] - lse)).abs() < 1e-5, "{} vs {}", c.log_weight(), a.outputs.log_w[j]);
+    }
+    // The next step sees the same state: the restriction changes the mixture, not the network.
+    assert_eq!(full.step(rels[1]).expect("step").outputs, pinned.step(rels[1]).expect("step").outputs);
+    // None is the plain step, bit for bit.
+    let mut c = Session::new(&est, &scene, &x.features).expect("session");
+    assert_eq!(c.step_among(rels[0], None).expect("step").mixture, a.mixture);
+
+    // A node out of range, an empty set, or only the excluded node: errors, and no step is added.
+    let mut bad = Session::new(&est, &scene, &x.features).expect("session");
+    bad.exclude_reference(4).expect("exclude");
+    let e = bad.step_among(rels[0], Some(&[1, 7])).unwrap_err();
+    assert!(matches!(e, RuntimeError::BadRestriction { node: Some(7), nodes: 7 }), "{e}");
+    assert!(e.to_string().contains("object 7: the scene has 7 objects"), "{e}");
+    for among in [&[][..], &[4][..]] {
+        let e = bad.step_among(rels[0], Some(among)).unwrap_err();
+        assert!(matches!(e, RuntimeError::BadRestriction { node: None, nodes: 7 }), "{e}");
+    }
+    assert!(bad.steps().is_empty());
+}
