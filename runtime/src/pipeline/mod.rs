@@ -31,6 +31,11 @@
 //!    on; a phrase the lexicon matches to no label, or to labels of different texts, is
 //!    embedded as it is and the network's attention decides
 //!    ([`PlacementOptions::canonical_references`]).
+//! 9. **Pinned references.** A step whose reference phrase rule 8 matched to one label text
+//!    keeps only the objects with that label in its mixture ([`Session::step_among`]; twins
+//!    included, the moved object out), whether or not the caller embedded the phrase; the
+//!    network runs on every node and its state is its own
+//!    ([`PlacementOptions::pinned_references`]).
 
 mod cache;
 pub mod resolution;
