@@ -94,3 +94,20 @@ pub(crate) fn pipeline(net: &Network) -> (lingo_runtime::Pipeline, lingo_encoder
     let est = lingo_runtime::Estimator::from_bytes(&bytes, EncoderSpec { id: enc.id(), dim: D_IN }).expect("load");
     (lingo_runtime::Pipeline::new(est, Box::new(HashEncoder::new(D_IN).expect("encoder"))).expect("pipeline"), enc)
 }
+
+/// [`scene7`]'s objects as pipeline inputs with these labels (no features: the pipeline encodes
+/// the labels).
+pub(crate) fn labelled_scene7(labels: [&'static str; 7]) -> Vec<lingo_runtime::ObjectInput<'static>> {
+    scene7()
+        .objects()
+        .iter()
+        .zip(labels)
+        .map(|(o, l)| lingo_runtime::ObjectInput {
+            id: o.id,
+            center: [o.bbox.center().x, o.bbox.center().y],
+            size: [o.bbox.size().x, o.bbox.size().y],
+            label: Some(l),
+            feature: None,
+        })
+        .collect()
+}

@@ -140,18 +140,7 @@ fn the_pipeline_feeds_sizes_in_model_units_and_flags_the_moved_object() {
     let (p, enc) = common::pipeline(&common::geom_network(&["in", "near"], 5));
     let labels = ["brown box", "red cube", "blue ring", "green bowl", "gray cube", "cyan ring", "yellow bowl"];
     let b = boxes();
-    let objects: Vec<ObjectInput<'_>> = common::scene7()
-        .objects()
-        .iter()
-        .zip(labels)
-        .map(|(o, l)| ObjectInput {
-            id: o.id,
-            center: [o.bbox.center().x, o.bbox.center().y],
-            size: [o.bbox.size().x, o.bbox.size().y],
-            label: Some(l),
-            feature: None,
-        })
-        .collect();
+    let objects = common::labelled_scene7(labels);
     let relations = [RelationInput::text(Predicate::Left, "gray cube")];
     let options = PlacementOptions { top_k: 0, ..PlacementOptions::default() };
     let ground = |objects: &[ObjectInput<'_>], moved: Option<u32>| {
