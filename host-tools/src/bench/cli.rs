@@ -6,11 +6,12 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use lingo_runtime::PlacementOptions;
 
 use super::dataset;
 use super::eval::{TaskResult, comparison_table, depth_table, evaluate, table};
 use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
-use super::lingo::{Lingo, Switches, default_model_path};
+use super::lingo::{Lingo, default_model_path};
 use super::plot::plot_depths;
 use super::task::{Split, Task};
 use crate::encoders::TextEncoder;
@@ -179,12 +180,13 @@ pub(super) fn grounder_names(list: &str) -> anyhow::Result<Vec<&str>> {
 }
 
 /// The grounders `names` names: `enc` is the rules grounder's encoder (needed when it is
-/// named), `model` the lingo grounder's file (default [`default_model_path`]).
+/// named), `model` the lingo grounder's file (default [`default_model_path`]), `rules` its
+/// placement rules ([`Lingo::with_rules`]).
 pub(super) fn grounders<'a>(
     names: &[&str],
     enc: Option<&'a dyn TextEncoder>,
     model: Option<&std::path::Path>,
-    switches: Switches,
+    rules: &PlacementOptions,
 ) -> anyhow::Result<Vec<Box<dyn Grounder + 'a>>> {
     let mut out: Vec<Box<dyn Grounder + 'a>> = Vec::new();
     for name in names {
@@ -193,7 +195,7 @@ pub(super) fn grounders<'a>(
             "rules" => Box::new(Rules::new(enc.context("the rules grounder's encoder")?)),
             "lingo" => {
                 let path = model.map_or_else(default_model_path, std::path::Path::to_path_buf);
-                Box::new(Lingo::load(&path)?.with_switches(switches))
+                Box::new(Lingo::load(&path)?.with_rules(rules))
             }
             other => bail!("unknown grounder '{other}'; known grounders: oracle, rules, lingo"),
         });
@@ -232,11 +234,12 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         &names,
         enc.as_deref(),
         a.model.as_deref(),
-        Switches {
+        &PlacementOptions {
             containment: !a.no_containment,
             exclusion: !a.no_exclusion,
             canonical_references: !a.no_canonical_references,
             pinned_references: !a.no_pinned_references,
+            ..PlacementOptions::default()
         },
     )?;
     if a.against.is_some() && grounders.len() != 1 {

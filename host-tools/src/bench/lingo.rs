@@ -13,35 +13,6 @@ pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 use super::episode::Episode;
 use super::grounder::Grounder;
 
-/// Which of the pipeline's placement rules the `lingo` grounder applies (docs/runtime.md, "The
-/// grounding pipeline"); each is [`PlacementOptions`]'s switch of the same name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Switches {
-    /// Rule 5: an "in" relation restricts the goal to centres where the footprint fits inside
-    /// the container (off: the whole table, as the estimator alone).
-    pub containment: bool,
-    /// Rule 2: the moved object is left out of the references (off: the network decides, to
-    /// measure whether an estimator-v2 model learned it).
-    pub exclusion: bool,
-    /// Rule 8: a reference the lexicon matches to one label text is embedded as that label.
-    pub canonical_references: bool,
-    /// Rule 9: such a step's mixture keeps only the objects with that label.
-    pub pinned_references: bool,
-}
-
-impl Default for Switches {
-    /// Every rule on, as in [`PlacementOptions::default`].
-    fn default() -> Self {
-        let o = PlacementOptions::default();
-        Switches {
-            containment: o.containment,
-            exclusion: o.exclusion,
-            canonical_references: o.canonical_references,
-            pinned_references: o.pinned_references,
-        }
-    }
-}
-
 /// The trained estimator as a suite grounder.
 #[derive(Debug)]
 pub struct Lingo {
@@ -60,14 +31,14 @@ impl Lingo {
         Ok(Lingo { pipeline, options })
     }
 
-    /// The grounder with the pipeline's rules switched as `switches` says (every one on by
-    /// default; off only to measure what a rule is worth).
-    pub fn with_switches(mut self, switches: Switches) -> Self {
-        let Switches { containment, exclusion, canonical_references, pinned_references } = switches;
-        self.options.containment = containment;
-        self.options.exclusion = exclusion;
-        self.options.canonical_references = canonical_references;
-        self.options.pinned_references = pinned_references;
+    /// The grounder with the pipeline's placement rules (containment, exclusion, canonical and
+    /// pinned references; docs/runtime.md) switched as in `rules`, every one on by default and
+    /// off only to measure what a rule is worth. The grounder's grid and search stay its own.
+    pub fn with_rules(mut self, rules: &PlacementOptions) -> Self {
+        self.options.containment = rules.containment;
+        self.options.exclusion = rules.exclusion;
+        self.options.canonical_references = rules.canonical_references;
+        self.options.pinned_references = rules.pinned_references;
         self
     }
 

@@ -11,7 +11,6 @@ use lingo_suite::robust::{LevelResult, Perturbed, Variant, applies, evaluate, pe
 
 use super::cli::{encoder, grounder_names, grounders, progress, tasks};
 use super::dataset;
-use super::lingo::Switches;
 use super::plot::plot_robustness;
 use super::task::Split;
 
@@ -69,7 +68,7 @@ pub fn robust(a: RobustArgs) -> anyhow::Result<()> {
         bail!("--n must be at least 1");
     }
     let enc = if names.contains(&"rules") { Some(encoder(&a.encoder)?) } else { None };
-    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), Switches::default())?;
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), &lingo_runtime::PlacementOptions::default())?;
     let mut episodes = Vec::new();
     for &task in &tasks {
         episodes.extend(dataset::generate_split(task, Split::Test, a.n, None)?);

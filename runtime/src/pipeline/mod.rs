@@ -591,8 +591,9 @@ impl Pipeline {
         // (rule 8), whether or not the caller embedded the phrase itself.
         let mut pinned: Vec<Option<Vec<usize>>> = Vec::with_capacity(relations.len());
         for (k, r) in relations.iter().enumerate() {
-            let canon =
-                options.canonical_references.then(|| resolve::canonical(&label_texts, r.reference, excluded)).flatten();
+            // Only matched where rule 8 embeds the result or rule 9 pins it.
+            let used = options.canonical_references && (r.embeddings.is_none() || options.pinned_references);
+            let canon = used.then(|| resolve::canonical(&label_texts, r.reference, excluded)).flatten();
             pinned.push(canon.filter(|_| options.pinned_references).map(|c| {
                 (0..objects.len()).filter(|&i| Some(i) != excluded && label_texts[i] == Some(c)).collect()
             }));
