@@ -224,6 +224,11 @@ pub enum RuntimeError {
         /// Nodes in the scene.
         nodes: usize,
     },
+    /// [`crate::Session::step_calibrated`] got a kappa factor that is not finite and positive.
+    BadKappaScale {
+        /// The factor given.
+        scale: f32,
+    },
     /// More relation steps than a combination can hold.
     TooManySteps {
         /// The limit (`lingo_core::MAX_STEPS`).
@@ -374,6 +379,9 @@ impl fmt::Display for RuntimeError {
             }
             E::BadRestriction { node: None, .. } => {
                 f.write_str("a step restricted to no object besides the moved one has nothing to refer to")
+            }
+            E::BadKappaScale { scale } => {
+                write!(f, "a step's kappa factor must be finite and positive, not {scale}")
             }
             E::TooManySteps { max } => write!(f, "at most {max} relation steps are supported"),
             E::UnknownEdgePredicate { name } => {

@@ -258,6 +258,23 @@ impl<'e> Session<'e> {
     /// restriction, or one naming only the excluded object or a node out of range, is an error
     /// ([`RuntimeError::BadRestriction`]), and no step is run.
     pub fn step_among(&mut self, relation: Relation<'_>, among: Option<&[usize]>) -> Result<&StepRecord, RuntimeError> {
+        self.step_calibrated(relation, among, 1.0)
+    }
+
+    /// [`Session::step_among`] with the step's mixture's kappa multiplied by `kappa_scale` (a
+    /// model's calibration for the step's predicate, docs/runtime.md rule 10; 1 leaves the
+    /// mixture as the network gives it). The record's outputs stay the network's own. A scale
+    /// that is not finite and positive is an error ([`RuntimeError::BadKappaScale`]), and no step
+    /// is run.
+    pub fn step_calibrated(
+        &mut self,
+        relation: Relation<'_>,
+        among: Option<&[usize]>,
+        kappa_scale: f32,
+    ) -> Result<&StepRecord, RuntimeError> {
+        if !(kappa_scale.is_finite() && kappa_scale > 0.0) {
+            return Err(RuntimeError::BadKappaScale { scale: kappa_scale });
+        }
         let step = self.steps.len();
         if step >= MAX_STEPS {
             return Err(RuntimeError::TooManySteps { max: MAX_STEPS });
@@ -275,18 +292,29 @@ impl<'e> Session<'e> {
         let outputs =
             self.estimator.run_step(&self.graph, relation.ref_emb, relation.pred_emb, &self.state, step)?;
         let mpu = self.estimator.metadata().metres_per_unit;
+        let scaled;
+        let converted = if kappa_scale == 1.0 {
+            &outputs
+        } else {
+            let mut o = outputs.clone();
+            for k in o.kappa.iter_mut() {
+                *k *= kappa_scale;
+            }
+            scaled = o;
+            &scaled
+        };
         let mixture = if idx.len() == n {
-            to_mixture(&outputs, &self.centres, mpu, step)?
+            to_mixture(converted, &self.centres, mpu, step)?
         } else {
             // Renormalise the kept log-weights (log-sum-exp, shifted by the largest).
-            let top = idx.iter().map(|&j| outputs.log_w[j]).fold(f32::NEG_INFINITY, f32::max);
-            let lse = top + idx.iter().map(|&j| (outputs.log_w[j] - top).exp()).sum::<f32>().ln();
+            let top = idx.iter().map(|&j| converted.log_w[j]).fold(f32::NEG_INFINITY, f32::max);
+            let lse = top + idx.iter().map(|&j| (converted.log_w[j] - top).exp()).sum::<f32>().ln();
             let kept = StepOutputs {
-                log_w: idx.iter().map(|&j| outputs.log_w[j] - lse).collect(),
-                mu_d: idx.iter().map(|&j| outputs.mu_d[j]).collect(),
-                sigma_d: idx.iter().map(|&j| outputs.sigma_d[j]).collect(),
-                direction: idx.iter().map(|&j| outputs.direction[j]).collect(),
-                kappa: idx.iter().map(|&j| outputs.kappa[j]).collect(),
+                log_w: idx.iter().map(|&j| converted.log_w[j] - lse).collect(),
+                mu_d: idx.iter().map(|&j| converted.mu_d[j]).collect(),
+                sigma_d: idx.iter().map(|&j| converted.sigma_d[j]).collect(),
+                direction: idx.iter().map(|&j| converted.direction[j]).collect(),
+                kappa: idx.iter().map(|&j| converted.kappa[j]).collect(),
                 state: Vec::new(),
             };
             let centres: Vec<Point> = idx.iter().map(|&j| self.centres[j]).collect();

@@ -1,4 +1,4 @@
-//! `lingo bench generate|eval|robust`: the command-line face of the suite.
+//! `lingo bench generate|eval|robust|calibrate`: the command-line face of the suite.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -32,6 +32,9 @@ enum BenchCommand {
     /// The robustness suite: test episodes with perception noise, clutter, other workspaces
     /// and table edges, scored against the true scene.
     Robust(super::robust::RobustArgs),
+    /// Fits the model's calibration (one factor per predicate on its angular concentration) on
+    /// held-out validation episodes and writes it beside the model.
+    Calibrate(super::calibrate::CalibrateArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -105,6 +108,10 @@ struct EvalArgs {
     /// keeping only that label's objects is worth.
     #[arg(long)]
     no_pinned_references: bool,
+    /// lingo grounder: use the network's mixtures as they are, without the calibration beside
+    /// the model (rule 10 of the pipeline off), to measure what it is worth.
+    #[arg(long)]
+    no_calibration: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -122,6 +129,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
         BenchCommand::Generate(a) => generate(a),
         BenchCommand::Eval(a) => eval(a),
         BenchCommand::Robust(a) => super::robust::robust(a),
+        BenchCommand::Calibrate(a) => super::calibrate::calibrate(a),
     })
 }
 
@@ -239,6 +247,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             exclusion: !a.no_exclusion,
             canonical_references: !a.no_canonical_references,
             pinned_references: !a.no_pinned_references,
+            calibrated: !a.no_calibration,
             ..PlacementOptions::default()
         },
     )?;

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use lingo_core::Point;
+use lingo_runtime::pipeline::Calibration;
 use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, Resolution, SceneInput};
 
 pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
@@ -32,14 +33,20 @@ impl Lingo {
     }
 
     /// The grounder with the pipeline's placement rules (containment, exclusion, canonical and
-    /// pinned references; docs/runtime.md) switched as in `rules`, every one on by default and
+    /// pinned references, calibration; docs/runtime.md) switched as in `rules`, every one on by default and
     /// off only to measure what a rule is worth. The grounder's grid and search stay its own.
     pub fn with_rules(mut self, rules: &PlacementOptions) -> Self {
         self.options.containment = rules.containment;
         self.options.exclusion = rules.exclusion;
         self.options.canonical_references = rules.canonical_references;
         self.options.pinned_references = rules.pinned_references;
+        self.options.calibrated = rules.calibrated;
         self
+    }
+
+    /// Replaces the model's calibration (rule 10; `lingo bench calibrate` tries candidates).
+    pub fn set_calibration(&mut self, calibration: Calibration) {
+        self.pipeline.set_calibration(calibration);
     }
 
     /// The same grounder on an `nx` x `ny` grid.

@@ -2,6 +2,7 @@
 //! estimator through lingo-runtime's pipeline) and the plots. The suite itself (tasks,
 //! generators, scoring, baselines, evaluation) is the lingo-suite crate, re-exported here.
 
+pub mod calibrate;
 pub mod cli;
 pub mod lingo;
 pub mod plot;

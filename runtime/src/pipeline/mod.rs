@@ -38,6 +38,7 @@
 //!    ([`PlacementOptions::pinned_references`]).
 
 mod cache;
+pub mod calibration;
 pub mod resolution;
 mod resolve;
 
@@ -48,6 +49,7 @@ use lingo_core::{Aabb, ArgmaxError, Grid, PlacementMask, Predicate, Vector};
 use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 
 pub use cache::EmbeddingCache;
+pub use calibration::{Calibration, calibration_path};
 pub use resolution::{GridReport, Resolution};
 pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score, canonical};
 
@@ -160,6 +162,9 @@ pub struct PlacementOptions {
     /// Whether to compute the entropy ([`crate::GroundOptions::entropy`]): with `top_k` 0 and
     /// no entropy the search is the goal's alone.
     pub entropy: bool,
+    /// Whether the model's calibration ([`Pipeline::calibration`]) sharpens each step's angle
+    /// (rule 10). Off, the mixtures are the network's own; for measuring, not for use.
+    pub calibrated: bool,
 }
 
 impl Default for PlacementOptions {
@@ -177,6 +182,7 @@ impl Default for PlacementOptions {
             pinned_references: true,
             threads: 0,
             entropy: true,
+            calibrated: true,
         }
     }
 }
@@ -409,6 +415,7 @@ pub struct Pipeline {
     encoder: Box<dyn TextEncoder>,
     cache: EmbeddingCache,
     load_time: Duration,
+    calibration: Calibration,
 }
 
 impl std::fmt::Debug for Pipeline {
@@ -457,6 +464,14 @@ impl Pipeline {
         }
         let estimator = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim }).map_err(|e| fail(e.to_string()))?;
         let mut p = Pipeline::new(estimator, encoder).map_err(|e| fail(e.to_string()))?;
+        // Rule 10: the calibration beside the model, when there is one.
+        let cal_path = calibration_path(path);
+        let cal_fail = |m: String| LoadError { message: format!("{}: {m}", cal_path.display()), not_found: false };
+        match std::fs::read_to_string(&cal_path) {
+            Ok(text) => p.calibration = Calibration::parse(&text, &calibration::sha256_hex(&bytes)).map_err(cal_fail)?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(cal_fail(format!("cannot read the calibration: {e}"))),
+        }
         p.load_time = start.elapsed();
         Ok(p)
     }
@@ -471,7 +486,24 @@ impl Pipeline {
         if encoder.dim() != meta.encoder_dim {
             return Err(RuntimeError::EncoderDim { expected: meta.encoder_dim, found: encoder.dim() });
         }
-        Ok(Pipeline { estimator, encoder, cache: EmbeddingCache::default(), load_time: Duration::ZERO })
+        Ok(Pipeline {
+            estimator,
+            encoder,
+            cache: EmbeddingCache::default(),
+            load_time: Duration::ZERO,
+            calibration: Calibration::IDENTITY,
+        })
+    }
+
+    /// The model's calibration (rule 10): the file beside the model that [`Pipeline::load`]
+    /// read, or [`Calibration::IDENTITY`] when there was none.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// Replaces the calibration (`lingo bench calibrate` tries candidates this way).
+    pub fn set_calibration(&mut self, calibration: Calibration) {
+        self.calibration = calibration;
     }
 
     /// The estimator.
@@ -645,9 +677,12 @@ impl Pipeline {
             session.exclude_reference(i)?;
         }
         let mut steps = Vec::with_capacity(relations.len());
-        for ((ref_emb, pred_emb), among) in embedded.iter().zip(&pinned) {
+        for (((ref_emb, pred_emb), among), r) in embedded.iter().zip(&pinned).zip(relations) {
             let among = among.as_deref();
-            let rec = session.step_among(Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] }, among)?;
+            // Rule 10: the calibration's factor on this predicate's angle.
+            let scale = if options.calibrated { self.calibration.kappa_scale(r.predicate) } else { 1.0 };
+            let relation = Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] };
+            let rec = session.step_calibrated(relation, among, scale)?;
             // Rule 3: attention, the first of equal maxima winning (among rule 9's objects).
             let (attended, log_w) = rec
                 .outputs

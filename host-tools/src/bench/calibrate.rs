@@ -1,0 +1,139 @@
+//! `lingo bench calibrate`: fits a model's calibration (lingo-runtime's pipeline rule 10, one
+//! factor per predicate on the angular concentration of its steps) on held-out validation
+//! episodes and writes it beside the model, where every front end's `Pipeline::load` finds it.
+//!
+//! The episodes come from the test generators of the multi-relation tasks (comp-one-step seen and
+//! unseen colours, composite) with seeds from `--seed` on (default 70001: the test splits use
+//! 10001 up, validation odd and training even seeds below that), so no test episode is seen.
+//! The fit is a grid search: one factor for above and below, one for the four diagonals, the
+//! others kept at 1, scored by the mean success score over the tasks; the first best point of
+//! the grid (smallest factors first) wins. Left and right, and the distances, were tried and
+//! gained nothing on validation (docs/runtime.md).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use lingo_core::Predicate;
+use lingo_runtime::pipeline::{Calibration, calibration, calibration_path};
+
+use super::cli::progress;
+use super::dataset;
+use super::eval::evaluate;
+use super::lingo::{Lingo, default_model_path};
+use super::task::{Split, Task};
+
+/// The factors tried for above and below.
+const VERTICAL: [f32; 5] = [1.0, 1.5, 2.0, 2.5, 3.0];
+/// The factors tried for the four diagonals.
+const DIAGONAL: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
+/// Seeds kept for test splits (`Split::Test` starts at 10001), end exclusive.
+const TEST_SEEDS: (u64, u64) = (10_001, 20_001);
+/// The validation tasks.
+const TASKS: [&str; 3] = ["comp-one-step-seen-colors", "comp-one-step-unseen-colors", "composite"];
+
+/// `lingo bench calibrate`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct CalibrateArgs {
+    /// The estimator model (default: $LINGO_MODEL, else the checkout's models/lingo-default.onnx).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Where to write the calibration (default: beside the model, <stem>.calibration.json).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Validation episodes per task.
+    #[arg(long, default_value_t = 900)]
+    n: u32,
+    /// First seed of the validation episodes (they may not overlap 10001 to 20000, the seeds
+    /// kept for test splits).
+    #[arg(long, default_value_t = 70001)]
+    seed: u64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// One grid point and what it scored.
+#[derive(serde::Serialize)]
+struct Point {
+    vertical: f32,
+    diagonal: f32,
+    /// Mean success score over the tasks.
+    score: f64,
+    /// Each task's success score, in [`TASKS`] order.
+    tasks: Vec<f64>,
+}
+
+/// The calibration with `vertical` on above and below and `diagonal` on the four diagonals.
+fn candidate(vertical: f32, diagonal: f32) -> anyhow::Result<Calibration> {
+    let mut c = Calibration::IDENTITY;
+    for p in [Predicate::Above, Predicate::Below] {
+        c = c.with_kappa_scale(p, vertical).map_err(anyhow::Error::msg)?;
+    }
+    for p in [Predicate::AboveLeft, Predicate::AboveRight, Predicate::BelowLeft, Predicate::BelowRight] {
+        c = c.with_kappa_scale(p, diagonal).map_err(anyhow::Error::msg)?;
+    }
+    Ok(c)
+}
+
+/// Runs `lingo bench calibrate`: the grid search, the table on stdout, the file beside the model.
+pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
+    if a.n == 0 {
+        anyhow::bail!("--n must be at least 1");
+    }
+    if a.seed < TEST_SEEDS.1 && a.seed + u64::from(a.n) > TEST_SEEDS.0 {
+        anyhow::bail!(
+            "--seed {} with --n {} would overlap the seeds kept for test splits ({} to {})",
+            a.seed,
+            a.n,
+            TEST_SEEDS.0,
+            TEST_SEEDS.1 - 1
+        );
+    }
+    let model = a.model.clone().unwrap_or_else(default_model_path);
+    let bytes = std::fs::read(&model).with_context(|| format!("cannot read the model {}", model.display()))?;
+    let out = a.out.clone().unwrap_or_else(|| calibration_path(&model));
+    let mut lingo = Lingo::load(&model)?;
+    let mut splits = Vec::new();
+    for name in TASKS {
+        let task = Task::from_name(name).ok_or_else(|| Task::unknown(name))?;
+        splits.push((task, dataset::generate_split(task, Split::Test, a.n, Some(a.seed))?));
+    }
+    let grid: Vec<(f32, f32)> = VERTICAL.iter().flat_map(|&v| DIAGONAL.iter().map(move |&d| (v, d))).collect();
+    let bar = progress((grid.len() * splits.iter().map(|(_, e)| e.len()).sum::<usize>()) as u64, a.quiet);
+    let mut points = Vec::new();
+    for &(v, d) in &grid {
+        lingo.set_calibration(candidate(v, d)?);
+        let mut tasks = Vec::new();
+        for (task, episodes) in &splits {
+            bar.set_message(format!("above/below x{v}, diagonals x{d}"));
+            tasks.push(evaluate(*task, episodes, &lingo, &bar).score);
+        }
+        let score = tasks.iter().sum::<f64>() / tasks.len() as f64;
+        points.push(Point { vertical: v, diagonal: d, score, tasks });
+    }
+    bar.finish_and_clear();
+    // The first best point: ties keep the smaller factors.
+    let best = points.iter().fold(&points[0], |b, p| if p.score > b.score { p } else { b });
+    let identity = &points[0];
+    let chosen = candidate(best.vertical, best.diagonal)?;
+    let model_arg = a.model.as_ref().map(|m| format!(" --model {}", m.display())).unwrap_or_default();
+    let made_by = format!("lingo bench calibrate{model_arg} --n {} --seed {}", a.n, a.seed);
+    let validation = serde_json::json!({
+        "tasks": TASKS,
+        "episodes_per_task": a.n,
+        "first_seed": a.seed,
+        "uncalibrated": { "score": identity.score, "tasks": identity.tasks },
+        "chosen": { "vertical": best.vertical, "diagonal": best.diagonal, "score": best.score, "tasks": best.tasks },
+        "grid": points,
+    });
+    let text = chosen.to_file(&calibration::sha256_hex(&bytes), &made_by, validation);
+    std::fs::write(&out, text).with_context(|| format!("cannot write {}", out.display()))?;
+    println!("{:>9} {:>9} {:>8}  {}", "vertical", "diagonal", "mean", TASKS.join("  "));
+    for p in &points {
+        let cells: Vec<String> = p.tasks.iter().map(|s| format!("{s:.2}")).collect();
+        let mark = if std::ptr::eq(p, best) { "  <- chosen" } else { "" };
+        println!("{:>9} {:>9} {:>8.2}  {}{mark}", p.vertical, p.diagonal, p.score, cells.join("  "));
+    }
+    println!("wrote {} (above/below x{}, diagonals x{})", out.display(), best.vertical, best.diagonal);
+    Ok(())
+}

@@ -1,0 +1,216 @@
+//! A model's calibration: one factor per predicate on the angular concentration (kappa) of the
+//! mixtures its steps give, fitted on held-out validation episodes by `lingo bench calibrate`
+//! and kept beside the model file as `<stem>.calibration.json` (docs/runtime.md, rule 10).
+//!
+//! The estimator fits each predicate's training goals; for the four directions and the
+//! diagonals those goals fill a half-plane or a quadrant, so the fitted von Mises is broad (kappa
+//! about 4 for above/below) and a product of several steps can settle where one relation no
+//! longer holds. A factor above 1 sharpens that predicate's angle. The network's outputs and
+//! state are unchanged; only the mixture a step adds to the product is.
+//!
+//! The file is untrusted text, parsed strictly: a format tag, the SHA-256 of the model file it
+//! was fitted for (a calibration never applies to another model), and a factor for predicates
+//! by name (the others keep 1), each finite and within [`MIN_SCALE`, `MAX_SCALE`]. Unknown
+//! fields are errors; so is a predicate named twice.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use lingo_core::Predicate;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// The format tag of a calibration file.
+pub const CALIBRATION_FORMAT: &str = "lingo-calibration/1";
+
+/// The smallest factor a file may give.
+pub const MIN_SCALE: f32 = 0.01;
+/// The largest factor a file may give.
+pub const MAX_SCALE: f32 = 100.0;
+
+/// Per-predicate factors on kappa; 1 for every predicate by default ([`Calibration::IDENTITY`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    kappa_scale: [f32; Predicate::ALL.len()],
+}
+
+impl Default for Calibration {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+/// The file's fields, as written.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    format: String,
+    model_sha256: String,
+    #[serde(deserialize_with = "unique_keys")]
+    kappa_scale: BTreeMap<String, f32>,
+    /// How the file was made (the command), for people; not read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    made_by: Option<String>,
+    /// What the fit measured, for people; not read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    validation: Option<serde_json::Value>,
+}
+
+impl Calibration {
+    /// Every factor 1: the model's own mixtures.
+    pub const IDENTITY: Calibration = Calibration { kappa_scale: [1.0; Predicate::ALL.len()] };
+
+    /// The factor on kappa of `predicate`'s steps.
+    pub fn kappa_scale(&self, predicate: Predicate) -> f32 {
+        self.kappa_scale[index(predicate)]
+    }
+
+    /// This calibration with `predicate`'s factor set to `scale`, which must be finite and within
+    /// [`MIN_SCALE`, `MAX_SCALE`].
+    pub fn with_kappa_scale(mut self, predicate: Predicate, scale: f32) -> Result<Self, String> {
+        check_scale(predicate.name(), scale)?;
+        self.kappa_scale[index(predicate)] = scale;
+        Ok(self)
+    }
+
+    /// Whether every factor is 1.
+    pub fn is_identity(&self) -> bool {
+        *self == Self::IDENTITY
+    }
+
+    /// Parses a calibration file's text for the model whose SHA-256 is `model_sha256` (lowercase
+    /// hex, [`sha256_hex`]); every error names what is wrong.
+    pub fn parse(text: &str, model_sha256: &str) -> Result<Self, String> {
+        let file: File = serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
+        if file.format != CALIBRATION_FORMAT {
+            return Err(format!("format is '{}', expected '{CALIBRATION_FORMAT}'", file.format));
+        }
+        if file.model_sha256 != model_sha256 {
+            return Err(format!(
+                "it was fitted for the model with sha256 {}, not this one ({model_sha256}); refit it with \
+                 `lingo bench calibrate` or remove it",
+                file.model_sha256
+            ));
+        }
+        let mut out = Self::IDENTITY;
+        for (name, &scale) in &file.kappa_scale {
+            let p = Predicate::from_name(name).ok_or_else(|| {
+                let known: Vec<&str> = Predicate::ALL.iter().map(|p| p.name()).collect();
+                format!("unknown predicate '{name}' in kappa_scale; known: {}", known.join(", "))
+            })?;
+            out = out.with_kappa_scale(p, scale)?;
+        }
+        Ok(out)
+    }
+
+    /// The file text of this calibration for the model with SHA-256 `model_sha256`, with the
+    /// command that made it and what the fit measured (both for people).
+    pub fn to_file(&self, model_sha256: &str, made_by: &str, validation: serde_json::Value) -> String {
+        let kappa_scale = Predicate::ALL.iter().map(|&p| (p.name().to_string(), self.kappa_scale(p))).collect();
+        let file = File {
+            format: CALIBRATION_FORMAT.to_string(),
+            model_sha256: model_sha256.to_string(),
+            kappa_scale,
+            made_by: Some(made_by.to_string()),
+            validation: Some(validation),
+        };
+        // A map of strings and numbers always serialises.
+        let mut text = serde_json::to_string_pretty(&file).unwrap_or_default();
+        text.push('\n');
+        text
+    }
+}
+
+/// A map of factors that refuses a key given twice (serde_json would keep the last).
+fn unique_keys<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BTreeMap<String, f32>, D::Error> {
+    struct Unique;
+    impl<'de> serde::de::Visitor<'de> for Unique {
+        type Value = BTreeMap<String, f32>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a map from predicate names to numbers")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some((k, v)) = map.next_entry::<String, f32>()? {
+                if out.contains_key(&k) {
+                    return Err(serde::de::Error::custom(format!("predicate '{k}' is given twice")));
+                }
+                out.insert(k, v);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Unique)
+}
+
+fn index(p: Predicate) -> usize {
+    Predicate::ALL.iter().position(|&q| q == p).unwrap_or(0)
+}
+
+fn check_scale(name: &str, scale: f32) -> Result<(), String> {
+    if scale.is_finite() && (MIN_SCALE..=MAX_SCALE).contains(&scale) {
+        Ok(())
+    } else {
+        Err(format!("kappa_scale of '{name}' is {scale}, expected a number from {MIN_SCALE} to {MAX_SCALE}"))
+    }
+}
+
+/// Where the calibration of the model at `model` lives: beside it, `<stem>.calibration.json`.
+pub fn calibration_path(model: &Path) -> PathBuf {
+    let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    model.with_file_name(format!("{stem}.calibration.json"))
+}
+
+/// The SHA-256 of `bytes`, lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SHA: &str = "ab";
+
+    fn file(body: &str) -> String {
+        format!(r#"{{"format": "lingo-calibration/1", "model_sha256": "ab", {body}}}"#)
+    }
+
+    #[test]
+    fn a_file_round_trips_and_unnamed_predicates_keep_one() {
+        let c = Calibration::IDENTITY.with_kappa_scale(Predicate::Above, 2.5).unwrap();
+        let c = c.with_kappa_scale(Predicate::BelowLeft, 3.0).unwrap();
+        let text = c.to_file(SHA, "lingo bench calibrate", serde_json::json!({"score": 99.0}));
+        assert_eq!(Calibration::parse(&text, SHA).unwrap(), c);
+        let partial = Calibration::parse(&file(r#""kappa_scale": {"above": 2.0}"#), SHA).unwrap();
+        assert_eq!(partial.kappa_scale(Predicate::Above), 2.0);
+        assert_eq!(partial.kappa_scale(Predicate::Left), 1.0);
+        assert!(Calibration::parse(&file(r#""kappa_scale": {}"#), SHA).unwrap().is_identity());
+    }
+
+    #[test]
+    fn bad_files_are_specific_errors() {
+        let err = |text: &str| Calibration::parse(text, SHA).unwrap_err();
+        assert!(err("{").contains("not a calibration file"));
+        assert!(err(&file(r#""kappa_scale": {"upward": 2.0}"#)).contains("unknown predicate 'upward'"));
+        assert!(err(&file(r#""kappa_scale": {"above": 0.0}"#)).contains("kappa_scale of 'above' is 0"));
+        assert!(err(&file(r#""kappa_scale": {"above": 1e9}"#)).contains("expected a number from 0.01 to 100"));
+        assert!(err(&file(r#""kappa_scale": {"above": "2"}"#)).contains("not a calibration file"));
+        assert!(err(&file(r#""kappa_scale": {}, "extra": 1"#)).contains("unknown field `extra`"));
+        assert!(err(&file(r#""kappa_scale": {"above": 2.0, "above": 3.0}"#)).contains("predicate 'above' is given twice"));
+        let other = r#"{"format": "lingo-calibration/1", "model_sha256": "cd", "kappa_scale": {}}"#;
+        assert!(err(other).contains("fitted for the model with sha256 cd, not this one (ab)"));
+        let format = r#"{"format": "lingo-calibration/2", "model_sha256": "ab", "kappa_scale": {}}"#;
+        assert!(err(format).contains("format is 'lingo-calibration/2'"));
+        assert!(Calibration::IDENTITY.with_kappa_scale(Predicate::Far, f32::NAN).is_err());
+    }
+
+    #[test]
+    fn the_file_sits_beside_the_model() {
+        assert_eq!(
+            calibration_path(Path::new("models/lingo-default.onnx")),
+            PathBuf::from("models/lingo-default.calibration.json")
+        );
+        assert_eq!(sha256_hex(b"abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    }
+}
