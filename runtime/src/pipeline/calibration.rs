@@ -197,7 +197,9 @@ mod tests {
         assert!(err(&file(r#""kappa_scale": {"above": 1e9}"#)).contains("expected a number from 0.01 to 100"));
         assert!(err(&file(r#""kappa_scale": {"above": "2"}"#)).contains("not a calibration file"));
         assert!(err(&file(r#""kappa_scale": {}, "extra": 1"#)).contains("unknown field `extra`"));
-        assert!(err(&file(r#""kappa_scale": {"above": 2.0, "above": 3.0}"#)).contains("predicate 'above' is given twice"));
+        assert!(
+            err(&file(r#""kappa_scale": {"above": 2.0, "above": 3.0}"#)).contains("predicate 'above' is given twice")
+        );
         let other = r#"{"format": "lingo-calibration/1", "model_sha256": "cd", "kappa_scale": {}}"#;
         assert!(err(other).contains("fitted for the model with sha256 cd, not this one (ab)"));
         let format = r#"{"format": "lingo-calibration/2", "model_sha256": "ab", "kappa_scale": {}}"#;

@@ -36,6 +36,10 @@
 //!    included, the moved object out), whether or not the caller embedded the phrase; the
 //!    network runs on every node and its state is its own
 //!    ([`PlacementOptions::pinned_references`]).
+//! 10. **Calibration.** Each step's kappa is multiplied by the model's calibration factor for the
+//!    step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
+//!    model by [`Pipeline::load`]; [`Session::step_calibrated`]); no file, every factor 1
+//!    ([`PlacementOptions::calibrated`]).
 
 mod cache;
 pub mod calibration;

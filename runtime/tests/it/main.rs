@@ -1,6 +1,7 @@
 //! lingo-runtime's integration tests: estimator files written at test time by lingo-export's
 //! library, run through the real tract runtime.
 
+mod calibration;
 mod common;
 mod contract;
 mod geometry;
