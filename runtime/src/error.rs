@@ -224,10 +224,12 @@ pub enum RuntimeError {
         /// Nodes in the scene.
         nodes: usize,
     },
-    /// [`crate::Session::step_calibrated`] got a kappa factor that is not finite and positive.
-    BadKappaScale {
+    /// [`crate::Session::step_calibrated`] got a factor that is not finite and positive.
+    BadStepScale {
+        /// Which factor (`kappa` or `mu_d`).
+        field: &'static str,
         /// The factor given.
-        scale: f32,
+        value: f32,
     },
     /// More relation steps than a combination can hold.
     TooManySteps {
@@ -380,8 +382,8 @@ impl fmt::Display for RuntimeError {
             E::BadRestriction { node: None, .. } => {
                 f.write_str("a step restricted to no object besides the moved one has nothing to refer to")
             }
-            E::BadKappaScale { scale } => {
-                write!(f, "a step's kappa factor must be finite and positive, not {scale}")
+            E::BadStepScale { field, value } => {
+                write!(f, "a step's {field} factor must be finite and positive, not {value}")
             }
             E::TooManySteps { max } => write!(f, "at most {max} relation steps are supported"),
             E::UnknownEdgePredicate { name } => {

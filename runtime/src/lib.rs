@@ -53,6 +53,6 @@ pub use pipeline::{
     SceneInput,
 };
 #[cfg(feature = "estimator")]
-pub use session::{GroundOptions, Grounding, Relation, Session, StepRecord, goal_search_threaded};
+pub use session::{GroundOptions, Grounding, Relation, Session, StepRecord, StepScale, goal_search_threaded};
 
 pub use lingo_core as core;

@@ -114,6 +114,21 @@ pub struct StepRecord {
     pub elapsed: Duration,
 }
 
+/// Factors on the mixture one step adds to the product ([`Session::step_calibrated`]): each
+/// component's kappa and mean distance are multiplied by them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepScale {
+    /// The factor on kappa (the angle's concentration).
+    pub kappa: f32,
+    /// The factor on mu_d (the mean distance from the reference).
+    pub mu_d: f32,
+}
+
+impl StepScale {
+    /// Both factors 1: the network's own mixture.
+    pub const ONE: StepScale = StepScale { kappa: 1.0, mu_d: 1.0 };
+}
+
 /// The result of grounding an instruction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grounding {
@@ -258,22 +273,24 @@ impl<'e> Session<'e> {
     /// restriction, or one naming only the excluded object or a node out of range, is an error
     /// ([`RuntimeError::BadRestriction`]), and no step is run.
     pub fn step_among(&mut self, relation: Relation<'_>, among: Option<&[usize]>) -> Result<&StepRecord, RuntimeError> {
-        self.step_calibrated(relation, among, 1.0)
+        self.step_calibrated(relation, among, StepScale::ONE)
     }
 
-    /// [`Session::step_among`] with the step's mixture's kappa multiplied by `kappa_scale` (a
-    /// model's calibration for the step's predicate, docs/runtime.md rule 10; 1 leaves the
-    /// mixture as the network gives it). The record's outputs stay the network's own. A scale
-    /// that is not finite and positive is an error ([`RuntimeError::BadKappaScale`]), and no step
-    /// is run.
+    /// [`Session::step_among`] with the step's mixture scaled by `scale` (a model's calibration
+    /// for the step's predicate, docs/runtime.md rule 10; [`StepScale::ONE`] leaves the mixture
+    /// as the network gives it). The record's outputs and the state stay the network's own. A
+    /// factor that is not finite and positive is an error ([`RuntimeError::BadStepScale`]), and
+    /// no step is run.
     pub fn step_calibrated(
         &mut self,
         relation: Relation<'_>,
         among: Option<&[usize]>,
-        kappa_scale: f32,
+        scale: StepScale,
     ) -> Result<&StepRecord, RuntimeError> {
-        if !(kappa_scale.is_finite() && kappa_scale > 0.0) {
-            return Err(RuntimeError::BadKappaScale { scale: kappa_scale });
+        for (field, value) in [("kappa", scale.kappa), ("mu_d", scale.mu_d)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(RuntimeError::BadStepScale { field, value });
+            }
         }
         let step = self.steps.len();
         if step >= MAX_STEPS {
@@ -293,12 +310,15 @@ impl<'e> Session<'e> {
             self.estimator.run_step(&self.graph, relation.ref_emb, relation.pred_emb, &self.state, step)?;
         let mpu = self.estimator.metadata().metres_per_unit;
         let scaled;
-        let converted = if kappa_scale == 1.0 {
+        let converted = if scale == StepScale::ONE {
             &outputs
         } else {
             let mut o = outputs.clone();
             for k in o.kappa.iter_mut() {
-                *k *= kappa_scale;
+                *k *= scale.kappa;
+            }
+            for d in o.mu_d.iter_mut() {
+                *d *= scale.mu_d;
             }
             scaled = o;
             &scaled

@@ -5,10 +5,11 @@
 //! The episodes come from the test generators of the multi-relation tasks (comp-one-step seen and
 //! unseen colours, composite) with seeds from `--seed` on (default 70001: the test splits use
 //! 10001 up, validation odd and training even seeds below that), so no test episode is seen.
-//! The fit is a grid search: one factor for above and below, one for the four diagonals, the
-//! others kept at 1, scored by the mean success score over the tasks; the first best point of
-//! the grid (smallest factors first) wins. Left and right, and the distances, were tried and
-//! gained nothing on validation (docs/runtime.md).
+//! The fit is a grid search in two stages, scored by the mean success score over the tasks:
+//! first one kappa factor for above and below and one for the four diagonals, then, with those,
+//! a mu_d factor for "far"; every other factor stays 1, and in each stage the first best point
+//! (smallest factors first) wins. Kappa on left and right, mu_d on the directions and on
+//! "close", and sigma_d were tried by hand and gained nothing on validation (docs/runtime.md).
 
 use std::path::PathBuf;
 
@@ -26,6 +27,8 @@ use super::task::{Split, Task};
 const VERTICAL: [f32; 5] = [1.0, 1.5, 2.0, 2.5, 3.0];
 /// The factors tried for the four diagonals.
 const DIAGONAL: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
+/// The mu_d factors tried for "far" (second stage).
+const FAR_MU_D: [f32; 4] = [1.0, 1.1, 1.2, 1.3];
 /// Seeds kept for test splits (`Split::Test` starts at 10001), end exclusive.
 const TEST_SEEDS: (u64, u64) = (10_001, 20_001);
 /// The validation tasks.
@@ -57,15 +60,17 @@ pub struct CalibrateArgs {
 struct Point {
     vertical: f32,
     diagonal: f32,
+    far_mu_d: f32,
     /// Mean success score over the tasks.
     score: f64,
     /// Each task's success score, in [`TASKS`] order.
     tasks: Vec<f64>,
 }
 
-/// The calibration with `vertical` on above and below and `diagonal` on the four diagonals.
-fn candidate(vertical: f32, diagonal: f32) -> anyhow::Result<Calibration> {
-    let mut c = Calibration::IDENTITY;
+/// The calibration with kappa x `vertical` on above and below and x `diagonal` on the four
+/// diagonals, and mu_d x `far_mu_d` on far.
+fn candidate(vertical: f32, diagonal: f32, far_mu_d: f32) -> anyhow::Result<Calibration> {
+    let mut c = Calibration::IDENTITY.with_mu_d_scale(Predicate::Far, far_mu_d).map_err(anyhow::Error::msg)?;
     for p in [Predicate::Above, Predicate::Below] {
         c = c.with_kappa_scale(p, vertical).map_err(anyhow::Error::msg)?;
     }
@@ -73,6 +78,17 @@ fn candidate(vertical: f32, diagonal: f32) -> anyhow::Result<Calibration> {
         c = c.with_kappa_scale(p, diagonal).map_err(anyhow::Error::msg)?;
     }
     Ok(c)
+}
+
+/// The index of the first best point: ties keep the earlier one (the smaller factors).
+fn first_best<'a>(points: impl IntoIterator<Item = &'a Point>) -> usize {
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, p) in points.into_iter().enumerate() {
+        if p.score > best.1 {
+            best = (i, p.score);
+        }
+    }
+    best.0
 }
 
 /// Runs `lingo bench calibrate`: the grid search, the table on stdout, the file beside the model.
@@ -98,24 +114,36 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
         let task = Task::from_name(name).ok_or_else(|| Task::unknown(name))?;
         splits.push((task, dataset::generate_split(task, Split::Test, a.n, Some(a.seed))?));
     }
-    let grid: Vec<(f32, f32)> = VERTICAL.iter().flat_map(|&v| DIAGONAL.iter().map(move |&d| (v, d))).collect();
-    let bar = progress((grid.len() * splits.iter().map(|(_, e)| e.len()).sum::<usize>()) as u64, a.quiet);
-    let mut points = Vec::new();
-    for &(v, d) in &grid {
-        lingo.set_calibration(candidate(v, d)?);
+    let kappa_grid: Vec<(f32, f32, f32)> =
+        VERTICAL.iter().flat_map(|&v| DIAGONAL.iter().map(move |&d| (v, d, 1.0))).collect();
+    let per_point = splits.iter().map(|(_, e)| e.len()).sum::<usize>();
+    let bar = progress(((kappa_grid.len() + FAR_MU_D.len() - 1) * per_point) as u64, a.quiet);
+    let mut score = |(v, d, f): (f32, f32, f32)| -> anyhow::Result<Point> {
+        lingo.set_calibration(candidate(v, d, f)?);
         let mut tasks = Vec::new();
         for (task, episodes) in &splits {
-            bar.set_message(format!("above/below x{v}, diagonals x{d}"));
+            bar.set_message(format!("kappa x{v} / x{d}, far mu_d x{f}"));
             tasks.push(evaluate(*task, episodes, &lingo, &bar).score);
         }
         let score = tasks.iter().sum::<f64>() / tasks.len() as f64;
-        points.push(Point { vertical: v, diagonal: d, score, tasks });
+        Ok(Point { vertical: v, diagonal: d, far_mu_d: f, score, tasks })
+    };
+    let mut points = Vec::new();
+    for &c in &kappa_grid {
+        points.push(score(c)?);
+    }
+    let k = first_best(&points);
+    let (v, d) = (points[k].vertical, points[k].diagonal);
+    let mut stage2 = vec![k];
+    for &f in &FAR_MU_D[1..] {
+        stage2.push(points.len());
+        points.push(score((v, d, f))?);
     }
     bar.finish_and_clear();
-    // The first best point: ties keep the smaller factors.
-    let best = points.iter().fold(&points[0], |b, p| if p.score > b.score { p } else { b });
+    let best_index = stage2[first_best(stage2.iter().map(|&i| &points[i]))];
+    let best = &points[best_index];
     let identity = &points[0];
-    let chosen = candidate(best.vertical, best.diagonal)?;
+    let chosen = candidate(best.vertical, best.diagonal, best.far_mu_d)?;
     let model_arg = a.model.as_ref().map(|m| format!(" --model {}", m.display())).unwrap_or_default();
     let made_by = format!("lingo bench calibrate{model_arg} --n {} --seed {}", a.n, a.seed);
     let validation = serde_json::json!({
@@ -123,17 +151,23 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
         "episodes_per_task": a.n,
         "first_seed": a.seed,
         "uncalibrated": { "score": identity.score, "tasks": identity.tasks },
-        "chosen": { "vertical": best.vertical, "diagonal": best.diagonal, "score": best.score, "tasks": best.tasks },
+        "chosen": best,
         "grid": points,
     });
     let text = chosen.to_file(&calibration::sha256_hex(&bytes), &made_by, validation);
     std::fs::write(&out, text).with_context(|| format!("cannot write {}", out.display()))?;
-    println!("{:>9} {:>9} {:>8}  {}", "vertical", "diagonal", "mean", TASKS.join("  "));
-    for p in &points {
+    println!("{:>9} {:>9} {:>9} {:>8}  {}", "vertical", "diagonal", "far mu_d", "mean", TASKS.join("  "));
+    for (i, p) in points.iter().enumerate() {
         let cells: Vec<String> = p.tasks.iter().map(|s| format!("{s:.2}")).collect();
-        let mark = if std::ptr::eq(p, best) { "  <- chosen" } else { "" };
-        println!("{:>9} {:>9} {:>8.2}  {}{mark}", p.vertical, p.diagonal, p.score, cells.join("  "));
+        let mark = if i == best_index { "  <- chosen" } else { "" };
+        println!("{:>9} {:>9} {:>9} {:>8.2}  {}{mark}", p.vertical, p.diagonal, p.far_mu_d, p.score, cells.join("  "));
     }
-    println!("wrote {} (above/below x{}, diagonals x{})", out.display(), best.vertical, best.diagonal);
+    println!(
+        "wrote {} (kappa: above/below x{}, diagonals x{}; mu_d: far x{})",
+        out.display(),
+        best.vertical,
+        best.diagonal,
+        best.far_mu_d
+    );
     Ok(())
 }

@@ -1,22 +1,26 @@
-//! A model's calibration: one factor per predicate on the angular concentration (kappa) of the
-//! mixtures its steps give, fitted on held-out validation episodes by `lingo bench calibrate`
-//! and kept beside the model file as `<stem>.calibration.json` (docs/runtime.md, rule 10).
+//! A model's calibration: per predicate, a factor on the angular concentration (kappa) and one
+//! on the mean distance (mu_d) of the mixtures its steps give, fitted on held-out validation
+//! episodes by `lingo bench calibrate` and kept beside the model file as
+//! `<stem>.calibration.json` (docs/runtime.md, rule 10).
 //!
 //! The estimator fits each predicate's training goals; for the four directions and the
 //! diagonals those goals fill a half-plane or a quadrant, so the fitted von Mises is broad (kappa
-//! about 4 for above/below) and a product of several steps can settle where one relation no
-//! longer holds. A factor above 1 sharpens that predicate's angle. The network's outputs and
-//! state are unchanged; only the mixture a step adds to the product is.
+//! about 4 for above/below), and for "far" the fitted distance sits near the threshold; a
+//! product of several steps can then settle where one relation no longer holds. A kappa factor
+//! above 1 sharpens that predicate's angle, a mu_d factor above 1 moves its ring out. The
+//! network's outputs and state are unchanged; only the mixture a step adds to the product is.
 //!
 //! The file is untrusted text, parsed strictly: a format tag, the SHA-256 of the model file it
-//! was fitted for (a calibration never applies to another model), and a factor for predicates
-//! by name (the others keep 1), each finite and within [`MIN_SCALE`, `MAX_SCALE`]. Unknown
-//! fields are errors; so is a predicate named twice.
+//! was fitted for (a calibration never applies to another model), and factors for predicates
+//! by name (`kappa_scale`, and `mu_d_scale` when present; the others keep 1), each finite and
+//! within [`MIN_SCALE`, `MAX_SCALE`]. Unknown fields are errors; so is a predicate named twice.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use lingo_core::Predicate;
+
+use crate::StepScale;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -28,10 +32,11 @@ pub const MIN_SCALE: f32 = 0.01;
 /// The largest factor a file may give.
 pub const MAX_SCALE: f32 = 100.0;
 
-/// Per-predicate factors on kappa; 1 for every predicate by default ([`Calibration::IDENTITY`]).
+/// Per-predicate factors on kappa and mu_d; 1 for every predicate by default
+/// ([`Calibration::IDENTITY`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
-    kappa_scale: [f32; Predicate::ALL.len()],
+    scale: [StepScale; Predicate::ALL.len()],
 }
 
 impl Default for Calibration {
@@ -48,6 +53,8 @@ struct File {
     model_sha256: String,
     #[serde(deserialize_with = "unique_keys")]
     kappa_scale: BTreeMap<String, f32>,
+    #[serde(default, deserialize_with = "unique_keys")]
+    mu_d_scale: BTreeMap<String, f32>,
     /// How the file was made (the command), for people; not read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     made_by: Option<String>,
@@ -58,18 +65,25 @@ struct File {
 
 impl Calibration {
     /// Every factor 1: the model's own mixtures.
-    pub const IDENTITY: Calibration = Calibration { kappa_scale: [1.0; Predicate::ALL.len()] };
+    pub const IDENTITY: Calibration = Calibration { scale: [StepScale::ONE; Predicate::ALL.len()] };
 
-    /// The factor on kappa of `predicate`'s steps.
-    pub fn kappa_scale(&self, predicate: Predicate) -> f32 {
-        self.kappa_scale[index(predicate)]
+    /// The factors of `predicate`'s steps.
+    pub fn scale(&self, predicate: Predicate) -> StepScale {
+        self.scale[index(predicate)]
     }
 
-    /// This calibration with `predicate`'s factor set to `scale`, which must be finite and within
-    /// [`MIN_SCALE`, `MAX_SCALE`].
+    /// This calibration with `predicate`'s kappa factor set to `scale`, which must be finite and
+    /// within [`MIN_SCALE`, `MAX_SCALE`].
     pub fn with_kappa_scale(mut self, predicate: Predicate, scale: f32) -> Result<Self, String> {
-        check_scale(predicate.name(), scale)?;
-        self.kappa_scale[index(predicate)] = scale;
+        check_scale("kappa_scale", predicate.name(), scale)?;
+        self.scale[index(predicate)].kappa = scale;
+        Ok(self)
+    }
+
+    /// This calibration with `predicate`'s mu_d factor set to `scale` (the same range).
+    pub fn with_mu_d_scale(mut self, predicate: Predicate, scale: f32) -> Result<Self, String> {
+        check_scale("mu_d_scale", predicate.name(), scale)?;
+        self.scale[index(predicate)].mu_d = scale;
         Ok(self)
     }
 
@@ -93,12 +107,17 @@ impl Calibration {
             ));
         }
         let mut out = Self::IDENTITY;
-        for (name, &scale) in &file.kappa_scale {
-            let p = Predicate::from_name(name).ok_or_else(|| {
+        let predicate = |map: &str, name: &str| {
+            Predicate::from_name(name).ok_or_else(|| {
                 let known: Vec<&str> = Predicate::ALL.iter().map(|p| p.name()).collect();
-                format!("unknown predicate '{name}' in kappa_scale; known: {}", known.join(", "))
-            })?;
-            out = out.with_kappa_scale(p, scale)?;
+                format!("unknown predicate '{name}' in {map}; known: {}", known.join(", "))
+            })
+        };
+        for (name, &scale) in &file.kappa_scale {
+            out = out.with_kappa_scale(predicate("kappa_scale", name)?, scale)?;
+        }
+        for (name, &scale) in &file.mu_d_scale {
+            out = out.with_mu_d_scale(predicate("mu_d_scale", name)?, scale)?;
         }
         Ok(out)
     }
@@ -106,11 +125,14 @@ impl Calibration {
     /// The file text of this calibration for the model with SHA-256 `model_sha256`, with the
     /// command that made it and what the fit measured (both for people).
     pub fn to_file(&self, model_sha256: &str, made_by: &str, validation: serde_json::Value) -> String {
-        let kappa_scale = Predicate::ALL.iter().map(|&p| (p.name().to_string(), self.kappa_scale(p))).collect();
+        let map = |f: fn(StepScale) -> f32| {
+            Predicate::ALL.iter().map(|&p| (p.name().to_string(), f(self.scale(p)))).collect()
+        };
         let file = File {
             format: CALIBRATION_FORMAT.to_string(),
             model_sha256: model_sha256.to_string(),
-            kappa_scale,
+            kappa_scale: map(|s| s.kappa),
+            mu_d_scale: map(|s| s.mu_d),
             made_by: Some(made_by.to_string()),
             validation: Some(validation),
         };
@@ -147,11 +169,11 @@ fn index(p: Predicate) -> usize {
     Predicate::ALL.iter().position(|&q| q == p).unwrap_or(0)
 }
 
-fn check_scale(name: &str, scale: f32) -> Result<(), String> {
+fn check_scale(map: &str, name: &str, scale: f32) -> Result<(), String> {
     if scale.is_finite() && (MIN_SCALE..=MAX_SCALE).contains(&scale) {
         Ok(())
     } else {
-        Err(format!("kappa_scale of '{name}' is {scale}, expected a number from {MIN_SCALE} to {MAX_SCALE}"))
+        Err(format!("{map} of '{name}' is {scale}, expected a number from {MIN_SCALE} to {MAX_SCALE}"))
     }
 }
 
@@ -182,9 +204,14 @@ mod tests {
         let c = c.with_kappa_scale(Predicate::BelowLeft, 3.0).unwrap();
         let text = c.to_file(SHA, "lingo bench calibrate", serde_json::json!({"score": 99.0}));
         assert_eq!(Calibration::parse(&text, SHA).unwrap(), c);
+        let c = c.with_mu_d_scale(Predicate::Far, 1.2).unwrap();
+        let text = c.to_file(SHA, "lingo bench calibrate", serde_json::json!({}));
+        assert_eq!(Calibration::parse(&text, SHA).unwrap(), c);
         let partial = Calibration::parse(&file(r#""kappa_scale": {"above": 2.0}"#), SHA).unwrap();
-        assert_eq!(partial.kappa_scale(Predicate::Above), 2.0);
-        assert_eq!(partial.kappa_scale(Predicate::Left), 1.0);
+        assert_eq!(partial.scale(Predicate::Above), StepScale { kappa: 2.0, mu_d: 1.0 });
+        assert_eq!(partial.scale(Predicate::Left), StepScale::ONE);
+        let far = Calibration::parse(&file(r#""kappa_scale": {}, "mu_d_scale": {"far": 1.25}"#), SHA).unwrap();
+        assert_eq!(far.scale(Predicate::Far), StepScale { kappa: 1.0, mu_d: 1.25 });
         assert!(Calibration::parse(&file(r#""kappa_scale": {}"#), SHA).unwrap().is_identity());
     }
 
@@ -194,6 +221,11 @@ mod tests {
         assert!(err("{").contains("not a calibration file"));
         assert!(err(&file(r#""kappa_scale": {"upward": 2.0}"#)).contains("unknown predicate 'upward'"));
         assert!(err(&file(r#""kappa_scale": {"above": 0.0}"#)).contains("kappa_scale of 'above' is 0"));
+        assert!(err(&file(r#""kappa_scale": {}, "mu_d_scale": {"far": 200}"#)).contains("mu_d_scale of 'far' is 200"));
+        assert!(
+            err(&file(r#""kappa_scale": {}, "mu_d_scale": {"near": 2}"#))
+                .contains("unknown predicate 'near' in mu_d_scale")
+        );
         assert!(err(&file(r#""kappa_scale": {"above": 1e9}"#)).contains("expected a number from 0.01 to 100"));
         assert!(err(&file(r#""kappa_scale": {"above": "2"}"#)).contains("not a calibration file"));
         assert!(err(&file(r#""kappa_scale": {}, "extra": 1"#)).contains("unknown field `extra`"));

@@ -36,8 +36,8 @@
 //!    included, the moved object out), whether or not the caller embedded the phrase; the
 //!    network runs on every node and its state is its own
 //!    ([`PlacementOptions::pinned_references`]).
-//! 10. **Calibration.** Each step's kappa is multiplied by the model's calibration factor for the
-//!    step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
+//! 10. **Calibration.** Each step's kappa and mu_d are multiplied by the model's calibration
+//!    factors for the step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
 //!    model by [`Pipeline::load`]; [`Session::step_calibrated`]); no file, every factor 1
 //!    ([`PlacementOptions::calibrated`]).
 
@@ -58,7 +58,8 @@ pub use resolution::{GridReport, Resolution};
 pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score, canonical};
 
 use crate::{
-    EncoderSpec, Estimator, GroundOptions, Grounding, NodeGeom, Relation, RuntimeError, Session, StepOutputs, declared_encoder,
+    EncoderSpec, Estimator, GroundOptions, Grounding, NodeGeom, Relation, RuntimeError, Session, StepOutputs, StepScale,
+    declared_encoder,
 };
 
 /// The environment variable that overrides the default model path.
@@ -684,7 +685,7 @@ impl Pipeline {
         for (((ref_emb, pred_emb), among), r) in embedded.iter().zip(&pinned).zip(relations) {
             let among = among.as_deref();
             // Rule 10: the calibration's factor on this predicate's angle.
-            let scale = if options.calibrated { self.calibration.kappa_scale(r.predicate) } else { 1.0 };
+            let scale = if options.calibrated { self.calibration.scale(r.predicate) } else { StepScale::ONE };
             let relation = Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] };
             let rec = session.step_calibrated(relation, among, scale)?;
             // Rule 3: attention, the first of equal maxima winning (among rule 9's objects).

@@ -7,7 +7,7 @@ use lingo_encoders::{HashEncoder, TextEncoder};
 use lingo_export::onnx;
 use lingo_runtime::core::{Predicate, default_workspace};
 use lingo_runtime::pipeline::{Calibration, calibration, calibration_path};
-use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, RuntimeError, SceneInput};
+use lingo_runtime::{Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, RuntimeError, SceneInput, StepScale};
 
 use crate::common;
 
@@ -38,6 +38,7 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
     let plain = Pipeline::load(&path).expect("load without a calibration");
     assert!(plain.calibration().is_identity());
     let cal = Calibration::IDENTITY.with_kappa_scale(Predicate::Above, 2.5).expect("scale");
+    let cal = cal.with_mu_d_scale(Predicate::Far, 1.2).expect("scale");
     let text = cal.to_file(&calibration::sha256_hex(&bytes), "test", serde_json::json!({}));
     std::fs::write(calibration_path(&path), text).expect("write calibration");
     let p = Pipeline::load(&path).expect("load with a calibration");
@@ -46,8 +47,11 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
     let objects = common::labelled_scene7(LABELS);
     let scene = SceneInput { workspace: default_workspace(), objects: &objects };
     let moved = Moved { object: Some(ObjectRef::Id(objects[4].id)), footprint: None };
-    let relations =
-        [RelationInput::text(Predicate::Above, "red cube"), RelationInput::text(Predicate::Left, "blue ring")];
+    let relations = [
+        RelationInput::text(Predicate::Above, "red cube"),
+        RelationInput::text(Predicate::Left, "blue ring"),
+        RelationInput::text(Predicate::Far, "green cube"),
+    ];
     let options = PlacementOptions { top_k: 0, entropy: false, ..PlacementOptions::default() };
     let on = p.ground(&scene, &moved, &relations, &options).expect("ground");
     let off = p
@@ -65,6 +69,15 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
     let scaled: Vec<f32> = kappas(&off, 0).iter().map(|k| k * 2.5).collect();
     assert_eq!(kappas(&on, 0), scaled, "above: kappa x 2.5");
     assert_eq!(kappas(&on, 1), kappas(&off, 1), "left: unchanged");
+    let mus = |pl: &lingo_runtime::Placement, step: usize| -> Vec<f32> {
+        pl.grounding.mixtures[step].components().iter().map(|c| c.mu_d()).collect()
+    };
+    assert_eq!(mus(&on, 0), mus(&off, 0), "above: mu_d unchanged");
+    assert_eq!(kappas(&on, 2), kappas(&off, 2), "far: kappa unchanged");
+    for (a, b) in mus(&on, 2).iter().zip(mus(&off, 2)) {
+        // The factor applies in model units, before the conversion to metres.
+        assert!((a - b * 1.2).abs() <= 1e-6 * b.abs().max(1.0), "far: mu_d x 1.2: {a} vs {b}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -110,12 +123,23 @@ fn a_session_refuses_a_kappa_factor_that_is_not_finite_and_positive() {
     let mut s = lingo_runtime::Session::new(est, &scene, &features).expect("session");
     let (r, q) = (enc.encode("red cube").expect("encode"), enc.encode("above").expect("encode"));
     for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
-        let e = s.step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, bad).unwrap_err();
-        assert!(matches!(e, RuntimeError::BadKappaScale { .. }), "{e}");
+        let scale = StepScale { kappa: bad, mu_d: 1.0 };
+        let e = s.step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, scale).unwrap_err();
+        assert!(matches!(e, RuntimeError::BadStepScale { field: "kappa", .. }), "{e}");
     }
+    let e = s
+        .step_calibrated(
+            lingo_runtime::Relation { ref_emb: &r, pred_emb: &q },
+            None,
+            StepScale { kappa: 1.0, mu_d: 0.0 },
+        )
+        .unwrap_err();
+    assert!(matches!(e, RuntimeError::BadStepScale { field: "mu_d", .. }), "{e}");
     assert!(s.steps().is_empty(), "no step was run");
-    let one =
-        s.step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, 1.0).expect("step").clone();
+    let one = s
+        .step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, StepScale::ONE)
+        .expect("step")
+        .clone();
     let mut t = lingo_runtime::Session::new(est, &scene, &features).expect("session");
     let plain = t.step(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }).expect("step");
     assert_eq!((&one.outputs, &one.mixture), (&plain.outputs, &plain.mixture), "factor 1 is the plain step");
