@@ -170,6 +170,7 @@ fn json_output_has_the_goal_the_parse_and_the_details() {
     assert!(f(&v["entropy"]).is_finite() && f(&v["entropy"]) > 0.0);
     assert!(f(&v["log_density"]).is_finite());
     assert_eq!(v["model"]["encoder"], "static-v1-d192-93a0be2f");
+    assert_eq!(v["model"]["calibration"], "none");
     assert!(f(&v["timings_ms"]["total"]) > 0.0);
 
     let top = v["top_k"].as_array().unwrap();
@@ -638,4 +639,33 @@ fn a_container_is_no_obstacle_and_custom_skills_are_used() {
     let expected: Vec<u64> = [1, 3, 5, 8, 13, 21].into_iter().filter(|&id| id != entered).collect();
     assert_eq!(obstacles, expected);
     assert_eq!(pair(&v["mask"]["footprint"]), [0.10, 0.05]);
+}
+
+#[test]
+fn a_calibration_beside_the_model_is_applied_and_a_foreign_one_is_refused() {
+    use lingo_runtime::pipeline::{Calibration, calibration, calibration_path};
+    let path = scratch("calibrated.onnx");
+    std::fs::copy(model(), &path).expect("copy the model");
+    let bytes = std::fs::read(&path).expect("read the model");
+    let cal_path = calibration_path(&path);
+    let c = Calibration::IDENTITY.with_kappa_scale(Predicate::Above, 2.0).expect("factor");
+    let args = |p: &PathBuf| -> Vec<String> {
+        ["ground", "--scene", EXAMPLE, "--model", p.to_str().expect("utf-8"), "--json", INSTRUCTION]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    // Fitted for another model file: refused, naming the calibration file (exit 2).
+    std::fs::write(&cal_path, c.to_file(&"0".repeat(64), "test", serde_json::json!({}))).expect("write");
+    let a = args(&path);
+    let out = lingo(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let line = assert_bad(&out, "fitted for the model with sha256");
+    assert!(line.contains(&cal_path.display().to_string()), "{line}");
+    // Fitted for this file: applied, and `model.calibration` says so.
+    std::fs::write(&cal_path, c.to_file(&calibration::sha256_hex(&bytes), "test", serde_json::json!({})))
+        .expect("write");
+    let out = lingo(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["model"]["calibration"], "kappa above x2");
 }

@@ -201,11 +201,12 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     log.line(
         LogLevel::Info,
         format_args!(
-            "model {}: encoder {} (dim {}), {} edge predicates",
+            "model {}: encoder {} (dim {}), {} edge predicates, calibration: {}",
             s.model.display(),
             m.encoder_id,
             m.encoder_dim,
-            m.edge_predicates.len()
+            m.edge_predicates.len(),
+            pipeline.calibration().summary()
         ),
     );
     let node_name = format!("lingo-runtime-{}", std::process::id());

@@ -115,6 +115,8 @@ struct GridOut {
 struct ModelOut<'a> {
     path: String,
     encoder: &'a str,
+    /// The calibration's factors other than 1 (pipeline rule 10), or `none`.
+    calibration: String,
 }
 
 /// The JSON object `--json` prints.
@@ -302,6 +304,7 @@ fn report<'a>(
         model: ModelOut {
             path: path.display().to_string(),
             encoder: loaded.encoder().id(),
+            calibration: loaded.calibration().summary(),
         },
         timings_ms: &g.timings,
         explain: candidates,

@@ -92,6 +92,21 @@ impl Calibration {
         *self == Self::IDENTITY
     }
 
+    /// The factors other than 1, for logs: `kappa above x2.5, below x2.5; mu_d far x1.2`, or
+    /// `none` for the identity.
+    pub fn summary(&self) -> String {
+        let part = |what: &str, f: fn(StepScale) -> f32| {
+            let items: Vec<String> = Predicate::ALL
+                .iter()
+                .filter(|&&p| f(self.scale(p)) != 1.0)
+                .map(|&p| format!("{} x{}", p.name(), f(self.scale(p))))
+                .collect();
+            (!items.is_empty()).then(|| format!("{what} {}", items.join(", ")))
+        };
+        let parts: Vec<String> = [part("kappa", |s| s.kappa), part("mu_d", |s| s.mu_d)].into_iter().flatten().collect();
+        if parts.is_empty() { "none".to_string() } else { parts.join("; ") }
+    }
+
     /// Parses a calibration file's text for the model whose SHA-256 is `model_sha256` (lowercase
     /// hex, [`sha256_hex`]); every error names what is wrong.
     pub fn parse(text: &str, model_sha256: &str) -> Result<Self, String> {
@@ -213,6 +228,8 @@ mod tests {
         let far = Calibration::parse(&file(r#""kappa_scale": {}, "mu_d_scale": {"far": 1.25}"#), SHA).unwrap();
         assert_eq!(far.scale(Predicate::Far), StepScale { kappa: 1.0, mu_d: 1.25 });
         assert!(Calibration::parse(&file(r#""kappa_scale": {}"#), SHA).unwrap().is_identity());
+        assert_eq!(Calibration::IDENTITY.summary(), "none");
+        assert_eq!(c.summary(), "kappa above x2.5, below-left x3; mu_d far x1.2");
     }
 
     #[test]

@@ -37,9 +37,9 @@
 //!    network runs on every node and its state is its own
 //!    ([`PlacementOptions::pinned_references`]).
 //! 10. **Calibration.** Each step's kappa and mu_d are multiplied by the model's calibration
-//!    factors for the step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
-//!    model by [`Pipeline::load`]; [`Session::step_calibrated`]); no file, every factor 1
-//!    ([`PlacementOptions::calibrated`]).
+//!     factors for the step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
+//!     model by [`Pipeline::load`]; [`Session::step_calibrated`]); no file, every factor 1
+//!     ([`PlacementOptions::calibrated`]).
 
 mod cache;
 pub mod calibration;
