@@ -37,9 +37,9 @@
 //!    network runs on every node and its state is its own
 //!    ([`PlacementOptions::pinned_references`]).
 //! 10. **Calibration.** Each step's kappa and mu_d are multiplied by the model's calibration
-//!     factors for the step's predicate ([`Pipeline::calibration`], read from `<stem>.calibration.json` beside the
-//!     model by [`Pipeline::load`]; [`Session::step_calibrated`]); no file, every factor 1
-//!     ([`PlacementOptions::calibrated`]).
+//!     factors for the step's predicate ([`Pipeline::calibration`], read from
+//!     `<stem>.calibration.json` beside the model by [`Pipeline::load`];
+//!     [`Session::step_calibrated`]); no file, every factor 1 ([`PlacementOptions::calibrated`]).
 
 mod cache;
 pub mod calibration;
@@ -167,8 +167,9 @@ pub struct PlacementOptions {
     /// Whether to compute the entropy ([`crate::GroundOptions::entropy`]): with `top_k` 0 and
     /// no entropy the search is the goal's alone.
     pub entropy: bool,
-    /// Whether the model's calibration ([`Pipeline::calibration`]) sharpens each step's angle
-    /// (rule 10). Off, the mixtures are the network's own; for measuring, not for use.
+    /// Whether the model's calibration ([`Pipeline::calibration`]) scales each step's angle
+    /// concentration and mean distance (rule 10). Off, the mixtures are the network's own; for
+    /// measuring, not for use.
     pub calibrated: bool,
 }
 
@@ -684,7 +685,7 @@ impl Pipeline {
         let mut steps = Vec::with_capacity(relations.len());
         for (((ref_emb, pred_emb), among), r) in embedded.iter().zip(&pinned).zip(relations) {
             let among = among.as_deref();
-            // Rule 10: the calibration's factor on this predicate's angle.
+            // Rule 10: the calibration's factors for this predicate.
             let scale = if options.calibrated { self.calibration.scale(r.predicate) } else { StepScale::ONE };
             let relation = Relation { ref_emb: &ref_emb[..], pred_emb: &pred_emb[..] };
             let rec = session.step_calibrated(relation, among, scale)?;
