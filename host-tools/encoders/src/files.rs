@@ -175,8 +175,9 @@ pub(crate) fn sha256_file(path: &Path) -> Result<String, FileCheckError> {
     Ok(hex(&hasher.finalize()))
 }
 
-/// The lower-case hex sha256 of bytes.
-pub(crate) fn sha256_bytes(bytes: &[u8]) -> String {
+/// The lower-case hex sha256 of bytes (also the digest lingo-runtime ties a model's
+/// calibration file to).
+pub fn sha256_bytes(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))
 }
 

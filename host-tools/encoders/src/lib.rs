@@ -53,7 +53,7 @@ mod words;
 use std::fmt;
 use std::str::FromStr;
 
-pub use files::{DIR_ENV, EncoderFiles, FileCheckError};
+pub use files::{DIR_ENV, EncoderFiles, FileCheckError, sha256_bytes as sha256_hex};
 pub use hash::HashEncoder;
 pub use lexicon::{Cover, Lexicon, Link};
 #[cfg(feature = "minilm")]

@@ -1,6 +1,7 @@
-//! `lingo bench calibrate`: fits a model's calibration (lingo-runtime's pipeline rule 10, one
-//! factor per predicate on the angular concentration of its steps) on held-out validation
-//! episodes and writes it beside the model, where every front end's `Pipeline::load` finds it.
+//! `lingo bench calibrate`: fits a model's calibration (lingo-runtime's pipeline rule 10:
+//! factors per predicate on the angular concentration and the mean distance of its steps) on
+//! held-out validation episodes and writes it beside the model, where every front end's
+//! `Pipeline::load` finds it.
 //!
 //! The episodes come from the test generators of the multi-relation tasks (comp-one-step seen and
 //! unseen colours, composite) with seeds from `--seed` on (default 70001: the test splits use
@@ -29,8 +30,8 @@ const VERTICAL: [f32; 5] = [1.0, 1.5, 2.0, 2.5, 3.0];
 const DIAGONAL: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
 /// The mu_d factors tried for "far" (second stage).
 const FAR_MU_D: [f32; 4] = [1.0, 1.1, 1.2, 1.3];
-/// Seeds kept for test splits (`Split::Test` starts at 10001), end exclusive.
-const TEST_SEEDS: (u64, u64) = (10_001, 20_001);
+/// How many seeds from the test splits' first one (`Split::Test`, 10001) are kept for them.
+const TEST_SEED_SPAN: u64 = 10_000;
 /// The validation tasks.
 const TASKS: [&str; 3] = ["comp-one-step-seen-colors", "comp-one-step-unseen-colors", "composite"];
 
@@ -96,13 +97,14 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
     if a.n == 0 {
         anyhow::bail!("--n must be at least 1");
     }
-    if a.seed < TEST_SEEDS.1 && a.seed + u64::from(a.n) > TEST_SEEDS.0 {
+    let test_first = Split::Test.seed(None, 0);
+    let test_end = test_first + TEST_SEED_SPAN;
+    if a.seed < test_end && a.seed + u64::from(a.n) > test_first {
         anyhow::bail!(
-            "--seed {} with --n {} would overlap the seeds kept for test splits ({} to {})",
+            "--seed {} with --n {} would overlap the seeds kept for test splits ({test_first} to {})",
             a.seed,
             a.n,
-            TEST_SEEDS.0,
-            TEST_SEEDS.1 - 1
+            test_end - 1
         );
     }
     let model = a.model.clone().unwrap_or_else(default_model_path);

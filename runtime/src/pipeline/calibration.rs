@@ -21,8 +21,8 @@ use std::path::{Path, PathBuf};
 use lingo_core::Predicate;
 
 use crate::StepScale;
+pub use lingo_encoders::sha256_hex;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 /// The format tag of a calibration file.
 pub const CALIBRATION_FORMAT: &str = "lingo-calibration/1";
@@ -180,8 +180,9 @@ fn unique_keys<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BTreeMap<String
     d.deserialize_map(Unique)
 }
 
+/// `p`'s slot: its code, which is its position in `Predicate::ALL`.
 fn index(p: Predicate) -> usize {
-    Predicate::ALL.iter().position(|&q| q == p).unwrap_or(0)
+    p.code() as usize
 }
 
 fn check_scale(map: &str, name: &str, scale: f32) -> Result<(), String> {
@@ -196,11 +197,6 @@ fn check_scale(map: &str, name: &str, scale: f32) -> Result<(), String> {
 pub fn calibration_path(model: &Path) -> PathBuf {
     let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     model.with_file_name(format!("{stem}.calibration.json"))
-}
-
-/// The SHA-256 of `bytes`, lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]
