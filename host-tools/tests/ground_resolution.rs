@@ -127,8 +127,38 @@ fn a_coarse_grid_is_a_warning_in_text_and_json() {
 }
 
 #[test]
+fn a_workspace_wider_than_the_models_range_is_grounded_around_its_objects() {
+    // A 3 m x 1.5 m table around the README's objects: wider than the 2 x 1 m range on both
+    // axes, so the network sees the objects centred, and the grid covers the whole table.
+    let big = scene_in("big", [-1.0, -0.5], [2.0, 1.0]);
+    let r = json(&ground(&big, &["--json", "--top-k", "0"]));
+    let cells = r["grid"]["cells"].as_array().unwrap();
+    let (nx, ny) = (cells[0].as_f64().unwrap(), cells[1].as_f64().unwrap());
+    let dx = r["grid"]["cell_size"][0].as_f64().unwrap();
+    assert!((nx * dx - 3.0).abs() < 1e-4 && nx * ny <= f64::from(1u32 << 20), "{nx} x {ny} cells of {dx}");
+    // Left of the green mug (#8 at x 0.30, 8 cm wide), as on the default table.
+    let x = r["goal"][0].as_f64().unwrap();
+    assert!((-1.0..0.26).contains(&x), "goal x {x}");
+    // Another wide table around the same objects: the same shift, so the same goal to within
+    // the cells of the two grids.
+    let other = json(&ground(&scene_in("other", [-1.4, -0.7], [1.7, 0.9]), &["--json", "--top-k", "0"]));
+    for k in 0..2 {
+        let (a, b) = (r["goal"][k].as_f64().unwrap(), other["goal"][k].as_f64().unwrap());
+        assert!((a - b).abs() < 0.005, "axis {k}: {a} against {b}");
+    }
+    // Objects spread wider than the range there: refused, naming their extent.
+    let text = std::fs::read_to_string(&big).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["objects"][0]["center"] = serde_json::json!([-0.9, 0.2]);
+    v["objects"][1]["center"] = serde_json::json!([1.9, 0.2]);
+    let spread = Path::new(&big).with_file_name("spread.json");
+    std::fs::write(&spread, v.to_string()).unwrap();
+    refused(&ground(&spread.display().to_string(), &[]), &["the objects span", "the 2 x 1 m the model supports"]);
+}
+
+#[test]
 fn workspaces_that_cannot_be_right_exit_2_naming_the_workspace_and_the_limit() {
-    let range = "larger than the 2 x 1 m the model supports";
+    let range = "larger than the 8 x 4 m allowed (4 times the 2 x 1 m the model supports";
     // The cases: kilometre-wide and 1e30 m workspaces around the README's objects.
     let km = scene_in("km", [-1e6, -1e6], [1e6, 1e6]);
     refused(&ground(&km, &[]), &["[-1000000, -1000000] .. [1000000, 1000000] m", range, "lingo.frame.range"]);

@@ -86,8 +86,8 @@ pub struct ModelMetadata {
     /// `lingo.edge_predicates`: predicate names in id order.
     pub edge_predicates: Vec<String>,
     /// `lingo.frame.range` (optional; default [`DEFAULT_FRAME_RANGE`]): the model-frame box
-    /// `[xmin, ymin, xmax, ymax]` where the network's positions are supported. A workspace
-    /// beyond it is refused (docs/onnx-contract.md, "Frame").
+    /// `[xmin, ymin, xmax, ymax]` where the network's positions are supported: the objects
+    /// must fit in it, the workspace in 4 times it (docs/onnx-contract.md, "Frame").
     pub frame_range: [f32; 4],
     /// Whether the file declares [`NODE_GEOM_KEY`] (estimator v2): its graph then takes
     /// [`NODE_GEOM_INPUT`] after the format-1 inputs. Absent: fed exactly as before.

@@ -68,6 +68,7 @@ fn rejection(e: PipelineError) -> Rejection {
         | PipelineError::FeatureLength { .. }
         | PipelineError::Geometry(_)
         | PipelineError::WorkspaceOutOfRange { .. }
+        | PipelineError::ObjectsOutOfRange { .. }
         | PipelineError::CellsTooCoarse { .. }
         | PipelineError::ZeroDensity { .. } => ErrorCode::InvalidScene,
         PipelineError::EmbeddingLength { .. } | PipelineError::NoRelations | PipelineError::TooManyRelations { .. } => {

@@ -20,7 +20,8 @@
 //!    object ([`Grid::within`]); when the footprint fits nowhere there, on the whole workspace.
 //! 6. **Resolution and frame.** The grid is chosen from a cell size, the workspace is checked
 //!    against the size of the model's frame range and the cells against the objects, and the
-//!    network sees the scene centred on that range ([`resolution`]).
+//!    network sees the scene centred on that range: the workspace, or on an axis where the
+//!    workspace is wider than the range, the objects ([`resolution`]).
 //! 7. **Geometry (estimator v2).** A model with `node_geom` ([`crate::ModelMetadata::node_geom`])
 //!    gets each object's [`ObjectInput::size`] in model units
 //!    ([`crate::ModelMetadata::size_to_model`]) and a flag on the moved object (rule 2's
@@ -291,10 +292,19 @@ pub enum PipelineError {
     },
     /// The workspace or a footprint is unusable (lingo-core's message).
     Geometry(String),
-    /// The workspace is larger than the range the model's frame supports.
+    /// The workspace is more than [`resolution::MAX_WORKSPACE_RANGES`] times the range the
+    /// model's frame supports on an axis (a likely unit mistake).
     WorkspaceOutOfRange {
         /// The workspace given.
         workspace: Aabb,
+        /// The supported range's width and depth, metres.
+        range: [f32; 2],
+    },
+    /// On an axis where the workspace is wider than the model's range, the objects spread wider
+    /// than the range too: the network cannot see them all at once.
+    ObjectsOutOfRange {
+        /// The objects' extent (the union of their boxes), scene frame.
+        extent: Aabb,
         /// The supported range's width and depth, metres.
         range: [f32; 2],
     },
@@ -364,11 +374,25 @@ impl std::fmt::Display for PipelineError {
             PipelineError::Geometry(m) => f.write_str(m),
             PipelineError::WorkspaceOutOfRange { workspace, range } => write!(
                 f,
-                "the workspace {} is {} x {} m, larger than the {} x {} m the model supports \
-                 (its lingo.frame.range): is it in metres?",
+                "the workspace {} is {} x {} m, larger than the {} x {} m allowed ({} times the {} x {} m \
+                 the model supports, its lingo.frame.range): is it in metres?",
                 resolution::show_box(workspace),
                 workspace.size().x,
                 workspace.size().y,
+                resolution::MAX_WORKSPACE_RANGES * range[0],
+                resolution::MAX_WORKSPACE_RANGES * range[1],
+                resolution::MAX_WORKSPACE_RANGES,
+                range[0],
+                range[1]
+            ),
+            PipelineError::ObjectsOutOfRange { extent, range } => write!(
+                f,
+                "the objects span {}, {} x {} m, more than the {} x {} m the model supports \
+                 (its lingo.frame.range) on an axis where the workspace is wider than that: \
+                 the network cannot see them all at once; ground on a part of the table",
+                resolution::show_box(extent),
+                extent.size().x,
+                extent.size().y,
                 range[0],
                 range[1]
             ),

@@ -7,7 +7,17 @@
 //! workspace's centre onto the centre of the model's range (zero for the default workspace), and
 //! the network's positions are taken there ([`crate::Session::from_boxes_shifted`]); mixtures,
 //! grid and goal stay in the caller's frame. The goal thus does not depend on where the scene
-//! frame's origin is, and the range limits the workspace's size, not its position.
+//! frame's origin is, and the range limits sizes, not positions.
+//!
+//! On an axis where the workspace is wider than the range, the network cannot see the whole
+//! workspace at once; it needs to see the objects only (the goal's mixtures are centred on them,
+//! in the caller's frame, and the grid still covers the whole workspace). On such an axis the
+//! shift centres the objects' extent (the union of their boxes) on the range instead, and it is
+//! the objects' extent that must fit in the range ([`PipelineError::ObjectsOutOfRange`]). The
+//! workspace itself may then be up to [`MAX_WORKSPACE_RANGES`] times the range on each axis
+//! (8 m x 4 m for the shipped model); a larger one is refused as a likely unit mistake
+//! ([`PipelineError::WorkspaceOutOfRange`]). A workspace that fits the range is centred exactly
+//! as before, to the bit.
 
 use lingo_core::{Aabb, Grid, Point, ResolutionError, Vector, choose_grid};
 
@@ -32,11 +42,56 @@ pub(crate) fn show_box(b: &Aabb) -> String {
     format!("[{}, {}] .. [{}, {}] m", b.min().x, b.min().y, b.max().x, b.max().y)
 }
 
-/// The frame shift for `workspace`: the range's centre minus the workspace's (metres).
-pub fn frame_shift(workspace: Aabb, meta: &ModelMetadata) -> Vector {
+/// How many times the model's range a workspace may be on each axis (the range only has to hold
+/// the objects there, see the module docs): beyond it a workspace is taken for a unit mistake.
+pub const MAX_WORKSPACE_RANGES: f32 = 4.0;
+
+/// Relative slack on size comparisons, so a range written in decimal still admits its own table
+/// (lingo-core's `choose_grid` allows the same).
+const SLACK: f32 = 1e-5;
+
+/// Per axis, whether `workspace` is wider than a range of `size` (metres).
+fn wider(workspace: Aabb, size: [f32; 2]) -> [bool; 2] {
+    let w = workspace.size();
+    [w.x > size[0] * (1.0 + SLACK), w.y > size[1] * (1.0 + SLACK)]
+}
+
+/// The extent (union of the boxes) of `objects`, `None` when there are none.
+fn extent(objects: &[(u32, Aabb)]) -> Option<Aabb> {
+    let mut it = objects.iter().map(|o| o.1);
+    let first = it.next()?;
+    Some(it.fold(first, |a, b| {
+        let (lo, hi) = (a.min(), a.max());
+        let (l, h) = (b.min(), b.max());
+        Aabb::new(Point::new(lo.x.min(l.x), lo.y.min(l.y)), Point::new(hi.x.max(h.x), hi.y.max(h.y))).unwrap_or(a)
+    }))
+}
+
+/// The frame shift for `workspace` and its `objects` (metres): per axis, the range's centre
+/// minus the workspace's centre, or minus the objects' extent's centre on an axis where the
+/// workspace is wider than the range (module docs). Refuses objects spread wider than the range.
+pub fn frame_shift(workspace: Aabb, objects: &[(u32, Aabb)], meta: &ModelMetadata) -> Result<Vector, PipelineError> {
     let (lo, hi) = meta.scene_range();
+    let size = [hi[0] - lo[0], hi[1] - lo[1]];
     let (w0, w1) = (workspace.min(), workspace.max());
-    Vector::new((lo[0] + hi[0]) / 2.0 - (w0.x + w1.x) / 2.0, (lo[1] + hi[1]) / 2.0 - (w0.y + w1.y) / 2.0)
+    let wide = wider(workspace, size);
+    let mut centre = [(w0.x + w1.x) / 2.0, (w0.y + w1.y) / 2.0];
+    if wide[0] || wide[1] {
+        if let Some(e) = extent(objects) {
+            let (e0, e1) = (e.min(), e.max());
+            let span = [e1.x - e0.x, e1.y - e0.y];
+            if (wide[0] && span[0] > size[0] * (1.0 + SLACK)) || (wide[1] && span[1] > size[1] * (1.0 + SLACK)) {
+                return Err(PipelineError::ObjectsOutOfRange { extent: e, range: size });
+            }
+            let mid = [(e0.x + e1.x) / 2.0, (e0.y + e1.y) / 2.0];
+            for axis in 0..2 {
+                if wide[axis] {
+                    centre[axis] = mid[axis];
+                }
+            }
+        }
+    }
+    Ok(Vector::new((lo[0] + hi[0]) / 2.0 - centre[0], (lo[1] + hi[1]) / 2.0 - centre[1]))
 }
 
 /// Checks `workspace` against the model's frame range (centred, see the module docs) and
@@ -49,11 +104,22 @@ pub(crate) fn choose(
     objects: &[(u32, Aabb)],
 ) -> Result<(Grid, GridReport, Vector), PipelineError> {
     let (lo, hi) = meta.scene_range();
-    let shift = frame_shift(workspace, meta);
-    // The range as seen from the caller's frame: centred on the workspace.
-    let range = Aabb::new(Point::new(lo[0] - shift.x, lo[1] - shift.y), Point::new(hi[0] - shift.x, hi[1] - shift.y))
-        .map_err(|e| PipelineError::Geometry(format!("the model's lingo.frame.range: {e}")))?;
     let size = [hi[0] - lo[0], hi[1] - lo[1]];
+    let limit = [MAX_WORKSPACE_RANGES * size[0], MAX_WORKSPACE_RANGES * size[1]];
+    let ws = workspace.size();
+    if !(ws.x <= limit[0] * (1.0 + SLACK) && ws.y <= limit[1] * (1.0 + SLACK)) {
+        return Err(PipelineError::WorkspaceOutOfRange { workspace, range: size });
+    }
+    let shift = frame_shift(workspace, objects, meta)?;
+    // The box the workspace must lie in, in the caller's frame: on an axis the range covers, the
+    // range centred on the workspace (so lingo-core checks it as before); on a wider axis, the
+    // workspace itself (its size was checked above, its objects by `frame_shift`).
+    let (w0, w1) = (workspace.min(), workspace.max());
+    let wide = wider(workspace, size);
+    let (x0, x1) = if wide[0] { (w0.x, w1.x) } else { (lo[0] - shift.x, hi[0] - shift.x) };
+    let (y0, y1) = if wide[1] { (w0.y, w1.y) } else { (lo[1] - shift.y, hi[1] - shift.y) };
+    let range = Aabb::new(Point::new(x0, y0), Point::new(x1, y1))
+        .map_err(|e| PipelineError::Geometry(format!("the model's lingo.frame.range: {e}")))?;
     let chosen = choose_grid(workspace, resolution, range, objects.iter().copied()).map_err(|e| match e {
         ResolutionError::OutOfRange => PipelineError::WorkspaceOutOfRange { workspace, range: size },
         ResolutionError::BadCellSize => match resolution {
@@ -123,10 +189,31 @@ mod tests {
         let e = choose(ws(-1e6, -1e6, 1e6, 1e6), Resolution::default(), &meta(), &objects).unwrap_err();
         let m = e.to_string();
         assert!(m.contains("[-1000000, -1000000] .. [1000000, 1000000] m"), "{m}");
-        assert!(m.contains("2000000 x 2000000 m") && m.contains("2 x 1 m") && m.contains("lingo.frame.range"), "{m}");
-        // 2.1 m wide is too wide wherever it is; 2 m x 1 m anywhere is not.
-        assert!(choose(ws(5.0, 5.0, 7.1, 5.5), Resolution::default(), &meta(), &objects).is_err());
-        assert!(choose(ws(5.0, 5.0, 7.0, 6.0), Resolution::default(), &meta(), &[(1, ws(5.5, 5.5, 5.6, 5.6))]).is_ok());
+        assert!(m.contains("2000000 x 2000000 m") && m.contains("8 x 4 m allowed"), "{m}");
+        assert!(m.contains("the 2 x 1 m the model supports") && m.contains("lingo.frame.range"), "{m}");
+        // 2 m x 1 m anywhere is centred on the workspace.
+        let two = ws(5.0, 5.0, 7.0, 6.0);
+        let (_, _, shift) = choose(two, Resolution::default(), &meta(), &[(1, ws(5.5, 5.5, 5.6, 5.6))]).unwrap();
+        assert!((shift.x + 5.5).abs() < 1e-5 && (shift.y + 5.25).abs() < 1e-5, "{shift:?}");
+        // Wider than the range on x only: x centres the objects' extent, y the workspace.
+        let wide = ws(5.0, 5.0, 8.0, 5.5);
+        let pair = [(1, ws(7.0, 5.1, 7.2, 5.2)), (2, ws(7.6, 5.3, 7.8, 5.4))];
+        let (g, _, shift) = choose(wide, Resolution::default(), &meta(), &pair).unwrap();
+        assert!((shift.x - (0.5 - 7.4)).abs() < 1e-5 && (shift.y - (0.25 - 5.25)).abs() < 1e-5, "{shift:?}");
+        // The grid still covers the whole workspace.
+        assert!((g.dx() * g.nx() as f32 - 3.0).abs() < 1e-4, "{} x {}", g.dx(), g.nx());
+        // Objects spread wider than the range there are refused, naming their extent.
+        let apart = [(1, ws(5.1, 5.1, 5.2, 5.2)), (2, ws(7.6, 5.3, 7.8, 5.4))];
+        let e = choose(wide, Resolution::default(), &meta(), &apart).unwrap_err();
+        assert!(matches!(e, PipelineError::ObjectsOutOfRange { .. }), "{e:?}");
+        let m = e.to_string();
+        assert!(m.contains("[5.1, 5.1] .. [7.8, 5.4] m") && m.contains("the 2 x 1 m the model supports"), "{m}");
+        // The same objects on a workspace the range covers are simply centred.
+        assert!(choose(ws(5.0, 5.0, 7.0, 5.5), Resolution::default(), &meta(), &apart[..1]).is_ok());
+        // Up to 4 times the range (8 m x 4 m) is allowed; beyond, refused.
+        assert!(choose(ws(0.0, 0.0, 8.0, 4.0), Resolution::default(), &meta(), &pair).is_ok());
+        let e = choose(ws(0.0, 0.0, 8.1, 4.0), Resolution::default(), &meta(), &pair).unwrap_err();
+        assert!(matches!(e, PipelineError::WorkspaceOutOfRange { .. }), "{e:?}");
         let e = choose(table, Resolution::CellSize(-1.0), &meta(), &objects).unwrap_err();
         assert!(matches!(e, PipelineError::BadCellSize(_)) && e.to_string().contains("-1"));
         let e = choose(table, Resolution::Cells(0, 3), &meta(), &objects).unwrap_err();

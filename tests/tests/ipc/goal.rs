@@ -182,12 +182,12 @@ fn every_bad_payload_gets_an_error_reply_and_the_daemon_keeps_serving() {
         (|s| s.feature_dim = 100, ErrorCode::DimensionMismatch, ""),
         (|s| s.encoder_id.set("hash-v1-d192").unwrap(), ErrorCode::UnknownEncoder, ""),
         (|s| s.timestamp_ns -= 3_600_000_000_000, ErrorCode::StaleScene, "over the 120.000 s limit"),
-        // The resolution contract (docs/ground.md, "Grid and resolution"): a workspace beyond the
-        // model's frame range, and cells (the test grid's 1.56 cm) wider than an object.
+        // The resolution contract (docs/ground.md, "Grid and resolution"): a workspace beyond 4
+        // times the model's frame range, and cells (the test grid's 1.56 cm) wider than an object.
         (
             |s| (s.workspace_min, s.workspace_max) = ([-1e6, -1e6], [1e6, 1e6]),
             ErrorCode::InvalidScene,
-            "larger than the 2 x 1 m the model supports",
+            "times the 2 x 1 m the model supports",
         ),
         (|s| s.objects[0].size = [0.01, 0.01], ErrorCode::InvalidScene, "wider than the smallest object"),
     ];
