@@ -51,6 +51,9 @@ pub enum Relation {
     Antonym,
     /// `=`: the noun an adjective is a value of ("chromatic" of "color") and back.
     Attribute,
+    /// `+`: derivationally related forms ("cylindrical" and "cylinder"). WordNet links the
+    /// words; this reader keeps the link between their synsets.
+    Derivation,
 }
 
 /// One synset.
@@ -64,6 +67,10 @@ pub struct Synset {
     pub words: Vec<String>,
     /// Its pointers to noun and adjective synsets (indices into [`WordNet::synsets`]).
     pub pointers: Vec<(Relation, usize)>,
+    /// Its lexicographer file number (wninput(5WN): 6 `noun.artifact`, 13 `noun.food`, ...).
+    pub lex_file: u8,
+    /// Its gloss: the definition and any examples, as in the file.
+    pub gloss: String,
 }
 
 /// The noun and adjective synsets of a WordNet database.
@@ -107,7 +114,7 @@ impl WordNet {
                 )
             })?;
             hasher.update(&bytes);
-            // The 3.0 files are ASCII apart from a few Latin-1 glosses, which are not read.
+            // The 3.0 files are ASCII apart from a few Latin-1 glosses, read here byte for char.
             texts.push(bytes.iter().map(|&b| b as char).collect::<String>());
         }
         let mut wn = Self::parse(&texts[0], &texts[1], &texts[2], &texts[3])?;
@@ -127,10 +134,11 @@ impl WordNet {
                     continue;
                 }
                 let n = i + 1;
-                let head = line.split(" | ").next().unwrap_or(line);
+                let (head, gloss) = line.split_once(" | ").unwrap_or((line, ""));
                 let f: Vec<&str> = head.split_ascii_whitespace().collect();
                 let field = |k: usize| f.get(k).copied().ok_or_else(|| bad(file, n, "too few fields"));
                 let offset: u32 = field(0)?.parse().map_err(|_| bad(file, n, "bad synset offset"))?;
+                let lex_file: u8 = field(1)?.parse().map_err(|_| bad(file, n, "bad lexicographer file number"))?;
                 let ss_type = field(2)?;
                 let satellite = match (pos, ss_type) {
                     (Pos::Noun, "n") | (Pos::Adjective, "a") => false,
@@ -157,6 +165,7 @@ impl WordNet {
                         "&" => Relation::Similar,
                         "!" => Relation::Antonym,
                         "=" => Relation::Attribute,
+                        "+" => Relation::Derivation,
                         _ => continue,
                     };
                     let tpos = match tpos {
@@ -168,7 +177,7 @@ impl WordNet {
                     pointers.push((relation, tpos, target));
                 }
                 by_offset.insert((pos, offset), synsets.len());
-                synsets.push(Synset { pos, satellite, words, pointers: Vec::new() });
+                synsets.push(Synset { pos, satellite, words, pointers: Vec::new(), lex_file, gloss: gloss.trim_end().to_string() });
                 raw_pointers.push(pointers);
             }
         }
@@ -268,9 +277,10 @@ mod tests {
         let colour = wn.sense("colour.n.01").unwrap();
         let red = wn.sense("red.n.01").unwrap();
         assert_eq!(wn.synsets[red].words, ["red", "redness"]);
-        assert_eq!(wn.synsets[red].pointers, [(Relation::Hypernym, colour)]);
-        assert_eq!(wn.below(colour), [colour, red]);
         let adj = wn.sense("red.a.01").unwrap();
+        assert_eq!(wn.synsets[red].pointers, [(Relation::Hypernym, colour), (Relation::Derivation, adj)]);
+        assert_eq!((wn.synsets[red].lex_file, wn.synsets[red].gloss.as_str()), (7, "red colour"));
+        assert_eq!(wn.below(colour), [colour, red]);
         assert!(wn.synsets[adj].satellite);
         assert_eq!(wn.synsets[adj].words, ["red", "cherry"]);
         assert!(wn.sense("red.n.02").is_err() && wn.sense("blue.n.01").is_err() && wn.sense("red").is_err());
