@@ -11,7 +11,7 @@
 //! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
 //! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
 //! the similar-to link goes to a head such as "chromatic", which would make every colour name
-//! every other. Four more rules, each measured (models/static-encoder.md):
+//! every other. Five more rules, each measured (models/static-encoder.md):
 //! - **Compound heads.** A noun compound is a kind of its last word, so every word of its
 //!   synset names that word one step up: "cube" names "hexahedron" through {cube, regular
 //!   hexahedron}.
@@ -34,6 +34,12 @@
 //!   hyphenated word ending in a colour makes the synset's words, and its own first part when
 //!   that is no colour word, name that colour one step up ("snow-white": "snowy" and "snow"
 //!   name "white").
+//! - **Definitions** (read last, [`described`]). An adjective derivationally related to a
+//!   shape or solid of the domain names it one step up, for every word of its synset
+//!   ("cuboid" names "cube"); a physical thing whose gloss's head phrase holds such an
+//!   adjective or exactly one colour word names that shape or colour two steps up ("column",
+//!   "a vertical cylindrical structure", names "cylinder"; "lime", "the green acidic fruit",
+//!   names "green"), except that a colour word keeps its own colours.
 //!
 //! # File format (`models/lexicon.tsv`, compiled in)
 //! UTF-8 text. Lines starting with `#` are comments (the provenance: the WordNet files' sha256,
