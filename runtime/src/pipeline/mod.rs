@@ -300,8 +300,7 @@ pub enum PipelineError {
         /// The supported range's width and depth, metres.
         range: [f32; 2],
     },
-    /// On an axis where the workspace is wider than the model's range, the objects spread wider
-    /// than the range too: the network cannot see them all at once.
+    /// The objects spread wider than the model's range on an axis where the workspace does too.
     ObjectsOutOfRange {
         /// The objects' extent (the union of their boxes), scene frame.
         extent: Aabb,
@@ -372,30 +371,25 @@ impl std::fmt::Display for PipelineError {
                 write!(f, "the object to move {phrase:?} matches {} objects equally well (ids {ids:?})", ids.len())
             }
             PipelineError::Geometry(m) => f.write_str(m),
-            PipelineError::WorkspaceOutOfRange { workspace, range } => write!(
-                f,
-                "the workspace {} is {} x {} m, larger than the {} x {} m allowed ({} times the {} x {} m \
-                 the model supports, its lingo.frame.range): is it in metres?",
-                resolution::show_box(workspace),
-                workspace.size().x,
-                workspace.size().y,
-                resolution::MAX_WORKSPACE_RANGES * range[0],
-                resolution::MAX_WORKSPACE_RANGES * range[1],
-                resolution::MAX_WORKSPACE_RANGES,
-                range[0],
-                range[1]
-            ),
-            PipelineError::ObjectsOutOfRange { extent, range } => write!(
-                f,
-                "the objects span {}, {} x {} m, more than the {} x {} m the model supports \
-                 (its lingo.frame.range) on an axis where the workspace is wider than that: \
-                 the network cannot see them all at once; ground on a part of the table",
-                resolution::show_box(extent),
-                extent.size().x,
-                extent.size().y,
-                range[0],
-                range[1]
-            ),
+            PipelineError::WorkspaceOutOfRange { workspace, range: [rx, ry] } => {
+                let (size, k, b) = (workspace.size(), resolution::MAX_WORKSPACE_RANGES, resolution::show_box(workspace));
+                write!(
+                    f,
+                    "the workspace {b} is {} x {} m, larger than the {} x {} m allowed ({k} times the {rx} x {ry} m \
+                     the model supports, its lingo.frame.range): is it in metres?",
+                    size.x, size.y, k * rx, k * ry
+                )
+            }
+            PipelineError::ObjectsOutOfRange { extent, range: [rx, ry] } => {
+                let (size, b) = (extent.size(), resolution::show_box(extent));
+                write!(
+                    f,
+                    "the objects span {b}, {} x {} m, more than the {rx} x {ry} m the model supports (its \
+                     lingo.frame.range) on an axis where the workspace is wider than that: the network cannot \
+                     see them all at once; ground on a part of the table",
+                    size.x, size.y
+                )
+            }
             PipelineError::BadCellSize(c) => write!(f, "cell size {c} is not a positive, finite number of metres"),
             PipelineError::CellsTooCoarse { workspace, report: r } => write!(
                 f,
