@@ -37,7 +37,8 @@
 //! - **Definitions** (read last, [`described`]). An adjective derivationally related to a
 //!   shape or solid of the domain names it one step up, for every word of its synset
 //!   ("cuboid" names "cube"); a physical thing whose gloss's head phrase holds such an
-//!   adjective or exactly one colour word names that shape or colour two steps up ("column",
+//!   adjective, an "X-shaped" of such a shape ("donut": "a small ring-shaped friedcake"), or
+//!   exactly one colour word names that shape or colour two steps up ("column",
 //!   "a vertical cylindrical structure", names "cylinder"; "lime", "the green acidic fruit",
 //!   names "green"), except that a colour word keeps its own colours.
 //!
@@ -52,14 +53,16 @@
 //! # Matching a phrase to a label ([`Lexicon::cover`])
 //! Both are split into units: lower case, whitespace-separated words, the articles "the", "a"
 //! and "an" dropped, and the longest run of up to three words that is a key taken as one unit
-//! ("mobile phone"). The phrase covers the label when its units pair one to one with the
-//! label's units, each pair linked: the same word; the phrase word names the label word
+//! ("mobile phone"); a text with such a compound is also read as its plain words ("black box"
+//! is WordNet's flight recorder, and a box that is black), and the cheapest cover over the
+//! readings wins (the compound reading on a tie). The phrase covers the label when its units
+//! pair one to one with the label's units, each pair linked: the same word; the phrase word names the label word
 //! (`crimson` names `red` at depth 1: a kind of red); or the label word names the phrase word
 //! (`vessel` for `bowl`: the phrase is more general). The cover's cost ranks matches: 0 for the
 //! same word, 1 for a synonym, 1 + depth for a kind of the label word, 3 + depth for a more
 //! general word, summed over the pairs; the cheapest pairing is kept.
 
-use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fmt;
 use std::sync::OnceLock;
 
@@ -69,6 +72,8 @@ use crate::retrofit::domain;
 use crate::wordnet::{Relation as Pointer, WordNet};
 use crate::words::MAX_KEY_WORDS;
 
+mod definitions;
+
 /// The most hypernym steps a name is reached by.
 pub const MAX_DEPTH: u8 = 2;
 
@@ -77,7 +82,7 @@ pub const MAX_DEPTH: u8 = 2;
 pub const MAX_UNITS: usize = 5;
 
 /// The committed lexicon, compiled in.
-const EMBEDDED: &str = include_str!("../../../models/lexicon.tsv");
+const EMBEDDED: &str = include_str!("../../../../models/lexicon.tsv");
 
 /// Words never counted as units.
 const ARTICLES: [&str; 3] = ["the", "a", "an"];
@@ -286,10 +291,36 @@ impl Lexicon {
         out
     }
 
+    /// `text`'s readings: its [`Lexicon::units`], and, when a compound key took several words
+    /// as one unit, its plain words too ("black box" is WordNet's flight recorder and also a
+    /// box that is black).
+    fn readings(&self, text: &str) -> Vec<Vec<String>> {
+        let units = self.units(text);
+        let lower = text.to_lowercase();
+        let words: Vec<String> =
+            lower.split_whitespace().filter(|w| !ARTICLES.contains(w)).map(str::to_string).collect();
+        if words == units { vec![units] } else { vec![units, words] }
+    }
+
     /// The cheapest word-by-word cover of `label` by `phrase`, if every unit of each pairs
-    /// with a linked unit of the other.
+    /// with a linked unit of the other, over both texts' readings ([`Lexicon::readings`]; the
+    /// compound reading first, which wins a tie).
     pub fn cover(&self, phrase: &str, label: &str) -> Option<Cover> {
-        let (p, l) = (self.units(phrase), self.units(label));
+        let mut best: Option<Cover> = None;
+        for p in self.readings(phrase) {
+            for l in self.readings(label) {
+                if let Some(c) = self.cover_units(&p, &l)
+                    && best.as_ref().is_none_or(|b| c.cost < b.cost)
+                {
+                    best = Some(c);
+                }
+            }
+        }
+        best
+    }
+
+    /// The cheapest cover of the label's units `l` by the phrase's units `p`.
+    fn cover_units(&self, p: &[String], l: &[String]) -> Option<Cover> {
         if p.len() != l.len() || p.is_empty() || p.len() > MAX_UNITS {
             return None;
         }
@@ -423,7 +454,7 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
     // brown) and the artifacts (whose words are those of the domain before this rule).
     colour_adjectives(wn, &colour_word, &linked, &mut names)?;
     // Then the definitions: shape adjectives and what glosses say of things.
-    described(wn, roots, &colour_word, &mut names)?;
+    definitions::described(wn, roots, &colour_word, &mut names)?;
     Ok(names
         .into_iter()
         .filter(|(_, list)| !list.is_empty())
@@ -433,95 +464,6 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
             (key.to_string(), list)
         })
         .collect())
-}
-
-/// Words that end a gloss's head phrase (its leading noun phrase): prepositions,
-/// conjunctions, relative words and the participles that start a gloss's second part.
-const GLOSS_STOP: [&str; 27] = [
-    "of", "that", "which", "who", "whose", "with", "without", "for", "in", "on", "from", "to", "and", "or", "but",
-    "by", "as", "at", "into", "used", "made", "having", "especially", "usually", "often", "when", "where",
-];
-
-/// The head phrase of a gloss: its definition (up to the first `;`, after a leading usage
-/// label such as "(architecture)"), cut at the first `(`, `"`, `,` or `:` and then before the
-/// first word of [`GLOSS_STOP`], as lower-case words ("the green acidic fruit of any of
-/// various lime trees": "the green acidic fruit").
-fn gloss_head(gloss: &str) -> Vec<String> {
-    let gloss = gloss.trim_start();
-    let gloss = match gloss.strip_prefix('(').and_then(|g| g.split_once(')')) {
-        Some((_, rest)) => rest,
-        None => gloss,
-    };
-    let definition = gloss.split([';', '(', '"', ',', ':']).next().unwrap_or("");
-    definition
-        .split_whitespace()
-        .map(|w| w.trim_matches(|c: char| !c.is_ascii_alphanumeric() && c != '-').to_lowercase())
-        .take_while(|w| !GLOSS_STOP.contains(&w.as_str()))
-        .filter(|w| !w.is_empty())
-        .collect()
-}
-
-/// What WordNet's definitions say, read last (after every rule above, whose names win on
-/// cost, since these come at depth 1 and 2):
-/// - **Shape adjectives.** An adjective synset derivationally related to a shape or solid of
-///   the domain ("cylindrical" to "cylinder"; `+` pointers): its words name that synset's
-///   words one step up, whichever of its words WordNet links ("cuboid" names "cube" because
-///   {cubelike, cube-shaped, cubical, cuboid, cuboidal} holds "cubical", linked to "cube").
-/// - **Described things.** A physical thing whose gloss's head phrase ([`gloss_head`]) holds
-///   such an adjective, or exactly one colour word: its words name that shape, or that colour,
-///   two steps up ("column" names "cylinder" through "a tall vertical cylindrical structure",
-///   "lime" "green" through "the green acidic fruit", and "white" through {calcium oxide,
-///   lime}'s "a white crystalline oxide"). Colour words keep their own colour ("orange", "the
-///   round yellow to orange fruit", names no yellow).
-fn described<'w>(
-    wn: &'w WordNet,
-    roots: &[String],
-    colour_word: &HashSet<&'w str>,
-    names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>,
-) -> anyhow::Result<()> {
-    let shape_roots = roots.iter().filter(|r| r.starts_with("shape.") || r.starts_with("solid."));
-    let mut shape = vec![false; wn.synsets.len()];
-    for root in shape_roots {
-        for s in wn.below(wn.sense(root)?) {
-            shape[s] = true;
-        }
-    }
-    let mut shape_of: HashMap<&str, BTreeSet<&str>> = HashMap::new();
-    for synset in wn.synsets.iter().filter(|s| s.pos == crate::wordnet::Pos::Adjective) {
-        for &(r, t) in &synset.pointers {
-            if r != Pointer::Derivation || !shape[t] || wn.synsets[t].pos != crate::wordnet::Pos::Noun {
-                continue;
-            }
-            for w in synset.words.iter().filter(|w| well_formed(w)) {
-                for n in wn.synsets[t].words.iter().filter(|n| well_formed(n) && *n != w) {
-                    offer(names, w, n, 1);
-                    shape_of.entry(w.as_str()).or_default().insert(n.as_str());
-                }
-            }
-        }
-    }
-    for s in wn.below(wn.sense("physical_entity.n.01")?) {
-        let synset = &wn.synsets[s];
-        let head = gloss_head(&synset.gloss);
-        let mut said: BTreeSet<(&str, bool)> = BTreeSet::new();
-        for w in &head {
-            for &n in shape_of.get(w.as_str()).into_iter().flatten() {
-                said.insert((n, false));
-            }
-        }
-        let colours: BTreeSet<&str> = head.iter().filter_map(|w| colour_word.get(w.as_str()).copied()).collect();
-        if let [colour] = colours.iter().copied().collect::<Vec<_>>()[..] {
-            said.insert((colour, true));
-        }
-        for w in synset.words.iter().filter(|w| well_formed(w)) {
-            for &(n, is_colour) in &said {
-                if n != w && !(is_colour && colour_word.contains(w.as_str())) {
-                    offer(names, w, n, MAX_DEPTH);
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Records that `word` names `name` at `depth`, unless it does at a lesser depth already.
@@ -725,25 +667,6 @@ mod tests {
     }
 
     #[test]
-    fn a_gloss_head_is_its_leading_phrase() {
-        assert_eq!(gloss_head("the green acidic fruit of any of various lime trees"), ["the", "green", "acidic", "fruit"]);
-        let column = "(architecture) a tall vertical cylindrical structure standing upright and used to support";
-        assert_eq!(gloss_head(column), [
-            "a",
-            "tall",
-            "vertical",
-            "cylindrical",
-            "structure",
-            "standing",
-            "upright"
-        ]);
-        assert_eq!(gloss_head("a blue to grey green mineral; \"blue turquoise\""), ["a", "blue"]);
-        assert_eq!(gloss_head("shaped like a cube"), ["shaped", "like", "a", "cube"]);
-        assert_eq!(gloss_head("a flat (usually round) dish (a plate)"), ["a", "flat"]);
-        assert!(gloss_head("").is_empty() && gloss_head("(unclosed").is_empty());
-    }
-
-    #[test]
     fn definitions_name_shapes_and_colours_and_colour_words_keep_their_own() {
         let lex = Lexicon::embedded();
         // Shape adjectives through derivation, for every word of the synset.
@@ -756,6 +679,13 @@ mod tests {
         // Colour words keep their own colours: no yellow from "round yellow to orange fruit".
         assert_eq!(lex.names("orange", "yellow"), Some(1), "WordNet's own link, not the gloss");
         assert_eq!(lex.names("olive", "yellow"), None);
+        assert_eq!(lex.names("donut", "ring"), Some(2), "a small ring-shaped friedcake");
+        // A compound key is also read as its words: {black box} is a flight recorder, and
+        // "black crate" is still a kind of black box.
+        assert_eq!(lex.units("black box"), ["black box"]);
+        let c = lex.cover("black crate", "black box").unwrap();
+        assert_eq!((c.links.len(), c.links[1].relation), (2, Relation::KindOf));
+        assert_eq!(lex.cover("black box", "black box").unwrap().cost, 0);
         // WordNet's own, cheaper links still win: silver is gray before it is any white.
         let gray = lex.cover("silver cube", "gray cube").unwrap().cost;
         assert!(gray < lex.cover("silver cube", "white cube").map_or(u32::MAX, |c| c.cost));
