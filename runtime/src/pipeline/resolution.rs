@@ -76,18 +76,18 @@ pub fn frame_shift(workspace: Aabb, objects: &[(u32, Aabb)], meta: &ModelMetadat
     let (w0, w1) = (workspace.min(), workspace.max());
     let wide = wider(workspace, size);
     let mut centre = [(w0.x + w1.x) / 2.0, (w0.y + w1.y) / 2.0];
-    if wide[0] || wide[1] {
-        if let Some(e) = extent(objects) {
-            let (e0, e1) = (e.min(), e.max());
-            let span = [e1.x - e0.x, e1.y - e0.y];
-            if (wide[0] && span[0] > size[0] * (1.0 + SLACK)) || (wide[1] && span[1] > size[1] * (1.0 + SLACK)) {
-                return Err(PipelineError::ObjectsOutOfRange { extent: e, range: size });
-            }
-            let mid = [(e0.x + e1.x) / 2.0, (e0.y + e1.y) / 2.0];
-            for axis in 0..2 {
-                if wide[axis] {
-                    centre[axis] = mid[axis];
-                }
+    if (wide[0] || wide[1])
+        && let Some(e) = extent(objects)
+    {
+        let (e0, e1) = (e.min(), e.max());
+        let span = [e1.x - e0.x, e1.y - e0.y];
+        if (wide[0] && span[0] > size[0] * (1.0 + SLACK)) || (wide[1] && span[1] > size[1] * (1.0 + SLACK)) {
+            return Err(PipelineError::ObjectsOutOfRange { extent: e, range: size });
+        }
+        let mid = [(e0.x + e1.x) / 2.0, (e0.y + e1.y) / 2.0];
+        for axis in 0..2 {
+            if wide[axis] {
+                centre[axis] = mid[axis];
             }
         }
     }
