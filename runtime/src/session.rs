@@ -122,11 +122,13 @@ pub struct StepScale {
     pub kappa: f32,
     /// The factor on mu_d (the mean distance from the reference).
     pub mu_d: f32,
+    /// The factor on sigma_d (the spread of the distance).
+    pub sigma_d: f32,
 }
 
 impl StepScale {
-    /// Both factors 1: the network's own mixture.
-    pub const ONE: StepScale = StepScale { kappa: 1.0, mu_d: 1.0 };
+    /// Every factor 1: the network's own mixture.
+    pub const ONE: StepScale = StepScale { kappa: 1.0, mu_d: 1.0, sigma_d: 1.0 };
 }
 
 /// The result of grounding an instruction.
@@ -287,7 +289,7 @@ impl<'e> Session<'e> {
         among: Option<&[usize]>,
         scale: StepScale,
     ) -> Result<&StepRecord, RuntimeError> {
-        for (field, value) in [("kappa", scale.kappa), ("mu_d", scale.mu_d)] {
+        for (field, value) in [("kappa", scale.kappa), ("mu_d", scale.mu_d), ("sigma_d", scale.sigma_d)] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(RuntimeError::BadStepScale { field, value });
             }
@@ -319,6 +321,9 @@ impl<'e> Session<'e> {
             }
             for d in o.mu_d.iter_mut() {
                 *d *= scale.mu_d;
+            }
+            for s in o.sigma_d.iter_mut() {
+                *s *= scale.sigma_d;
             }
             scaled = o;
             &scaled

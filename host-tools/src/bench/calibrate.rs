@@ -6,11 +6,14 @@
 //! The episodes come from the test generators of the multi-relation tasks (comp-one-step seen and
 //! unseen colours, composite) with seeds from `--seed` on (default 70001: the test splits use
 //! 10001 up, validation odd and training even seeds below that), so no test episode is seen.
-//! The fit is a grid search in two stages, scored by the mean success score over the tasks:
+//! The fit is a grid search in three stages, scored by the mean success score over the tasks:
 //! first one kappa factor for above and below and one for the four diagonals, then, with those,
-//! a mu_d factor for "far"; every other factor stays 1, and in each stage the first best point
-//! (smallest factors first) wins. Kappa on left and right, mu_d on the directions and on
-//! "close", and sigma_d were tried by hand and gained nothing on validation (docs/runtime.md).
+//! a mu_d factor for "far", then one sigma_d factor for above, below and the diagonals (the
+//! relations whose angle the first stage sharpened: a wider distance lets their goal sit nearer
+//! or further than the one distance the network fitted); every other factor stays 1, and in each
+//! stage the first best point (smallest factors first) wins. Kappa on left and right, mu_d on
+//! the directions and on "close", and sigma_d on every step or on far or close alone were tried
+//! by hand and gained nothing on validation (docs/runtime.md).
 
 use std::path::PathBuf;
 
@@ -30,6 +33,17 @@ const VERTICAL: [f32; 5] = [1.0, 1.5, 2.0, 2.5, 3.0];
 const DIAGONAL: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
 /// The mu_d factors tried for "far" (second stage).
 const FAR_MU_D: [f32; 4] = [1.0, 1.1, 1.2, 1.3];
+/// The sigma_d factors tried for above, below and the diagonals (third stage).
+const DIRECTION_SIGMA_D: [f32; 5] = [1.0, 1.25, 1.5, 1.75, 2.0];
+/// The predicates of the third stage.
+const DIRECTIONS: [Predicate; 6] = [
+    Predicate::Above,
+    Predicate::Below,
+    Predicate::AboveLeft,
+    Predicate::AboveRight,
+    Predicate::BelowLeft,
+    Predicate::BelowRight,
+];
 /// How many seeds from the test splits' first one (`Split::Test`, 10001) are kept for them.
 const TEST_SEED_SPAN: u64 = 10_000;
 /// The validation tasks.
@@ -62,6 +76,7 @@ struct Point {
     vertical: f32,
     diagonal: f32,
     far_mu_d: f32,
+    direction_sigma_d: f32,
     /// Mean success score over the tasks.
     score: f64,
     /// Each task's success score, in [`TASKS`] order.
@@ -69,9 +84,13 @@ struct Point {
 }
 
 /// The calibration with kappa x `vertical` on above and below and x `diagonal` on the four
-/// diagonals, and mu_d x `far_mu_d` on far.
-fn candidate(vertical: f32, diagonal: f32, far_mu_d: f32) -> anyhow::Result<Calibration> {
+/// diagonals, mu_d x `far_mu_d` on far, and sigma_d x `sigma_d` on above, below and the
+/// diagonals.
+fn candidate(vertical: f32, diagonal: f32, far_mu_d: f32, sigma_d: f32) -> anyhow::Result<Calibration> {
     let mut c = Calibration::IDENTITY.with_mu_d_scale(Predicate::Far, far_mu_d).map_err(anyhow::Error::msg)?;
+    for p in DIRECTIONS {
+        c = c.with_sigma_d_scale(p, sigma_d).map_err(anyhow::Error::msg)?;
+    }
     for p in [Predicate::Above, Predicate::Below] {
         c = c.with_kappa_scale(p, vertical).map_err(anyhow::Error::msg)?;
     }
@@ -116,19 +135,20 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
         let task = Task::from_name(name).ok_or_else(|| Task::unknown(name))?;
         splits.push((task, dataset::generate_split(task, Split::Test, a.n, Some(a.seed))?));
     }
-    let kappa_grid: Vec<(f32, f32, f32)> =
-        VERTICAL.iter().flat_map(|&v| DIAGONAL.iter().map(move |&d| (v, d, 1.0))).collect();
+    let kappa_grid: Vec<(f32, f32, f32, f32)> =
+        VERTICAL.iter().flat_map(|&v| DIAGONAL.iter().map(move |&d| (v, d, 1.0, 1.0))).collect();
     let per_point = splits.iter().map(|(_, e)| e.len()).sum::<usize>();
-    let bar = progress(((kappa_grid.len() + FAR_MU_D.len() - 1) * per_point) as u64, a.quiet);
-    let mut score = |(v, d, f): (f32, f32, f32)| -> anyhow::Result<Point> {
-        lingo.set_calibration(candidate(v, d, f)?);
+    let stages = kappa_grid.len() + FAR_MU_D.len() - 1 + DIRECTION_SIGMA_D.len() - 1;
+    let bar = progress((stages * per_point) as u64, a.quiet);
+    let mut score = |(v, d, f, s): (f32, f32, f32, f32)| -> anyhow::Result<Point> {
+        lingo.set_calibration(candidate(v, d, f, s)?);
         let mut tasks = Vec::new();
         for (task, episodes) in &splits {
-            bar.set_message(format!("kappa x{v} / x{d}, far mu_d x{f}"));
+            bar.set_message(format!("kappa x{v} / x{d}, far mu_d x{f}, sigma_d x{s}"));
             tasks.push(evaluate(*task, episodes, &lingo, &bar).score);
         }
         let score = tasks.iter().sum::<f64>() / tasks.len() as f64;
-        Ok(Point { vertical: v, diagonal: d, far_mu_d: f, score, tasks })
+        Ok(Point { vertical: v, diagonal: d, far_mu_d: f, direction_sigma_d: s, score, tasks })
     };
     let mut points = Vec::new();
     for &c in &kappa_grid {
@@ -139,13 +159,20 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
     let mut stage2 = vec![k];
     for &f in &FAR_MU_D[1..] {
         stage2.push(points.len());
-        points.push(score((v, d, f))?);
+        points.push(score((v, d, f, 1.0))?);
+    }
+    let k2 = stage2[first_best(stage2.iter().map(|&i| &points[i]))];
+    let f = points[k2].far_mu_d;
+    let mut stage3 = vec![k2];
+    for &s in &DIRECTION_SIGMA_D[1..] {
+        stage3.push(points.len());
+        points.push(score((v, d, f, s))?);
     }
     bar.finish_and_clear();
-    let best_index = stage2[first_best(stage2.iter().map(|&i| &points[i]))];
+    let best_index = stage3[first_best(stage3.iter().map(|&i| &points[i]))];
     let best = &points[best_index];
     let identity = &points[0];
-    let chosen = candidate(best.vertical, best.diagonal, best.far_mu_d)?;
+    let chosen = candidate(best.vertical, best.diagonal, best.far_mu_d, best.direction_sigma_d)?;
     let model_arg = a.model.as_ref().map(|m| format!(" --model {}", m.display())).unwrap_or_default();
     let made_by = format!("lingo bench calibrate{model_arg} --n {} --seed {}", a.n, a.seed);
     let validation = serde_json::json!({
@@ -158,18 +185,35 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<()> {
     });
     let text = chosen.to_file(&calibration::sha256_hex(&bytes), &made_by, validation);
     std::fs::write(&out, text).with_context(|| format!("cannot write {}", out.display()))?;
-    println!("{:>9} {:>9} {:>9} {:>8}  {}", "vertical", "diagonal", "far mu_d", "mean", TASKS.join("  "));
+    println!(
+        "{:>9} {:>9} {:>9} {:>8} {:>8}  {}",
+        "vertical",
+        "diagonal",
+        "far mu_d",
+        "sigma_d",
+        "mean",
+        TASKS.join("  ")
+    );
     for (i, p) in points.iter().enumerate() {
         let cells: Vec<String> = p.tasks.iter().map(|s| format!("{s:.2}")).collect();
         let mark = if i == best_index { "  <- chosen" } else { "" };
-        println!("{:>9} {:>9} {:>9} {:>8.2}  {}{mark}", p.vertical, p.diagonal, p.far_mu_d, p.score, cells.join("  "));
+        println!(
+            "{:>9} {:>9} {:>9} {:>8} {:>8.2}  {}{mark}",
+            p.vertical,
+            p.diagonal,
+            p.far_mu_d,
+            p.direction_sigma_d,
+            p.score,
+            cells.join("  ")
+        );
     }
     println!(
-        "wrote {} (kappa: above/below x{}, diagonals x{}; mu_d: far x{})",
+        "wrote {} (kappa: above/below x{}, diagonals x{}; mu_d: far x{}; sigma_d: above/below and diagonals x{})",
         out.display(),
         best.vertical,
         best.diagonal,
-        best.far_mu_d
+        best.far_mu_d,
+        best.direction_sigma_d
     );
     Ok(())
 }

@@ -32,7 +32,7 @@ enum BenchCommand {
     /// The robustness suite: test episodes with perception noise, clutter, other workspaces
     /// and table edges, scored against the true scene.
     Robust(super::robust::RobustArgs),
-    /// Fits the model's calibration (one factor per predicate on its angular concentration) on
+    /// Fits the model's calibration (factors per predicate on its angle, distance and spread) on
     /// held-out validation episodes and writes it beside the model.
     Calibrate(super::calibrate::CalibrateArgs),
 }

@@ -1,5 +1,6 @@
-//! A model's calibration: per predicate, a factor on the angular concentration (kappa) and one
-//! on the mean distance (mu_d) of the mixtures its steps give, fitted on held-out validation
+//! A model's calibration: per predicate, a factor on the angular concentration (kappa), one on
+//! the mean distance (mu_d) and one on the distance's spread (sigma_d) of the mixtures its steps
+//! give, fitted on held-out validation
 //! episodes by `lingo bench calibrate` and kept beside the model file as
 //! `<stem>.calibration.json` (docs/runtime.md, rule 10).
 //!
@@ -12,7 +13,8 @@
 //!
 //! The file is untrusted text, parsed strictly: a format tag, the SHA-256 of the model file it
 //! was fitted for (a calibration never applies to another model), and factors for predicates
-//! by name (`kappa_scale`, and `mu_d_scale` when present; the others keep 1), each finite and
+//! by name (`kappa_scale`, and `mu_d_scale` and `sigma_d_scale` when present; the others keep
+//! 1), each finite and
 //! within [`MIN_SCALE`, `MAX_SCALE`]. Unknown fields are errors; so is a predicate named twice.
 
 use std::collections::BTreeMap;
@@ -32,7 +34,7 @@ pub const MIN_SCALE: f32 = 0.01;
 /// The largest factor a file may give.
 pub const MAX_SCALE: f32 = 100.0;
 
-/// Per-predicate factors on kappa and mu_d; 1 for every predicate by default
+/// Per-predicate factors on kappa, mu_d and sigma_d; 1 for every predicate by default
 /// ([`Calibration::IDENTITY`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration {
@@ -55,6 +57,8 @@ struct File {
     kappa_scale: BTreeMap<String, f32>,
     #[serde(default, deserialize_with = "unique_keys")]
     mu_d_scale: BTreeMap<String, f32>,
+    #[serde(default, deserialize_with = "unique_keys")]
+    sigma_d_scale: BTreeMap<String, f32>,
     /// How the file was made (the command), for people; not read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     made_by: Option<String>,
@@ -87,12 +91,20 @@ impl Calibration {
         Ok(self)
     }
 
+    /// This calibration with `predicate`'s sigma_d factor set to `scale` (the same range).
+    pub fn with_sigma_d_scale(mut self, predicate: Predicate, scale: f32) -> Result<Self, String> {
+        check_scale("sigma_d_scale", predicate.name(), scale)?;
+        self.scale[index(predicate)].sigma_d = scale;
+        Ok(self)
+    }
+
     /// Whether every factor is 1.
     pub fn is_identity(&self) -> bool {
         *self == Self::IDENTITY
     }
 
-    /// The factors other than 1, for logs: `kappa above x2.5, below x2.5; mu_d far x1.2`, or
+    /// The factors other than 1, for logs: `kappa above x2.5, below x2.5; mu_d far x1.2; sigma_d
+    /// above x1.5`, or
     /// `none` for the identity.
     pub fn summary(&self) -> String {
         let part = |what: &str, f: fn(StepScale) -> f32| {
@@ -103,7 +115,10 @@ impl Calibration {
                 .collect();
             (!items.is_empty()).then(|| format!("{what} {}", items.join(", ")))
         };
-        let parts: Vec<String> = [part("kappa", |s| s.kappa), part("mu_d", |s| s.mu_d)].into_iter().flatten().collect();
+        let parts: Vec<String> = [part("kappa", |s| s.kappa), part("mu_d", |s| s.mu_d), part("sigma_d", |s| s.sigma_d)]
+            .into_iter()
+            .flatten()
+            .collect();
         if parts.is_empty() { "none".to_string() } else { parts.join("; ") }
     }
 
@@ -134,6 +149,9 @@ impl Calibration {
         for (name, &scale) in &file.mu_d_scale {
             out = out.with_mu_d_scale(predicate("mu_d_scale", name)?, scale)?;
         }
+        for (name, &scale) in &file.sigma_d_scale {
+            out = out.with_sigma_d_scale(predicate("sigma_d_scale", name)?, scale)?;
+        }
         Ok(out)
     }
 
@@ -148,6 +166,7 @@ impl Calibration {
             model_sha256: model_sha256.to_string(),
             kappa_scale: map(|s| s.kappa),
             mu_d_scale: map(|s| s.mu_d),
+            sigma_d_scale: map(|s| s.sigma_d),
             made_by: Some(made_by.to_string()),
             validation: Some(validation),
         };
@@ -219,13 +238,19 @@ mod tests {
         let text = c.to_file(SHA, "lingo bench calibrate", serde_json::json!({}));
         assert_eq!(Calibration::parse(&text, SHA).unwrap(), c);
         let partial = Calibration::parse(&file(r#""kappa_scale": {"above": 2.0}"#), SHA).unwrap();
-        assert_eq!(partial.scale(Predicate::Above), StepScale { kappa: 2.0, mu_d: 1.0 });
+        assert_eq!(partial.scale(Predicate::Above), StepScale { kappa: 2.0, mu_d: 1.0, sigma_d: 1.0 });
         assert_eq!(partial.scale(Predicate::Left), StepScale::ONE);
         let far = Calibration::parse(&file(r#""kappa_scale": {}, "mu_d_scale": {"far": 1.25}"#), SHA).unwrap();
-        assert_eq!(far.scale(Predicate::Far), StepScale { kappa: 1.0, mu_d: 1.25 });
+        assert_eq!(far.scale(Predicate::Far), StepScale { kappa: 1.0, mu_d: 1.25, sigma_d: 1.0 });
         assert!(Calibration::parse(&file(r#""kappa_scale": {}"#), SHA).unwrap().is_identity());
         assert_eq!(Calibration::IDENTITY.summary(), "none");
         assert_eq!(c.summary(), "kappa above x2.5, below-left x3; mu_d far x1.2");
+        let c = c.with_sigma_d_scale(Predicate::Below, 1.5).unwrap();
+        let text = c.to_file(SHA, "lingo bench calibrate", serde_json::json!({}));
+        assert_eq!(Calibration::parse(&text, SHA).unwrap(), c);
+        assert_eq!(c.summary(), "kappa above x2.5, below-left x3; mu_d far x1.2; sigma_d below x1.5");
+        let s = Calibration::parse(&file(r#""kappa_scale": {}, "sigma_d_scale": {"left": 2}"#), SHA).unwrap();
+        assert_eq!(s.scale(Predicate::Left), StepScale { kappa: 1.0, mu_d: 1.0, sigma_d: 2.0 });
     }
 
     #[test]
@@ -240,6 +265,7 @@ mod tests {
                 .contains("unknown predicate 'near' in mu_d_scale")
         );
         assert!(err(&file(r#""kappa_scale": {"above": 1e9}"#)).contains("expected a number from 0.01 to 100"));
+        assert!(err(&file(r#""kappa_scale": {}, "sigma_d_scale": {"far": -2}"#)).contains("sigma_d_scale of 'far' is -2"));
         assert!(err(&file(r#""kappa_scale": {"above": "2"}"#)).contains("not a calibration file"));
         assert!(err(&file(r#""kappa_scale": {}, "extra": 1"#)).contains("unknown field `extra`"));
         assert!(

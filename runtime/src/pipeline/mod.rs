@@ -37,8 +37,8 @@
 //!    included, the moved object out), whether or not the caller embedded the phrase; the
 //!    network runs on every node and its state is its own
 //!    ([`PlacementOptions::pinned_references`]).
-//! 10. **Calibration.** Each step's kappa and mu_d are multiplied by the model's calibration
-//!     factors for the step's predicate ([`Pipeline::calibration`], read from
+//! 10. **Calibration.** Each step's kappa, mu_d and sigma_d are multiplied by the model's
+//!     calibration factors for the step's predicate ([`Pipeline::calibration`], read from
 //!     `<stem>.calibration.json` beside the model by [`Pipeline::load`];
 //!     [`Session::step_calibrated`]); no file, every factor 1 ([`PlacementOptions::calibrated`]).
 
@@ -169,7 +169,7 @@ pub struct PlacementOptions {
     /// no entropy the search is the goal's alone.
     pub entropy: bool,
     /// Whether the model's calibration ([`Pipeline::calibration`]) scales each step's angle
-    /// concentration and mean distance (rule 10). Off, the mixtures are the network's own; for
+    /// concentration, mean distance and distance spread (rule 10). Off, the mixtures are the network's own; for
     /// measuring, not for use.
     pub calibrated: bool,
 }

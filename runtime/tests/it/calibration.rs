@@ -1,5 +1,5 @@
-//! Rule 10 of the pipeline: the calibration file beside a model multiplies each step's kappa by
-//! its predicate's factor (the network's outputs unchanged), is refused with a message naming
+//! Rule 10 of the pipeline: the calibration file beside a model multiplies each step's kappa,
+//! mu_d and sigma_d by its predicate's factors (the network's outputs unchanged), is refused with a message naming
 //! it when it is broken or was fitted for another model, and is switched off by
 //! `PlacementOptions::calibrated`.
 
@@ -39,6 +39,7 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
     assert!(plain.calibration().is_identity());
     let cal = Calibration::IDENTITY.with_kappa_scale(Predicate::Above, 2.5).expect("scale");
     let cal = cal.with_mu_d_scale(Predicate::Far, 1.2).expect("scale");
+    let cal = cal.with_sigma_d_scale(Predicate::Left, 1.5).expect("scale");
     let text = cal.to_file(&calibration::sha256_hex(&bytes), "test", serde_json::json!({}));
     std::fs::write(calibration_path(&path), text).expect("write calibration");
     let p = Pipeline::load(&path).expect("load with a calibration");
@@ -68,7 +69,14 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
     };
     let scaled: Vec<f32> = kappas(&off, 0).iter().map(|k| k * 2.5).collect();
     assert_eq!(kappas(&on, 0), scaled, "above: kappa x 2.5");
-    assert_eq!(kappas(&on, 1), kappas(&off, 1), "left: unchanged");
+    assert_eq!(kappas(&on, 1), kappas(&off, 1), "left: kappa unchanged");
+    let sigmas = |pl: &lingo_runtime::Placement, step: usize| -> Vec<f32> {
+        pl.grounding.mixtures[step].components().iter().map(|c| c.sigma_d()).collect()
+    };
+    for (a, b) in sigmas(&on, 1).iter().zip(sigmas(&off, 1)) {
+        assert!((a - b * 1.5).abs() <= 1e-6 * b.abs().max(1.0), "left: sigma_d x 1.5: {a} vs {b}");
+    }
+    assert_eq!(sigmas(&on, 0), sigmas(&off, 0), "above: sigma_d unchanged");
     let mus = |pl: &lingo_runtime::Placement, step: usize| -> Vec<f32> {
         pl.grounding.mixtures[step].components().iter().map(|c| c.mu_d()).collect()
     };
@@ -123,7 +131,7 @@ fn a_session_refuses_a_kappa_factor_that_is_not_finite_and_positive() {
     let mut s = lingo_runtime::Session::new(est, &scene, &features).expect("session");
     let (r, q) = (enc.encode("red cube").expect("encode"), enc.encode("above").expect("encode"));
     for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
-        let scale = StepScale { kappa: bad, mu_d: 1.0 };
+        let scale = StepScale { kappa: bad, mu_d: 1.0, sigma_d: 1.0 };
         let e = s.step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, scale).unwrap_err();
         assert!(matches!(e, RuntimeError::BadStepScale { field: "kappa", .. }), "{e}");
     }
@@ -131,10 +139,18 @@ fn a_session_refuses_a_kappa_factor_that_is_not_finite_and_positive() {
         .step_calibrated(
             lingo_runtime::Relation { ref_emb: &r, pred_emb: &q },
             None,
-            StepScale { kappa: 1.0, mu_d: 0.0 },
+            StepScale { kappa: 1.0, mu_d: 0.0, sigma_d: 1.0 },
         )
         .unwrap_err();
     assert!(matches!(e, RuntimeError::BadStepScale { field: "mu_d", .. }), "{e}");
+    let e = s
+        .step_calibrated(
+            lingo_runtime::Relation { ref_emb: &r, pred_emb: &q },
+            None,
+            StepScale { kappa: 1.0, mu_d: 1.0, sigma_d: f32::NAN },
+        )
+        .unwrap_err();
+    assert!(matches!(e, RuntimeError::BadStepScale { field: "sigma_d", .. }), "{e}");
     assert!(s.steps().is_empty(), "no step was run");
     let one = s
         .step_calibrated(lingo_runtime::Relation { ref_emb: &r, pred_emb: &q }, None, StepScale::ONE)
