@@ -35,15 +35,10 @@ const DIAGONAL: [f32; 4] = [1.0, 2.0, 3.0, 4.0];
 const FAR_MU_D: [f32; 4] = [1.0, 1.1, 1.2, 1.3];
 /// The sigma_d factors tried for above, below and the diagonals (third stage).
 const DIRECTION_SIGMA_D: [f32; 5] = [1.0, 1.25, 1.5, 1.75, 2.0];
-/// The predicates of the third stage.
-const DIRECTIONS: [Predicate; 6] = [
-    Predicate::Above,
-    Predicate::Below,
-    Predicate::AboveLeft,
-    Predicate::AboveRight,
-    Predicate::BelowLeft,
-    Predicate::BelowRight,
-];
+/// The predicates of the first stage's vertical factor (and of the third stage).
+const VERTICALS: [Predicate; 2] = [Predicate::Above, Predicate::Below];
+/// The predicates of the first stage's diagonal factor (and of the third stage).
+const DIAGONALS: [Predicate; 4] = [Predicate::AboveLeft, Predicate::AboveRight, Predicate::BelowLeft, Predicate::BelowRight];
 /// How many seeds from the test splits' first one (`Split::Test`, 10001) are kept for them.
 const TEST_SEED_SPAN: u64 = 10_000;
 /// The validation tasks.
@@ -88,13 +83,13 @@ struct Point {
 /// diagonals.
 fn candidate(vertical: f32, diagonal: f32, far_mu_d: f32, sigma_d: f32) -> anyhow::Result<Calibration> {
     let mut c = Calibration::IDENTITY.with_mu_d_scale(Predicate::Far, far_mu_d).map_err(anyhow::Error::msg)?;
-    for p in DIRECTIONS {
+    for p in VERTICALS.into_iter().chain(DIAGONALS) {
         c = c.with_sigma_d_scale(p, sigma_d).map_err(anyhow::Error::msg)?;
     }
-    for p in [Predicate::Above, Predicate::Below] {
+    for p in VERTICALS {
         c = c.with_kappa_scale(p, vertical).map_err(anyhow::Error::msg)?;
     }
-    for p in [Predicate::AboveLeft, Predicate::AboveRight, Predicate::BelowLeft, Predicate::BelowRight] {
+    for p in DIAGONALS {
         c = c.with_kappa_scale(p, diagonal).map_err(anyhow::Error::msg)?;
     }
     Ok(c)
