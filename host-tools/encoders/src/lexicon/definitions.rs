@@ -32,16 +32,16 @@ fn gloss_head(gloss: &str) -> Vec<String> {
         .collect()
 }
 
-/// What WordNet's definitions say, read last (after every rule above, whose names win on
-/// cost, since these come at depth 1 and 2):
+/// What WordNet's definitions say, read last (after every other rule of the lexicon, whose
+/// names win on cost, since these come at depth 1 and 2):
 /// - **Shape adjectives.** An adjective synset derivationally related to a shape or solid of
 ///   the domain ("cylindrical" to "cylinder"; `+` pointers): its words name that synset's
 ///   words one step up, whichever of its words WordNet links ("cuboid" names "cube" because
 ///   {cubelike, cube-shaped, cubical, cuboid, cuboidal} holds "cubical", linked to "cube").
 /// - **Described things.** A physical thing whose gloss's head phrase ([`gloss_head`]) holds
 ///   such an adjective or an "X-shaped" with X a shape or solid of the domain ("a small
-///   ring-shaped friedcake"), or exactly one colour word: its words name that shape, or that colour,
-///   two steps up ("column" names "cylinder" through "a tall vertical cylindrical structure",
+///   ring-shaped friedcake"), or exactly one colour word: its words name that shape, or that
+///   colour, two steps up ("column" names "cylinder" through "a tall vertical cylindrical structure",
 ///   "lime" "green" through "the green acidic fruit", and "white" through {calcium oxide,
 ///   lime}'s "a white crystalline oxide"). Colour words keep their own colour ("orange", "the
 ///   round yellow to orange fruit", names no yellow).

@@ -34,7 +34,7 @@
 //!   hyphenated word ending in a colour makes the synset's words, and its own first part when
 //!   that is no colour word, name that colour one step up ("snow-white": "snowy" and "snow"
 //!   name "white").
-//! - **Definitions** (read last, [`described`]). An adjective derivationally related to a
+//! - **Definitions** (read last, in `definitions.rs`). An adjective derivationally related to a
 //!   shape or solid of the domain names it one step up, for every word of its synset
 //!   ("cuboid" names "cube"); a physical thing whose gloss's head phrase holds such an
 //!   adjective, an "X-shaped" of such a shape ("donut": "a small ring-shaped friedcake"), or
