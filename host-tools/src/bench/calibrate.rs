@@ -1,5 +1,6 @@
 //! `lingo bench calibrate`: fits a model's calibration (lingo-runtime's pipeline rule 10:
-//! factors per predicate on the angular concentration and the mean distance of its steps) on
+//! factors per predicate on the angular concentration, the mean distance and the distance's
+//! spread of its steps) on
 //! held-out validation episodes and writes it beside the model, where every front end's
 //! `Pipeline::load` finds it.
 //!

@@ -56,9 +56,9 @@
 //! ("mobile phone"); a text with such a compound is also read as its plain words ("black box"
 //! is WordNet's flight recorder, and a box that is black), and the cheapest cover over the
 //! readings wins (the compound reading on a tie). The phrase covers the label when its units
-//! pair one to one with the label's units, each pair linked: the same word; the phrase word names the label word
-//! (`crimson` names `red` at depth 1: a kind of red); or the label word names the phrase word
-//! (`vessel` for `bowl`: the phrase is more general). The cover's cost ranks matches: 0 for the
+//! pair one to one with the label's units, each pair linked: the same word; the phrase word
+//! names the label word (`crimson` names `red` at depth 1: a kind of red); or the label word
+//! names the phrase word (`vessel` for `bowl`: the phrase is more general). The cover's cost ranks matches: 0 for the
 //! same word, 1 for a synonym, 1 + depth for a kind of the label word, 3 + depth for a more
 //! general word, summed over the pairs; the cheapest pairing is kept.
 
@@ -276,8 +276,7 @@ impl Lexicon {
 
     /// `text` as units: lower-case words without articles, the longest key run as one unit.
     pub fn units(&self, text: &str) -> Vec<String> {
-        let lower = text.to_lowercase();
-        let words: Vec<&str> = lower.split_whitespace().filter(|w| !ARTICLES.contains(w)).collect();
+        let words = plain_words(text);
         let mut out = Vec::new();
         let mut i = 0;
         while i < words.len() {
@@ -296,9 +295,7 @@ impl Lexicon {
     /// box that is black).
     fn readings(&self, text: &str) -> Vec<Vec<String>> {
         let units = self.units(text);
-        let lower = text.to_lowercase();
-        let words: Vec<String> =
-            lower.split_whitespace().filter(|w| !ARTICLES.contains(w)).map(str::to_string).collect();
+        let words = plain_words(text);
         if words == units { vec![units] } else { vec![units, words] }
     }
 
@@ -344,6 +341,11 @@ impl Lexicon {
         let links = perm.iter().enumerate().map(|(i, &j)| links[i][j].clone().expect("a linked pair")).collect();
         Some(Cover { links, cost })
     }
+}
+
+/// `text`'s lower-case words, the articles dropped.
+fn plain_words(text: &str) -> Vec<String> {
+    text.to_lowercase().split_whitespace().filter(|w| !ARTICLES.contains(w)).map(str::to_string).collect()
 }
 
 /// One key of the lexicon and the words it names, each with its depth.
