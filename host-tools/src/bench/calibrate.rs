@@ -1,8 +1,7 @@
 //! `lingo bench calibrate`: fits a model's calibration (lingo-runtime's pipeline rule 10:
 //! factors per predicate on the angular concentration, the mean distance and the distance's
-//! spread of its steps) on
-//! held-out validation episodes and writes it beside the model, where every front end's
-//! `Pipeline::load` finds it.
+//! spread of its steps) on held-out validation episodes and writes it beside the model, where
+//! every front end's `Pipeline::load` finds it.
 //!
 //! The episodes come from the test generators of the multi-relation tasks (comp-one-step seen and
 //! unseen colours, composite) with seeds from `--seed` on (default 70001: the test splits use
