@@ -371,6 +371,13 @@ fn eval(
                     println!("  {q:<28} want {want:<16} got {got}");
                 }
             }
+            let m = &r.matching;
+            println!("\n{} matching misses at {:.3} ({}):", r.id, m.chosen, m.misses.len());
+            for (p, cosine) in &m.misses {
+                let split = if p.validation { "validation" } else { "test" };
+                let kind = if p.synonym { "synonym refused" } else { "distractor accepted" };
+                println!("  {split:<10} {kind:<19} {:<20} {:<24} cosine {cosine:.3}", p.label, p.phrase);
+            }
         }
     }
     Ok(())

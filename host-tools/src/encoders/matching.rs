@@ -84,13 +84,21 @@ pub struct Matching {
     /// Pairs per split: (validation synonyms, validation distractors, test synonyms, test
     /// distractors).
     pub counts: [usize; 4],
+    /// The pairs judged wrongly at `chosen` (synonyms refused, distractors accepted), with
+    /// their cosine, in file order: what `lingo encoders eval --misses` lists.
+    pub misses: Vec<(Pair, f32)>,
 }
 
 /// Each pair's (validation, synonym, score of label and phrase) under `encoder`: the cosine
 /// alone, or with `lexicon` the pipeline's [`Score`] (a pair the lexicon covers is accepted at
 /// every threshold).
+#[cfg(test)]
 fn scores(encoder: &dyn TextEncoder, lexicon: bool) -> anyhow::Result<Vec<(bool, bool, Score)>> {
-    pairs()?
+    scored_pairs(&pairs()?, encoder, lexicon)
+}
+
+fn scored_pairs(pairs: &[Pair], encoder: &dyn TextEncoder, lexicon: bool) -> anyhow::Result<Vec<(bool, bool, Score)>> {
+    pairs
         .iter()
         .map(|p| {
             let (v, q) = (encoder.encode(&p.label)?, encoder.encode(&p.phrase)?);
@@ -114,7 +122,8 @@ fn rates(scored: &[(bool, bool, Score)], validation: bool, t: f32) -> Rates {
 /// Measures `encoder` on the held-out pairs, by cosine alone or (`lexicon`) as the pipeline
 /// matches; `default` is the pipeline's threshold.
 pub fn matching(encoder: &dyn TextEncoder, default: f32, lexicon: bool) -> anyhow::Result<Matching> {
-    let scored = scores(encoder, lexicon)?;
+    let pairs = pairs()?;
+    let scored = scored_pairs(&pairs, encoder, lexicon)?;
     // Candidates: every validation cosine (and just above the largest, which accepts nothing).
     let mut candidates: Vec<f32> = scored.iter().filter(|r| r.0).map(|r| r.2.cosine).collect();
     candidates.push(candidates.iter().copied().fold(f32::NEG_INFINITY, f32::max).next_up());
@@ -131,6 +140,12 @@ pub fn matching(encoder: &dyn TextEncoder, default: f32, lexicon: bool) -> anyho
         }
     }
     let count = |v: bool, s: bool| scored.iter().filter(|r| r.0 == v && r.1 == s).count();
+    let misses = pairs
+        .iter()
+        .zip(scored.iter())
+        .filter(|(p, r)| r.2.accepted(chosen) != p.synonym)
+        .map(|(p, r)| (p.clone(), r.2.cosine))
+        .collect();
     Ok(Matching {
         chosen,
         validation: rates(&scored, true, chosen),
@@ -138,6 +153,7 @@ pub fn matching(encoder: &dyn TextEncoder, default: f32, lexicon: bool) -> anyho
         default,
         test_at_default: rates(&scored, false, default),
         counts: [count(true, true), count(true, false), count(false, true), count(false, false)],
+        misses,
     })
 }
 

@@ -11,13 +11,21 @@
 //! the least depth it is reached, the hypernyms kept inside the domain (so nothing reaches
 //! "artifact" or "visual property"). Adjective satellites name their own synset's words only:
 //! the similar-to link goes to a head such as "chromatic", which would make every colour name
-//! every other. Five more rules, each measured (models/static-encoder.md):
+//! every other. Six more rules, each measured (models/static-encoder.md):
 //! - **Compound heads.** A noun compound is a kind of its last word, so every word of its
 //!   synset names that word one step up: "cube" names "hexahedron" through {cube, regular
 //!   hexahedron}.
 //! - **Colour modifiers.** A two-part colour compound whose second part is a colour noun
 //!   ("cobalt blue", "olive green", "coal-black", "sky-blue") lends its first word the colours
 //!   the compound names, at least one step down: "cobalt" names "blue", "coal" names "black".
+//!   A basic colour term ([`BASIC_COLOURS`]) borrows nothing: "blue green" is a hue between two
+//!   of them, not a green that is blue.
+//! - **Colour names** (`colour_names.rs`). The XKCD colour survey's two-word names
+//!   (models/xkcd-colour-names.txt, CC0) do the same for the words WordNet gives no colour: a
+//!   first word that names a physical thing and starts names of one basic colour only names
+//!   it one step up ("sunflower yellow": "sunflower" names "yellow"; "mustard" starts yellow,
+//!   brown and green names and names none; "clear blue" lends "clear", a describing word,
+//!   nothing).
 //! - **Artifacts outside the domain.** An artifact synset outside the domain that holds a
 //!   domain word adds its words as that word's synonyms at depth 0 ("hoop" for the shape
 //!   "ring", through {hoop, ring}). Other synsets are left out: they bring slang and people
@@ -72,10 +80,19 @@ use crate::retrofit::domain;
 use crate::wordnet::{Relation as Pointer, WordNet};
 use crate::words::MAX_KEY_WORDS;
 
+mod colour_names;
 mod definitions;
 
 /// The most hypernym steps a name is reached by.
 pub const MAX_DEPTH: u8 = 2;
+
+/// The basic colour terms of English (Berlin and Kay, *Basic Color Terms*, 1969), with the
+/// spelling "grey". None is a kind of another, so none borrows a colour from a compound it
+/// starts: "blue green" (WordNet's {bluish green, blue-green, cyan, teal}) is a hue between two
+/// basic colours, and makes "blue" name no green, while "olive green" still makes "olive" a
+/// green.
+pub const BASIC_COLOURS: [&str; 12] =
+    ["black", "white", "red", "green", "yellow", "blue", "brown", "purple", "pink", "orange", "gray", "grey"];
 
 /// The most units a phrase or label may have for a cover to be searched (pairings are tried
 /// exhaustively: 5! = 120).
@@ -409,6 +426,7 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
             && colour_word.contains(x)
             && well_formed(w)
             && w != x
+            && !BASIC_COLOURS.contains(&w)
             && let Some(&d) = list.get(x)
         {
             for (&n, &dn) in list.iter().filter(|(n, _)| colour_word.contains(*n) && **n != w) {
@@ -452,6 +470,10 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
             }
         }
     }
+    // The XKCD colour survey's two-word names lend their first words colours as the colour
+    // modifiers do ("sunflower yellow": "sunflower" names "yellow"), after the artifacts, so
+    // that such a word brings no artifact synset of its own ("hospital" of "hospital green").
+    colour_names::lend(wn, &mut names)?;
     // Last, after the colour modifiers (which would read "golden-brown" as "golden" naming
     // brown) and the artifacts (whose words are those of the domain before this rule).
     colour_adjectives(wn, &colour_word, &linked, &mut names)?;
@@ -645,6 +667,12 @@ mod tests {
         assert_eq!(lex.cover("scarlet hexahedron", "red cube").map(|c| c.links[1].relation), Some(Relation::MoreGeneral));
         assert!(lex.cover("jet cup", "green cup").is_none(), "no slang synsets");
         assert!(lex.cover("yellow bowl", "red bowl").is_none(), "colours stay apart");
+        // Basic colours borrow nothing from the hues between them ("blue green", "orange red",
+        // "yellow green"); other modifiers still do.
+        assert!(lex.cover("blue hat", "green hat").is_none());
+        assert!(lex.cover("orange sofa", "red sofa").is_none());
+        assert!(lex.cover("yellow cup", "green cup").is_none());
+        assert!(lex.cover("olive hat", "green hat").is_some());
     }
 
     #[test]
