@@ -707,7 +707,8 @@ mod tests {
         assert_eq!(lex.names("lime", "green"), Some(2), "the green acidic fruit");
         assert!(lex.cover("lime ring", "green ring").is_some() && lex.cover("green column", "green cylinder").is_some());
         // Colour words keep their own colours: no yellow from "round yellow to orange fruit".
-        assert_eq!(lex.names("orange", "yellow"), Some(1), "WordNet's own link, not the gloss");
+        // Nor, as a basic colour term, from the hue "orange yellow".
+        assert_eq!(lex.names("orange", "yellow"), None);
         assert_eq!(lex.names("olive", "yellow"), None);
         assert_eq!(lex.names("donut", "ring"), Some(2), "a small ring-shaped friedcake");
         // A compound key is also read as its words: {black box} is a flight recorder, and
