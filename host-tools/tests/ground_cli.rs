@@ -278,7 +278,7 @@ fn a_synonym_match_says_which_label_and_how_in_text_and_json() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert!(
-        stdout.contains("left \"crimson apple\" -> #5 \"red apple\" (WordNet: \"crimson\" for \"red\": a synonym; similarity 0."),
+        stdout.contains("left \"crimson apple\" -> #5 \"red apple\" (lexicon: \"crimson\" for \"red\": a synonym; similarity 0."),
         "{stdout}"
     );
     let out = lingo(&["ground", "--scene", EXAMPLE, "--model", model(), "--json", instruction]);

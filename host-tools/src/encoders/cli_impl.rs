@@ -389,7 +389,8 @@ fn lexicon(wordnet: &std::path::Path, roots: &[String], out: &std::path::Path) -
     let sha: String = wn.source_sha256().iter().map(|b| format!("{b:02x}")).collect();
     let comments = [
         "lingo's lexicon: which words name which (host-tools/encoders/src/lexicon/mod.rs has the format).".to_string(),
-        "Made by `lingo encoders lexicon` from WordNet 3.0 (Princeton University; models/WORDNET-LICENSE).".to_string(),
+        "Made by `lingo encoders lexicon` from WordNet 3.0 (Princeton University; models/WORDNET-LICENSE)".to_string(),
+        "and the XKCD colour survey's names (models/xkcd-colour-names.txt, CC0).".to_string(),
         format!("WordNet files sha256 {sha}"),
         format!("roots {}; hypernym depth {}", roots.join(","), lingo_encoders::lexicon::MAX_DEPTH),
     ];

@@ -180,7 +180,7 @@ impl fmt::Display for Cover {
         if parts.is_empty() {
             f.write_str("the same words")
         } else {
-            write!(f, "WordNet: {}", parts.join("; "))
+            write!(f, "lexicon: {}", parts.join("; "))
         }
     }
 }
@@ -649,7 +649,7 @@ mod tests {
         assert_eq!(lex.cover("red bowl", "red bowl").unwrap().to_string(), "the same words");
         assert_eq!(
             lex.cover("crimson bowl", "red bowl").unwrap().to_string(),
-            "WordNet: \"crimson\" for \"red\": a kind of it"
+            "lexicon: \"crimson\" for \"red\": a kind of it"
         );
     }
 
