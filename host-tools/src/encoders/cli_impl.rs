@@ -33,7 +33,7 @@ pub enum EncodersCommand {
         /// Milliseconds of timing per encoder (0: no latency table).
         #[arg(long, default_value_t = 2000)]
         latency_ms: u64,
-        /// Also list every retrieval miss.
+        /// Also list every retrieval miss, and every label-matching miss at the chosen threshold.
         #[arg(long)]
         misses: bool,
     },
@@ -95,7 +95,8 @@ pub enum EncodersCommand {
         out: PathBuf,
     },
     /// Builds the lexicon label matching uses (which words name which, from WordNet 3.0:
-    /// Debian's wordnet-base) and writes it as text (models/lexicon.tsv, compiled into
+    /// Debian's wordnet-base, and the XKCD colour survey's names compiled in from
+    /// models/xkcd-colour-names.txt) and writes it as text (models/lexicon.tsv, compiled into
     /// `lingo`); deterministic, so CI rebuilds it and compares the bytes.
     Lexicon {
         /// The WordNet 3.0 database folder.
@@ -373,10 +374,11 @@ fn eval(
             }
             let m = &r.matching;
             println!("\n{} matching misses at {:.3} ({}):", r.id, m.chosen, m.misses.len());
-            for (p, cosine) in &m.misses {
+            for (p, cosine, covered) in &m.misses {
                 let split = if p.validation { "validation" } else { "test" };
                 let kind = if p.synonym { "synonym refused" } else { "distractor accepted" };
-                println!("  {split:<10} {kind:<19} {:<20} {:<24} cosine {cosine:.3}", p.label, p.phrase);
+                let by = if *covered { " (a lexicon cover)" } else { "" };
+                println!("  {split:<10} {kind:<19} {:<20} {:<24} cosine {cosine:.3}{by}", p.label, p.phrase);
             }
         }
     }

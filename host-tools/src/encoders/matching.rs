@@ -85,8 +85,9 @@ pub struct Matching {
     /// distractors).
     pub counts: [usize; 4],
     /// The pairs judged wrongly at `chosen` (synonyms refused, distractors accepted), with
-    /// their cosine, in file order: what `lingo encoders eval --misses` lists.
-    pub misses: Vec<(Pair, f32)>,
+    /// their cosine and whether a lexicon cover decided, in file order: what `lingo encoders
+    /// eval --misses` lists.
+    pub misses: Vec<(Pair, f32, bool)>,
 }
 
 /// Each pair's (validation, synonym, score of label and phrase) under `encoder`: the cosine
@@ -144,7 +145,7 @@ pub fn matching(encoder: &dyn TextEncoder, default: f32, lexicon: bool) -> anyho
         .iter()
         .zip(scored.iter())
         .filter(|(p, r)| r.2.accepted(chosen) != p.synonym)
-        .map(|(p, r)| (p.clone(), r.2.cosine))
+        .map(|(p, r)| (p.clone(), r.2.cosine, r.2.cover.is_some()))
         .collect();
     Ok(Matching {
         chosen,

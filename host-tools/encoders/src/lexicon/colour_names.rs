@@ -1,6 +1,7 @@
 //! The lexicon's colour names (module docs of [`super`], "Colour names"): the XKCD colour
 //! survey's two-word names ("sunflower yellow", "moss green", "blush pink") lend their first
-//! word the basic colour they end in, where WordNet says nothing of the first word's colour.
+//! word the basic colour they end in: colours WordNet does not give ("sunflower", "moss"), or
+//! gives otherwise ("indigo", violet there, also names blue).
 
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
@@ -40,7 +41,15 @@ fn first_words() -> BTreeMap<&'static str, &'static str> {
 /// kind of it, as the colour modifiers' first words do. A word WordNet names at depth 0 keeps
 /// that ("cherry", a synonym of "red"), and a colour WordNet gives it stays ("indigo", a kind
 /// of violet there, also names blue through "indigo blue").
-pub(super) fn lend<'w>(wn: &WordNet, names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>) -> anyhow::Result<()> {
+///
+/// Nor does a word that starts the name of a domain artifact in WordNet ("water" of "water
+/// bottle", "wine" of "wine glass", "tea" of "tea caddy", "sun" of "sun hat"): it says what an
+/// object holds, is for or is made of, so "the water bottle" must not become a blue bottle.
+pub(super) fn lend<'w>(
+    wn: &WordNet,
+    domain_artifact: impl Fn(usize) -> bool,
+    names: &mut BTreeMap<&'w str, BTreeMap<&'w str, u8>>,
+) -> anyhow::Result<()> {
     let mut things: HashSet<&str> = HashSet::new();
     for s in wn.below(wn.sense("physical_entity.n.01")?) {
         things.extend(wn.synsets[s].words.iter().map(String::as_str));
@@ -54,7 +63,16 @@ pub(super) fn lend<'w>(wn: &WordNet, names: &mut BTreeMap<&'w str, BTreeMap<&'w 
     for synset in wn.synsets.iter().filter(|s| head(s)) {
         adjectives.extend(synset.words.iter().map(String::as_str));
     }
-    for (x, y) in first_words().into_iter().filter(|(x, _)| things.contains(x) && !adjectives.contains(x)) {
+    let mut object_modifiers: HashSet<&str> = HashSet::new();
+    for (_, synset) in wn.synsets.iter().enumerate().filter(|&(s, _)| domain_artifact(s)) {
+        for w in &synset.words {
+            if let [x, _] = w.split([' ', '-']).collect::<Vec<_>>()[..] {
+                object_modifiers.insert(x);
+            }
+        }
+    }
+    let lends = |x: &str| things.contains(x) && !adjectives.contains(x) && !object_modifiers.contains(x);
+    for (x, y) in first_words().into_iter().filter(|(x, _)| lends(x)) {
         offer(names, x, y, 1);
     }
     Ok(())
@@ -85,5 +103,8 @@ mod tests {
         // "clear blue" lends nothing: "clear" is a head adjective (it has an antonym).
         assert_eq!(lex.names("clear", "blue"), None);
         assert!(lex.cover("clear bottle", "blue bottle").is_none());
+        // Nor do words that name what an object holds or is for ("water bottle", "tea caddy").
+        assert!(lex.cover("water bottle", "blue bottle").is_none());
+        assert!(lex.cover("tea cup", "green cup").is_none());
     }
 }

@@ -21,11 +21,12 @@
 //!   A basic colour term ([`BASIC_COLOURS`]) borrows nothing: "blue green" is a hue between two
 //!   of them, not a green that is blue.
 //! - **Colour names** (`colour_names.rs`). The XKCD colour survey's two-word names
-//!   (models/xkcd-colour-names.txt, CC0) do the same for the words WordNet gives no colour: a
-//!   first word that names a physical thing and starts names of one basic colour only names
-//!   it one step up ("sunflower yellow": "sunflower" names "yellow"; "mustard" starts yellow,
-//!   brown and green names and names none; "clear blue" lends "clear", a describing word,
-//!   nothing).
+//!   (models/xkcd-colour-names.txt, CC0) do the same, above all for words WordNet gives no
+//!   colour: a first word that names a physical thing and starts names of one basic colour
+//!   only names it one step up ("sunflower yellow": "sunflower" names "yellow"; "mustard"
+//!   starts yellow, brown and green names and names none; "clear blue" lends "clear", a
+//!   describing word, nothing; "water" of "water bottle", a word that says what an object
+//!   holds, nothing either).
 //! - **Artifacts outside the domain.** An artifact synset outside the domain that holds a
 //!   domain word adds its words as that word's synonyms at depth 0 ("hoop" for the shape
 //!   "ring", through {hoop, ring}). Other synsets are left out: they bring slang and people
@@ -473,7 +474,7 @@ pub fn build(wn: &WordNet, roots: &[String]) -> anyhow::Result<Vec<Entry>> {
     // The XKCD colour survey's two-word names lend their first words colours as the colour
     // modifiers do ("sunflower yellow": "sunflower" names "yellow"), after the artifacts, so
     // that such a word brings no artifact synset of its own ("hospital" of "hospital green").
-    colour_names::lend(wn, &mut names)?;
+    colour_names::lend(wn, |s| d.in_domain[s] && artifact.contains(&s), &mut names)?;
     // Last, after the colour modifiers (which would read "golden-brown" as "golden" naming
     // brown) and the artifacts (whose words are those of the domain before this rule).
     colour_adjectives(wn, &colour_word, &linked, &mut names)?;
