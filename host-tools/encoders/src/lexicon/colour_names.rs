@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 use super::{BASIC_COLOURS, offer, well_formed};
-use crate::wordnet::{Relation, WordNet};
+use crate::wordnet::{Pos, WordNet};
 
 /// The survey's names (models/xkcd-colour-names.txt, CC0; its header says how it was made).
 const NAMES: &str = include_str!("../../../../models/xkcd-colour-names.txt");
@@ -29,15 +29,12 @@ fn first_words() -> BTreeMap<&'static str, &'static str> {
             colours.entry(x).or_default().insert(if y == "grey" { "gray" } else { y });
         }
     }
-    colours
-        .into_iter()
-        .filter_map(|(x, ys)| (ys.len() == 1).then(|| (x, *ys.iter().next().unwrap_or(&""))))
-        .collect()
+    colours.into_iter().filter(|(_, ys)| ys.len() == 1).filter_map(|(x, ys)| Some((x, ys.into_iter().next()?))).collect()
 }
 
 /// Each such first word that names a physical thing in WordNet (a noun below
 /// physical_entity.n.01: "sunflower", "moss", "denim", "plum"; not "clear", "pure", "boring"
-/// or "old", which would make "the clear bottle" a blue one) names its colour one step up, a
+/// or "old", and no head adjective, which would make "the clear bottle" a blue one) names its colour one step up, a
 /// kind of it, as the colour modifiers' first words do. A word WordNet names at depth 0 keeps
 /// that ("cherry", a synonym of "red"), and a colour WordNet gives it stays ("indigo", a kind
 /// of violet there, also names blue through "indigo blue").
@@ -54,17 +51,14 @@ pub(super) fn lend<'w>(
     for s in wn.below(wn.sense("physical_entity.n.01")?) {
         things.extend(wn.synsets[s].words.iter().map(String::as_str));
     }
-    // Head adjectives (those with an antonym: "clear", "nice", "primary") describe rather
-    // than name a thing; satellites ("indigo", "mint") may stay.
+    // Head adjectives (WordNet's `a` synsets: "clear", "nice", "primary", "french") describe
+    // rather than name a thing; satellites ("indigo", "mint") may stay.
     let mut adjectives: HashSet<&str> = HashSet::new();
-    let head = |s: &crate::wordnet::Synset| {
-        s.pos == crate::wordnet::Pos::Adjective && s.pointers.iter().any(|&(r, _)| r == Relation::Antonym)
-    };
-    for synset in wn.synsets.iter().filter(|s| head(s)) {
+    for synset in wn.synsets.iter().filter(|s| s.pos == Pos::Adjective && !s.satellite) {
         adjectives.extend(synset.words.iter().map(String::as_str));
     }
     let mut object_modifiers: HashSet<&str> = HashSet::new();
-    for (_, synset) in wn.synsets.iter().enumerate().filter(|&(s, _)| domain_artifact(s)) {
+    for synset in wn.synsets.iter().enumerate().filter(|&(s, _)| domain_artifact(s)).map(|(_, x)| x) {
         for w in &synset.words {
             if let [x, _] = w.split([' ', '-']).collect::<Vec<_>>()[..] {
                 object_modifiers.insert(x);
@@ -100,7 +94,7 @@ mod tests {
         assert_eq!(lex.names("sunflower", "yellow"), Some(1));
         assert_eq!(lex.names("denim", "blue"), Some(1));
         assert!(lex.cover("moss jug", "green bottle").is_some());
-        // "clear blue" lends nothing: "clear" is a head adjective (it has an antonym).
+        // "clear blue" lends nothing: "clear" is a head adjective.
         assert_eq!(lex.names("clear", "blue"), None);
         assert!(lex.cover("clear bottle", "blue bottle").is_none());
         // Nor do words that name what an object holds or is for ("water bottle", "tea caddy").
