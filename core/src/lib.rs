@@ -7,6 +7,7 @@
 // The logging shim must come first so its macros are visible to every other module.
 mod fmt;
 
+mod active;
 mod argmax;
 mod bessel;
 mod edges;

@@ -280,6 +280,20 @@ impl Prepared {
         }
     }
 
+    /// Kernel `j` of step `step` at (x, y): entry `j` of [`Prepared::step_values`], bit for bit.
+    #[inline(always)]
+    pub(crate) fn kernel_value(&self, step: usize, j: usize, x: f32, y: f32, geo: &CellGeometry) -> f32 {
+        let k = &self.steps[step][j];
+        #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+        if self.shared.all
+            && let Some(&(ux, uy, r)) = geo.get(usize::from(self.shared.centre_of[step][j]))
+        {
+            return k.eval_at(ux, uy, r);
+        }
+        let _ = geo;
+        k.eval(x, y)
+    }
+
     /// `sum_i logsumexp_j` at (x, y): the one per-cell function every grid path calls.
     #[inline]
     pub(crate) fn eval(&self, x: f32, y: f32) -> f32 {

@@ -239,6 +239,20 @@ pub(crate) fn direction(dx: f32, dy: f32, r: f32) -> (f32, f32) {
     }
 }
 
+/// [`log_sum_exp`], bit for bit, with one finite term taken without the exponential and the
+/// logarithm: `x + ln(exp(0))` is `x + 0.0` exactly (`mathf::exp(0)` is 1 and `mathf::ln(1)`
+/// is 0). For the mass passes, where a step often keeps one kernel (`crate::active`); the
+/// searches keep the plain one, whose extra test would cost them more than it saves.
+#[inline(always)]
+pub(crate) fn log_sum_exp_short(v: &[f32]) -> f32 {
+    if let [x] = v
+        && x.is_finite()
+    {
+        return x + 0.0;
+    }
+    log_sum_exp(v)
+}
+
 /// `log(sum_j exp(v_j))` over a slice, stable; `-inf` for an empty slice or all `-inf`.
 #[inline]
 pub(crate) fn log_sum_exp(v: &[f32]) -> f32 {
@@ -265,6 +279,25 @@ mod tests {
 
     fn comp(kappa: f32) -> PolarComponent {
         PolarComponent::new(Point::new(0.4, 0.2), -0.3, 0.12, 0.05, 0.7, kappa).unwrap()
+    }
+
+    #[test]
+    fn short_log_sum_exp_is_the_general_rule() {
+        let general = |x: f32| {
+            let m = if x > f32::NEG_INFINITY { x } else { f32::NEG_INFINITY };
+            if m == f32::NEG_INFINITY { m } else { m + mathf::ln(mathf::exp(x - m)) }
+        };
+        let mut rng = crate::rng::SplitMix64::new(3);
+        let specials = [0.0f32, -0.0, 1.0, -1.0, 1e-30, -1e30, 3.4e38, -3.4e38, f32::MIN_POSITIVE, 1e-45];
+        for x in specials.into_iter().chain((0..10_000).map(|_| (rng.next_f32() - 0.5) * 2e4)) {
+            assert_eq!(log_sum_exp_short(&[x]).to_bits(), general(x).to_bits(), "{x}");
+            assert_eq!(log_sum_exp(&[x]).to_bits(), general(x).to_bits(), "{x}");
+        }
+        for x in [f32::NEG_INFINITY, f32::NAN, f32::INFINITY] {
+            assert_eq!(log_sum_exp_short(&[x]).to_bits(), log_sum_exp(&[x]).to_bits());
+        }
+        assert_eq!(log_sum_exp_short(&[f32::NAN]), f32::NEG_INFINITY);
+        assert_eq!(log_sum_exp_short(&[]), f32::NEG_INFINITY);
     }
 
     #[test]

@@ -27,6 +27,13 @@
 //! (core/tests/argmax_fast.rs checks it on random, flat, near-uniform, masked, one-cell and
 //! extreme problems; scripts/bench-argmax.sh prints the largest errors on realistic ones).
 //!
+//! Each cell's value in the pass comes from the kernels that matter in its block
+//! (`crate::active`): below `eval`'s by at most 1e-6 nats, which moves a share by less than
+//! 2e-6 and the entropy by less than 4e-5 nats beyond the bounds above, and moves the
+//! threshold's test by as little (a left-out cell may be up to 1e-6 nats above the
+//! threshold, so the left-out mass is below `MASS_EPS e^1e-6 S`). The goal and the
+//! alternatives are found with every kernel, so their values stay `eval`'s bit for bit.
+//!
 //! The pass runs over [`MASS_TILES`] fixed tiles of the grid (halves of halves, by the grid
 //! alone), each with its own running `S_lo`: at least 1 (the maximum cell lies in some tile)
 //! and then the tile's own kept sum, both at most S, so every left-out cell is still below
@@ -413,8 +420,12 @@ pub(crate) fn mass_gap(grid: &Grid) -> f32 {
 
 /// Leaves of the mass pass's block walk: the pass keeps most of the cells of a broad
 /// distribution, where a block's bound rarely prunes and costs about as much as evaluating a
-/// few of its cells.
-const MASS_LEAF_CELLS: u32 = 1024;
+/// few of its cells; but each leaf also chooses the kernels its cells work out
+/// (`crate::active`), and smaller leaves leave more out. On the firmware benchmark (160 x 80,
+/// 3 x 7, top-3 + entropy) 1024-cell leaves take 32.3 M instructions, 512 29.9 M, 128 29.0 M;
+/// on the host's lanes 512 is as fast as 1024 (`cargo bench -p lingo-core`, goal_search), 256
+/// and 128 slower. One size for every target, since the walk's order fixes the bits.
+const MASS_LEAF_CELLS: u32 = 512;
 
 /// One tile's pass over the cells that can matter (module docs); `found.goal` must be the
 /// maximum over every allowed cell of the grid.

@@ -13,7 +13,8 @@
 //! result is the largest value with the smallest index among its equals, as in the dense scan.
 
 use super::{Goal, PlacementMask};
-use crate::bound::{Rect, Tails, block_bound, eval_group, eval_unless_below};
+use crate::active::{self, Active};
+use crate::bound::{Rect, Tails, block_bound, block_bound_with, eval_group, eval_group_active, eval_unless_below};
 use crate::lanes::{LANES, Lanes};
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
@@ -250,6 +251,7 @@ impl Batch {
     fn flush_shifted(
         &mut self,
         prepared: &Prepared,
+        active: &Active,
         tails: &Tails,
         threshold: &core::cell::Cell<f32>,
         shift: f32,
@@ -258,7 +260,7 @@ impl Batch {
         if self.len == 0 {
             return;
         }
-        if let Some(g) = eval_group(prepared, &self.xs, &self.ys, self.len, tails, threshold.get()) {
+        if let Some(g) = eval_group_active(prepared, active, &self.xs, &self.ys, self.len, tails, threshold.get()) {
             let mut d = [0.0f32; LANES];
             for (d, v) in d.iter_mut().zip(g.values.iter()) {
                 *d = v - shift;
@@ -400,8 +402,10 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
 /// `Block::whole`) whose value may be at least `threshold`, splitting blocks down to at most
 /// `leaf_cells` cells (blocks that are not split further any more are walked whole),
 /// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
-/// (`eval_unless_below` with the block's step bounds) that they are below it; every value
-/// passed is `eval`'s, bit for bit. `threshold` is read before every block and every cell, so
+/// (`eval_unless_below` with the block's step bounds) that they are below it. Every value
+/// passed is that of the leaf's kept kernels (`crate::active::eval_unless_below`): `eval`'s,
+/// or below it by at most 1e-6 nats where kernels are left out; the mass passes alone call
+/// this walk. `threshold` is read before every block and every cell, so
 /// `f` may raise it as it goes (the goal search does, as its normaliser grows). Of a block's
 /// two halves the one with the higher bound comes first, so that the cells that carry the mass
 /// are met early; the order is fixed by the problem alone, and each cell comes at most once.
@@ -452,6 +456,10 @@ pub(crate) fn for_each_live_cell(
             }
             continue;
         }
+        // The kernels that matter in this leaf (`crate::active`), from the same bounds.
+        let mut active = Active::ALL;
+        let mut same_tails = [0.0; MAX_STEPS + 1];
+        block_bound_with(prepared, &block.rect(grid), &mut same_tails, &mut active);
         let mut batch = Batch::new();
         for iy in block.iy0..block.iy1 {
             let y = grid.y_of(iy);
@@ -462,17 +470,17 @@ pub(crate) fn for_each_live_cell(
                 }
                 if crate::lanes::ENABLED && lanes {
                     if batch.push(ix, iy, p) {
-                        batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
+                        batch.flush_shifted(prepared, &active, &tails, threshold, shift, &mut f);
                     }
                     continue;
                 }
-                if let Some(v) = eval_unless_below(prepared, p.x, p.y, &tails, threshold.get()) {
+                if let Some(v) = active::eval_unless_below(prepared, &active, p.x, p.y, &tails, threshold.get()) {
                     f(p, v, crate::mathf::exp(v - shift));
                 }
             }
         }
         if crate::lanes::ENABLED {
-            batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
+            batch.flush_shifted(prepared, &active, &tails, threshold, shift, &mut f);
         }
     }
 }
