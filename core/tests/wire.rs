@@ -264,6 +264,44 @@ proptest! {
         prop_assert_eq!(wire::decode_reply(wire::serve(bytes, &mut out).unwrap()).unwrap().result, want);
     }
 
+    /// `serve_goal` gives `serve`'s reply bytes, bit for bit, to every request it answers: those
+    /// that ask for the goal alone and those that fail to decode or validate, intact and with
+    /// one byte corrupted; it answers `None` exactly to valid requests that ask for more.
+    #[test]
+    fn serve_goal_replies_as_serve(
+        req in small_request(),
+        goal_only in any::<bool>(),
+        at in any::<prop::sample::Index>(),
+        byte in any::<u8>(),
+    ) {
+        let mut req = req;
+        if goal_only {
+            (req.top_k, req.with_entropy) = (0, false);
+        }
+        let mut buf = [0u8; MAX_REQUEST_BYTES];
+        let bytes = wire::encode_request(&req, &mut buf).unwrap();
+        let (mut a, mut b) = ([0u8; MAX_REPLY_BYTES], [0u8; MAX_REPLY_BYTES]);
+        for round in 0..2 {
+            if round == 1 {
+                let i = at.index(bytes.len());
+                bytes[i] = byte;
+            }
+            let decoded = wire::decode_request(bytes);
+            if matches!(&decoded, Ok(r) if r.grid.len() > 4096) {
+                return Ok(());
+            }
+            let full = wire::serve(bytes, &mut a).unwrap().to_vec();
+            let not_mine = matches!(&decoded, Ok(r) if r.validate().is_ok() && (r.top_k > 0 || r.with_entropy));
+            match wire::serve_goal(bytes, &mut b) {
+                None => prop_assert!(not_mine, "None for {decoded:?}"),
+                Some(got) => {
+                    prop_assert!(!not_mine, "answered {decoded:?}");
+                    prop_assert_eq!(got.unwrap().to_vec(), full);
+                }
+            }
+        }
+    }
+
     /// Corrupting one byte of a valid request gives a valid request or a named error.
     #[test]
     fn corrupted_requests_never_panic(req in request(), at in any::<prop::sample::Index>(), byte in any::<u8>()) {

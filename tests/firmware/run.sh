@@ -4,7 +4,7 @@
 # host's bit for bit. Also checks that the committed vectors are current, that the argmax's
 # per-cell path has no soft-float double routine, and prints flash, RAM, stack and
 # instruction figures, beside the budgets of issue 14 item 5; then builds the goal-only image
-# (--features goal-only: decode, argmax, encode), checks its replies to the goal-only vectors
+# (--features goal-only: wire::serve_goal, decode, argmax, encode), checks its replies to the goal-only vectors
 # against the host's the same way and prints its flash and stack. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
 # arm-none-eabi-size/objdump (binutils-arm-none-eabi) and python3; .ci/run installs them.
 set -euo pipefail
@@ -156,5 +156,6 @@ printf '  %-44s %12s %12s %5s\n' "figure" "measured" "budget" ""
 printf '  %-44s %12s %12s %5s\n' "argmax (goal_search, goal only)" "$sg_n" 1500000 "$(verdict "$sg_n" 1500000)"
 printf '  %-44s %12s %12s %5s\n' "top-3 + entropy (goal_search)" "$st_n" 6000000 "$(verdict "$st_n" 6000000)"
 printf '  %-44s %12s %12s %5s\n' "stack high-water, serving (B)" "$serve_stack" 24576 "$(verdict "$serve_stack" 24576)"
+printf '  %-44s %12s %12s %5s\n' "stack high-water, goal-only serving (B)" "$g_stack" 24576 "$(verdict "$g_stack" 24576)"
 printf '  %-44s %12s %12s %5s\n' "goal-only image flash (B)" "$g_flash" 49152 "$(verdict "$g_flash" 49152)"
 echo "firmware check passed: $nvec vectors bit-identical under QEMU ($((SECONDS - start)) s)"

@@ -178,10 +178,16 @@ pub(crate) fn argmax_dense_prepared(
 pub fn argmax(comb: &Combination, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
     let mut prepared = Prepared::new();
     prepared.load(comb)?;
-    if !bound::tame(&prepared, &grid.workspace()) {
-        return argmax_dense_prepared(&prepared, grid, mask);
+    argmax_prepared(&prepared, grid, mask)
+}
+
+/// [`argmax`] of a combination already prepared (and so valid): the search on a tame problem,
+/// the dense reference otherwise. What `wire::serve_goal` calls on the kernels it decoded.
+pub(crate) fn argmax_prepared(prepared: &Prepared, grid: &Grid, mask: Option<&PlacementMask>) -> Result<Goal, ArgmaxError> {
+    if !bound::tame(prepared, &grid.workspace()) {
+        return argmax_dense_prepared(prepared, grid, mask);
     }
-    best_of(&prepared, grid, mask, lanes::ENABLED)
+    best_of(prepared, grid, mask, lanes::ENABLED)
 }
 
 /// The search of [`argmax`] on a prepared tame problem, with the dense path's errors; `lanes`

@@ -44,7 +44,8 @@ pub use self::code::ErrorCode;
 pub use crate::error::WireError;
 
 use crate::argmax::{
-    Goal, GoalSearch, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, goal_search, goal_search_prepared,
+    Goal, GoalSearch, MAX_GOALS, PlacementMask, RankedGoal, SearchOptions, argmax_prepared, goal_search,
+    goal_search_prepared,
 };
 use crate::error::MixtureError;
 use crate::grid::{Grid, MAX_GRID_CELLS};
@@ -302,18 +303,34 @@ fn into_answer(found: GoalSearch) -> Answer {
 /// goal search's kernels (`stream.rs`), so that a firmware's stack holds the kernels and not
 /// the combination beside them.
 pub fn serve<'b>(request: &[u8], reply: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
-    let out = match decode_and_respond(request) {
-        Ok(out) => out,
-        Err(refused) => {
-            let e = match refused {
-                Refused::Wire(e) => e,
-                // Out here, where the kernels' frame is gone: the diagnosis decodes again.
-                Refused::Value => strip_version(request).map_or_else(|e| e, diagnose_request),
-            };
-            GoalReply { request_id: peek_request_id(request), result: Err(e.into()) }
-        }
-    };
+    let out = decode_and_respond(request).unwrap_or_else(|refused| refused_reply(request, refused));
     encode_reply(&out, reply)
+}
+
+/// [`serve`] for a firmware that answers the goal alone, with none of the alternatives', mass
+/// pass's or entropy's code linked in: for a request that asks for no alternatives and no
+/// entropy, and for one that fails to decode or to validate, the reply bytes are [`serve`]'s,
+/// bit for bit (the goal is [`crate::argmax`]'s, which is `goal_search`'s); a valid request
+/// that asks for more gives `None`. The components are decoded straight into the kernels, as
+/// in [`serve`].
+pub fn serve_goal<'b>(request: &[u8], reply: &'b mut [u8]) -> Option<Result<&'b mut [u8], WireError>> {
+    let out = match decode_and_find_goal(request) {
+        Ok(Some(out)) => out,
+        Ok(None) => return None,
+        Err(refused) => refused_reply(request, refused),
+    };
+    Some(encode_reply(&out, reply))
+}
+
+/// The reply to a request that [`decode_then`] refused: its error and, when the id could be
+/// read, its id.
+fn refused_reply(request: &[u8], refused: Refused) -> GoalReply {
+    let e = match refused {
+        Refused::Wire(e) => e,
+        // Out here, where the kernels' frame is gone: the diagnosis decodes again.
+        Refused::Value => strip_version(request).map_or_else(|e| e, diagnose_request),
+    };
+    GoalReply { request_id: peek_request_id(request), result: Err(e.into()) }
 }
 
 /// Why [`decode_and_respond`] gave no reply: an error, or a value that a validating type
@@ -333,6 +350,34 @@ impl From<WireError> for Refused {
 /// the kernels in this frame (`stream::decode`), which the goal search reads by reference.
 #[inline(never)]
 fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, Refused> {
+    decode_then(bytes, |prepared, head, options| {
+        let result = match goal_search_prepared(prepared, &head.grid, head.mask.as_ref(), options) {
+            Ok(found) => Ok(into_answer(found)),
+            Err(e) => Err(ErrorCode::from(e)),
+        };
+        GoalReply { request_id: head.request_id, result }
+    })
+}
+
+/// [`decode_and_respond`] for [`serve_goal`]: `None` for a valid request that asks for
+/// alternatives or the entropy.
+#[inline(never)]
+fn decode_and_find_goal(bytes: &[u8]) -> Result<Option<GoalReply>, Refused> {
+    decode_then(bytes, |prepared, head, options| {
+        (options.top_k == 0 && !options.entropy).then(|| {
+            let result = argmax_prepared(prepared, &head.grid, head.mask.as_ref())
+                .map(|goal| Answer { goal, alternatives: heapless::Vec::new(), entropy: None })
+                .map_err(ErrorCode::from);
+            GoalReply { request_id: head.request_id, result }
+        })
+    })
+}
+
+/// Decodes a request's components into kernels in this frame, checks the request as
+/// [`GoalRequest::validate`] does, and hands the kernels, the rest of the request and the
+/// search options it asks for to `answer`.
+#[inline(always)]
+fn decode_then<R>(bytes: &[u8], answer: impl FnOnce(&Prepared, &stream::Head, &SearchOptions) -> R) -> Result<R, Refused> {
     let body = strip_version(bytes)?;
     let mut prepared = Prepared::new();
     let head = match stream::decode(body, &mut prepared) {
@@ -345,11 +390,7 @@ fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, Refused> {
     };
     check_request(head.mask.as_ref(), || prepared.validate(), head.top_k, head.min_separation)?;
     let options = search_options(head.top_k, head.min_separation, head.with_entropy);
-    let result = match goal_search_prepared(&prepared, &head.grid, head.mask.as_ref(), &options) {
-        Ok(found) => Ok(into_answer(found)),
-        Err(e) => Err(ErrorCode::from(e)),
-    };
-    Ok(GoalReply { request_id: head.request_id, result })
+    Ok(answer(&prepared, &head, &options))
 }
 
 /// The request id of a message of this version whose id field is intact, else 0.
