@@ -147,7 +147,7 @@ pub(crate) fn step_value(
 
 /// `bound::eval_unless_below` with each step's value from [`step_value`]: `None` as soon as
 /// the partial sum and the bounds `tails` of the other steps prove the value below `best`.
-#[inline]
+#[cfg(test)]
 pub(crate) fn eval_unless_below(
     prepared: &Prepared,
     active: &Active,
@@ -156,12 +156,26 @@ pub(crate) fn eval_unless_below(
     tails: &Tails,
     best: f32,
 ) -> Option<f32> {
+    eval_unless_below_in(prepared, active, x, y, tails, best, &mut [0.0; MAX_COMPONENTS])
+}
+
+/// [`eval_unless_below`] with the kernel values in `v`, kept by the caller's loop over cells
+/// (as `bound::eval_unless_below_in`).
+#[inline]
+pub(crate) fn eval_unless_below_in(
+    prepared: &Prepared,
+    active: &Active,
+    x: f32,
+    y: f32,
+    tails: &Tails,
+    best: f32,
+    v: &mut [f32; MAX_COMPONENTS],
+) -> Option<f32> {
     let mut total = 0.0f32;
     let mut geo = CellGeometry::default();
     prepared.geometry(x, y, &mut geo);
-    let mut v = [0.0f32; MAX_COMPONENTS];
     for i in 0..prepared.steps.len() {
-        total += step_value(prepared, active, i, x, y, &geo, &mut v);
+        total += step_value(prepared, active, i, x, y, &geo, v);
         if crate::bound::step_margin(total, tails[i + 1]) < best {
             return None;
         }

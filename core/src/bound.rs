@@ -182,13 +182,28 @@ fn bound_and(prepared: &Prepared, r: &Rect, tails: &mut Tails, mut each_step: im
 /// bit: the same kernels, the same logsumexp and the same order of the sum over steps (a unit
 /// test compares the two on random problems).
 #[inline]
+#[cfg(test)]
 pub(crate) fn eval_unless_below(prepared: &Prepared, x: f32, y: f32, tails: &Tails, best: f32) -> Option<f32> {
+    eval_unless_below_in(prepared, x, y, tails, best, &mut [0.0; MAX_COMPONENTS])
+}
+
+/// [`eval_unless_below`] with the kernel values in `v`, which a caller's loop over cells keeps
+/// (every entry read is written first): no 128-byte clearing per cell, which cost the firmware
+/// benchmark's argmax 2.4% of its instructions (1.476 M -> 1.440 M).
+#[inline]
+pub(crate) fn eval_unless_below_in(
+    prepared: &Prepared,
+    x: f32,
+    y: f32,
+    tails: &Tails,
+    best: f32,
+    v: &mut [f32; MAX_COMPONENTS],
+) -> Option<f32> {
     let mut total = 0.0f32;
     let mut geo = CellGeometry::default();
     prepared.geometry(x, y, &mut geo);
-    let mut v = [0.0f32; MAX_COMPONENTS];
     for (i, ks) in prepared.steps.iter().enumerate() {
-        prepared.step_values(i, x, y, &geo, &mut v);
+        prepared.step_values(i, x, y, &geo, v);
         total += log_sum_exp(&v[..ks.len()]);
         if step_margin(total, tails[i + 1]) < best {
             return None;

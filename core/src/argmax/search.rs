@@ -14,11 +14,11 @@
 
 use super::{Goal, PlacementMask};
 use crate::active::{self, Active};
-use crate::bound::{Rect, Tails, block_bound, block_bound_with, eval_group, eval_group_active, eval_unless_below};
+use crate::bound::{Rect, Tails, block_bound, block_bound_with, eval_group, eval_group_active, eval_unless_below_in};
 use crate::lanes::{LANES, Lanes};
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
-use crate::mixture::MAX_STEPS;
+use crate::mixture::{MAX_COMPONENTS, MAX_STEPS};
 use crate::mixture::Prepared;
 
 /// Blocks of at most this many cells are scanned cell by cell: a block bound costs about as
@@ -346,6 +346,7 @@ impl Search<'_> {
         let ws = self.grid.workspace();
         let nx = self.grid.nx() as u32;
         let mut batch = Batch::new();
+        let mut values = [0.0f32; MAX_COMPONENTS];
         // The batch reads the incumbent before the batch and before each of its lanes, and
         // updates it lane by lane, as the scalar loop does cell by cell.
         let flush = |batch: &mut Batch, best: &mut Best| {
@@ -373,7 +374,9 @@ impl Search<'_> {
                 }
                 // Cells that provably stay below the incumbent are dropped part way; the
                 // others get `eval`'s exact value.
-                let Some(v) = eval_unless_below(self.prepared, x, y, &n.tails, best.value) else { continue };
+                let Some(v) = eval_unless_below_in(self.prepared, x, y, &n.tails, best.value, &mut values) else {
+                    continue;
+                };
                 best.offer(v, ix, iy, p, nx);
             }
         }
@@ -461,6 +464,7 @@ pub(crate) fn for_each_live_cell(
         let mut same_tails = [0.0; MAX_STEPS + 1];
         block_bound_with(prepared, &block.rect(grid), &mut same_tails, &mut active);
         let mut batch = Batch::new();
+        let mut values = [0.0f32; MAX_COMPONENTS];
         for iy in block.iy0..block.iy1 {
             let y = grid.y_of(iy);
             for ix in block.ix0..block.ix1 {
@@ -474,7 +478,8 @@ pub(crate) fn for_each_live_cell(
                     }
                     continue;
                 }
-                if let Some(v) = active::eval_unless_below(prepared, &active, p.x, p.y, &tails, threshold.get()) {
+                if let Some(v) = active::eval_unless_below_in(prepared, &active, p.x, p.y, &tails, threshold.get(), &mut values)
+                {
                     f(p, v, crate::mathf::exp(v - shift));
                 }
             }
