@@ -265,9 +265,12 @@ pub(crate) fn log_sum_exp(v: &[f32]) -> f32 {
     if m == f32::NEG_INFINITY {
         return m;
     }
+    // The largest terms add `exp(0)`, which is 1 exactly (`x - m` is +0 for a finite x == m):
+    // 1 without the exponential, the same bits (`lanes::log_sum_exp` works it out).
+    let finite = m < f32::INFINITY;
     let mut s = 0.0f32;
     for &x in v {
-        s += mathf::exp(x - m);
+        s += if finite && x == m { 1.0 } else { mathf::exp(x - m) };
     }
     m + mathf::ln(s)
 }
@@ -279,6 +282,25 @@ mod tests {
 
     fn comp(kappa: f32) -> PolarComponent {
         PolarComponent::new(Point::new(0.4, 0.2), -0.3, 0.12, 0.05, 0.7, kappa).unwrap()
+    }
+
+    #[test]
+    fn the_largest_term_adds_one_exactly() {
+        assert_eq!(mathf::exp(0.0).to_bits(), 1.0f32.to_bits());
+        let mut rng = crate::rng::SplitMix64::new(8);
+        for _ in 0..20_000 {
+            let n = 1 + (rng.next_u64() % 6) as usize;
+            let mut v = [0.0f32; 6];
+            for x in v.iter_mut().take(n) {
+                // Ties with the largest now and then.
+                *x = if rng.next_u64() % 4 == 0 { 2.5 } else { (rng.next_f32() - 0.5) * 60.0 };
+            }
+            let v = &v[..n];
+            let m = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let s: f32 = v.iter().fold(0.0, |s, &x| s + mathf::exp(x - m));
+            assert_eq!(log_sum_exp(v).to_bits(), (m + mathf::ln(s)).to_bits(), "{v:?}");
+        }
+        assert!(log_sum_exp(&[f32::INFINITY, 1.0]).is_nan());
     }
 
     #[test]
