@@ -293,7 +293,7 @@ mod tests {
             let mut v = [0.0f32; 6];
             for x in v.iter_mut().take(n) {
                 // Ties with the largest now and then.
-                *x = if rng.next_u64() % 4 == 0 { 2.5 } else { (rng.next_f32() - 0.5) * 60.0 };
+                *x = if rng.next_u64().is_multiple_of(4) { 2.5 } else { (rng.next_f32() - 0.5) * 60.0 };
             }
             let v = &v[..n];
             let m = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
