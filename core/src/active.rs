@@ -5,24 +5,23 @@
 //! at each of them. In a small block most kernels of a step lie many nats below the step's
 //! largest one there: rings around other objects, directions away from the block. [`Active`]
 //! keeps, per step, the kernels whose block bound (`crate::bound::block_bound_with`) is
-//! within [`KEEP_NATS`] of the step's largest bound, and an upper bound of the logsumexp of the
-//! others over the block. A cell of the block then works out the kept kernels only; where the
-//! others' bound lies more than [`NEGLIGIBLE_NATS`] below the kept kernels' logsumexp at that
-//! cell, that logsumexp is the step's value, and otherwise the cell works the step out in full,
-//! exactly as `eval` does.
+//! within [`KEEP_NATS`] of the step's largest bound, and the largest bound of the others. A cell
+//! of the block works out the kept kernels first; where the others' bound lies more than
+//! [`DROP_NATS`] below the largest kept value at that cell, the kept kernels' logsumexp is the
+//! step's value, and otherwise the cell works the step out in full.
 //!
-//! # Error
+//! # The same bits as `eval`
 //!
-//! Where a step leaves kernels out, their sum is below `e^-NEGLIGIBLE_NATS` of the kept ones'
-//! sum, so the step's value is below the full logsumexp by at most `ln(1 + e^-16) < 1.2e-7`
-//! nats, beside the f32 rounding of either sum (a few units of 6e-8). A cell's value (at most
-//! [`crate::MAX_STEPS`] steps) is therefore below `eval`'s by at most 1e-6 nats, so its mass
-//! `e^(v - m)` by at most 1e-6 relative, and the value is never above `eval`'s beyond that
-//! rounding. A mass share moves by less than 2e-6 and the entropy by less than 4e-5 nats (a
-//! relative change e of every mass moves `ln S - T / S` by at most about `e (1 + |v - m|)` with
-//! `|v - m| < 30` where it matters): inside the contract's 1e-4 and 1e-3 beside the bounded
-//! pass's own error (`crate::argmax` goals module docs). The goal, the alternatives and every
-//! other search still evaluate every kernel: their values stay `eval`'s, bit for bit.
+//! `polar::log_sum_exp` starts its sum with the largest term's `exp(0) = 1` and adds the other
+//! terms in order, so every partial sum is at least 1 and half a unit in its last place at
+//! least 2^-24 (6.0e-8). A left-out kernel's value is below the largest kept one by more than
+//! 18 nats (its bound is, and the bound is at least the value `eval` computes), so its term
+//! `exp(x - m)` is below `e^-17.9` (1.7e-8, `mathf::exp` included), and adding it changes no
+//! partial sum: the sum over the kept terms, in their order, is the full sum bit for bit, the
+//! largest value is the same, and so is the step's value. Every value a mass pass takes is
+//! therefore `eval`'s, bit for bit, and the bounded pass's error bound (`crate::argmax` goals
+//! module docs) holds unchanged. [`DROP_NATS`] leaves room for the rounding of `m - 18` where
+//! `|m|` is large; at `|m| >= 1e6` the step is always worked out in full.
 //!
 //! Everything is deterministic and the same on every target: the kept set is fixed by the
 //! block, and each lane of `crate::lanes` makes the scalar cell's choice with the scalar
@@ -31,24 +30,27 @@
 use crate::bound::{Tails, step_rows};
 use crate::lanes::{self, LANES, Lanes};
 use crate::mixture::{CellGeometry, MAX_COMPONENTS, MAX_STEPS, Prepared};
-use crate::polar::{log_sum_exp, log_sum_exp_short};
+use crate::polar::{log_sum_exp, log_sum_exp_max};
 
 /// Kernels whose block bound is within this many nats of the step's largest bound are kept.
 /// The bounds of a block exceed the values by a few nats, so a generous margin keeps the
 /// kernels that can matter somewhere in the block; the per-cell test decides.
-pub(crate) const KEEP_NATS: f32 = 20.0;
+pub(crate) const KEEP_NATS: f32 = 24.0;
 
-/// A step keeps its kept kernels' logsumexp at a cell when the left-out kernels' bound lies
-/// this many nats below it (`e^-16` is about 1.1e-7, f32's unit roundoff).
-pub(crate) const NEGLIGIBLE_NATS: f32 = 16.0;
+/// A step takes its kept kernels' logsumexp at a cell when the left-out kernels' largest bound
+/// lies more than this many nats below the largest kept value there (module docs).
+pub(crate) const DROP_NATS: f32 = 18.0;
+
+/// Largest kept values at least this large in magnitude always get the full step (there
+/// `m - DROP_NATS` rounds by more than the margin the module docs leave for it).
+const DROP_LIMIT: f32 = 1e6;
 
 /// Per step of a block: which kernels its cells work out first, and a bound of the others.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Active {
     /// Bit j set: kernel j is kept (`MAX_COMPONENTS` is 32).
     pub(crate) keep: [u32; MAX_STEPS],
-    /// An upper bound, over the block, of the logsumexp of the kernels left out (`-inf` when
-    /// none is).
+    /// The largest bound, over the block, of the kernels left out (`-inf` when none is).
     pub(crate) rest: [f32; MAX_STEPS],
 }
 
@@ -56,9 +58,6 @@ const _: () = assert!(
     MAX_COMPONENTS <= 32,
     "Active::keep holds one bit per kernel"
 );
-
-/// The absolute slack added to the left-out kernels' logsumexp (as `bound`'s `STEP_ABS`).
-const REST_ABS: f32 = 5e-5;
 
 impl Active {
     /// Every kernel kept, nothing left out.
@@ -77,31 +76,27 @@ impl Active {
                 top = b;
             }
         }
-        let (mut keep, mut out) = (0u32, [0.0f32; MAX_COMPONENTS]);
-        let mut n = 0;
+        let (mut keep, mut rest) = (0u32, f32::NEG_INFINITY);
         for (j, &b) in bounds.iter().enumerate() {
             // A NaN bound (never on a tame problem) is kept.
             if b < top - KEEP_NATS {
-                out[n] = b;
-                n += 1;
+                if b > rest {
+                    rest = b;
+                }
             } else {
                 keep |= 1 << j;
             }
         }
-        let rest = log_sum_exp(&out[..n]);
         self.keep[step] = keep;
-        self.rest[step] = if rest == f32::NEG_INFINITY {
-            rest
-        } else {
-            rest + REST_ABS + 1e-6 * rest.abs()
-        };
+        self.rest[step] = rest;
     }
 
-    /// Whether step `step` may take `kept`, its kept kernels' logsumexp at a cell, as its value
-    /// (false for a NaN or `-inf` `kept`, where the step is worked out in full).
+    /// Whether step `step` may take its kept kernels' logsumexp at a cell whose largest kept
+    /// value is `m` (false for a NaN, infinite or very large `m`, where the step is worked out
+    /// in full).
     #[inline(always)]
-    pub(crate) fn negligible(&self, step: usize, kept: f32) -> bool {
-        self.rest[step] < kept - NEGLIGIBLE_NATS
+    pub(crate) fn negligible(&self, step: usize, m: f32) -> bool {
+        m.abs() < DROP_LIMIT && self.rest[step] < m - DROP_NATS
     }
 
     /// Whether step `step` keeps every one of its `n` kernels.
@@ -112,8 +107,8 @@ impl Active {
     }
 }
 
-/// Step `step`'s value at (x, y) under `active` (module docs): `eval`'s logsumexp of the step
-/// when it keeps every kernel or when the left-out ones are not negligible here.
+/// Step `step`'s value at (x, y) under `active` (module docs): `eval`'s, bit for bit, from the
+/// kept kernels alone where the left-out ones are negligible.
 #[inline(always)]
 pub(crate) fn step_value(
     prepared: &Prepared,
@@ -136,8 +131,8 @@ pub(crate) fn step_value(
                 kept += 1;
             }
         }
-        let l = log_sum_exp_short(&v[..kept]);
-        if active.negligible(step, l) {
+        let (l, m) = log_sum_exp_max(&v[..kept]);
+        if active.negligible(step, m) {
             return l;
         }
     }
@@ -213,11 +208,11 @@ pub(crate) fn step_lanes(
             kept += 1;
         }
     }
-    let part = lanes::log_sum_exp(&v[..kept]);
+    let (part, m) = lanes::log_sum_exp_max(&v[..kept]);
     let mut use_part = [false; LANES];
     let mut all = true;
     for l in 0..LANES {
-        use_part[l] = active.negligible(step, part[l]);
+        use_part[l] = active.negligible(step, m[l]);
         all &= l >= count || use_part[l];
     }
     if all {
@@ -270,14 +265,13 @@ mod tests {
     use crate::rng::SplitMix64;
 
     /// Random blocks of realistic problems (as the suite's and the firmware's): every cell's
-    /// value under the block's `Active` is `eval`'s, or below it by at most the documented
-    /// error and never above it beyond rounding; steps that keep every kernel give `eval`'s
-    /// bits; the early exit keeps its meaning; and the lanes give the scalar bits.
+    /// value under the block's `Active` is `eval`'s, bit for bit; the early exit keeps its
+    /// meaning; and the lanes give the scalar bits.
     #[test]
-    fn left_out_kernels_change_a_value_by_at_most_the_bound() {
+    fn left_out_kernels_change_no_bit() {
         let grid = Grid::new(default_workspace(), 160, 80).unwrap();
         let mut rng = SplitMix64::new(17);
-        let (mut cells, mut partial, mut changed) = (0usize, 0usize, 0usize);
+        let (mut cells, mut partial, mut dropped) = (0usize, 0usize, 0usize);
         for seed in 0..60u64 {
             let (steps, comps) = (1 + (seed % 4) as usize, 1 + (seed % 9) as usize);
             let prepared = Realistic::new(steps, comps)
@@ -318,15 +312,11 @@ mod tests {
                     let got =
                         eval_unless_below(&prepared, &active, x, y, &tails, f32::NEG_INFINITY)
                             .unwrap();
-                    let tol = 1e-6 + 2e-7 * v.abs();
-                    assert!(
-                        got <= v + tol && got >= v - tol,
-                        "{got} vs eval {v} (seed {seed})"
-                    );
-                    if (0..steps).all(|i| active.keeps_all(i, prepared.steps[i].len())) {
-                        assert_eq!(got.to_bits(), v.to_bits());
+                    // `eval`'s bits, whether or not kernels were left out (module docs).
+                    assert_eq!(got.to_bits(), v.to_bits(), "{got} vs eval {v} (seed {seed})");
+                    if (0..steps).any(|i| !active.keeps_all(i, prepared.steps[i].len())) {
+                        dropped += 1;
                     }
-                    changed += usize::from(got.to_bits() != v.to_bits());
                     cells += 1;
                     // The early exit: a value below the limit is dropped.
                     assert_eq!(
@@ -375,13 +365,9 @@ mod tests {
                 }
             }
         }
-        // The test means something: many steps leave kernels out, and the values stay so
-        // close that almost every one keeps eval's bits.
+        // The test means something: many blocks and cells leave kernels out.
         assert!(partial > 500, "{partial} steps left kernels out");
-        assert!(
-            changed * 20 < cells,
-            "{changed} of {cells} values changed bits"
-        );
+        assert!(dropped * 4 > cells, "{dropped} of {cells} cells left kernels out");
     }
 
     #[test]
@@ -389,10 +375,11 @@ mod tests {
         let mut a = Active::ALL;
         a.set_step(1, &[-3.0, -40.0, 0.0, f32::NEG_INFINITY, -19.0]);
         assert_eq!(a.keep[1], 0b10101);
-        assert!(a.rest[1] > -40.0 && a.rest[1] < -39.99);
+        assert_eq!(a.rest[1], -40.0);
         assert!(!a.keeps_all(1, 5) && a.keeps_all(0, 5) && a.keeps_all(0, 32));
-        assert!(a.negligible(1, -23.9) && !a.negligible(1, -24.1));
-        assert!(!a.negligible(1, f32::NAN) && !a.negligible(1, f32::NEG_INFINITY));
+        assert!(a.negligible(1, -21.9) && !a.negligible(1, -22.1));
+        assert!(!a.negligible(1, f32::NAN) && !a.negligible(1, f32::NEG_INFINITY) && !a.negligible(1, f32::INFINITY));
+        assert!(!a.negligible(1, 2e6));
         a.set_step(2, &[1.0, 2.0]);
         assert!(a.keeps_all(2, 2) && a.rest[2] == f32::NEG_INFINITY);
     }

@@ -231,23 +231,36 @@ pub(crate) type GroupGeometry = heapless::Vec<[Lanes; 3], MAX_COMPONENTS>;
 /// maximum rule, the same order of the sum.
 #[inline(always)]
 pub(crate) fn log_sum_exp(v: &[Lanes]) -> Lanes {
+    log_sum_exp_max(v).0
+}
+
+/// `polar::log_sum_exp_max` lane by lane: each lane's sum starts with its first largest term's
+/// 1 and adds the other rows in order (the largest row adds 0, which leaves a sum of at least
+/// 1 as it is), so each lane has the scalar bits.
+#[inline(always)]
+pub(crate) fn log_sum_exp_max(v: &[Lanes]) -> (Lanes, Lanes) {
+    // The row of each lane's first largest value, as an f32 (exact for 32 rows), so that the
+    // compiler keeps the whole loop in f32 vector registers.
     let mut m = [f32::NEG_INFINITY; LANES];
-    for row in v {
+    let mut at = [0.0f32; LANES];
+    for (k, row) in v.iter().enumerate() {
+        let kf = k as f32;
         for l in 0..LANES {
-            if row[l] > m[l] {
-                m[l] = row[l];
-            }
+            let up = row[l] > m[l];
+            m[l] = if up { row[l] } else { m[l] };
+            at[l] = if up { kf } else { at[l] };
         }
     }
-    let mut s = [0.0f32; LANES];
-    for row in v {
+    let mut s = [1.0f32; LANES];
+    for (k, row) in v.iter().enumerate() {
+        let kf = k as f32;
         let mut d = [0.0f32; LANES];
         for l in 0..LANES {
             d[l] = row[l] - m[l];
         }
         let e = exp(&d);
         for l in 0..LANES {
-            s[l] += e[l];
+            s[l] += if at[l] == kf { 0.0 } else { e[l] };
         }
     }
     let lns = ln(&s);
@@ -255,7 +268,7 @@ pub(crate) fn log_sum_exp(v: &[Lanes]) -> Lanes {
     for l in 0..LANES {
         out[l] = if m[l] == f32::NEG_INFINITY { m[l] } else { m[l] + lns[l] };
     }
-    out
+    (out, m)
 }
 
 /// Room for one step's kernel values.

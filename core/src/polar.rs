@@ -239,40 +239,39 @@ pub(crate) fn direction(dx: f32, dy: f32, r: f32) -> (f32, f32) {
     }
 }
 
-/// [`log_sum_exp`], bit for bit, with one finite term taken without the exponential and the
-/// logarithm: `x + ln(exp(0))` is `x + 0.0` exactly (`mathf::exp(0)` is 1 and `mathf::ln(1)`
-/// is 0). For the mass passes, where a step often keeps one kernel (`crate::active`); the
-/// searches keep the plain one, whose extra test would cost them more than it saves.
-#[inline(always)]
-pub(crate) fn log_sum_exp_short(v: &[f32]) -> f32 {
-    if let [x] = v
-        && x.is_finite()
-    {
-        return x + 0.0;
-    }
-    log_sum_exp(v)
-}
-
 /// `log(sum_j exp(v_j))` over a slice, stable; `-inf` for an empty slice or all `-inf`.
 #[inline]
 pub(crate) fn log_sum_exp(v: &[f32]) -> f32 {
-    let mut m = f32::NEG_INFINITY;
-    for &x in v {
+    log_sum_exp_max(v).0
+}
+
+/// [`log_sum_exp`] and the largest value (`-inf` for an empty slice or all `-inf`; NaN values
+/// are never the largest). The sum starts with the first largest term's `exp(0)`, which is 1
+/// exactly, and adds the other terms in order, so that every partial sum is at least 1: a term
+/// below 2^-24 then changes no partial sum, and leaving such terms out gives the same bits
+/// (`crate::active` relies on it). One term gives `m + ln(1)`, which is `m + 0.0`, without the
+/// logarithm.
+#[inline]
+pub(crate) fn log_sum_exp_max(v: &[f32]) -> (f32, f32) {
+    let (mut m, mut at) = (f32::NEG_INFINITY, 0usize);
+    for (k, &x) in v.iter().enumerate() {
         if x > m {
-            m = x;
+            (m, at) = (x, k);
         }
     }
     if m == f32::NEG_INFINITY {
-        return m;
+        return (m, m);
     }
-    // The largest terms add `exp(0)`, which is 1 exactly (`x - m` is +0 for a finite x == m):
-    // 1 without the exponential, the same bits (`lanes::log_sum_exp` works it out).
-    let finite = m < f32::INFINITY;
-    let mut s = 0.0f32;
-    for &x in v {
-        s += if finite && x == m { 1.0 } else { mathf::exp(x - m) };
+    if v.len() == 1 {
+        return (m + 0.0, m);
     }
-    m + mathf::ln(s)
+    let mut s = 1.0f32;
+    for (k, &x) in v.iter().enumerate() {
+        if k != at {
+            s += mathf::exp(x - m);
+        }
+    }
+    (m + mathf::ln(s), m)
 }
 
 #[cfg(test)]
@@ -285,7 +284,7 @@ mod tests {
     }
 
     #[test]
-    fn the_largest_term_adds_one_exactly() {
+    fn the_sum_starts_with_the_largest_term() {
         assert_eq!(mathf::exp(0.0).to_bits(), 1.0f32.to_bits());
         let mut rng = crate::rng::SplitMix64::new(8);
         for _ in 0..20_000 {
@@ -297,29 +296,27 @@ mod tests {
             }
             let v = &v[..n];
             let m = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            let s: f32 = v.iter().fold(0.0, |s, &x| s + mathf::exp(x - m));
-            assert_eq!(log_sum_exp(v).to_bits(), (m + mathf::ln(s)).to_bits(), "{v:?}");
+            let at = v.iter().position(|&x| x == m).unwrap();
+            let s = v.iter().enumerate().filter(|&(k, _)| k != at).fold(1.0f32, |s, (_, &x)| s + mathf::exp(x - m));
+            assert_eq!(log_sum_exp_max(v), (m + mathf::ln(s), m), "{v:?}");
+            // Terms below 2^-24 of the largest leave every bit as it is.
+            // (Before, between and after the others, which keep their order.)
+            let mut with = [0.0f32; 9];
+            with[0] = m - 17.0 - rng.next_f32() * 50.0;
+            with[1..=n].copy_from_slice(v);
+            with[n + 1] = m - 17.0;
+            with[n + 2] = f32::NEG_INFINITY;
+            with[1..n + 2].rotate_right(usize::from(n > 1));
+            assert_eq!(log_sum_exp(&with[..n + 3]).to_bits(), log_sum_exp(v).to_bits(), "{v:?} {with:?}");
         }
-        assert!(log_sum_exp(&[f32::INFINITY, 1.0]).is_nan());
-    }
-
-    #[test]
-    fn short_log_sum_exp_is_the_general_rule() {
-        let general = |x: f32| {
-            let m = if x > f32::NEG_INFINITY { x } else { f32::NEG_INFINITY };
-            if m == f32::NEG_INFINITY { m } else { m + mathf::ln(mathf::exp(x - m)) }
-        };
-        let mut rng = crate::rng::SplitMix64::new(3);
-        let specials = [0.0f32, -0.0, 1.0, -1.0, 1e-30, -1e30, 3.4e38, -3.4e38, f32::MIN_POSITIVE, 1e-45];
-        for x in specials.into_iter().chain((0..10_000).map(|_| (rng.next_f32() - 0.5) * 2e4)) {
-            assert_eq!(log_sum_exp_short(&[x]).to_bits(), general(x).to_bits(), "{x}");
-            assert_eq!(log_sum_exp(&[x]).to_bits(), general(x).to_bits(), "{x}");
+        // One term: m + 0.0, as m + ln(1).
+        for x in [0.0f32, -0.0, 3.5, -1e30, 1e-45] {
+            assert_eq!(log_sum_exp(&[x]).to_bits(), (x + mathf::ln(1.0)).to_bits());
         }
-        for x in [f32::NEG_INFINITY, f32::NAN, f32::INFINITY] {
-            assert_eq!(log_sum_exp_short(&[x]).to_bits(), log_sum_exp(&[x]).to_bits());
-        }
-        assert_eq!(log_sum_exp_short(&[f32::NAN]), f32::NEG_INFINITY);
-        assert_eq!(log_sum_exp_short(&[]), f32::NEG_INFINITY);
+        assert_eq!(log_sum_exp(&[f32::NAN]), f32::NEG_INFINITY);
+        assert!(log_sum_exp(&[f32::NAN, 1.0]).is_nan());
+        assert_eq!(log_sum_exp(&[f32::INFINITY, 1.0]), f32::INFINITY);
+        assert_eq!(log_sum_exp_max(&[-1.0, 2.0, 2.0]).1, 2.0);
     }
 
     #[test]

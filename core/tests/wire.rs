@@ -124,6 +124,33 @@ fn example_request_is_answered() {
     assert!(h > 0.0 && h < 8f32.ln(), "{h}");
 }
 
+/// `serve_goal` on the cases the random test meets only by chance: a request that asks for
+/// more but fails validation gets `serve`'s error reply, a valid one that asks for more
+/// gets `None`, and the goal alone gets `serve`'s bytes.
+#[test]
+fn serve_goal_answers_refusals_and_the_goal_alone() {
+    let mut buf = [0u8; MAX_REQUEST_BYTES];
+    let (mut a, mut b) = ([0u8; MAX_REPLY_BYTES], [0u8; MAX_REPLY_BYTES]);
+    let req = example_request();
+    assert!(req.top_k > 0);
+    let bytes = wire::encode_request(&req, &mut buf).unwrap().to_vec();
+    assert!(wire::serve_goal(&bytes, &mut b).is_none());
+    // top_k 9 (the byte before the separation's four and the entropy flag): TooManyGoals.
+    let mut nine = bytes.clone();
+    let at = nine.len() - 6;
+    assert_eq!(nine[at], req.top_k);
+    nine[at] = 9;
+    let full = wire::serve(&nine, &mut a).unwrap().to_vec();
+    assert!(wire::decode_reply(&full).unwrap().result.is_err());
+    assert_eq!(wire::serve_goal(&nine, &mut b).unwrap().unwrap().to_vec(), full);
+    // The goal alone.
+    let alone = GoalRequest { top_k: 0, with_entropy: false, ..req };
+    let bytes = wire::encode_request(&alone, &mut buf).unwrap().to_vec();
+    let full = wire::serve(&bytes, &mut a).unwrap().to_vec();
+    assert!(wire::decode_reply(&full).unwrap().result.is_ok());
+    assert_eq!(wire::serve_goal(&bytes, &mut b).unwrap().unwrap().to_vec(), full);
+}
+
 #[test]
 fn non_minimal_varints_decode_to_the_same_value() {
     // 300 as three varint bytes instead of two: postcard accepts it, and the re-encoding is

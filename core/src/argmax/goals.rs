@@ -27,12 +27,9 @@
 //! (core/tests/argmax_fast.rs checks it on random, flat, near-uniform, masked, one-cell and
 //! extreme problems; scripts/bench-argmax.sh prints the largest errors on realistic ones).
 //!
-//! Each cell's value in the pass comes from the kernels that matter in its block
-//! (`crate::active`): below `eval`'s by at most 1e-6 nats, which moves a share by less than
-//! 2e-6 and the entropy by less than 4e-5 nats beyond the bounds above, and moves the
-//! threshold's test by as little (a left-out cell may be up to 1e-6 nats above the
-//! threshold, so the left-out mass is below `MASS_EPS e^1e-6 S`). The goal and the
-//! alternatives are found with every kernel, so their values stay `eval`'s bit for bit.
+//! Each cell's value in the pass is worked out from the kernels that can matter in its block
+//! (`crate::active`), which gives `eval`'s value bit for bit, so the bounds above hold as they
+//! are.
 //!
 //! The pass runs over [`MASS_TILES`] fixed tiles of the grid (halves of halves, by the grid
 //! alone), each with its own running `S_lo`: at least 1 (the maximum cell lies in some tile)

@@ -406,9 +406,8 @@ pub(crate) fn any_allowed(grid: &Grid, mask: Option<&PlacementMask>) -> bool {
 /// `leaf_cells` cells (blocks that are not split further any more are walked whole),
 /// skipping whole blocks whose bound is below it, and cells whose evaluation proves part way
 /// (`eval_unless_below` with the block's step bounds) that they are below it. Every value
-/// passed is that of the leaf's kept kernels (`crate::active::eval_unless_below`): `eval`'s,
-/// or below it by at most 1e-6 nats where kernels are left out; the mass passes alone call
-/// this walk. `threshold` is read before every block and every cell, so
+/// passed is `eval`'s, bit for bit, worked out from the kernels that can matter in the leaf
+/// (`crate::active`). `threshold` is read before every block and every cell, so
 /// `f` may raise it as it goes (the goal search does, as its normaliser grows). Of a block's
 /// two halves the one with the higher bound comes first, so that the cells that carry the mass
 /// are met early; the order is fixed by the problem alone, and each cell comes at most once.
@@ -459,10 +458,15 @@ pub(crate) fn for_each_live_cell(
             }
             continue;
         }
-        // The kernels that matter in this leaf (`crate::active`), from the same bounds.
+        // The kernels that matter in this leaf (`crate::active`), from the same bounds, where
+        // cells are evaluated one at a time. The values are `eval`'s either way; the lanes
+        // evaluate every kernel, since a step whose 16 lanes do not all find the left-out
+        // kernels negligible is worked out twice, which costs the host more than it saves.
         let mut active = Active::ALL;
-        let mut same_tails = [0.0; MAX_STEPS + 1];
-        block_bound_with(prepared, &block.rect(grid), &mut same_tails, &mut active);
+        if !(crate::lanes::ENABLED && lanes) {
+            let mut same_tails = [0.0; MAX_STEPS + 1];
+            block_bound_with(prepared, &block.rect(grid), &mut same_tails, &mut active);
+        }
         let mut batch = Batch::new();
         let mut values = [0.0f32; MAX_COMPONENTS];
         for iy in block.iy0..block.iy1 {
