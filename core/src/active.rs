@@ -23,12 +23,12 @@
 //! module docs) holds unchanged. [`DROP_NATS`] leaves room for the rounding of `m - 18` where
 //! `|m|` is large; at `|m| >= 1e6` the step is always worked out in full.
 //!
-//! Everything is deterministic and the same on every target: the kept set is fixed by the
-//! block, and each lane of `crate::lanes` makes the scalar cell's choice with the scalar
-//! cell's numbers, so the host's lanes give the firmware's bits.
+//! Only cells evaluated one at a time (firmware, and the scalar path the tests compare with)
+//! use it: a group of 16 lanes would work a step out twice wherever one lane needs the full
+//! step, and on the host that cost more than it saved. Since the values are `eval`'s either
+//! way, the host's lanes, which evaluate every kernel, give the firmware's bits.
 
-use crate::bound::{Tails, step_rows};
-use crate::lanes::{self, LANES, Lanes};
+use crate::bound::{Tails, steps_unless_below};
 use crate::mixture::{CellGeometry, MAX_COMPONENTS, MAX_STEPS, Prepared};
 use crate::polar::{log_sum_exp, log_sum_exp_max};
 
@@ -166,100 +166,14 @@ pub(crate) fn eval_unless_below_in(
     best: f32,
     v: &mut [f32; MAX_COMPONENTS],
 ) -> Option<f32> {
-    let mut total = 0.0f32;
-    let mut geo = CellGeometry::default();
-    prepared.geometry(x, y, &mut geo);
-    for i in 0..prepared.steps.len() {
-        total += step_value(prepared, active, i, x, y, &geo, v);
-        if crate::bound::step_margin(total, tails[i + 1]) < best {
-            return None;
-        }
-    }
-    Some(total)
-}
-
-/// `crate::active::step_value` in every lane: the kept kernels' logsumexp where each of the
-/// first `count` lanes finds the left-out ones negligible, otherwise the full logsumexp for
-/// the lanes that do not (each lane the scalar cell's choice on the scalar cell's numbers).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn step_lanes(
-    prepared: &Prepared,
-    active: &Active,
-    geo: &StepGeometry,
-    step: usize,
-    xs: &Lanes,
-    ys: &Lanes,
-    count: usize,
-    v: &mut lanes::StepValues,
-    n: usize,
-) -> Lanes {
-    if active.keeps_all(step, n) {
-        step_rows(prepared, geo, step, xs, ys, v);
-        return lanes::log_sum_exp(&v[..n]);
-    }
-    let mut kept = 0;
-    let mut bits = active.keep[step];
-    while bits != 0 {
-        let j = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
-        if j < n {
-            v[kept] = kernel_row(prepared, geo, step, j, xs, ys);
-            kept += 1;
-        }
-    }
-    let (part, m) = lanes::log_sum_exp_max(&v[..kept]);
-    let mut use_part = [false; LANES];
-    let mut all = true;
-    for l in 0..LANES {
-        use_part[l] = active.negligible(step, m[l]);
-        all &= l >= count || use_part[l];
-    }
-    if all {
-        return part;
-    }
-    step_rows(prepared, geo, step, xs, ys, v);
-    let mut full = lanes::log_sum_exp(&v[..n]);
-    for l in 0..LANES {
-        if use_part[l] {
-            full[l] = part[l];
-        }
-    }
-    full
-}
-
-/// What [`step_rows`] and [`kernel_row`] read the shared centres' geometry from.
-#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-pub(crate) type StepGeometry = lanes::GroupGeometry;
-#[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
-pub(crate) type StepGeometry = ();
-
-/// Kernel `j` of step `step` in every lane: row `j` of [`step_rows`], bit for bit.
-#[inline(always)]
-fn kernel_row(
-    prepared: &Prepared,
-    geo: &StepGeometry,
-    step: usize,
-    j: usize,
-    xs: &Lanes,
-    ys: &Lanes,
-) -> Lanes {
-    let k = &prepared.steps[step][j];
-    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-    if prepared.shared.all
-        && let Some(g) = geo.get(usize::from(prepared.shared.centre_of[step][j]))
-    {
-        return lanes::kernel_at(core::hint::black_box(k), g);
-    }
-    let _ = geo;
-    lanes::kernel(core::hint::black_box(k), xs, ys)
+    steps_unless_below(prepared, x, y, tails, best, |i, geo| step_value(prepared, active, i, x, y, geo, v))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::argmax::testkit::Realistic;
-    use crate::bound::{Rect, block_bound, block_bound_with};
+    use crate::bound::{Rect, block_bound, block_bound_with, test_group_on, test_isas};
     use crate::grid::{Grid, default_workspace};
     use crate::lanes::LANES;
     use crate::rng::SplitMix64;
@@ -324,8 +238,9 @@ mod tests {
                         None
                     );
                 }
-                // The lanes: each lane the scalar cell's answer, bit for bit, for full and
-                // partial groups and for limits that drop some lanes.
+                // The lanes (every kernel): each lane the scalar cell's answer under the block's
+                // `Active`, bit for bit, for full and partial groups and for limits that drop
+                // some lanes.
                 for chunk in pts.chunks(LANES) {
                     let (mut xs, mut ys) = ([0.0f32; LANES], [0.0f32; LANES]);
                     for (l, &(x, y)) in chunk.iter().enumerate() {
@@ -341,17 +256,9 @@ mod tests {
                     )
                     .unwrap();
                     for limit in [f32::NEG_INFINITY, mid] {
-                        for isa in isas() {
-                            let g = group_on(
-                                isa,
-                                &prepared,
-                                &active,
-                                &xs,
-                                &ys,
-                                chunk.len(),
-                                &tails,
-                                limit,
-                            );
+                        for isa in test_isas() {
+                            // Every kernel in the lanes, the kept ones alone in the scalar cell.
+                            let g = test_group_on(isa, &prepared, &xs, &ys, chunk.len(), &tails, limit);
                             for (l, &(x, y)) in chunk.iter().enumerate() {
                                 let want =
                                     eval_unless_below(&prepared, &active, x, y, &tails, limit)
@@ -382,49 +289,5 @@ mod tests {
         assert!(!a.negligible(1, 2e6));
         a.set_step(2, &[1.0, 2.0]);
         assert!(a.keeps_all(2, 2) && a.rest[2] == f32::NEG_INFINITY);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    fn isas() -> heapless::Vec<crate::lanes::Isa, 3> {
-        use crate::lanes::Isa;
-        [Isa::Base, Isa::Avx2, Isa::Avx512]
-            .into_iter()
-            .filter(|&i| i as u8 <= crate::lanes::isa() as u8)
-            .collect()
-    }
-
-    #[cfg(not(target_arch = "x86_64"))]
-    fn isas() -> [(); 1] {
-        [()]
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[allow(clippy::too_many_arguments)]
-    fn group_on(
-        isa: crate::lanes::Isa,
-        p: &Prepared,
-        a: &Active,
-        xs: &crate::lanes::Lanes,
-        ys: &crate::lanes::Lanes,
-        n: usize,
-        t: &Tails,
-        l: f32,
-    ) -> Option<crate::bound::Group> {
-        crate::bound::eval_group_on(isa, p, a, xs, ys, n, t, l)
-    }
-
-    #[cfg(not(target_arch = "x86_64"))]
-    #[allow(clippy::too_many_arguments)]
-    fn group_on(
-        _: (),
-        p: &Prepared,
-        a: &Active,
-        xs: &crate::lanes::Lanes,
-        ys: &crate::lanes::Lanes,
-        n: usize,
-        t: &Tails,
-        l: f32,
-    ) -> Option<crate::bound::Group> {
-        crate::bound::eval_group_active(p, a, xs, ys, n, t, l)
     }
 }

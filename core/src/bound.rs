@@ -199,12 +199,28 @@ pub(crate) fn eval_unless_below_in(
     best: f32,
     v: &mut [f32; MAX_COMPONENTS],
 ) -> Option<f32> {
+    steps_unless_below(prepared, x, y, tails, best, |i, geo| {
+        prepared.step_values(i, x, y, geo, v);
+        log_sum_exp(&v[..prepared.steps[i].len()])
+    })
+}
+
+/// The sum over steps with the early exit, each step's value from `step(i, geometry)`: the one
+/// loop of [`eval_unless_below_in`] and `crate::active::eval_unless_below_in`.
+#[inline(always)]
+pub(crate) fn steps_unless_below(
+    prepared: &Prepared,
+    x: f32,
+    y: f32,
+    tails: &Tails,
+    best: f32,
+    mut step: impl FnMut(usize, &CellGeometry) -> f32,
+) -> Option<f32> {
     let mut total = 0.0f32;
     let mut geo = CellGeometry::default();
     prepared.geometry(x, y, &mut geo);
-    for (i, ks) in prepared.steps.iter().enumerate() {
-        prepared.step_values(i, x, y, &geo, v);
-        total += log_sum_exp(&v[..ks.len()]);
+    for i in 0..prepared.steps.len() {
+        total += step(i, &geo);
         if step_margin(total, tails[i + 1]) < best {
             return None;
         }
@@ -258,40 +274,23 @@ pub(crate) fn eval_group(
     tails: &Tails,
     limit: f32,
 ) -> Option<Group> {
-    eval_group_active(prepared, &Active::ALL, xs, ys, count, tails, limit)
-}
-
-/// [`eval_group`] with each step's value from `crate::active::step_value` under `active`
-/// (the mass passes): each lane's answer is `active::eval_unless_below`'s, bit for bit.
-#[inline]
-pub(crate) fn eval_group_active(
-    prepared: &Prepared,
-    active: &Active,
-    xs: &Lanes,
-    ys: &Lanes,
-    count: usize,
-    tails: &Tails,
-    limit: f32,
-) -> Option<Group> {
     #[cfg(target_arch = "x86_64")]
     {
-        eval_group_on(lanes::isa(), prepared, active, xs, ys, count, tails, limit)
+        eval_group_on(lanes::isa(), prepared, xs, ys, count, tails, limit)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        eval_group_body(prepared, active, xs, ys, count, tails, limit)
+        eval_group_body(prepared, xs, ys, count, tails, limit)
     }
 }
 
-/// [`eval_group_active`] compiled for `isa`, which this CPU must support (tests compare every
+/// [`eval_group`] compiled for `isa`, which this CPU must support (tests compare every
 /// supported one with the scalar path).
 #[cfg(target_arch = "x86_64")]
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn eval_group_on(
     isa: lanes::Isa,
     prepared: &Prepared,
-    active: &Active,
     xs: &Lanes,
     ys: &Lanes,
     count: usize,
@@ -301,33 +300,30 @@ pub(crate) fn eval_group_on(
     /// # Safety
     /// The CPU must support AVX-512 F and VL.
     #[target_feature(enable = "avx512f,avx512vl,avx2")]
-    unsafe fn avx512(p: &Prepared, a: &Active, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
-        eval_group_body(p, a, xs, ys, n, t, l)
+    unsafe fn avx512(p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group_body(p, xs, ys, n, t, l)
     }
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    unsafe fn avx2(p: &Prepared, a: &Active, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
-        eval_group_body(p, a, xs, ys, n, t, l)
+    unsafe fn avx2(p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+        eval_group_body(p, xs, ys, n, t, l)
     }
     match isa {
         // SAFETY: `isa` is one that `lanes::isa` found on this CPU (or below it).
         lanes::Isa::Avx512 if lanes::isa() == lanes::Isa::Avx512 => unsafe {
-            avx512(prepared, active, xs, ys, count, tails, limit)
+            avx512(prepared, xs, ys, count, tails, limit)
         },
         // SAFETY: as above; AVX-512 CPUs have AVX2.
-        lanes::Isa::Avx2 if lanes::isa() != lanes::Isa::Base => unsafe {
-            avx2(prepared, active, xs, ys, count, tails, limit)
-        },
-        _ => eval_group_body(prepared, active, xs, ys, count, tails, limit),
+        lanes::Isa::Avx2 if lanes::isa() != lanes::Isa::Base => unsafe { avx2(prepared, xs, ys, count, tails, limit) },
+        _ => eval_group_body(prepared, xs, ys, count, tails, limit),
     }
 }
 
-/// The one body of [`eval_group_active`], inlined into each instruction-set version.
+/// The one body of [`eval_group`], inlined into each instruction-set version.
 #[inline(always)]
 fn eval_group_body(
     prepared: &Prepared,
-    active: &Active,
     xs: &Lanes,
     ys: &Lanes,
     count: usize,
@@ -343,7 +339,8 @@ fn eval_group_body(
     let mut geo = ();
     group_geometry(prepared, xs, ys, &mut geo);
     for (i, ks) in prepared.steps.iter().enumerate() {
-        let lse = crate::active::step_lanes(prepared, active, &geo, i, xs, ys, count, &mut v, ks.len());
+        step_rows(prepared, &geo, i, xs, ys, &mut v);
+        let lse = lanes::log_sum_exp(&v[..ks.len()]);
         let mut live = false;
         for l in 0..LANES {
             total[l] += lse[l];
@@ -385,7 +382,7 @@ fn group_geometry(_: &Prepared, _: &Lanes, _: &Lanes, _: &mut ()) {}
 /// 640 x 320 top-3 + entropy search at M = 3 took 7.9 ms instead of 7.3 (same bits).
 #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
 #[inline(always)]
-pub(crate) fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
+fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
     let ks = &prepared.steps[step];
     if prepared.shared.all {
         for ((row, k), &c) in v.iter_mut().zip(ks.iter()).zip(prepared.shared.centre_of[step].iter()) {
@@ -402,7 +399,7 @@ pub(crate) fn step_rows(prepared: &Prepared, geo: &lanes::GroupGeometry, step: u
 
 #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
 #[inline(always)]
-pub(crate) fn step_rows(prepared: &Prepared, _: &(), step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
+fn step_rows(prepared: &Prepared, _: &(), step: usize, xs: &Lanes, ys: &Lanes, v: &mut lanes::StepValues) {
     for (row, k) in v.iter_mut().zip(prepared.steps[step].iter()) {
         *row = lanes::kernel(k, xs, ys);
     }
@@ -559,6 +556,29 @@ fn ray_hits(cx: f32, mx: f32, x0: f32, x1: f32, cy: f32, my: f32, y0: f32, y1: f
         }
     }
     t0 <= t1
+}
+
+/// The instruction sets this CPU has, for tests that compare each with the scalar path.
+#[cfg(all(test, target_arch = "x86_64"))]
+pub(crate) fn test_isas() -> heapless::Vec<lanes::Isa, 3> {
+    use lanes::Isa;
+    [Isa::Base, Isa::Avx2, Isa::Avx512].into_iter().filter(|&i| i as u8 <= lanes::isa() as u8).collect()
+}
+
+#[cfg(all(test, not(target_arch = "x86_64")))]
+pub(crate) fn test_isas() -> [(); 1] {
+    [()]
+}
+
+/// [`eval_group`] on one of [`test_isas`].
+#[cfg(all(test, target_arch = "x86_64"))]
+pub(crate) fn test_group_on(isa: lanes::Isa, p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+    eval_group_on(isa, p, xs, ys, n, t, l)
+}
+
+#[cfg(all(test, not(target_arch = "x86_64")))]
+pub(crate) fn test_group_on(_: (), p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
+    eval_group(p, xs, ys, n, t, l)
 }
 
 #[cfg(test)]

@@ -229,16 +229,11 @@ pub(crate) type GroupGeometry = heapless::Vec<[Lanes; 3], MAX_COMPONENTS>;
 
 /// `polar::log_sum_exp` over the rows of `v` (one row per kernel), lane by lane: the same
 /// maximum rule, the same order of the sum.
+/// Each lane's sum starts with its first largest term's 1 and adds the other rows in order
+/// (the largest row adds 0, which leaves a sum of at least 1 as it is), so each lane has the
+/// scalar bits.
 #[inline(always)]
 pub(crate) fn log_sum_exp(v: &[Lanes]) -> Lanes {
-    log_sum_exp_max(v).0
-}
-
-/// `polar::log_sum_exp_max` lane by lane: each lane's sum starts with its first largest term's
-/// 1 and adds the other rows in order (the largest row adds 0, which leaves a sum of at least
-/// 1 as it is), so each lane has the scalar bits.
-#[inline(always)]
-pub(crate) fn log_sum_exp_max(v: &[Lanes]) -> (Lanes, Lanes) {
     // The row of each lane's first largest value, as an f32 (exact for 32 rows), so that the
     // compiler keeps the whole loop in f32 vector registers.
     let mut m = [f32::NEG_INFINITY; LANES];
@@ -268,7 +263,7 @@ pub(crate) fn log_sum_exp_max(v: &[Lanes]) -> (Lanes, Lanes) {
     for l in 0..LANES {
         out[l] = if m[l] == f32::NEG_INFINITY { m[l] } else { m[l] + lns[l] };
     }
-    (out, m)
+    out
 }
 
 /// Room for one step's kernel values.

@@ -14,7 +14,7 @@
 
 use super::{Goal, PlacementMask};
 use crate::active::{self, Active};
-use crate::bound::{Rect, Tails, block_bound, block_bound_with, eval_group, eval_group_active, eval_unless_below_in};
+use crate::bound::{Rect, Tails, block_bound, block_bound_with, eval_group, eval_unless_below_in};
 use crate::lanes::{LANES, Lanes};
 use crate::geometry::{Aabb, Point};
 use crate::grid::{Cell, Grid};
@@ -251,7 +251,6 @@ impl Batch {
     fn flush_shifted(
         &mut self,
         prepared: &Prepared,
-        active: &Active,
         tails: &Tails,
         threshold: &core::cell::Cell<f32>,
         shift: f32,
@@ -260,7 +259,7 @@ impl Batch {
         if self.len == 0 {
             return;
         }
-        if let Some(g) = eval_group_active(prepared, active, &self.xs, &self.ys, self.len, tails, threshold.get()) {
+        if let Some(g) = eval_group(prepared, &self.xs, &self.ys, self.len, tails, threshold.get()) {
             let mut d = [0.0f32; LANES];
             for (d, v) in d.iter_mut().zip(g.values.iter()) {
                 *d = v - shift;
@@ -459,9 +458,7 @@ pub(crate) fn for_each_live_cell(
             continue;
         }
         // The kernels that matter in this leaf (`crate::active`), from the same bounds, where
-        // cells are evaluated one at a time. The values are `eval`'s either way; the lanes
-        // evaluate every kernel, since a step whose 16 lanes do not all find the left-out
-        // kernels negligible is worked out twice, which costs the host more than it saves.
+        // cells are evaluated one at a time; the lanes evaluate every kernel (same values).
         let mut active = Active::ALL;
         if !(crate::lanes::ENABLED && lanes) {
             let mut same_tails = [0.0; MAX_STEPS + 1];
@@ -478,7 +475,7 @@ pub(crate) fn for_each_live_cell(
                 }
                 if crate::lanes::ENABLED && lanes {
                     if batch.push(ix, iy, p) {
-                        batch.flush_shifted(prepared, &active, &tails, threshold, shift, &mut f);
+                        batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
                     }
                     continue;
                 }
@@ -489,7 +486,7 @@ pub(crate) fn for_each_live_cell(
             }
         }
         if crate::lanes::ENABLED {
-            batch.flush_shifted(prepared, &active, &tails, threshold, shift, &mut f);
+            batch.flush_shifted(prepared, &tails, threshold, shift, &mut f);
         }
     }
 }

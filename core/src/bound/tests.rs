@@ -179,8 +179,8 @@ proptest! {
                 (xs[l], ys[l]) = (x, y);
             }
             for limit in [f32::NEG_INFINITY, m - 1.0, m] {
-                for isa in isas() {
-                    let g = group_on(isa, &prepared, &xs, &ys, chunk.len(), &tails, limit);
+                for isa in test_isas() {
+                    let g = test_group_on(isa, &prepared, &xs, &ys, chunk.len(), &tails, limit);
                     for (l, &(x, y)) in chunk.iter().enumerate() {
                         for best in [limit, m] {
                             let want = eval_unless_below(&prepared, x, y, &tails, best).map(f32::to_bits);
@@ -233,33 +233,12 @@ fn shared_centres_give_each_kernels_own_values() {
             (xs[l], ys[l]) = (p.x, p.y);
         }
         for prepared in [&shared, &own, &many] {
-            for isa in isas() {
-                let g = group_on(isa, prepared, &xs, &ys, LANES, &tails, f32::NEG_INFINITY).unwrap();
+            for isa in test_isas() {
+                let g = test_group_on(isa, prepared, &xs, &ys, LANES, &tails, f32::NEG_INFINITY).unwrap();
                 for l in 0..LANES {
                     assert_eq!(g.values[l].to_bits(), prepared.eval(xs[l], ys[l]).to_bits(), "{:?} lane {l}", isa);
                 }
             }
         }
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn isas() -> heapless::Vec<lanes::Isa, 3> {
-    use lanes::Isa;
-    [Isa::Base, Isa::Avx2, Isa::Avx512].into_iter().filter(|&i| i as u8 <= lanes::isa() as u8).collect()
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn isas() -> [(); 1] {
-    [()]
-}
-
-#[cfg(target_arch = "x86_64")]
-fn group_on(isa: lanes::Isa, p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
-    eval_group_on(isa, p, &Active::ALL, xs, ys, n, t, l)
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn group_on(_: (), p: &Prepared, xs: &Lanes, ys: &Lanes, n: usize, t: &Tails, l: f32) -> Option<Group> {
-    eval_group(p, xs, ys, n, t, l)
 }
