@@ -119,6 +119,9 @@ fn oracle_scores_100_through_the_binary_and_json_has_the_documented_shape() {
         assert_eq!(t["success"], 100.0, "{t}");
         assert_eq!(t["episodes"], 6);
         assert!(t["task"].is_string() && t["paper"]["lingo_space"].is_number());
+        let preds = t["by_predicate"].as_array().unwrap();
+        assert!(!preds.is_empty(), "{t}");
+        assert!(preds.iter().all(|p| p["failed"] == 0 && p["checks"].as_u64() > Some(0)), "{t}");
     }
     let composite = tasks.iter().find(|t| t["task"] == "composite").unwrap();
     assert_eq!(composite["by_relations"].as_array().unwrap().len(), 6);

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use lingo_runtime::PlacementOptions;
 
 use super::dataset;
-use super::eval::{TaskResult, comparison_table, depth_table, evaluate, table};
+use super::eval::{TaskResult, comparison_table, depth_table, evaluate, predicate_table, table};
 use super::grounder::{BagOfWords, Grounder, Oracle, Rules};
 use super::lingo::{Lingo, default_model_path};
 use super::plot::plot_depths;
@@ -88,6 +88,10 @@ struct EvalArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Also print, per task, the checks of each predicate and how many failed (the `--json`
+    /// output always has them, as `by_predicate`).
+    #[arg(long)]
+    by_predicate: bool,
     /// Fail (exit status 2) when any task's success score is below this (for CI).
     #[arg(long)]
     require_score: Option<f64>,
@@ -329,12 +333,18 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         if !depths.is_empty() {
             print!("\n{depths}");
         }
+        if a.by_predicate {
+            print!("\n{}", predicate_table(results));
+        }
     } else {
         print!("{}", comparison_table(&runs));
         for (name, results) in &runs {
             let depths = depth_table(results);
             if !depths.is_empty() {
                 print!("\n{name}: {depths}");
+            }
+            if a.by_predicate {
+                print!("\n{name}: {}", predicate_table(results));
             }
         }
     }
@@ -427,6 +437,7 @@ mod against_tests {
             episodes,
             failures: 0,
             by_relations: Vec::new(),
+            by_predicate: Vec::new(),
             paper: PaperRow { cliport: 0.0, paragon: 0.0, srem: 0.0, lingo_space: 0.0 },
         }
     }

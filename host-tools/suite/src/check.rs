@@ -98,6 +98,11 @@ fn tightened(margin: f32) -> Thresholds {
     .unwrap_or(d)
 }
 
+/// Whether a check's value (1 where the relation holds, less where it does not) counts as met.
+pub fn check_met(value: f32) -> bool {
+    value >= 1.0 - 1e-6
+}
+
 /// Scores the placement of the episode's target object at `p`.
 pub fn score_placement(ep: &Episode, p: Point) -> EpisodeScore {
     let footprint = footprint_of(&ep.scene, ep.target);
@@ -113,7 +118,7 @@ pub fn score_placement(ep: &Episode, p: Point) -> EpisodeScore {
         })
         .collect();
     let n = per_check.len().max(1) as f32;
-    let all = per_check.iter().all(|v| *v >= 1.0 - 1e-6);
+    let all = per_check.iter().all(|v| check_met(*v));
     let score = match ep.metric {
         Metric::Paragon => {
             if all {

@@ -4,10 +4,11 @@
 use std::fmt::Write as _;
 
 use indicatif::ProgressBar;
+use lingo_core::Predicate;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::check::score_placement;
+use super::check::{check_met, score_placement};
 use super::episode::Episode;
 use super::grounder::Grounder;
 use super::task::{PaperScores, Task};
@@ -23,6 +24,17 @@ pub struct DepthRow {
     pub score: f64,
     /// Binary success, 0-100.
     pub success: f64,
+}
+
+/// The checks of one predicate over a task's episodes: how many were met.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PredicateRow {
+    /// The canonical predicate, as `Predicate`'s `Display` writes it ("left", "above-left").
+    pub predicate: String,
+    /// Checks of that predicate (one per relation of an episode).
+    pub checks: usize,
+    /// Checks not met (scored below 1), those of episodes the grounder refused included.
+    pub failed: usize,
 }
 
 /// The paper's scores, as printed beside ours.
@@ -65,6 +77,9 @@ pub struct TaskResult {
     /// Per number of relations (composite and comp-one-step only; empty otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub by_relations: Vec<DepthRow>,
+    /// Checks and failed checks per predicate, in `Predicate::ALL` order (predicates the task
+    /// never checks are left out).
+    pub by_predicate: Vec<PredicateRow>,
     /// The paper's numbers for the task (REFERENCE.md 10).
     pub paper: PaperRow,
 }
@@ -76,19 +91,41 @@ pub fn evaluate(
     grounder: &dyn Grounder,
     progress: &ProgressBar,
 ) -> TaskResult {
-    let scored: Vec<(usize, f64, bool, bool)> = episodes
+    // Per episode: (depth, score, success, refused), and each check's predicate and whether it
+    // was met.
+    type Checks = Vec<(Predicate, bool)>;
+    let (scored, checks): (Vec<(usize, f64, bool, bool)>, Vec<Checks>) = episodes
         .par_iter()
         .map(|ep| {
             let r = match grounder.ground(ep) {
                 Ok(p) => {
                     let s = score_placement(ep, p);
-                    (ep.depth(), f64::from(s.score), s.success, false)
+                    let met = ep.checks.iter().zip(&s.per_check);
+                    (
+                        (ep.depth(), f64::from(s.score), s.success, false),
+                        met.map(|(c, v)| (c.predicate, check_met(*v))).collect(),
+                    )
                 }
-                Err(_) => (ep.depth(), 0.0, false, true),
+                Err(_) => (
+                    (ep.depth(), 0.0, false, true),
+                    ep.checks.iter().map(|c| (c.predicate, false)).collect(),
+                ),
             };
             progress.inc(1);
             r
         })
+        .unzip();
+    let by_predicate = Predicate::ALL
+        .iter()
+        .map(|&p| {
+            let of_p = checks.iter().flatten().filter(|(q, _)| *q == p);
+            PredicateRow {
+                predicate: p.to_string(),
+                checks: of_p.clone().count(),
+                failed: of_p.filter(|(_, met)| !met).count(),
+            }
+        })
+        .filter(|r| r.checks > 0)
         .collect();
     let mean = |rows: &[&(usize, f64, bool, bool)]| -> (f64, f64) {
         let n = rows.len().max(1) as f64;
@@ -121,6 +158,7 @@ pub fn evaluate(
         episodes: scored.len(),
         failures: scored.iter().filter(|r| r.3).count(),
         by_relations,
+        by_predicate,
         paper: task.paper().into(),
     }
 }
@@ -207,6 +245,24 @@ pub fn depth_table(results: &[TaskResult]) -> String {
     s
 }
 
+/// The checks per predicate of each task (`eval --by-predicate`): how many failed, and the share
+/// met.
+pub fn predicate_table(results: &[TaskResult]) -> String {
+    let mut s = String::new();
+    for r in results.iter().filter(|r| !r.by_predicate.is_empty()) {
+        let _ = writeln!(s, "{}: checks by predicate", r.task);
+        for p in &r.by_predicate {
+            let met = (p.checks - p.failed) as f64 / p.checks as f64 * 100.0;
+            let _ = writeln!(
+                s,
+                "  {:<12} checks={:<5} failed={:<4} met {:>5.1}%",
+                p.predicate, p.checks, p.failed, met
+            );
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,6 +303,10 @@ mod tests {
         );
         assert!(table("oracle", std::slice::from_ref(&r)).contains("composite"));
         assert!(depth_table(std::slice::from_ref(&r)).contains(" 6 relations"));
+        let checks: usize = eps.iter().map(|e| e.checks.len()).sum();
+        assert_eq!(r.by_predicate.iter().map(|p| p.checks).sum::<usize>(), checks);
+        assert!(r.by_predicate.iter().all(|p| p.failed == 0 && p.checks > 0));
+        assert!(predicate_table(std::slice::from_ref(&r)).contains("failed=0"));
         let both = comparison_table(&[("oracle", vec![r.clone()]), ("again", vec![r])]);
         assert!(both.contains("oracle (success)") && both.contains("again (success)"));
         assert!(both.contains("100.0 (100.0)    100.0 (100.0)  |   79.1"), "{both}");
@@ -263,6 +323,9 @@ mod tests {
         );
         assert_eq!((r.score, r.failures), (0.0, 5));
         assert!(r.by_relations.is_empty());
+        // A refusal fails every check of its episode.
+        let checks: usize = eps.iter().map(|e| e.checks.len()).sum();
+        assert_eq!(r.by_predicate.iter().map(|p| p.failed).sum::<usize>(), checks);
         let r = evaluate(
             Task::ParagonSimple,
             &eps,
@@ -271,5 +334,14 @@ mod tests {
         );
         assert_eq!(r.failures, 0);
         assert!(r.score < 100.0);
+        // The corner fails some checks, exactly the ones its placement scores below 1.
+        let failed: usize = r.by_predicate.iter().map(|p| p.failed).sum();
+        let corner = Point::new(0.0, 0.0);
+        let unmet: usize = eps
+            .iter()
+            .map(|e| score_placement(e, corner).per_check.iter().filter(|v| !check_met(**v)).count())
+            .sum();
+        assert!(failed > 0);
+        assert_eq!(failed, unmet);
     }
 }
