@@ -93,8 +93,9 @@ pub fn evaluate(
 ) -> TaskResult {
     // Per episode: (depth, score, success, refused), and each check's predicate and whether it
     // was met.
+    type Scored = (usize, f64, bool, bool);
     type Checks = Vec<(Predicate, bool)>;
-    let (scored, checks): (Vec<(usize, f64, bool, bool)>, Vec<Checks>) = episodes
+    let (scored, checks): (Vec<Scored>, Vec<Checks>) = episodes
         .par_iter()
         .map(|ep| {
             let r = match grounder.ground(ep) {
