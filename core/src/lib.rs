@@ -10,6 +10,7 @@ mod fmt;
 mod active;
 mod argmax;
 mod bessel;
+mod between;
 mod bound;
 pub mod contract;
 mod edges;
@@ -45,6 +46,7 @@ pub mod testing {
     pub use crate::argmax::{entropy_dense, goal_search_dense, goal_search_scalar, top_k_dense};
 }
 pub use bessel::{kappa_minus_log_i0, log_i0};
+pub use between::{Gap, check_between};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 #[cfg(feature = "serde")]
 pub use error::WireError;

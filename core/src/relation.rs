@@ -50,11 +50,15 @@ pub enum Predicate {
     Close,
     /// Centre distance above the far threshold.
     Far,
+    /// Between two references: the placed centre on the stretch between their footprints
+    /// ([`check_between`]). A relation with two references; the single-reference checkers
+    /// never hold for it.
+    Between,
 }
 
 impl Predicate {
     /// Every predicate, in declaration order.
-    pub const ALL: [Predicate; 12] = [
+    pub const ALL: [Predicate; 13] = [
         Predicate::Left,
         Predicate::Right,
         Predicate::Above,
@@ -67,6 +71,7 @@ impl Predicate {
         Predicate::Center,
         Predicate::Close,
         Predicate::Far,
+        Predicate::Between,
     ];
 
     /// The canonical lowercase name: "left", "above-left", "in", "center", "close", ...
@@ -84,6 +89,7 @@ impl Predicate {
             Predicate::Center => "center",
             Predicate::Close => "close",
             Predicate::Far => "far",
+            Predicate::Between => "between",
         }
     }
 
@@ -106,7 +112,8 @@ impl Predicate {
     }
 
     /// The stable numeric code of the predicate (IPC messages, the C ABI): its position in
-    /// [`Predicate::ALL`], "left" 0 to "far" 11. New predicates get new codes at the end.
+    /// [`Predicate::ALL`], "left" 0 to "far" 11, "between" 12. New predicates get new codes at
+    /// the end.
     pub const fn code(self) -> u32 {
         match self {
             Predicate::Left => 0,
@@ -121,6 +128,7 @@ impl Predicate {
             Predicate::Center => 9,
             Predicate::Close => 10,
             Predicate::Far => 11,
+            Predicate::Between => 12,
         }
     }
 
@@ -146,7 +154,11 @@ impl Predicate {
             Predicate::AboveRight => Some((1, 1)),
             Predicate::BelowLeft => Some((-1, -1)),
             Predicate::BelowRight => Some((1, -1)),
-            Predicate::In | Predicate::Center | Predicate::Close | Predicate::Far => None,
+            Predicate::In
+            | Predicate::Center
+            | Predicate::Close
+            | Predicate::Far
+            | Predicate::Between => None,
         }
     }
 
@@ -295,6 +307,8 @@ fn check_non_directional(pred: Predicate, p: Point, reference: &Aabb, t: &Thresh
     match pred {
         Predicate::Close => distance() < t.close,
         Predicate::Far => distance() > t.far,
+        // Two references: `check_between`.
+        Predicate::Between => false,
         // In, Center, and (never reached) the directional predicates.
         _ => reference.contains_strict(p),
     }
@@ -331,6 +345,7 @@ pub fn check_box(pred: Predicate, placed: &Aabb, reference: &Aabb, t: &Threshold
             Predicate::In => reference.contains_box(placed),
             Predicate::Close => centre_distance(placed, reference) < t.close,
             Predicate::Far => centre_distance(placed, reference) > t.far,
+            Predicate::Between => false,
             _ => reference.contains_strict(placed.center()),
         },
     }
@@ -382,8 +397,9 @@ mod tests {
                 b
             })));
         }
-        assert_eq!(Predicate::from_code(12), None);
-        let entering: heapless::Vec<Predicate, 12> =
+        assert_eq!(Predicate::from_code(12), Some(Predicate::Between));
+        assert_eq!(Predicate::from_code(13), None);
+        let entering: heapless::Vec<Predicate, 13> =
             Predicate::ALL.into_iter().filter(|p| p.enters_reference()).collect();
         assert_eq!(entering.as_slice(), &[Predicate::In, Predicate::Center]);
     }
@@ -402,14 +418,14 @@ mod tests {
     }
 
     /// The predicates `check_point` accepts for `p` against [`reference`], in `ALL` order.
-    fn point_holds(p: Point) -> heapless::Vec<Predicate, 12> {
+    fn point_holds(p: Point) -> heapless::Vec<Predicate, 13> {
         let t = Thresholds::default();
         Predicate::ALL.into_iter().filter(|&q| check_point(q, p, &reference(), &t)).collect()
     }
 
     #[test]
     fn names_are_canonical_and_round_trip() {
-        let names: heapless::Vec<&str, 12> = Predicate::ALL.iter().map(|p| p.name()).collect();
+        let names: heapless::Vec<&str, 13> = Predicate::ALL.iter().map(|p| p.name()).collect();
         assert_eq!(
             names.as_slice(),
             &[
@@ -424,7 +440,8 @@ mod tests {
                 "in",
                 "center",
                 "close",
-                "far"
+                "far",
+                "between"
             ]
         );
         for p in Predicate::ALL {

@@ -7,6 +7,7 @@ pub mod check;
 mod lexicon;
 pub mod llm;
 mod rules;
+mod quantity;
 mod words;
 
 use std::fmt;

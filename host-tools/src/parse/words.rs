@@ -5,13 +5,16 @@
 use super::lexicon::ARTICLES;
 
 /// Lower-cases, makes commas and semicolons tokens of their own, drops other punctuation
-/// except hyphens and apostrophes inside words (typographic apostrophes become `'`), and
+/// except hyphens and apostrophes inside words (typographic apostrophes become `'`), a decimal
+/// point ("0.5", ".5": a period before a digit) and the slash of a fraction ("1/2"), and
 /// splits on whitespace.
 pub(crate) fn tokenize(text: &str) -> Vec<String> {
     let mut spaced = String::with_capacity(text.len() + 8);
-    for c in text.chars() {
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
         match c {
             ',' | ';' => spaced.push_str(" , "),
+            '.' if chars.peek().is_some_and(char::is_ascii_digit) => spaced.push('.'),
             '.' | '!' | '?' | '"' | ':' | '(' | ')' => spaced.push(' '),
             '\u{2019}' | '\u{2018}' => spaced.push('\''),
             _ => spaced.extend(c.to_lowercase()),
