@@ -32,10 +32,11 @@ pub fn expected(task: Task, ep: &Episode) -> Parse {
     Parse {
         action: action.to_string(),
         source: ep.target_phrase.to_lowercase(),
+        source_pick: None,
         target: ep
             .parse
             .iter()
-            .map(|s| Relation { reference: s.reference.to_lowercase(), predicate: s.predicate })
+            .map(|s| Relation::new(s.reference.to_lowercase(), s.predicate))
             .collect(),
     }
 }

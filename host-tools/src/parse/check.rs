@@ -47,10 +47,8 @@ mod tests {
         Parse {
             action: "move".into(),
             source: source.into(),
-            target: target
-                .iter()
-                .map(|(r, p)| Relation { reference: r.to_string(), predicate: *p })
-                .collect(),
+            source_pick: None,
+            target: target.iter().map(|(r, p)| Relation::new(*r, *p)).collect(),
         }
     }
 

@@ -5,6 +5,8 @@ use std::sync::OnceLock;
 
 use lingo_core::Predicate;
 
+use super::Side;
+
 /// Verbs that may open an instruction; the parser returns the one used as the action.
 pub(crate) const VERBS: [&str; 25] = [
     "put", "place", "move", "pack", "push", "set", "drop", "bring", "position", "slide", "shift",
@@ -48,9 +50,142 @@ pub(crate) const CLOSINGS: [&[&str]; 9] = [
 ];
 
 /// Words the parser refuses rather than misread: negation and alternatives change what the
-/// relations mean, and "between", "under" and "over" have no canonical predicate.
-pub(crate) const UNSUPPORTED: [&str; 9] =
-    ["not", "never", "don't", "or", "between", "under", "underneath", "beneath", "over"];
+/// relations mean, and "under" and "over" have no canonical predicate on a tabletop.
+pub(crate) const UNSUPPORTED: [&str; 8] =
+    ["not", "never", "don't", "or", "under", "underneath", "beneath", "over"];
+
+/// Verbs (and verb phrases) of a sentence whose subject is the object, read as a placing
+/// action: "the cup belongs next to the plate", "the mug should go left of the tray", and, after
+/// a purpose opener, "so that it sits behind the box". The parser returns the phrase as the
+/// action.
+pub(crate) const COPULAS: [&[&str]; 32] = [
+    &["belongs"],
+    &["belong"],
+    &["goes"],
+    &["go"],
+    &["should", "go"],
+    &["should", "be"],
+    &["should", "sit"],
+    &["should", "stand"],
+    &["must", "go"],
+    &["must", "be"],
+    &["needs", "to", "go"],
+    &["needs", "to", "be"],
+    &["has", "to", "go"],
+    &["has", "to", "be"],
+    &["is", "to", "be"],
+    &["ought", "to", "be"],
+    &["will", "go"],
+    &["will", "be"],
+    &["can", "go"],
+    &["sits"],
+    &["sit"],
+    &["stands"],
+    &["stand"],
+    &["lies"],
+    &["rests"],
+    &["stays"],
+    &["is"],
+    &["are"],
+    &["ends", "up"],
+    &["end", "up"],
+    &["is", "placed"],
+    &["gets", "placed"],
+];
+
+/// What opens a purpose clause after the object: "put the cup down so that it sits ...".
+pub(crate) const PURPOSE: [&[&str]; 3] = [&["so", "that"], &["so"], &["such", "that"]];
+
+/// Manner adverbs: read and left out (they say how to move, not where): "put the cup next to
+/// the plate carefully". A reference ends before one.
+pub(crate) const MANNER: [&str; 24] = [
+    "quickly",
+    "slowly",
+    "carefully",
+    "gently",
+    "softly",
+    "neatly",
+    "firmly",
+    "lightly",
+    "safely",
+    "precisely",
+    "gingerly",
+    "calmly",
+    "steadily",
+    "properly",
+    "nicely",
+    "tidily",
+    "again",
+    "smoothly",
+    "cautiously",
+    "delicately",
+    "accurately",
+    "promptly",
+    "swiftly",
+    "quietly",
+];
+
+/// Words that approximate a stated distance ("about 10 cm left of"): read and left out.
+pub(crate) const APPROXIMATELY: [&str; 5] = ["about", "around", "roughly", "approximately", "some"];
+
+/// Ordinal words and their position: "the second bowl from the front".
+pub(crate) const ORDINALS: [(&str, u8); 12] = [
+    ("first", 1),
+    ("1st", 1),
+    ("second", 2),
+    ("2nd", 2),
+    ("third", 3),
+    ("3rd", 3),
+    ("fourth", 4),
+    ("4th", 4),
+    ("fifth", 5),
+    ("5th", 5),
+    ("sixth", 6),
+    ("6th", 6),
+];
+
+/// Words for the object furthest to one side: "the rightmost cup", "the front-most bowl".
+pub(crate) const EXTREMES: [(&str, Side); 14] = [
+    ("leftmost", Side::Left),
+    ("left-most", Side::Left),
+    ("rightmost", Side::Right),
+    ("right-most", Side::Right),
+    ("frontmost", Side::Front),
+    ("front-most", Side::Front),
+    ("foremost", Side::Front),
+    ("nearest", Side::Front),
+    ("backmost", Side::Back),
+    ("back-most", Side::Back),
+    ("rearmost", Side::Back),
+    ("rear-most", Side::Back),
+    ("hindmost", Side::Back),
+    ("furthest", Side::Back),
+];
+
+/// Side words after "from the" ("the second bowl from the front") or "on the"/"at the" ("the
+/// cup on the left").
+pub(crate) const SIDE_WORDS: [(&str, Side); 7] = [
+    ("left", Side::Left),
+    ("right", Side::Right),
+    ("front", Side::Front),
+    ("back", Side::Back),
+    ("rear", Side::Back),
+    ("far", Side::Back),
+    ("near", Side::Front),
+];
+
+/// Size words: comparatives and superlatives only ("the larger ring", "the smallest bowl"),
+/// with whether they pick the larger one. "big" and "small" stay in names.
+pub(crate) const SIZES: [(&str, bool); 8] = [
+    ("larger", true),
+    ("largest", true),
+    ("bigger", true),
+    ("biggest", true),
+    ("smaller", false),
+    ("smallest", false),
+    ("littler", false),
+    ("littlest", false),
+];
 
 /// Verbs that may have no object: "move to the front of the table" moves the robot itself.
 pub(crate) const SELF_MOTION_VERBS: [&str; 6] = ["move", "go", "drive", "navigate", "head", "come"];
@@ -80,8 +215,9 @@ pub(crate) const POLITE: [&str; 3] = ["please", "thanks", "thank"];
 /// Adverbs that may stand right before a relation phrase ("just behind", "right next to",
 /// "somewhere near"); they modify the relation, not the object, so they are dropped from the
 /// end of the source and skipped after a separator.
-pub(crate) const ADVERBS: [&str; 11] = [
+pub(crate) const ADVERBS: [&str; 12] = [
     "just",
+    "back",
     "diagonally",
     "down",
     "right",
@@ -206,6 +342,9 @@ fn build() -> Vec<Phrase> {
     for words in FAR_WORDS {
         add(&mut out, words, Predicate::Far);
     }
+    for words in BETWEEN_WORDS {
+        add(&mut out, words, Predicate::Between);
+    }
     out.sort_by_key(|p| std::cmp::Reverse(p.0.len()));
     out
 }
@@ -273,6 +412,19 @@ const FAR_WORDS: [&[&str]; 11] = [
     &["distant", "from"],
     &["a", "long", "way", "from"],
     &["well", "away", "from"],
+];
+
+/// The phrases of `Between`, each followed by two references joined by "and". "in the middle
+/// of" and "at the center of" are `Center` and become `Between` when two references follow them
+/// (the parser's rule).
+const BETWEEN_WORDS: [&[&str]; 7] = [
+    &["between"],
+    &["in", "between"],
+    &["halfway", "between"],
+    &["half", "way", "between"],
+    &["midway", "between"],
+    &["right", "between"],
+    &["somewhere", "between"],
 ];
 
 /// Sides: "left of", "to the left of", "on the left of", "at the left side of", ...
@@ -490,7 +642,7 @@ mod tests {
         for (text, want) in cases {
             assert_eq!(canonical_predicate(text), Some(want), "{text}");
         }
-        for text in ["", "  ", "under", "between", "left right", "of", "the", "blorp"] {
+        for text in ["", "  ", "under", "left right", "of", "the", "blorp"] {
             assert_eq!(canonical_predicate(text), None, "{text}");
         }
         for p in Predicate::ALL {

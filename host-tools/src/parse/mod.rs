@@ -6,8 +6,9 @@ pub mod accuracy;
 pub mod check;
 mod lexicon;
 pub mod llm;
-mod rules;
+mod phrase;
 mod quantity;
+mod rules;
 mod words;
 
 use std::fmt;
@@ -21,36 +22,153 @@ pub use rules::RulesParser;
 /// The source a parse names when the robot moves itself ("move to the front of the table").
 pub const ROBOT_SOURCE: &str = lexicon::ROBOT;
 
-/// One (reference, predicate) pair; serialised as a two-element array, as in `lingo ground
-/// --json`'s "parse" field.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(from = "(String, Predicate)", into = "(String, Predicate)")]
+/// One relation: a reference and a predicate, with what some instructions add: a stated
+/// distance ("10 cm left of the plate"), a second reference ("between the bowl and the
+/// plate") and a way to pick the reference among same-named objects ("the rightmost cup").
+///
+/// Serialised as `[reference, predicate]`, as in `lingo ground --json`'s "parse" field, with a
+/// third element, an object of the extras present, only when there are any:
+/// `["plate", "left", {"distance": {"metres": 0.1}}]` (docs/guides/parsing.md, "Interface").
+#[derive(Clone, Debug, PartialEq)]
 pub struct Relation {
     /// The reference phrase as written, lower-cased, without its article ("scarlet cube").
     pub reference: String,
     /// The canonical predicate.
     pub predicate: Predicate,
+    /// The distance the instruction states, if it does.
+    pub distance: Option<Distance>,
+    /// The second reference of "between A and B" (`predicate` is then `Between`).
+    pub and: Option<String>,
+    /// How the reference is picked among objects of its name, if the instruction says.
+    pub pick: Option<Pick>,
 }
 
-impl From<(String, Predicate)> for Relation {
-    fn from((reference, predicate): (String, Predicate)) -> Self {
-        Relation { reference, predicate }
+impl Relation {
+    /// A plain relation: a reference and a predicate, no extras.
+    pub fn new(reference: impl Into<String>, predicate: Predicate) -> Self {
+        Relation { reference: reference.into(), predicate, distance: None, and: None, pick: None }
+    }
+
+    fn extras(&self) -> Option<Extras> {
+        let e = Extras { distance: self.distance, and: self.and.clone(), pick: self.pick.clone() };
+        (e.distance.is_some() || e.and.is_some() || e.pick.is_some()).then_some(e)
     }
 }
 
-impl From<Relation> for (String, Predicate) {
-    fn from(r: Relation) -> Self {
-        (r.reference, r.predicate)
+/// The third element of a serialised [`Relation`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Extras {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    distance: Option<Distance>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    and: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pick: Option<Pick>,
+}
+
+impl Serialize for Relation {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let extras = self.extras();
+        let mut t = s.serialize_tuple(if extras.is_some() { 3 } else { 2 })?;
+        t.serialize_element(&self.reference)?;
+        t.serialize_element(&self.predicate)?;
+        if let Some(e) = &extras {
+            t.serialize_element(e)?;
+        }
+        t.end()
     }
+}
+
+impl<'de> Deserialize<'de> for Relation {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Plain((String, Predicate)),
+            Extended((String, Predicate, Extras)),
+        }
+        Ok(match Form::deserialize(d)? {
+            Form::Plain((reference, predicate)) => Relation::new(reference, predicate),
+            Form::Extended((reference, predicate, e)) => {
+                Relation { reference, predicate, distance: e.distance, and: e.and, pick: e.pick }
+            }
+        })
+    }
+}
+
+/// A distance an instruction states, in metres (docs/guides/parsing.md, "Distances").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distance {
+    /// The gap between the two footprints: along the relation's direction for a directional
+    /// relation ("10 cm left of"), the shortest gap for a ring ("10 cm from").
+    pub metres: f32,
+    /// "10 cm from X", "10 cm away from X": a ring around the reference rather than a side.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ring: bool,
+}
+
+/// A side of the table, as seen from the viewer (docs/contracts/scene-file.md, "Frame").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Side {
+    /// Smaller x.
+    Left,
+    /// Larger x.
+    Right,
+    /// Smaller y, towards the viewer.
+    Front,
+    /// Larger y, away from the viewer.
+    Back,
+}
+
+/// How a phrase picks one of several objects that its name matches (docs/guides/parsing.md,
+/// "Referring expressions").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Pick {
+    /// The one in a relation to another object: "the ring behind the cube", "the cup that is
+    /// left of the plate".
+    Relation {
+        /// The relation's predicate.
+        predicate: Predicate,
+        /// The other object's phrase.
+        reference: String,
+    },
+    /// The `n`-th counted from a side, 1 the first: "the rightmost cup" (right, 1), "the second
+    /// bowl from the front" (front, 2), "the cup on the left" (left, 1).
+    Order {
+        /// The side counted from.
+        from: Side,
+        /// The position, from 1.
+        n: u8,
+    },
+    /// The one nearest to another object ("the cup nearest the plate"), or farthest from it.
+    Nearness {
+        /// The other object's phrase.
+        reference: String,
+        /// "farthest from" rather than "nearest".
+        farthest: bool,
+    },
+    /// By footprint area: "the larger ring", "the smallest bowl".
+    Size {
+        /// The larger (largest) rather than the smaller (smallest).
+        larger: bool,
+    },
 }
 
 /// A parsed instruction.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Parse {
-    /// The verb, lower-cased ("put", "pack", "move").
+    /// The verb, lower-cased ("put", "pack", "move"; "belongs" in "the cup belongs ...").
     pub action: String,
     /// The object to move, as written without its article, or "robot" for "move to ...".
     pub source: String,
+    /// How the object to move is picked among objects of its name ("the leftmost cup").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_pick: Option<Pick>,
     /// The relations in instruction order, repeats kept.
     pub target: Vec<Relation>,
 }
@@ -87,7 +205,7 @@ pub enum ParseError {
         relation: String,
     },
     /// The instruction uses a word the parser refuses rather than misreads ("or", "not",
-    /// "between", "under", "over").
+    /// "under", "over").
     Unsupported {
         /// The word.
         word: String,
@@ -103,6 +221,38 @@ pub enum ParseError {
     SelfReference {
         /// The reference phrase.
         phrase: String,
+    },
+    /// Words inside a name that the parser does not read as part of it: a number or a
+    /// length ("cyan bowl 10 cm"), which belongs before the relation or after "by".
+    NumberInName {
+        /// The words that could not be read.
+        words: String,
+        /// The name they were found in.
+        name: String,
+    },
+    /// A stated distance that cannot be meant: zero or negative ("-5 cm left of").
+    BadDistance {
+        /// The distance as written.
+        text: String,
+    },
+    /// A distance with a relation that has no distance ("10 cm in the box").
+    DistanceWithout {
+        /// The distance as written.
+        text: String,
+        /// The relation's predicate.
+        predicate: Predicate,
+    },
+    /// "between" without two references ("between the bowl"), or with the same one twice.
+    Between {
+        /// What was read after "between".
+        part: String,
+        /// Why it is not two references.
+        problem: &'static str,
+    },
+    /// A pronoun ("it", "its") with nothing before it to name.
+    DanglingPronoun {
+        /// The pronoun.
+        word: String,
     },
     /// The `llm` parser failed: the service, its reply, or the reply's checks.
     Llm(LlmError),
@@ -134,7 +284,7 @@ impl fmt::Display for ParseError {
             ParseError::Unsupported { word } => write!(
                 f,
                 "\"{word}\" is not supported: instructions are one object and relations that \
-                 all hold (no negation, alternatives, between, under or over)"
+                 all hold (no negation, alternatives, under or over)"
             ),
             ParseError::TwoSources { first, second } => write!(
                 f,
@@ -146,6 +296,26 @@ impl fmt::Display for ParseError {
                 "the reference \"{phrase}\" names the object being moved; a reference must be \
                  another object"
             ),
+            ParseError::NumberInName { words, name } => write!(
+                f,
+                "could not read \"{words}\" in \"{name}\": a distance goes right before its \
+                 relation (\"10 cm left of the plate\") or after its reference (\"left of the \
+                 plate by 10 cm\"), and a number needs a unit"
+            ),
+            ParseError::BadDistance { text } => {
+                write!(f, "the distance \"{text}\" is not more than zero")
+            }
+            ParseError::DistanceWithout { text, predicate } => write!(
+                f,
+                "the distance \"{text}\" goes with a direction (\"10 cm left of\") or a ring \
+                 (\"10 cm from\"), not with \"{predicate}\""
+            ),
+            ParseError::Between { part, problem } => {
+                write!(f, "could not read \"between {part}\": {problem}")
+            }
+            ParseError::DanglingPronoun { word } => {
+                write!(f, "\"{word}\" names no object said before it")
+            }
             ParseError::Llm(e) => e.fmt(f),
         }
     }

@@ -38,11 +38,17 @@ const SMALL: [&str; 20] = [
 ];
 
 /// The tens from twenty to ninety.
-const TENS: [&str; 8] = ["twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety"];
+const TENS: [&str; 8] =
+    ["twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety"];
 
 /// Fraction words and their value ("half a metre", "a quarter of a metre").
-const FRACTIONS: [(&str, f64); 5] =
-    [("half", 0.5), ("quarter", 0.25), ("quarters", 0.25), ("third", 1.0 / 3.0), ("thirds", 1.0 / 3.0)];
+const FRACTIONS: [(&str, f64); 5] = [
+    ("half", 0.5),
+    ("quarter", 0.25),
+    ("quarters", 0.25),
+    ("third", 1.0 / 3.0),
+    ("thirds", 1.0 / 3.0),
+];
 
 /// A length read at a token: its size in metres (negative for "-5 cm", so that the caller can
 /// refuse it with a clear message), its text, and how many tokens it took.

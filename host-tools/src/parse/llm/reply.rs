@@ -5,6 +5,7 @@
 //! is [`LlmError::Format`]; JSON of the wrong shape is [`LlmError::Schema`]. Nothing in the
 //! reply is ever evaluated or executed.
 
+use lingo_core::Predicate;
 use serde::Deserialize;
 
 use super::LlmError;
@@ -151,13 +152,12 @@ fn read(content: &str, instruction: &str) -> Result<Parse, LlmError> {
                 "a predicate is longer than {MAX_PHRASE_CHARS} characters"
             )));
         }
-        let p = canonical_predicate(predicate).ok_or_else(|| LlmError::UnknownPredicate {
-            predicate: predicate.clone(),
-            reply: String::new(),
-        })?;
-        target.push(Relation { reference: r.join(" "), predicate: p });
+        let p = canonical_predicate(predicate).filter(|p| *p != Predicate::Between).ok_or_else(
+            || LlmError::UnknownPredicate { predicate: predicate.clone(), reply: String::new() },
+        )?;
+        target.push(Relation::new(r.join(" "), p));
     }
-    Ok(Parse { action: action.join(" "), source, target })
+    Ok(Parse { action: action.join(" "), source, source_pick: None, target })
 }
 
 #[cfg(test)]
@@ -182,9 +182,10 @@ mod tests {
         let want = Parse {
             action: "put".into(),
             source: "red cube".into(),
+            source_pick: None,
             target: vec![
-                Relation { reference: "blue rings".into(), predicate: Predicate::Left },
-                Relation { reference: "gray bowl".into(), predicate: Predicate::Above },
+                Relation::new("blue rings", Predicate::Left),
+                Relation::new("gray bowl", Predicate::Above),
             ],
         };
         assert_eq!(ok(GOOD), want);

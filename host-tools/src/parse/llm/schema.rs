@@ -21,9 +21,15 @@ use crate::parse::words::tokenize;
 /// instructions, and the enum stays small (at most this many spans per word).
 pub const MAX_SPAN_WORDS: usize = 6;
 
-/// lingo's canonical predicate names (lingo-core's `Predicate::ALL`), the enum of the schema.
+/// lingo's canonical predicate names (lingo-core's `Predicate::ALL`), the enum of the schema,
+/// less "between": a reply's relation is one (reference, predicate) pair, and "between" needs
+/// two references (the rules parser reads it; docs/guides/parsing.md).
 pub fn predicates() -> Vec<&'static str> {
-    lingo_core::Predicate::ALL.iter().map(|p| p.name()).collect()
+    lingo_core::Predicate::ALL
+        .iter()
+        .filter(|p| **p != lingo_core::Predicate::Between)
+        .map(|p| p.name())
+        .collect()
 }
 
 /// How the reply is constrained (`LINGO_LLM_RESPONSE_FORMAT`, `--llm-response-format`).

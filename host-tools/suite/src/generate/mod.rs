@@ -318,6 +318,8 @@ fn relation_words(w: Wording, rel: Predicate) -> &'static str {
         (_, Predicate::Center) => "at the center of",
         (_, Predicate::Close) => "close to",
         (_, Predicate::Far) => "far away from",
+        // Two references: the language family words it with both ("between the X and the Y").
+        (_, Predicate::Between) => "between",
     }
 }
 
