@@ -274,7 +274,15 @@ impl<'a> Reader<'a> {
             return Err(self.no_relation(self.source_start));
         }
         let mut target: Vec<Relation> = vec![self.relation()?];
-        while self.i < self.t.len() {
+        loop {
+            // A manner adverb after a reference ("next to the plate quickly") is read and left
+            // out.
+            while self.word(self.i).is_some_and(|w| MANNER.contains(&w)) {
+                self.i += 1;
+            }
+            if self.i >= self.t.len() {
+                break;
+            }
             let next = match self.separator(source)? {
                 Next::Relation => self.relation()?,
                 Next::SharedPredicate => {

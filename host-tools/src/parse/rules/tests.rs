@@ -154,3 +154,187 @@ fn a_reference_naming_the_moved_object_is_refused() {
 fn tokenizer_splits_commas_and_drops_punctuation() {
     assert_eq!(tokenize("Put the Cube, please!"), ["put", "the", "cube", ",", "please"]);
 }
+
+fn one(s: &str) -> Relation {
+    let p = parse(s).unwrap_or_else(|e| panic!("{s}: {e}"));
+    assert_eq!(p.target.len(), 1, "{s}: {p:?}");
+    p.target[0].clone()
+}
+
+fn metres(r: &Relation) -> Option<(f32, bool)> {
+    r.distance.map(|d| (d.metres, d.ring))
+}
+
+#[test]
+fn distances_before_the_relation_after_by_and_as_rings() {
+    for (s, m) in [
+        ("put the cyan bowl 10 cm left of the chocolate", 0.1),
+        ("put the cyan bowl 10cm to the left of the chocolate", 0.1),
+        ("put the cyan bowl 0.1 m left of the chocolate", 0.1),
+        ("put the cyan bowl ten centimetres left of the chocolate", 0.1),
+        ("put the cyan bowl half a metre left of the chocolate", 0.5),
+        ("put the cyan bowl two inches left of the chocolate", 0.0508),
+        ("put the cyan bowl 1 ft left of the chocolate", 0.3048),
+        ("put the cyan bowl 50 mm left of the chocolate", 0.05),
+        ("put the cyan bowl about 10 cm just left of the chocolate", 0.1),
+        ("put the cyan bowl left of the chocolate by 10 cm", 0.1),
+    ] {
+        let p = parse(s).unwrap();
+        assert_eq!(p.source, "cyan bowl", "{s}");
+        let r = &p.target[0];
+        assert_eq!((r.reference.as_str(), r.predicate), ("chocolate", Left), "{s}");
+        assert_eq!(metres(r), Some((m, false)), "{s}");
+    }
+    let r = one("put the lid 10 cm from the pot");
+    assert_eq!((r.predicate, metres(&r)), (Close, Some((0.1, true))));
+    let r = one("put the lid 10 cm away from the pot");
+    assert_eq!((r.predicate, metres(&r)), (Close, Some((0.1, true))));
+    // "far away from" is still far, with no distance.
+    let r = one("put the lid far away from the pot");
+    assert_eq!((r.predicate, metres(&r)), (Far, None));
+    // A distance far too long for a table is read; the pipeline refuses it.
+    assert_eq!(metres(&one("put the lid 10 km left of the pot")), Some((10_000.0, false)));
+}
+
+#[test]
+fn bad_distances_and_numbers_in_names_are_errors() {
+    assert_eq!(
+        parse("put the lid -5 cm left of the pot").unwrap_err(),
+        ParseError::BadDistance { text: "-5 cm".into() }
+    );
+    assert!(matches!(
+        parse("put the lid 10 cm in the box"),
+        Err(ParseError::DistanceWithout { predicate: In, .. })
+    ));
+    assert_eq!(
+        parse("put the cup 10 left of the plate").unwrap_err(),
+        ParseError::NumberInName { words: "10".into(), name: "cup 10".into() }
+    );
+    assert!(matches!(
+        parse("put the cup left of the plate 10 cm"),
+        Err(ParseError::NumberInName { .. })
+    ));
+}
+
+#[test]
+fn between_two_references_and_with_other_relations() {
+    let r = one("put the cup between the bowl and the plate");
+    assert_eq!(
+        (r.reference.as_str(), r.predicate, r.and.as_deref()),
+        ("bowl", Between, Some("plate"))
+    );
+    for s in [
+        "put the cup in between the bowl and the plate",
+        "put the cup halfway between the bowl and the plate",
+        "put the cup in the middle of the bowl and the plate",
+    ] {
+        let r = one(s);
+        assert_eq!(
+            (r.reference.as_str(), r.predicate, r.and.as_deref()),
+            ("bowl", Between, Some("plate")),
+            "{s}"
+        );
+    }
+    let p = parse("put the cup between the black and white mug and the plate and close to the jar")
+        .unwrap();
+    assert_eq!(p.target[0].reference, "black and white mug");
+    assert_eq!(p.target[0].and.as_deref(), Some("plate"));
+    assert_eq!((p.target[1].reference.as_str(), p.target[1].predicate), ("jar", Close));
+    // "in the middle of" one object is still the centre.
+    assert_eq!(one("put the cup in the middle of the tray").predicate, Center);
+    assert!(matches!(parse("put the cup between the bowl"), Err(ParseError::Between { .. })));
+    assert!(matches!(
+        parse("put the cup between the bowl and the bowl"),
+        Err(ParseError::Between { .. })
+    ));
+}
+
+#[test]
+fn word_orders_beyond_the_verb_first_template() {
+    let cases: [(&str, &str, &str, Vec<(&str, Predicate)>); 8] = [
+        ("Next to the plate, set the cup down", "set", "cup", vec![("plate", Close)]),
+        (
+            "to the left of the bowl and behind the tray, put the mug",
+            "put",
+            "mug",
+            vec![("bowl", Left), ("tray", Above)],
+        ),
+        ("the cup belongs next to the plate", "belongs", "cup", vec![("plate", Close)]),
+        ("the mug should go left of the tray", "should go", "mug", vec![("tray", Left)]),
+        ("put the cup down so that it sits behind the box", "put", "cup", vec![("box", Above)]),
+        ("put the cup somewhere near the box", "put", "cup", vec![("box", Close)]),
+        ("pick up the mug and put it left of the plate", "put", "mug", vec![("plate", Left)]),
+        ("place the cup at the box's right", "place", "cup", vec![("box", Right)]),
+    ];
+    for (s, action, source, want) in cases {
+        let p = parse(s).unwrap_or_else(|e| panic!("{s}: {e}"));
+        assert_eq!((p.action.as_str(), p.source.as_str()), (action, source), "{s}");
+        assert_eq!(rels(&p), want, "{s}");
+    }
+    let p = parse("put the cup next to the bowl, to its left").unwrap();
+    assert_eq!(rels(&p), [("bowl", Close), ("bowl", Left)]);
+    let p = parse("put the cup left of the red box and behind it").unwrap();
+    assert_eq!(rels(&p), [("red box", Left), ("red box", Above)]);
+    assert_eq!(one("put the cup on top of the box").predicate, In);
+    assert_eq!(one("put the cup inside the box").predicate, In);
+    assert_eq!(
+        parse("put the cup behind it").unwrap_err(),
+        ParseError::DanglingPronoun { word: "it".into() }
+    );
+}
+
+#[test]
+fn picks_among_same_named_objects() {
+    let p = parse("put the rightmost cup left of the plate").unwrap();
+    assert_eq!(
+        (p.source.as_str(), p.source_pick.clone()),
+        ("cup", Some(Pick::Order { from: super::super::Side::Right, n: 1 }))
+    );
+    use super::super::Side;
+    let cases: [(&str, Pick); 8] = [
+        ("put the cup left of the leftmost plate", Pick::Order { from: Side::Left, n: 1 }),
+        (
+            "put the cup left of the second plate from the front",
+            Pick::Order { from: Side::Front, n: 2 },
+        ),
+        (
+            "put the cup left of the last plate from the left",
+            Pick::Order { from: Side::Right, n: 1 },
+        ),
+        ("put the cup left of the plate on the right", Pick::Order { from: Side::Right, n: 1 }),
+        (
+            "put the cup left of the plate nearest the bowl",
+            Pick::Nearness { reference: "bowl".into(), farthest: false },
+        ),
+        (
+            "put the cup left of the plate farthest from the bowl",
+            Pick::Nearness { reference: "bowl".into(), farthest: true },
+        ),
+        ("put the cup left of the larger plate", Pick::Size { larger: true }),
+        (
+            "put the cup left of the plate that is behind the bowl",
+            Pick::Relation { predicate: Above, reference: "bowl".into() },
+        ),
+    ];
+    for (s, pick) in cases {
+        let r = one(s);
+        assert_eq!((r.reference.as_str(), r.pick), ("plate", Some(pick)), "{s}");
+    }
+    // A pick on the source, then a relation.
+    let p = parse("put the cup nearest the bowl behind the box").unwrap();
+    assert_eq!(p.source, "cup");
+    assert_eq!(p.source_pick, Some(Pick::Nearness { reference: "bowl".into(), farthest: false }));
+    assert_eq!(rels(&p), [("box", Above)]);
+    // "on the left of" is still a relation.
+    assert_eq!(one("put the cup on the left of the plate").pick, None);
+    // An ordinal needs a side to count from.
+    assert!(parse("put the cup left of the second plate").is_err());
+}
+
+#[test]
+fn manner_adverbs_are_read_and_left_out() {
+    let p = parse("carefully put the cup next to the plate quickly").unwrap();
+    assert_eq!((p.source.as_str(), rels(&p)), ("cup", vec![("plate", Close)]));
+    let p = parse("put the cup gently next to the plate, please").unwrap();
+    assert_eq!((p.source.as_str(), rels(&p)), ("cup", vec![("plate", Close)]));
+}
