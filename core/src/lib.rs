@@ -13,6 +13,7 @@ mod bessel;
 mod between;
 mod bound;
 pub mod contract;
+mod distance;
 mod edges;
 mod error;
 mod geometry;
@@ -47,6 +48,7 @@ pub mod testing {
 }
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use between::{Gap, check_between};
+pub use distance::{distance_error, ring_radius, side_offset};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 #[cfg(feature = "serde")]
 pub use error::WireError;

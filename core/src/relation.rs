@@ -144,7 +144,7 @@ impl Predicate {
     }
 
     /// The signs `(sx, sy)` in {-1, 0, 1} of a directional predicate; `None` for the others.
-    const fn axes(self) -> Option<(i8, i8)> {
+    pub(crate) const fn axes(self) -> Option<(i8, i8)> {
         match self {
             Predicate::Left => Some((-1, 0)),
             Predicate::Right => Some((1, 0)),

@@ -462,7 +462,8 @@ fn phase_times(workload: Workload, model: &Path, data: &Data) -> Result<[Vec<f64
                 })
                 .collect();
             let scene = SceneInput { workspace: file.workspace_box()?, objects: &objects };
-            let moved = Moved { object: Some(ObjectRef::Id(data.moved_id)), footprint: None };
+            let moved =
+                Moved { object: Some(ObjectRef::Id(data.moved_id)), footprint: None, pick: None };
             let rels: Vec<RelationInput<'_>> =
                 RELATIONS.iter().map(|&(r, p)| RelationInput::text(p, r)).collect();
             let options = PlacementOptions::default();

@@ -82,8 +82,9 @@ fn run() -> anyhow::Result<()> {
         .collect();
     let objects_text: Vec<ObjectInput<'_>> =
         objects_emb.iter().map(|o| ObjectInput { feature: None, ..*o }).collect();
-    let moved = Moved { object: Some(ObjectRef::Id(0)), footprint: None };
-    let moved_label = Moved { object: Some(ObjectRef::Label("cyan bowl")), footprint: None };
+    let moved = Moved { object: Some(ObjectRef::Id(0)), footprint: None, pick: None };
+    let moved_label =
+        Moved { object: Some(ObjectRef::Label("cyan bowl")), footprint: None, pick: None };
 
     let mut rows = Vec::new();
     for (name, objs, rels, m) in [

@@ -387,6 +387,22 @@ impl<'e> Session<'e> {
         &self.steps
     }
 
+    /// Replaces the mixture step `step` adds to the product; its record's outputs and the
+    /// state carried forward stay the network's. The pipeline's language rules use it
+    /// (a stated distance, "between"; docs/guides/runtime.md rule 9).
+    pub fn set_mixture(&mut self, step: usize, mixture: Mixture) -> Result<(), RuntimeError> {
+        if mixture.is_empty() {
+            return Err(RuntimeError::BadRestriction { node: None, nodes: self.centres.len() });
+        }
+        match self.steps.get_mut(step) {
+            Some(s) => {
+                s.mixture = mixture;
+                Ok(())
+            }
+            None => Err(RuntimeError::NoSteps),
+        }
+    }
+
     /// Number of objects (mixture components per step).
     pub fn nodes(&self) -> usize {
         self.graph.nodes()

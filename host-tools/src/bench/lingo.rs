@@ -68,7 +68,7 @@ impl Grounder for Lingo {
             ep.parse.iter().map(|s| RelationInput::text(s.predicate, &s.reference)).collect();
         let scene = SceneInput { workspace: ep.scene.workspace_box()?, objects: &objects };
         ep.scene.object(ep.target).ok_or(GroundError::MissingTarget { id: ep.target })?;
-        let moved = Moved { object: Some(ObjectRef::Id(ep.target)), footprint: None };
+        let moved = Moved { object: Some(ObjectRef::Id(ep.target)), footprint: None, pick: None };
         let placed = self
             .pipeline
             .ground(&scene, &moved, &relations, &self.options)

@@ -16,14 +16,13 @@ pub mod skills;
 use std::time::Duration;
 
 use lingo_core::{Grid, PlacementMask, Predicate};
-use lingo_runtime::pipeline::{GridReport, Labels, ObjectMatch, Role};
+use lingo_runtime::pipeline::{GridReport, Labels, ObjectMatch, PickRecord, Role};
 use lingo_runtime::{
-    Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions,
-    RelationInput, SceneInput,
+    Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, SceneInput,
 };
 use serde::Serialize;
 
-use crate::parse::{Parse, ROBOT_SOURCE};
+use crate::parse::{Distance, Parse, ROBOT_SOURCE, Relation};
 use crate::scene_file::SceneFile;
 use skills::{SkillMatch, SkillSet};
 
@@ -95,7 +94,12 @@ pub struct Grounded {
     pub skill: SkillMatch,
     /// The moved object (`None` when the robot moves itself).
     pub source: Option<ObjectMatch>,
-    /// The object each relation's reference names, in relation order.
+    /// The relations as the pipeline ran them, one per step: "between A and B" as two (both
+    /// `Between`, A's and B's), no `and` or pick left.
+    pub relations: Vec<Relation>,
+    /// The picks among same-named objects, as the pipeline resolved them.
+    pub picks: Vec<PickRecord>,
+    /// The object each of [`Grounded::relations`] names, in order.
     pub references: Vec<ObjectMatch>,
     /// The placement mask the goal respects.
     pub mask: PlacementMask,
@@ -111,6 +115,18 @@ pub struct Grounded {
     pub steps: Vec<StepInfo>,
     /// Stage times.
     pub timings: Timings,
+}
+
+/// `m` with the object at node `index` in its place (the one a pick or the attention chose
+/// among those `m` tied with); `m` unchanged when `index` is `None` or is `m`'s own.
+fn chosen(m: ObjectMatch, index: Option<usize>, scene: &SceneFile) -> ObjectMatch {
+    match index {
+        Some(i) if i != m.index => {
+            let o = &scene.objects[i];
+            ObjectMatch { id: o.id, index: i, label: o.label.clone(), ..m }
+        }
+        _ => m,
+    }
 }
 
 fn ms(d: Duration) -> f64 {
@@ -164,21 +180,44 @@ pub fn ground(
         )
     };
     let exclude = source.as_ref().map(|s| s.index);
-    let mut references = Vec::with_capacity(parse.target.len());
-    for (k, r) in parse.target.iter().enumerate() {
-        let q = model.embed(&r.reference, || format!("the reference of relation {k}"))?;
+    let relations = parse.relation_inputs();
+    let mut references = Vec::with_capacity(relations.len());
+    for (k, r) in relations.iter().enumerate() {
+        let q = model.embed(r.reference, || format!("the reference of relation {k}"))?;
         references.push(
             labels
-                .resolve_vector(&q, &r.reference, Role::Reference, exclude, t)
+                .resolve_vector(&q, r.reference, Role::Reference, exclude, t)
                 .map_err(GroundError::bad)?,
         );
     }
-    let relations: Vec<RelationInput<'_>> =
-        parse.target.iter().map(|r| RelationInput::text(r.predicate, &r.reference)).collect();
-    let moved = Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None };
+    // A pick chooses the moved object among those of its name inside the pipeline (rule 2).
+    let object = match (&source, parse.source_pick_input()) {
+        (Some(_), Some(_)) => Some(ObjectRef::Label(&parse.source)),
+        (Some(s), None) => Some(ObjectRef::Id(s.id)),
+        (None, _) => None,
+    };
+    let moved = Moved { object, footprint: None, pick: parse.source_pick_input() };
     let placed = model.ground(&input, &moved, &relations, options)?;
-    let steps = parse
-        .target
+    let source = source.map(|s| chosen(s, placed.moved, scene));
+    // A picked reference names the object the pick kept and the step attended.
+    for (k, r) in relations.iter().enumerate() {
+        if r.pick.is_some() || r.predicate == Predicate::Between {
+            let m = references[k].clone();
+            references[k] = chosen(m, Some(placed.steps[k].attended), scene);
+        }
+    }
+    let expanded: Vec<Relation> = relations
+        .iter()
+        .map(|r| Relation {
+            reference: r.reference.to_string(),
+            predicate: r.predicate,
+            distance: r.distance.map(|d| Distance { metres: d.metres, ring: d.ring }),
+            and: None,
+            pick: None,
+        })
+        .collect();
+    drop(relations);
+    let steps = expanded
         .iter()
         .zip(&placed.steps)
         .map(|(r, s)| {
@@ -201,6 +240,8 @@ pub fn ground(
     };
     Ok(Grounded {
         parse,
+        relations: expanded,
+        picks: placed.picks,
         skill,
         source,
         references,

@@ -14,6 +14,7 @@ mod words;
 use std::fmt;
 
 use lingo_core::Predicate;
+use lingo_runtime::pipeline::{Pick as PickInput, RelationInput, StatedDistance};
 use serde::{Deserialize, Serialize};
 
 pub use llm::{LlmConfig, LlmError, LlmParser, ResponseFormat};
@@ -110,19 +111,8 @@ pub struct Distance {
     pub ring: bool,
 }
 
-/// A side of the table, as seen from the viewer (docs/contracts/scene-file.md, "Frame").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Side {
-    /// Smaller x.
-    Left,
-    /// Larger x.
-    Right,
-    /// Smaller y, towards the viewer.
-    Front,
-    /// Larger y, away from the viewer.
-    Back,
-}
+/// A side of the table, as seen from the viewer: lingo-runtime's, which the pipeline reads.
+pub use lingo_runtime::pipeline::Side;
 
 /// How a phrase picks one of several objects that its name matches (docs/guides/parsing.md,
 /// "Referring expressions").
@@ -171,6 +161,46 @@ pub struct Parse {
     pub source_pick: Option<Pick>,
     /// The relations in instruction order, repeats kept.
     pub target: Vec<Relation>,
+}
+
+impl Parse {
+    /// The relations as the pipeline takes them, in order: "between A and B" as two in a row
+    /// (A's and B's, both `Between`), a stated distance and a pick carried on their relation.
+    /// The one conversion `lingo ground`, the text benchmark and `lingo send` use.
+    pub fn relation_inputs(&self) -> Vec<RelationInput<'_>> {
+        let mut out = Vec::with_capacity(self.target.len() + 1);
+        for r in &self.target {
+            let mut input = RelationInput::text(r.predicate, &r.reference);
+            input.distance = r.distance.map(|d| StatedDistance { metres: d.metres, ring: d.ring });
+            input.pick = r.pick.as_ref().map(Pick::as_input);
+            out.push(input);
+            if let Some(b) = &r.and {
+                out.push(RelationInput::text(r.predicate, b));
+            }
+        }
+        out
+    }
+
+    /// The parse's pick of the object to move, as the pipeline takes it.
+    pub fn source_pick_input(&self) -> Option<PickInput<'_>> {
+        self.source_pick.as_ref().map(Pick::as_input)
+    }
+}
+
+impl Pick {
+    /// The pick as the pipeline takes it (its phrases borrowed).
+    pub fn as_input(&self) -> PickInput<'_> {
+        match self {
+            Pick::Relation { predicate, reference } => {
+                PickInput::Relation { predicate: *predicate, reference }
+            }
+            Pick::Order { from, n } => PickInput::Order { from: *from, n: *n },
+            Pick::Nearness { reference, farthest } => {
+                PickInput::Nearness { reference, farthest: *farthest }
+            }
+            Pick::Size { larger } => PickInput::Size { larger: *larger },
+        }
+    }
 }
 
 /// Why an instruction could not be parsed.

@@ -13,12 +13,13 @@ use super::messages::{
     AlternativeEntry, ErrorCode, GroundReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE,
     OBJECT_LABEL, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE,
     REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
+    flags_distance,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
 use crate::RuntimeError;
 use crate::pipeline::{
     Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions,
-    RelationInput, Resolution, SceneInput,
+    RelationInput, Resolution, SceneInput, StatedDistance,
 };
 
 /// How the daemon serves requests.
@@ -73,7 +74,14 @@ fn rejection(e: PipelineError) -> Rejection {
         | PipelineError::ZeroDensity { .. } => ErrorCode::InvalidScene,
         PipelineError::EmbeddingLength { .. }
         | PipelineError::NoRelations
-        | PipelineError::TooManyRelations { .. } => ErrorCode::InvalidRequest,
+        | PipelineError::TooManyRelations { .. }
+        | PipelineError::BetweenPairs { .. }
+        | PipelineError::BadDistance { .. }
+        | PipelineError::DistanceNoSide { .. }
+        | PipelineError::DistanceOffTable { .. }
+        | PipelineError::NoGap { .. }
+        | PipelineError::PickNoMatch(_)
+        | PipelineError::Pick { .. } => ErrorCode::InvalidRequest,
         PipelineError::EmptyText { .. } => ErrorCode::InvalidText,
         PipelineError::UnknownMoved(_) => ErrorCode::UnknownSource,
         PipelineError::MovedNoMatch(_) | PipelineError::NoLabels => ErrorCode::UnknownSourceLabel,
@@ -180,7 +188,15 @@ fn relations(req: &GroundRequest) -> Result<Vec<RelationInput<'_>>, Rejection> {
         })?;
         let embeddings =
             (r.flags & RELATION_EMBEDDED != 0).then(|| (&r.ref_emb[..dim], &r.pred_emb[..dim]));
-        relations.push(RelationInput { predicate, reference: r.reference.display(), embeddings });
+        let distance =
+            flags_distance(r.flags).map(|(metres, ring)| StatedDistance { metres, ring });
+        relations.push(RelationInput {
+            predicate,
+            reference: r.reference.display(),
+            embeddings,
+            distance,
+            pick: None,
+        });
     }
     Ok(relations)
 }
@@ -196,7 +212,7 @@ fn moved(req: &GroundRequest) -> Moved<'_> {
     };
     let footprint = (req.source_flags & SOURCE_SIZE_KNOWN != 0)
         .then(|| Vector::new(req.source_size[0], req.source_size[1]));
-    Moved { object, footprint }
+    Moved { object, footprint, pick: None }
 }
 
 /// Writes the placement into the reply: the goal, the alternatives, the entropy and the flags.
@@ -375,7 +391,7 @@ mod tests {
         let placed = p
             .ground(
                 &SceneInput { workspace: lingo_core::default_workspace(), objects: &objects },
-                &Moved { object: Some(ObjectRef::Id(1)), footprint: None },
+                &Moved { object: Some(ObjectRef::Id(1)), footprint: None, pick: None },
                 &relations,
                 &PlacementOptions {
                     grid: Resolution::Cells(64, 32),

@@ -199,6 +199,13 @@ pub enum FillError {
     Length(BadLength),
     /// A string over its field's capacity.
     TooLong(TooLong),
+    /// A stated distance that is not positive and finite or that the relation's flag bits
+    /// cannot hold ([`RELATION_DISTANCE_MAX`] tenths of a millimetre), or a relation index
+    /// past the request's relations.
+    Distance {
+        /// The relation.
+        relation: usize,
+    },
 }
 
 impl fmt::Display for FillError {
@@ -207,6 +214,12 @@ impl fmt::Display for FillError {
             FillError::Full(e) => e.fmt(f),
             FillError::Length(e) => e.fmt(f),
             FillError::TooLong(e) => e.fmt(f),
+            FillError::Distance { relation } => write!(
+                f,
+                "relation {relation}: no such relation, or a distance that is not positive, \
+                 finite and under {} m",
+                f64::from(RELATION_DISTANCE_MAX) * 1e-4
+            ),
         }
     }
 }
@@ -333,6 +346,37 @@ impl SceneGraph {
 /// Relation flag: `ref_emb` and `pred_emb` hold the embeddings (embedded mode); without it the
 /// daemon embeds `reference` and the predicate's phrase (text mode).
 pub const RELATION_EMBEDDED: u32 = 1;
+/// Relation flag: the instruction states a distance for this relation ("10 cm left of"): the
+/// gap in tenths of a millimetre is `flags >> RELATION_DISTANCE_SHIFT` (24 bits, up to about
+/// 1.6 km; docs/guides/runtime.md, rule 9). Added in layout 1 without a layout change: the
+/// bits were zero before.
+pub const RELATION_DISTANCE: u32 = 2;
+/// Relation flag, with [`RELATION_DISTANCE`]: the distance is a ring around the reference
+/// ("10 cm from X") rather than a gap on the relation's side.
+pub const RELATION_RING: u32 = 4;
+/// Where a stated distance starts in [`RelationEntry::flags`].
+pub const RELATION_DISTANCE_SHIFT: u32 = 8;
+/// The largest stated distance a relation entry carries, tenths of a millimetre.
+pub const RELATION_DISTANCE_MAX: u32 = (1 << (32 - RELATION_DISTANCE_SHIFT)) - 1;
+
+/// The flag bits a stated distance of `metres` sets (`ring` for "from"), rounded to a tenth
+/// of a millimetre; `None` when it is not a positive, finite distance the bits can hold.
+pub fn distance_flags(metres: f32, ring: bool) -> Option<u32> {
+    let tenths = (f64::from(metres) * 1e4).round();
+    if !(tenths >= 1.0 && tenths <= f64::from(RELATION_DISTANCE_MAX)) {
+        return None;
+    }
+    let ring = if ring { RELATION_RING } else { 0 };
+    Some(RELATION_DISTANCE | ring | ((tenths as u32) << RELATION_DISTANCE_SHIFT))
+}
+
+/// The stated distance a relation's flags carry: (metres, ring), or `None` without one.
+pub fn flags_distance(flags: u32) -> Option<(f32, bool)> {
+    (flags & RELATION_DISTANCE != 0).then(|| {
+        let tenths = flags >> RELATION_DISTANCE_SHIFT;
+        ((f64::from(tenths) * 1e-4) as f32, flags & RELATION_RING != 0)
+    })
+}
 
 /// One (reference, predicate) pair, embedded by the client or in text.
 #[repr(C)]
@@ -343,9 +387,11 @@ pub struct RelationEntry {
     pub ref_emb: [f32; MAX_FEATURE_DIM],
     /// The predicate's embedding when `RELATION_EMBEDDED`.
     pub pred_emb: [f32; MAX_FEATURE_DIM],
-    /// The canonical predicate as lingo-core's code (`Predicate::code`: "left" 0 .. "far" 11).
+    /// The canonical predicate as lingo-core's code (`Predicate::code`: "left" 0 .. "far" 11,
+    /// "between" 12: two entries in a row, A's and B's).
     pub predicate: u32,
-    /// `RELATION_EMBEDDED`, or 0 for text mode.
+    /// `RELATION_EMBEDDED`, or 0 for text mode; with [`RELATION_DISTANCE`] (and
+    /// [`RELATION_RING`]) a stated distance in the bits from [`RELATION_DISTANCE_SHIFT`].
     pub flags: u32,
     /// The reference phrase (text mode: what the daemon embeds; embedded mode: for logs).
     pub reference: FixedStr<PHRASE_LEN>,
@@ -466,6 +512,23 @@ impl GroundRequest {
         r.predicate = predicate.code();
         r.flags = 0;
         self.relation_count += 1;
+        Ok(())
+    }
+
+    /// States a distance for relation `relation` ("10 cm left of": a gap of `metres`; `ring`
+    /// for "10 cm from"), kept in its flag bits ([`RELATION_DISTANCE`]).
+    pub fn set_distance(
+        &mut self,
+        relation: usize,
+        metres: f32,
+        ring: bool,
+    ) -> Result<(), FillError> {
+        let bits = distance_flags(metres, ring).ok_or(FillError::Distance { relation })?;
+        if relation >= self.relation_count as usize {
+            return Err(FillError::Distance { relation });
+        }
+        let r = &mut self.relations[relation];
+        r.flags = (r.flags & RELATION_EMBEDDED) | bits;
         Ok(())
     }
 

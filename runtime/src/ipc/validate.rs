@@ -8,8 +8,9 @@ use std::collections::BTreeSet;
 
 use super::messages::{
     ErrorCode, FixedStr, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS,
-    MAX_RELATIONS, OBJECT_FEATURE, OBJECT_LABEL, RELATION_EMBEDDED, REQUEST_NO_ENTROPY,
-    SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
+    MAX_RELATIONS, OBJECT_FEATURE, OBJECT_LABEL, RELATION_DISTANCE, RELATION_DISTANCE_SHIFT,
+    RELATION_EMBEDDED, RELATION_RING, REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN,
+    SOURCE_SIZE_KNOWN, SceneGraph,
 };
 
 /// Why a payload was refused: the reply's error code and message.
@@ -191,14 +192,12 @@ pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<
     }
     let dim = r.embedding_dim as usize;
     for (i, rel) in r.relations().iter().enumerate() {
-        if rel.flags & !RELATION_EMBEDDED != 0 {
-            return bad(format!("relation {i}: unknown flag bits {:#x}", rel.flags));
-        }
+        check_relation_flags(i, rel.flags)?;
         if lingo_core::Predicate::from_code(rel.predicate).is_none() {
             return Err(Rejection::new(
                 ErrorCode::UnknownPredicate,
                 format!(
-                    "relation {i}: predicate code {} is not one of lingo-core's (0..=11)",
+                    "relation {i}: predicate code {} is not one of lingo-core's (0..=12)",
                     rel.predicate
                 ),
             ));
@@ -222,6 +221,28 @@ pub fn check_request(r: &GroundRequest, model: Option<ModelSpec<'_>>) -> Result<
     Ok(())
 }
 
+/// A relation's flag bits: only the known ones, a ring only with a distance, and a distance of
+/// at least a tenth of a millimetre exactly when [`RELATION_DISTANCE`] is set.
+fn check_relation_flags(i: usize, flags: u32) -> Result<(), Rejection> {
+    let bad = |m: String| Err(Rejection::new(ErrorCode::InvalidRequest, m));
+    let known = RELATION_EMBEDDED | RELATION_DISTANCE | RELATION_RING;
+    let low = flags & ((1 << RELATION_DISTANCE_SHIFT) - 1);
+    let tenths = flags >> RELATION_DISTANCE_SHIFT;
+    if low & !known != 0 {
+        return bad(format!("relation {i}: unknown flag bits {:#x}", low & !known));
+    }
+    if flags & RELATION_DISTANCE == 0 && (tenths != 0 || flags & RELATION_RING != 0) {
+        return bad(format!(
+            "relation {i}: distance bits {flags:#x} without the RELATION_DISTANCE flag"
+        ));
+    }
+    if flags & RELATION_DISTANCE != 0 && tenths == 0 {
+        return bad(format!("relation {i}: RELATION_DISTANCE with a distance of zero"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
 #[cfg(test)]
 mod tests {
     use super::super::messages::Zeroed;
@@ -357,8 +378,27 @@ mod tests {
         r.set_source_label("red cube").unwrap();
         check_request(&r, Some(MODEL)).unwrap();
         let mut q = r.clone();
-        q.relations[0].predicate = 12;
+        q.relations[0].predicate = 13;
         assert_eq!(code_of(check_request(&q, None)), ErrorCode::UnknownPredicate);
+        // A stated distance rides in the flag bits; stray bits are refused.
+        let mut q = r.clone();
+        q.set_distance(0, 0.1, false).unwrap();
+        check_request(&q, Some(MODEL)).unwrap();
+        assert_eq!(
+            super::super::messages::flags_distance(q.relations[0].flags),
+            Some((0.1, false))
+        );
+        q.set_distance(0, 0.25, true).unwrap();
+        assert_eq!(
+            super::super::messages::flags_distance(q.relations[0].flags),
+            Some((0.25, true))
+        );
+        assert!(q.set_distance(0, -1.0, false).is_err() && q.set_distance(1, 0.1, false).is_err());
+        for bad in [RELATION_RING, 5 << RELATION_DISTANCE_SHIFT, RELATION_DISTANCE, 0x10] {
+            let mut q = r.clone();
+            q.relations[0].flags = bad;
+            assert_eq!(code_of(check_request(&q, None)), ErrorCode::InvalidRequest, "{bad:#x}");
+        }
         let mut q = r.clone();
         q.relations[0].reference.set("").unwrap();
         assert_eq!(code_of(check_request(&q, None)), ErrorCode::InvalidText);

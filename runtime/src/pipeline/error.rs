@@ -1,9 +1,10 @@
 //! Why grounding or loading failed: [`PipelineError`] (bad input told from a failure of the
 //! machinery, [`PipelineError::is_bad_input`]) and [`LoadError`], each with one specific message.
 
-use lingo_core::{Aabb, Vector};
+use lingo_core::{Aabb, Predicate, Vector};
 use lingo_encoders::EncodeError;
 
+use super::language::PickError;
 use super::resolution::{self, GridReport};
 use super::resolve::NoMatch;
 use crate::RuntimeError;
@@ -105,6 +106,61 @@ pub enum PipelineError {
     NoFreeCell {
         /// The footprint, metres.
         footprint: Vector,
+    },
+    /// "between" without its second relation right after it (two in a row, A's and B's).
+    BetweenPairs {
+        /// The relation that has no partner.
+        relation: usize,
+    },
+    /// A stated distance that is not a positive, finite number of metres.
+    BadDistance {
+        /// The relation.
+        relation: usize,
+        /// The distance given.
+        metres: f32,
+        /// A ring rather than a side.
+        ring: bool,
+    },
+    /// A stated distance on a relation with no side (only the eight directions and rings take
+    /// one: "10 cm left of", "10 cm from").
+    DistanceNoSide {
+        /// The relation.
+        relation: usize,
+        /// Its predicate.
+        predicate: Predicate,
+    },
+    /// A phrase a pick needs matches no object.
+    PickNoMatch(NoMatch),
+    /// A pick chose nothing among the objects its phrase names.
+    Pick {
+        /// The phrase.
+        phrase: String,
+        /// The pick, in words.
+        pick: String,
+        /// How many objects the phrase names.
+        candidates: usize,
+        /// Why nothing was chosen.
+        error: PickError,
+    },
+    /// A stated distance names a point beside its reference that is off the workspace.
+    DistanceOffTable {
+        /// The reference phrase.
+        reference: String,
+        /// The relation.
+        predicate: Predicate,
+        /// The distance, metres.
+        metres: f32,
+        /// A ring ("from") rather than a side.
+        ring: bool,
+    },
+    /// "between A and B" with no room for the footprint between the two, or one object twice.
+    NoGap {
+        /// A's phrase.
+        first: String,
+        /// B's phrase.
+        second: String,
+        /// Both phrases named the same object.
+        same: bool,
     },
     /// The text encoder failed.
     Encoder(EncodeError),
@@ -216,6 +272,53 @@ impl std::fmt::Display for PipelineError {
                 "there is no free place on the table for a {:.3} x {:.3} m footprint: every grid cell \
                  overlaps another object or the workspace edge",
                 footprint.x, footprint.y
+            ),
+            PipelineError::BetweenPairs { relation } => write!(
+                f,
+                "relation {relation} is \"between\" without its second reference right after it"
+            ),
+            PipelineError::BadDistance { relation, metres, ring } => write!(
+                f,
+                "relation {relation}: the {} distance {metres} m is not a positive, finite length",
+                if *ring { "ring" } else { "side" }
+            ),
+            PipelineError::DistanceNoSide { relation, predicate } => write!(
+                f,
+                "relation {relation}: a distance needs a side (left, behind, ...) or \"from\", \
+                 not {predicate:?}"
+            ),
+            PipelineError::PickNoMatch(e) => e.fmt(f),
+            PipelineError::Pick { phrase, pick, candidates, error } => match error {
+                PickError::TooFew { n, count } => write!(
+                    f,
+                    "the {phrase:?} {pick}: the scene has {count} object(s) named {phrase:?}, \
+                     not {n}"
+                ),
+                PickError::NoneInRelation => {
+                    write!(f, "no {phrase:?} is {pick} ({candidates} object(s) named {phrase:?})")
+                }
+                PickError::NothingToCompare => write!(
+                    f,
+                    "the {phrase:?} {pick}: {candidates} object(s) named {phrase:?}, nothing to \
+                     compare"
+                ),
+            },
+            PipelineError::DistanceOffTable { reference, predicate, metres, ring } => {
+                let relation = if *ring { "from".to_string() } else { predicate.to_string() };
+                write!(
+                    f,
+                    "{metres} m {relation} {reference:?} is off the workspace: the distance \
+                     leaves the table"
+                )
+            }
+            PipelineError::NoGap { first, second, same: true } => write!(
+                f,
+                "\"between {first} and {second}\" names one object twice: between needs two \
+                 objects"
+            ),
+            PipelineError::NoGap { first, second, same: false } => write!(
+                f,
+                "there is no room between {first:?} and {second:?} for the moved footprint"
             ),
             PipelineError::Encoder(e) => write!(f, "text encoder: {e}"),
             PipelineError::Runtime(e) => e.fmt(f),

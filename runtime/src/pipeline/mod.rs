@@ -6,22 +6,26 @@
 //! The placement rules, in the order [`Pipeline::ground`] runs them; each is one function of
 //! [`rules`] and is stated once, in that function's doc comment:
 //! 1. **Features** (`Pipeline::features`): each object's feature, or its label's encoding.
-//! 2. **The moved object is never a reference** (`Pipeline::moved_object`).
+//! 2. **The moved object is never a reference** (`Pipeline::moved_object`); a pick chooses it
+//!    among the objects of its name.
 //! 3. **Canonical references** (`Pipeline::canonical_references`): a phrase the lexicon matches
 //!    to one label text is embedded as that label.
 //! 4. **Pinned references** (`rules::pinned_references`): such a step keeps only the objects
-//!    with that label.
+//!    with that label; a pick keeps the objects it chooses (`Pipeline::reference_picks`).
 //! 5. **Resolution and frame** (`Pipeline::resolution`): the grid and the network's frame.
 //! 6. **Geometry** (`Pipeline::geometry`): sizes and the moved flag for an estimator-v2 model.
 //! 7. **Calibration** (`Pipeline::calibration_scale`): each step scaled by the model's factors.
 //! 8. **Attention** (`rules::attention`): the object each step attends to.
-//! 9. **Obstacles** (`rules::obstacles`): the footprint and the boxes it must clear.
-//! 10. **Containment** (`Pipeline::containment`): an "in" relation searched in its container
+//! 9. **Stated distances and "between"** (`Pipeline::language`): the steps' mixtures made from
+//!    what the instruction says of them.
+//! 10. **Obstacles** (`rules::obstacles`): the footprint and the boxes it must clear.
+//! 11. **Containment** (`Pipeline::containment`): an "in" relation searched in its container
 //!     first.
 
 mod cache;
 pub mod calibration;
 mod error;
+pub mod language;
 pub mod resolution;
 mod resolve;
 mod rules;
@@ -35,8 +39,10 @@ use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 pub use cache::EmbeddingCache;
 pub use calibration::{Calibration, calibration_path};
 pub use error::{LoadError, PipelineError};
+pub use language::{Pick, PickError, Side, StatedDistance};
 pub use resolution::{GridReport, Resolution};
 pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score, canonical};
+pub use rules::PickRecord;
 
 use crate::{
     EncoderSpec, Estimator, Grounding, RuntimeError, Session, StepOutputs, declared_encoder,
@@ -97,9 +103,13 @@ pub struct Moved<'a> {
     pub object: Option<ObjectRef<'a>>,
     /// The moved footprint (width, depth), metres, when known apart from the scene.
     pub footprint: Option<Vector>,
+    /// How the object named by label is picked among the objects of that name ("the leftmost
+    /// cup"; rule 2).
+    pub pick: Option<Pick<'a>>,
 }
 
-/// One (reference, predicate) relation.
+/// One (reference, predicate) relation. "between A and B" is two in a row, both with
+/// [`Predicate::Between`], A's and B's (rule 9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RelationInput<'a> {
     /// The canonical predicate (it decides the obstacle and containment rules).
@@ -108,12 +118,22 @@ pub struct RelationInput<'a> {
     pub reference: &'a str,
     /// The reference's and the predicate's embeddings, when the caller embedded them.
     pub embeddings: Option<(&'a [f32], &'a [f32])>,
+    /// A distance the instruction states (rule 9).
+    pub distance: Option<StatedDistance>,
+    /// How the reference is picked among the objects of its name (rule 4).
+    pub pick: Option<Pick<'a>>,
 }
 
 impl<'a> RelationInput<'a> {
     /// A relation in text: the pipeline embeds the reference and [`Predicate::phrase`].
     pub fn text(predicate: Predicate, reference: &'a str) -> Self {
-        RelationInput { predicate, reference, embeddings: None }
+        RelationInput { predicate, reference, embeddings: None, distance: None, pick: None }
+    }
+
+    /// The predicate whose phrase the network sees: "between" reaches it as "close" (the
+    /// network attends to each of the two objects; rule 9 makes the step's mixture).
+    pub fn network_predicate(&self) -> Predicate {
+        if self.predicate == Predicate::Between { Predicate::Close } else { self.predicate }
     }
 }
 
@@ -126,7 +146,7 @@ pub struct PlacementOptions {
     pub top_k: usize,
     /// Least distance between candidates, metres.
     pub min_separation: f32,
-    /// Whether an "in" relation restricts the goal to its container first (rule 5).
+    /// Whether an "in" relation restricts the goal to its container first (rule 11).
     pub containment: bool,
     /// Whether the moved object is left out of the references (rule 2). Off, the network alone
     /// decides (an estimator-v2 model sees which object moves); for measuring that, not for
@@ -135,10 +155,10 @@ pub struct PlacementOptions {
     /// Least label similarity for a phrase to name the moved object.
     pub min_similarity: f32,
     /// Whether a text reference that the lexicon matches to one label text is embedded as that
-    /// label (rule 8). Off, the phrase itself is embedded; for measuring, not for use.
+    /// label (rule 3). Off, the phrase itself is embedded; for measuring, not for use.
     pub canonical_references: bool,
-    /// Whether a step whose reference the lexicon matched to one label text (rule 8) keeps only
-    /// the objects with that label in its mixture (rule 9). Off, the network's attention alone
+    /// Whether a step whose reference the lexicon matched to one label text (rule 3) keeps only
+    /// the objects with that label in its mixture (rule 4). Off, the network's attention alone
     /// weighs the objects; for measuring, not for use.
     pub pinned_references: bool,
     /// Threads for the goal search's mass pass, 0 for one per core
@@ -148,7 +168,7 @@ pub struct PlacementOptions {
     /// no entropy the search is the goal's alone.
     pub entropy: bool,
     /// Whether the model's calibration ([`Pipeline::calibration`]) scales each step's angle
-    /// concentration, mean distance and distance spread (rule 10). Off, the mixtures are the network's own; for
+    /// concentration, mean distance and distance spread (rule 7). Off, the mixtures are the network's own; for
     /// measuring, not for use.
     pub calibrated: bool,
 }
@@ -178,7 +198,7 @@ impl Default for PlacementOptions {
 pub struct PlacedStep {
     /// The network's own outputs (all objects, the moved one included).
     pub outputs: StepOutputs,
-    /// The node the step attends to (rule 3).
+    /// The node the step attends to (rule 8).
     pub attended: usize,
     /// The attended node's weight in the network's outputs, in [0, 1].
     pub attended_weight: f32,
@@ -205,6 +225,8 @@ pub struct Placement {
     pub moved: Option<usize>,
     /// Per-step outputs and attention, in relation order.
     pub steps: Vec<PlacedStep>,
+    /// The picks among same-named objects, as resolved (rules 2 and 4).
+    pub picks: Vec<PickRecord>,
     /// Time spent embedding labels and phrases (cache lookups included).
     pub encode_time: Duration,
 }
@@ -258,7 +280,7 @@ impl Pipeline {
         let estimator = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim })
             .map_err(|e| fail(e.to_string()))?;
         let mut p = Pipeline::new(estimator, encoder).map_err(|e| fail(e.to_string()))?;
-        // Rule 10: the calibration beside the model, when there is one.
+        // Rule 7: the calibration beside the model, when there is one.
         let cal_path = calibration_path(path);
         let cal_fail = |m: String| LoadError {
             message: format!("{}: {m}", cal_path.display()),
@@ -301,7 +323,7 @@ impl Pipeline {
         })
     }
 
-    /// The model's calibration (rule 10): the file beside the model that [`Pipeline::load`]
+    /// The model's calibration (rule 7): the file beside the model that [`Pipeline::load`]
     /// read, or [`Calibration::IDENTITY`] when there was none.
     pub fn calibration(&self) -> &Calibration {
         &self.calibration
@@ -378,15 +400,17 @@ impl Pipeline {
         options: &PlacementOptions,
     ) -> Result<Placement, PipelineError> {
         rules::check_inputs(scene, relations)?;
+        let boxes = rules::boxes(scene)?;
+        let mut picks = Vec::new();
         let encode_start = Instant::now();
         let features = self.features(scene)?;
-        let node = self.moved_object(scene, moved, options)?;
+        let node = self.moved_object(scene, &boxes, moved, options, &mut picks)?;
         let (canonical, texts): (Vec<_>, Vec<_>) =
             self.canonical_references(scene, relations, node, options)?.into_iter().unzip();
-        let among = rules::pinned_references(scene, &canonical, node, options);
+        let mut among = rules::pinned_references(scene, &canonical, node, options);
+        self.reference_picks(scene, &boxes, relations, node, options, &mut among, &mut picks)?;
         let encode_time = encode_start.elapsed();
 
-        let boxes = rules::boxes(scene)?;
         let frame = self.resolution(scene, &boxes, options)?;
         let node_geom = self.geometry(scene, node);
         let mut session = Session::with_geometry(
@@ -400,6 +424,8 @@ impl Pipeline {
             session.exclude_reference(i)?;
         }
         let steps = self.run_steps(&mut session, relations, &texts, &among, node, options)?;
+        let footprint = rules::footprint(scene, moved, node);
+        self.language(&mut session, scene, &boxes, relations, &steps, footprint)?;
         let obstacles = rules::obstacles(scene, &boxes, relations, &steps, moved, node)?;
         let searched = self.containment(
             &session,
@@ -420,6 +446,7 @@ impl Pipeline {
             obstacles: obstacles.ids,
             moved: node.index,
             steps,
+            picks,
             encode_time,
         })
     }

@@ -4,8 +4,9 @@
 
 use std::sync::Arc;
 
-use lingo_core::{Aabb, ArgmaxError, Grid, PlacementMask, Predicate, Vector};
+use lingo_core::{Aabb, ArgmaxError, Grid, PlacementMask, Point, Predicate, Vector};
 
+use super::language::{self, Pick};
 use super::resolution;
 use super::resolve::{self, Role};
 use super::{
@@ -71,7 +72,49 @@ pub(super) fn check_inputs(
             max: lingo_core::MAX_STEPS,
         });
     }
+    // A stated distance is a gap on a side or a ring (rule 9).
+    for (k, r) in relations.iter().enumerate() {
+        if let Some(d) = r.distance {
+            if !(d.metres.is_finite() && d.metres > 0.0) {
+                return Err(PipelineError::BadDistance {
+                    relation: k,
+                    metres: d.metres,
+                    ring: d.ring,
+                });
+            }
+            if !d.ring && !r.predicate.is_directional() {
+                return Err(PipelineError::DistanceNoSide { relation: k, predicate: r.predicate });
+            }
+        }
+    }
+    // "between" is two relations in a row, A's and B's (rule 9).
+    let mut k = 0;
+    while k < relations.len() {
+        if relations[k].predicate == Predicate::Between {
+            if relations.get(k + 1).is_none_or(|r| r.predicate != Predicate::Between) {
+                return Err(PipelineError::BetweenPairs { relation: k });
+            }
+            k += 2;
+        } else {
+            k += 1;
+        }
+    }
     Ok(())
+}
+
+/// The pairs of "between" relations: the first index of each.
+pub(super) fn between_pairs(relations: &[RelationInput<'_>]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < relations.len() {
+        if relations[k].predicate == Predicate::Between {
+            out.push(k);
+            k += 2;
+        } else {
+            k += 1;
+        }
+    }
+    out
 }
 
 /// Each object's footprint as a box, scene frame.
@@ -116,14 +159,18 @@ impl Pipeline {
 
     /// **Rule 2, the moved object is never a reference.** The moved object is found by id, or
     /// by its label matched to the scene's labels by cosine similarity ([`super::Labels`],
-    /// `min_similarity`); no match and two equally good objects are errors. When the scene has
+    /// `min_similarity`); no match and two equally good objects are errors, unless the
+    /// instruction picks one of them ([`Moved::pick`]: "the leftmost cup", [`language::choose`];
+    /// when nothing separates them either, the first in node order moves). When the scene has
     /// another object, its component leaves every step's mixture
     /// ([`Session::exclude_reference`], applied when the session starts).
     pub(super) fn moved_object(
         &self,
         scene: &SceneInput<'_>,
+        boxes: &[Aabb],
         moved: &Moved<'_>,
         options: &PlacementOptions,
+        picks: &mut Vec<PickRecord>,
     ) -> Result<MovedNode, PipelineError> {
         let objects = scene.objects;
         let index = match moved.object {
@@ -133,6 +180,13 @@ impl Pipeline {
             ),
             Some(ObjectRef::Label(_)) if objects.iter().all(|o| o.label.is_none()) => {
                 return Err(PipelineError::NoLabels);
+            }
+            Some(ObjectRef::Label(phrase)) if moved.pick.is_some() => {
+                let pick = moved.pick.expect("checked");
+                let candidates = self.named(scene, phrase, None, Role::Source, options)?;
+                let chosen = self.pick(scene, boxes, phrase, &pick, &candidates, None, options)?;
+                picks.push(PickRecord::new(None, phrase, &pick, scene, &candidates, &chosen));
+                Some(chosen[0])
             }
             Some(ObjectRef::Label(phrase)) => {
                 let labels = self.labels(scene)?;
@@ -151,6 +205,86 @@ impl Pipeline {
         };
         let excluded = index.filter(|_| options.exclusion && objects.len() > 1);
         Ok(MovedNode { index, excluded })
+    }
+
+    /// The objects `phrase` names, `exclude` left out: those whose label the lexicon covers
+    /// with it ("cup" for "red cup" and "blue cup"), else the best match by similarity and every
+    /// object as good (twins).
+    pub(super) fn named(
+        &self,
+        scene: &SceneInput<'_>,
+        phrase: &str,
+        exclude: Option<usize>,
+        role: Role,
+        options: &PlacementOptions,
+    ) -> Result<Vec<usize>, PipelineError> {
+        let lexicon = lingo_encoders::Lexicon::embedded();
+        let covered: Vec<usize> = (0..scene.objects.len())
+            .filter(|&i| Some(i) != exclude)
+            .filter(|&i| scene.objects[i].label.is_some_and(|l| lexicon.cover(phrase, l).is_some()))
+            .collect();
+        if !covered.is_empty() {
+            return Ok(covered);
+        }
+        let labels = self.labels(scene)?;
+        let q = self.embed(phrase, || format!("the phrase {phrase:?}"))?;
+        let m = labels
+            .resolve_vector(&q, phrase, role, exclude, options.min_similarity)
+            .map_err(PipelineError::PickNoMatch)?;
+        Ok(m.ties.iter().filter_map(|id| scene.objects.iter().position(|o| o.id == *id)).collect())
+    }
+
+    /// The objects `pick` chooses among `candidates` ([`language::choose`]), the phrase its
+    /// relation or nearness names resolved with [`Pipeline::named`].
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn pick(
+        &self,
+        scene: &SceneInput<'_>,
+        boxes: &[Aabb],
+        phrase: &str,
+        pick: &Pick<'_>,
+        candidates: &[usize],
+        exclude: Option<usize>,
+        options: &PlacementOptions,
+    ) -> Result<Vec<usize>, PipelineError> {
+        let others = match *pick {
+            Pick::Relation { reference, .. } | Pick::Nearness { reference, .. } => {
+                self.named(scene, reference, exclude, Role::Reference, options)?
+            }
+            Pick::Order { .. } | Pick::Size { .. } => Vec::new(),
+        };
+        language::choose(pick, candidates, boxes, &others).map_err(|error| PipelineError::Pick {
+            phrase: phrase.to_string(),
+            pick: pick.to_string(),
+            candidates: candidates.len(),
+            error,
+        })
+    }
+
+    /// **Rule 4's picks.** A reference the instruction picks among the objects of its name
+    /// ("left of the rightmost cup", "behind the plate nearest the bowl") keeps the objects the
+    /// pick chooses ([`language::choose`]) in place of rule 4's label set; the moved object is
+    /// never among them.
+    pub(super) fn reference_picks(
+        &self,
+        scene: &SceneInput<'_>,
+        boxes: &[Aabb],
+        relations: &[RelationInput<'_>],
+        node: MovedNode,
+        options: &PlacementOptions,
+        among: &mut [Option<Vec<usize>>],
+        picks: &mut Vec<PickRecord>,
+    ) -> Result<(), PipelineError> {
+        for (k, r) in relations.iter().enumerate() {
+            let Some(pick) = r.pick else { continue };
+            let candidates =
+                self.named(scene, r.reference, node.excluded, Role::Reference, options)?;
+            let chosen =
+                self.pick(scene, boxes, r.reference, &pick, &candidates, node.excluded, options)?;
+            picks.push(PickRecord::new(Some(k), r.reference, &pick, scene, &candidates, &chosen));
+            among[k] = Some(chosen);
+        }
+        Ok(())
     }
 
     /// **Rule 3, canonical references.** A text reference that the lexicon matches to labels of
@@ -195,7 +329,9 @@ impl Pipeline {
                     self.embed(canon.unwrap_or(r.reference), || {
                         format!("the reference of relation {k}")
                     })?,
-                    self.embed(r.predicate.phrase(), || format!("the predicate of relation {k}"))?,
+                    self.embed(r.network_predicate().phrase(), || {
+                        format!("the predicate of relation {k}")
+                    })?,
                 ),
             };
             out.push((canon, texts));
@@ -286,7 +422,7 @@ impl Pipeline {
         if options.calibrated { self.calibration.scale(predicate) } else { StepScale::ONE }
     }
 
-    /// **Rule 10, containment**, and the goal search. With
+    /// **Rule 11, containment**, and the goal search. With
     /// [`PlacementOptions::containment`], the goal of an instruction with an "in" relation is
     /// searched first on the grid restricted to the first "in" step's attended object
     /// ([`Grid::within`], same cell pitch); when the footprint fits nowhere there, on the whole
@@ -342,6 +478,112 @@ impl Pipeline {
     }
 }
 
+impl Pipeline {
+    /// **Rule 9, stated distances and "between".** A step whose relation states a distance
+    /// ([`RelationInput::distance`]) has its mixture moved to that gap ([`language::stated`]);
+    /// the point it names beside the attended object must lie in the workspace. A "between"
+    /// pair's two steps become one component on each attended object, facing the other, at the
+    /// middle of the gap between their footprints ([`language::between`]); the two must be
+    /// different objects with room for the footprint between them.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn language(
+        &self,
+        session: &mut Session<'_>,
+        scene: &SceneInput<'_>,
+        boxes: &[Aabb],
+        relations: &[RelationInput<'_>],
+        steps: &[PlacedStep],
+        footprint: Vector,
+    ) -> Result<(), PipelineError> {
+        let size_of = |c: Point| boxes.iter().find(|b| b.center() == c).map(Aabb::size);
+        for (k, r) in relations.iter().enumerate() {
+            let Some(d) = r.distance else { continue };
+            let a = steps[k].attended;
+            if !language::within(
+                &scene.workspace,
+                boxes[a].center(),
+                boxes[a].size(),
+                r.predicate,
+                d,
+                footprint,
+            ) {
+                return Err(PipelineError::DistanceOffTable {
+                    reference: r.reference.to_string(),
+                    predicate: r.predicate,
+                    metres: d.metres,
+                    ring: d.ring,
+                });
+            }
+            let step = &session.steps()[k].mixture;
+            let m = language::stated(step, r.predicate, d, footprint, &size_of)
+                .map_err(|e| PipelineError::Geometry(e.to_string()))?;
+            session.set_mixture(k, m)?;
+        }
+        for k in between_pairs(relations) {
+            let (a, b) = (steps[k].attended, steps[k + 1].attended);
+            let (first, second) = (relations[k].reference, relations[k + 1].reference);
+            let no_room = || PipelineError::NoGap {
+                first: first.to_string(),
+                second: second.to_string(),
+                same: a == b,
+            };
+            if a == b {
+                return Err(no_room());
+            }
+            let (ma, mb) =
+                language::between(&boxes[a], &boxes[b], footprint).ok_or_else(no_room)?;
+            session.set_mixture(k, ma)?;
+            session.set_mixture(k + 1, mb)?;
+        }
+        Ok(())
+    }
+}
+
+/// One pick as the pipeline resolved it, for `--json` (which objects were considered).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PickRecord {
+    /// The relation whose reference was picked, or `None` for the moved object.
+    pub relation: Option<usize>,
+    /// The phrase.
+    pub phrase: String,
+    /// The pick, in words.
+    pub pick: String,
+    /// The ids of the objects the phrase names.
+    pub candidates: Vec<u32>,
+    /// The ids the pick kept (one, unless nothing separates them).
+    pub chosen: Vec<u32>,
+}
+
+impl PickRecord {
+    fn new(
+        relation: Option<usize>,
+        phrase: &str,
+        pick: &Pick<'_>,
+        scene: &SceneInput<'_>,
+        candidates: &[usize],
+        chosen: &[usize],
+    ) -> Self {
+        let ids = |v: &[usize]| v.iter().map(|&i| scene.objects[i].id).collect();
+        PickRecord {
+            relation,
+            phrase: phrase.to_string(),
+            pick: pick.to_string(),
+            candidates: ids(candidates),
+            chosen: ids(chosen),
+        }
+    }
+}
+
+/// The moved footprint: the one given, else the moved object's box, else a point (the robot
+/// moving itself is not on the table).
+pub(super) fn footprint(scene: &SceneInput<'_>, moved: &Moved<'_>, node: MovedNode) -> Vector {
+    match (moved.footprint, node.index) {
+        (Some(f), _) => f,
+        (None, Some(i)) => Vector::new(scene.objects[i].size[0], scene.objects[i].size[1]),
+        (None, None) => Vector::new(0.0, 0.0),
+    }
+}
+
 /// The reference and predicate embeddings of one relation step.
 pub(super) type StepTexts = (Arc<[f32]>, Arc<[f32]>);
 
@@ -380,7 +622,7 @@ pub(super) fn attention(log_w: &[f32], moved: MovedNode, among: Option<&[usize]>
         .fold((0, f32::NEG_INFINITY), |b, (i, w)| if w > b.1 { (i, w) } else { b })
 }
 
-/// **Rule 9, obstacles.** The goal keeps the moved footprint (the given one, else the moved
+/// **Rule 10, obstacles.** The goal keeps the moved footprint (the given one, else the moved
 /// object's box, else a point for a robot moving itself) inside the workspace and clear of
 /// every other object's box, except the objects attended by a relation that enters its
 /// reference ([`Predicate::enters_reference`]: "in", "center").
@@ -407,12 +649,7 @@ pub(super) fn obstacles(
         obstacles.push(boxes[i]);
         ids.push(o.id);
     }
-    let footprint = match (moved.footprint, node.index) {
-        (Some(f), _) => f,
-        (None, Some(i)) => Vector::new(scene.objects[i].size[0], scene.objects[i].size[1]),
-        // The robot is not on the table: its goal is a point.
-        (None, None) => Vector::new(0.0, 0.0),
-    };
+    let footprint = footprint(scene, moved, node);
     let mask = PlacementMask::new(footprint, true, &obstacles)
         .map_err(|e| PipelineError::Geometry(e.to_string()))?;
     Ok(Obstacles { mask, ids, footprint })

@@ -51,7 +51,7 @@ fn the_file_beside_the_model_scales_its_predicates_kappa_only() {
 
     let objects = common::labelled_scene7(LABELS);
     let scene = SceneInput { workspace: default_workspace(), objects: &objects };
-    let moved = Moved { object: Some(ObjectRef::Id(objects[4].id)), footprint: None };
+    let moved = Moved { object: Some(ObjectRef::Id(objects[4].id)), footprint: None, pick: None };
     let relations = [
         RelationInput::text(Predicate::Above, "red cube"),
         RelationInput::text(Predicate::Left, "blue ring"),

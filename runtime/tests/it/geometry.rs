@@ -187,7 +187,7 @@ fn the_pipeline_feeds_sizes_in_model_units_and_flags_the_moved_object() {
     let options = PlacementOptions { top_k: 0, ..PlacementOptions::default() };
     let ground = |objects: &[ObjectInput<'_>], moved: Option<u32>| {
         let scene = SceneInput { workspace: default_workspace(), objects };
-        let moved = Moved { object: moved.map(ObjectRef::Id), footprint: None };
+        let moved = Moved { object: moved.map(ObjectRef::Id), footprint: None, pick: None };
         p.ground(&scene, &moved, &relations, &options).expect("ground")
     };
     // Object 5 (node 1) moves.
@@ -229,7 +229,7 @@ fn the_pipeline_feeds_sizes_in_model_units_and_flags_the_moved_object() {
     assert_eq!(none.steps[0].outputs, by_hand);
     // A footprint given apart from the scene moves no node either.
     let scene = SceneInput { workspace: default_workspace(), objects: &objects };
-    let moved = Moved { object: None, footprint: Some(Vector::new(0.04, 0.04)) };
+    let moved = Moved { object: None, footprint: Some(Vector::new(0.04, 0.04)), pick: None };
     let apart = p.ground(&scene, &moved, &relations, &options).expect("ground");
     assert_eq!(apart.steps[0].outputs, by_hand);
 }
@@ -260,7 +260,7 @@ fn a_plain_model_through_the_pipeline_ignores_geometry() {
     resized[1].size = [0.06, 0.04];
     let relations = [RelationInput::text(Predicate::Right, "blue bowl")];
     let options = PlacementOptions { top_k: 0, ..PlacementOptions::default() };
-    let moved = Moved { object: Some(ObjectRef::Id(1)), footprint: None };
+    let moved = Moved { object: Some(ObjectRef::Id(1)), footprint: None, pick: None };
     let g = |o: &[ObjectInput<'_>]| {
         p.ground(
             &SceneInput { workspace: default_workspace(), objects: o },

@@ -30,7 +30,7 @@ fn a_matched_reference_keeps_its_labels_objects_and_an_unmatched_one_keeps_all()
         objects.iter().map(|o| Point::new(o.center[0], o.center[1])).collect();
     let scene = SceneInput { workspace: default_workspace(), objects: &objects };
     // Object 5 (node 4, the gray cube) moves.
-    let moved = Moved { object: Some(ObjectRef::Id(objects[4].id)), footprint: None };
+    let moved = Moved { object: Some(ObjectRef::Id(objects[4].id)), footprint: None, pick: None };
     let relations = [
         // WordNet: "scarlet" for "red", "block" for "cube": the two red cubes, nodes 1 and 3.
         RelationInput::text(Predicate::Left, "the scarlet block"),

@@ -47,7 +47,7 @@ fn the_goal_over_ipc_equals_the_in_process_goal_and_watch_sees_it() {
     let placed = pipeline
         .ground(
             &SceneInput { workspace: file.workspace_box().unwrap(), objects: &objects },
-            &Moved { object: Some(ObjectRef::Label(&parse.source)), footprint: None },
+            &Moved { object: Some(ObjectRef::Label(&parse.source)), footprint: None, pick: None },
             &relations,
             &PlacementOptions {
                 grid: lingo_runtime::Resolution::Cells(GRID.0, GRID.1),
