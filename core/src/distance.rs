@@ -13,6 +13,10 @@ use crate::geometry::{Aabb, Vector};
 use crate::mathf;
 use crate::relation::Predicate;
 
+/// How far from a stated distance a placement may be and still count as placed there
+/// (metres): the checkers' default, about a gripper's slack.
+pub const DISTANCE_TOLERANCE: f32 = 0.02;
+
 /// Where a gap of `metres` on the side `predicate` names puts the moved footprint's centre,
 /// relative to the reference's centre: per axis of the direction, `s (metres + (r + f) / 2)`
 /// with `r` the reference's and `f` the footprint's size on that axis. `None` for a predicate

@@ -14,6 +14,7 @@ use super::skills::{SkillMatch, SkillSet};
 use super::{GroundError, Grounded, StepInfo, Timings, ground, plot};
 use crate::parse::{LlmParser, Parse, ParseError, Parser, ResponseFormat, RulesParser, check};
 use crate::scene_file::SceneFile;
+use lingo_runtime::pipeline::PickRecord;
 
 /// Which parser reads the instruction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -93,6 +94,8 @@ struct RankedOut {
 #[derive(Serialize)]
 struct ReferenceOut<'a> {
     predicate: lingo_core::Predicate,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    distance: Option<crate::parse::Distance>,
     #[serde(flatten)]
     object: &'a ObjectMatch,
 }
@@ -132,6 +135,9 @@ struct Report<'a> {
     skill: &'a SkillMatch,
     source: Option<&'a ObjectMatch>,
     references: Vec<ReferenceOut<'a>>,
+    /// The picks among same-named objects: the objects each phrase named and those kept.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    picks: &'a [PickRecord],
     log_density: f32,
     entropy: Option<f32>,
     top_k: Vec<RankedOut>,
@@ -268,12 +274,16 @@ fn report<'a>(
         skill: &g.skill,
         source: g.source.as_ref(),
         references: g
-            .parse
-            .target
+            .relations
             .iter()
             .zip(&g.references)
-            .map(|(r, object)| ReferenceOut { predicate: r.predicate, object })
+            .map(|(r, object)| ReferenceOut {
+                predicate: r.predicate,
+                distance: r.distance,
+                object,
+            })
             .collect(),
+        picks: &g.picks,
         log_density: goal.log_density,
         entropy: g.grounding.entropy,
         top_k: g
@@ -325,12 +335,16 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
         out.push_str(&format!("warning: {w}\n"));
     }
     let relations: Vec<String> = g
-        .parse
-        .target
+        .relations
         .iter()
         .zip(&g.references)
         .map(|(r, m)| {
-            format!("{} {:?} -> #{} {:?}{}", r.predicate, r.reference, m.id, m.label, how(m))
+            let d = match r.distance {
+                Some(d) if d.ring => format!(" {} m from", d.metres),
+                Some(d) => format!(" {} m", d.metres),
+                None => String::new(),
+            };
+            format!("{}{d} {:?} -> #{} {:?}{}", r.predicate, r.reference, m.id, m.label, how(m))
         })
         .collect();
     let source = match &g.source {

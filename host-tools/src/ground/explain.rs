@@ -2,10 +2,14 @@
 //! lingo-core's checkers: `check_point` (the placed centre against the reference box) and
 //! `check_box` (the moved object's whole footprint against it, SREM's rule).
 
-use lingo_core::{Aabb, Point, Predicate, Thresholds, Vector, check_box, check_point};
+use lingo_core::{
+    Aabb, DISTANCE_TOLERANCE, Point, Predicate, Thresholds, Vector, check_between, check_box,
+    check_point, distance_error,
+};
 use serde::Serialize;
 
 use super::Grounded;
+use crate::parse::Relation;
 use crate::scene_file::SceneFile;
 
 /// One relation checked at one candidate.
@@ -56,15 +60,20 @@ pub fn explain(scene: &SceneFile, g: &Grounded) -> anyhow::Result<Vec<Candidate>
             Some(f) => Some(Aabb::from_center_size(p, f)?),
             None => None,
         };
+        let boxes = g
+            .references
+            .iter()
+            .map(|m| scene.objects[m.index].bbox())
+            .collect::<Result<Vec<Aabb>, _>>()?;
         let mut relations = Vec::with_capacity(g.references.len());
-        for (r, m) in g.parse.target.iter().zip(&g.references) {
-            let reference = scene.objects[m.index].bbox()?;
+        for (k, (r, m)) in g.relations.iter().zip(&g.references).enumerate() {
+            let (point, footprint) = check(&g.relations, &boxes, k, p, placed.as_ref(), &t);
             relations.push(RelationCheck {
                 reference: r.reference.clone(),
                 predicate: r.predicate,
                 object: m.id,
-                point: check_point(r.predicate, p, &reference, &t),
-                footprint: placed.map(|b| check_box(r.predicate, &b, &reference, &t)),
+                point,
+                footprint,
             });
         }
         out.push(Candidate {
@@ -76,6 +85,50 @@ pub fn explain(scene: &SceneFile, g: &Grounded) -> anyhow::Result<Vec<Candidate>
         });
     }
     Ok(out)
+}
+
+/// Relation `k` of `relations` (a step each, "between" as two in a row) checked at `p`, with
+/// `boxes` the references' footprints and `placed` the moved footprint there: (the point
+/// check, the box check). "between" holds when `p` is between its two references
+/// ([`check_between`], both entries alike); a stated distance holds when the footprint (a
+/// point for the robot) is within [`DISTANCE_TOLERANCE`] of it ([`distance_error`]), on its
+/// side for a side.
+pub fn check(
+    relations: &[Relation],
+    boxes: &[Aabb],
+    k: usize,
+    p: Point,
+    placed: Option<&Aabb>,
+    t: &Thresholds,
+) -> (bool, Option<bool>) {
+    let r = &relations[k];
+    if r.predicate == Predicate::Between {
+        let first = k - between_position(relations, k);
+        let held = boxes.get(first + 1).is_some_and(|b| check_between(p, &boxes[first], b));
+        return (held, placed.map(|_| held));
+    }
+    let reference = &boxes[k];
+    let Some(d) = r.distance else {
+        return (
+            check_point(r.predicate, p, reference, t),
+            placed.map(|b| check_box(r.predicate, b, reference, t)),
+        );
+    };
+    let at = |b: &Aabb| {
+        distance_error(r.predicate, b, reference, d.metres, d.ring)
+            .is_some_and(|e| e <= DISTANCE_TOLERANCE)
+    };
+    let side = d.ring || check_point(r.predicate, p, reference, t);
+    // The gap is the footprint's; the robot's footprint is its point.
+    let point = Aabb::from_center_size(p, Vector::new(0.0, 0.0)).ok();
+    let held = side && placed.or(point.as_ref()).is_some_and(at);
+    (held, placed.map(|_| held))
+}
+
+/// 0 when "between" relation `k` is its pair's first, 1 when its second.
+fn between_position(relations: &[Relation], k: usize) -> usize {
+    let run = relations[..=k].iter().rev().take_while(|r| r.predicate == Predicate::Between);
+    (run.count() + 1) % 2
 }
 
 /// The checks as text: one line per candidate, one `predicate "reference" #id point/box` item

@@ -329,7 +329,7 @@ fn draw_steps(
             root.draw(&Rectangle::new(panel.rect(&o.bbox()?), color.stroke_width(1)))
                 .map_err(err)?;
         }
-        let name = match g.parse.target.get(i) {
+        let name = match g.relations.get(i) {
             Some(r) => format!("step {}: {} \"{}\"", i + 1, r.predicate, r.reference),
             None => format!("step {}", i + 1),
         };

@@ -6,6 +6,7 @@
 use anyhow::{Context, bail, ensure};
 use lingo_core::Predicate;
 use lingo_runtime::ipc::{FillError, GroundRequest, MAX_FEATURE_DIM, SceneGraph};
+use lingo_runtime::pipeline::StatedDistance;
 
 use crate::encoders::TextEncoder;
 use crate::parse::Parse;
@@ -147,6 +148,8 @@ pub struct EmbeddedRelation {
     pub ref_emb: Vec<f32>,
     /// The predicate phrase's embedding.
     pub pred_emb: Vec<f32>,
+    /// A distance the instruction states (carried in the relation's flag bits).
+    pub distance: Option<StatedDistance>,
 }
 
 /// Embeds every (reference, predicate) pair of a parse, each phrase as it is. In embedded mode
@@ -183,19 +186,48 @@ fn embed_with<'p>(
     encoder: &dyn TextEncoder,
     text: impl Fn(&'p str) -> &'p str,
 ) -> anyhow::Result<Vec<EmbeddedRelation>> {
+    carried(parse)?;
     parse
-        .target
+        .relation_inputs()
         .iter()
         .map(|r| {
-            let t = text(&r.reference);
+            let t = text(r.reference);
             Ok(EmbeddedRelation {
-                reference: r.reference.clone(),
+                reference: r.reference.to_string(),
                 predicate: r.predicate,
                 ref_emb: encoder.encode(t).with_context(|| format!("encoding `{t}`"))?,
-                pred_emb: encoder.encode(r.predicate.phrase())?,
+                pred_emb: encoder.encode(r.network_predicate().phrase())?,
+                distance: r.distance,
             })
         })
         .collect()
+}
+
+/// Refuses a parse the request layout cannot carry: a pick among same-named objects ("the
+/// leftmost cup") has no field there, and dropping it would ground on the wrong object.
+pub fn carried(parse: &Parse) -> anyhow::Result<()> {
+    let picked = parse.source_pick.is_some() || parse.target.iter().any(|r| r.pick.is_some());
+    if picked {
+        bail!(
+            "the instruction picks one of several same-named objects (\"the leftmost ...\", \
+             \"the ... nearest ...\"), which a request cannot carry; ground it with `lingo \
+             ground`, or name the object by id (--source-id)"
+        );
+    }
+    Ok(())
+}
+
+/// Sets the stated distance of each relation that has one.
+fn fill_distances(
+    distances: impl Iterator<Item = Option<StatedDistance>>,
+    r: &mut GroundRequest,
+) -> Result<(), FillError> {
+    for (k, d) in distances.enumerate() {
+        if let Some(d) = d {
+            r.set_distance(k, d.metres, d.ring)?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes an embedded instruction into a zeroed request.
@@ -211,10 +243,12 @@ pub fn fill_request(
     for rel in relations {
         r.push_relation(&rel.reference, rel.predicate, &rel.ref_emb, &rel.pred_emb)?;
     }
-    Ok(())
+    fill_distances(relations.iter().map(|rel| rel.distance), r)
 }
 
-/// Writes a parse into a zeroed request in text mode: the daemon embeds the phrases.
+/// Writes a parse into a zeroed request in text mode: the daemon embeds the phrases. "between
+/// A and B" is two relations (code 12, A's and B's), a stated distance rides in the flag bits;
+/// a parse with picks is refused first ([`carried`]).
 pub fn fill_text_request(
     parse: &Parse,
     sequence: u64,
@@ -223,10 +257,11 @@ pub fn fill_text_request(
 ) -> Result<(), FillError> {
     r.begin(sequence, "", 0)?;
     r.top_k = top_k;
-    for rel in &parse.target {
-        r.push_text_relation(&rel.reference, rel.predicate)?;
+    let relations = parse.relation_inputs();
+    for rel in &relations {
+        r.push_text_relation(rel.reference, rel.predicate)?;
     }
-    Ok(())
+    fill_distances(relations.iter().map(|rel| rel.distance), r)
 }
 
 #[cfg(test)]

@@ -242,6 +242,7 @@ pub fn send(a: &SendArgs) -> anyhow::Result<()> {
         bail!("--timeout {} must be a positive number of seconds", a.timeout);
     }
     let parse = RulesParser.parse(&a.instruction)?;
+    embed::carried(&parse)?;
     let encoder = if a.text { None } else { Some(load_by_id(&a.encoder)?) };
     let relations = match &encoder {
         Some(e) => embed_relations(&parse, e.as_ref())?,
