@@ -13,6 +13,45 @@ use crate::geometry::{Aabb, Vector};
 use crate::mathf;
 use crate::relation::Predicate;
 
+/// A side of the table as seen from the viewer (scene frame: x to the right, y away from the
+/// viewer): where "the leftmost", "the second from the front" count from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Side {
+    /// Smaller x.
+    Left,
+    /// Larger x.
+    Right,
+    /// Smaller y, towards the viewer.
+    Front,
+    /// Larger y, away from the viewer.
+    Back,
+}
+
+impl Side {
+    /// The side's word ("left", "front").
+    pub const fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+            Side::Front => "front",
+            Side::Back => "back",
+        }
+    }
+
+    /// How far towards this side `p` lies: the coordinate that grows towards it.
+    pub fn toward(self, p: crate::geometry::Point) -> f32 {
+        match self {
+            Side::Left => -p.x,
+            Side::Right => p.x,
+            Side::Front => -p.y,
+            Side::Back => p.y,
+        }
+    }
+}
+
 /// How far from a stated distance a placement may be and still count as placed there
 /// (metres): the checkers' default, about a gripper's slack.
 pub const DISTANCE_TOLERANCE: f32 = 0.02;

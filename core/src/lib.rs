@@ -48,7 +48,7 @@ pub mod testing {
 }
 pub use bessel::{kappa_minus_log_i0, log_i0};
 pub use between::{Gap, check_between};
-pub use distance::{DISTANCE_TOLERANCE, distance_error, ring_radius, side_offset};
+pub use distance::{DISTANCE_TOLERANCE, Side, distance_error, ring_radius, side_offset};
 pub use edges::{Edge, EdgeList, EdgePredicate, MAX_EDGES, NEAR_DISTANCE, build_edges};
 #[cfg(feature = "serde")]
 pub use error::WireError;

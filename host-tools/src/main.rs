@@ -55,12 +55,9 @@ struct ParseArgs {
 
 /// Runs `lingo parse`.
 fn parse_cmd(args: ParseArgs) -> anyhow::Result<()> {
-    use lingo_host_tools::ground::cli::{ParserKind, llm_parser};
-    use lingo_host_tools::parse::{Parser, RulesParser, accuracy, check};
-    let parser: Box<dyn Parser> = match args.parser {
-        ParserKind::Rules => Box::new(RulesParser),
-        ParserKind::Llm => Box::new(llm_parser(args.llm_response_format)?),
-    };
+    use lingo_host_tools::ground::cli::{ParserKind, parser};
+    use lingo_host_tools::parse::{accuracy, check};
+    let parser = parser(args.parser, args.llm_response_format)?;
     if args.accuracy {
         let mut scores = accuracy::score_suite(parser.as_ref(), args.n)?;
         let suite_rows = scores.len();
@@ -73,22 +70,22 @@ fn parse_cmd(args: ParseArgs) -> anyhow::Result<()> {
             scores.push(accuracy::score_paraphrases(parser.as_ref(), "paraphrases", &set));
         }
         match args.parser {
-            ParserKind::Rules => print!("{}", accuracy::table(&scores)),
+            ParserKind::Rules | ParserKind::Auto => print!("{}", accuracy::table(&scores)),
             ParserKind::Llm => print!("{}", accuracy::timed_table(&scores, suite_rows)),
         }
         return Ok(());
     }
     let instruction = args.instruction.unwrap_or_default();
-    let p = parser.parse(&instruction).map_err(|e| match &e {
+    let (p, parsed_by) = parser.parse_named(&instruction).map_err(|e| match &e {
         lingo_host_tools::parse::ParseError::Llm(l) if l.is_service_failure() => {
             lingo_host_tools::ground::failure(e)
         }
         _ => anyhow::Error::new(e),
     })?;
     // The check of meaning: an llm parse that disagrees with the rules parser is shown.
-    let warning = match args.parser {
-        ParserKind::Llm => check::disagreement(&instruction, &p),
-        ParserKind::Rules => None,
+    let warning = match parsed_by {
+        "llm" => check::disagreement(&instruction, &p),
+        _ => None,
     };
     if args.json {
         let mut v = serde_json::to_value(&p).map_err(lingo_host_tools::ground::failure)?;

@@ -120,6 +120,11 @@ struct EvalArgs {
     /// With --against: the largest allowed drop, in score points.
     #[arg(long, default_value_t = 3.0, requires = "against")]
     max_drop: f64,
+    /// Also ground each episode from its instruction's text, parsed by PARSER (rules, llm or
+    /// auto; default rules), instead of from the gold parse: a `lingo-text` column beside
+    /// `lingo`'s (needs --grounder lingo).
+    #[arg(long, value_name = "PARSER", num_args = 0..=1, default_missing_value = "rules")]
+    from_text: Option<String>,
 }
 
 /// Runs `lingo bench ...`: a failure is one `error: ...` line on stderr and exit status 2 for
@@ -156,19 +161,16 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let tasks = tasks(&a.task)?;
     let names = grounder_names(&a.grounder)?;
     let enc = if names.contains(&"rules") { Some(encoder(&a.encoder)?) } else { None };
-    let grounders = grounders(
-        &names,
-        enc.as_deref(),
-        a.model.as_deref(),
-        &PlacementOptions {
-            containment: !a.no_containment,
-            exclusion: !a.no_exclusion,
-            canonical_references: !a.no_canonical_references,
-            pinned_references: !a.no_pinned_references,
-            calibrated: !a.no_calibration,
-            ..PlacementOptions::default()
-        },
-    )?;
+    let grounders = grounders(&names, enc.as_deref(), a.model.as_deref(), &rules_of(&a))?;
+    let mut grounders = grounders;
+    if let Some(parser) = &a.from_text {
+        if !names.contains(&"lingo") {
+            bail!("--from-text grounds with the lingo grounder from text; add --grounder lingo");
+        }
+        let path = a.model.clone().unwrap_or_else(super::lingo::default_model_path);
+        let lingo = super::lingo::Lingo::load(&path)?.with_rules(&rules_of(&a));
+        grounders.push(Box::new(super::lingo::LingoText::new(lingo, text_parser(parser)?)));
+    }
     if a.against.is_some() && grounders.len() != 1 {
         bail!("--against compares one grounder with its record; name one grounder");
     }
@@ -198,6 +200,28 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         check_required(&runs, min)?;
     }
     Ok(())
+}
+
+/// The lingo grounder's placement rules as `eval`'s flags switch them.
+fn rules_of(a: &EvalArgs) -> PlacementOptions {
+    PlacementOptions {
+        containment: !a.no_containment,
+        exclusion: !a.no_exclusion,
+        canonical_references: !a.no_canonical_references,
+        pinned_references: !a.no_pinned_references,
+        calibrated: !a.no_calibration,
+        ..PlacementOptions::default()
+    }
+}
+
+/// The parser `--from-text` names.
+fn text_parser(name: &str) -> anyhow::Result<Box<dyn crate::parse::Parser + Sync>> {
+    Ok(match name {
+        "rules" => Box::new(crate::parse::RulesParser),
+        "llm" => Box::new(crate::parse::LlmParser::from_env()?),
+        "auto" => crate::ground::cli::parser(crate::ground::cli::ParserKind::Auto, None)?,
+        other => bail!("unknown parser '{other}' for --from-text; known: rules, llm, auto"),
+    })
 }
 
 /// The test split of each task: read from `--data` or generated, cut to `--n`.

@@ -13,10 +13,13 @@ use super::lingo::{Lingo, default_model_path};
 use super::task::Task;
 use crate::encoders::TextEncoder;
 
-/// The tasks a `--task` value names: `all`, one name, or several comma-separated.
+/// The tasks a `--task` value names: `all` (the paper's 20), `language` (the language
+/// family's four), one name, or several comma-separated.
 pub(super) fn tasks(name: &str) -> anyhow::Result<Vec<Task>> {
-    if name == "all" {
-        return Ok(Task::ALL.to_vec());
+    match name {
+        "all" => return Ok(Task::ALL.to_vec()),
+        "language" => return Ok(Task::LANGUAGE.to_vec()),
+        _ => {}
     }
     name.split(',')
         .map(|n| Task::from_name(n.trim()).ok_or_else(|| Task::unknown(n.trim()).into()))

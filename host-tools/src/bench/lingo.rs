@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use lingo_core::Point;
-use lingo_runtime::pipeline::Calibration;
+use lingo_runtime::pipeline::{Calibration, StatedDistance};
 use lingo_runtime::{
     Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, Resolution, SceneInput,
 };
@@ -14,6 +14,8 @@ pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 
 use super::episode::Episode;
 use super::grounder::{GroundError, Grounder};
+use crate::ground::skills::SkillSet;
+use crate::parse::{Parser, pick_input};
 
 /// The trained estimator as a suite grounder.
 #[derive(Debug)]
@@ -64,8 +66,15 @@ impl Grounder for Lingo {
 
     fn ground(&self, ep: &Episode) -> Result<Point, GroundError> {
         let objects = crate::ground::object_inputs(&ep.scene);
-        let relations: Vec<RelationInput<'_>> =
-            ep.parse.iter().map(|s| RelationInput::text(s.predicate, &s.reference)).collect();
+        let relations: Vec<RelationInput<'_>> = ep
+            .parse
+            .iter()
+            .map(|s| RelationInput {
+                distance: s.distance.map(|d| StatedDistance { metres: d.metres, ring: d.ring }),
+                pick: s.pick.as_ref().map(pick_input),
+                ..RelationInput::text(s.predicate, &s.reference)
+            })
+            .collect();
         let scene = SceneInput { workspace: ep.scene.workspace_box()?, objects: &objects };
         ep.scene.object(ep.target).ok_or(GroundError::MissingTarget { id: ep.target })?;
         let moved = Moved { object: Some(ObjectRef::Id(ep.target)), footprint: None, pick: None };
@@ -74,6 +83,52 @@ impl Grounder for Lingo {
             .ground(&scene, &moved, &relations, &self.options)
             .map_err(|e| GroundError::Pipeline(Box::new(e)))?;
         Ok(placed.grounding.goal.point)
+    }
+}
+
+/// The `lingo` grounder from text: each episode's instruction parsed by a parser of the
+/// command line (not the gold parse), then grounded as `lingo ground` grounds it (the moved
+/// object found by its words, picks included). What `lingo bench eval --from-text` runs.
+pub struct LingoText {
+    lingo: Lingo,
+    parser: Box<dyn Parser + Sync>,
+    skills: SkillSet,
+}
+
+impl LingoText {
+    /// The grounder `lingo` (its model, grid and rules) reading text with `parser`.
+    pub fn new(lingo: Lingo, parser: Box<dyn Parser + Sync>) -> Self {
+        LingoText { lingo, parser, skills: SkillSet::default() }
+    }
+}
+
+impl std::fmt::Debug for LingoText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LingoText").field("parser", &self.parser.name()).finish_non_exhaustive()
+    }
+}
+
+impl Grounder for LingoText {
+    fn name(&self) -> &str {
+        "lingo-text"
+    }
+
+    fn ground(&self, ep: &Episode) -> Result<Point, GroundError> {
+        self.ground_moved(ep).map(|(p, _)| p)
+    }
+
+    fn ground_moved(&self, ep: &Episode) -> Result<(Point, Option<u32>), GroundError> {
+        let boxed = |e: String| GroundError::Pipeline(e.into());
+        let parse = self.parser.parse(&ep.instruction).map_err(|e| boxed(e.to_string()))?;
+        let g = crate::ground::ground(
+            &self.lingo.pipeline,
+            &ep.scene,
+            parse,
+            &self.skills,
+            &self.lingo.options,
+        )
+        .map_err(|e| boxed(e.to_string()))?;
+        Ok((g.grounding.goal.point, g.source.map(|s| s.id)))
     }
 }
 

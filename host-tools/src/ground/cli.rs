@@ -19,13 +19,33 @@ use lingo_runtime::pipeline::PickRecord;
 /// Which parser reads the instruction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ParserKind {
-    /// The offline rules parser (default).
+    /// The rules parser first, the llm parser only when the rules refuse and
+    /// LINGO_LLM_BASE_URL is set (default; without it, the rules parser alone).
+    Auto,
+    /// The offline rules parser.
     Rules,
     /// An OpenAI-compatible chat-completions service (LINGO_LLM_* variables).
     Llm,
 }
 
-/// `lingo ground --scene FILE [--model ONNX] [--parser rules|llm] [--json] [--plot PNG]
+/// The parser `kind` names, the llm one with `format` over `LINGO_LLM_RESPONSE_FORMAT`.
+pub fn parser(
+    kind: ParserKind,
+    format: Option<ResponseFormat>,
+) -> Result<Box<dyn Parser + Sync>, crate::parse::LlmError> {
+    Ok(match kind {
+        ParserKind::Rules => Box::new(RulesParser),
+        ParserKind::Llm => Box::new(llm_parser(format)?),
+        ParserKind::Auto => {
+            let configured =
+                std::env::var(crate::parse::llm::ENV_BASE_URL).is_ok_and(|v| !v.trim().is_empty());
+            let llm = if configured { Some(llm_parser(format)?) } else { None };
+            Box::new(crate::parse::AutoParser::new(llm))
+        }
+    })
+}
+
+/// `lingo ground --scene FILE [--model ONNX] [--parser auto|rules|llm] [--json] [--plot PNG]
 /// [--explain] "INSTRUCTION"`.
 #[derive(clap::Args, Debug)]
 pub struct GroundArgs {
@@ -35,8 +55,9 @@ pub struct GroundArgs {
     /// The estimator (default: $LINGO_MODEL, else models/lingo-default.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// The instruction parser.
-    #[arg(long, value_enum, default_value = "rules")]
+    /// The instruction parser (auto: rules, then llm when the rules refuse and a service is
+    /// configured).
+    #[arg(long, value_enum, default_value = "auto")]
     pub parser: ParserKind,
     /// With --parser llm: how the reply is constrained, none|json_object|json_schema (default:
     /// $LINGO_LLM_RESPONSE_FORMAT, else none; docs/guides/parsing.md).
@@ -169,6 +190,9 @@ pub fn run(args: GroundArgs) -> ExitCode {
 fn parse_error(e: ParseError) -> GroundError {
     match &e {
         ParseError::Llm(l) if l.is_service_failure() => GroundError::failure(e),
+        ParseError::Both { llm, .. } if matches!(&**llm, ParseError::Llm(l) if l.is_service_failure()) => {
+            GroundError::failure(e)
+        }
         _ => GroundError::bad(e),
     }
 }
@@ -205,16 +229,12 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
         )));
     }
     let parse_start = Instant::now();
-    let parser: Box<dyn Parser> = match args.parser {
-        ParserKind::Rules => Box::new(RulesParser),
-        ParserKind::Llm => {
-            Box::new(llm_parser(args.llm_response_format).map_err(GroundError::bad)?)
-        }
-    };
-    let parse = parser.parse(&args.instruction).map_err(parse_error)?;
-    let parse_warning = match args.parser {
-        ParserKind::Llm => check::disagreement(&args.instruction, &parse),
-        ParserKind::Rules => None,
+    let parser = parser(args.parser, args.llm_response_format).map_err(GroundError::bad)?;
+    let (parse, parsed_by) = parser.parse_named(&args.instruction).map_err(parse_error)?;
+    // The check of meaning: an llm parse that disagrees with the rules parser is shown.
+    let parse_warning = match parsed_by {
+        "llm" => check::disagreement(&args.instruction, &parse),
+        _ => None,
     };
     let parse_ms = parse_start.elapsed().as_secs_f64() * 1e3;
 
@@ -244,12 +264,12 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     }
     g.timings.total = start.elapsed().as_secs_f64() * 1e3;
     if args.json {
-        let mut report = report(&g, parser.name(), &loaded, &path, candidates.as_deref(), args);
+        let mut report = report(&g, parsed_by, &loaded, &path, candidates.as_deref(), args);
         report.parse_warning = parse_warning;
         let text = serde_json::to_string(&report).map_err(GroundError::failure)?;
         Ok(format!("{text}\n"))
     } else {
-        let out = text(&g, parser.name(), candidates.as_deref(), args);
+        let out = text(&g, parsed_by, candidates.as_deref(), args);
         Ok(match parse_warning {
             Some(w) => format!("warning: {w}\n{out}"),
             None => out,

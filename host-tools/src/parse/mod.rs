@@ -3,6 +3,7 @@
 //! parser are interchangeable.
 
 pub mod accuracy;
+mod auto;
 pub mod check;
 mod lexicon;
 pub mod llm;
@@ -17,6 +18,7 @@ use lingo_core::Predicate;
 use lingo_runtime::pipeline::{Pick as PickInput, RelationInput, StatedDistance};
 use serde::{Deserialize, Serialize};
 
+pub use auto::AutoParser;
 pub use llm::{LlmConfig, LlmError, LlmParser, ResponseFormat};
 pub use rules::RulesParser;
 
@@ -99,55 +101,9 @@ impl<'de> Deserialize<'de> for Relation {
     }
 }
 
-/// A distance an instruction states, in metres (docs/guides/parsing.md, "Distances").
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Distance {
-    /// The gap between the two footprints: along the relation's direction for a directional
-    /// relation ("10 cm left of"), the shortest gap for a ring ("10 cm from").
-    pub metres: f32,
-    /// "10 cm from X", "10 cm away from X": a ring around the reference rather than a side.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub ring: bool,
-}
-
-/// A side of the table, as seen from the viewer: lingo-runtime's, which the pipeline reads.
-pub use lingo_runtime::pipeline::Side;
-
-/// How a phrase picks one of several objects that its name matches (docs/guides/parsing.md,
-/// "Referring expressions").
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Pick {
-    /// The one in a relation to another object: "the ring behind the cube", "the cup that is
-    /// left of the plate".
-    Relation {
-        /// The relation's predicate.
-        predicate: Predicate,
-        /// The other object's phrase.
-        reference: String,
-    },
-    /// The `n`-th counted from a side, 1 the first: "the rightmost cup" (right, 1), "the second
-    /// bowl from the front" (front, 2), "the cup on the left" (left, 1).
-    Order {
-        /// The side counted from.
-        from: Side,
-        /// The position, from 1.
-        n: u8,
-    },
-    /// The one nearest to another object ("the cup nearest the plate"), or farthest from it.
-    Nearness {
-        /// The other object's phrase.
-        reference: String,
-        /// "farthest from" rather than "nearest".
-        farthest: bool,
-    },
-    /// By footprint area: "the larger ring", "the smallest bowl".
-    Size {
-        /// The larger (largest) rather than the smaller (smallest).
-        larger: bool,
-    },
-}
+/// A stated distance, a side and a pick: the one schema of parses and of the benchmark's
+/// gold parses (lingo-suite's episode format).
+pub use lingo_suite::episode::{Distance, Pick, Side};
 
 /// A parsed instruction.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -172,7 +128,7 @@ impl Parse {
         for r in &self.target {
             let mut input = RelationInput::text(r.predicate, &r.reference);
             input.distance = r.distance.map(|d| StatedDistance { metres: d.metres, ring: d.ring });
-            input.pick = r.pick.as_ref().map(Pick::as_input);
+            input.pick = r.pick.as_ref().map(pick_input);
             out.push(input);
             if let Some(b) = &r.and {
                 out.push(RelationInput::text(r.predicate, b));
@@ -183,23 +139,21 @@ impl Parse {
 
     /// The parse's pick of the object to move, as the pipeline takes it.
     pub fn source_pick_input(&self) -> Option<PickInput<'_>> {
-        self.source_pick.as_ref().map(Pick::as_input)
+        self.source_pick.as_ref().map(pick_input)
     }
 }
 
-impl Pick {
-    /// The pick as the pipeline takes it (its phrases borrowed).
-    pub fn as_input(&self) -> PickInput<'_> {
-        match self {
-            Pick::Relation { predicate, reference } => {
-                PickInput::Relation { predicate: *predicate, reference }
-            }
-            Pick::Order { from, n } => PickInput::Order { from: *from, n: *n },
-            Pick::Nearness { reference, farthest } => {
-                PickInput::Nearness { reference, farthest: *farthest }
-            }
-            Pick::Size { larger } => PickInput::Size { larger: *larger },
+/// A pick as the pipeline takes it (its phrases borrowed).
+pub fn pick_input(pick: &Pick) -> PickInput<'_> {
+    match pick {
+        Pick::Relation { predicate, reference } => {
+            PickInput::Relation { predicate: *predicate, reference }
         }
+        Pick::Order { from, n } => PickInput::Order { from: *from, n: *n },
+        Pick::Nearness { reference, farthest } => {
+            PickInput::Nearness { reference, farthest: *farthest }
+        }
+        Pick::Size { larger } => PickInput::Size { larger: *larger },
     }
 }
 
@@ -286,6 +240,13 @@ pub enum ParseError {
     },
     /// The `llm` parser failed: the service, its reply, or the reply's checks.
     Llm(LlmError),
+    /// `--parser auto`: the rules refused and the LLM parser failed too.
+    Both {
+        /// The rules parser's refusal.
+        rules: Box<ParseError>,
+        /// The LLM parser's failure.
+        llm: Box<ParseError>,
+    },
 }
 
 impl fmt::Display for ParseError {
@@ -347,6 +308,9 @@ impl fmt::Display for ParseError {
                 write!(f, "\"{word}\" names no object said before it")
             }
             ParseError::Llm(e) => e.fmt(f),
+            ParseError::Both { rules, llm } => {
+                write!(f, "{rules}; the llm parser, asked next, failed too: {llm}")
+            }
         }
     }
 }
@@ -360,4 +324,10 @@ pub trait Parser {
 
     /// Parses one instruction.
     fn parse(&self, instruction: &str) -> Result<Parse, ParseError>;
+
+    /// Parses one instruction and names the parser that made the parse (this one, or for
+    /// `auto` the one it asked).
+    fn parse_named(&self, instruction: &str) -> Result<(Parse, &'static str), ParseError> {
+        self.parse(instruction).map(|p| (p, self.name()))
+    }
 }

@@ -4,10 +4,11 @@
 //! footprint fraction, the goal-region margins and the per-episode aggregation live here.
 
 use lingo_core::{
-    Aabb, Point, Predicate, Thresholds, Vector, check_box, check_paragon, check_point,
+    Aabb, DISTANCE_TOLERANCE, Point, Predicate, Thresholds, Vector, check_between, check_box,
+    check_paragon, check_point, distance_error,
 };
 
-use super::episode::{Episode, Metric};
+use super::episode::{Distance, Episode, Metric};
 use crate::scene_file::SceneFile;
 
 /// The score of one placement.
@@ -38,7 +39,6 @@ pub fn relation_value(
     };
     let t = tightened(margin);
     let grown = reference.inflate(Vector::new(margin, margin));
-    let hit = |b: bool| if b { 1.0 } else { 0.0 };
     match metric {
         Metric::Packing => {
             let inner = reference.inflate(Vector::new(-margin, -margin));
@@ -91,14 +91,23 @@ pub fn check_met(value: f32) -> bool {
 /// Scores the placement of the episode's target object at `p`.
 pub fn score_placement(ep: &Episode, p: Point) -> EpisodeScore {
     let footprint = footprint_of(&ep.scene, ep.target);
+    let boxes = |ids: &[u32]| -> Vec<Aabb> {
+        ids.iter().filter_map(|id| ep.scene.object(*id).and_then(|o| o.bbox().ok())).collect()
+    };
     let per_check: Vec<f32> = ep
         .checks
         .iter()
         .map(|c| {
-            c.references
+            let (firsts, seconds) = (boxes(&c.references), boxes(&c.and));
+            firsts
                 .iter()
-                .filter_map(|id| ep.scene.object(*id).and_then(|o| o.bbox().ok()))
-                .map(|b| relation_value(ep.metric, c.predicate, p, footprint, &b, 0.0))
+                .map(|b| match (c.predicate, c.distance) {
+                    (Predicate::Between, _) => {
+                        hit(seconds.iter().any(|second| check_between(p, b, second)))
+                    }
+                    (_, Some(d)) => hit(at_distance(c.predicate, d, p, footprint, b)),
+                    (_, None) => relation_value(ep.metric, c.predicate, p, footprint, b, 0.0),
+                })
                 .fold(0.0f32, f32::max)
         })
         .collect();
@@ -115,6 +124,26 @@ pub fn score_placement(ep: &Episode, p: Point) -> EpisodeScore {
         Metric::Box | Metric::Point | Metric::Packing => per_check.iter().sum::<f32>() / n,
     };
     EpisodeScore { per_check, score, success: all }
+}
+
+fn hit(b: bool) -> f32 {
+    if b { 1.0 } else { 0.0 }
+}
+
+/// Whether the footprint placed at `p` keeps the stated distance `d` to `reference`: within
+/// lingo-core's [`DISTANCE_TOLERANCE`] of the gap ([`distance_error`]), and for a side on that
+/// side (lingo-core's point checker).
+pub fn at_distance(
+    predicate: Predicate,
+    d: Distance,
+    p: Point,
+    footprint: Vector,
+    reference: &Aabb,
+) -> bool {
+    let Ok(placed) = Aabb::from_center_size(p, footprint) else { return false };
+    let side = d.ring || check_point(predicate, p, reference, &Thresholds::default());
+    side && distance_error(predicate, &placed, reference, d.metres, d.ring)
+        .is_some_and(|e| e <= DISTANCE_TOLERANCE)
 }
 
 /// The footprint of object `id` (zero when it is missing, which validation rules out).

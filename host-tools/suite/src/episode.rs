@@ -2,6 +2,7 @@
 //! predicate groups the tasks draw from (the predicates are lingo-core's).
 
 use lingo_core::Predicate;
+pub use lingo_core::Side;
 use serde::{Deserialize, Serialize};
 
 use crate::scene_file::SceneFile;
@@ -39,6 +40,55 @@ pub enum Metric {
     Paragon,
 }
 
+/// A distance an instruction states, in metres (docs/guides/parsing.md, "Distances"); the gold
+/// parse's and the parser's alike.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distance {
+    /// The gap between the two footprints: along the relation's direction for a directional
+    /// relation ("10 cm left of"), the shortest gap for a ring ("10 cm from").
+    pub metres: f32,
+    /// "10 cm from X", "10 cm away from X": a ring around the reference rather than a side.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ring: bool,
+}
+
+/// A side of the table, as seen from the viewer: lingo-core's, which the pipeline reads.
+/// How a phrase picks one of several objects that its name matches (docs/guides/parsing.md,
+/// "Referring expressions").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Pick {
+    /// The one in a relation to another object: "the ring behind the cube", "the cup that is
+    /// left of the plate".
+    Relation {
+        /// The relation's predicate.
+        predicate: Predicate,
+        /// The other object's phrase.
+        reference: String,
+    },
+    /// The `n`-th counted from a side, 1 the first: "the rightmost cup" (right, 1), "the second
+    /// bowl from the front" (front, 2), "the cup on the left" (left, 1).
+    Order {
+        /// The side counted from.
+        from: Side,
+        /// The position, from 1.
+        n: u8,
+    },
+    /// The one nearest to another object ("the cup nearest the plate"), or farthest from it.
+    Nearness {
+        /// The other object's phrase.
+        reference: String,
+        /// "farthest from" rather than "nearest".
+        farthest: bool,
+    },
+    /// By footprint area: "the larger ring", "the smallest bowl".
+    Size {
+        /// The larger (largest) rather than the smaller (smallest).
+        larger: bool,
+    },
+}
+
 /// One step of the ground-truth parse, in instruction order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ParseStep {
@@ -46,8 +96,21 @@ pub struct ParseStep {
     pub reference: String,
     /// The id of the object the phrase refers to (the one the goal was built from).
     pub reference_id: u32,
-    /// The canonical predicate.
+    /// The canonical predicate (`Between`: two steps in a row, A's and B's).
     pub predicate: Predicate,
+    /// The distance the instruction states, if it does (the language family).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<Distance>,
+    /// How the instruction picks the reference among objects of its name, if it does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pick: Option<Pick>,
+}
+
+impl ParseStep {
+    /// A step with no distance and no pick.
+    pub fn new(reference: String, reference_id: u32, predicate: Predicate) -> Self {
+        ParseStep { reference, reference_id, predicate, distance: None, pick: None }
+    }
 }
 
 /// One checked relation: it holds when it holds for any of `references` (more than one only
@@ -58,6 +121,21 @@ pub struct Check {
     pub predicate: Predicate,
     /// The reference ids.
     pub references: Vec<u32>,
+    /// For `Between`: the second reference's ids (the check holds between a reference and
+    /// one of these).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub and: Vec<u32>,
+    /// A stated distance the placement must keep (within lingo-core's `DISTANCE_TOLERANCE`,
+    /// on the relation's side).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<Distance>,
+}
+
+impl Check {
+    /// A check of one predicate against `references`, nothing more.
+    pub fn new(predicate: Predicate, references: Vec<u32>) -> Self {
+        Check { predicate, references, and: Vec::new(), distance: None }
+    }
 }
 
 /// One episode: the scene, the instruction, what is moved, the gold parse, the goal used to
@@ -88,6 +166,10 @@ pub struct Episode {
     pub metric: Metric,
     /// The checked relations.
     pub checks: Vec<Check>,
+    /// How the instruction picks the moved object among objects of its name, if it does (the
+    /// language family): a grounder that moves another object fails the episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_pick: Option<Pick>,
 }
 
 impl Episode {

@@ -98,8 +98,13 @@ pub fn evaluate(
     let (scored, checks): (Vec<Scored>, Vec<Checks>) = episodes
         .par_iter()
         .map(|ep| {
-            let r = match grounder.ground(ep) {
-                Ok(p) => {
+            let r = match grounder.ground_moved(ep) {
+                // Another object moved: every check fails.
+                Ok((_, Some(id))) if id != ep.target => (
+                    (ep.depth(), 0.0, false, false),
+                    ep.checks.iter().map(|c| (c.predicate, false)).collect(),
+                ),
+                Ok((p, _)) => {
                     let s = score_placement(ep, p);
                     let met = ep.checks.iter().zip(&s.per_check);
                     (
@@ -164,6 +169,11 @@ pub fn evaluate(
     }
 }
 
+/// A paper score as the tables print it: "-" for a task the paper does not have.
+fn paper_cell(v: f32) -> String {
+    if v.is_nan() { "-".to_string() } else { format!("{v:.1}") }
+}
+
 /// The main table: ours beside the paper's (success score, 0-100).
 pub fn table(grounder: &str, results: &[TaskResult]) -> String {
     let mut s = String::new();
@@ -176,17 +186,18 @@ pub fn table(grounder: &str, results: &[TaskResult]) -> String {
     for r in results {
         let fail =
             if r.failures > 0 { format!("  ({} failed)", r.failures) } else { String::new() };
+        let p = &r.paper;
         let _ = writeln!(
             s,
-            "{:<28} {:>5} {:>7.1} {:>7.1}  |        {:>7.1} {:>7.1} {:>7.1} {:>7.1}{fail}",
+            "{:<28} {:>5} {:>7.1} {:>7.1}  |        {:>7} {:>7} {:>7} {:>7}{fail}",
             r.task,
             r.episodes,
             r.score,
             r.success,
-            r.paper.cliport,
-            r.paper.paragon,
-            r.paper.srem,
-            r.paper.lingo_space
+            paper_cell(p.cliport),
+            paper_cell(p.paragon),
+            paper_cell(p.srem),
+            paper_cell(p.lingo_space)
         );
     }
     let _ = writeln!(
@@ -221,7 +232,7 @@ pub fn comparison_table(runs: &[(&str, Vec<TaskResult>)]) -> String {
                 }
             }
         }
-        let _ = writeln!(s, "  | {:>6.1}", r.paper.lingo_space);
+        let _ = writeln!(s, "  | {:>6}", paper_cell(r.paper.lingo_space));
     }
     let _ = writeln!(s, "(score = mean satisfied/relations, success = all satisfied)");
     s

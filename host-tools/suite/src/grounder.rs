@@ -19,6 +19,12 @@ pub trait Grounder: Sync {
     fn name(&self) -> &str;
     /// The goal for the episode's target object.
     fn ground(&self, ep: &Episode) -> Result<Point, GroundError>;
+    /// The goal and the id of the object the grounder moved, when it chose one itself (a
+    /// grounder that reads the instruction's text); `None` for one handed the target's id.
+    /// The evaluation fails an episode whose moved object is not its target.
+    fn ground_moved(&self, ep: &Episode) -> Result<(Point, Option<u32>), GroundError> {
+        self.ground(ep).map(|p| (p, None))
+    }
 }
 
 /// Why a grounder gave no goal for an episode (the evaluation counts it as a refusal).

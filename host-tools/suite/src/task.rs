@@ -1,4 +1,5 @@
-//! The paper's 20 tasks: names, families, default split sizes and the paper's scores.
+//! The paper's 20 tasks and lingo's language family: names, families, default split sizes and
+//! the paper's scores.
 
 use std::fmt;
 
@@ -26,6 +27,24 @@ pub enum Packing {
     UnseenShapes,
 }
 
+/// A task of the language family (beyond the paper: what people say to robots; docs/guides/
+/// benchmark.md, "The language family").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Language {
+    /// "10 cm left of", "0.1 m behind", "ten centimetres from": a stated gap, on the stated
+    /// side or as a ring.
+    Distances,
+    /// "between the A and the B", "halfway between", "in the middle of", alone or with another
+    /// relation.
+    Between,
+    /// Word orders outside the verb-first template: relation first, the object as subject,
+    /// purpose clauses, "pick up X and put it", pronouns, possessive sides.
+    WordOrders,
+    /// A source or reference picked among same-named objects by order, side, nearness, size or
+    /// a relation.
+    Referring,
+}
+
 /// A task of the suite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Task {
@@ -43,6 +62,8 @@ pub enum Task {
     CompOneStep(Colors),
     /// LINGO composite (1-6 of ten relations, synonyms at test).
     Composite,
+    /// lingo's language family (not in the paper).
+    Language(Language),
 }
 
 /// A dataset split.
@@ -126,6 +147,19 @@ impl Task {
         Task::Composite,
     ];
 
+    /// The four tasks of the language family.
+    pub const LANGUAGE: [Task; 4] = [
+        Task::Language(Language::Distances),
+        Task::Language(Language::Between),
+        Task::Language(Language::WordOrders),
+        Task::Language(Language::Referring),
+    ];
+
+    /// Whether the paper has the task (the 20 of [`Task::ALL`]).
+    pub fn in_paper(self) -> bool {
+        !matches!(self, Task::Language(_))
+    }
+
     /// The task's name as used on the command line and in dataset files.
     pub fn name(self) -> &'static str {
         use Colors::{Seen, Unseen};
@@ -150,12 +184,16 @@ impl Task {
             Task::CompOneStep(Seen) => "comp-one-step-seen-colors",
             Task::CompOneStep(Unseen) => "comp-one-step-unseen-colors",
             Task::Composite => "composite",
+            Task::Language(Language::Distances) => "language-distances",
+            Task::Language(Language::Between) => "language-between",
+            Task::Language(Language::WordOrders) => "language-word-orders",
+            Task::Language(Language::Referring) => "language-referring",
         }
     }
 
     /// The task with this name.
     pub fn from_name(name: &str) -> Option<Task> {
-        Task::ALL.into_iter().find(|t| t.name() == name)
+        Task::ALL.into_iter().chain(Task::LANGUAGE).find(|t| t.name() == name)
     }
 
     /// The error for an unknown task name: it lists the known ones.
@@ -168,7 +206,7 @@ impl Task {
         match self {
             Task::Packing(_) => Metric::Packing,
             Task::Srem(..) | Task::CompOneStep(_) => Metric::Box,
-            Task::Distance(..) | Task::Composite => Metric::Point,
+            Task::Distance(..) | Task::Composite | Task::Language(_) => Metric::Point,
             Task::ParagonSimple | Task::ParagonCompositional => Metric::Paragon,
         }
     }
@@ -179,6 +217,7 @@ impl Task {
             Task::Packing(_) | Task::Srem(..) | Task::Distance(..) => (100, 50, 200),
             Task::ParagonSimple | Task::ParagonCompositional => (400, 100, 200),
             Task::CompOneStep(_) | Task::Composite => (200, 60, 300),
+            Task::Language(_) => (0, 50, 200),
         };
         match split {
             Split::Train => train,
@@ -192,7 +231,8 @@ impl Task {
         matches!(self, Task::CompOneStep(_) | Task::Composite)
     }
 
-    /// The paper's success scores (docs/reference/lingo-space.md §10).
+    /// The paper's success scores (docs/reference/lingo-space.md §10); NaN for the language
+    /// family, which the paper does not have.
     pub fn paper(self) -> PaperScores {
         use Colors::{Seen, Unseen};
         match self {
@@ -216,6 +256,7 @@ impl Task {
             Task::CompOneStep(Seen) => paper(87.5, 76.4, 93.4, 97.5),
             Task::CompOneStep(Unseen) => paper(84.8, 77.3, 92.1, 96.5),
             Task::Composite => paper(54.4, 56.0, 42.2, 79.1),
+            Task::Language(_) => paper(f32::NAN, f32::NAN, f32::NAN, f32::NAN),
         }
     }
 }
@@ -236,7 +277,7 @@ pub struct UnknownTask {
 
 impl fmt::Display for UnknownTask {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let known: Vec<&str> = Task::ALL.iter().map(|t| t.name()).collect();
+        let known: Vec<&str> = Task::ALL.iter().chain(&Task::LANGUAGE).map(|t| t.name()).collect();
         write!(f, "unknown task '{}'; known tasks: {}", self.name, known.join(", "))
     }
 }
@@ -256,13 +297,17 @@ mod tests {
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), 20);
+        for t in Task::LANGUAGE {
+            assert_eq!(Task::from_name(t.name()), Some(t));
+            assert!(!t.in_paper() && !names.contains(&t.name()));
+        }
     }
 
     #[test]
     fn unknown_task_lists_the_known_ones() {
         let e = Task::unknown("lefty").to_string();
         assert!(e.starts_with("unknown task 'lefty'; known tasks: packing-seen-google, "), "{e}");
-        assert!(e.ends_with("composite"), "{e}");
+        assert!(e.ends_with("composite, language-distances, language-between, language-word-orders, language-referring"), "{e}");
     }
 
     #[test]

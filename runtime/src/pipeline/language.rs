@@ -4,6 +4,7 @@
 //! them (lingo's rules parser, the daemon's text requests); this module is the one place that
 //! says what they mean in the scene (docs/guides/runtime.md, rules 2, 4 and 9).
 
+pub use lingo_core::Side;
 use lingo_core::{
     Aabb, Gap, Mixture, Point, PolarComponent, Predicate, Thresholds, Vector, ring_radius,
     side_offset,
@@ -18,21 +19,6 @@ pub struct StatedDistance {
     pub metres: f32,
     /// A ring around the reference rather than one side.
     pub ring: bool,
-}
-
-/// A side of the table as seen from the viewer (docs/contracts/scene-file.md, "Frame"); the
-/// parse's word for it in kebab case ("left", "front").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Side {
-    /// Smaller x.
-    Left,
-    /// Larger x.
-    Right,
-    /// Smaller y, towards the viewer.
-    Front,
-    /// Larger y, away from the viewer.
-    Back,
 }
 
 /// How one object is picked among those a phrase names.
@@ -68,15 +54,9 @@ pub enum Pick<'a> {
 
 impl std::fmt::Display for Pick<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let side = |s: Side| match s {
-            Side::Left => "left",
-            Side::Right => "right",
-            Side::Front => "front",
-            Side::Back => "back",
-        };
         match self {
             Pick::Relation { predicate, reference } => write!(f, "{predicate} {reference:?}"),
-            Pick::Order { from, n } => write!(f, "number {n} from the {}", side(*from)),
+            Pick::Order { from, n } => write!(f, "number {n} from the {}", from.name()),
             Pick::Nearness { reference, farthest: false } => write!(f, "nearest {reference:?}"),
             Pick::Nearness { reference, farthest: true } => {
                 write!(f, "farthest from {reference:?}")
@@ -126,12 +106,8 @@ pub fn choose(
     };
     match *pick {
         Pick::Order { from, n } => {
-            let key = |i: usize| match from {
-                Side::Left => centre(i).x,
-                Side::Right => -centre(i).x,
-                Side::Front => centre(i).y,
-                Side::Back => -centre(i).y,
-            };
+            // Counted from the side: the one farthest towards it first.
+            let key = |i: usize| -from.toward(centre(i));
             let mut sorted = candidates.to_vec();
             sorted.sort_by(|&a, &b| key(a).total_cmp(&key(b)));
             let Some(&nth) = sorted.get(usize::from(n).wrapping_sub(1)) else {

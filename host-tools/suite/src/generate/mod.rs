@@ -2,6 +2,7 @@
 //! wording helpers of this file.
 
 mod composite;
+mod language;
 mod packing;
 mod paragon;
 mod srem;
@@ -57,21 +58,23 @@ impl std::error::Error for GenerateError {}
 pub fn generate(task: Task, split: Split, index: u32, seed: u64) -> Result<Episode, GenerateError> {
     let mut rng = Rng::new(seed, task.name());
     for _ in 0..ATTEMPTS {
+        let plain = |b: Option<Built>| b.map(|b| (b, None));
         let built = match task {
-            Task::Packing(p) => packing::build(&mut rng, p, split),
+            Task::Language(l) => language::build(&mut rng, l, split).map(|(b, e)| (b, Some(e))),
+            Task::Packing(p) => plain(packing::build(&mut rng, p, split)),
             Task::Srem(rel, c) => {
-                srem::build_single(&mut rng, rel, colors(c, split), srem::SREM_BUFFER)
+                plain(srem::build_single(&mut rng, rel, colors(c, split), srem::SREM_BUFFER))
             }
             Task::Distance(rel, c) => {
-                srem::build_single(&mut rng, rel, colors(c, split), srem::DISTANCE_BUFFER)
+                plain(srem::build_single(&mut rng, rel, colors(c, split), srem::DISTANCE_BUFFER))
             }
-            Task::CompOneStep(c) => srem::build_comp_one_step(&mut rng, colors(c, split)),
-            Task::ParagonSimple => paragon::build_simple(&mut rng),
-            Task::ParagonCompositional => paragon::build_compositional(&mut rng),
-            Task::Composite => composite::build(&mut rng, split, index),
+            Task::CompOneStep(c) => plain(srem::build_comp_one_step(&mut rng, colors(c, split))),
+            Task::ParagonSimple => plain(paragon::build_simple(&mut rng)),
+            Task::ParagonCompositional => plain(paragon::build_compositional(&mut rng)),
+            Task::Composite => plain(composite::build(&mut rng, split, index)),
         };
-        if let Some(b) = built {
-            return Ok(b.finish(&mut rng, task, split, index, seed));
+        if let Some((b, extras)) = built {
+            return Ok(b.finish(&mut rng, task, split, index, seed, extras.as_ref()));
         }
     }
     Err(GenerateError::Infeasible { task, seed, attempts: ATTEMPTS })
@@ -235,7 +238,15 @@ struct Built {
 impl Built {
     /// Gives the objects ids in a random order (so that the file order says nothing about
     /// the roles) and assembles the episode.
-    fn finish(self, rng: &mut Rng, task: Task, split: Split, index: u32, seed: u64) -> Episode {
+    fn finish(
+        self,
+        rng: &mut Rng,
+        task: Task,
+        split: Split,
+        index: u32,
+        seed: u64,
+        extras: Option<&language::Extras>,
+    ) -> Episode {
         let n = self.draft.boxes.len();
         let mut order: Vec<usize> = (0..n).collect();
         rng.shuffle(&mut order);
@@ -261,21 +272,14 @@ impl Built {
         let parse = self
             .steps
             .iter()
-            .map(|s| ParseStep {
-                reference: s.phrase.clone(),
-                reference_id: id_of[s.reference],
-                predicate: s.rel,
-            })
+            .map(|s| ParseStep::new(s.phrase.clone(), id_of[s.reference], s.rel))
             .collect();
         let checks = self
             .steps
             .iter()
-            .map(|s| Check {
-                predicate: s.rel,
-                references: s.accepted.iter().map(|d| id_of[*d]).collect(),
-            })
+            .map(|s| Check::new(s.rel, s.accepted.iter().map(|d| id_of[*d]).collect()))
             .collect();
-        Episode {
+        let mut episode = Episode {
             task: task.name().to_string(),
             split: split.name().to_string(),
             index,
@@ -288,7 +292,12 @@ impl Built {
             goal: [self.goal.x, self.goal.y],
             metric: self.metric,
             checks,
+            target_pick: None,
+        };
+        if let Some(extras) = extras {
+            extras.apply(&mut episode, &id_of);
         }
+        episode
     }
 }
 
