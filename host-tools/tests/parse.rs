@@ -32,6 +32,18 @@ fn suite_ground_truth_is_matched_on_every_task() {
 }
 
 #[test]
+fn the_language_family_is_read_as_its_gold_parse() {
+    let scores: Vec<_> = lingo_host_tools::bench::task::Task::LANGUAGE
+        .iter()
+        .map(|&t| accuracy::score_task(&RulesParser, t, 200).unwrap())
+        .collect();
+    println!("{}", accuracy::table(&scores));
+    for s in &scores {
+        assert!(s.percent() >= 99.0, "{}: {:.2}% {:?}", s.name, s.percent(), s.first_miss);
+    }
+}
+
+#[test]
 fn paraphrase_set_is_parsed_exactly() {
     let set = accuracy::read_paraphrases(PARAPHRASES).unwrap();
     assert!(set.len() >= 60, "{} paraphrases", set.len());

@@ -25,19 +25,28 @@ use crate::bench::task::{Split, Task};
 
 /// The parse an episode's ground truth says its instruction has.
 pub fn expected(task: Task, ep: &Episode) -> Parse {
-    let action = match task {
-        Task::Packing(_) => "pack",
-        _ => "put",
+    let action = match (&ep.action, task) {
+        (Some(a), _) => a.as_str(),
+        (None, Task::Packing(_)) => "pack",
+        (None, _) => "put",
     };
+    // "between A and B": the gold parse's two steps are one relation of the parse.
+    let mut target: Vec<Relation> = Vec::with_capacity(ep.parse.len());
+    let mut steps = ep.parse.iter();
+    while let Some(s) = steps.next() {
+        let mut r = Relation::new(s.reference.to_lowercase(), s.predicate);
+        r.distance = s.distance;
+        r.pick = s.pick.clone();
+        if s.predicate == lingo_core::Predicate::Between {
+            r.and = steps.next().map(|b| b.reference.to_lowercase());
+        }
+        target.push(r);
+    }
     Parse {
         action: action.to_string(),
         source: ep.target_phrase.to_lowercase(),
-        source_pick: None,
-        target: ep
-            .parse
-            .iter()
-            .map(|s| Relation::new(s.reference.to_lowercase(), s.predicate))
-            .collect(),
+        source_pick: ep.target_pick.clone(),
+        target,
     }
 }
 

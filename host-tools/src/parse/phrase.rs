@@ -100,11 +100,15 @@ impl Reader<'_> {
     pub(crate) fn source(&mut self) -> Result<Named, ParseError> {
         let start = self.i;
         self.source_start = start;
+        // Where the last pick after the name ends: an adverb before the relation is trimmed
+        // back to there at most ("on the right" keeps its "right").
+        let mut picked = start;
         while self.i < self.t.len() {
             if self.i > start
                 && let Some((_, len)) = self.pick_suffix_at(self.i)
             {
                 self.i += len;
+                picked = self.i;
                 continue;
             }
             let w = self.t[self.i].as_str();
@@ -123,8 +127,8 @@ impl Reader<'_> {
             self.i += 1;
         }
         let mut end = self.i;
-        while end > start && ADVERBS.contains(&self.t[end - 1].as_str())
-            || end > start && MANNER.contains(&self.t[end - 1].as_str())
+        while end > picked && ADVERBS.contains(&self.t[end - 1].as_str())
+            || end > picked && MANNER.contains(&self.t[end - 1].as_str())
         {
             end -= 1;
         }

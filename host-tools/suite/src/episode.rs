@@ -170,6 +170,10 @@ pub struct Episode {
     /// language family): a grounder that moves another object fails the episode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_pick: Option<Pick>,
+    /// The instruction's action as a parser should read it, when it is not the task's usual
+    /// "put" (the language family's verbs: "place", "should go", ...).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub action: Option<String>,
 }
 
 impl Episode {

@@ -19,6 +19,9 @@ const MARGIN: f32 = 0.02;
 /// distance and pick, the checks (which replace the plain ones), the moved object's pick.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Extras {
+    /// The instruction's action as a parser should return it ("put"; "should go" for "the X
+    /// should go ...").
+    action: String,
     steps: Vec<(Option<Distance>, Option<Pick>)>,
     checks: Vec<CheckDraft>,
     target_pick: Option<Pick>,
@@ -57,6 +60,7 @@ impl Extras {
             })
             .collect();
         ep.target_pick = self.target_pick.clone();
+        ep.action = Some(self.action.clone());
     }
 }
 
@@ -149,6 +153,7 @@ fn distances(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
     let distance = Some(Distance { metres, ring });
     let step = Step { phrase: r, reference, rel, accepted: vec![reference] };
     let extras = Extras {
+        action: v.to_string(),
         steps: vec![(distance, None)],
         checks: vec![CheckDraft { distance, ..CheckDraft::plain(rel, reference) }],
         target_pick: None,
@@ -192,7 +197,8 @@ fn between(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
     }
     let words = *rng.choose(&["between", "halfway between", "in the middle of", "in between"])?;
     let (m, la, lb) = (labels[2].clone(), labels[0].clone(), labels[1].clone());
-    let mut instruction = format!("{} the {m} {words} the {la} and the {lb}", verb(rng));
+    let v = verb(rng);
+    let mut instruction = format!("{v} the {m} {words} the {la} and the {lb}");
     let mut steps = vec![
         Step { phrase: la, reference: a, rel: Predicate::Between, accepted: vec![a] },
         Step { phrase: lb, reference: b, rel: Predicate::Between, accepted: vec![b] },
@@ -216,7 +222,12 @@ fn between(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
         steps.push(Step { phrase: d.labels[c].clone(), reference: c, rel, accepted: vec![c] });
         checks.push(CheckDraft::plain(rel, c));
     }
-    let extras = Extras { steps: vec![(None, None); steps.len()], checks, target_pick: None };
+    let extras = Extras {
+        action: v.to_string(),
+        steps: vec![(None, None); steps.len()],
+        checks,
+        target_pick: None,
+    };
     let built =
         Built { draft: d, moved, moved_phrase: m, steps, goal, instruction, metric: Metric::Point };
     Some((built, extras))
@@ -227,9 +238,10 @@ const RELATIONS: [Predicate; 5] =
     [Predicate::Left, Predicate::Right, Predicate::Above, Predicate::Below, Predicate::Close];
 
 /// How a sentence outside the verb-first template says "{verb} the X {clauses}".
-fn word_order(rng: &mut Rng, m: &str, clauses: &str) -> String {
+fn word_order(rng: &mut Rng, m: &str, clauses: &str) -> (String, String) {
     let v = verb(rng);
-    match rng.int(0, 5) {
+    let mut action = v.to_string();
+    let instruction = match rng.int(0, 5) {
         0 => {
             let down = if rng.chance(0.5) { " down" } else { "" };
             let mut first = clauses.to_string();
@@ -241,6 +253,7 @@ fn word_order(rng: &mut Rng, m: &str, clauses: &str) -> String {
         1 => {
             let copula =
                 *rng.choose(&["belongs", "goes", "should go", "should be", "needs to go"]).unwrap();
+            action = copula.to_string();
             format!("the {m} {copula} {clauses}")
         }
         2 => {
@@ -256,7 +269,8 @@ fn word_order(rng: &mut Rng, m: &str, clauses: &str) -> String {
             let how = *rng.choose(&["carefully", "gently", "slowly"]).unwrap();
             format!("{how} {v} the {m} {clauses}")
         }
-    }
+    };
+    (instruction, action)
 }
 
 /// One or two relations, each to a different object, said in a word order outside the
@@ -288,19 +302,24 @@ fn word_orders(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
         rel: rel1,
         accepted: vec![first],
     }];
+    let action: String;
     let instruction = match rng.int(0, 3) {
         // A pronoun: a second relation to the same object ("... and behind it").
         0 => {
             let (_, rel2) = *held.iter().find(|(i, r)| *i == first && *r != rel1)?;
             steps.push(Step { rel: rel2, ..steps[0].clone() });
             let it = format!("{} the {} and {} it", words(rel1), d.labels[first], words(rel2));
-            format!("{} the {m} {it}", verb(rng))
+            let v = verb(rng);
+            action = v.to_string();
+            format!("{v} the {m} {it}")
         }
         // A possessive side: "at the Y's left".
         1 if matches!(rel1, Predicate::Left | Predicate::Right) => {
             let side = if rel1 == Predicate::Left { "left" } else { "right" };
             let at = *rng.choose(&["at", "on", "to"])?;
-            format!("{} the {m} {at} the {}'s {side}", verb(rng), d.labels[first])
+            let v = verb(rng);
+            action = v.to_string();
+            format!("{v} the {m} {at} the {}'s {side}", d.labels[first])
         }
         _ => {
             let mut clauses = format!("{} the {}", words(rel1), d.labels[first]);
@@ -315,11 +334,14 @@ fn word_orders(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
                     accepted: vec![second],
                 });
             }
-            word_order(rng, &m, &clauses)
+            let (instruction, verb) = word_order(rng, &m, &clauses);
+            action = verb;
+            instruction
         }
     };
     let checks = steps.iter().map(|s| CheckDraft::plain(s.rel, s.reference)).collect();
-    let extras = Extras { steps: vec![(None, None); steps.len()], checks, target_pick: None };
+    let extras =
+        Extras { action, steps: vec![(None, None); steps.len()], checks, target_pick: None };
     let built =
         Built { draft: d, moved, moved_phrase: m, steps, goal, instruction, metric: Metric::Point };
     Some((built, extras))
@@ -348,7 +370,6 @@ fn pick(
     t: [usize; 2],
     other: usize,
     sizes: bool,
-    source: bool,
 ) -> Option<(Pick, String, usize)> {
     let c = |i: usize| d.boxes[i].center();
     if sizes {
@@ -418,7 +439,9 @@ fn pick(
                 FOUR.into_iter().filter(|&r| holds(r, t[0]) != holds(r, t[1])).collect();
             let rel = *rng.choose(&rels)?;
             let chosen = if holds(rel, t[0]) { t[0] } else { t[1] };
-            let that = if source || rng.chance(0.5) { "that is " } else { "" };
+            // A relation pick says "that is" or "which is": "left of the ring behind the cube"
+            // reads as two relations, for a person as for the parser.
+            let that = if rng.chance(0.5) { "that is " } else { "which is " };
             let words = format!("{label} {that}{} the {z}", relation_words(Wording::Srem, rel));
             Some((Pick::Relation { predicate: rel, reference: z.clone() }, words, chosen))
         }
@@ -437,7 +460,7 @@ fn referring(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
     let third_label = shape_label(rng, colors, &d.labels, &shapes)?;
     let third = d.place(rng, &third_label, square(SHAPE_SIZE), &[])?;
     let source = rng.chance(0.4);
-    let (pick, words, chosen) = pick(rng, &d, &label, t, other, sizes, source)?;
+    let (pick, words, chosen) = pick(rng, &d, &label, t, other, sizes)?;
     // The moved object and the relation's reference.
     let (moved, reference) = if source { (chosen, third) } else { (third, chosen) };
     let goal = d.sample_goal(rng, moved, Draft::workspace(), &[], |_| true)?;
@@ -463,6 +486,7 @@ fn referring(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
     };
     let step = Step { phrase, reference, rel, accepted: vec![reference] };
     let extras = Extras {
+        action: v.to_string(),
         steps: vec![(None, (!source).then(|| pick.clone()))],
         checks: vec![CheckDraft::plain(rel, reference)],
         target_pick: source.then_some(pick),

@@ -293,6 +293,7 @@ impl Built {
             metric: self.metric,
             checks,
             target_pick: None,
+            action: None,
         };
         if let Some(extras) = extras {
             extras.apply(&mut episode, &id_of);
