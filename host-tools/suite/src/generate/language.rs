@@ -459,7 +459,9 @@ fn referring(rng: &mut Rng, colors: &[&str]) -> Option<(Built, Extras)> {
     let other = d.place(rng, &other_label, square(SHAPE_SIZE), &[])?;
     let third_label = shape_label(rng, colors, &d.labels, &shapes)?;
     let third = d.place(rng, &third_label, square(SHAPE_SIZE), &[])?;
-    let source = rng.chance(0.4);
+    // Reference picks are kept less often (the other twin must fail the relation), so they
+    // are drafted more often: about half the episodes end up each way.
+    let source = rng.chance(0.15);
     let (pick, words, chosen) = pick(rng, &d, &label, t, other, sizes)?;
     // The moved object and the relation's reference.
     let (moved, reference) = if source { (chosen, third) } else { (third, chosen) };

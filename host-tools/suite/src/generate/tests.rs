@@ -191,3 +191,73 @@ fn task_shapes_match_the_reference() {
         ep.instruction.starts_with("pack the ") && ep.instruction.ends_with(" in the brown box")
     );
 }
+
+#[test]
+fn language_goals_meet_their_checks_on_free_ground() {
+    for task in Task::LANGUAGE {
+        for split in [Split::Val, Split::Test] {
+            for ep in episodes(task, split, 60) {
+                ep.scene.validate().unwrap();
+                let goal = Point::new(ep.goal[0], ep.goal[1]);
+                let s = score_placement(&ep, goal);
+                assert!(s.success && s.score == 1.0, "{task} {split:?} {}: {s:?}", ep.index);
+                let target = ep.scene.object(ep.target).unwrap();
+                let fp = Aabb::from_center_size(goal, Vector::new(target.size[0], target.size[1]))
+                    .unwrap();
+                assert!(ep.scene.workspace_box().unwrap().contains_box(&fp), "{task} {}", ep.index);
+                for o in ep.scene.objects.iter().filter(|o| o.id != ep.target) {
+                    assert!(
+                        !fp.overlaps(&o.bbox().unwrap()),
+                        "{task} {}: overlaps {}",
+                        ep.index,
+                        o.id
+                    );
+                }
+                for p in &ep.parse {
+                    assert_ne!(p.reference_id, ep.target, "{task} {}", ep.index);
+                }
+                assert!(ep.action.is_some(), "{task} {}", ep.index);
+                // 5 cm off the stated place breaks a distance check (towards the reference)
+                // and a between check (across the line of centres): the checks measure what
+                // the instruction states, not just a side.
+                for c in &ep.checks {
+                    let at = |id: u32| {
+                        let o = ep.scene.object(id).unwrap();
+                        Point::new(o.center[0], o.center[1])
+                    };
+                    let r = at(c.references[0]);
+                    let (dx, dy) = (r.x - goal.x, r.y - goal.y);
+                    let n = (dx * dx + dy * dy).sqrt();
+                    let shift = match (&c.distance, c.and.first()) {
+                        (Some(_), _) => Vector::new(dx / n * 0.05, dy / n * 0.05),
+                        (None, Some(&b)) => {
+                            let (ux, uy) = (at(b).x - r.x, at(b).y - r.y);
+                            let m = (ux * ux + uy * uy).sqrt();
+                            Vector::new(-uy / m * 0.05, ux / m * 0.05)
+                        }
+                        (None, None) => continue,
+                    };
+                    let off = score_placement(&ep, Point::new(goal.x + shift.x, goal.y + shift.y));
+                    assert!(!off.success, "{task} {}: 5 cm off still passes", ep.index);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn language_episodes_cover_their_forms() {
+    let count = |task: Task, f: &dyn Fn(&crate::episode::Episode) -> bool| {
+        episodes(task, Split::Test, 200).iter().filter(|e| f(e)).count()
+    };
+    let [distances, between, words, referring] = Task::LANGUAGE;
+    let ring = |e: &crate::episode::Episode| e.checks[0].distance.is_some_and(|d| d.ring);
+    assert!(count(distances, &ring) > 20);
+    assert!(count(between, &|e| e.checks.len() == 2) > 30, "between with another relation");
+    assert!(count(words, &|e| e.instruction.contains(" it ")) > 20);
+    let (moved, refs) = (
+        count(referring, &|e| e.target_pick.is_some()),
+        count(referring, &|e| e.parse[0].pick.is_some()),
+    );
+    assert!(moved > 40 && refs > 40, "picked objects to move {moved}, picked references {refs}");
+}
