@@ -42,6 +42,10 @@ struct ParseArgs {
     /// Print the exact-match accuracy on every task's test split instead.
     #[arg(long, conflicts_with = "instruction")]
     accuracy: bool,
+    /// With --accuracy: print each row's parse times (p50, p90, max) too (always with
+    /// --parser llm).
+    #[arg(long, requires = "accuracy")]
+    timed: bool,
     /// With --accuracy: episodes per task (default: the suite's test-split sizes).
     #[arg(long, requires = "accuracy")]
     n: Option<u32>,
@@ -70,8 +74,10 @@ fn parse_cmd(args: ParseArgs) -> anyhow::Result<()> {
             scores.push(accuracy::score_paraphrases(parser.as_ref(), "paraphrases", &set));
         }
         match args.parser {
-            ParserKind::Rules | ParserKind::Auto => print!("{}", accuracy::table(&scores)),
-            ParserKind::Llm => print!("{}", accuracy::timed_table(&scores, suite_rows)),
+            ParserKind::Rules | ParserKind::Auto if !args.timed => {
+                print!("{}", accuracy::table(&scores))
+            }
+            _ => print!("{}", accuracy::timed_table(&scores, suite_rows)),
         }
         return Ok(());
     }

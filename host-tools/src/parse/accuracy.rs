@@ -165,10 +165,12 @@ pub fn score_task(parser: &dyn Parser, task: Task, n: u32) -> anyhow::Result<Sco
     Ok(score)
 }
 
-/// Scores `parser` on every task's test split; `n` overrides the default split sizes.
+/// Scores `parser` on every task's test split, the paper's 20 and the language family's
+/// four; `n` overrides the default split sizes.
 pub fn score_suite(parser: &dyn Parser, n: Option<u32>) -> anyhow::Result<Vec<Score>> {
     Task::ALL
         .iter()
+        .chain(&Task::LANGUAGE)
         .map(|&t| score_task(parser, t, n.unwrap_or_else(|| t.default_n(Split::Test))))
         .collect()
 }
@@ -241,7 +243,7 @@ pub fn timed_table(scores: &[Score], suite_rows: usize) -> String {
     for s in rows {
         let errors: Vec<String> = s.errors.iter().map(|(k, n)| format!("{k} {n}")).collect();
         out.push_str(&format!(
-            "{:width$}  {:>5}  {:>6}  {:>9}  {:>8.0}  {:>8.0}  {:>8.0}  {}\n",
+            "{:width$}  {:>5}  {:>6}  {:>9}  {:>8.3}  {:>8.3}  {:>8.3}  {}\n",
             s.name,
             s.total,
             s.exact,
