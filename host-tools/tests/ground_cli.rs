@@ -2,6 +2,8 @@
 //! `--explain` against lingo-core's checkers, the llm parser end to end, and every bad input
 //! exiting with status 2 and exactly one line on stderr.
 
+#[path = "support/cli.rs"]
+mod cli;
 #[path = "support/model.rs"]
 mod model;
 // The server module is shared with tests/llm.rs, which uses the parts this file does not.
@@ -10,72 +12,15 @@ mod model;
 mod server;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use lingo_core::{Aabb, Point, Predicate, Thresholds, Vector, check_point};
 use lingo_host_tools::scene_file::SceneFile;
 use serde_json::Value;
 
+use cli::{assert_bad, lingo, lingo_env, model, scratch, write_scene};
+
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scene.json");
 const INSTRUCTION: &str = "put the cyan bowl above the chocolate and left of the silver spoon";
-
-/// Runs `lingo` with no model or LLM configuration from the environment, plus `env`.
-fn lingo_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_lingo"));
-    c.args(args);
-    for v in [
-        "LINGO_MODEL",
-        "LINGO_LLM_BASE_URL",
-        "LINGO_LLM_MODEL",
-        "LINGO_LLM_API_KEY",
-        "LINGO_LLM_TIMEOUT_S",
-        "LINGO_LLM_MAX_ATTEMPTS",
-    ] {
-        c.env_remove(v);
-    }
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run lingo")
-}
-
-fn lingo(args: &[&str]) -> Output {
-    lingo_env(args, &[])
-}
-
-fn model() -> &'static str {
-    model::model().to_str().expect("utf-8 path")
-}
-
-/// A file under this test binary's scratch folder.
-fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("ground-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir.join(name)
-}
-
-fn write_scene(name: &str, text: &str) -> PathBuf {
-    let p = scratch(name);
-    std::fs::write(&p, text).expect("write scene");
-    p
-}
-
-/// Asserts exit status 2, nothing on stdout and exactly one `error: ` line on stderr that
-/// contains `want`; returns that line.
-fn assert_bad(out: &Output, want: &str) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
-    let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "stderr: {stderr:?}");
-    assert!(
-        lines[0].starts_with("error: ") && lines[0].contains(want),
-        "{:?} lacks {want:?}",
-        lines[0]
-    );
-    lines[0].to_string()
-}
 
 fn ground_bad_scene(name: &str, text: &str, want: &str) -> String {
     let p = write_scene(name, text);
