@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# CI smoke test of the benchmark suite: generates a small test split of every task (twice, to
-# check that the same seed gives byte-identical files), requires the oracle to score 100 on
-# every task, and evaluates the rules baseline. Exits non-zero on any failure.
+# CI smoke test of the benchmark suite: generates a small test split of every task, the
+# paper's 20 and the language family's 4 (twice, to check that the same seed gives
+# byte-identical files), requires the oracle to score 100 on every task, and evaluates the
+# rules baseline. Exits non-zero on any failure.
 #
 #   scripts/bench-smoke.sh            # 10 episodes per task, release build
 #   N=30 PROFILE=dev scripts/bench-smoke.sh
@@ -24,15 +25,20 @@ fi
 DIR="$(mktemp -d)"
 trap 'rm -rf "$DIR"' EXIT
 
-"$LINGO" bench generate --task all --split test --n "$N" --out "$DIR/a"
-"$LINGO" bench generate --task all --split test --n "$N" --out "$DIR/b"
+for t in all language; do
+    "$LINGO" bench generate --task "$t" --split test --n "$N" --out "$DIR/a"
+    "$LINGO" bench generate --task "$t" --split test --n "$N" --out "$DIR/b"
+done
 diff -r "$DIR/a" "$DIR/b" >/dev/null || { echo "bench-smoke: the same seed gave different files" >&2; exit 1; }
 # Train and val splits generate too (they feed the estimator's training).
 "$LINGO" bench generate --task all --split train --n 3 --out "$DIR/a"
 "$LINGO" bench generate --task all --split val --n 3 --out "$DIR/a"
+"$LINGO" bench generate --task language --split val --n 3 --out "$DIR/a"
 
 echo "== oracle (must be 100 on every task)"
 "$LINGO" bench eval --task all --grounder oracle --data "$DIR/a" --quiet --require-score 100
+"$LINGO" bench eval --task language --grounder oracle --data "$DIR/a" --quiet --require-score 100
 echo "== rules"
 "$LINGO" bench eval --task all --grounder rules --data "$DIR/a" --quiet --plot "$DIR/rules.png"
+"$LINGO" bench eval --task language --grounder rules --data "$DIR/a" --quiet
 echo "bench-smoke: ok"

@@ -33,3 +33,7 @@ echo "check-model: $MODEL is $size bytes"
 
 "$LINGO" bench eval --task all --grounder lingo --model "$MODEL" --n 20 --quiet \
     --against "$RECORD" --max-drop 3
+# The language family (docs/guides/benchmark.md), from the gold parse and from the
+# instruction's text: at least 95 on each task, and text within 1 point of the gold parse.
+"$LINGO" bench eval --task language --grounder lingo --model "$MODEL" --n 20 --quiet \
+    --from-text --require-score 95 --max-text-gap 1

@@ -125,6 +125,10 @@ struct EvalArgs {
     /// `lingo`'s (needs --grounder lingo).
     #[arg(long, value_name = "PARSER", num_args = 0..=1, default_missing_value = "rules")]
     from_text: Option<String>,
+    /// With --from-text: fail (exit status 2) when a task's score from text is more than this
+    /// many points under its score from the gold parse (for CI).
+    #[arg(long, requires = "from_text")]
+    max_text_gap: Option<f64>,
 }
 
 /// Runs `lingo bench ...`: a failure is one `error: ...` line on stderr and exit status 2 for
@@ -198,6 +202,31 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     }
     if let Some(min) = a.require_score {
         check_required(&runs, min)?;
+    }
+    if let Some(gap) = a.max_text_gap {
+        check_text_gap(&runs, gap)?;
+    }
+    Ok(())
+}
+
+/// Fails when `lingo-text` scores more than `gap` points under `lingo` on a task.
+fn check_text_gap(runs: &[(&str, Vec<TaskResult>)], gap: f64) -> anyhow::Result<()> {
+    let find = |name: &str| runs.iter().find(|(n, _)| *n == name).map(|(_, r)| r);
+    let (Some(gold), Some(text)) = (find("lingo"), find("lingo-text")) else {
+        bail!(
+            "--max-text-gap compares lingo with lingo-text; run with --grounder lingo --from-text"
+        );
+    };
+    let wide: Vec<String> = gold
+        .iter()
+        .zip(text)
+        .filter(|(g, t)| g.score - t.score > gap)
+        .map(|(g, t)| {
+            format!("{} {:.1} from text, {:.1} from the gold parse", g.task, t.score, g.score)
+        })
+        .collect();
+    if !wide.is_empty() {
+        bail!("from text more than {gap} points under the gold parse: {}", wide.join("; "));
     }
     Ok(())
 }
