@@ -162,8 +162,13 @@ fn cases() -> Vec<(String, PathBuf, String)> {
         readme,
         "put the cyan bowl above the chocolate and left of the silver spoon".into(),
     )];
-    for task in Task::ALL {
+    // The language family too: distances and "between" ride in the request; picks do not
+    // (the layout has no field for them, `lingo send` refuses them), so those are left out.
+    for task in Task::ALL.into_iter().chain(Task::LANGUAGE) {
         for ep in generate_split(task, Split::Test, PER_TASK, None).unwrap() {
+            if ep.target_pick.is_some() || ep.parse.iter().any(|s| s.pick.is_some()) {
+                continue;
+            }
             let path = common::tmp().join(format!("eq-{}-{}.json", task.name(), ep.index));
             std::fs::write(&path, serde_json::to_string(&ep.scene).unwrap()).unwrap();
             cases.push((format!("{} #{}", task.name(), ep.index), path, ep.instruction.clone()));
@@ -241,7 +246,8 @@ fn the_daemon_in_embedded_and_text_mode_equals_lingo_ground_bit_for_bit() {
         cases.len()
     );
     assert!(compared >= MIN_COMPARED, "only {compared} cases compared; refused: {refused:?}");
-    for family in ["README", "packing", "left", "paragon", "close", "comp", "composite"] {
+    for family in ["README", "packing", "left", "paragon", "close", "comp", "composite", "language"]
+    {
         assert!(families.contains(family), "no {family} case compared: {families:?}");
     }
     daemon.signal("TERM");
