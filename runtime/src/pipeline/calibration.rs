@@ -2,7 +2,7 @@
 //! the mean distance (mu_d) and one on the distance's spread (sigma_d) of the mixtures its steps
 //! give, fitted on held-out validation
 //! episodes by `lingo bench calibrate` and kept beside the model file as
-//! `<stem>.calibration.json` (docs/guides/runtime.md, rule 10).
+//! `<stem>.calibration.json` (docs/guides/runtime.md, rule 7).
 //!
 //! The estimator fits each predicate's training goals; for the four directions and the
 //! diagonals those goals fill a half-plane or a quadrant, so the fitted von Mises is broad (kappa

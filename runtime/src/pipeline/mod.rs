@@ -126,7 +126,7 @@ pub struct PlacementOptions {
     pub top_k: usize,
     /// Least distance between candidates, metres.
     pub min_separation: f32,
-    /// Whether an "in" relation restricts the goal to its container first (rule 5).
+    /// Whether an "in" relation restricts the goal to its container first (rule 10).
     pub containment: bool,
     /// Whether the moved object is left out of the references (rule 2). Off, the network alone
     /// decides (an estimator-v2 model sees which object moves); for measuring that, not for
@@ -135,10 +135,10 @@ pub struct PlacementOptions {
     /// Least label similarity for a phrase to name the moved object.
     pub min_similarity: f32,
     /// Whether a text reference that the lexicon matches to one label text is embedded as that
-    /// label (rule 8). Off, the phrase itself is embedded; for measuring, not for use.
+    /// label (rule 3). Off, the phrase itself is embedded; for measuring, not for use.
     pub canonical_references: bool,
-    /// Whether a step whose reference the lexicon matched to one label text (rule 8) keeps only
-    /// the objects with that label in its mixture (rule 9). Off, the network's attention alone
+    /// Whether a step whose reference the lexicon matched to one label text (rule 3) keeps only
+    /// the objects with that label in its mixture (rule 4). Off, the network's attention alone
     /// weighs the objects; for measuring, not for use.
     pub pinned_references: bool,
     /// Threads for the goal search's mass pass, 0 for one per core
@@ -148,7 +148,7 @@ pub struct PlacementOptions {
     /// no entropy the search is the goal's alone.
     pub entropy: bool,
     /// Whether the model's calibration ([`Pipeline::calibration`]) scales each step's angle
-    /// concentration, mean distance and distance spread (rule 10). Off, the mixtures are the network's own; for
+    /// concentration, mean distance and distance spread (rule 7). Off, the mixtures are the network's own; for
     /// measuring, not for use.
     pub calibrated: bool,
 }
@@ -178,7 +178,7 @@ impl Default for PlacementOptions {
 pub struct PlacedStep {
     /// The network's own outputs (all objects, the moved one included).
     pub outputs: StepOutputs,
-    /// The node the step attends to (rule 3).
+    /// The node the step attends to (rule 8).
     pub attended: usize,
     /// The attended node's weight in the network's outputs, in [0, 1].
     pub attended_weight: f32,
@@ -301,7 +301,7 @@ impl Pipeline {
         })
     }
 
-    /// The model's calibration (rule 10): the file beside the model that [`Pipeline::load`]
+    /// The model's calibration (rule 7): the file beside the model that [`Pipeline::load`]
     /// read, or [`Calibration::IDENTITY`] when there was none.
     pub fn calibration(&self) -> &Calibration {
         &self.calibration
