@@ -32,7 +32,7 @@ impl Gap {
         let (ca, cb) = (a.center(), b.center());
         let d = cb - ca;
         let length = mathf::sqrt(d.x * d.x + d.y * d.y);
-        if !(length > 0.0) || !length.is_finite() {
+        if length.is_nan() || length <= 0.0 || !length.is_finite() {
             return None;
         }
         let u = Vector::new(d.x / length, d.y / length);

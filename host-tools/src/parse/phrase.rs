@@ -127,8 +127,9 @@ impl Reader<'_> {
             self.i += 1;
         }
         let mut end = self.i;
-        while end > picked && ADVERBS.contains(&self.t[end - 1].as_str())
-            || end > picked && MANNER.contains(&self.t[end - 1].as_str())
+        while end > picked
+            && (ADVERBS.contains(&self.t[end - 1].as_str())
+                || MANNER.contains(&self.t[end - 1].as_str()))
         {
             end -= 1;
         }
@@ -499,7 +500,7 @@ fn number_in(words: &[String]) -> Option<String> {
 /// The stated distance of a relation with `predicate`: more than zero, and with a direction or
 /// a ring.
 fn distance(l: &Length, predicate: Predicate, ring: bool) -> Result<Distance, ParseError> {
-    if !(l.metres > 0.0) || !l.metres.is_finite() {
+    if l.metres.is_nan() || l.metres <= 0.0 || !l.metres.is_finite() {
         return Err(ParseError::BadDistance { text: l.text.clone() });
     }
     if !ring && !predicate.is_directional() {

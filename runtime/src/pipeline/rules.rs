@@ -265,6 +265,7 @@ impl Pipeline {
     /// ("left of the rightmost cup", "behind the plate nearest the bowl") keeps the objects the
     /// pick chooses ([`language::choose`]) in place of rule 4's label set; the moved object is
     /// never among them.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn reference_picks(
         &self,
         scene: &SceneInput<'_>,

@@ -251,7 +251,9 @@ fn between_two_references_and_with_other_relations() {
 
 #[test]
 fn word_orders_beyond_the_verb_first_template() {
-    let cases: [(&str, &str, &str, Vec<(&str, Predicate)>); 8] = [
+    // (instruction, action, source, relations)
+    type Case<'a> = (&'a str, &'a str, &'a str, Vec<(&'a str, Predicate)>);
+    let cases: [Case<'_>; 8] = [
         ("Next to the plate, set the cup down", "set", "cup", vec![("plate", Close)]),
         (
             "to the left of the bowl and behind the tray, put the mug",

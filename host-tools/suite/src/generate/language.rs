@@ -81,7 +81,7 @@ fn square(s: f32) -> Vector {
 
 /// A verb the parser's action list and a robot user would both use.
 fn verb(rng: &mut Rng) -> &'static str {
-    *rng.choose(&["put", "place", "move", "set"]).unwrap_or(&"put")
+    rng.choose(&["put", "place", "move", "set"]).unwrap_or(&"put")
 }
 
 /// A distance and how an instruction may say it.
