@@ -7,14 +7,14 @@ use std::path::Path;
 use lingo_core::Point;
 use lingo_runtime::pipeline::{Calibration, StatedDistance};
 use lingo_runtime::{
-    Moved, ObjectRef, Pipeline, PlacementOptions, RelationInput, Resolution, SceneInput,
+    Moved, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, Resolution,
+    SceneInput,
 };
 
 pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 
 use super::episode::Episode;
 use super::grounder::{GroundError, Grounder};
-use crate::ground::skills::SkillSet;
 use crate::parse::{Parser, pick_input};
 
 /// The trained estimator as a suite grounder.
@@ -87,18 +87,22 @@ impl Grounder for Lingo {
 }
 
 /// The `lingo` grounder from text: each episode's instruction parsed by a parser of the
-/// command line (not the gold parse), then grounded as `lingo ground` grounds it (the moved
-/// object found by its words, picks included). What `lingo bench eval --from-text` runs.
+/// command line in place of the gold parse, then grounded as the daemon grounds a text request
+/// (lingo-runtime's pipeline with the relations, distances and picks of the parse) with the
+/// object to move found from the parse's words as `lingo ground` finds it
+/// ([`crate::ground::source_match`]: the first of identical objects; a pick chooses among
+/// them). Unlike `lingo ground`, a reference phrase is not refused below the label similarity
+/// threshold: the pipeline's own rules take it, as the gold-parse grounder's do, so the two
+/// differ by the parse alone. What `lingo bench eval --from-text` runs.
 pub struct LingoText {
     lingo: Lingo,
     parser: Box<dyn Parser + Sync>,
-    skills: SkillSet,
 }
 
 impl LingoText {
     /// The grounder `lingo` (its model, grid and rules) reading text with `parser`.
     pub fn new(lingo: Lingo, parser: Box<dyn Parser + Sync>) -> Self {
-        LingoText { lingo, parser, skills: SkillSet::default() }
+        LingoText { lingo, parser }
     }
 }
 
@@ -118,17 +122,23 @@ impl Grounder for LingoText {
     }
 
     fn ground_moved(&self, ep: &Episode) -> Result<(Point, Option<u32>), GroundError> {
-        let boxed = |e: String| GroundError::Pipeline(e.into());
-        let parse = self.parser.parse(&ep.instruction).map_err(|e| boxed(e.to_string()))?;
-        let g = crate::ground::ground(
-            &self.lingo.pipeline,
-            &ep.scene,
-            parse,
-            &self.skills,
-            &self.lingo.options,
-        )
-        .map_err(|e| boxed(e.to_string()))?;
-        Ok((g.grounding.goal.point, g.source.map(|s| s.id)))
+        let parse =
+            self.parser.parse(&ep.instruction).map_err(|e| GroundError::Pipeline(Box::new(e)))?;
+        let objects = crate::ground::object_inputs(&ep.scene);
+        let scene = SceneInput { workspace: ep.scene.workspace_box()?, objects: &objects };
+        let pipe = |e: PipelineError| GroundError::Pipeline(Box::new(e));
+        let labels = self.lingo.pipeline.labels(&scene).map_err(pipe)?;
+        let min = self.lingo.options.min_similarity;
+        let source = crate::ground::source_match(&self.lingo.pipeline, &labels, &parse, min)
+            .map_err(|e| GroundError::Pipeline(e.to_string().into()))?;
+        let moved = crate::ground::moved_input(&parse, source.as_ref());
+        let placed = self
+            .lingo
+            .pipeline
+            .ground(&scene, &moved, &parse.relation_inputs(), &self.lingo.options)
+            .map_err(|e| GroundError::Pipeline(Box::new(e)))?;
+        let id = placed.moved.map(|i| ep.scene.objects[i].id);
+        Ok((placed.grounding.goal.point, id))
     }
 }
 

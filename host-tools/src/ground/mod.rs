@@ -149,6 +149,36 @@ pub fn object_inputs(scene: &SceneFile) -> Vec<ObjectInput<'_>> {
         .collect()
 }
 
+/// The object `parse` moves, matched to the scene's labels (`None` for the robot): the best
+/// match, the first of equally good ones (identical objects: either may serve), or an error
+/// naming the closest label when none reaches `threshold`.
+pub fn source_match(
+    model: &Pipeline,
+    labels: &Labels,
+    parse: &Parse,
+    threshold: f32,
+) -> Result<Option<ObjectMatch>, GroundError> {
+    if parse.source == ROBOT_SOURCE {
+        return Ok(None);
+    }
+    let q = model.embed(&parse.source, || "the object to move".into())?;
+    let m = labels
+        .resolve_vector(&q, &parse.source, Role::Source, None, threshold)
+        .map_err(GroundError::bad)?;
+    Ok(Some(m))
+}
+
+/// The moved object as the pipeline takes it: by the id `source` matched, or by its phrase
+/// when the parse picks it among same-named objects (the pipeline's rule 2 chooses then).
+pub fn moved_input<'a>(parse: &'a Parse, source: Option<&ObjectMatch>) -> Moved<'a> {
+    let object = match (source, parse.source_pick.is_some()) {
+        (Some(_), true) => Some(ObjectRef::Label(&parse.source)),
+        (Some(s), false) => Some(ObjectRef::Id(s.id)),
+        (None, _) => None,
+    };
+    Moved { object, footprint: None, pick: parse.source_pick_input() }
+}
+
 /// Grounds a parsed instruction in `scene` with `model`: the source and every reference
 /// phrase are matched to the scene's labels (a phrase that matches nothing is bad input), then
 /// lingo-runtime's pipeline applies every placement rule.
@@ -169,16 +199,7 @@ pub fn ground(
     let input = SceneInput { workspace: scene.workspace_box().map_err(bad)?, objects: &objects };
     let labels: Labels = model.labels(&input)?;
     let t = options.min_similarity;
-    let source = if parse.source == ROBOT_SOURCE {
-        None
-    } else {
-        let q = model.embed(&parse.source, || "the object to move".into())?;
-        Some(
-            labels
-                .resolve_vector(&q, &parse.source, Role::Source, None, t)
-                .map_err(GroundError::bad)?,
-        )
-    };
+    let source = source_match(model, &labels, &parse, t)?;
     let exclude = source.as_ref().map(|s| s.index);
     let relations = parse.relation_inputs();
     let mut references = Vec::with_capacity(relations.len());
@@ -190,13 +211,7 @@ pub fn ground(
                 .map_err(GroundError::bad)?,
         );
     }
-    // A pick chooses the moved object among those of its name inside the pipeline (rule 2).
-    let object = match (&source, parse.source_pick_input()) {
-        (Some(_), Some(_)) => Some(ObjectRef::Label(&parse.source)),
-        (Some(s), None) => Some(ObjectRef::Id(s.id)),
-        (None, _) => None,
-    };
-    let moved = Moved { object, footprint: None, pick: parse.source_pick_input() };
+    let moved = moved_input(&parse, source.as_ref());
     let placed = model.ground(&input, &moved, &relations, options)?;
     let source = source.map(|s| chosen(s, placed.moved, scene));
     // A picked reference names the object the pick kept and the step attended.

@@ -84,6 +84,15 @@ pub struct TaskResult {
     pub paper: PaperRow,
 }
 
+/// Whether moving object `id` carries out the episode: its target, or an object with the
+/// target's label when the instruction does not pick among them (the paper's rule: identical
+/// objects cannot be told apart, so either may serve).
+fn may_move(ep: &Episode, id: u32) -> bool {
+    let label = |i: u32| ep.scene.object(i).map(|o| o.label.as_str());
+    id == ep.target
+        || ep.target_pick.is_none() && label(id).is_some() && label(id) == label(ep.target)
+}
+
 /// Grounds and scores every episode (in parallel), ticking `progress` once per episode.
 pub fn evaluate(
     task: Task,
@@ -99,8 +108,9 @@ pub fn evaluate(
         .par_iter()
         .map(|ep| {
             let r = match grounder.ground_moved(ep) {
-                // Another object moved: every check fails.
-                Ok((_, Some(id))) if id != ep.target => (
+                // Another object moved: every check fails (an identical one, of the target's
+                // label, may serve when the instruction does not pick among them).
+                Ok((_, Some(id))) if !may_move(ep, id) => (
                     (ep.depth(), 0.0, false, false),
                     ep.checks.iter().map(|c| (c.predicate, false)).collect(),
                 ),
