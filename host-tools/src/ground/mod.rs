@@ -168,6 +168,27 @@ pub fn source_match(
     Ok(Some(m))
 }
 
+/// Each step's summary: its relation and the object it attended.
+fn step_infos(
+    relations: &[Relation],
+    steps: &[lingo_runtime::pipeline::PlacedStep],
+    scene: &SceneFile,
+) -> Vec<StepInfo> {
+    relations
+        .iter()
+        .zip(steps)
+        .map(|(r, s)| {
+            let o = &scene.objects[s.attended];
+            StepInfo {
+                reference: r.reference.clone(),
+                predicate: r.predicate,
+                attended: Attended { id: o.id, label: o.label.clone(), weight: s.attended_weight },
+                elapsed_ms: ms(s.elapsed),
+            }
+        })
+        .collect()
+}
+
 /// The moved object as the pipeline takes it: by the id `source` matched, or by its phrase
 /// when the parse picks it among same-named objects (the pipeline's rule 2 chooses then).
 pub fn moved_input<'a>(parse: &'a Parse, source: Option<&ObjectMatch>) -> Moved<'a> {
@@ -232,19 +253,7 @@ pub fn ground(
         })
         .collect();
     drop(relations);
-    let steps = expanded
-        .iter()
-        .zip(&placed.steps)
-        .map(|(r, s)| {
-            let o = &scene.objects[s.attended];
-            StepInfo {
-                reference: r.reference.clone(),
-                predicate: r.predicate,
-                attended: Attended { id: o.id, label: o.label.clone(), weight: s.attended_weight },
-                elapsed_ms: ms(s.elapsed),
-            }
-        })
-        .collect();
+    let steps = step_infos(&expanded, &placed.steps, scene);
     let grounding = placed.grounding;
     let timings = Timings {
         encode: ms(placed.encode_time),

@@ -84,6 +84,35 @@ pub struct TaskResult {
     pub paper: PaperRow,
 }
 
+/// Per episode: (depth, score, success, refused).
+type Scored = (usize, f64, bool, bool);
+/// Per episode: each check's predicate and whether it was met.
+type Checks = Vec<(Predicate, bool)>;
+
+/// One episode grounded and scored.
+fn score_one(ep: &Episode, grounder: &dyn Grounder) -> (Scored, Checks) {
+    let failed = |refused| {
+        (
+            (ep.depth(), 0.0, false, refused),
+            ep.checks.iter().map(|c| (c.predicate, false)).collect(),
+        )
+    };
+    match grounder.ground_moved(ep) {
+        // Another object moved: every check fails (an identical one, of the target's label,
+        // may serve when the instruction does not pick among them).
+        Ok((_, Some(id))) if !may_move(ep, id) => failed(false),
+        Ok((p, _)) => {
+            let s = score_placement(ep, p);
+            let met = ep.checks.iter().zip(&s.per_check);
+            (
+                (ep.depth(), f64::from(s.score), s.success, false),
+                met.map(|(c, v)| (c.predicate, check_met(*v))).collect(),
+            )
+        }
+        Err(_) => failed(true),
+    }
+}
+
 /// Whether moving object `id` carries out the episode: its target, or an object with the
 /// target's label when the instruction does not pick among them (the paper's rule: identical
 /// objects cannot be told apart, so either may serve).
@@ -100,33 +129,10 @@ pub fn evaluate(
     grounder: &dyn Grounder,
     progress: &ProgressBar,
 ) -> TaskResult {
-    // Per episode: (depth, score, success, refused), and each check's predicate and whether it
-    // was met.
-    type Scored = (usize, f64, bool, bool);
-    type Checks = Vec<(Predicate, bool)>;
     let (scored, checks): (Vec<Scored>, Vec<Checks>) = episodes
         .par_iter()
         .map(|ep| {
-            let r = match grounder.ground_moved(ep) {
-                // Another object moved: every check fails (an identical one, of the target's
-                // label, may serve when the instruction does not pick among them).
-                Ok((_, Some(id))) if !may_move(ep, id) => (
-                    (ep.depth(), 0.0, false, false),
-                    ep.checks.iter().map(|c| (c.predicate, false)).collect(),
-                ),
-                Ok((p, _)) => {
-                    let s = score_placement(ep, p);
-                    let met = ep.checks.iter().zip(&s.per_check);
-                    (
-                        (ep.depth(), f64::from(s.score), s.success, false),
-                        met.map(|(c, v)| (c.predicate, check_met(*v))).collect(),
-                    )
-                }
-                Err(_) => (
-                    (ep.depth(), 0.0, false, true),
-                    ep.checks.iter().map(|c| (c.predicate, false)).collect(),
-                ),
-            };
+            let r = score_one(ep, grounder);
             progress.inc(1);
             r
         })

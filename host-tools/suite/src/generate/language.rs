@@ -387,33 +387,7 @@ fn pick(
     }
     let z = &d.labels[other];
     match rng.int(0, 2) {
-        0 => {
-            let from = *rng.choose(&[Side::Left, Side::Right, Side::Front, Side::Back])?;
-            let (ka, kb) = (from.toward(c(t[0])), from.toward(c(t[1])));
-            if (ka - kb).abs() < 0.08 {
-                return None;
-            }
-            let first = if ka > kb { t[0] } else { t[1] };
-            let second = if first == t[0] { t[1] } else { t[0] };
-            let most = match from {
-                Side::Left => "leftmost",
-                Side::Right => "rightmost",
-                Side::Front => "frontmost",
-                Side::Back => "backmost",
-            };
-            Some(match rng.int(0, 2) {
-                0 => (Pick::Order { from, n: 1 }, format!("{most} {label}"), first),
-                1 => (
-                    Pick::Order { from, n: 2 },
-                    format!("second {label} from the {}", from.name()),
-                    second,
-                ),
-                _ if matches!(from, Side::Left | Side::Right) => {
-                    (Pick::Order { from, n: 1 }, format!("{label} on the {}", from.name()), first)
-                }
-                _ => (Pick::Order { from, n: 1 }, format!("{most} {label}"), first),
-            })
-        }
+        0 => order_pick(rng, d, label, t),
         1 => {
             let dist = |i: usize| {
                 let v = c(i) - c(other);
@@ -446,6 +420,40 @@ fn pick(
             Some((Pick::Relation { predicate: rel, reference: z.clone() }, words, chosen))
         }
     }
+}
+
+/// An order pick ("the leftmost {L}", "the second {L} from the right", "the {L} on the
+/// left") when the twins are 8 cm apart or more towards the side drawn.
+fn order_pick(
+    rng: &mut Rng,
+    d: &Draft,
+    label: &str,
+    t: [usize; 2],
+) -> Option<(Pick, String, usize)> {
+    let c = |i: usize| d.boxes[i].center();
+    let from = *rng.choose(&[Side::Left, Side::Right, Side::Front, Side::Back])?;
+    let (ka, kb) = (from.toward(c(t[0])), from.toward(c(t[1])));
+    if (ka - kb).abs() < 0.08 {
+        return None;
+    }
+    let first = if ka > kb { t[0] } else { t[1] };
+    let second = if first == t[0] { t[1] } else { t[0] };
+    let most = match from {
+        Side::Left => "leftmost",
+        Side::Right => "rightmost",
+        Side::Front => "frontmost",
+        Side::Back => "backmost",
+    };
+    Some(match rng.int(0, 2) {
+        0 => (Pick::Order { from, n: 1 }, format!("{most} {label}"), first),
+        1 => {
+            (Pick::Order { from, n: 2 }, format!("second {label} from the {}", from.name()), second)
+        }
+        _ if matches!(from, Side::Left | Side::Right) => {
+            (Pick::Order { from, n: 1 }, format!("{label} on the {}", from.name()), first)
+        }
+        _ => (Pick::Order { from, n: 1 }, format!("{most} {label}"), first),
+    })
 }
 
 /// Two objects of one name, one picked by order, side, nearness, size or a relation; the picked
