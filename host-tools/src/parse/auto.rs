@@ -40,11 +40,15 @@ impl AutoParser {
         self.llm.is_some()
     }
 
-    /// The parse and the name of the parser that made it ("rules" or "llm"). When both fail,
-    /// the error carries both reasons.
+    /// The parse and the name of the parser that made it ("rules" or "llm"). The LLM is asked
+    /// only when the rules could not read the instruction, not when they read it and found it
+    /// wrong ([`ParseError::is_read_but_invalid`]: a self-reference, a bad distance, ...). When
+    /// both fail, the error carries both reasons.
     pub fn parse_with(&self, instruction: &str) -> Result<(Parse, &'static str), ParseError> {
         let refused = match RulesParser.parse(instruction) {
             Ok(p) => return Ok((p, "rules")),
+            // Read, and wrong: no other parser would make it right.
+            Err(e) if e.is_read_but_invalid() => return Err(e),
             Err(e) => e,
         };
         let Some(llm) = &self.llm else { return Err(refused) };
@@ -83,6 +87,22 @@ mod tests {
             auto.parse_with("put the cup under the plate").unwrap_err(),
             RulesParser.parse("put the cup under the plate").unwrap_err()
         );
+    }
+
+    #[test]
+    fn an_instruction_read_and_found_wrong_is_not_asked_again() {
+        // The URL is never contacted: a self-reference is the rules parser's last word.
+        let get = |k: &str| match k {
+            ENV_BASE_URL => Some("http://127.0.0.1:9".to_string()),
+            super::super::llm::ENV_MODEL => Some("m".to_string()),
+            _ => None,
+        };
+        let auto = AutoParser::from_lookup(get).unwrap();
+        assert!(auto.has_llm());
+        let e = auto.parse_with("put the red apple left of the red apple").unwrap_err();
+        assert!(matches!(e, ParseError::SelfReference { .. }), "{e}");
+        let e = auto.parse_with("put the lid -5 cm left of the pot").unwrap_err();
+        assert!(matches!(e, ParseError::BadDistance { .. }), "{e}");
     }
 
     #[test]

@@ -315,6 +315,24 @@ impl fmt::Display for ParseError {
     }
 }
 
+impl ParseError {
+    /// Whether the instruction was read and found wrong (a self-reference, two objects to move,
+    /// a distance that is not a length or has no side, "between" without two references, a
+    /// number inside a name, a pronoun with nothing to name), rather than not read at all.
+    pub fn is_read_but_invalid(&self) -> bool {
+        matches!(
+            self,
+            ParseError::SelfReference { .. }
+                | ParseError::TwoSources { .. }
+                | ParseError::BadDistance { .. }
+                | ParseError::DistanceWithout { .. }
+                | ParseError::Between { .. }
+                | ParseError::NumberInName { .. }
+                | ParseError::DanglingPronoun { .. }
+        )
+    }
+}
+
 impl std::error::Error for ParseError {}
 
 /// An instruction parser (the offline rules, or an LLM).
