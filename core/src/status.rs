@@ -95,6 +95,17 @@ pub enum Status {
     TrailingBytes,
     /// The reply did not fit the caller's buffer.
     BufferTooSmall,
+    /// A serial frame's CRC does not match its bytes: bytes were changed, lost or glued on the
+    /// way (serial link reports only).
+    FrameCrc,
+    /// A serial frame is not a COBS encoding, or too short to hold its CRC (serial link reports
+    /// only).
+    FrameEncoding,
+    /// A serial frame ran past the largest frame before its delimiter (serial link reports
+    /// only).
+    FrameTooLong,
+    /// The serial device (re)started; a request in flight was lost (its boot report).
+    DeviceReset,
     /// The daemon has received no scene yet.
     NoScene,
     /// The latest scene is older than the staleness limit or the request's minimum sequence.
@@ -121,6 +132,11 @@ pub enum Status {
     AmbiguousSourceLabel,
     /// A bridge could not carry the request to the daemon's host and back.
     BridgeFailed,
+    /// The serial device's link could not be opened, or it broke (lingo-runtime's driver).
+    DeviceUnreachable,
+    /// The serial device gave no valid reply to a request within its timeout, every retry
+    /// included (lingo-runtime's driver).
+    DeviceTimeout,
     /// A pointer that must not be NULL is NULL (C ABI).
     NullPointer,
     /// A pointer is not aligned for its type (C ABI).
@@ -161,9 +177,15 @@ const fn row(
 
 use Class::{BadInput, Failure, Misuse};
 
-/// The table, one row per [`Status`] in variant order. The C ABI's codes 1..=47 are the wire
-/// format's bytes (a C caller reads one table); 64 and up are misuse of the C call itself.
-pub const TABLE: [Row; 33] = [
+/// The wire bytes of the serial link's reports, `48..64` (half-open): a reply's error codes are
+/// below them.
+pub const SERIAL_WIRE_BYTES: (u8, u8) = (48, 64);
+
+/// The table, one row per [`Status`] in variant order. Wire bytes 1..=47 are a `GoalReply`'s
+/// error codes, 48..=63 the serial link's reports (`wire::serial`). The C ABI's codes 1..=47 are
+/// the wire format's bytes (a C caller reads one table); 64 and up are misuse of the C call
+/// itself.
+pub const TABLE: [Row; 39] = [
     row(Status::Ok, "ok", Class::Success, None, Some(0), Some(0)),
     row(Status::NoSteps, "no-steps", BadInput, Some(1), None, Some(1)),
     row(Status::EmptyStep, "empty-step", BadInput, Some(2), None, Some(2)),
@@ -180,6 +202,10 @@ pub const TABLE: [Row; 33] = [
     row(Status::VersionMismatch, "version-mismatch", BadInput, Some(34), None, Some(34)),
     row(Status::TrailingBytes, "trailing-bytes", BadInput, Some(35), None, Some(35)),
     row(Status::BufferTooSmall, "buffer-too-small", BadInput, Some(36), None, Some(36)),
+    row(Status::FrameCrc, "frame-crc", Failure, Some(48), None, None),
+    row(Status::FrameEncoding, "frame-encoding", Failure, Some(49), None, None),
+    row(Status::FrameTooLong, "frame-too-long", BadInput, Some(50), None, None),
+    row(Status::DeviceReset, "device-reset", Failure, Some(51), None, None),
     row(Status::NoScene, "no-scene", Failure, None, Some(1), None),
     row(Status::StaleScene, "stale-scene", Failure, None, Some(2), None),
     row(Status::InvalidScene, "invalid-scene", BadInput, None, Some(3), None),
@@ -193,6 +219,8 @@ pub const TABLE: [Row; 33] = [
     row(Status::UnknownSourceLabel, "unknown-source-label", BadInput, None, Some(11), None),
     row(Status::AmbiguousSourceLabel, "ambiguous-source-label", BadInput, None, Some(12), None),
     row(Status::BridgeFailed, "bridge-failed", Failure, None, Some(13), None),
+    row(Status::DeviceUnreachable, "device-unreachable", Failure, None, None, None),
+    row(Status::DeviceTimeout, "device-timeout", Failure, None, None, None),
     row(Status::NullPointer, "null-pointer", Misuse, None, None, Some(64)),
     row(Status::Misaligned, "misaligned", Misuse, None, None, Some(65)),
     row(Status::BadLength, "bad-length", Misuse, None, None, Some(66)),
@@ -365,10 +393,13 @@ mod tests {
 
     #[test]
     fn the_c_abi_reads_the_wire_table() {
-        // Codes 1..=47 of the C ABI are the wire bytes with the same meaning.
+        // Codes 1..=47 of the C ABI are the wire bytes with the same meaning; the serial link's
+        // bytes (48..=63) are not the C ABI's, which reads no frames.
         for r in &TABLE {
             if let Some(b) = r.wire {
-                assert_eq!(r.c, Some(i32::from(b)), "{:?}", r.status);
+                let want = (b < SERIAL_WIRE_BYTES.0).then_some(i32::from(b));
+                assert_eq!(r.c, want, "{:?}", r.status);
+                assert!(b < SERIAL_WIRE_BYTES.1, "{:?}: wire bytes stop at 63", r.status);
             }
             if let Some(c) = r.c
                 && (1..=47).contains(&c)

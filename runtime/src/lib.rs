@@ -15,7 +15,9 @@
 //!
 //! Features: `estimator` (tract: everything above [`ipc`]), `ipc` (iceoryx2 and lingo-core
 //! only: a perception or planner process builds with `default-features = false, features =
-//! ["ipc"]` and compiles no tract), `daemon` (the binary's command line and config file).
+//! ["ipc"]` and compiles no tract), `daemon` (the binary's command line and config file),
+//! `serial` ([`serial`]: the driver of a goal-search device over a serial link, with neither
+//! tract nor iceoryx2).
 
 #[cfg(feature = "estimator")]
 mod contract;
@@ -36,6 +38,8 @@ pub mod cli;
 pub mod daemon;
 #[cfg(feature = "ipc")]
 pub mod ipc;
+#[cfg(feature = "serial")]
+pub mod serial;
 
 #[cfg(feature = "estimator")]
 pub use contract::{

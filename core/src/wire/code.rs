@@ -162,8 +162,10 @@ mod tests {
 
     #[test]
     fn all_is_every_wire_row_of_the_status_table() {
+        // The serial link's bytes (48..=63) are its reports', not a reply's.
+        let serial = crate::status::SERIAL_WIRE_BYTES.0;
         let rows: heapless::Vec<u8, 64> =
-            crate::status::TABLE.iter().filter_map(|r| r.wire).collect();
+            crate::status::TABLE.iter().filter_map(|r| r.wire).filter(|&b| b < serial).collect();
         let all: heapless::Vec<u8, 64> = ErrorCode::ALL.iter().map(|c| c.as_u8()).collect();
         assert_eq!(rows, all);
         for c in ErrorCode::ALL {

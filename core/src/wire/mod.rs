@@ -36,6 +36,8 @@
 
 mod code;
 mod raw;
+#[cfg(feature = "serial")]
+pub mod serial;
 mod stream;
 
 use serde::{Deserialize, Serialize};
@@ -411,9 +413,16 @@ fn decode_then<R>(
 
 /// The request id of a message of this version whose id field is intact, else 0.
 fn peek_request_id(bytes: &[u8]) -> u32 {
+    request_id_of(bytes).unwrap_or(0)
+}
+
+/// The request id of a message of this version whose version byte and id field are intact,
+/// whatever follows: the id that [`serve`] puts into its reply (which has id 0 where this is
+/// `None`).
+pub fn request_id_of(bytes: &[u8]) -> Option<u32> {
     match strip_version(bytes).map(postcard::take_from_bytes::<u32>) {
-        Ok(Ok((id, _))) => id,
-        _ => 0,
+        Ok(Ok((id, _))) => Some(id),
+        _ => None,
     }
 }
 

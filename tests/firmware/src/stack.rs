@@ -17,17 +17,25 @@ unsafe extern "C" {
     static mut _stack_end: u32;
 }
 
-fn bounds() -> (u32, u32) {
+/// The stack region, or its top `window` bytes when it is larger.
+fn bounds(window: u32) -> (u32, u32) {
     // Only the addresses of the linker symbols are used, never their contents.
     let top = core::ptr::addr_of_mut!(_stack_start) as u32;
     let bottom = core::ptr::addr_of_mut!(_stack_end) as u32;
-    (bottom, top)
+    (bottom.max(top.saturating_sub(window)), top)
 }
 
 /// Paints `[_stack_end, sp - MARGIN)`; returns the size of the whole stack region in bytes.
 #[inline(always)]
 pub(crate) fn paint() -> u32 {
-    let (bottom, top) = bounds();
+    paint_window(u32::MAX)
+}
+
+/// [`paint`] over the top `window` bytes of the stack region only: for an image that checks
+/// its high-water mark often ([`high_water_window`] scans no more than the window).
+#[inline(always)]
+pub(crate) fn paint_window(window: u32) -> u32 {
+    let (bottom, top) = bounds(window);
     let sp = cortex_m::register::msp::read();
     let mut p = bottom;
     while p + 4 <= sp - MARGIN {
@@ -41,7 +49,12 @@ pub(crate) fn paint() -> u32 {
 
 /// Bytes of stack used so far: from the top of RAM to the deepest word that lost the paint.
 pub(crate) fn high_water() -> u32 {
-    let (bottom, top) = bounds();
+    high_water_window(u32::MAX)
+}
+
+/// [`high_water`] after [`paint_window`] with the same `window`.
+pub(crate) fn high_water_window(window: u32) -> u32 {
+    let (bottom, top) = bounds(window);
     let mut p = bottom;
     // SAFETY: reads of aligned words in RAM between the end of .bss and the top of the stack.
     while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PATTERN {
@@ -53,5 +66,5 @@ pub(crate) fn high_water() -> u32 {
 /// Bytes of stack in use right now (from the top of RAM to the stack pointer).
 #[inline(always)]
 pub(crate) fn depth() -> u32 {
-    bounds().1 - cortex_m::register::msp::read()
+    bounds(u32::MAX).1 - cortex_m::register::msp::read()
 }

@@ -1,0 +1,128 @@
+//! The serving image: lingo-core on a Cortex-M4F (QEMU mps2-an386) answering goal requests
+//! that arrive over UART0 in the serial link's frames (docs/contracts/wire-format.md, "The
+//! serial link"), with no heap: the frame being received and the frame being sent are static
+//! buffers, everything else is on the stack.
+//!
+//! At boot it sends a delimiter and its boot report (status `device-reset`), then serves each
+//! frame as it is completed: `wire::serial::Link::serve` answers a request with
+//! `wire::serve`'s reply, a report request with the counters, and a frame it cannot read with
+//! a report of why. Its log goes to the host over semihosting, one line an event (run.sh
+//! parses it): `LINGO-SERIAL 1` at boot; `LINK status frames served crc encoding too-long`
+//! for each frame it could not read; `REPORT frames served crc encoding too-long stack`
+//! for each report request, with the stack high-water mark in bytes since boot; a panic or
+//! a HardFault prints `PANIC`/`HARDFAULT` and ends the run.
+
+#![no_std]
+#![no_main]
+
+#[path = "../out.rs"]
+mod out;
+#[allow(dead_code)]
+#[path = "../stack.rs"]
+mod stack;
+mod uart;
+
+use cortex_m_rt::{ExceptionFrame, entry, exception};
+use lingo_core::wire::serial::{Counters, Link, MAX_REPLY_FRAME_BYTES, MAX_REQUEST_FRAME_BYTES};
+use lingo_core::wire::serial::{Received, Receiver};
+use out::Line;
+use uart::Uart;
+
+/// The frame being received. Static (RAM, not stack): a full request frame is 7.8 KB.
+static mut RX: [u8; MAX_REQUEST_FRAME_BYTES] = [0; MAX_REQUEST_FRAME_BYTES];
+/// The frame being sent.
+static mut TX: [u8; MAX_REPLY_FRAME_BYTES] = [0; MAX_REPLY_FRAME_BYTES];
+
+/// The stack window painted at boot and scanned for the high-water mark: four times the
+/// serving budget, so that an overrun shows as a figure rather than going unseen.
+const STACK_WINDOW: u32 = 64 * 1024;
+
+#[entry]
+fn main() -> ! {
+    stack::paint_window(STACK_WINDOW);
+    // SAFETY: `main` runs once and these are its only references to the buffers; no interrupt
+    // handler touches them.
+    let (rx, tx) = unsafe { (&mut *core::ptr::addr_of_mut!(RX), &mut *core::ptr::addr_of_mut!(TX)) };
+    let mut uart = Uart::init();
+    Line::new("LINGO-SERIAL 1").send();
+    let mut link = Link::new();
+    // A delimiter first: it ends whatever partial frame the host was reading when the device
+    // reset.
+    uart.write_all(&[0]);
+    if let Ok(boot) = link.boot_report(tx) {
+        uart.write_all(boot);
+    }
+    let mut receiver = Receiver::new(rx);
+    loop {
+        let byte = uart.read_byte();
+        if let Some(got) = receiver.push(byte) {
+            let before = link.counters();
+            let too_long = got == Received::TooLong;
+            match serve(&mut link, got, tx) {
+                Some(n) => uart.write_all(&tx[..n]),
+                None => Line::new("PANIC reply-too-large").send(),
+            }
+            log(&before, &link.counters(), too_long);
+        }
+    }
+}
+
+/// One frame served into `tx`; the reply's length. Out of line, so that its frames are the
+/// ones the stack figure measures.
+#[inline(never)]
+fn serve(link: &mut Link, got: Received<'_>, tx: &mut [u8]) -> Option<usize> {
+    link.serve(got, tx).ok().map(|f| f.len())
+}
+
+/// Logs a frame that could not be read, or the answer to a report request.
+fn log(before: &Counters, after: &Counters, too_long: bool) {
+    let errors = |c: &Counters| c.crc + c.encoding + c.too_long;
+    let status = if too_long {
+        " frame-too-long"
+    } else if after.crc != before.crc {
+        " frame-crc"
+    } else if after.encoding != before.encoding {
+        " frame-encoding"
+    } else if after.served == before.served && errors(after) == errors(before) {
+        // Neither served nor refused: a report request.
+        let mut l = Line::new("REPORT");
+        counters(&mut l, after).dec(u64::from(stack::high_water_window(STACK_WINDOW))).send();
+        return;
+    } else {
+        return;
+    };
+    let mut l = Line::new("LINK");
+    l.text(status);
+    counters(&mut l, after).send();
+}
+
+/// Appends the counters to a log line.
+fn counters<'l>(l: &'l mut Line, c: &Counters) -> &'l mut Line {
+    l.dec(u64::from(c.frames))
+        .dec(u64::from(c.served))
+        .dec(u64::from(c.crc))
+        .dec(u64::from(c.encoding))
+        .dec(u64::from(c.too_long))
+}
+
+/// Every device interrupt: USART1's is the only one this image unmasks.
+#[exception]
+unsafe fn DefaultHandler(_irqn: i16) {
+    uart::on_interrupt();
+}
+
+#[exception]
+unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+    Line::new("HARDFAULT pc").bits(frame.pc()).send();
+    out::exit(false)
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    let mut l = Line::new("PANIC");
+    if let Some(loc) = info.location() {
+        l.text(" ").text(loc.file()).dec(loc.line() as u64);
+    }
+    l.send();
+    out::exit(false)
+}
