@@ -50,6 +50,9 @@ LINGO=target/debug/lingo bash scripts/check-model.sh
 echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
 bash tests/firmware/run.sh
 
+echo "== the serial firmware under QEMU against lingo-runtime's driver (fault cases, 10,000 frames)"
+bash tests/firmware-serial/run.sh
+
 echo "== the C firmware under QEMU (lingo-core-ffi from C, replies bit-identical to the host's and the Rust image's)"
 bash tests/firmware-c/run.sh
 

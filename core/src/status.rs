@@ -95,17 +95,6 @@ pub enum Status {
     TrailingBytes,
     /// The reply did not fit the caller's buffer.
     BufferTooSmall,
-    /// A serial frame's CRC does not match its bytes: bytes were changed, lost or glued on the
-    /// way (serial link reports only).
-    FrameCrc,
-    /// A serial frame is not a COBS encoding, or too short to hold its CRC (serial link reports
-    /// only).
-    FrameEncoding,
-    /// A serial frame ran past the largest frame before its delimiter (serial link reports
-    /// only).
-    FrameTooLong,
-    /// The serial device (re)started; a request in flight was lost (its boot report).
-    DeviceReset,
     /// The daemon has received no scene yet.
     NoScene,
     /// The latest scene is older than the staleness limit or the request's minimum sequence.
@@ -132,11 +121,6 @@ pub enum Status {
     AmbiguousSourceLabel,
     /// A bridge could not carry the request to the daemon's host and back.
     BridgeFailed,
-    /// The serial device's link could not be opened, or it broke (lingo-runtime's driver).
-    DeviceUnreachable,
-    /// The serial device gave no valid reply to a request within its timeout, every retry
-    /// included (lingo-runtime's driver).
-    DeviceTimeout,
     /// A pointer that must not be NULL is NULL (C ABI).
     NullPointer,
     /// A pointer is not aligned for its type (C ABI).
@@ -145,6 +129,23 @@ pub enum Status {
     BadLength,
     /// A failure the code cannot name.
     Internal,
+    // Appended (issue 38): the serial link's reports, then its host driver's errors.
+    /// A serial frame's CRC does not match its bytes: bytes were changed, lost or glued on the
+    /// way (serial link reports only).
+    FrameCrc,
+    /// A serial frame is not a COBS encoding, or too short to hold its CRC (serial link reports
+    /// only).
+    FrameEncoding,
+    /// A serial frame ran past the largest frame before its delimiter (serial link reports
+    /// only).
+    FrameTooLong,
+    /// The serial device (re)started; a request in flight was lost (its boot report).
+    DeviceReset,
+    /// The serial device's link could not be opened, or it broke (lingo-runtime's driver).
+    DeviceUnreachable,
+    /// The serial device gave no valid reply to a request within its timeout, every retry
+    /// included (lingo-runtime's driver).
+    DeviceTimeout,
 }
 
 /// One row of the table.
@@ -202,10 +203,6 @@ pub const TABLE: [Row; 39] = [
     row(Status::VersionMismatch, "version-mismatch", BadInput, Some(34), None, Some(34)),
     row(Status::TrailingBytes, "trailing-bytes", BadInput, Some(35), None, Some(35)),
     row(Status::BufferTooSmall, "buffer-too-small", BadInput, Some(36), None, Some(36)),
-    row(Status::FrameCrc, "frame-crc", Failure, Some(48), None, None),
-    row(Status::FrameEncoding, "frame-encoding", Failure, Some(49), None, None),
-    row(Status::FrameTooLong, "frame-too-long", BadInput, Some(50), None, None),
-    row(Status::DeviceReset, "device-reset", Failure, Some(51), None, None),
     row(Status::NoScene, "no-scene", Failure, None, Some(1), None),
     row(Status::StaleScene, "stale-scene", Failure, None, Some(2), None),
     row(Status::InvalidScene, "invalid-scene", BadInput, None, Some(3), None),
@@ -219,12 +216,16 @@ pub const TABLE: [Row; 39] = [
     row(Status::UnknownSourceLabel, "unknown-source-label", BadInput, None, Some(11), None),
     row(Status::AmbiguousSourceLabel, "ambiguous-source-label", BadInput, None, Some(12), None),
     row(Status::BridgeFailed, "bridge-failed", Failure, None, Some(13), None),
-    row(Status::DeviceUnreachable, "device-unreachable", Failure, None, None, None),
-    row(Status::DeviceTimeout, "device-timeout", Failure, None, None, None),
     row(Status::NullPointer, "null-pointer", Misuse, None, None, Some(64)),
     row(Status::Misaligned, "misaligned", Misuse, None, None, Some(65)),
     row(Status::BadLength, "bad-length", Misuse, None, None, Some(66)),
     row(Status::Internal, "internal", Class::Internal, None, None, Some(127)),
+    row(Status::FrameCrc, "frame-crc", Failure, Some(48), None, None),
+    row(Status::FrameEncoding, "frame-encoding", Failure, Some(49), None, None),
+    row(Status::FrameTooLong, "frame-too-long", BadInput, Some(50), None, None),
+    row(Status::DeviceReset, "device-reset", Failure, Some(51), None, None),
+    row(Status::DeviceUnreachable, "device-unreachable", Failure, None, None, None),
+    row(Status::DeviceTimeout, "device-timeout", Failure, None, None, None),
 ];
 
 // The table's invariants, checked when lingo-core compiles: rows in variant order, and no

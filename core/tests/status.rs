@@ -48,3 +48,23 @@ fn status_codes_doc_is_the_table() {
         "docs/contracts/status-codes.md does not show the status table as it is; the table is:\n{table}"
     );
 }
+
+#[test]
+fn the_serial_rows_are_appended_with_their_numbers() {
+    // Issue 38 appended these rows after `internal`; the numbers of every earlier row are
+    // unchanged (the page test above pins them all).
+    let tail: Vec<(&str, Option<u8>)> =
+        TABLE[TABLE.len() - 6..].iter().map(|r| (r.name, r.wire)).collect();
+    assert_eq!(
+        tail,
+        [
+            ("frame-crc", Some(48)),
+            ("frame-encoding", Some(49)),
+            ("frame-too-long", Some(50)),
+            ("device-reset", Some(51)),
+            ("device-unreachable", None),
+            ("device-timeout", None),
+        ]
+    );
+    assert_eq!(TABLE[TABLE.len() - 7].name, "internal");
+}

@@ -365,7 +365,15 @@ impl From<WireError> for Refused {
 /// the kernels in this frame (`stream::decode`), which the goal search reads by reference.
 #[inline(never)]
 fn decode_and_respond(bytes: &[u8]) -> Result<GoalReply, Refused> {
-    decode_then(bytes, |prepared, head, options| {
+    decode_and_respond_in(bytes, &mut Prepared::new())
+}
+
+/// [`decode_and_respond`] with the kernels decoded into `prepared`, which the caller owns (a
+/// device's serial link keeps it out of the stack: `wire::serial::Link`). What `prepared`
+/// held before is dropped; the reply is the same bit for bit.
+#[inline(always)]
+fn decode_and_respond_in(bytes: &[u8], prepared: &mut Prepared) -> Result<GoalReply, Refused> {
+    decode_then_in(bytes, prepared, |prepared, head, options| {
         let result = match goal_search_prepared(prepared, &head.grid, head.mask.as_ref(), options) {
             Ok(found) => Ok(into_answer(found)),
             Err(e) => Err(ErrorCode::from(e)),
@@ -396,9 +404,19 @@ fn decode_then<R>(
     bytes: &[u8],
     answer: impl FnOnce(&Prepared, &stream::Head, &SearchOptions) -> R,
 ) -> Result<R, Refused> {
+    decode_then_in(bytes, &mut Prepared::new(), answer)
+}
+
+/// [`decode_then`] into kernels the caller owns (emptied first).
+#[inline(always)]
+fn decode_then_in<R>(
+    bytes: &[u8],
+    prepared: &mut Prepared,
+    answer: impl FnOnce(&Prepared, &stream::Head, &SearchOptions) -> R,
+) -> Result<R, Refused> {
     let body = strip_version(bytes)?;
-    let mut prepared = Prepared::new();
-    let head = match stream::decode(body, &mut prepared) {
+    prepared.clear();
+    let head = match stream::decode(body, prepared) {
         Ok((head, rest)) => {
             no_trailing(rest)?;
             head
@@ -408,7 +426,7 @@ fn decode_then<R>(
     };
     check_request(head.mask.as_ref(), || prepared.validate(), head.top_k, head.min_separation)?;
     let options = search_options(head.top_k, head.min_separation, head.with_entropy);
-    Ok(answer(&prepared, &head, &options))
+    Ok(answer(prepared, &head, &options))
 }
 
 /// The request id of a message of this version whose id field is intact, else 0.

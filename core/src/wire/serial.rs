@@ -63,8 +63,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     Framed, GoalReply, GoalRequest, MAX_REPLY_BYTES, MAX_REQUEST_BYTES, WIRE_VERSION, WireError,
-    decode_and_respond, decode_reply, refused_reply, ser_error,
+    decode_and_respond_in, decode_reply, refused_reply, ser_error,
 };
+use crate::mixture::Prepared;
 use crate::status::Status;
 
 /// The byte between frames. COBS keeps it out of every frame.
@@ -98,8 +99,7 @@ pub const MAX_REQUEST_FRAME_BYTES: usize = cobs_len(MAX_REQUEST_BYTES + CRC_BYTE
 
 /// The largest frame a device sends, its delimiter included: a reply or a report.
 pub const MAX_REPLY_FRAME_BYTES: usize = cobs_len(
-    if MAX_REPLY_BYTES > MAX_REPORT_BYTES { MAX_REPLY_BYTES } else { MAX_REPORT_BYTES }
-        + CRC_BYTES,
+    if MAX_REPLY_BYTES > MAX_REPORT_BYTES { MAX_REPLY_BYTES } else { MAX_REPORT_BYTES } + CRC_BYTES,
 ) + 1;
 
 /// Why a frame could not be read, or that the device restarted: the link report's status, one
@@ -146,6 +146,15 @@ impl LinkStatus {
         }
     }
 }
+
+impl core::fmt::Display for LinkStatus {
+    /// The status table's name (`frame-crc`, ...).
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        core::fmt::Display::fmt(&self.status(), f)
+    }
+}
+
+impl core::error::Error for LinkStatus {}
 
 /// What a device has received and answered since it started; every report carries them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -210,7 +219,10 @@ impl Serialize for Verbatim<'_> {
 
 /// `value` as one frame in `buf`: postcard's CRC flavor over its bytes inside its COBS flavor,
 /// the delimiter at the end. The used part is returned.
-fn frame<'b, T: Serialize + ?Sized>(value: &T, buf: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
+fn frame<'b, T: Serialize + ?Sized>(
+    value: &T,
+    buf: &'b mut [u8],
+) -> Result<&'b mut [u8], WireError> {
     let cobs = Cobs::try_new(Slice::new(buf)).map_err(ser_error)?;
     postcard::serialize_with_flavor(value, CrcModifier::new(cobs, CRC.digest())).map_err(ser_error)
 }
@@ -366,10 +378,20 @@ impl<'b> Receiver<'b> {
     }
 }
 
-/// A device's side of the link: serves frames and counts what it received.
-#[derive(Clone, Debug, Default)]
+/// A device's side of the link: serves frames and counts what it received. It holds the
+/// kernels of the request being served (about 10 KB), so that a device can keep them out of its
+/// stack by keeping the link in a static (tests/firmware's serving image does).
+#[derive(Clone, Debug)]
 pub struct Link {
     counters: Counters,
+    /// The decoded request's kernels, overwritten by each request.
+    kernels: Prepared,
+}
+
+impl Default for Link {
+    fn default() -> Self {
+        Link::new()
+    }
 }
 
 impl Link {
@@ -377,6 +399,7 @@ impl Link {
     pub const fn new() -> Self {
         Link {
             counters: Counters { frames: 0, served: 0, crc: 0, encoding: 0, too_long: 0 },
+            kernels: Prepared::new(),
         }
     }
 
@@ -405,7 +428,11 @@ impl Link {
     /// request's reply (`wire::serve`'s, bit for bit, framed), a report request's report, or a
     /// report of why the frame could not be read. The frame is decoded in place. The only
     /// error is [`WireError::BufferTooSmall`].
-    pub fn serve<'b>(&mut self, got: Received<'_>, out: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
+    pub fn serve<'b>(
+        &mut self,
+        got: Received<'_>,
+        out: &'b mut [u8],
+    ) -> Result<&'b mut [u8], WireError> {
         self.counters.frames = self.counters.frames.wrapping_add(1);
         let frame = match got {
             Received::TooLong => return self.refuse(LinkStatus::FrameTooLong, out),
@@ -421,13 +448,17 @@ impl Link {
                 _ => self.refuse(LinkStatus::FrameEncoding, out),
             };
         }
-        let reply = serve_payload(payload);
+        let reply = serve_payload(payload, &mut self.kernels);
         self.counters.served = self.counters.served.wrapping_add(1);
         frame_reply(&reply, out)
     }
 
     /// Counts a frame that could not be read and reports why.
-    fn refuse<'b>(&mut self, status: LinkStatus, out: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
+    fn refuse<'b>(
+        &mut self,
+        status: LinkStatus,
+        out: &'b mut [u8],
+    ) -> Result<&'b mut [u8], WireError> {
         let c = &mut self.counters;
         let counter = match status {
             LinkStatus::FrameCrc => &mut c.crc,
@@ -442,8 +473,9 @@ impl Link {
 /// `wire::serve`'s reply to a request's bytes, before encoding. Out of line, so that the
 /// decoding's and the search's frames are gone when the reply is framed.
 #[inline(never)]
-fn serve_payload(request: &[u8]) -> GoalReply {
-    decode_and_respond(request).unwrap_or_else(|refused| refused_reply(request, refused))
+fn serve_payload(request: &[u8], kernels: &mut Prepared) -> GoalReply {
+    decode_and_respond_in(request, kernels)
+        .unwrap_or_else(|refused| refused_reply(request, refused))
 }
 
 #[cfg(test)]

@@ -216,7 +216,10 @@ impl Device {
     }
 
     /// Opens a character device (set to raw mode and its baud rate beforehand) and syncs.
-    pub fn open_path(path: impl AsRef<Path>, options: DeviceOptions) -> Result<Device, DeviceError> {
+    pub fn open_path(
+        path: impl AsRef<Path>,
+        options: DeviceOptions,
+    ) -> Result<Device, DeviceError> {
         Device::start(Link::path(path.as_ref())?, options)
     }
 
@@ -248,6 +251,17 @@ impl Device {
         Ok(device)
     }
 
+    /// The timeout and retries from now on (a caller that knows the next frame is slow to
+    /// arrive, such as one behind a long run of bytes on a slow line, waits longer for it).
+    pub fn set_options(&mut self, options: DeviceOptions) {
+        self.options = options;
+    }
+
+    /// The timeout and retries in use.
+    pub fn options(&self) -> DeviceOptions {
+        self.options
+    }
+
     /// What the driver has seen so far.
     pub fn stats(&self) -> DriverStats {
         self.stats
@@ -276,7 +290,9 @@ impl Device {
             with_entropy: options.entropy,
         };
         match self.serve(&request)?.result {
-            Ok(a) => Ok(GoalSearch { goal: a.goal, alternatives: a.alternatives, entropy: a.entropy }),
+            Ok(a) => {
+                Ok(GoalSearch { goal: a.goal, alternatives: a.alternatives, entropy: a.entropy })
+            }
             Err(code) => Err(DeviceError::Refused(code)),
         }
     }
@@ -366,7 +382,8 @@ impl Device {
             let nonce = self.next_nonce;
             self.next_nonce = self.next_nonce.wrapping_add(1).max(1);
             let mut buf = [0u8; 16];
-            let frame = serial::frame_report_request(nonce, &mut buf).map_err(DeviceError::Request)?;
+            let frame =
+                serial::frame_report_request(nonce, &mut buf).map_err(DeviceError::Request)?;
             let frame = frame.to_vec();
             self.send(&frame)?;
             let deadline = Instant::now() + self.options.timeout;

@@ -71,10 +71,7 @@ fn run_device(s: &mut TcpStream, script: fn(usize) -> Act) {
             }
             Act::GarbageFirst => [&vec![0x42u8; 65_536][..], &[0], &frame].concat(),
             Act::StaleFirst => {
-                let stale = GoalReply {
-                    request_id: 0xABCD,
-                    result: Err(ErrorCode::ZeroDensity),
-                };
+                let stale = GoalReply { request_id: 0xABCD, result: Err(ErrorCode::ZeroDensity) };
                 let mut b = [0u8; MAX_REPLY_FRAME_BYTES];
                 [serial::frame_reply(&stale, &mut b).unwrap(), &frame[..]].concat()
             }

@@ -14,6 +14,9 @@ use lingo_runtime::serial::{Device, DeviceError, DeviceOptions, DriverStats, loc
 use crate::proxy::{Fault, Proxy};
 use crate::requests::{Size, generated};
 
+/// How long the driver waits for each sending in the 64 KB case.
+const HUGE_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// What a case's own request must come to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Outcome {
@@ -94,7 +97,10 @@ pub(crate) fn run(proxy: &Proxy, device: &mut Device, options: DeviceOptions) ->
     cases(options.retries)
         .iter()
         .enumerate()
-        .map(|(i, case)| CaseResult { name: case.name, ok: run_case(proxy, device, options, case, i as u64) })
+        .map(|(i, case)| CaseResult {
+            name: case.name,
+            ok: run_case(proxy, device, options, case, i as u64),
+        })
         .collect()
 }
 
@@ -116,11 +122,19 @@ fn run_case(
     let result = match case.damage {
         Damage::Proxy(fault) => {
             proxy.arm(fault);
-            device.serve_bytes(&request)
+            // 64 KB reach the device in about 3.5 s under QEMU (5.7 s at 115,200 baud): the
+            // driver waits that long for the refusal before it sends again.
+            if fault == Fault::UpHuge {
+                device.set_options(DeviceOptions { timeout: HUGE_WAIT, ..options });
+            }
+            let got = device.serve_bytes(&request);
+            device.set_options(options);
+            got
         }
         Damage::HostRestartMidFrame | Damage::HostRestartBeforeReply => {
             restart_host(proxy, &request, matches!(case.damage, Damage::HostRestartMidFrame))?;
-            *device = Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("reconnect: {e}"))?;
+            *device =
+                Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("reconnect: {e}"))?;
             stats = DriverStats::default();
             device.serve_bytes(&request)
         }
@@ -143,7 +157,11 @@ fn run_case(
 }
 
 /// Checks the case's own result against what it must come to.
-fn outcome(want: Outcome, request: &[u8], got: Result<Vec<u8>, DeviceError>) -> Result<String, String> {
+fn outcome(
+    want: Outcome,
+    request: &[u8],
+    got: Result<Vec<u8>, DeviceError>,
+) -> Result<String, String> {
     match (want, got) {
         (Outcome::Reply, Ok(r)) if r == local_reply(request) => Ok("reply bit-identical".into()),
         (_, Ok(_)) => Err("A WRONG REPLY: it differs from the local one".into()),
@@ -160,8 +178,12 @@ fn check_counted(want: Counted, before: &Counters, after: &Counters) -> Result<S
             Ok(format!("device restarted ({} frames since)", after.frames))
         }
         Counted::Restarted => Err("the device's counters did not start again".into()),
-        Counted::Damaged(n) if damaged == n && too_long == 0 => Ok(format!("device counted {n} damaged")),
-        Counted::TooLong(n) if too_long == n && damaged == 0 => Ok(format!("device counted {n} too long")),
+        Counted::Damaged(n) if damaged == n && too_long == 0 => {
+            Ok(format!("device counted {n} damaged"))
+        }
+        Counted::TooLong(n) if too_long == n && damaged == 0 => {
+            Ok(format!("device counted {n} too long"))
+        }
         Counted::Nothing if damaged == 0 && too_long == 0 => Ok("device counted nothing".into()),
         _ => Err(format!("device counters: {damaged} damaged, {too_long} too long, not {want:?}")),
     }

@@ -38,10 +38,12 @@ struct Args {
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let usage = "usage: lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS]";
+    let usage =
+        "usage: lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS]";
     let elf = it.next().ok_or(usage)?.into();
     let vectors = it.next().ok_or(usage)?.into();
-    let mut a = Args { elf, vectors, generated: 1000, frames: 10_000, timeout: Duration::from_secs(1) };
+    let mut a =
+        Args { elf, vectors, generated: 1000, frames: 10_000, timeout: Duration::from_secs(1) };
     while let Some(flag) = it.next() {
         let v: u64 = it.next().and_then(|v| v.parse().ok()).ok_or(usage)?;
         match flag.as_str() {
@@ -93,7 +95,8 @@ fn run(args: &Args) -> Result<bool, String> {
         Qemu::start(&args.elf, &dir, false).map_err(|e| format!("starting QEMU: {e}"))?;
     let proxy = Proxy::start(uart, monitor).map_err(|e| format!("starting the proxy: {e}"))?;
     let options = DeviceOptions { timeout: args.timeout, retries: 3 };
-    let mut device = Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("connecting: {e}"))?;
+    let mut device =
+        Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("connecting: {e}"))?;
     let mut ok = true;
     ok &= line("committed vectors", vectors(&mut device, &args.vectors));
     ok &= line("generated requests", generated(&mut device, args.generated, Size::Broad, 0x38));
@@ -105,7 +108,7 @@ fn run(args: &Args) -> Result<bool, String> {
         ok &= line(r.name, r.ok);
     }
     let start = Instant::now();
-    let long = generated(&mut device, args.frames, Size::Small, 0x1038);
+    let long = generated(&mut device, args.frames, Size::Tiny, 0x1038);
     let secs = start.elapsed().as_secs_f64();
     let rate = args.frames as f64 / secs.max(1e-9);
     ok &= line("frames in a row", long.map(|s| format!("{s} in {secs:.1} s ({rate:.0} frames/s)")));
@@ -128,7 +131,9 @@ fn vectors(device: &mut Device, dir: &Path) -> Result<String, String> {
     for (i, (r, want)) in requests.iter().zip(&expected).enumerate() {
         let got = device.serve_bytes(r).map_err(|e| format!("vector {i}: {e}"))?;
         if &got != want || got != local_reply(r) {
-            return Err(format!("vector {i}: the reply differs from expected.txt or the local one"));
+            return Err(format!(
+                "vector {i}: the reply differs from expected.txt or the local one"
+            ));
         }
     }
     Ok(format!("{} replies bit-identical to expected.txt and the local ones", requests.len()))
@@ -137,6 +142,7 @@ fn vectors(device: &mut Device, dir: &Path) -> Result<String, String> {
 /// `n` generated requests in a row: `Err` unless every reply is the local one.
 fn generated(device: &mut Device, n: u64, size: Size, seed: u64) -> Result<String, String> {
     let (mut lost, mut wrong, mut first) = (0u64, 0u64, None);
+    let before = device.stats();
     for i in 0..n {
         let r = requests::generated(seed, i, size);
         match device.serve_bytes(&r) {
@@ -151,18 +157,25 @@ fn generated(device: &mut Device, n: u64, size: Size, seed: u64) -> Result<Strin
     let s = device.stats();
     let summary = format!(
         "{n} requests, {lost} lost, {wrong} wrong ({} resent, {} bad frames)",
-        s.resent, s.bad_frames
+        s.resent - before.resent,
+        s.bad_frames - before.bad_frames
     );
-    if lost + wrong == 0 { Ok(summary) } else { Err(format!("{summary}; {}", first.unwrap_or_default())) }
+    if lost + wrong == 0 {
+        Ok(summary)
+    } else {
+        Err(format!("{summary}; {}", first.unwrap_or_default()))
+    }
 }
 
 /// The image's stack high-water mark: its log's last `REPORT` line, after one more report.
 fn stack(device: &mut Device, qemu: &Qemu) -> Result<String, String> {
     device.report().map_err(|e| e.to_string())?;
-    // The log line is written before the report frame is sent, so it is there now.
+    // The image logs the line before it sends the report's frame, so it is there now.
     let log = qemu.log_text();
-    let last = log.lines().rev().find(|l| l.starts_with("REPORT ")).ok_or("no REPORT line in the log")?;
-    let bytes: u64 = last.split_whitespace().last().and_then(|v| v.parse().ok()).ok_or("a bad REPORT line")?;
+    let last =
+        log.lines().rev().find(|l| l.starts_with("REPORT ")).ok_or("no REPORT line in the log")?;
+    let bytes: u64 =
+        last.split_whitespace().last().and_then(|v| v.parse().ok()).ok_or("a bad REPORT line")?;
     let verdict = format!("{bytes} B high-water (budget {STACK_BUDGET} B)");
     if bytes <= STACK_BUDGET { Ok(verdict) } else { Err(verdict) }
 }

@@ -5,7 +5,7 @@
 //! "host" restarts); its own connection to QEMU stays up throughout, as a UART line would.
 
 use std::io::{self, Read, Write};
-use std::net::{TcpListener, TcpStream};
+use std::net::{Shutdown, TcpListener, TcpStream};
 use std::os::unix::net::UnixStream;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
@@ -77,12 +77,8 @@ impl Proxy {
     pub(crate) fn start(uart: UnixStream, monitor: Monitor) -> io::Result<Proxy> {
         let listener = TcpListener::bind("127.0.0.1:0")?;
         let addr = listener.local_addr()?.to_string();
-        let shared = Arc::new(Mutex::new(Shared {
-            fault: Fault::None,
-            glue_up: 0,
-            monitor,
-            client: None,
-        }));
+        let shared =
+            Arc::new(Mutex::new(Shared { fault: Fault::None, glue_up: 0, monitor, client: None }));
         let to_device = uart.try_clone()?;
         let s = Arc::clone(&shared);
         std::thread::spawn(move || accept_clients(listener, to_device, s));
@@ -102,30 +98,49 @@ impl Proxy {
     }
 }
 
-/// Accepts one driver connection after another and passes each one's bytes to the device.
-fn accept_clients(listener: TcpListener, mut to_device: UnixStream, shared: Arc<Mutex<Shared>>) {
+/// Accepts driver connections; the newest one is the host, as when a process opens a serial
+/// port that another had open: the previous connection is shut down (its driver sees the link
+/// close) and whatever part of a frame it had sent stays with the device.
+fn accept_clients(listener: TcpListener, to_device: UnixStream, shared: Arc<Mutex<Shared>>) {
+    let mut previous: Option<std::thread::JoinHandle<()>> = None;
     for client in listener.incoming() {
-        let Ok(mut client) = client else { continue };
+        let Ok(client) = client else { continue };
         let _ = client.set_nodelay(true);
-        lock(&shared).client = client.try_clone().ok();
-        let mut frames = Frames::default();
-        let mut buf = [0u8; 4096];
-        loop {
-            let n = match client.read(&mut buf) {
-                Ok(0) | Err(_) => break,
-                Ok(n) => n,
-            };
-            for &b in &buf[..n] {
-                let Some(frame) = frames.push(b) else { continue };
-                let out = upstream(&shared, frame);
-                if to_device.write_all(&out).is_err() {
-                    return;
-                }
+        let (Ok(writer), Ok(to_device)) = (client.try_clone(), to_device.try_clone()) else {
+            continue;
+        };
+        if let Some(old) = lock(&shared).client.replace(writer) {
+            let _ = old.shutdown(Shutdown::Both);
+        }
+        // The previous host's bytes, its partial frame included, reach the device before any
+        // of this one's.
+        if let Some(h) = previous.take() {
+            let _ = h.join();
+        }
+        let s = Arc::clone(&shared);
+        previous = Some(std::thread::spawn(move || upstream_client(client, to_device, s)));
+    }
+}
+
+/// Passes one host connection's bytes to the device, frame by frame, until it closes; then
+/// the part of a frame it had sent, undamaged (a host that stopped mid-frame).
+fn upstream_client(mut client: TcpStream, mut to_device: UnixStream, shared: Arc<Mutex<Shared>>) {
+    let mut frames = Frames::default();
+    let mut buf = [0u8; 4096];
+    loop {
+        let n = match client.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => n,
+        };
+        for &b in &buf[..n] {
+            let Some(frame) = frames.push(b) else { continue };
+            let out = upstream(&shared, frame);
+            if to_device.write_all(&out).is_err() {
+                return;
             }
         }
-        // The host went away: whatever part of a frame it had sent is already with the device.
-        lock(&shared).client = None;
     }
+    let _ = to_device.write_all(&frames.current);
 }
 
 /// Splits a byte stream at its delimiters; each piece comes back with its delimiter.

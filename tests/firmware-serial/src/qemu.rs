@@ -24,7 +24,8 @@ impl Qemu {
         dir: &Path,
         icount: bool,
     ) -> io::Result<(Qemu, UnixStream, Monitor)> {
-        let (uart, monitor, log) = (dir.join("uart.sock"), dir.join("monitor.sock"), dir.join("qemu.log"));
+        let (uart, monitor, log) =
+            (dir.join("uart.sock"), dir.join("monitor.sock"), dir.join("qemu.log"));
         for p in [&uart, &monitor] {
             let _ = std::fs::remove_file(p);
         }

@@ -17,7 +17,9 @@ pub(crate) fn vectors(dir: &Path) -> Result<Vec<Vec<u8>>, String> {
     let mut out = Vec::new();
     while let Some((len, tail)) = rest.split_first_chunk::<4>() {
         let len = u32::from_le_bytes(*len) as usize;
-        let rec = tail.get(..len).ok_or_else(|| format!("{}: a record runs past the end", path.display()))?;
+        let rec = tail
+            .get(..len)
+            .ok_or_else(|| format!("{}: a record runs past the end", path.display()))?;
         out.push(rec.to_vec());
         rest = &tail[len..];
     }
@@ -49,9 +51,11 @@ pub(crate) enum Size {
     /// Up to 160 x 80 cells, 4 steps of 8 components, masks and obstacles: the 1,000 requests
     /// checked bit for bit.
     Broad,
-    /// Up to 48 x 24 cells and 2 steps of 5: the long run, where QEMU's time per request
-    /// decides the run's length.
+    /// Up to 48 x 24 cells and 2 steps of 5: the fault cases.
     Small,
+    /// Up to 32 x 16 cells and 1 step of 2: the long run, whose length QEMU's UART decides (its
+    /// model takes about 18 KB/s from the host, one byte per turn of QEMU's main loop).
+    Tiny,
 }
 
 /// Request `i` of the seeded set `seed`, its wire bytes.
@@ -61,6 +65,7 @@ pub(crate) fn generated(seed: u64, i: u64, size: Size) -> Vec<u8> {
     let (max_grid, max_steps, max_comps) = match size {
         Size::Broad => (160, 4, 8),
         Size::Small => (48, 2, 5),
+        Size::Tiny => (32, 1, 2),
     };
     let nx = 8 + pick(max_grid - 7) as u16;
     let ny = (nx / 2).max(1);
@@ -94,7 +99,7 @@ mod tests {
     #[test]
     fn generated_requests_are_seeded_and_valid() {
         for i in 0..200 {
-            for size in [Size::Broad, Size::Small] {
+            for size in [Size::Broad, Size::Small, Size::Tiny] {
                 let a = generated(7, i, size);
                 assert_eq!(a, generated(7, i, size));
                 assert!(wire::decode_request(&a).is_ok());

@@ -202,11 +202,17 @@ fn report_requests_echo_their_nonce_and_boot_reports_say_reset() {
     let mut buf = [0u8; MAX_REPLY_FRAME_BYTES];
     let boot = link.boot_report(&mut buf).unwrap().to_vec();
     let Incoming::Report(b) = incoming(&boot) else { panic!("no report") };
-    assert_eq!((b.nonce, b.status, b.counters), (0, Some(LinkStatus::DeviceReset), Counters::default()));
+    assert_eq!(
+        (b.nonce, b.status, b.counters),
+        (0, Some(LinkStatus::DeviceReset), Counters::default())
+    );
     let mut req = [0u8; 16];
     let sent = device(&mut link, frame_report_request(0xDEAD_BEEF, &mut req).unwrap());
     let Incoming::Report(r) = incoming(&sent[0]) else { panic!("no report") };
-    assert_eq!((r.nonce, r.status, r.counters.frames, r.counters.served), (0xDEAD_BEEF, None, 1, 0));
+    assert_eq!(
+        (r.nonce, r.status, r.counters.frames, r.counters.served),
+        (0xDEAD_BEEF, None, 1, 0)
+    );
     // A report request with bytes after the nonce is not one.
     let sent = device(&mut link, frame_bytes(&[REPORT_TAG, 1, 2], &mut req).unwrap());
     let Incoming::Report(r) = incoming(&sent[0]) else { panic!("no report") };
@@ -228,15 +234,25 @@ fn link_statuses_are_the_table_s_serial_rows() {
         assert_eq!(s.status().wire_code(), Some(s.as_u8()));
     }
     assert_eq!(LinkStatus::from_u8(47), None);
-    assert_eq!(decode_incoming(&[REPORT_TAG, 0, 47, 0, 0, 0, 0, 0]), Err(WireError::UnknownErrorCode(47)));
+    assert_eq!(
+        decode_incoming(&[REPORT_TAG, 0, 47, 0, 0, 0, 0, 0]),
+        Err(WireError::UnknownErrorCode(47))
+    );
 }
 
 #[test]
 fn sizes() {
     assert_eq!(MAX_REQUEST_FRAME_BYTES, 7737 + 7737 / 254 + 2);
-    assert_eq!(MAX_REPLY_FRAME_BYTES, 211 + 211 / 254 + 2);
+    // 211 bytes need no second COBS code byte (one per 254).
+    assert_eq!(MAX_REPLY_FRAME_BYTES, 211 + 2);
     let mut buf = [0u8; MAX_REPLY_FRAME_BYTES];
-    let c = Counters { frames: u32::MAX, served: u32::MAX, crc: u32::MAX, encoding: u32::MAX, too_long: u32::MAX };
+    let c = Counters {
+        frames: u32::MAX,
+        served: u32::MAX,
+        crc: u32::MAX,
+        encoding: u32::MAX,
+        too_long: u32::MAX,
+    };
     let r = Report { nonce: u32::MAX, status: Some(LinkStatus::DeviceReset), counters: c };
     let f = frame_report(&r, &mut buf).unwrap();
     let n = f.len() - 1;

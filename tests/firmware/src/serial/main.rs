@@ -1,7 +1,7 @@
-//! The serving image: lingo-core on a Cortex-M4F (QEMU mps2-an386) answering goal requests
-//! that arrive over UART0 in the serial link's frames (docs/contracts/wire-format.md, "The
-//! serial link"), with no heap: the frame being received and the frame being sent are static
-//! buffers, everything else is on the stack.
+//! The serving image: lingo-core on a Cortex-M4F (QEMU netduinoplus2, an STM32F405) answering
+//! goal requests that arrive over USART1 in the serial link's frames (docs/contracts/wire-format.md, "The
+//! serial link"), with no heap: the frame being received, the frame being sent and the link
+//! (with the decoded request's kernels) are statics, everything else is on the stack.
 //!
 //! At boot it sends a delimiter and its boot report (status `device-reset`), then serves each
 //! frame as it is completed: `wire::serial::Link::serve` answers a request with
@@ -22,6 +22,8 @@ mod out;
 mod stack;
 mod uart;
 
+use core::mem::MaybeUninit;
+
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use lingo_core::wire::serial::{Counters, Link, MAX_REPLY_FRAME_BYTES, MAX_REQUEST_FRAME_BYTES};
 use lingo_core::wire::serial::{Received, Receiver};
@@ -32,6 +34,11 @@ use uart::Uart;
 static mut RX: [u8; MAX_REQUEST_FRAME_BYTES] = [0; MAX_REQUEST_FRAME_BYTES];
 /// The frame being sent.
 static mut TX: [u8; MAX_REPLY_FRAME_BYTES] = [0; MAX_REPLY_FRAME_BYTES];
+/// The link: its counters and the kernels of the request being served (about 10 KB, which
+/// would otherwise be on the stack). In `.uninit`, written at boot: a `Link::new()` initialiser
+/// would put its 8.8 KB image into flash as `.data`.
+#[unsafe(link_section = ".uninit.LINK")]
+static mut LINK: MaybeUninit<Link> = MaybeUninit::uninit();
 
 /// The stack window painted at boot and scanned for the high-water mark: four times the
 /// serving budget, so that an overrun shows as a figure rather than going unseen.
@@ -40,12 +47,17 @@ const STACK_WINDOW: u32 = 64 * 1024;
 #[entry]
 fn main() -> ! {
     stack::paint_window(STACK_WINDOW);
-    // SAFETY: `main` runs once and these are its only references to the buffers; no interrupt
-    // handler touches them.
-    let (rx, tx) = unsafe { (&mut *core::ptr::addr_of_mut!(RX), &mut *core::ptr::addr_of_mut!(TX)) };
+    // SAFETY: `main` runs once and these are its only references to the statics; no interrupt
+    // handler runs in this image (uart.rs).
+    let (rx, tx, link) = unsafe {
+        (
+            &mut *core::ptr::addr_of_mut!(RX),
+            &mut *core::ptr::addr_of_mut!(TX),
+            (*core::ptr::addr_of_mut!(LINK)).write(Link::new()),
+        )
+    };
     let mut uart = Uart::init();
-    Line::new("LINGO-SERIAL 1").send();
-    let mut link = Link::new();
+    boot_line();
     // A delimiter first: it ends whatever partial frame the host was reading when the device
     // reset.
     uart.write_all(&[0]);
@@ -58,11 +70,14 @@ fn main() -> ! {
         if let Some(got) = receiver.push(byte) {
             let before = link.counters();
             let too_long = got == Received::TooLong;
-            match serve(&mut link, got, tx) {
-                Some(n) => uart.write_all(&tx[..n]),
-                None => Line::new("PANIC reply-too-large").send(),
-            }
+            let reply = serve(link, got, tx);
+            // Logged before the frame goes out, so that a host that has the frame finds the
+            // line in the log (lingo-serial-check reads the stack figure so).
             log(&before, &link.counters(), too_long);
+            match reply {
+                Some(n) => uart.write_all(&tx[..n]),
+                None => too_large(),
+            }
         }
     }
 }
@@ -74,7 +89,21 @@ fn serve(link: &mut Link, got: Received<'_>, tx: &mut [u8]) -> Option<usize> {
     link.serve(got, tx).ok().map(|f| f.len())
 }
 
+/// The boot line. Out of line (as every log function here), so that the log line's buffer is
+/// not in `main`'s frame while a request is served.
+#[inline(never)]
+fn boot_line() {
+    Line::new("LINGO-SERIAL 1").send();
+}
+
+/// A reply that did not fit its buffer (which cannot happen: `MAX_REPLY_FRAME_BYTES`).
+#[inline(never)]
+fn too_large() {
+    Line::new("PANIC reply-too-large").send();
+}
+
 /// Logs a frame that could not be read, or the answer to a report request.
+#[inline(never)]
 fn log(before: &Counters, after: &Counters, too_long: bool) {
     let errors = |c: &Counters| c.crc + c.encoding + c.too_long;
     let status = if too_long {
@@ -103,12 +132,6 @@ fn counters<'l>(l: &'l mut Line, c: &Counters) -> &'l mut Line {
         .dec(u64::from(c.crc))
         .dec(u64::from(c.encoding))
         .dec(u64::from(c.too_long))
-}
-
-/// Every device interrupt: USART1's is the only one this image unmasks.
-#[exception]
-unsafe fn DefaultHandler(_irqn: i16) {
-    uart::on_interrupt();
 }
 
 #[exception]

@@ -1,4 +1,4 @@
-//! USART1 of the STM32F405 (QEMU's netduinoplus2 board), polled.
+//! USART1 of the STM32F405 (QEMU's netduinoplus2 board), polled, asleep between bytes.
 //!
 //! Registers (RM0090, restated in docs/reference/dependencies.md): `SR` at +0x00 (bit 5 RXNE, a
 //! received byte waits in `DR`; bit 7 TXE, the transmit register is empty), `DR` at +0x04,
@@ -6,8 +6,12 @@
 //! is number 37. QEMU's model sends a byte as soon as it is written and takes the next one from
 //! its character backend as soon as the last one is read (so nothing is lost: the backend
 //! buffers), but only when its main loop runs, which a core spinning on the status register
-//! starves. So the receiver sleeps instead (`WFI`) until the USART's interrupt says a byte is
-//! there; the interrupt only wakes the core and masks itself, and the byte is read here.
+//! starves. So the receiver sleeps (`WFI`) until the USART's interrupt is pending. The image
+//! runs with PRIMASK set throughout, so the interrupt wakes the core but is never taken: no
+//! handler runs (QEMU's USART keeps its line high until `DR` is read, so a handler that
+//! returned would be entered again at once). Before each sleep the stale pending bit is
+//! cleared, and RXNEIE is set only after that, so a byte that arrives at any point either is
+//! seen by the test before `WFI` or makes the interrupt pending again.
 
 use core::ptr::{read_volatile, write_volatile};
 
@@ -58,13 +62,14 @@ fn write(addr: usize, value: u32) {
 }
 
 impl Uart {
-    /// Programs the rate, enables both directions and unmasks the interrupt in the NVIC (the
-    /// USART raises it only while [`Uart::read_byte`] sleeps).
+    /// Programs the rate, enables both directions, turns interrupts off at the core (PRIMASK)
+    /// and enables USART1's in the NVIC, so that it can wake [`Uart::read_byte`]'s `WFI`.
     pub(crate) fn init() -> Self {
         write(BRR, BRR_115200);
         write(CR1, ENABLE);
-        // SAFETY: the interrupt's handler (`on_interrupt`) touches only CR1, and no critical
-        // section of this image relies on USART1's interrupt being masked.
+        cortex_m::interrupt::disable();
+        // SAFETY: PRIMASK is set and stays set (this image enables interrupts nowhere), so the
+        // interrupt only wakes the core; no handler runs and no critical section is broken.
         unsafe { cortex_m::peripheral::NVIC::unmask(Usart1) };
         Uart(())
     }
@@ -76,16 +81,15 @@ impl Uart {
             if read(SR) & RXNE != 0 {
                 return read(DR) as u8;
             }
-            // With interrupts off: a byte that comes between the test and WFI leaves the
-            // interrupt pending, and WFI returns at once.
-            cortex_m::interrupt::disable();
+            // The pending bit is stale here (RXNE is clear, so the line is low): clear it, then
+            // let the next byte raise the interrupt. Writing RXNEIE while RXNE is set raises it
+            // too, so a byte that came after the test above still wakes the core.
+            cortex_m::peripheral::NVIC::unpend(Usart1);
+            write(CR1, ENABLE | RXNEIE);
             if read(SR) & RXNE == 0 {
-                write(CR1, ENABLE | RXNEIE);
                 cortex_m::asm::wfi();
             }
-            // SAFETY: interrupts were on before the `disable` above (this image turns them off
-            // nowhere else), so turning them back on restores that state.
-            unsafe { cortex_m::interrupt::enable() };
+            write(CR1, ENABLE);
         }
     }
 
@@ -96,9 +100,4 @@ impl Uart {
             write(DR, u32::from(b));
         }
     }
-}
-
-/// USART1's interrupt: masks itself (the byte stays in `DR` for [`Uart::read_byte`]).
-pub(crate) fn on_interrupt() {
-    write(CR1, ENABLE);
 }
