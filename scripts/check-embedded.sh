@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for target in thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imc-unknown-none-elf; do
-for features in "" serde defmt; do
+for features in "" serde serial defmt; do
     flags=(--no-default-features)
     [ -n "$features" ] && flags+=(--features "$features")
     echo "-- lingo-core for $target ${flags[*]}"

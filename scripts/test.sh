@@ -7,6 +7,7 @@ echo "== formatting (rustfmt.toml) and lints, every crate (the three outside the
 cargo fmt --all --check
 (cd core/ffi && cargo fmt --check)
 (cd tests/firmware && cargo fmt --all --check)
+(cd tests/firmware-serial && cargo fmt --check)
 (cd fuzz && cargo fmt --check)
 cargo clippy --workspace --all-targets -- -D warnings
 (cd core/ffi && cargo clippy --all-targets -- -D warnings)
@@ -47,11 +48,11 @@ LINGO=target/debug/lingo bash scripts/check-words.sh
 echo "== the shipped model: size, and quick-subset scores within 3 points of its card"
 LINGO=target/debug/lingo bash scripts/check-model.sh
 
-echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host)"
-bash tests/firmware/run.sh
-
 echo "== the serial firmware under QEMU against lingo-runtime's driver (fault cases, 10,000 frames)"
 bash tests/firmware-serial/run.sh
+
+echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host; issue 38's budgets)"
+bash tests/firmware/run.sh
 
 echo "== the C firmware under QEMU (lingo-core-ffi from C, replies bit-identical to the host's and the Rust image's)"
 bash tests/firmware-c/run.sh

@@ -126,7 +126,72 @@ def self_test():
     return f.hex()
 
 
+def _frames(sock):
+    """The frames the device sends (the bytes between delimiters), as they come."""
+    buf = bytearray()
+    while True:
+        chunk = sock.recv(4096)
+        if not chunk:
+            raise EOFError("the device closed the link")
+        buf += chunk
+        while 0 in buf:
+            i = buf.index(0)
+            body, buf = bytes(buf[:i]), buf[i + 1:]
+            if body:
+                yield body
+
+
+def drive(socket_path, vectors_dir):
+    """Sends every committed request of vectors_dir to the serving image on socket_path, one
+    frame at a time, and checks each reply against expected.txt; then asks for a report. Prints
+    `SERVED n` and the report's counters; exits non-zero on any difference."""
+    import socket
+    import time
+    with open(f"{vectors_dir}/requests.bin", "rb") as f:
+        data = f.read()
+    requests, i = [], 0
+    while i < len(data):
+        n = struct.unpack_from("<I", data, i)[0]
+        requests.append(data[i + 4:i + 4 + n])
+        i += 4 + n
+    with open(f"{vectors_dir}/expected.txt") as f:
+        expected = [bytes.fromhex(l.split()[2]) for l in f if l.startswith("VEC ")]
+    sock = socket.socket(socket.AF_UNIX)
+    deadline = time.time() + 20
+    while True:
+        try:
+            sock.connect(socket_path)
+            break
+        except OSError:
+            if time.time() > deadline:
+                raise
+            time.sleep(0.05)
+    sock.settimeout(30)
+    incoming = _frames(sock)
+    bad = 0
+    for k, (req, want) in enumerate(zip(requests, expected)):
+        sock.sendall(b"\x00" + frame(req))
+        while True:
+            payload = open_frame(next(incoming))
+            if payload[0] != REPORT_TAG:
+                break
+        if payload != want:
+            print(f"vector {k}: reply {payload.hex()} is not expected.txt's {want.hex()}")
+            bad += 1
+    sock.sendall(b"\x00" + report_request(0x38))
+    while True:
+        payload = open_frame(next(incoming))
+        if payload[0] == REPORT_TAG:
+            nonce, status, counters = parse_report(payload)
+            if nonce == 0x38 and status == 0:
+                break
+    print(f"SERVED {len(requests)} {' '.join(map(str, counters))}")
+    return bad == 0 and len(requests) == len(expected)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--drive"]:
+        sys.exit(0 if drive(sys.argv[2], sys.argv[3]) else 1)
     if sys.argv[1:] == ["--self-test"]:
         print(self_test())
     elif sys.argv[1:2] == ["--frame"]:

@@ -18,7 +18,7 @@ start=$SECONDS
 target=thumbv7em-none-eabihf
 fw_tdir=$(realpath -m "${LINGO_FW_TARGET_DIR:-../firmware/target}")
 tdir=${CARGO_TARGET_DIR:-target}
-elf=$fw_tdir/$target/release/lingo-firmware-serial
+elf=$fw_tdir/$target/serial/lingo-firmware-serial
 generated=${LINGO_SERIAL_GENERATED:-1000}
 frames=${LINGO_SERIAL_FRAMES:-10000}
 check_timeout=${LINGO_SERIAL_TIMEOUT:-900}
@@ -51,8 +51,8 @@ pinned=$(awk '/^pinned-request-frame:/ { print $2 }' ../../docs/contracts/wire-f
     || fail "frames.py frames the worked example differently from the contract's pinned frame"
 echo "   the worked example's frame: $pinned"
 
-echo "-- serving image build (release, $target) and the check"
-(cd ../firmware && CARGO_TARGET_DIR="$fw_tdir" cargo build -q --release --target "$target" -p lingo-firmware --bin lingo-firmware-serial)
+echo "-- serving image build (profile serial: release for size, $target) and the check"
+(cd ../firmware && CARGO_TARGET_DIR="$fw_tdir" cargo build -q --profile serial --target "$target" -p lingo-firmware --bin lingo-firmware-serial)
 cargo build -q --release
 
 echo "-- QEMU netduinoplus2, USART1 on a socket, through the fault proxy"

@@ -90,7 +90,8 @@ python3 hotpath.py "$scratch/fw.dis" \
     || fail "the argmax's per-cell path calls a soft-float double routine (listed above)"
 
 echo "-- figures (Cortex-M4F, QEMU mps2-an386)"
-sec() { arm-none-eabi-size -A "$elf" | awk -v s="$1" '$1 == s { print $2; found = 1 } END { if (!found) print 0 }'; }
+sec_of() { arm-none-eabi-size -A "$1" | awk -v s="$2" '$1 == s { print $2; found = 1 } END { if (!found) print 0 }'; }
+sec() { sec_of "$elf" "$1"; }
 vt=$(sec .vector_table); text=$(sec .text); ro=$(sec .rodata); data=$(sec .data); bss=$(sec .bss); un=$(sec .uninit)
 read -r deepest region main_depth < <(awk '$1 == "STACK" { print $2, $3, $4 }' "$log")
 bench() { awk -v n="$1" '$1 == "BENCH" && $2 == n { print $3, $4, $5, $6 }' "$log"; }
@@ -150,12 +151,55 @@ printf '  %-44s %12s\n' "vectors answered, bit-identical" "$g_answered"
 # Rebuild the full image so that the ELF left behind is the one checked first.
 cargo build -q --release --target "$target" -p lingo-firmware
 
-echo "-- budgets (issue 14 item 5; figures, not yet gates)"
-verdict() { if [ "$1" -le "$2" ]; then echo ok; else echo OVER; fi; }
+echo "-- serving image (tests/firmware-serial's, --profile serial): the vectors over its UART"
+cargo build -q --profile serial --target "$target" -p lingo-firmware --bin lingo-firmware-serial
+selt=$tdir/$target/serial/lingo-firmware-serial
+s_flash=$(( $(sec_of "$selt" .vector_table) + $(sec_of "$selt" .text) + $(sec_of "$selt" .rodata) + $(sec_of "$selt" .data) ))
+s_ram=$(( $(sec_of "$selt" .data) + $(sec_of "$selt" .bss) + $(sec_of "$selt" .uninit) ))
+slog=$scratch/qemu-serial.log
+sock=$scratch/uart.sock
+timeout "$qemu_timeout" qemu-system-arm -cpu cortex-m4 -machine netduinoplus2 -display none \
+    -chardev "socket,id=uart,path=$sock,server=on,wait=off" -serial chardev:uart -monitor none \
+    -semihosting-config enable=on,target=native -kernel "$selt" >"$slog" 2>&1 &
+qemu_pid=$!
+status=0
+timeout 120 python3 ../firmware-serial/frames.py --drive "$sock" vectors >"$scratch/drive.out" 2>&1 || status=$?
+kill "$qemu_pid" 2>/dev/null || true
+wait "$qemu_pid" 2>/dev/null || true
+if [ "$status" -ne 0 ]; then
+    cat "$scratch/drive.out" >&2
+    tail -n 5 "$slog" >&2
+    fail "the serving image's replies over its UART are not expected.txt's (status $status)"
+fi
+s_stack=$(awk '$1 == "REPORT" { v = $7 } END { print v + 0 }' "$slog")
+printf '  %-44s %12s\n' "flash: vector table + .text + .rodata + .data" "$s_flash B"
+printf '  %-44s %12s\n' "static RAM: .data + .bss + .uninit" "$s_ram B"
+printf '  %-44s %12s\n' "stack high-water, serving the vectors" "$s_stack B"
+printf '  %-44s %12s\n' "vectors answered over the UART, bit-identical" "$(awk '{ print $2 }' "$scratch/drive.out")"
+
+echo "-- the mass pass's accuracy contract on every vector (against the dense reference)"
+read -r _ c_n c_share c_entropy < <("$tdir/release/lingo-firmware-host" --contract vectors || true)
+contract_ok=$(python3 -c "print('ok' if $c_share <= 1e-3 and $c_entropy <= 1e-2 else 'OVER')")
+printf '  %-44s %12s\n' "vectors with alternatives or the entropy" "$c_n"
+printf '  %-44s %12s %12s %5s\n' "largest mass-share error" "$c_share" 1e-3 "$contract_ok"
+printf '  %-44s %12s %12s %5s\n' "largest entropy error (nats)" "$c_entropy" 1e-2 "$contract_ok"
+
+echo "-- budgets (issue 38 item 5; a miss fails the check)"
+missed=()
+budget() {
+    local v=ok
+    if [ "$2" -gt "$3" ]; then v=OVER; missed+=("$1: $2 > $3"); fi
+    printf '  %-44s %12s %12s %5s\n' "$1" "$2" "$3" "$v"
+}
 printf '  %-44s %12s %12s %5s\n' "figure" "measured" "budget" ""
-printf '  %-44s %12s %12s %5s\n' "argmax (goal_search, goal only)" "$sg_n" 1500000 "$(verdict "$sg_n" 1500000)"
-printf '  %-44s %12s %12s %5s\n' "top-3 + entropy (goal_search)" "$st_n" 6000000 "$(verdict "$st_n" 6000000)"
-printf '  %-44s %12s %12s %5s\n' "stack high-water, serving (B)" "$serve_stack" 24576 "$(verdict "$serve_stack" 24576)"
-printf '  %-44s %12s %12s %5s\n' "stack high-water, goal-only serving (B)" "$g_stack" 24576 "$(verdict "$g_stack" 24576)"
-printf '  %-44s %12s %12s %5s\n' "goal-only image flash (B)" "$g_flash" 49152 "$(verdict "$g_flash" 49152)"
+budget "serving image flash (B)" "$s_flash" 32768
+budget "serving image stack high-water (B)" "$s_stack" 16384
+budget "goal search, goal only (instructions)" "$sg_n" 1000000
+budget "goal search, top-3 + entropy (instructions)" "$st_n" 8000000
+[ "$contract_ok" = ok ] || missed+=("the accuracy contract: shares $c_share, entropy $c_entropy")
+echo "  (thumbv6m-none-eabi and riscv32imc-unknown-none-elf builds: scripts/check-embedded.sh)"
+if [ ${#missed[@]} -gt 0 ]; then
+    printf '  missed: %s\n' "${missed[@]}" >&2
+    fail "${#missed[@]} budget(s) of issue 38 item 5 missed (listed above)"
+fi
 echo "firmware check passed: $nvec vectors bit-identical under QEMU ($((SECONDS - start)) s)"

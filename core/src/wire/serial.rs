@@ -56,7 +56,7 @@
 //! # Ok::<(), Box<dyn core::error::Error>>(())
 //! ```
 
-use crc::{CRC_32_ISCSI, Crc};
+use crc::{CRC_32_ISCSI, Crc, NoTable};
 use postcard::ser_flavors::crc::CrcModifier;
 use postcard::ser_flavors::{Cobs, Slice};
 use serde::{Deserialize, Serialize};
@@ -202,20 +202,9 @@ struct RawReportRequest {
     nonce: u32,
 }
 
-/// A message's bytes as they are, through a flavor without a length prefix (postcard writes a
-/// tuple's elements one after the other, and a `u8` as one byte).
-struct Verbatim<'a>(&'a [u8]);
-
-impl Serialize for Verbatim<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeTuple;
-        let mut t = s.serialize_tuple(self.0.len())?;
-        for b in self.0 {
-            t.serialize_element(b)?;
-        }
-        t.end()
-    }
-}
+/// [`CRC`] computed bit by bit, without its 1 KB table: the same values, for the device's side
+/// ([`frame_bytes`], [`open`]), where flash is scarce and a frame is short.
+static CRC_BITWISE: Crc<u32, NoTable> = Crc::<u32, NoTable>::new(&CRC_32_ISCSI);
 
 /// `value` as one frame in `buf`: postcard's CRC flavor over its bytes inside its COBS flavor,
 /// the delimiter at the end. The used part is returned.
@@ -246,10 +235,20 @@ pub fn frame_reply<'b>(reply: &GoalReply, buf: &'b mut [u8]) -> Result<&'b mut [
 }
 
 /// Any bytes as one frame's payload (delimiter included): the reply and report frames, a host
-/// that holds a request's wire bytes already, a test that frames broken ones.
+/// that holds a request's wire bytes already, a test that frames broken ones. The same bytes as
+/// postcard's flavors write ([`frame_request`]), through the cobs crate's encoder and the CRC
+/// without a table, which keeps the flavors' code and the table out of a device's flash.
 #[inline(never)]
 pub fn frame_bytes<'b>(payload: &[u8], buf: &'b mut [u8]) -> Result<&'b mut [u8], WireError> {
-    frame(&Verbatim(payload), buf)
+    let crc = CRC_BITWISE.checksum(payload).to_le_bytes();
+    let mut encoder = cobs::CobsEncoder::new(buf);
+    encoder
+        .push(payload)
+        .and_then(|()| encoder.push(&crc))
+        .map_err(|_| WireError::BufferTooSmall)?;
+    let n = encoder.finalize();
+    *buf.get_mut(n).ok_or(WireError::BufferTooSmall)? = DELIMITER;
+    Ok(&mut buf[..=n])
 }
 
 /// A report as one frame (delimiter included) in `buf`.
@@ -283,7 +282,7 @@ pub fn open(frame: &mut [u8]) -> Result<&[u8], LinkStatus> {
     };
     let (payload, crc) = decoded.split_at(split);
     let crc: [u8; CRC_BYTES] = crc.try_into().map_err(|_| LinkStatus::FrameEncoding)?;
-    if CRC.checksum(payload) == u32::from_le_bytes(crc) {
+    if CRC_BITWISE.checksum(payload) == u32::from_le_bytes(crc) {
         Ok(payload)
     } else {
         Err(LinkStatus::FrameCrc)

@@ -50,6 +50,31 @@ impl Line {
 
     /// Appends a space and `v` in decimal.
     pub(crate) fn dec(&mut self, v: u64) -> &mut Self {
+        match u32::try_from(v) {
+            Ok(v) => self.dec32(v),
+            Err(_) => self.dec64(v),
+        }
+    }
+
+    /// [`Line::dec`] of a `u32`: no 64-bit division linked in (the serving image's flash).
+    pub(crate) fn dec32(&mut self, v: u32) -> &mut Self {
+        self.byte(b' ');
+        let mut digits = [0u8; 10];
+        let mut n = 0;
+        let mut v = v;
+        loop {
+            digits[n] = b'0' + (v % 10) as u8;
+            n += 1;
+            v /= 10;
+            if v == 0 {
+                break;
+            }
+        }
+        digits[..n].iter().rev().for_each(|&d| self.byte(d));
+        self
+    }
+
+    fn dec64(&mut self, v: u64) -> &mut Self {
         self.byte(b' ');
         let mut digits = [0u8; 20];
         let mut n = 0;

@@ -258,3 +258,27 @@ fn sizes() {
     let n = f.len() - 1;
     assert_eq!(open(&mut f[..n]).unwrap().len(), MAX_REPORT_BYTES);
 }
+
+#[test]
+fn frame_bytes_writes_what_the_postcard_flavors_write() {
+    // The device's framing (cobs crate, CRC without a table) against the host's (postcard's
+    // Cobs and CrcModifier flavors), on requests of every size the generator makes.
+    for i in 0..200u64 {
+        let comb = crate::testing::Realistic::new(1 + (i % 8) as usize, 1 + (i % 32) as usize)
+            .combination(i)
+            .unwrap();
+        let mut req = example();
+        req.request_id = i as u32;
+        req.combination = comb;
+        let (mut a, mut b, mut bytes) = (
+            [0u8; MAX_REQUEST_FRAME_BYTES],
+            [0u8; MAX_REQUEST_FRAME_BYTES],
+            [0u8; MAX_REQUEST_BYTES],
+        );
+        let flavors = frame_request(&req, &mut a).unwrap();
+        let bytes = encode_request(&req, &mut bytes).unwrap();
+        assert_eq!(frame_bytes(bytes, &mut b).unwrap(), flavors, "request {i}");
+    }
+    let mut small = [0u8; 8];
+    assert_eq!(frame_bytes(&[1; 8], &mut small), Err(WireError::BufferTooSmall));
+}

@@ -5,7 +5,9 @@
 //! `lingo-firmware-host DIR` writes `DIR/requests.bin` (records of u32 little-endian length
 //! and request bytes, in order) and `DIR/expected.txt` (one `VEC index reply-hex # what` line a
 //! request). run.sh writes them to a scratch folder and fails if they differ from the committed
-//! `vectors/`, so the committed vectors never go stale.
+//! `vectors/`, so the committed vectors never go stale. `lingo-firmware-host --contract DIR`
+//! checks the alternatives' mass shares and the entropy of DIR's replies against the dense
+//! reference (`lingo_core::testing::goal_search_dense`): within 1e-3 and 1e-2 nats.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -271,8 +273,87 @@ fn hex(bytes: &[u8]) -> String {
     })
 }
 
+/// The accuracy contract of the goal search's mass pass on a microcontroller (issue 38, item
+/// 5): every mass share within this of the dense reference's...
+const SHARE_TOLERANCE: f32 = 1e-3;
+/// ...and the entropy within this many nats.
+const ENTROPY_TOLERANCE: f32 = 1e-2;
+
+/// The largest share and entropy errors of `wire::serve`'s replies against
+/// `testing::goal_search_dense` over every request that decodes and asks for alternatives or
+/// the entropy, and how many there were.
+fn contract_errors(requests: &[Vec<u8>]) -> (f32, f32, usize) {
+    let (mut share, mut entropy, mut n) = (0f32, 0f32, 0);
+    for bytes in requests {
+        let Ok(req) = wire::decode_request(bytes) else { continue };
+        if req.top_k == 0 && !req.with_entropy {
+            continue;
+        }
+        let options = lingo_core::SearchOptions {
+            top_k: usize::from(req.top_k),
+            min_separation: req.min_separation,
+            entropy: req.with_entropy,
+        };
+        let dense = lingo_core::testing::goal_search_dense(
+            &req.combination,
+            &req.grid,
+            req.mask.as_ref(),
+            &options,
+        );
+        let Ok(reply) = wire::decode_reply(&serve(bytes)) else { continue };
+        let (Ok(dense), Ok(got)) = (dense, reply.result) else { continue };
+        n += 1;
+        for (a, b) in got.alternatives.iter().zip(dense.alternatives.iter()) {
+            share = share.max((a.mass_share - b.mass_share).abs());
+        }
+        if let (Some(a), Some(b)) = (got.entropy, dense.entropy) {
+            entropy = entropy.max((a - b).abs());
+        }
+    }
+    (share, entropy, n)
+}
+
+/// `--contract DIR`: checks the committed requests of DIR against the contract; prints
+/// `CONTRACT n max-share-error max-entropy-error` and fails when either is over.
+fn contract(dir: &std::path::Path) -> ExitCode {
+    let bytes = match std::fs::read(dir.join("requests.bin")) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: cannot read {}: {e}", dir.join("requests.bin").display());
+            return ExitCode::FAILURE;
+        }
+    };
+    let (mut rest, mut requests) = (&bytes[..], Vec::new());
+    while let Some((len, tail)) = rest.split_first_chunk::<4>() {
+        let len = (u32::from_le_bytes(*len) as usize).min(tail.len());
+        requests.push(tail[..len].to_vec());
+        rest = &tail[len..];
+    }
+    let (share, entropy, n) = contract_errors(&requests);
+    println!("CONTRACT {n} {share:e} {entropy:e}");
+    if share <= SHARE_TOLERANCE && entropy <= ENTROPY_TOLERANCE {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "error: over the contract (shares {SHARE_TOLERANCE:e}, entropy {ENTROPY_TOLERANCE:e} nats)"
+        );
+        ExitCode::FAILURE
+    }
+}
+
 fn main() -> ExitCode {
-    let Some(dir) = std::env::args_os().nth(1).map(PathBuf::from) else {
+    let mut args = std::env::args_os().skip(1);
+    let first = args.next();
+    if first.as_deref() == Some(std::ffi::OsStr::new("--contract")) {
+        return match args.next() {
+            Some(dir) => contract(std::path::Path::new(&dir)),
+            None => {
+                eprintln!("error: usage: lingo-firmware-host --contract DIR");
+                ExitCode::from(2)
+            }
+        };
+    }
+    let Some(dir) = first.map(PathBuf::from) else {
         eprintln!(
             "error: usage: lingo-firmware-host DIR (writes DIR/requests.bin and DIR/expected.txt)"
         );

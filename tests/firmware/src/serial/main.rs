@@ -15,6 +15,7 @@
 #![no_std]
 #![no_main]
 
+#[allow(dead_code)]
 #[path = "../out.rs"]
 mod out;
 #[allow(dead_code)]
@@ -115,7 +116,7 @@ fn log(before: &Counters, after: &Counters, too_long: bool) {
     } else if after.served == before.served && errors(after) == errors(before) {
         // Neither served nor refused: a report request.
         let mut l = Line::new("REPORT");
-        counters(&mut l, after).dec(u64::from(stack::high_water_window(STACK_WINDOW))).send();
+        counters(&mut l, after).dec32(stack::high_water_window(STACK_WINDOW)).send();
         return;
     } else {
         return;
@@ -127,11 +128,7 @@ fn log(before: &Counters, after: &Counters, too_long: bool) {
 
 /// Appends the counters to a log line.
 fn counters<'l>(l: &'l mut Line, c: &Counters) -> &'l mut Line {
-    l.dec(u64::from(c.frames))
-        .dec(u64::from(c.served))
-        .dec(u64::from(c.crc))
-        .dec(u64::from(c.encoding))
-        .dec(u64::from(c.too_long))
+    l.dec32(c.frames).dec32(c.served).dec32(c.crc).dec32(c.encoding).dec32(c.too_long)
 }
 
 #[exception]
@@ -144,7 +141,7 @@ unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
     let mut l = Line::new("PANIC");
     if let Some(loc) = info.location() {
-        l.text(" ").text(loc.file()).dec(loc.line() as u64);
+        l.text(" ").text(loc.file()).dec32(loc.line());
     }
     l.send();
     out::exit(false)
