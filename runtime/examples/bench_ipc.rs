@@ -189,7 +189,8 @@ const RELATIONS: [(&str, lingo_core::Predicate); 3] = [
 fn e2e(dir: &Path, daemon_bin: &Path, name: &str, workload: Workload) -> Result<(), Error> {
     set_iceoryx2_log_level(IceoryxLogLevel::Error);
     let prefix = format!("lingo-bench-{}", std::process::id());
-    let log = std::fs::File::create(dir.join(format!("{name}.daemon.log")))?;
+    let log_path = dir.join(format!("{name}.daemon.log"));
+    let log = std::fs::File::create(&log_path)?;
     let model = match workload {
         Workload::Init => dir.join("model.onnx"),
         Workload::Shipped => lingo_runtime::pipeline::default_model_path(),
@@ -202,7 +203,7 @@ fn e2e(dir: &Path, daemon_bin: &Path, name: &str, workload: Workload) -> Result<
         .stdout(Stdio::null())
         .stderr(log)
         .spawn()?;
-    let result = drive(&prefix, daemon.id(), dir, name, workload, &model);
+    let result = drive(&prefix, &mut daemon, &log_path, dir, name, workload, &model);
     let _ = daemon.kill();
     let _ = daemon.wait();
     result
@@ -212,7 +213,8 @@ fn e2e(dir: &Path, daemon_bin: &Path, name: &str, workload: Workload) -> Result<
 /// DIR/NAME.json.
 fn drive(
     prefix: &str,
-    pid: u32,
+    daemon: &mut std::process::Child,
+    log: &Path,
     dir: &Path,
     name: &str,
     workload: Workload,
@@ -223,7 +225,8 @@ fn drive(
     let client = GroundClient::new(&ep)?;
     let data = Data::new()?;
     let mut d = Driver { publisher, client, workload, data: &data, scene_seq: 0 };
-    d.warm_up()?;
+    d.warm_up(daemon, log)?;
+    let pid = daemon.id();
     let (rss_start, _) = rss(pid)?;
     // Where the daemon's time goes: the same grounding in this process, split by phase.
     let [steps_us, argmax_us, ranking_us] = phase_times(workload, model, &data)?;
@@ -262,6 +265,20 @@ fn drive(
     );
     std::fs::write(dir.join(format!("{name}.json")), json)?;
     Ok(())
+}
+
+/// The last lines of a daemon's log, or a note that it is empty.
+fn log_tail(log: &Path) -> String {
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    if lines.is_empty() {
+        return "  (empty)".into();
+    }
+    lines[lines.len().saturating_sub(10)..]
+        .iter()
+        .map(|l| format!("  {l}"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// What the requests are made of: the `init` workload's boxes, features and embeddings
@@ -360,9 +377,20 @@ impl Driver<'_> {
     }
 
     /// The daemon may still be loading the model: the first request waits for it.
-    fn warm_up(&mut self) -> Result<(), Error> {
+    /// Waits for the daemon's first good reply. When the daemon exits first (its model or
+    /// encoder files missing, say), or never answers, the error is the daemon's own: the last
+    /// lines of its log, rather than a timeout.
+    fn warm_up(&mut self, daemon: &mut std::process::Child, log: &Path) -> Result<(), Error> {
         let start = Instant::now();
         loop {
+            if let Some(status) = daemon.try_wait()? {
+                return Err(format!(
+                    "the daemon exited ({status}) before it answered; its log ({}):\n{}",
+                    log.display(),
+                    log_tail(log)
+                )
+                .into());
+            }
             self.scene_seq += 1;
             self.publish(self.scene_seq)?;
             match self.ask(0, self.scene_seq, 3, 0) {
@@ -373,7 +401,14 @@ impl Driver<'_> {
                     );
                 }
                 Err(_) if start.elapsed() < Duration::from_secs(60) => continue,
-                Err(e) => return Err(e.into()),
+                Err(e) => {
+                    return Err(format!(
+                        "{e}; the daemon's log ({}):\n{}",
+                        log.display(),
+                        log_tail(log)
+                    )
+                    .into());
+                }
             }
         }
     }

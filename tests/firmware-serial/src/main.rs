@@ -2,7 +2,7 @@
 //! through the fault proxy. tests/firmware-serial/run.sh builds both and runs this; it prints
 //! one line per check and exits non-zero when any fails.
 //!
-//! Usage: `lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS]`.
+//! Usage: `lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS] [--heavy-timeout-ms MS]`.
 //! In order: every committed request of VECTORS-DIR (tests/firmware/vectors) must get the reply
 //! of its `expected.txt` line, which is also `wire::serve`'s here; N generated requests (1,000
 //! by default) must get the local reply bit for bit; the fault cases (`cases.rs`); then a run
@@ -33,23 +33,34 @@ struct Args {
     vectors: PathBuf,
     generated: u64,
     frames: u64,
+    /// The driver's timeout in the fault cases and the long run (small requests).
     timeout: Duration,
+    /// The driver's timeout for the committed vectors and the broad generated requests, some
+    /// of which take QEMU more than a second (a 160 x 80 grid of 6 steps with top-3 and the
+    /// entropy, on a busy machine): a resent heavy request would queue behind the first.
+    heavy_timeout: Duration,
 }
 
 fn args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let usage =
-        "usage: lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS]";
+    let usage = "usage: lingo-serial-check ELF VECTORS-DIR [--generated N] [--frames N] [--timeout-ms MS] [--heavy-timeout-ms MS]";
     let elf = it.next().ok_or(usage)?.into();
     let vectors = it.next().ok_or(usage)?.into();
-    let mut a =
-        Args { elf, vectors, generated: 1000, frames: 10_000, timeout: Duration::from_secs(1) };
+    let mut a = Args {
+        elf,
+        vectors,
+        generated: 1000,
+        frames: 10_000,
+        timeout: Duration::from_secs(1),
+        heavy_timeout: Duration::from_secs(20),
+    };
     while let Some(flag) = it.next() {
         let v: u64 = it.next().and_then(|v| v.parse().ok()).ok_or(usage)?;
         match flag.as_str() {
             "--generated" => a.generated = v,
             "--frames" => a.frames = v,
             "--timeout-ms" => a.timeout = Duration::from_millis(v),
+            "--heavy-timeout-ms" => a.heavy_timeout = Duration::from_millis(v),
             _ => return Err(usage.into()),
         }
     }
@@ -98,8 +109,10 @@ fn run(args: &Args) -> Result<bool, String> {
     let mut device =
         Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("connecting: {e}"))?;
     let mut ok = true;
+    device.set_options(DeviceOptions { timeout: args.heavy_timeout, ..options });
     ok &= line("committed vectors", vectors(&mut device, &args.vectors));
     ok &= line("generated requests", generated(&mut device, args.generated, Size::Broad, 0x38));
+    device.set_options(options);
     // The vectors and the broad requests are the deepest serving; the reset case below starts
     // the image's high-water mark again.
     let deepest = stack(&mut device, &qemu);
