@@ -69,6 +69,18 @@ fn timed<T>(f: impl FnOnce() -> T) -> (u64, u32, T) {
     (n, stack::high_water(), r)
 }
 
+unsafe extern "C" {
+    /// cortex-m-rt's default handler (its linker script provides the symbol).
+    fn DefaultHandler();
+}
+
+/// The device-specific part of the vector table, which cortex-m-rt's `device` feature leaves to
+/// each image (tests/firmware/Cargo.toml): the 240 `DefaultHandler` entries that cortex-m-rt
+/// itself gives without the feature, so this image's flash is as before.
+#[unsafe(link_section = ".vector_table.interrupts")]
+#[unsafe(no_mangle)]
+static __INTERRUPTS: [unsafe extern "C" fn(); 240] = [DefaultHandler; 240];
+
 #[entry]
 fn main() -> ! {
     let region = stack::paint();

@@ -45,6 +45,19 @@ static mut LINK: MaybeUninit<Link> = MaybeUninit::uninit();
 /// serving budget, so that an overrun shows as a figure rather than going unseen.
 const STACK_WINDOW: u32 = 64 * 1024;
 
+unsafe extern "C" {
+    /// cortex-m-rt's default handler (its linker script provides the symbol).
+    fn DefaultHandler();
+}
+
+/// The device-specific part of the vector table (cortex-m-rt's `device` feature,
+/// tests/firmware/Cargo.toml): interrupts 0 to 37, each `DefaultHandler`. No handler ever
+/// runs (uart.rs: USART1's interrupt, number 37, only wakes the core, with PRIMASK set), so 38
+/// entries suffice where cortex-m-rt would otherwise give 240: 808 bytes of flash.
+#[unsafe(link_section = ".vector_table.interrupts")]
+#[unsafe(no_mangle)]
+static __INTERRUPTS: [unsafe extern "C" fn(); 38] = [DefaultHandler; 38];
+
 #[entry]
 fn main() -> ! {
     stack::paint_window(STACK_WINDOW);
