@@ -110,8 +110,12 @@ fn run(args: &Args) -> Result<bool, String> {
         Device::connect_tcp(&proxy.addr, options).map_err(|e| format!("connecting: {e}"))?;
     let mut ok = true;
     device.set_options(DeviceOptions { timeout: args.heavy_timeout, ..options });
-    ok &= line("committed vectors", vectors(&mut device, &args.vectors));
-    ok &= line("generated requests", generated(&mut device, args.generated, Size::Broad, 0x38));
+    let t = Instant::now();
+    let r = vectors(&mut device, &args.vectors).map(|s| with_time(s, t));
+    ok &= line("committed vectors", r);
+    let t = Instant::now();
+    let r = generated(&mut device, args.generated, Size::Broad, 0x38).map(|s| with_time(s, t));
+    ok &= line("generated requests", r);
     device.set_options(options);
     // The vectors and the broad requests are the deepest serving; the reset case below starts
     // the image's high-water mark again.
@@ -191,6 +195,11 @@ fn stack(device: &mut Device, qemu: &Qemu) -> Result<String, String> {
         last.split_whitespace().last().and_then(|v| v.parse().ok()).ok_or("a bad REPORT line")?;
     let verdict = format!("{bytes} B high-water (budget {STACK_BUDGET} B)");
     if bytes <= STACK_BUDGET { Ok(verdict) } else { Err(verdict) }
+}
+
+/// A check's summary with the seconds it took.
+fn with_time(summary: String, start: Instant) -> String {
+    format!("{summary} in {:.1} s", start.elapsed().as_secs_f64())
 }
 
 fn last_lines(log: &str) -> String {
