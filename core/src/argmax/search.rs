@@ -302,6 +302,7 @@ impl Search<'_> {
     pub(crate) fn run(&self) -> Option<Goal> {
         let nx = self.grid.nx() as u32;
         let mut best = Best { value: f32::NEG_INFINITY, index: u32::MAX, goal: None };
+        self.seed(&mut best);
         let mut stack: heapless::Vec<Node, STACK> = heapless::Vec::new();
         let top = Node {
             block: Block::whole(self.grid),
@@ -335,6 +336,29 @@ impl Search<'_> {
             }
         }
         best.goal
+    }
+
+    /// Offers the incumbent, before any block is bounded, the cell at the peak of each step's
+    /// kernel with the largest constant (its weight, spread and concentration folded), where
+    /// the goal usually lies. Each is an allowed cell outside the exclusion discs, with `eval`'s
+    /// value, which is the value the scan would give it, so the search stays exact: it only
+    /// starts with a better incumbent and prunes more.
+    fn seed(&self, best: &mut Best) {
+        let nx = self.grid.nx() as u32;
+        let ws = self.grid.workspace();
+        for ks in self.prepared.steps.iter() {
+            let Some(k) = ks.iter().reduce(|a, b| if b.c0 > a.c0 { b } else { a }) else {
+                continue;
+            };
+            let cell = self.grid.cell_at(Point::new(k.cx + k.mu_d * k.mx, k.cy + k.mu_d * k.my));
+            let p = self.grid.center(cell);
+            if self.mask.is_some_and(|m| !m.allows(&ws, p))
+                || self.exclude.iter().any(|g| (g.point - p).norm_squared() < self.sep2)
+            {
+                continue;
+            }
+            best.offer(self.prepared.eval(p.x, p.y), cell.ix, cell.iy, p, nx);
+        }
     }
 
     /// The node for `block` inside `parent`, or `None` when none of its cells can be the goal:
