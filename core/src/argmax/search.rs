@@ -342,7 +342,8 @@ impl Search<'_> {
     /// kernel with the largest constant (its weight, spread and concentration folded), where
     /// the goal usually lies. Each is an allowed cell outside the exclusion discs, with `eval`'s
     /// value, which is the value the scan would give it, so the search stays exact: it only
-    /// starts with a better incumbent and prunes more.
+    /// starts with a better incumbent and prunes more. Out of line, once for every search.
+    #[inline(never)]
     fn seed(&self, best: &mut Best) {
         let nx = self.grid.nx() as u32;
         let ws = self.grid.workspace();
