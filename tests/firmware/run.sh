@@ -3,9 +3,13 @@
 # (mps2-an386) on the committed goal requests, and passes only when every reply equals the
 # host's bit for bit. Also checks that the committed vectors are current, that the argmax's
 # per-cell path has no soft-float double routine, and prints flash, RAM, stack and
-# instruction figures, beside the budgets of issue 14 item 5; then builds the goal-only image
-# (--features goal-only: wire::serve_goal, decode, argmax, encode), checks its replies to the goal-only vectors
-# against the host's the same way and prints its flash and stack. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
+# instruction figures; then builds the goal-only image (--features goal-only: wire::serve_goal,
+# decode, argmax, encode), checks its replies to the goal-only vectors against the host's the
+# same way and prints its flash and stack; then builds the serving image (lingo-firmware-serial,
+# --profile serial), sends it the vectors over its UART under QEMU netduinoplus2
+# (../firmware-serial/frames.py) and prints its flash and stack; checks the mass pass's accuracy
+# contract on every vector (lingo-firmware-host --contract); and prints the budgets of issue 38
+# item 5, failing when one is missed. Needs: qemu-system-arm, the thumbv7em-none-eabihf target,
 # arm-none-eabi-size/objdump (binutils-arm-none-eabi) and python3; .ci/run installs them.
 set -euo pipefail
 cd "$(dirname "$0")"

@@ -378,7 +378,7 @@ impl<'b> Receiver<'b> {
 }
 
 /// A device's side of the link: serves frames and counts what it received. It holds the
-/// kernels of the request being served (about 10 KB), so that a device can keep them out of its
+/// kernels of the request being served (8.8 KB on a Cortex-M), so that a device can keep them out of its
 /// stack by keeping the link in a static (tests/firmware's serving image does).
 #[derive(Clone, Debug)]
 pub struct Link {

@@ -35,7 +35,7 @@ use uart::Uart;
 static mut RX: [u8; MAX_REQUEST_FRAME_BYTES] = [0; MAX_REQUEST_FRAME_BYTES];
 /// The frame being sent.
 static mut TX: [u8; MAX_REPLY_FRAME_BYTES] = [0; MAX_REPLY_FRAME_BYTES];
-/// The link: its counters and the kernels of the request being served (about 10 KB, which
+/// The link: its counters and the kernels of the request being served (8.8 KB, which
 /// would otherwise be on the stack). In `.uninit`, written at boot: a `Link::new()` initialiser
 /// would put its 8.8 KB image into flash as `.data`.
 #[unsafe(link_section = ".uninit.LINK")]
