@@ -129,6 +129,23 @@ pub enum Status {
     BadLength,
     /// A failure the code cannot name.
     Internal,
+    // Appended (issue 38): the serial link's reports, then its host driver's errors.
+    /// A serial frame's CRC does not match its bytes: bytes were changed, lost or glued on the
+    /// way (serial link reports only).
+    FrameCrc,
+    /// A serial frame is not a COBS encoding, or too short to hold its CRC (serial link reports
+    /// only).
+    FrameEncoding,
+    /// A serial frame ran past the largest frame before its delimiter (serial link reports
+    /// only).
+    FrameTooLong,
+    /// The serial device (re)started; a request in flight was lost (its boot report).
+    DeviceReset,
+    /// The serial device's link could not be opened, or it broke (lingo-runtime's driver).
+    DeviceUnreachable,
+    /// The serial device gave no valid reply to a request within its timeout, every retry
+    /// included (lingo-runtime's driver).
+    DeviceTimeout,
 }
 
 /// One row of the table.
@@ -161,9 +178,15 @@ const fn row(
 
 use Class::{BadInput, Failure, Misuse};
 
-/// The table, one row per [`Status`] in variant order. The C ABI's codes 1..=47 are the wire
-/// format's bytes (a C caller reads one table); 64 and up are misuse of the C call itself.
-pub const TABLE: [Row; 33] = [
+/// The wire bytes of the serial link's reports, `48..64` (half-open): a reply's error codes are
+/// below them.
+pub const SERIAL_WIRE_BYTES: (u8, u8) = (48, 64);
+
+/// The table, one row per [`Status`] in variant order. Wire bytes 1..=47 are a `GoalReply`'s
+/// error codes, 48..=63 the serial link's reports (`wire::serial`). The C ABI's codes 1..=47 are
+/// the wire format's bytes (a C caller reads one table); 64 and up are misuse of the C call
+/// itself.
+pub const TABLE: [Row; 39] = [
     row(Status::Ok, "ok", Class::Success, None, Some(0), Some(0)),
     row(Status::NoSteps, "no-steps", BadInput, Some(1), None, Some(1)),
     row(Status::EmptyStep, "empty-step", BadInput, Some(2), None, Some(2)),
@@ -197,6 +220,12 @@ pub const TABLE: [Row; 33] = [
     row(Status::Misaligned, "misaligned", Misuse, None, None, Some(65)),
     row(Status::BadLength, "bad-length", Misuse, None, None, Some(66)),
     row(Status::Internal, "internal", Class::Internal, None, None, Some(127)),
+    row(Status::FrameCrc, "frame-crc", Failure, Some(48), None, None),
+    row(Status::FrameEncoding, "frame-encoding", Failure, Some(49), None, None),
+    row(Status::FrameTooLong, "frame-too-long", BadInput, Some(50), None, None),
+    row(Status::DeviceReset, "device-reset", Failure, Some(51), None, None),
+    row(Status::DeviceUnreachable, "device-unreachable", Failure, None, None, None),
+    row(Status::DeviceTimeout, "device-timeout", Failure, None, None, None),
 ];
 
 // The table's invariants, checked when lingo-core compiles: rows in variant order, and no
@@ -365,10 +394,13 @@ mod tests {
 
     #[test]
     fn the_c_abi_reads_the_wire_table() {
-        // Codes 1..=47 of the C ABI are the wire bytes with the same meaning.
+        // Codes 1..=47 of the C ABI are the wire bytes with the same meaning; the serial link's
+        // bytes (48..=63) are not the C ABI's, which reads no frames.
         for r in &TABLE {
             if let Some(b) = r.wire {
-                assert_eq!(r.c, Some(i32::from(b)), "{:?}", r.status);
+                let want = (b < SERIAL_WIRE_BYTES.0).then_some(i32::from(b));
+                assert_eq!(r.c, want, "{:?}", r.status);
+                assert!(b < SERIAL_WIRE_BYTES.1, "{:?}: wire bytes stop at 63", r.status);
             }
             if let Some(c) = r.c
                 && (1..=47).contains(&c)
