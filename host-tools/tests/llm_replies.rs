@@ -354,3 +354,28 @@ fn lingo_ground_shows_the_warning_and_refuses_a_self_reference() {
         "{stderr}"
     );
 }
+
+#[test]
+fn auto_reads_with_the_rules_and_asks_the_llm_only_for_what_they_cannot_read() {
+    // The rules read this one: the scripted server is never asked.
+    let s = serve(vec![]);
+    let m = model();
+    let args = ["ground", "--scene", SCENE, "--model", &m, "--json"];
+    let readable = "put the cyan bowl above the chocolate and left of the silver spoon";
+    let out = lingo(&[&args[..], &[readable]].concat(), &s.base_url);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["parser"], "rules");
+    assert!(s.requests().is_empty(), "the llm was asked for an instruction the rules read");
+    // "hey robot, ..." is not an opening the rules know: the llm parses it.
+    let reply = r#"{"action": "put", "source": "cyan bowl", "target": [["chocolate", "above"]]}"#;
+    let s = serve(vec![Reply::completion(reply)]);
+    let out = lingo(
+        &[&args[..], &["hey robot, put the cyan bowl above the chocolate"]].concat(),
+        &s.base_url,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["parser"], "llm");
+    assert_eq!(s.requests().len(), 1);
+}
