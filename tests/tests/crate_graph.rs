@@ -46,6 +46,21 @@ const FORBIDDEN: &[(&str, &[&str], &str)] = &[
         "the bridge carries layouts: lingo-runtime (ipc feature only; scripts/check-bridge.sh checks that no tract is built)",
     ),
     (
+        "lingo-ros2",
+        &["lingo-host-tools", "lingo-export", "lingo-suite", "lingo-bridge"],
+        "the ROS 2 node is a front end of the runtime's one pipeline: what runs beside the robot, no host tool, training or zenoh",
+    ),
+    (
+        "lingo-runtime",
+        &["lingo-ros2"],
+        "the daemon and the IPC clients never compile DDS: the ROS 2 node is a crate of its own",
+    ),
+    (
+        "lingo-host-tools",
+        &["lingo-ros2"],
+        "the daemon and the IPC clients never compile DDS: the ROS 2 node is a crate of its own",
+    ),
+    (
         "lingo-encoders",
         &["lingo-runtime", "lingo-suite", "lingo-export", "lingo-host-tools", "lingo-wordtools"],
         "the encoders crate is the runtime's layer: it sits below the runtime, the suite, training, the CLI and the word-table tools",
@@ -312,6 +327,7 @@ fn the_crate_graph_has_no_forbidden_edge() {
         "lingo-suite",
         "lingo-wordtools",
         "lingo-bridge",
+        "lingo-ros2",
     ] {
         assert!(
             graph.contains_key(name),

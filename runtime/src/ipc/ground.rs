@@ -15,7 +15,6 @@ use super::messages::{
     REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
-use crate::RuntimeError;
 use crate::pipeline::{
     Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, Placement, PlacementOptions,
     RelationInput, Resolution, SceneInput,
@@ -49,41 +48,11 @@ impl Default for ServiceConfig {
     }
 }
 
-fn runtime(e: RuntimeError) -> Rejection {
-    let code = match e {
-        RuntimeError::NoObjects
-        | RuntimeError::TooManyObjects { .. }
-        | RuntimeError::EdgeIndex { .. } => ErrorCode::InvalidScene,
-        _ => ErrorCode::GroundingFailed,
-    };
-    Rejection::new(code, e.to_string())
-}
-
-/// The error reply for a pipeline failure.
+/// The error reply for a pipeline failure: its status in lingo-core's table
+/// ([`PipelineError::status`], the same the ROS 2 node reports) and its message.
 fn rejection(e: PipelineError) -> Rejection {
-    let code = match &e {
-        PipelineError::NoObjects
-        | PipelineError::DuplicateId(_)
-        | PipelineError::NoFeature { .. }
-        | PipelineError::FeatureLength { .. }
-        | PipelineError::Geometry(_)
-        | PipelineError::WorkspaceOutOfRange { .. }
-        | PipelineError::ObjectsOutOfRange { .. }
-        | PipelineError::CellsTooCoarse { .. }
-        | PipelineError::ZeroDensity { .. } => ErrorCode::InvalidScene,
-        PipelineError::EmbeddingLength { .. }
-        | PipelineError::NoRelations
-        | PipelineError::TooManyRelations { .. } => ErrorCode::InvalidRequest,
-        PipelineError::EmptyText { .. } => ErrorCode::InvalidText,
-        PipelineError::UnknownMoved(_) => ErrorCode::UnknownSource,
-        PipelineError::MovedNoMatch(_) | PipelineError::NoLabels => ErrorCode::UnknownSourceLabel,
-        PipelineError::AmbiguousMoved { .. } => ErrorCode::AmbiguousSourceLabel,
-        PipelineError::Runtime(_) => {
-            let PipelineError::Runtime(r) = e else { unreachable!() };
-            return runtime(r);
-        }
-        _ => ErrorCode::GroundingFailed,
-    };
+    let code = ErrorCode::from_u32(e.status().ipc_code().unwrap_or(u32::MAX))
+        .unwrap_or(ErrorCode::GroundingFailed);
     Rejection::new(code, e.to_string())
 }
 

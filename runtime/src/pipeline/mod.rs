@@ -25,6 +25,7 @@ mod error;
 pub mod resolution;
 mod resolve;
 mod rules;
+mod status;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -1,0 +1,139 @@
+//! One request against the latest scene, through lingo-runtime's one grounding pipeline, as a
+//! plain function of its inputs (the node's loop only moves messages). The phrases are matched
+//! to the scene's labels the way `lingo ground` matches them (the source, then each reference
+//! with the moved object left out, below `min_similarity` refused), the moved object is passed
+//! by id, and [`Pipeline::ground`] does the rest: the same calls in the same order, so the goal
+//! is `lingo ground`'s bit for bit for the same scene and parse.
+
+use lingo_core::status::Status;
+use lingo_core::{Aabb, Point};
+use lingo_runtime::pipeline::{
+    Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, Role,
+    SceneInput,
+};
+
+use crate::refusal::Refusal;
+use crate::request::Request;
+use crate::scene::Scene;
+
+/// A goal found, with what the result message reports about it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Goal {
+    /// The goal (x, y), scene frame, metres.
+    pub point: [f32; 2],
+    /// `sum_i log Z_i` at the goal.
+    pub log_density: f32,
+    /// The grid distribution's entropy.
+    pub entropy: Option<f32>,
+    /// Ranked candidates (the goal first): (x, y), log density, mass share.
+    pub candidates: Vec<([f32; 2], f32, f32)>,
+    /// The moved object's id, when an object moves.
+    pub source_id: Option<u32>,
+    /// The object each relation's reference was matched to, in order.
+    pub reference_ids: Vec<u32>,
+}
+
+fn pipeline_refusal(e: PipelineError) -> Refusal {
+    Refusal::new(e.status(), e.to_string())
+}
+
+/// The request's scene checks: its stamp and frame against the latest scene's.
+fn check_scene(req: &Request, scene: &Scene) -> Result<(), Refusal> {
+    if let Some(f) = &req.frame_id
+        && *f != scene.frame_id
+    {
+        return Err(Refusal::request(format!(
+            "the request is in frame {f:?}, the latest scene in {:?}",
+            scene.frame_id
+        )));
+    }
+    if let Some(t) = req.scene_stamp
+        && t != scene.stamp
+    {
+        let (want, have) = ((t.sec, t.nanosec), (scene.stamp.sec, scene.stamp.nanosec));
+        let why = if want > have { "not received yet" } else { "superseded" };
+        return Err(Refusal::new(
+            Status::StaleScene,
+            format!(
+                "the request refers to the scene stamped {}.{:09}, {why}: the latest is {}.{:09}",
+                t.sec, t.nanosec, scene.stamp.sec, scene.stamp.nanosec
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Grounds `req` in the latest scene (or its refusal), with `options` (its `top_k` replaced by
+/// the request's when set).
+pub fn ground(
+    pipeline: &Pipeline,
+    workspace: Aabb,
+    scene: Option<&Result<Scene, Refusal>>,
+    req: &Request,
+    options: &PlacementOptions,
+) -> Result<Goal, Refusal> {
+    let scene = match scene {
+        None => return Err(Refusal::new(Status::NoScene, "no scene has been received yet")),
+        Some(Err(r)) => {
+            return Err(Refusal::new(r.status, format!("the latest scene: {}", r.reason)));
+        }
+        Some(Ok(s)) => s,
+    };
+    check_scene(req, scene)?;
+    let objects: Vec<ObjectInput<'_>> = scene
+        .objects
+        .iter()
+        .map(|o| ObjectInput {
+            id: o.id,
+            center: o.center,
+            size: o.size,
+            label: Some(&o.label),
+            feature: None,
+        })
+        .collect();
+    let input = SceneInput { workspace, objects: &objects };
+    let labels = pipeline.labels(&input).map_err(pipeline_refusal)?;
+    let t = options.min_similarity;
+    let source = match &req.source {
+        None => None,
+        Some(phrase) => {
+            let q =
+                pipeline.embed(phrase, || "the object to move".into()).map_err(pipeline_refusal)?;
+            Some(
+                labels
+                    .resolve_vector(&q, phrase, Role::Source, None, t)
+                    .map_err(|e| Refusal::new(Status::UnknownSourceLabel, e.to_string()))?,
+            )
+        }
+    };
+    let exclude = source.as_ref().map(|s| s.index);
+    let mut reference_ids = Vec::with_capacity(req.relations.len());
+    for (k, (phrase, _)) in req.relations.iter().enumerate() {
+        let q = pipeline
+            .embed(phrase, || format!("the reference of relation {k}"))
+            .map_err(pipeline_refusal)?;
+        let m = labels
+            .resolve_vector(&q, phrase, Role::Reference, exclude, t)
+            .map_err(|e| Refusal::request(e.to_string()))?;
+        reference_ids.push(m.id);
+    }
+    let relations: Vec<RelationInput<'_>> =
+        req.relations.iter().map(|(r, p)| RelationInput::text(*p, r)).collect();
+    let moved = Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None };
+    let options = PlacementOptions { top_k: req.top_k.unwrap_or(options.top_k), ..options.clone() };
+    let placed = pipeline.ground(&input, &moved, &relations, &options).map_err(pipeline_refusal)?;
+    let g = &placed.grounding;
+    let point = |p: Point| [p.x, p.y];
+    Ok(Goal {
+        point: point(g.goal.point),
+        log_density: g.goal.log_density,
+        entropy: g.entropy,
+        candidates: g
+            .alternatives
+            .iter()
+            .map(|a| (point(a.goal.point), a.goal.log_density, a.mass_share))
+            .collect(),
+        source_id: source.map(|s| s.id),
+        reference_ids,
+    })
+}
