@@ -79,11 +79,20 @@ fn phrase(text: &str, what: &str) -> Result<String, Refusal> {
     Ok(text.to_string())
 }
 
+/// The id of a request text that starts `{"id": N` (whitespace allowed), without parsing the
+/// rest: so that a request too long to parse is still attributed.
+fn leading_id(text: &str) -> Option<u64> {
+    let rest = text.trim_start().strip_prefix('{')?.trim_start().strip_prefix("\"id\"")?;
+    let rest = rest.trim_start().strip_prefix(':')?.trim_start();
+    let digits = &rest[..rest.find(|c: char| !c.is_ascii_digit()).unwrap_or(rest.len())];
+    digits.parse().ok()
+}
+
 /// Parses and checks a request's text. The error carries the id when it could be read.
 pub fn parse(text: &str) -> Result<Request, (Option<u64>, Refusal)> {
     if text.len() > MAX_REQUEST_BYTES {
         return Err((
-            None,
+            leading_id(text),
             Refusal::request(format!(
                 "the request is {} bytes, over the {MAX_REQUEST_BYTES}-byte limit",
                 text.len()
@@ -194,7 +203,8 @@ mod tests {
         }
         let huge = format!(r#"{{"id": 9, "source": "{}", "target": []}}"#, "a".repeat(1 << 20));
         let (id, r) = parse(&huge).unwrap_err();
-        assert_eq!(id, None);
+        assert_eq!(id, Some(9));
+        assert_eq!(parse(&format!("[{huge}]")).unwrap_err().0, None);
         assert!(r.reason.contains("16384-byte limit"), "{}", r.reason);
     }
 }
