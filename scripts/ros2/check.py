@@ -102,7 +102,8 @@ def goals_from_detections(c, instructions, stamp):
 
 def serving(c, ins, what):
     """The node still answers a good request with the right goal."""
-    same_goal(c.ask(request(ins), retry=(STALE, NO_SCENE, INVALID_SCENE)), ins, f"after {what}")
+    # Until the good scene replaces the bad one as the latest.
+    same_goal(c.ask(request(ins), retry=tuple(range(1, 14))), ins, f"after {what}")
 
 
 def scene_refused(c, p, spec, name, code, reason, ins, good, rate=5.0):

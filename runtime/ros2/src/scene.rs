@@ -60,11 +60,11 @@ pub struct Scene {
 /// `v` as f32 metres, or why not.
 fn metres(v: f64, what: &dyn Fn() -> String) -> Result<f32, Refusal> {
     if !v.is_finite() {
-        return Err(Refusal::scene(format!("{} is {v}, not a finite number", what())));
+        return Err(Refusal::scene(format!("{} is {v:?}, not a finite number", what())));
     }
     if v.abs() > MAX_COORDINATE {
         return Err(Refusal::scene(format!(
-            "{} is {v} m, beyond the {MAX_COORDINATE} m a scene may hold",
+            "{} is {v:?} m, beyond the {MAX_COORDINATE:?} m a scene may hold",
             what()
         )));
     }
@@ -87,7 +87,7 @@ fn footprint(
     for (name, v) in [("x", size.x), ("y", size.y), ("z", size.z)] {
         let s = metres(v, &|| format!("{} size.{name}", what()))?;
         if s < 0.0 {
-            return Err(Refusal::scene(format!("{} size.{name} is {v}, negative", what())));
+            return Err(Refusal::scene(format!("{} size.{name} is {v:?}, negative", what())));
         }
     }
     let n2 = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
