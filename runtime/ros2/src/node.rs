@@ -5,6 +5,7 @@
 
 use std::time::Instant;
 
+use async_signal::Signal;
 use futures::StreamExt;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{
@@ -99,9 +100,19 @@ impl Outputs {
     }
 }
 
+/// What the node has answered, printed when it stops.
+#[derive(Debug, Default)]
+struct Counts {
+    scenes: u64,
+    refused_scenes: u64,
+    goals: u64,
+    refused_requests: u64,
+}
+
 /// The node's state between messages.
 struct State<'a> {
     pipeline: &'a Pipeline,
+    counts: Counts,
     settings: &'a Settings,
     latest: Option<Result<Scene, Refusal>>,
     out: Outputs,
@@ -109,9 +120,13 @@ struct State<'a> {
 
 impl State<'_> {
     fn scene(&mut self, source: &str, scene: Result<Scene, Refusal>) {
+        self.counts.scenes += 1;
         match &scene {
             Ok(s) => self.out.status(reply::scene_accepted(s, source)),
-            Err(r) => self.out.status(reply::refused("scene", None, r)),
+            Err(r) => {
+                self.counts.refused_scenes += 1;
+                self.out.status(reply::refused("scene", None, r))
+            }
         }
         self.latest = Some(scene);
     }
@@ -134,32 +149,53 @@ impl State<'_> {
         };
         let req = match parsed {
             Ok(r) => r,
-            Err((id, r)) => return self.out.status(reply::refused("request", id, &r)),
+            Err((id, r)) => {
+                self.counts.refused_requests += 1;
+                return self.out.status(reply::refused("request", id, &r));
+            }
         };
         let ws = self.settings.scene.workspace;
         match ground(self.pipeline, ws, self.latest.as_ref(), &req, &self.settings.placement) {
             Ok(goal) => {
                 let Some(Ok(scene)) = &self.latest else { unreachable!("a goal needs a scene") };
-                self.publish_goal(req.id, scene, &goal, start);
+                if self.publish_goal(req.id, scene, &goal, start) {
+                    self.counts.goals += 1;
+                }
             }
-            Err(r) => self.out.status(reply::refused("request", Some(req.id), &r)),
+            Err(r) => {
+                self.counts.refused_requests += 1;
+                self.out.status(reply::refused("request", Some(req.id), &r))
+            }
         }
     }
 
-    fn publish_goal(&self, id: u64, scene: &Scene, goal: &Goal, start: Instant) {
+    /// Publishes the goal, its markers and its status; false when a publish failed (its
+    /// status says so instead).
+    fn publish_goal(&self, id: u64, scene: &Scene, goal: &Goal, start: Instant) -> bool {
         let z = self.settings.goal_z;
         let failed = |what: &str, e: String| {
             let r = Refusal::new(Status::Internal, format!("cannot publish the {what}: {e}"));
             self.out.status(reply::refused("request", Some(id), &r));
         };
         if let Err(e) = self.out.goal.publish(reply::goal_pose(scene, goal, z)) {
-            return failed("goal", format!("{e:?}"));
+            failed("goal", format!("{e:?}"));
+            return false;
         }
         if let Err(e) = self.out.markers.publish(reply::goal_markers(scene, goal, z)) {
-            return failed("markers", format!("{e:?}"));
+            failed("markers", format!("{e:?}"));
+            return false;
         }
         let ms = start.elapsed().as_secs_f64() * 1e3;
         self.out.status(reply::goal_status(id, scene, goal, ms));
+        true
+    }
+
+    fn stopped(&self) {
+        let c = &self.counts;
+        eprintln!(
+            "lingo-ros2: stopping on a termination signal: {} scenes ({} refused), {} goals, {} requests refused",
+            c.scenes, c.refused_scenes, c.goals, c.refused_requests
+        );
     }
 }
 
@@ -167,8 +203,9 @@ fn undecodable(e: ReadError) -> Refusal {
     Refusal::scene(format!("the message could not be decoded: {e:?}"))
 }
 
-/// Runs the node until the process ends: creates the topics, then answers every scene and
-/// request. Prints `lingo-ros2: ready` on stderr once every topic exists.
+/// Runs the node until SIGINT or SIGTERM: creates the topics, then answers every scene and
+/// request. Prints `lingo-ros2: ready` on stderr once every topic exists, and a line of counts
+/// when it stops.
 ///
 /// Long because it is the node's wiring in one place: the context, the eight entities with
 /// their QoS, and the one loop over the three inputs; split, the QoS of each topic would be
@@ -215,7 +252,9 @@ pub fn run(id: &Identity, settings: &Settings, pipeline: &Pipeline) -> Result<()
             .map_err(dds(topic::GOAL_MARKERS))?,
         status: node.create_publisher(&t_status, Some(status_qos)).map_err(dds(topic::STATUS))?,
     };
-    let mut state = State { pipeline, settings, latest: None, out };
+    let mut state = State { pipeline, counts: Counts::default(), settings, latest: None, out };
+    let signals = async_signal::Signals::new([Signal::Term, Signal::Int])
+        .map_err(|e| NodeError::Dds { what: "signal handler".into(), message: e.to_string() })?;
     eprintln!(
         "lingo-ros2: ready: node {} in domain {}, model {}",
         node.fully_qualified_name(),
@@ -226,8 +265,13 @@ pub fn run(id: &Identity, settings: &Settings, pipeline: &Pipeline) -> Result<()
         let mut scene_stream = std::pin::pin!(scenes.async_stream());
         let mut marker_stream = std::pin::pin!(markers.async_stream());
         let mut request_stream = std::pin::pin!(requests.async_stream());
+        let mut signals = signals.fuse();
         loop {
             futures::select! {
+                _ = signals.next() => {
+                    state.stopped();
+                    break;
+                },
                 m = scene_stream.next() => match m {
                     Some(m) => state.detections(m.map(|(m, _)| m)),
                     None => break,
