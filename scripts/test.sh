@@ -34,6 +34,9 @@ cargo test --workspace --doc
 echo "== the zenoh bridge between two hosts (network namespaces, mutual TLS): goals bit-identical, faults, bad peers, 10k soak"
 bash scripts/check-bridge.sh
 
+echo "== lingo-ros2 against real ROS 2 (rclpy on Fast DDS, cyclonedds; loopback-only namespace): goals bit-identical to lingo ground, CDR pinned, faults, 1,000 requests"
+LINGO=target/debug/lingo bash scripts/check-ros2.sh
+
 echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
 # The binary the workspace tests above already built (same features, so nothing recompiles).
 LINGO=target/debug/lingo bash scripts/bench-smoke.sh
