@@ -137,3 +137,85 @@ pub fn ground(
         reference_ids,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msgs::Time;
+    use crate::scene::Object;
+    use lingo_core::Predicate;
+    use lingo_runtime::pipeline::{Resolution, default_model_path};
+
+    fn scene() -> Scene {
+        let o = |id, label: &str, center, size| Object { id, label: label.into(), center, size };
+        Scene {
+            stamp: Time { sec: 5, nanosec: 6 },
+            frame_id: "table".into(),
+            objects: vec![
+                o(1, "cyan bowl", [0.16, 0.12], [0.12, 0.12]),
+                o(2, "chocolate bar", [0.44, 0.15], [0.10, 0.05]),
+                o(3, "silver spoon", [0.76, 0.30], [0.14, 0.03]),
+            ],
+        }
+    }
+
+    fn request() -> Request {
+        Request {
+            id: 4,
+            source: Some("cyan bowl".into()),
+            relations: vec![("chocolate".into(), Predicate::Above)],
+            scene_stamp: Some(Time { sec: 5, nanosec: 6 }),
+            frame_id: Some("table".into()),
+            top_k: None,
+        }
+    }
+
+    #[test]
+    fn a_request_gives_the_pipelines_goal_and_scene_mismatches_are_refused() {
+        let p = Pipeline::load(&default_model_path()).unwrap();
+        let options =
+            PlacementOptions { grid: Resolution::Cells(64, 32), ..PlacementOptions::default() };
+        let ws = lingo_core::default_workspace();
+        let s = Ok(scene());
+        let goal = ground(&p, ws, Some(&s), &request(), &options).unwrap();
+        assert_eq!((goal.source_id, goal.reference_ids.as_slice()), (Some(1), &[2][..]));
+        // The pipeline called directly, the moved object by id: the same bits.
+        let same = scene();
+        let objects: Vec<ObjectInput<'_>> = same
+            .objects
+            .iter()
+            .map(|o| ObjectInput {
+                id: o.id,
+                center: o.center,
+                size: o.size,
+                label: Some(&o.label),
+                feature: None,
+            })
+            .collect();
+        let placed = p
+            .ground(
+                &SceneInput { workspace: ws, objects: &objects },
+                &Moved { object: Some(ObjectRef::Id(1)), footprint: None },
+                &[RelationInput::text(Predicate::Above, "chocolate")],
+                &options,
+            )
+            .unwrap();
+        let g = placed.grounding.goal.point;
+        assert_eq!(goal.point.map(f32::to_bits), [g.x.to_bits(), g.y.to_bits()]);
+        let refused = |r: &Request, scene: Option<&Result<Scene, Refusal>>| {
+            ground(&p, ws, scene, r, &options).unwrap_err().status
+        };
+        assert_eq!(refused(&request(), None), Status::NoScene);
+        let bad = Err(Refusal::scene("x"));
+        assert_eq!(refused(&request(), Some(&bad)), Status::InvalidScene);
+        let mut r = request();
+        r.frame_id = Some("camera".into());
+        assert_eq!(refused(&r, Some(&s)), Status::InvalidRequest);
+        let mut r = request();
+        r.scene_stamp = Some(Time { sec: 9, nanosec: 0 });
+        assert_eq!(refused(&r, Some(&s)), Status::StaleScene);
+        let mut r = request();
+        r.source = Some("purple elephant".into());
+        assert_eq!(refused(&r, Some(&s)), Status::UnknownSourceLabel);
+    }
+}
