@@ -12,8 +12,9 @@ import threading
 import time
 
 import rclpy
+from geometry_msgs.msg import PoseStamped
 
-from client import Client, Process, detections_spec, fail, markers
+from client import Client, Process, detections_spec, fail, markers, qos
 
 W = sys.argv[1]
 C = json.load(open(os.path.join(W, "config.json")))
@@ -88,6 +89,15 @@ def goals_from_markers(c, node, instructions, stamp):
         print(f"   {ins!r}: goal {s['goal']} = lingo ground's; PoseStamped in 'table' at the scene's stamp", flush=True)
     if not c.goal_markers or len(c.goal_markers[-1].markers) != 2 + len(REFS[instructions[-1]]["top_k"]):
         fail("no rviz MarkerArray with DELETEALL, the goal and its candidates")
+    # A planner that subscribes later still gets the last goal (transient-local).
+    late = []
+    c.create_subscription(PoseStamped, "goal", late.append, qos(1, latched=True))
+    deadline = time.monotonic() + 10
+    while not late and time.monotonic() < deadline:
+        time.sleep(0.01)
+    if not late or [bits(late[0].pose.position.x), bits(late[0].pose.position.y)] != s["goal_bits"]:
+        fail(f"a late subscriber did not get the last goal: {late}")
+    print("   a subscriber started after the goals gets the last one (transient-local)", flush=True)
 
 
 def goals_from_detections(c, instructions, stamp):
