@@ -40,6 +40,7 @@ pub mod topic {
 
 /// Why the node could not start or stopped.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum NodeError {
     /// A node, topic or namespace name is not a ROS name.
     #[error("{what} is not a valid ROS name: {message}")]

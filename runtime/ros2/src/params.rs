@@ -14,6 +14,7 @@ use crate::scene::SceneRules;
 
 /// Why the parameters are unusable (exit status 2).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ParamError {
     /// The file cannot be read.
     #[error("cannot read the parameters file {path}: {source}")]
