@@ -89,15 +89,21 @@ def goals_from_markers(c, node, instructions, stamp):
         print(f"   {ins!r}: goal {s['goal']} = lingo ground's; PoseStamped in 'table' at the scene's stamp", flush=True)
     if not c.goal_markers or len(c.goal_markers[-1].markers) != 2 + len(REFS[instructions[-1]]["top_k"]):
         fail("no rviz MarkerArray with DELETEALL, the goal and its candidates")
-    # A planner that subscribes later still gets the last goal (transient-local).
+    # A planner that subscribes later still gets the last goal (transient-local). RustDDS
+    # prunes a writer's history on a timer (every 6 s), so a late subscriber may first get a few
+    # older goals: what it gets must be the latest goals in their order, ending with the last.
     late = []
     c.create_subscription(PoseStamped, "goal", late.append, qos(1, latched=True))
     deadline = time.monotonic() + 10
     while not late and time.monotonic() < deadline:
         time.sleep(0.01)
-    if not late or [bits(late[0].pose.position.x), bits(late[0].pose.position.y)] != s["goal_bits"]:
-        fail(f"a late subscriber did not get the last goal: {late}")
-    print("   a subscriber started after the goals gets the last one (transient-local)", flush=True)
+    time.sleep(1.5)
+    xy = lambda p: (bits(p.pose.position.x), bits(p.pose.position.y))
+    sent = [xy(p) for _, p in c.poses]
+    got = [xy(p) for p in late]
+    if not got or got != sent[-len(got):] or list(got[-1]) != s["goal_bits"]:
+        fail(f"a late subscriber did not end with the last goal: got {got}, published {sent}")
+    print(f"   a subscriber started after the goals gets the last one (transient-local; {len(got)} of the latest)", flush=True)
 
 
 def goals_from_detections(c, instructions, stamp):
