@@ -29,6 +29,7 @@ pub mod language;
 pub mod resolution;
 mod resolve;
 mod rules;
+mod status;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
