@@ -119,7 +119,8 @@ pub fn ground(
     }
     let relations: Vec<RelationInput<'_>> =
         req.relations.iter().map(|(r, p)| RelationInput::text(*p, r)).collect();
-    let moved = Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None };
+    let moved =
+        Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None, pick: None };
     let options = PlacementOptions { top_k: req.top_k.unwrap_or(options.top_k), ..options.clone() };
     let placed = pipeline.ground(&input, &moved, &relations, &options).map_err(pipeline_refusal)?;
     let g = &placed.grounding;
@@ -195,7 +196,7 @@ mod tests {
         let placed = p
             .ground(
                 &SceneInput { workspace: ws, objects: &objects },
-                &Moved { object: Some(ObjectRef::Id(1)), footprint: None },
+                &Moved { object: Some(ObjectRef::Id(1)), footprint: None, pick: None },
                 &[RelationInput::text(Predicate::Above, "chocolate")],
                 &options,
             )
