@@ -352,7 +352,8 @@ fn references_and_sources_that_match_nothing_are_named() {
     ]);
     assert_bad(
         &out,
-        "the reference \"purple elephant\" matches no object in the scene (closest label",
+        "the reference \"purple elephant\" matches no object in the scene (no purple elephant; \
+         nearest: ",
     );
     let out = lingo(&[
         "ground",
@@ -475,4 +476,81 @@ fn a_calibration_beside_the_model_is_applied_and_a_foreign_one_is_refused() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: Value = serde_json::from_slice(&out.stdout).expect("json");
     assert_eq!(v["model"]["calibration"], "kappa above x2");
+}
+
+/// A near-miss scene: a yellow bowl and a red cube, no yellow cube.
+const NEAR_MISS: &str = r#"{"objects": [
+  {"id": 1, "label": "green ring", "center": [0.2, 0.25], "size": [0.04, 0.04]},
+  {"id": 4, "label": "yellow bowl", "center": [0.5, 0.25], "size": [0.06, 0.06]},
+  {"id": 2, "label": "red cube", "center": [0.8, 0.25], "size": [0.04, 0.04]}
+]}"#;
+
+#[test]
+fn absent_means_no_a_near_miss_is_refused_and_named() {
+    let p = write_scene("near-miss.json", NEAR_MISS);
+    let scene = p.to_str().unwrap();
+    let ground = |extra: &[&str], instruction: &str| {
+        let mut args = vec!["ground", "--scene", scene, "--model", model()];
+        args.extend_from_slice(extra);
+        args.push(instruction);
+        lingo(&args)
+    };
+    let out = ground(&[], "put the green ring left of the yellow cube");
+    let err = assert_bad(&out, "no yellow cube; nearest: ");
+    assert!(err.contains("yellow bowl #4 (other shape"), "{err}");
+    assert!(err.contains("red cube #2 (other colour"), "{err}");
+    // The source too.
+    let out = ground(&[], "put the yellow cube left of the green ring");
+    assert_bad(&out, "the object to move \"yellow cube\" matches no object");
+    // --json: the candidates and their scores on stdout, still exit 2.
+    let out = ground(&["--json"], "put the green ring left of the yellow cube");
+    assert_eq!(out.status.code(), Some(2));
+    let v: Value = serde_json::from_slice(&out.stdout).expect("a JSON refusal");
+    let nearest = v["refused"]["nearest"].as_array().unwrap();
+    assert!(nearest.iter().any(|n| n["id"] == 2 && n["conflict"]["colour"].is_object()), "{v}");
+    assert!(nearest.iter().all(|n| n["similarity"].is_number()), "{v}");
+    // Synonyms and hypernyms still match; --nearest keeps the old behaviour.
+    let out = ground(&[], "put the green ring left of the scarlet block");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = ground(&["--nearest"], "put the green ring left of the yellow cube");
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn detector_labels_scores_and_duplicates() {
+    let text = r#"{"objects": [
+      {"id": 1, "label": "green ring", "center": [0.2, 0.25], "size": [0.04, 0.04]},
+      {"id": 2, "label": "Dining_Table", "center": [0.6, 0.25], "size": [0.2, 0.1], "score": 0.9},
+      {"id": 3, "label": "dining-table", "center": [0.61, 0.25], "size": [0.2, 0.1], "score": 0.5},
+      {"id": 4, "label": "TrafficLight", "center": [0.9, 0.25], "size": [0.04, 0.04], "score": 0.2}
+    ]}"#;
+    let p = write_scene("detector.json", text);
+    let scene = p.to_str().unwrap();
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        scene,
+        "--model",
+        model(),
+        "--json",
+        "put the green ring left of the table",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["references"][0]["id"], 2, "{v}");
+    assert_eq!(v["merged"][0]["kept"], 2, "{v}");
+    assert_eq!(v["merged"][0]["dropped"], 3, "{v}");
+    // A low-scored object is an obstacle only: never a reference.
+    let out = lingo(&[
+        "ground",
+        "--scene",
+        scene,
+        "--model",
+        model(),
+        "put the green ring left of the traffic light",
+    ]);
+    assert_bad(&out, "the reference \"traffic light\" matches no object");
+    // A score outside 0 to 1 is a clear error.
+    let bad = text.replace("0.2}", "1.2}");
+    ground_bad_scene("bad-score.json", &bad, "object 4: score 1.2 must be a number from 0 to 1");
 }

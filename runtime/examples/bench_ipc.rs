@@ -459,6 +459,7 @@ fn phase_times(workload: Workload, model: &Path, data: &Data) -> Result<[Vec<f64
                     size: o.size,
                     label: Some(&o.label),
                     feature: None,
+                    score: None,
                 })
                 .collect();
             let scene = SceneInput { workspace: file.workspace_box()?, objects: &objects };

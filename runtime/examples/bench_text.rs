@@ -73,6 +73,7 @@ fn run() -> anyhow::Result<()> {
             size: [0.05, 0.05],
             label: Some(l),
             feature: Some(f),
+            score: None,
         })
         .collect();
     let rel_emb: Vec<RelationInput<'_>> = relations

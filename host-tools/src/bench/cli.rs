@@ -113,6 +113,10 @@ struct EvalArgs {
     /// the model (rule 7 of the pipeline off), to measure what it is worth.
     #[arg(long)]
     no_calibration: bool,
+    /// lingo grounder: refuse a source or reference that names no object (pipeline rule 3,
+    /// absent means no; off by default, as in the library).
+    #[arg(long)]
+    absent_means_no: bool,
     /// Compare with a recorded `eval --json` output (e.g. a model card's quick-subset scores):
     /// fail (exit status 2) when a task scores more than --max-drop points under its record.
     #[arg(long)]
@@ -239,6 +243,7 @@ fn rules_of(a: &EvalArgs) -> PlacementOptions {
         canonical_references: !a.no_canonical_references,
         pinned_references: !a.no_pinned_references,
         calibrated: !a.no_calibration,
+        nearest: !a.absent_means_no,
         ..PlacementOptions::default()
     }
 }

@@ -44,6 +44,7 @@ impl Lingo {
         self.options.canonical_references = rules.canonical_references;
         self.options.pinned_references = rules.pinned_references;
         self.options.calibrated = rules.calibrated;
+        self.options.nearest = rules.nearest;
         self
     }
 
@@ -128,7 +129,7 @@ impl Grounder for LingoText {
         let scene = SceneInput { workspace: ep.scene.workspace_box()?, objects: &objects };
         let pipe = |e: PipelineError| GroundError::Pipeline(Box::new(e));
         let labels = self.lingo.pipeline.labels(&scene).map_err(pipe)?;
-        let min = self.lingo.options.min_similarity;
+        let min = self.lingo.options.matching();
         let source = crate::ground::source_match(&self.lingo.pipeline, &labels, &parse, min)
             .map_err(|e| GroundError::Pipeline(e.to_string().into()))?;
         let moved = crate::ground::moved_input(&parse, source.as_ref());

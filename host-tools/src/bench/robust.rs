@@ -25,7 +25,7 @@ pub struct RobustArgs {
     #[arg(long, default_value = "all")]
     task: String,
     /// Variants, comma-separated, or `all`: jitter, size, distractors, synonyms, crowd,
-    /// workspace, origin, edge.
+    /// workspace, origin, edge, absent.
     #[arg(long, default_value = "all")]
     variant: String,
     /// Test episodes per task (the first N of each test split).
@@ -47,6 +47,10 @@ pub struct RobustArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// lingo grounder: refuse a source or reference that names no object (pipeline rule 3,
+    /// absent means no; what the `absent` variant measures).
+    #[arg(long)]
+    absent_means_no: bool,
 }
 
 /// The variants a `--variant` value names.
@@ -72,7 +76,10 @@ pub fn robust(a: RobustArgs) -> anyhow::Result<()> {
         &names,
         enc.as_deref(),
         a.model.as_deref(),
-        &lingo_runtime::PlacementOptions::default(),
+        &lingo_runtime::PlacementOptions {
+            nearest: !a.absent_means_no,
+            ..lingo_runtime::PlacementOptions::default()
+        },
     )?;
     let mut episodes = Vec::new();
     for &task in &tasks {

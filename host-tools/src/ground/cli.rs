@@ -9,9 +9,10 @@ use serde::Serialize;
 
 use super::explain::{self, Candidate};
 use super::model;
+use super::resolve::NoMatch;
 use super::resolve::{DEFAULT_MIN_SIMILARITY, ObjectMatch};
 use super::skills::{SkillMatch, SkillSet};
-use super::{GroundError, Grounded, StepInfo, Timings, ground, plot};
+use super::{GroundError, Grounded, Refusal, StepInfo, Timings, ground, plot};
 use crate::parse::{LlmParser, Parse, ParseError, Parser, ResponseFormat, RulesParser, check};
 use crate::scene_file::SceneFile;
 use lingo_runtime::pipeline::PickRecord;
@@ -78,6 +79,11 @@ pub struct GroundArgs {
     /// Least cosine similarity between a phrase and an object label.
     #[arg(long, default_value_t = DEFAULT_MIN_SIMILARITY)]
     pub min_similarity: f32,
+    /// Take the nearest object even when a colour word or head noun of the phrase contradicts
+    /// its label, and ground a reference that names no object (the behaviour before "absent
+    /// means no"; docs/guides/ground.md).
+    #[arg(long)]
+    pub nearest: bool,
     /// Ranked candidates to report (0 ..= 8).
     #[arg(long, default_value_t = 3)]
     pub top_k: usize,
@@ -159,6 +165,9 @@ struct Report<'a> {
     /// The picks among same-named objects: the objects each phrase named and those kept.
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     picks: &'a [PickRecord],
+    /// Duplicate boxes merged before grounding (pipeline rule 1).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    merged: &'a [lingo_runtime::pipeline::Merged],
     log_density: f32,
     entropy: Option<f32>,
     top_k: Vec<RankedOut>,
@@ -174,14 +183,32 @@ struct Report<'a> {
     plot: Option<String>,
 }
 
-/// Runs `lingo ground` and returns its exit status; errors are one line on stderr.
+/// The JSON object `--json` prints when a phrase names no object (exit 2): the refusal and
+/// the nearest objects with their similarities and why each was not taken.
+#[derive(Serialize)]
+struct RefusalOut<'a> {
+    refused: &'a NoMatch,
+    message: String,
+}
+
+/// Runs `lingo ground` and returns its exit status; errors are one line on stderr (with
+/// `--json`, a phrase that names no object is also a JSON object on stdout).
 pub fn run(args: GroundArgs) -> ExitCode {
     match execute(&args) {
         Ok(out) => {
             print!("{out}");
             ExitCode::SUCCESS
         }
-        Err(e) => lingo_runtime::cli::fail(e.class(), &e),
+        Err(r) => {
+            if let (Refusal::NoMatch(m), true) = (&r, args.json) {
+                let out = RefusalOut { refused: m, message: m.to_string() };
+                if let Ok(text) = serde_json::to_string(&out) {
+                    println!("{text}");
+                }
+            }
+            let e = GroundError::from(r);
+            lingo_runtime::cli::fail(e.class(), &e)
+        }
     }
 }
 
@@ -208,7 +235,7 @@ pub fn llm_parser(format: Option<ResponseFormat>) -> Result<LlmParser, crate::pa
 }
 
 /// Everything `lingo ground` prints on success.
-fn execute(args: &GroundArgs) -> Result<String, GroundError> {
+fn execute(args: &GroundArgs) -> Result<String, Refusal> {
     let start = Instant::now();
     let scene = SceneFile::read(&args.scene).map_err(|e| GroundError::bad(format!("{e:#}")))?;
     let skills = match &args.skills {
@@ -216,17 +243,19 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
         None => SkillSet::default(),
     };
     if !(args.min_similarity.is_finite() && (-1.0..=1.0).contains(&args.min_similarity)) {
-        return Err(GroundError::BadInput(format!(
+        return Err(GroundError::bad(format!(
             "--min-similarity {} is not a cosine similarity in [-1, 1]",
             args.min_similarity
-        )));
+        ))
+        .into());
     }
     if args.top_k > lingo_core::MAX_GOALS {
-        return Err(GroundError::BadInput(format!(
+        return Err(GroundError::bad(format!(
             "--top-k {} is more than {}",
             args.top_k,
             lingo_core::MAX_GOALS
-        )));
+        ))
+        .into());
     }
     let parse_start = Instant::now();
     let parser = parser(args.parser, args.llm_response_format).map_err(GroundError::bad)?;
@@ -242,6 +271,7 @@ fn execute(args: &GroundArgs) -> Result<String, GroundError> {
     let loaded = model::load(&path).map_err(|e| GroundError::bad(format!("{e:#}")))?;
     let config = lingo_runtime::PlacementOptions {
         min_similarity: args.min_similarity,
+        nearest: args.nearest,
         top_k: args.top_k,
         grid: match (args.grid, args.cell_size) {
             (Some((x, y)), _) => lingo_runtime::Resolution::Cells(x, y),
@@ -334,6 +364,7 @@ fn report<'a>(
             calibration: loaded.calibration().summary(),
         },
         timings_ms: &g.timings,
+        merged: &g.merged,
         explain: candidates,
         plot: args.plot.as_ref().map(|p| p.display().to_string()),
     }

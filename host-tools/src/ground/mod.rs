@@ -16,7 +16,9 @@ pub mod skills;
 use std::time::Duration;
 
 use lingo_core::{Grid, PlacementMask, Predicate};
-use lingo_runtime::pipeline::{GridReport, Labels, ObjectMatch, PickRecord, Role};
+use lingo_runtime::pipeline::{
+    GridReport, Labels, Matching, Merged, NoMatch, ObjectMatch, PickRecord, Role,
+};
 use lingo_runtime::{
     Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, SceneInput,
 };
@@ -39,6 +41,51 @@ pub type GroundError = CliError;
 impl From<PipelineError> for GroundError {
     fn from(e: PipelineError) -> Self {
         if e.is_bad_input() { GroundError::bad(e) } else { GroundError::failure(e) }
+    }
+}
+
+/// Why `lingo ground` gave no goal: a phrase that names no object (absent means no; kept whole
+/// so that `--json` can list the nearest objects and their scores), or any other error.
+#[derive(Debug)]
+pub enum Refusal {
+    /// The source or a reference names no object (bad input, exit 2).
+    NoMatch(Box<NoMatch>),
+    /// Any other error.
+    Error(GroundError),
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::NoMatch(m) => m.fmt(f),
+            Refusal::Error(e) => e.fmt(f),
+        }
+    }
+}
+
+impl From<GroundError> for Refusal {
+    fn from(e: GroundError) -> Self {
+        Refusal::Error(e)
+    }
+}
+
+impl From<PipelineError> for Refusal {
+    fn from(e: PipelineError) -> Self {
+        match e {
+            PipelineError::MovedNoMatch(m)
+            | PipelineError::ReferenceNoMatch(m)
+            | PipelineError::PickNoMatch(m) => Refusal::NoMatch(Box::new(m)),
+            e => Refusal::Error(e.into()),
+        }
+    }
+}
+
+impl From<Refusal> for GroundError {
+    fn from(r: Refusal) -> Self {
+        match r {
+            Refusal::NoMatch(m) => GroundError::bad(m),
+            Refusal::Error(e) => e,
+        }
     }
 }
 
@@ -115,6 +162,8 @@ pub struct Grounded {
     pub steps: Vec<StepInfo>,
     /// Stage times.
     pub timings: Timings,
+    /// Duplicate boxes merged before grounding (pipeline rule 1).
+    pub merged: Vec<Merged>,
 }
 
 /// `m` with the object at node `index` in its place (the one a pick or the attention chose
@@ -145,26 +194,27 @@ pub fn object_inputs(scene: &SceneFile) -> Vec<ObjectInput<'_>> {
             size: o.size,
             label: Some(&o.label),
             feature: o.feature.as_deref(),
+            score: o.score,
         })
         .collect()
 }
 
 /// The object `parse` moves, matched to the scene's labels (`None` for the robot): the best
 /// match, the first of equally good ones (identical objects: either may serve), or an error
-/// naming the closest label when none reaches `threshold`.
+/// naming the nearest labels when none is accepted under `matching`.
 pub fn source_match(
     model: &Pipeline,
     labels: &Labels,
     parse: &Parse,
-    threshold: f32,
-) -> Result<Option<ObjectMatch>, GroundError> {
+    matching: Matching,
+) -> Result<Option<ObjectMatch>, Refusal> {
     if parse.source == ROBOT_SOURCE {
         return Ok(None);
     }
     let q = model.embed(&parse.source, || "the object to move".into())?;
     let m = labels
-        .resolve_vector(&q, &parse.source, Role::Source, None, threshold)
-        .map_err(GroundError::bad)?;
+        .resolve_vector(&q, &parse.source, Role::Source, None, matching)
+        .map_err(|m| Refusal::NoMatch(Box::new(m)))?;
     Ok(Some(m))
 }
 
@@ -209,17 +259,19 @@ pub fn ground(
     parse: Parse,
     skills: &SkillSet,
     options: &PlacementOptions,
-) -> Result<Grounded, GroundError> {
+) -> Result<Grounded, Refusal> {
     let encoder = model.encoder();
     if scene.objects.is_empty() {
         return Err(PipelineError::NoObjects.into());
     }
     let skill = skills.best(encoder, &parse).map_err(GroundError::failure)?;
-    let bad = GroundError::bad;
     let objects = object_inputs(scene);
-    let input = SceneInput { workspace: scene.workspace_box().map_err(bad)?, objects: &objects };
+    let input = SceneInput {
+        workspace: scene.workspace_box().map_err(GroundError::bad)?,
+        objects: &objects,
+    };
     let labels: Labels = model.labels(&input)?;
-    let t = options.min_similarity;
+    let t = options.matching();
     let source = source_match(model, &labels, &parse, t)?;
     let exclude = source.as_ref().map(|s| s.index);
     let relations = parse.relation_inputs();
@@ -229,7 +281,7 @@ pub fn ground(
         references.push(
             labels
                 .resolve_vector(&q, r.reference, Role::Reference, exclude, t)
-                .map_err(GroundError::bad)?,
+                .map_err(|m| Refusal::NoMatch(Box::new(m)))?,
         );
     }
     let moved = moved_input(&parse, source.as_ref());
@@ -276,6 +328,7 @@ pub fn ground(
         grounding,
         steps,
         timings,
+        merged: placed.merged,
     })
 }
 

@@ -40,6 +40,10 @@ pub struct SceneObjectEntry {
     /// Optional visual feature; when absent the feature is the text encoding of `label`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feature: Option<Vec<f32>>,
+    /// Optional detection score, 0 to 1; an object below the pipeline's least score (0.3,
+    /// docs/contracts/scene-file.md) is an obstacle only, never a reference or the moved object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score: Option<f32>,
 }
 
 impl SceneObjectEntry {
@@ -228,6 +232,14 @@ impl SceneFile {
                     format!("center {:?} lies outside the workspace", o.center),
                 ));
             }
+            if let Some(s) = o.score
+                && !(0.0..=1.0).contains(&s)
+            {
+                return Err(SceneFileError::invalid(
+                    id,
+                    format!("score {s} must be a number from 0 to 1"),
+                ));
+            }
             if let Some(f) = &o.feature {
                 if f.is_empty() || !f.iter().all(|v| v.is_finite()) {
                     return Err(SceneFileError::invalid(
@@ -303,6 +315,25 @@ mod tests {
 
     fn one(obj: &str) -> String {
         format!(r#"{{"objects": [{obj}]}}"#)
+    }
+
+    #[test]
+    fn detection_scores_are_optional_and_from_0_to_1() {
+        let obj = |score: &str| {
+            one(&format!(
+                r#"{{"id": 1, "label": "Dining_Table", "center": [0.5, 0.2], "size": [0.1, 0.1]{score}}}"#
+            ))
+        };
+        assert_eq!(SceneFile::parse(&obj("")).unwrap().objects[0].score, None);
+        let s = SceneFile::parse(&obj(r#", "score": 0.25"#)).unwrap();
+        assert_eq!(s.objects[0].score, Some(0.25));
+        assert!(s.to_json().contains(r#""score":0.25"#), "{}", s.to_json());
+        assert!(!SceneFile::parse(&obj("")).unwrap().to_json().contains("score"));
+        for bad in ["1.5", "-0.1", "1e39"] {
+            let (id, msg) = invalid(&obj(&format!(r#", "score": {bad}"#)));
+            assert_eq!(id, Some(1), "{bad}");
+            assert!(msg.contains("score"), "{bad}: {msg}");
+        }
     }
 
     #[test]

@@ -270,6 +270,11 @@ impl Lexicon {
         self.names.is_empty()
     }
 
+    /// Whether `word` (one unit) is a key of the lexicon: a word whose names it knows.
+    pub fn knows(&self, word: &str) -> bool {
+        self.names.contains_key(word)
+    }
+
     /// The least depth at which `word` names `name` (0 for a synonym), if it does.
     pub fn names(&self, word: &str, name: &str) -> Option<u8> {
         self.names.get(word)?.iter().find(|(n, _)| n == name).map(|(_, d)| *d)

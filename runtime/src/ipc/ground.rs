@@ -68,6 +68,7 @@ fn rejection(e: PipelineError) -> Rejection {
         | PipelineError::NoFeature { .. }
         | PipelineError::FeatureLength { .. }
         | PipelineError::Geometry(_)
+        | PipelineError::BadScore { .. }
         | PipelineError::WorkspaceOutOfRange { .. }
         | PipelineError::ObjectsOutOfRange { .. }
         | PipelineError::CellsTooCoarse { .. }
@@ -81,6 +82,7 @@ fn rejection(e: PipelineError) -> Rejection {
         | PipelineError::DistanceOffTable { .. }
         | PipelineError::NoGap { .. }
         | PipelineError::PickNoMatch(_)
+        | PipelineError::ReferenceNoMatch(_)
         | PipelineError::Pick { .. } => ErrorCode::InvalidRequest,
         PipelineError::EmptyText { .. } => ErrorCode::InvalidText,
         PipelineError::UnknownMoved(_) => ErrorCode::UnknownSource,
@@ -123,6 +125,7 @@ fn fill(
             size: o.size,
             label: (o.flags & OBJECT_LABEL != 0).then(|| o.label.display()),
             feature: (o.flags & OBJECT_FEATURE != 0).then(|| scene.feature(o)),
+            score: None,
         })
         .collect();
     let workspace = Aabb::new(
@@ -382,6 +385,7 @@ mod tests {
                 size: *size,
                 label: Some(label),
                 feature: None,
+                score: None,
             })
             .collect();
         let relations = [

@@ -131,6 +131,16 @@ pub enum PipelineError {
     },
     /// A phrase a pick needs matches no object.
     PickNoMatch(NoMatch),
+    /// A detection score outside 0 to 1, or NaN (rule 1).
+    BadScore {
+        /// The object.
+        id: u32,
+        /// Its score.
+        score: f32,
+    },
+    /// A text reference names no object of the scene but the moved one (rule 3, absent means
+    /// no).
+    ReferenceNoMatch(NoMatch),
     /// A pick chose nothing among the objects its phrase names.
     Pick {
         /// The phrase.
@@ -287,7 +297,10 @@ impl std::fmt::Display for PipelineError {
                 "relation {relation}: a distance needs a side (left, behind, ...) or \"from\", \
                  not {predicate:?}"
             ),
-            PipelineError::PickNoMatch(e) => e.fmt(f),
+            PipelineError::PickNoMatch(e) | PipelineError::ReferenceNoMatch(e) => e.fmt(f),
+            PipelineError::BadScore { id, score } => {
+                write!(f, "object {id}: detection score {score} is not in 0 to 1")
+            }
             PipelineError::Pick { phrase, pick, candidates, error } => match error {
                 PickError::TooFew { n, count } => write!(
                     f,

@@ -5,11 +5,14 @@
 //!
 //! The placement rules, in the order [`Pipeline::ground`] runs them; each is one function of
 //! [`rules`] and is stated once, in that function's doc comment:
-//! 1. **Features** (`Pipeline::features`): each object's feature, or its label's encoding.
+//! 1. **Detector labels and features** (`Pipeline::features`, [`perception`]): labels
+//!    normalised, low-scored objects and duplicate boxes obstacles only; each object's feature,
+//!    or its label's encoding.
 //! 2. **The moved object is never a reference** (`Pipeline::moved_object`); a pick chooses it
 //!    among the objects of its name.
-//! 3. **Canonical references** (`Pipeline::canonical_references`): a phrase the lexicon matches
-//!    to one label text is embedded as that label.
+//! 3. **Absent means no; canonical references** (`Pipeline::canonical_references`): a
+//!    reference that names no object is refused (unless [`PlacementOptions::nearest`]); a
+//!    phrase the lexicon matches to one label text is embedded as that label.
 //! 4. **Pinned references** (`rules::pinned_references`): such a step keeps only the objects
 //!    with that label; a pick keeps the objects it chooses (`Pipeline::reference_picks`).
 //! 5. **Resolution and frame** (`Pipeline::resolution`): the grid and the network's frame.
@@ -26,6 +29,7 @@ mod cache;
 pub mod calibration;
 mod error;
 pub mod language;
+pub mod perception;
 pub mod resolution;
 mod resolve;
 mod rules;
@@ -40,8 +44,12 @@ pub use cache::EmbeddingCache;
 pub use calibration::{Calibration, calibration_path};
 pub use error::{LoadError, PipelineError};
 pub use language::{Pick, PickError, Side, StatedDistance};
+pub use perception::{DUPLICATE_IOU, MIN_DETECTION_SCORE, Merged, Perceived, normalise_label};
 pub use resolution::{GridReport, Resolution};
-pub use resolve::{DEFAULT_MIN_SIMILARITY, Labels, NoMatch, ObjectMatch, Role, Score, canonical};
+pub use resolve::{
+    Conflict, DEFAULT_MIN_SIMILARITY, Labels, Matching, Nearest, NoMatch, ObjectMatch, Role, Score,
+    canonical, conflict,
+};
 pub use rules::PickRecord;
 
 use crate::{
@@ -73,6 +81,9 @@ pub struct ObjectInput<'a> {
     pub label: Option<&'a str>,
     /// Its visual feature, the model's encoder dimension; `None`: the label's encoding.
     pub feature: Option<&'a [f32]>,
+    /// The detector's score, 0 to 1; below [`MIN_DETECTION_SCORE`] the object is an obstacle
+    /// only (rule 1). `None`: a sure object.
+    pub score: Option<f32>,
 }
 
 /// The scene: the workspace and the objects in node order.
@@ -171,11 +182,20 @@ pub struct PlacementOptions {
     /// concentration, mean distance and distance spread (rule 7). Off, the mixtures are the network's own; for
     /// measuring, not for use.
     pub calibrated: bool,
+    /// Whether a phrase may name the nearest object although a colour word or head noun
+    /// contradicts its label, and a reference that names no object is grounded anyway (the
+    /// behaviour before "absent means no", rule 3). On by default in the library, so the
+    /// daemon and the benchmark keep their goals: the lexicon lacks some of the benchmark's
+    /// colour and shape synonyms ("turquoise" for "cyan", "loop" for "ring"), and with the rule
+    /// on the composite task drops from 93.1 to 52.0 (docs/guides/runtime.md, rule 3).
+    /// `lingo ground` turns it off unless `--nearest` is given.
+    pub nearest: bool,
 }
 
 impl Default for PlacementOptions {
     /// 1.5625 mm cells (640 x 320 on the default workspace), three candidates 5 cm apart,
-    /// containment, exclusion and canonical references on, threshold 0.6, the entropy computed.
+    /// containment, exclusion and canonical references on, threshold 0.6, the entropy computed,
+    /// `nearest` on (absent means no is opt-in for the library).
     fn default() -> Self {
         PlacementOptions {
             grid: Resolution::default(),
@@ -189,7 +209,15 @@ impl Default for PlacementOptions {
             threads: 0,
             entropy: true,
             calibrated: true,
+            nearest: true,
         }
+    }
+}
+
+impl PlacementOptions {
+    /// How phrases are matched to labels under these options.
+    pub fn matching(&self) -> Matching {
+        Matching { threshold: self.min_similarity, nearest: self.nearest }
     }
 }
 
@@ -229,6 +257,8 @@ pub struct Placement {
     pub picks: Vec<PickRecord>,
     /// Time spent embedding labels and phrases (cache lookups included).
     pub encode_time: Duration,
+    /// Duplicate boxes merged before grounding (rule 1).
+    pub merged: Vec<Merged>,
 }
 
 /// The estimator with the encoder its metadata names, and an embedding cache.
@@ -367,15 +397,17 @@ impl Pipeline {
         })
     }
 
-    /// The scene's labels, embedded (objects without a label get an empty label that matches
-    /// nothing).
+    /// The scene's labels as rule 1 normalises them, embedded (objects without a label, or
+    /// that may not be named, get an empty label that matches nothing).
     pub fn labels(&self, scene: &SceneInput<'_>) -> Result<Labels, PipelineError> {
+        perception::check_scores(scene.objects)?;
+        let perceived = perception::perceive(scene, &rules::boxes(scene)?);
         let mut ids = Vec::with_capacity(scene.objects.len());
         let mut labels = Vec::with_capacity(scene.objects.len());
         let mut vectors = Vec::with_capacity(scene.objects.len());
-        for o in scene.objects {
+        for (o, label) in scene.objects.iter().zip(&perceived.labels) {
             ids.push(o.id);
-            match o.label {
+            match label.as_deref() {
                 Some(l) => {
                     vectors
                         .push(self.embed(l, || format!("the label of object {}", o.id))?.to_vec());
@@ -404,10 +436,20 @@ impl Pipeline {
         let mut picks = Vec::new();
         let encode_start = Instant::now();
         let features = self.features(scene)?;
+        // Rule 1's detector labels: every later rule sees the labels that may be named.
+        let perceived = perception::perceive(scene, &boxes);
+        let named: Vec<ObjectInput<'_>> = scene
+            .objects
+            .iter()
+            .zip(&perceived.labels)
+            .map(|(o, l)| ObjectInput { label: l.as_deref(), ..*o })
+            .collect();
+        let hidden = perceived.hides_any(scene);
+        let scene = &SceneInput { objects: &named, ..*scene };
         let node = self.moved_object(scene, &boxes, moved, options, &mut picks)?;
         let (canonical, texts): (Vec<_>, Vec<_>) =
             self.canonical_references(scene, relations, node, options)?.into_iter().unzip();
-        let mut among = rules::pinned_references(scene, &canonical, node, options);
+        let mut among = rules::pinned_references(scene, &canonical, node, options, hidden);
         self.reference_picks(scene, &boxes, relations, node, options, &mut among, &mut picks)?;
         let encode_time = encode_start.elapsed();
 
@@ -448,6 +490,7 @@ impl Pipeline {
             steps,
             picks,
             encode_time,
+            merged: perceived.merged,
         })
     }
 }

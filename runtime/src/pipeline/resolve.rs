@@ -5,6 +5,13 @@
 //! encoder's cosine similarity ([`Score`]). A phrase that covers some label matches the
 //! cheapest cover, whatever its cosine; one that covers none matches the most similar label,
 //! and matches nothing (a bad-input error) when that similarity is below the threshold.
+//!
+//! **Absent means no** ([`conflict`]): a phrase that covers no label never matches a label its
+//! colour word or its head noun contradicts ("yellow cube" is not the yellow bowl, other
+//! shape, nor the red cube, other colour), however close the cosine; a synonym, a hypernym or
+//! a detector's class name for the word is no contradiction (the lexicon links them). The
+//! refusal names the nearest objects and why each was not taken ([`NoMatch::nearest`]).
+//! [`Matching::nearest`] keeps the old behaviour: the cosine alone decides.
 
 use std::cmp::Ordering;
 use std::fmt;
@@ -17,6 +24,98 @@ pub const DEFAULT_MIN_SIMILARITY: f32 = 0.6;
 
 /// Objects within this similarity of the best are equally good matches (identical labels).
 const TIE: f32 = 1e-4;
+
+/// How many of the nearest objects a refusal names.
+const NEAREST: usize = 3;
+
+/// The words whose kinds are colours: a unit that is one of them, or names one of them in the
+/// lexicon, is a colour word ("scarlet" names "chromatic color").
+const COLOURS: [&str; 6] = [
+    "color",
+    "colour",
+    "chromatic color",
+    "chromatic colour",
+    "achromatic color",
+    "achromatic colour",
+];
+
+/// How phrases are matched to labels: the least similarity, and whether the cosine alone
+/// decides (`nearest`, the behaviour before "absent means no").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Matching {
+    /// The least cosine similarity for a match without a lexicon cover.
+    pub threshold: f32,
+    /// Whether a contradicting colour word or head noun is matched anyway (the old behaviour,
+    /// `lingo ground --nearest`); the pipeline then refuses no text reference either.
+    pub nearest: bool,
+}
+
+impl Matching {
+    /// Contradictions refused at `threshold` (the default).
+    pub fn strict(threshold: f32) -> Self {
+        Matching { threshold, nearest: false }
+    }
+}
+
+/// Why a label is not the one a phrase names although it is close.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Conflict {
+    /// The phrase's colour word names none of the label's colour words.
+    Colour {
+        /// The phrase's colour word.
+        phrase: String,
+        /// The label's colour word.
+        label: String,
+    },
+    /// The phrase's head noun (its last word) is linked to no word of the label, and both it
+    /// and the label's head noun are words the lexicon knows.
+    Shape {
+        /// The phrase's head noun.
+        phrase: String,
+        /// The label's head noun.
+        label: String,
+    },
+}
+
+impl fmt::Display for Conflict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Conflict::Colour { .. } => f.write_str("other colour"),
+            Conflict::Shape { .. } => f.write_str("other shape"),
+        }
+    }
+}
+
+/// Whether `unit` is a colour word ([`COLOURS`]).
+fn is_colour(lexicon: &Lexicon, unit: &str) -> bool {
+    COLOURS.iter().any(|c| unit == *c || lexicon.names(unit, c).is_some())
+}
+
+/// **Absent means no**, the one statement of the rule: the colour word or head noun of
+/// `phrase` that contradicts `label`, if any. A phrase colour word contradicts when the label
+/// has a colour word and the phrase word is linked ([`Lexicon::link`]) to no word of the label;
+/// the phrase's head noun (its last unit, not a colour) contradicts when it is linked to no
+/// word of the label and both it and the label's head are words the lexicon knows (a word the
+/// lexicon does not know is left to the cosine). A lexicon cover never conflicts.
+pub fn conflict(phrase: &str, label: &str) -> Option<Conflict> {
+    let lexicon = Lexicon::embedded();
+    let p = lexicon.units(phrase);
+    let l = lexicon.units(label);
+    let linked = |w: &str| l.iter().any(|x| lexicon.link(w, x).is_some());
+    let label_colour = l.iter().find(|w| is_colour(lexicon, w));
+    if let Some(c) = label_colour
+        && let Some(w) = p.iter().find(|w| is_colour(lexicon, w) && !linked(w))
+    {
+        return Some(Conflict::Colour { phrase: w.clone(), label: c.clone() });
+    }
+    let (head, label_head) = (p.last()?, l.last()?);
+    let contradicts = !is_colour(lexicon, head)
+        && !linked(head)
+        && lexicon.knows(head)
+        && lexicon.knows(label_head);
+    contradicts.then(|| Conflict::Shape { phrase: head.clone(), label: label_head.clone() })
+}
 
 /// What a phrase names in the scene.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -57,18 +156,29 @@ pub struct Score {
     pub cover: Option<Cover>,
     /// Cosine similarity of the two encodings.
     pub cosine: f32,
+    /// The phrase's word that contradicts the label, when no cover links them ([`conflict`]).
+    pub conflict: Option<Conflict>,
 }
 
 impl Score {
     /// Scores `phrase` (encoded as `q`) against `label` (encoded as `v`).
     pub fn of(q: &[f32], phrase: &str, v: &[f32], label: &str) -> Score {
-        Score { cover: Lexicon::embedded().cover(phrase, label), cosine: cosine(q, v) }
+        let cover = Lexicon::embedded().cover(phrase, label);
+        let conflict = if cover.is_some() { None } else { conflict(phrase, label) };
+        Score { cover, conflict, cosine: cosine(q, v) }
     }
 
     /// Whether the phrase is accepted for the label at `threshold`: a cover always is,
-    /// otherwise the cosine must reach it.
+    /// otherwise the cosine must reach it and no word may contradict the label.
     pub fn accepted(&self, threshold: f32) -> bool {
-        self.cover.is_some() || self.cosine >= threshold
+        self.accepted_by(Matching::strict(threshold))
+    }
+
+    /// [`Score::accepted`] under `matching`: with [`Matching::nearest`] a contradiction is
+    /// no bar.
+    pub fn accepted_by(&self, matching: Matching) -> bool {
+        self.cover.is_some()
+            || (self.cosine >= matching.threshold && (matching.nearest || self.conflict.is_none()))
     }
 
     /// Ranking: a cover before none, the cheaper cover first, then the higher cosine.
@@ -89,7 +199,8 @@ impl Score {
 }
 
 /// Which phrase of the parse failed to match.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Role {
     /// The object to move.
     Source,
@@ -97,8 +208,32 @@ pub enum Role {
     Reference,
 }
 
+/// One of the objects nearest a phrase that matched none, and why it was not taken.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Nearest {
+    /// The object's id.
+    pub id: u32,
+    /// Its label.
+    pub label: String,
+    /// The cosine similarity of phrase and label.
+    pub similarity: f32,
+    /// The contradicting word, when one barred it; `None`: the similarity was too low.
+    pub conflict: Option<Conflict>,
+}
+
+impl fmt::Display for Nearest {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} #{} (", self.label, self.id)?;
+        match &self.conflict {
+            Some(c) => write!(f, "{c}, ")?,
+            None => f.write_str("too different, ")?,
+        }
+        write!(f, "similarity {:.2})", self.similarity)
+    }
+}
+
 /// A phrase that matches no object.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct NoMatch {
     /// Source or reference.
     pub role: Role,
@@ -112,6 +247,9 @@ pub struct NoMatch {
     /// at least as well as any other object and above the threshold: "put the red apple left
     /// of the apple" with one apple.
     pub moved: Option<String>,
+    /// The objects nearest the phrase, best first (at most three), each with why it was not
+    /// taken.
+    pub nearest: Vec<Nearest>,
 }
 
 impl fmt::Display for NoMatch {
@@ -129,12 +267,17 @@ impl fmt::Display for NoMatch {
             );
         }
         write!(f, "{what} {:?} matches no object in the scene", self.phrase)?;
-        match &self.closest {
-            Some((label, s)) => {
-                write!(f, " (closest label {label:?}, similarity {s:.2} < {:.2})", self.threshold)
-            }
-            None => write!(f, " (no other object to refer to)"),
+        if self.closest.is_none() {
+            return write!(f, " (no other object to refer to)");
         }
+        write!(f, " (no {}; nearest: ", self.phrase)?;
+        for (k, n) in self.nearest.iter().enumerate() {
+            if k > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{n}")?;
+        }
+        write!(f, "; least similarity {:.2})", self.threshold)
     }
 }
 
@@ -178,10 +321,10 @@ impl Labels {
         phrase: &str,
         role: Role,
         exclude: Option<usize>,
-        threshold: f32,
+        matching: Matching,
     ) -> Result<Result<ObjectMatch, NoMatch>, EncodeError> {
         let q = encoder.encode(phrase)?;
-        Ok(self.resolve_vector(&q, phrase, role, exclude, threshold))
+        Ok(self.resolve_vector(&q, phrase, role, exclude, matching))
     }
 
     /// [`Labels::resolve`] for a phrase already encoded as `q`.
@@ -191,8 +334,9 @@ impl Labels {
         phrase: &str,
         role: Role,
         exclude: Option<usize>,
-        threshold: f32,
+        matching: Matching,
     ) -> Result<ObjectMatch, NoMatch> {
+        let threshold = matching.threshold;
         let score = |i: usize| Score::of(q, phrase, &self.vectors[i], &self.labels[i]);
         let scores: Vec<(usize, Score)> = (0..self.vectors.len())
             .filter(|i| Some(*i) != exclude)
@@ -207,29 +351,33 @@ impl Labels {
         let moved = exclude.filter(|&i| i < self.vectors.len()).and_then(|i| {
             let s = score(i);
             let beaten = best.is_some_and(|(_, b)| b.rank(&s) == Ordering::Greater);
-            (s.accepted(threshold) && !beaten).then(|| self.labels[i].clone())
+            (s.accepted_by(matching) && !beaten).then(|| self.labels[i].clone())
         });
-        let Some((index, best)) = best.cloned() else {
-            return Err(NoMatch {
-                role,
-                phrase: phrase.to_string(),
-                closest: None,
-                threshold,
-                moved,
-            });
+        let no_match = |closest| NoMatch {
+            role,
+            phrase: phrase.to_string(),
+            closest,
+            threshold,
+            moved: moved.clone(),
+            nearest: self.nearest(&scores),
         };
+        // A contradicted label is no match: the best is the best of the others.
+        let admitted: Vec<&(usize, Score)> =
+            scores.iter().filter(|(_, s)| s.accepted_by(matching)).collect();
+        let best = match admitted.iter().copied().fold(None::<&(usize, Score)>, |b, x| match b {
+            Some(b) if b.1.rank(&x.1) != Ordering::Less => Some(b),
+            _ => Some(x),
+        }) {
+            Some(b) => b.clone(),
+            None => {
+                let closest = best.map(|(i, s)| (self.labels[*i].clone(), s.cosine));
+                return Err(no_match(closest));
+            }
+        };
+        let (index, best) = best;
         let label = &self.labels[index];
-        if !best.accepted(threshold) {
-            return Err(NoMatch {
-                role,
-                phrase: phrase.to_string(),
-                closest: Some((label.clone(), best.cosine)),
-                threshold,
-                moved,
-            });
-        }
         let ties =
-            scores.iter().filter(|(_, s)| best.ties_with(s)).map(|(i, _)| self.ids[*i]).collect();
+            admitted.iter().filter(|(_, s)| best.ties_with(s)).map(|(i, _)| self.ids[*i]).collect();
         Ok(ObjectMatch {
             phrase: phrase.to_string(),
             id: self.ids[index],
@@ -239,6 +387,23 @@ impl Labels {
             ties,
             lexicon: best.cover,
         })
+    }
+}
+
+impl Labels {
+    /// The objects nearest a phrase, by similarity, best first, at most [`NEAREST`].
+    fn nearest(&self, scores: &[(usize, Score)]) -> Vec<Nearest> {
+        let mut by: Vec<&(usize, Score)> = scores.iter().collect();
+        by.sort_by(|a, b| b.1.cosine.total_cmp(&a.1.cosine));
+        by.iter()
+            .take(NEAREST)
+            .map(|(i, s)| Nearest {
+                id: self.ids[*i],
+                label: self.labels[*i].clone(),
+                similarity: s.cosine,
+                conflict: s.conflict.clone(),
+            })
+            .collect()
     }
 }
 
@@ -286,7 +451,7 @@ mod tests {
         let enc = StaticEncoder::embedded().unwrap();
         let s = scene();
         let labels = Labels::new(&enc, s).unwrap();
-        let t = DEFAULT_MIN_SIMILARITY;
+        let t = Matching::strict(DEFAULT_MIN_SIMILARITY);
         let m = labels.resolve(&enc, "chocolate", Role::Reference, None, t).unwrap().unwrap();
         assert_eq!(m.id, 2);
         let m = labels.resolve(&enc, "spoon", Role::Reference, None, t).unwrap().unwrap();
@@ -305,17 +470,27 @@ mod tests {
         let s = scene();
         let labels = Labels::new(&enc, s).unwrap();
         let e = labels
-            .resolve(&enc, "purple elephant", Role::Reference, None, DEFAULT_MIN_SIMILARITY)
+            .resolve(
+                &enc,
+                "purple elephant",
+                Role::Reference,
+                None,
+                Matching::strict(DEFAULT_MIN_SIMILARITY),
+            )
             .unwrap()
             .unwrap_err();
         assert!(
             e.to_string().starts_with(
-                "the reference \"purple elephant\" matches no object in the scene (closest label"
+                "the reference \"purple elephant\" matches no object in the scene (no purple \
+                 elephant; nearest: "
             ),
             "{e}"
         );
         let labels = Labels::new(&enc, [(1, "cup")]).unwrap();
-        let e = labels.resolve(&enc, "cup", Role::Reference, Some(0), 0.5).unwrap().unwrap_err();
+        let e = labels
+            .resolve(&enc, "cup", Role::Reference, Some(0), Matching::strict(0.5))
+            .unwrap()
+            .unwrap_err();
         assert_eq!(e.closest, None);
         assert_eq!(
             e.to_string(),
@@ -331,7 +506,7 @@ mod tests {
             [(1, "red box"), (2, "blue box"), (3, "green ball"), (4, "red cube")],
         )
         .unwrap();
-        let t = DEFAULT_MIN_SIMILARITY;
+        let t = Matching::strict(DEFAULT_MIN_SIMILARITY);
         let m = labels.resolve(&enc, "scarlet crate", Role::Reference, None, t).unwrap().unwrap();
         assert_eq!((m.id, m.ties.clone()), (1, vec![1]));
         let cover = m.lexicon.clone().expect("a lexicon cover");
@@ -356,10 +531,43 @@ mod tests {
     }
 
     #[test]
+    fn absent_means_no_a_contradicting_colour_or_shape_never_matches() {
+        let enc = StaticEncoder::embedded_v2().unwrap();
+        let labels =
+            Labels::new(&enc, [(4, "yellow bowl"), (2, "red cube"), (7, "green mug")]).unwrap();
+        let t = Matching::strict(DEFAULT_MIN_SIMILARITY);
+        let e = labels.resolve(&enc, "yellow cube", Role::Reference, None, t).unwrap().unwrap_err();
+        let why: Vec<(u32, Option<Conflict>)> =
+            e.nearest.iter().map(|n| (n.id, n.conflict.clone())).collect();
+        let colour = Conflict::Colour { phrase: "yellow".into(), label: "red".into() };
+        let shape = Conflict::Shape { phrase: "cube".into(), label: "bowl".into() };
+        assert!(why.contains(&(2, Some(colour))), "{why:?}");
+        assert!(why.contains(&(4, Some(shape))), "{why:?}");
+        let text = e.to_string();
+        assert!(text.contains("no yellow cube; nearest: "), "{text}");
+        assert!(text.contains("red cube #2 (other colour"), "{text}");
+        assert!(text.contains("yellow bowl #4 (other shape"), "{text}");
+        // The old behaviour on request: the nearest object, whatever its words.
+        let nearest = Matching { nearest: true, ..t };
+        let m = labels.resolve(&enc, "yellow cube", Role::Reference, None, nearest).unwrap();
+        assert!(m.is_ok(), "{m:?}");
+        // Synonyms and hypernyms are no contradiction.
+        for (phrase, id) in [("scarlet hexahedron", 2), ("the red block", 2), ("yellow dish", 4)] {
+            let m = labels.resolve(&enc, phrase, Role::Reference, None, t).unwrap().unwrap();
+            assert_eq!(m.id, id, "{phrase}");
+        }
+        // A word the lexicon does not know is left to the cosine.
+        assert_eq!(conflict("yellow bowlx", "yellow bowl"), None);
+        assert_eq!(conflict("chocolate", "chocolate bar"), None);
+        assert_eq!(conflict("spoon", "silver spoon"), None);
+        assert!(matches!(conflict("blue bowl", "yellow bowl"), Some(Conflict::Colour { .. })));
+    }
+
+    #[test]
     fn a_reference_to_the_moved_object_says_so() {
         let enc = StaticEncoder::embedded().unwrap();
         let labels = Labels::new(&enc, [(3, "red apple"), (7, "green mug")]).unwrap();
-        let t = DEFAULT_MIN_SIMILARITY;
+        let t = Matching::strict(DEFAULT_MIN_SIMILARITY);
         let e =
             labels.resolve(&enc, "red apple", Role::Reference, Some(0), t).unwrap().unwrap_err();
         assert_eq!(e.moved.as_deref(), Some("red apple"));

@@ -133,14 +133,20 @@ pub(super) fn boxes(scene: &SceneInput<'_>) -> Result<Vec<Aabb>, PipelineError> 
 }
 
 impl Pipeline {
-    /// **Rule 1, features.** An object's visual feature is the one given, else the text
-    /// encoding of its label (an oracle detector), with the encoder the model declares, through
-    /// the cache. Returns the features in node order, `dim` values each.
+    /// **Rule 1, detector labels and features.** Every label is normalised and the objects
+    /// that may be named are chosen ([`super::perception::perceive`]: a detection score below
+    /// [`super::MIN_DETECTION_SCORE`] or a merged duplicate box is an obstacle only; a score
+    /// outside 0 to 1 is an error); every later rule sees only those labels. An object's visual
+    /// feature is the one given, else the text encoding of its normalised label (an oracle
+    /// detector), with the encoder the model declares, through the cache. Returns the features
+    /// in node order, `dim` values each.
     pub(super) fn features(&self, scene: &SceneInput<'_>) -> Result<Vec<f32>, PipelineError> {
+        super::perception::check_scores(scene.objects)?;
         let dim = self.estimator.metadata().encoder_dim;
         let mut features = Vec::with_capacity(scene.objects.len() * dim);
         for o in scene.objects {
-            match (o.feature, o.label) {
+            let label = o.label.map(super::normalise_label);
+            match (o.feature, label.as_deref()) {
                 (Some(f), _) if f.len() != dim => {
                     return Err(PipelineError::FeatureLength {
                         id: o.id,
@@ -192,7 +198,7 @@ impl Pipeline {
                 let labels = self.labels(scene)?;
                 let q = self.embed(phrase, || "the moved object's label".into())?;
                 let m = labels
-                    .resolve_vector(&q, phrase, Role::Source, None, options.min_similarity)
+                    .resolve_vector(&q, phrase, Role::Source, None, options.matching())
                     .map_err(PipelineError::MovedNoMatch)?;
                 if m.ties.len() > 1 {
                     return Err(PipelineError::AmbiguousMoved {
@@ -229,7 +235,7 @@ impl Pipeline {
         let labels = self.labels(scene)?;
         let q = self.embed(phrase, || format!("the phrase {phrase:?}"))?;
         let m = labels
-            .resolve_vector(&q, phrase, role, exclude, options.min_similarity)
+            .resolve_vector(&q, phrase, role, exclude, options.matching())
             .map_err(PipelineError::PickNoMatch)?;
         Ok(m.ties.iter().filter_map(|id| scene.objects.iter().position(|o| o.id == *id)).collect())
     }
@@ -288,7 +294,15 @@ impl Pipeline {
         Ok(())
     }
 
-    /// **Rule 3, canonical references.** A text reference that the lexicon matches to labels of
+    /// **Rule 3, absent means no; canonical references.** A reference phrase (embedded by the
+    /// caller or not, so both modes agree; a pick's phrase is matched by rule 4, an empty
+    /// phrase is the caller's embedding alone) must name an object other
+    /// than the moved one ([`super::Labels::resolve_vector`]: a lexicon cover, or a cosine at
+    /// least [`PlacementOptions::min_similarity`] with no colour word or head noun that
+    /// contradicts the label, [`resolve::conflict`]); one that names none is refused
+    /// ([`PipelineError::ReferenceNoMatch`], naming the nearest objects and why they were not
+    /// taken), unless [`PlacementOptions::nearest`] keeps the old behaviour or no object has a
+    /// label. Then a text reference that the lexicon matches to labels of
     /// one text ([`resolve::canonical`]: every word names a word of the label, "scarlet
     /// hexahedron" for "red cube"; the moved object left out as rule 2 leaves it out) is
     /// embedded as that label, so the network sees the words it was trained on; a phrase the
@@ -306,6 +320,23 @@ impl Pipeline {
     ) -> Result<Vec<(Option<&'s str>, StepTexts)>, PipelineError> {
         let dim = self.estimator.metadata().encoder_dim;
         let labels: Vec<Option<&'s str>> = scene.objects.iter().map(|o| o.label).collect();
+        let present = !options.nearest && labels.iter().any(Option::is_some);
+        let text = relations.iter().filter(|r| r.pick.is_none() && !r.reference.trim().is_empty());
+        if present && text.clone().next().is_some() {
+            let scene_labels = self.labels(scene)?;
+            for r in text {
+                let q = self.embed(r.reference, || format!("the reference {:?}", r.reference))?;
+                scene_labels
+                    .resolve_vector(
+                        &q,
+                        r.reference,
+                        Role::Reference,
+                        moved.excluded,
+                        options.matching(),
+                    )
+                    .map_err(PipelineError::ReferenceNoMatch)?;
+            }
+        }
         let mut out = Vec::with_capacity(relations.len());
         for (k, r) in relations.iter().enumerate() {
             // Matched only where this rule embeds the result or rule 4 pins it.
@@ -592,21 +623,30 @@ pub(super) type StepTexts = (Arc<[f32]>, Arc<[f32]>);
 /// text keeps only the objects with that label in its mixture ([`Session::step_among`];
 /// twins included, the moved object out), whether or not the caller embedded the phrase; the
 /// network runs on every node and its state is its own
-/// ([`PlacementOptions::pinned_references`]). Returns each step's kept nodes, `None` for all.
+/// ([`PlacementOptions::pinned_references`]). When rule 1 hid some labelled object (`hidden`),
+/// every other step keeps the objects that may be named. Returns each step's kept nodes,
+/// `None` for all.
 pub(super) fn pinned_references(
     scene: &SceneInput<'_>,
     canonical: &[Option<&str>],
     moved: MovedNode,
     options: &PlacementOptions,
+    hidden: bool,
 ) -> Vec<Option<Vec<usize>>> {
+    let keep = |i: usize, c: Option<&str>| {
+        Some(i) != moved.excluded
+            && match c {
+                Some(c) => scene.objects[i].label == Some(c),
+                None => scene.objects[i].label.is_some(),
+            }
+    };
     canonical
         .iter()
-        .map(|canon| {
-            canon.filter(|_| options.pinned_references).map(|c| {
-                (0..scene.objects.len())
-                    .filter(|&i| Some(i) != moved.excluded && scene.objects[i].label == Some(c))
-                    .collect()
-            })
+        .map(|canon| match canon.filter(|_| options.pinned_references) {
+            Some(c) => Some((0..scene.objects.len()).filter(|&i| keep(i, Some(c))).collect()),
+            // Objects rule 1 hides are never attended.
+            None if hidden => Some((0..scene.objects.len()).filter(|&i| keep(i, None)).collect()),
+            None => None,
         })
         .collect()
 }

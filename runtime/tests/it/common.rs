@@ -118,6 +118,7 @@ pub(crate) fn labelled_scene7(
             size: [o.bbox.size().x, o.bbox.size().y],
             label: Some(l),
             feature: None,
+            score: None,
         })
         .collect()
 }

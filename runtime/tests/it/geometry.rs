@@ -247,6 +247,7 @@ fn a_plain_model_through_the_pipeline_ignores_geometry() {
             size: [0.05, 0.05],
             label: Some("red cube"),
             feature: None,
+            score: None,
         },
         ObjectInput {
             id: 2,
@@ -254,6 +255,7 @@ fn a_plain_model_through_the_pipeline_ignores_geometry() {
             size: [0.05, 0.05],
             label: Some("blue bowl"),
             feature: None,
+            score: None,
         },
     ];
     let mut resized = objects;

@@ -266,6 +266,7 @@ impl Built {
                     center: [c.x, c.y],
                     size: [size.x, size.y],
                     feature: None,
+                    score: None,
                 }
             })
             .collect();

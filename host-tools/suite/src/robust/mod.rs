@@ -56,11 +56,15 @@ pub enum Variant {
     /// The table edge cut `level` metres beyond the goal on each side a relation points to
     /// (1 m leaves the 1 m table uncut: a cut never grows the table).
     Edge,
+    /// Absent references: at level 1 the first reference's shape word becomes another shape,
+    /// seen and real, so that the instruction names an object the scene lacks; success is a
+    /// refusal. Level 0 is the same episodes unchanged (refusals there are of present objects).
+    Absent,
 }
 
 impl Variant {
     /// Every variant, in the order of the table.
-    pub const ALL: [Variant; 8] = [
+    pub const ALL: [Variant; 9] = [
         Variant::Jitter,
         Variant::Size,
         Variant::Distractors,
@@ -69,6 +73,7 @@ impl Variant {
         Variant::Workspace,
         Variant::Origin,
         Variant::Edge,
+        Variant::Absent,
     ];
 
     /// The variant's name on the command line and in reports.
@@ -82,6 +87,7 @@ impl Variant {
             Variant::Workspace => "workspace",
             Variant::Origin => "origin",
             Variant::Edge => "edge",
+            Variant::Absent => "absent",
         }
     }
 
@@ -106,6 +112,7 @@ impl Variant {
             Variant::Workspace => &[0.5, 1.0, 2.0, 3.0],
             Variant::Origin => &[0.0, 0.25, 0.5, 1.0, 2.0],
             Variant::Edge => &[1.0, 0.2, 0.1, 0.05, 0.02, 0.01, 0.0],
+            Variant::Absent => &[0.0, 1.0],
         }
     }
 
@@ -120,6 +127,7 @@ impl Variant {
             Variant::Workspace => "workspace width (m)",
             Variant::Origin => "origin shift (m)",
             Variant::Edge => "strip beyond the goal (m)",
+            Variant::Absent => "reference absent (0 present, 1 absent)",
         }
     }
 
@@ -134,6 +142,8 @@ impl Variant {
             Variant::Workspace | Variant::Origin => format!("{level} m"),
             Variant::Edge if level >= 1.0 => "uncut".into(),
             Variant::Edge => format!("{} cm", level * 100.0),
+            Variant::Absent if level > 0.0 => "absent".into(),
+            Variant::Absent => "present".into(),
         }
     }
 }
@@ -200,7 +210,34 @@ impl From<SceneFileError> for PerturbError {
 /// Whether `variant` can change `ep`: the edge variant needs a directional relation to point
 /// at an edge; every other variant applies to every episode.
 pub fn applies(variant: Variant, ep: &Episode) -> bool {
-    variant != Variant::Edge || ep.parse.iter().any(|p| p.predicate.is_directional())
+    match variant {
+        Variant::Edge => ep.parse.iter().any(|p| p.predicate.is_directional()),
+        Variant::Absent => absent_shape(ep).is_some(),
+        _ => true,
+    }
+}
+
+/// The independent check of the absent variant: the first reference's label is "colour
+/// shape" with a shape of [`SHAPES`], it is not the moved object, and no other object has that
+/// shape word, so that once its shape changes no object of the scene carries the shape the
+/// instruction names. Returns the reference's index and its shape.
+fn absent_shape(ep: &Episode) -> Option<(usize, &'static str)> {
+    let id = ep.parse.first()?.reference_id;
+    let i = ep.scene.objects.iter().position(|o| o.id == id)?;
+    let shape = ep.scene.objects[i].label.rsplit(' ').next()?;
+    let shape = SHAPES.iter().copied().find(|s| *s == shape)?;
+    let lone =
+        ep.scene.objects.iter().all(|o| o.id == id || o.label.rsplit(' ').next() != Some(shape));
+    (id != ep.target && lone).then_some((i, shape))
+}
+
+/// The absent variant's change: the first reference's shape word swapped for another shape.
+fn absent_reference(ep: &mut Episode, rng: &mut Rng) {
+    let Some((i, shape)) = absent_shape(ep) else { return };
+    let others: Vec<&str> = SHAPES.iter().copied().filter(|s| *s != shape).collect();
+    let Some(new) = rng.choose(&others).copied() else { return };
+    let label = &mut ep.scene.objects[i].label;
+    *label = format!("{} {new}", &label[..label.len() - shape.len()].trim_end());
 }
 
 /// One episode under a perturbation: what the grounder sees and what it is scored against.
@@ -236,6 +273,8 @@ pub fn perturb(ep: &Episode, variant: Variant, level: f32) -> Result<Perturbed, 
             translate(&mut truth, Vector::new((d * angle.cos()) as f32, (d * angle.sin()) as f32));
         }
         Variant::Edge => cut_edges(&mut truth, level),
+        Variant::Absent if level > 0.0 => absent_reference(&mut truth, &mut rng),
+        Variant::Absent => {}
     }
     let seen = seen_noise.unwrap_or_else(|| truth.clone());
     truth.scene.validate()?;
@@ -362,6 +401,7 @@ fn add_objects(ep: &mut Episode, rng: &mut Rng, k: usize) {
                 center: [c.x, c.y],
                 size: [size.x, size.y],
                 feature: None,
+                score: None,
             },
         );
     }
@@ -478,14 +518,18 @@ pub fn evaluate(
     grounder: &dyn Grounder,
     progress: &ProgressBar,
 ) -> LevelResult {
+    // Absent references: a refusal is the right answer, any goal the wrong one.
+    let refuse = variant == Variant::Absent && level > 0.0;
     let rows: Vec<(f64, bool, bool)> = pairs
         .par_iter()
         .map(|p| {
             let r = match grounder.ground(&p.seen) {
+                Ok(_) if refuse => (0.0, false, false),
                 Ok(goal) => {
                     let s = score_placement(&p.truth, goal);
                     (f64::from(s.score), s.success, false)
                 }
+                Err(_) if refuse => (1.0, true, true),
                 Err(_) => (0.0, false, true),
             };
             progress.inc(1);

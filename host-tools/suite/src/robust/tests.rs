@@ -255,3 +255,32 @@ fn evaluation_scores_the_seen_goal_against_the_truth() {
     let r = evaluate(Variant::Jitter, 0.0, &[wrong], &Oracle, &ProgressBar::hidden());
     assert_eq!((r.score, r.success, r.failures), (0.0, 0.0, 0));
 }
+
+#[test]
+fn the_absent_variant_leaves_the_instructions_shape_on_no_object() {
+    let eps = episodes(3);
+    let mut changed = 0;
+    for ep in eps.iter().filter(|e| applies(Variant::Absent, e)) {
+        let (i, shape) = absent_shape(ep).unwrap();
+        let clean = perturb(ep, Variant::Absent, 0.0).unwrap();
+        assert_eq!(clean.seen, *ep, "level 0 is the episode unchanged");
+        let p = perturb(ep, Variant::Absent, 1.0).unwrap();
+        assert_eq!(p.seen, p.truth, "a real change");
+        let label = &p.seen.scene.objects[i].label;
+        assert_ne!(label, &ep.scene.objects[i].label);
+        assert!(
+            p.seen.scene.objects.iter().all(|o| o.label.rsplit(' ').next() != Some(shape)),
+            "{label}: no object keeps the shape {shape}"
+        );
+        changed += 1;
+    }
+    assert!(changed >= 10, "the variant applies to enough episodes: {changed}");
+    // The oracle always answers, so it scores 0 where the reference is absent.
+    let pairs: Vec<Perturbed> = eps
+        .iter()
+        .filter(|e| applies(Variant::Absent, e))
+        .map(|e| perturb(e, Variant::Absent, 1.0).unwrap())
+        .collect();
+    let r = evaluate(Variant::Absent, 1.0, &pairs, &Oracle, &ProgressBar::hidden());
+    assert_eq!((r.success, r.failures), (0.0, 0));
+}
