@@ -85,6 +85,7 @@ fn fill(
             size: o.size,
             label: (o.flags & OBJECT_LABEL != 0).then(|| o.label.display()),
             feature: (o.flags & OBJECT_FEATURE != 0).then(|| scene.feature(o)),
+            score: None,
         })
         .collect();
     let workspace = Aabb::new(
@@ -344,6 +345,7 @@ mod tests {
                 size: *size,
                 label: Some(label),
                 feature: None,
+                score: None,
             })
             .collect();
         let relations = [

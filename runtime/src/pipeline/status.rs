@@ -16,6 +16,7 @@ impl PipelineError {
             | PipelineError::NoFeature { .. }
             | PipelineError::FeatureLength { .. }
             | PipelineError::Geometry(_)
+            | PipelineError::BadScore { .. }
             | PipelineError::WorkspaceOutOfRange { .. }
             | PipelineError::ObjectsOutOfRange { .. }
             | PipelineError::CellsTooCoarse { .. }
@@ -29,6 +30,7 @@ impl PipelineError {
             | PipelineError::DistanceOffTable { .. }
             | PipelineError::NoGap { .. }
             | PipelineError::PickNoMatch(_)
+            | PipelineError::ReferenceNoMatch(_)
             | PipelineError::Pick { .. } => Status::InvalidRequest,
             PipelineError::EmptyText { .. } => Status::InvalidText,
             PipelineError::UnknownMoved(_) => Status::UnknownSource,
