@@ -8,8 +8,8 @@
 use lingo_core::status::Status;
 use lingo_core::{Aabb, Point};
 use lingo_runtime::pipeline::{
-    Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, Role,
-    SceneInput,
+    Matching, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions,
+    RelationInput, Role, SceneInput,
 };
 
 use crate::refusal::Refusal;
@@ -89,11 +89,13 @@ pub fn ground(
             size: o.size,
             label: Some(&o.label),
             feature: None,
+            score: None,
         })
         .collect();
     let input = SceneInput { workspace, objects: &objects };
     let labels = pipeline.labels(&input).map_err(pipeline_refusal)?;
-    let t = options.min_similarity;
+    // The node's options decide, as the daemon's do (`PlacementOptions::nearest`).
+    let t = Matching { threshold: options.min_similarity, nearest: options.nearest };
     let source = match &req.source {
         None => None,
         Some(phrase) => {
@@ -191,6 +193,7 @@ mod tests {
                 size: o.size,
                 label: Some(&o.label),
                 feature: None,
+                score: None,
             })
             .collect();
         let placed = p
