@@ -101,8 +101,10 @@ pub fn embed_scene(file: &SceneFile, encoder: &dyn TextEncoder) -> anyhow::Resul
                 }
                 f.clone()
             }
+            // The label as the pipeline's rule 1 embeds it (normalised: case, underscores,
+            // CamelCase, plurals), so an embedded scene grounds as the same scene in text.
             None => encoder
-                .encode(&o.label)
+                .encode(&lingo_runtime::pipeline::normalise_label(&o.label))
                 .with_context(|| format!("object {}: encoding its label", o.id))?,
         };
         objects.push(EmbeddedObject {
