@@ -34,6 +34,7 @@ echo "check-model: $MODEL is $size bytes"
 "$LINGO" bench eval --task all --grounder lingo --model "$MODEL" --n 20 --quiet \
     --against "$RECORD" --max-drop 3
 # The language family (docs/guides/benchmark.md), from the gold parse and from the
-# instruction's text: at least 95 on each task, and text within 1 point of the gold parse.
+# instruction's text: at least 95 on each task, and text at most one episode (5 points of 20)
+# under the gold parse (docs/measurements/benchmark.md has the 200-episode figures).
 "$LINGO" bench eval --task language --grounder lingo --model "$MODEL" --n 20 --quiet \
-    --from-text --require-score 95 --max-text-gap 1
+    --from-text --require-score 95 --max-text-gap 5
