@@ -3,7 +3,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-echo "== formatting (rustfmt.toml) and lints, every crate (the three outside the workspace too)"
+# Each stage prints the seconds since the suite started, so a slow stage shows in the CI log.
+stage() { echo "== [$(printf "%5d" "$SECONDS") s] $*"; }
+
+stage "formatting (rustfmt.toml) and lints, every crate (the three outside the workspace too)"
 cargo fmt --all --check
 (cd core/ffi && cargo fmt --check)
 (cd tests/firmware && cargo fmt --all --check)
@@ -12,53 +15,55 @@ cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
 (cd core/ffi && cargo clippy --all-targets -- -D warnings)
 
-echo "== lingo-core for the embedded target, no features and each feature alone"
+stage "lingo-core for the embedded target, no features and each feature alone"
 bash scripts/check-embedded.sh
 
-echo "== lingo-core with every feature (the wire format needs serde)"
+stage "lingo-core with every feature (the wire format needs serde)"
 cargo test -p lingo-core --all-features
 
-echo "== lingo-runtime's IPC types build without tract (what a perception or planner process links)"
+stage "lingo-runtime's IPC types build without tract (what a perception or planner process links)"
 bash scripts/check-ipc-client.sh
 
-echo "== the generated C header of the IPC layouts compiles, and its asserts hold"
+stage "the generated C header of the IPC layouts compiles, and its asserts hold"
 bash scripts/check-c-header.sh
 
-echo "== lingo-core's C ABI: the header current, the host C test (replies bit-identical, every bad input)"
+stage "lingo-core's C ABI: the header current, the host C test (replies bit-identical, every bad input)"
 bash scripts/check-ffi.sh
 bash scripts/check-python-client.sh
 
-echo "== workspace tests"
+stage "workspace tests"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
 
-echo "== the zenoh bridge between two hosts (network namespaces, mutual TLS): goals bit-identical, faults, bad peers, 10k soak"
+stage "the zenoh bridge between two hosts (network namespaces, mutual TLS): goals bit-identical, faults, bad peers, 10k soak"
 bash scripts/check-bridge.sh
 
-echo "== lingo-ros2 against real ROS 2 (rclpy on Fast DDS, cyclonedds; loopback-only namespace): goals bit-identical to lingo ground, CDR pinned, faults, 1,000 requests"
+stage "lingo-ros2 against real ROS 2 (rclpy on Fast DDS, cyclonedds; loopback-only namespace): goals bit-identical to lingo ground, CDR pinned, faults, 1,000 requests"
 LINGO=target/debug/lingo bash scripts/check-ros2.sh
 
-echo "== benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
+stage "benchmark suite smoke test: every task generated, oracle must score 100, rules evaluated"
 # The binary the workspace tests above already built (same features, so nothing recompiles).
 LINGO=target/debug/lingo bash scripts/bench-smoke.sh
 
-echo "== the llm parser against a real model server (llama-cpp-python 0.3.38 + SmolLM2-135M on 127.0.0.1)"
+stage "the llm parser against a real model server (llama-cpp-python 0.3.38 + SmolLM2-135M on 127.0.0.1)"
 LINGO=target/debug/lingo bash scripts/check-llm-server.sh
 
-echo "== the static-v2 word table rebuilds byte for byte from WordNet"
+stage "the static-v2 word table rebuilds byte for byte from WordNet"
 LINGO=target/debug/lingo bash scripts/check-words.sh
 
-echo "== the shipped model: size, and quick-subset scores within 3 points of its card"
+stage "the shipped model: size, and quick-subset scores within 3 points of its card"
 LINGO=target/debug/lingo bash scripts/check-model.sh
 
-echo "== the serial firmware under QEMU against lingo-runtime's driver (fault cases, 10,000 frames)"
+stage "the serial firmware under QEMU against lingo-runtime's driver (fault cases, 10,000 frames)"
 bash tests/firmware-serial/run.sh
 
-echo "== firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host; issue 38's budgets)"
+stage "firmware under QEMU (lingo-core on a Cortex-M4F, replies bit-identical to the host; issue 38's budgets)"
 bash tests/firmware/run.sh
 
-echo "== the C firmware under QEMU (lingo-core-ffi from C, replies bit-identical to the host's and the Rust image's)"
+stage "the C firmware under QEMU (lingo-core-ffi from C, replies bit-identical to the host's and the Rust image's)"
 bash tests/firmware-c/run.sh
 
-echo "== every fuzz target briefly from its seeds (wire, C ABI, scene files, IPC payloads)"
+stage "every fuzz target briefly from its seeds (wire, C ABI, scene files, IPC payloads)"
 bash scripts/fuzz-smoke.sh
+
+stage "all passed"

@@ -339,11 +339,13 @@ fn every_bad_text_payload_gets_its_code_and_the_daemon_keeps_serving() {
     };
     /// An edit that breaks one field of a valid request.
     type Edit = fn(&mut GroundRequest);
-    let requests: [(Edit, ErrorCode); 7] = [
+    let requests: [(Edit, ErrorCode); 8] = [
         (|r| r.relations[0].reference.set("").unwrap(), ErrorCode::InvalidText),
         (|r| r.relations[0].reference.set(" \t\u{1}").unwrap(), ErrorCode::InvalidText),
         (|r| r.relations[0].reference = FixedStr::from_raw(65, [b'a'; 64]), ErrorCode::InvalidText),
-        (|r| r.relations[0].predicate = 12, ErrorCode::UnknownPredicate),
+        (|r| r.relations[0].predicate = 13, ErrorCode::UnknownPredicate),
+        // 12 is "between": known, but its second reference must follow it.
+        (|r| r.relations[0].predicate = 12, ErrorCode::InvalidRequest),
         (|r| r.source_label.set("purple elephant").unwrap(), ErrorCode::UnknownSourceLabel),
         (|r| r.source_label.set("").unwrap(), ErrorCode::InvalidText),
         (|r| r.relations[0].flags = 6, ErrorCode::InvalidRequest),
