@@ -55,6 +55,7 @@ instructions=(
     "put the cyan bowl above the chocolate and left of the silver spoon"
     "place the red apple right of the green mug"
     "move the black marker below the yellow banana"
+    "put the red apple 10 cm right of the green mug"
 )
 refs=()
 for i in "${!instructions[@]}"; do

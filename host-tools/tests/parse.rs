@@ -101,7 +101,7 @@ fn everyday_wrappers_and_lists_are_read() {
 
 #[test]
 fn unknown_words_are_still_errors() {
-    use lingo_host_tools::parse::ParseError;
+    use lingo_host_tools::parse::RulesError;
     for (text, part) in [
         ("put the cube left of the ring, cheers", "cheers"),
         ("put the cube left of the ring but the bowl", "the bowl"),
@@ -109,13 +109,13 @@ fn unknown_words_are_still_errors() {
     ] {
         assert_eq!(
             RulesParser.parse(text),
-            Err(ParseError::UnreadRelation { part: part.into() }),
+            Err(RulesError::UnreadRelation { part: part.into() }),
             "{text}"
         );
     }
     assert_eq!(
         RulesParser.parse("i'd love you to put the cube left of the ring"),
-        Err(ParseError::NoAction { word: "i'd".into() })
+        Err(RulesError::NoAction { word: "i'd".into() })
     );
     let o = lingo(&["parse", "kindly put the cube left of the ring"]);
     assert_eq!(o.status.code(), Some(2));
@@ -193,4 +193,40 @@ fn parser_trait_is_object_safe() {
     let parsers: Vec<Box<dyn Parser>> = vec![Box::new(RulesParser)];
     assert_eq!(parsers[0].name(), "rules");
     assert!(parsers[0].parse("move to the front of the table").is_ok());
+}
+
+#[test]
+fn suite_vocabulary_holds_no_parser_keyword() {
+    use lingo_parse::lexicon::{
+        ARTICLES, CONJUNCTIONS, FILLERS, POLITE, UNSUPPORTED, VERBS, relation_phrases,
+    };
+    // A label word that is a one-word relation or a refused word would cut the label in
+    // two, and so would a verb, article or filler right after an "and" inside a label
+    // ("black and blue sneakers" is fine, "hard drive" is fine as no "and" precedes it).
+    let one_word: Vec<&str> =
+        relation_phrases().iter().filter(|(w, _)| w.len() == 1).map(|(w, _)| w[0]).collect();
+    let labels = lingo_suite::vocab::all_labels();
+    for label in &labels {
+        let words: Vec<String> = label.to_lowercase().split(' ').map(str::to_string).collect();
+        for (k, w) in words.iter().enumerate() {
+            let w = w.as_str();
+            assert!(
+                !one_word.contains(&w)
+                    && !UNSUPPORTED.contains(&w)
+                    && !POLITE.contains(&w)
+                    && !CONJUNCTIONS.iter().any(|c| c[0] == w),
+                "{label}: {w}"
+            );
+            if k > 0 && words[k - 1] == "and" {
+                assert!(
+                    !VERBS.contains(&w) && !ARTICLES.contains(&w) && !FILLERS.contains(&w),
+                    "{label}: and {w}"
+                );
+            }
+        }
+    }
+    assert!(labels.iter().any(|l| l.contains(" and ")));
+    for w in lingo_suite::vocab::all_instruction_words() {
+        assert!(!one_word.contains(&w) && !UNSUPPORTED.contains(&w), "{w}");
+    }
 }

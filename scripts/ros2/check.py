@@ -113,6 +113,11 @@ def goals_from_detections(c, instructions, stamp):
         s = c.ask(request(ins, scene_stamp={"sec": stamp[0], "nanosec": stamp[1]}), retry=(STALE, NO_SCENE))
         same_goal(s, ins, "detections")
         print(f"   {ins!r}: goal {s['goal']} = lingo ground's", flush=True)
+    print("-- the instructions' text, parsed by the node: the same goals", flush=True)
+    for ins in instructions:
+        s = c.ask({"instruction": ins, "scene_stamp": {"sec": stamp[0], "nanosec": stamp[1]}})
+        same_goal(s, ins, "instruction text")
+        print(f"   {ins!r} as text: goal {s['goal']} = lingo ground's", flush=True)
     return p
 
 
@@ -195,6 +200,11 @@ def bad_requests(c, instructions, stamp):
         ("label-10kB", {"source": "z" * 10_000, "target": p["target"]}, INVALID_TEXT, "10000 bytes"),
         ("no-relations", {"source": p["source"], "target": []}, INVALID_REQUEST, "no relation"),
         ("unknown-field", {**request(ins), "colour": "red"}, INVALID_REQUEST, "colour"),
+        ("instruction-unreadable", {"instruction": "dance with the green mug"}, INVALID_REQUEST, "could not parse"),
+        ("instruction-and-parse", {**request(ins), "instruction": ins}, INVALID_REQUEST, "both"),
+        ("instruction-text-1MB", {"instruction": "put " * (1 << 18)}, INVALID_REQUEST, "16384-byte limit"),
+        ("instruction-absent-object", {"instruction": "put the purple elephant left of the green mug"}, UNKNOWN_LABEL,
+         "purple elephant"),
     ]:
         expect(c, body, code, reason, name)
         serving(c, ins, name)

@@ -80,6 +80,20 @@ const FORBIDDEN: &[(&str, &[&str], &str)] = &[
         &["lingo-runtime", "lingo-export", "lingo-host-tools"],
         "the suite crate sits below runtime, export and the CLI",
     ),
+    (
+        "lingo-parse",
+        &[
+            "lingo-runtime",
+            "lingo-encoders",
+            "lingo-suite",
+            "lingo-export",
+            "lingo-host-tools",
+            "lingo-wordtools",
+            "lingo-bridge",
+            "lingo-ros2",
+        ],
+        "the rules parser needs lingo-core alone: a planner or the ROS 2 node parses without tract, iceoryx2 or the host tools",
+    ),
 ];
 
 /// The layers, bottom up: the top-level folder a crate lives in, and its layer.
@@ -95,6 +109,11 @@ const DEV_UP: &[(&str, &str, &str)] = &[
     ),
     ("lingo-runtime", "lingo-suite", "the bench_ipc example reads examples/scene.json"),
     ("lingo-host-tools", "lingo-export", "the `lingo ground` tests write a seeded estimator file"),
+    (
+        "lingo-parse",
+        "lingo-suite",
+        "the parser's bench and tests read the suite's generated instructions",
+    ),
 ];
 
 /// One workspace crate as the layer rule sees it.
@@ -328,6 +347,7 @@ fn the_crate_graph_has_no_forbidden_edge() {
         "lingo-wordtools",
         "lingo-bridge",
         "lingo-ros2",
+        "lingo-parse",
     ] {
         assert!(
             graph.contains_key(name),

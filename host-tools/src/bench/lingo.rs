@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use lingo_core::Point;
-use lingo_runtime::pipeline::{Calibration, StatedDistance};
+use lingo_runtime::pipeline::{Calibration, ParseInputs, StatedDistance, moved_input, pick_input};
 use lingo_runtime::{
     Moved, ObjectRef, Pipeline, PipelineError, PlacementOptions, RelationInput, Resolution,
     SceneInput,
@@ -15,7 +15,7 @@ pub use lingo_runtime::pipeline::{MODEL_ENV, default_model_path};
 
 use super::episode::Episode;
 use super::grounder::{GroundError, Grounder};
-use crate::parse::{Parser, pick_input};
+use crate::parse::Parser;
 
 /// The trained estimator as a suite grounder.
 #[derive(Debug)]
@@ -71,7 +71,7 @@ impl Grounder for Lingo {
             .parse
             .iter()
             .map(|s| RelationInput {
-                distance: s.distance.map(|d| StatedDistance { metres: d.metres, ring: d.ring }),
+                distance: s.distance.map(StatedDistance::from),
                 pick: s.pick.as_ref().map(pick_input),
                 ..RelationInput::text(s.predicate, &s.reference)
             })
@@ -91,8 +91,7 @@ impl Grounder for Lingo {
 /// command line in place of the gold parse, then grounded as the daemon grounds a text request
 /// (lingo-runtime's pipeline with the relations, distances and picks of the parse) with the
 /// object to move found from the parse's words as `lingo ground` finds it
-/// ([`crate::ground::source_match`]: the first of identical objects; a pick chooses among
-/// them). Unlike `lingo ground`, a reference phrase is not refused below the label similarity
+/// (`Pipeline::match_source`: the first of identical objects; a pick chooses among them). Unlike `lingo ground`, a reference phrase is not refused below the label similarity
 /// threshold: the pipeline's own rules take it, as the gold-parse grounder's do, so the two
 /// differ by the parse alone. What `lingo bench eval --from-text` runs.
 pub struct LingoText {
@@ -130,9 +129,8 @@ impl Grounder for LingoText {
         let pipe = |e: PipelineError| GroundError::Pipeline(Box::new(e));
         let labels = self.lingo.pipeline.labels(&scene).map_err(pipe)?;
         let min = self.lingo.options.matching();
-        let source = crate::ground::source_match(&self.lingo.pipeline, &labels, &parse, min)
-            .map_err(|e| GroundError::Pipeline(e.to_string().into()))?;
-        let moved = crate::ground::moved_input(&parse, source.as_ref());
+        let source = self.lingo.pipeline.match_source(&labels, &parse, min).map_err(pipe)?;
+        let moved = moved_input(&parse, source.as_ref());
         let placed = self
             .lingo
             .pipeline

@@ -17,14 +17,15 @@ use std::time::Duration;
 
 use lingo_core::{Grid, PlacementMask, Predicate};
 use lingo_runtime::pipeline::{
-    GridReport, Labels, Matching, Merged, NoMatch, ObjectMatch, PickRecord, Role,
+    GridReport, Labels, Merged, NoMatch, ObjectMatch, ParseInputs, ParseMatch, PickRecord,
+    moved_input,
 };
 use lingo_runtime::{
-    Grounding, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions, SceneInput,
+    Grounding, ObjectInput, Pipeline, PipelineError, PlacementOptions, SceneInput,
 };
 use serde::Serialize;
 
-use crate::parse::{Distance, Parse, ROBOT_SOURCE, Relation};
+use crate::parse::{Distance, Parse, Relation};
 use crate::scene_file::SceneFile;
 use skills::{SkillMatch, SkillSet};
 
@@ -199,25 +200,6 @@ pub fn object_inputs(scene: &SceneFile) -> Vec<ObjectInput<'_>> {
         .collect()
 }
 
-/// The object `parse` moves, matched to the scene's labels (`None` for the robot): the best
-/// match, the first of equally good ones (identical objects: either may serve), or an error
-/// naming the nearest labels when none is accepted under `matching`.
-pub fn source_match(
-    model: &Pipeline,
-    labels: &Labels,
-    parse: &Parse,
-    matching: Matching,
-) -> Result<Option<ObjectMatch>, Refusal> {
-    if parse.source == ROBOT_SOURCE {
-        return Ok(None);
-    }
-    let q = model.embed(&parse.source, || "the object to move".into())?;
-    let m = labels
-        .resolve_vector(&q, &parse.source, Role::Source, None, matching)
-        .map_err(|m| Refusal::NoMatch(Box::new(m)))?;
-    Ok(Some(m))
-}
-
 /// Each step's summary: its relation and the object it attended.
 fn step_infos(
     relations: &[Relation],
@@ -237,17 +219,6 @@ fn step_infos(
             }
         })
         .collect()
-}
-
-/// The moved object as the pipeline takes it: by the id `source` matched, or by its phrase
-/// when the parse picks it among same-named objects (the pipeline's rule 2 chooses then).
-pub fn moved_input<'a>(parse: &'a Parse, source: Option<&ObjectMatch>) -> Moved<'a> {
-    let object = match (source, parse.source_pick.is_some()) {
-        (Some(_), true) => Some(ObjectRef::Label(&parse.source)),
-        (Some(s), false) => Some(ObjectRef::Id(s.id)),
-        (None, _) => None,
-    };
-    Moved { object, footprint: None, pick: parse.source_pick_input() }
 }
 
 /// Grounds a parsed instruction in `scene` with `model`: the source and every reference
@@ -272,18 +243,9 @@ pub fn ground(
     };
     let labels: Labels = model.labels(&input)?;
     let t = options.matching();
-    let source = source_match(model, &labels, &parse, t)?;
-    let exclude = source.as_ref().map(|s| s.index);
     let relations = parse.relation_inputs();
-    let mut references = Vec::with_capacity(relations.len());
-    for (k, r) in relations.iter().enumerate() {
-        let q = model.embed(r.reference, || format!("the reference of relation {k}"))?;
-        references.push(
-            labels
-                .resolve_vector(&q, r.reference, Role::Reference, exclude, t)
-                .map_err(|m| Refusal::NoMatch(Box::new(m)))?,
-        );
-    }
+    let ParseMatch { source, mut references } =
+        model.match_parse(&labels, &parse, &relations, t)?;
     let moved = moved_input(&parse, source.as_ref());
     let placed = model.ground(&input, &moved, &relations, options)?;
     let source = source.map(|s| chosen(s, placed.moved, scene));
@@ -299,7 +261,7 @@ pub fn ground(
         .map(|r| Relation {
             reference: r.reference.to_string(),
             predicate: r.predicate,
-            distance: r.distance.map(|d| Distance { metres: d.metres, ring: d.ring }),
+            distance: r.distance.map(Distance::from),
             and: None,
             pick: None,
         })

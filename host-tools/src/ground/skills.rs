@@ -163,7 +163,7 @@ impl SkillSet {
 mod tests {
     use super::*;
     use crate::encoders::StaticEncoder;
-    use crate::parse::{Parser, RulesParser};
+    use crate::parse::RulesParser;
 
     fn best(instruction: &str) -> SkillMatch {
         let enc = StaticEncoder::embedded().unwrap();

@@ -6,7 +6,7 @@
 use anyhow::{Context, bail, ensure};
 use lingo_core::Predicate;
 use lingo_runtime::ipc::{FillError, GroundRequest, MAX_FEATURE_DIM, SceneGraph};
-use lingo_runtime::pipeline::StatedDistance;
+use lingo_runtime::pipeline::{ParseInputs, StatedDistance};
 
 use crate::encoders::TextEncoder;
 use crate::parse::Parse;
@@ -270,7 +270,7 @@ pub fn fill_text_request(
 mod tests {
     use super::*;
     use crate::encoders::HashEncoder;
-    use crate::parse::{Parser as _, RulesParser};
+    use crate::parse::RulesParser;
     use lingo_runtime::ipc::Zeroed;
 
     #[test]

@@ -18,7 +18,7 @@ use lingo_runtime::ipc::{
 use crate::encoders::load_by_id;
 use crate::ground::failure;
 use crate::parse::ROBOT_SOURCE;
-use crate::parse::{Parser as _, RulesParser};
+use crate::parse::RulesParser;
 use crate::scene_file::SceneFile;
 use embed::{
     DEFAULT_ENCODER, embed_relations, embed_scene, fill_request, fill_text_request, text_scene,

@@ -18,7 +18,7 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
-use super::{Parse, ParseError, Parser, Relation};
+use super::{Parse, ParseError, Parser, Relation, RulesError};
 use crate::bench::dataset::generate_split;
 use crate::bench::episode::Episode;
 use crate::bench::task::{Split, Task};
@@ -88,7 +88,7 @@ pub fn error_kind(e: &ParseError) -> &'static str {
             L::Hallucinated { .. } => "hallucinated",
             L::SelfReference { .. } => "self-reference",
         },
-        ParseError::SelfReference { .. } => "self-reference",
+        ParseError::Rules(RulesError::SelfReference { .. }) => "self-reference",
         _ => "rules",
     }
 }

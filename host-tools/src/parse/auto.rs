@@ -2,6 +2,8 @@
 //! service is configured (LINGO_LLM_BASE_URL set). Which of the two parsed is part of the
 //! answer ([`AutoParser::parse_with`]), so `--json` can say it.
 
+#[cfg(test)]
+use super::RulesError;
 use super::llm::{ENV_BASE_URL, LlmError, LlmParser};
 use super::{Parse, ParseError, Parser, RulesParser};
 
@@ -48,8 +50,8 @@ impl AutoParser {
         let refused = match RulesParser.parse(instruction) {
             Ok(p) => return Ok((p, "rules")),
             // Read, and wrong: no other parser would make it right.
-            Err(e) if e.is_read_but_invalid() => return Err(e),
-            Err(e) => e,
+            Err(e) if e.is_read_but_invalid() => return Err(e.into()),
+            Err(e) => ParseError::from(e),
         };
         let Some(llm) = &self.llm else { return Err(refused) };
         match llm.parse(instruction) {
@@ -85,7 +87,7 @@ mod tests {
         assert_eq!((p, by), (RulesParser.parse("put the cup left of the plate").unwrap(), "rules"));
         assert_eq!(
             auto.parse_with("put the cup under the plate").unwrap_err(),
-            RulesParser.parse("put the cup under the plate").unwrap_err()
+            ParseError::Rules(RulesParser.parse("put the cup under the plate").unwrap_err())
         );
     }
 
@@ -100,9 +102,9 @@ mod tests {
         let auto = AutoParser::from_lookup(get).unwrap();
         assert!(auto.has_llm());
         let e = auto.parse_with("put the red apple left of the red apple").unwrap_err();
-        assert!(matches!(e, ParseError::SelfReference { .. }), "{e}");
+        assert!(matches!(e, ParseError::Rules(RulesError::SelfReference { .. })), "{e}");
         let e = auto.parse_with("put the lid -5 cm left of the pot").unwrap_err();
-        assert!(matches!(e, ParseError::BadDistance { .. }), "{e}");
+        assert!(matches!(e, ParseError::Rules(RulesError::BadDistance { .. })), "{e}");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! well-formed reply is visible in `lingo ground` and `lingo parse`. The action is not
 //! compared: the prompt's demonstrations map verbs to "move", and skills match either.
 
-use super::{Parse, Parser, RulesParser};
+use super::{Parse, RulesParser};
 
 /// A warning when `llm` (the `llm` parser's result for `instruction`) disagrees with the rules
 /// parser; `None` when they agree or when the rules parser cannot read the instruction (then

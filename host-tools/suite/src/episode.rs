@@ -40,54 +40,9 @@ pub enum Metric {
     Paragon,
 }
 
-/// A distance an instruction states, in metres (docs/guides/parsing.md, "Distances"); the gold
-/// parse's and the parser's alike.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Distance {
-    /// The gap between the two footprints: along the relation's direction for a directional
-    /// relation ("10 cm left of"), the shortest gap for a ring ("10 cm from").
-    pub metres: f32,
-    /// "10 cm from X", "10 cm away from X": a ring around the reference rather than a side.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub ring: bool,
-}
-
-/// A side of the table, as seen from the viewer: lingo-core's, which the pipeline reads.
-/// How a phrase picks one of several objects that its name matches (docs/guides/parsing.md,
-/// "Referring expressions").
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "by", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Pick {
-    /// The one in a relation to another object: "the ring behind the cube", "the cup that is
-    /// left of the plate".
-    Relation {
-        /// The relation's predicate.
-        predicate: Predicate,
-        /// The other object's phrase.
-        reference: String,
-    },
-    /// The `n`-th counted from a side, 1 the first: "the rightmost cup" (right, 1), "the second
-    /// bowl from the front" (front, 2), "the cup on the left" (left, 1).
-    Order {
-        /// The side counted from.
-        from: Side,
-        /// The position, from 1.
-        n: u8,
-    },
-    /// The one nearest to another object ("the cup nearest the plate"), or farthest from it.
-    Nearness {
-        /// The other object's phrase.
-        reference: String,
-        /// "farthest from" rather than "nearest".
-        farthest: bool,
-    },
-    /// By footprint area: "the larger ring", "the smallest bowl".
-    Size {
-        /// The larger (largest) rather than the smaller (smallest).
-        larger: bool,
-    },
-}
+/// A stated distance and a pick: the parser's types (lingo-parse), the one schema of parses
+/// and of gold parses.
+pub use lingo_parse::{Distance, Pick};
 
 /// One step of the ground-truth parse, in instruction order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,15 +1,15 @@
 //! One request against the latest scene, through lingo-runtime's one grounding pipeline, as a
-//! plain function of its inputs (the node's loop only moves messages). The phrases are matched
-//! to the scene's labels the way `lingo ground` matches them (the source, then each reference
-//! with the moved object left out, below `min_similarity` refused), the moved object is passed
-//! by id, and [`Pipeline::ground`] does the rest: the same calls in the same order, so the goal
-//! is `lingo ground`'s bit for bit for the same scene and parse.
+//! plain function of its inputs (the node's loop only moves messages). The parse's relations
+//! and its phrases' objects come from the calls `lingo ground` makes
+//! ([`ParseInputs::relation_inputs`], [`Pipeline::match_parse`], [`moved_input`]), and
+//! [`Pipeline::ground`] does the rest: the same calls in the same order, so the goal is `lingo
+//! ground`'s bit for bit for the same scene and parse.
 
 use lingo_core::status::Status;
 use lingo_core::{Aabb, Point};
 use lingo_runtime::pipeline::{
-    Matching, Moved, ObjectInput, ObjectRef, Pipeline, PipelineError, PlacementOptions,
-    RelationInput, Role, SceneInput,
+    Matching, ObjectInput, ParseInputs, ParseMatch, Pipeline, PipelineError, PlacementOptions,
+    SceneInput, moved_input,
 };
 
 use crate::refusal::Refusal;
@@ -89,43 +89,35 @@ pub fn ground(
             size: o.size,
             label: Some(&o.label),
             feature: None,
-            score: None,
+            score: o.score,
         })
         .collect();
     let input = SceneInput { workspace, objects: &objects };
     let labels = pipeline.labels(&input).map_err(pipeline_refusal)?;
     // The node's options decide, as the daemon's do (`PlacementOptions::nearest`).
     let t = Matching { threshold: options.min_similarity, nearest: options.nearest };
-    let source = match &req.source {
-        None => None,
-        Some(phrase) => {
-            let q =
-                pipeline.embed(phrase, || "the object to move".into()).map_err(pipeline_refusal)?;
-            Some(
-                labels
-                    .resolve_vector(&q, phrase, Role::Source, None, t)
-                    .map_err(|e| Refusal::new(Status::UnknownSourceLabel, e.to_string()))?,
-            )
-        }
-    };
-    let exclude = source.as_ref().map(|s| s.index);
-    let mut reference_ids = Vec::with_capacity(req.relations.len());
-    for (k, (phrase, _)) in req.relations.iter().enumerate() {
-        let q = pipeline
-            .embed(phrase, || format!("the reference of relation {k}"))
-            .map_err(pipeline_refusal)?;
-        let m = labels
-            .resolve_vector(&q, phrase, Role::Reference, exclude, t)
-            .map_err(|e| Refusal::request(e.to_string()))?;
-        reference_ids.push(m.id);
-    }
-    let relations: Vec<RelationInput<'_>> =
-        req.relations.iter().map(|(r, p)| RelationInput::text(*p, r)).collect();
-    let moved =
-        Moved { object: source.as_ref().map(|s| ObjectRef::Id(s.id)), footprint: None, pick: None };
+    let relations = req.parse.relation_inputs();
+    let ParseMatch { source, references } =
+        pipeline.match_parse(&labels, &req.parse, &relations, t).map_err(pipeline_refusal)?;
+    let moved = moved_input(&req.parse, source.as_ref());
     let options = PlacementOptions { top_k: req.top_k.unwrap_or(options.top_k), ..options.clone() };
     let placed = pipeline.ground(&input, &moved, &relations, &options).map_err(pipeline_refusal)?;
     let g = &placed.grounding;
+    // A picked object is the one the pipeline chose (rules 2 and 4), not the first match.
+    let id = |i: usize| scene.objects[i].id;
+    let source_id = source.map(|s| placed.moved.map_or(s.id, id));
+    let reference_ids = references
+        .iter()
+        .zip(&relations)
+        .zip(&placed.steps)
+        .map(|((m, r), step)| {
+            if r.pick.is_some() || r.predicate == lingo_core::Predicate::Between {
+                id(step.attended)
+            } else {
+                m.id
+            }
+        })
+        .collect();
     let point = |p: Point| [p.x, p.y];
     Ok(Goal {
         point: point(g.goal.point),
@@ -136,7 +128,7 @@ pub fn ground(
             .iter()
             .map(|a| (point(a.goal.point), a.goal.log_density, a.mass_share))
             .collect(),
-        source_id: source.map(|s| s.id),
+        source_id,
         reference_ids,
     })
 }
@@ -150,7 +142,13 @@ mod tests {
     use lingo_runtime::pipeline::{Resolution, default_model_path};
 
     fn scene() -> Scene {
-        let o = |id, label: &str, center, size| Object { id, label: label.into(), center, size };
+        let o = |id, label: &str, center, size| Object {
+            id,
+            label: label.into(),
+            center,
+            size,
+            score: None,
+        };
         Scene {
             stamp: Time { sec: 5, nanosec: 6 },
             frame_id: "table".into(),
@@ -165,8 +163,13 @@ mod tests {
     fn request() -> Request {
         Request {
             id: 4,
-            source: Some("cyan bowl".into()),
-            relations: vec![("chocolate".into(), Predicate::Above)],
+            parse: lingo_parse::Parse {
+                action: "put".into(),
+                source: "cyan bowl".into(),
+                source_pick: None,
+                target: vec![lingo_parse::Relation::new("chocolate", Predicate::Above)],
+            },
+            parser: "request",
             scene_stamp: Some(Time { sec: 5, nanosec: 6 }),
             frame_id: Some("table".into()),
             top_k: None,
@@ -199,8 +202,12 @@ mod tests {
         let placed = p
             .ground(
                 &SceneInput { workspace: ws, objects: &objects },
-                &Moved { object: Some(ObjectRef::Id(1)), footprint: None, pick: None },
-                &[RelationInput::text(Predicate::Above, "chocolate")],
+                &lingo_runtime::pipeline::Moved {
+                    object: Some(lingo_runtime::pipeline::ObjectRef::Id(1)),
+                    footprint: None,
+                    pick: None,
+                },
+                &[lingo_runtime::pipeline::RelationInput::text(Predicate::Above, "chocolate")],
                 &options,
             )
             .unwrap();
@@ -219,7 +226,7 @@ mod tests {
         r.scene_stamp = Some(Time { sec: 9, nanosec: 0 });
         assert_eq!(refused(&r, Some(&s)), Status::StaleScene);
         let mut r = request();
-        r.source = Some("purple elephant".into());
+        r.parse.source = "purple elephant".into();
         assert_eq!(refused(&r, Some(&s)), Status::UnknownSourceLabel);
     }
 }

@@ -44,6 +44,9 @@ pub struct Object {
     pub center: [f32; 2],
     /// Footprint width and depth (the axis-aligned extent of the box on the table), metres.
     pub size: [f32; 2],
+    /// The detector's confidence (a Detection3DArray's hypothesis score; none for a marker):
+    /// the pipeline makes an object below `MIN_DETECTION_SCORE` an obstacle only.
+    pub score: Option<f32>,
 }
 
 /// A scene read from a message.
@@ -210,7 +213,13 @@ impl SceneRules {
             let label = self.class_label(&best.hypothesis.class_id, &what)?;
             let (center, size) = footprint(&d.bbox.center, &d.bbox.size, &what)?;
             if score >= self.min_score {
-                objects.push(Object { id: i as u32 + 1, label, center, size });
+                objects.push(Object {
+                    id: i as u32 + 1,
+                    label,
+                    center,
+                    size,
+                    score: Some(score as f32),
+                });
             }
         }
         if objects.is_empty() {
@@ -239,7 +248,7 @@ impl SceneRules {
             let what = || format!("marker {i}");
             let label = label(&m.text, &|| format!("marker {i} text"))?;
             let (center, size) = footprint(&m.pose, &m.scale, &what)?;
-            objects.push(Object { id: i as u32 + 1, label, center, size });
+            objects.push(Object { id: i as u32 + 1, label, center, size, score: None });
         }
         Ok(Scene { stamp: first.stamp, frame_id, objects })
     }

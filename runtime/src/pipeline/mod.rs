@@ -29,6 +29,7 @@ mod cache;
 pub mod calibration;
 mod error;
 pub mod language;
+mod parsed;
 pub mod perception;
 pub mod resolution;
 mod resolve;
@@ -45,6 +46,7 @@ pub use cache::EmbeddingCache;
 pub use calibration::{Calibration, calibration_path};
 pub use error::{LoadError, PipelineError};
 pub use language::{Pick, PickError, Side, StatedDistance};
+pub use parsed::{ParseInputs, ParseMatch, moved_input, pick_input};
 pub use perception::{DUPLICATE_IOU, MIN_DETECTION_SCORE, Merged, Perceived, normalise_label};
 pub use resolution::{GridReport, Resolution};
 pub use resolve::{

@@ -21,7 +21,7 @@ use lingo_host_tools::encoders::{TextEncoder, load_by_id};
 use lingo_host_tools::ipc::embed::{
     DEFAULT_ENCODER, EmbeddedRelation, embed_relations, fill_request,
 };
-use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_host_tools::parse::RulesParser;
 use lingo_runtime::ipc::{Endpoint, ErrorCode, GroundClient, GroundReply, IpcError};
 
 #[derive(Parser, Debug)]

@@ -11,7 +11,7 @@ use lingo_encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{
     embed_relations_in, embed_scene, fill_request, fill_text_request, text_scene,
 };
-use lingo_host_tools::parse::{Parse, Parser as _, RulesParser};
+use lingo_host_tools::parse::{Parse, RulesParser};
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{ErrorCode, GroundClient, GroundReply, ScenePublisher, now_ns};
 use lingo_suite::dataset::generate_split;

@@ -8,7 +8,7 @@ use lingo_host_tools::ground::object_inputs;
 use lingo_host_tools::ipc::embed::{
     DEFAULT_ENCODER, EmbeddedScene, embed_relations, embed_scene, fill_request,
 };
-use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_host_tools::parse::RulesParser;
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{
     ErrorCode, GroundClient, GroundReply, GroundRequest, ScenePublisher, now_ns,

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use lingo_host_tools::encoders::load_by_id;
 use lingo_host_tools::ipc::embed::{DEFAULT_ENCODER, embed_relations, embed_scene, fill_request};
-use lingo_host_tools::parse::{Parser as _, RulesParser};
+use lingo_host_tools::parse::RulesParser;
 use lingo_host_tools::scene_file::SceneFile;
 use lingo_runtime::ipc::{GroundClient, ScenePublisher, now_ns};
 

@@ -19,7 +19,7 @@ pub mod schema;
 use std::fmt;
 use std::time::Duration;
 
-use super::{Parse, ParseError, Parser};
+use super::{Parse, ParseError, Parser, RulesError};
 pub use schema::ResponseFormat;
 
 /// The environment variable with the service's base URL.
@@ -461,7 +461,7 @@ impl Parser for LlmParser {
     fn parse(&self, instruction: &str) -> Result<Parse, ParseError> {
         // An instruction with no words is refused here, without a request.
         if instruction.split_whitespace().next().is_none() {
-            return Err(ParseError::Empty);
+            return Err(ParseError::Rules(RulesError::Empty));
         }
         self.ask(instruction).map_err(ParseError::Llm)
     }
@@ -526,7 +526,7 @@ mod tests {
     fn an_empty_instruction_sends_nothing() {
         // Port 9 (discard) on localhost is never contacted: the check comes first.
         let p = LlmParser::new(LlmConfig::new("http://127.0.0.1:9/v1", "m"));
-        assert_eq!(p.parse(" \n "), Err(ParseError::Empty));
+        assert_eq!(p.parse(" \n "), Err(ParseError::Rules(RulesError::Empty)));
         assert_eq!(p.name(), "llm");
     }
 

@@ -9,9 +9,9 @@ use lingo_core::Predicate;
 use serde::Deserialize;
 
 use super::LlmError;
-use crate::parse::lexicon::{ROBOT, canonical_predicate};
-use crate::parse::words::{occurs_in, same_phrase, tokenize, words};
 use crate::parse::{Parse, Relation};
+use lingo_parse::lexicon::{ROBOT, canonical_predicate};
+use lingo_parse::words::{occurs_in, same_phrase, tokenize, words};
 
 /// The longest message content read, in bytes; a longer reply is not a parse.
 pub const MAX_CONTENT_BYTES: usize = 8 * 1024;

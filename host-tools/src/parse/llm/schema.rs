@@ -14,8 +14,8 @@ use std::str::FromStr;
 
 use serde_json::{Value, json};
 
-use crate::parse::lexicon::{ARTICLES, ROBOT};
-use crate::parse::words::tokenize;
+use lingo_parse::lexicon::{ARTICLES, ROBOT};
+use lingo_parse::words::tokenize;
 
 /// The most words in one candidate span: longer names do not occur in the suite or in everyday
 /// instructions, and the enum stays small (at most this many spans per word).
@@ -165,7 +165,7 @@ pub fn reply_schema(instruction: &str) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::parse::lexicon::canonical_predicate;
+    use lingo_parse::lexicon::canonical_predicate;
 
     #[test]
     fn spans_stay_inside_parts_and_skip_articles() {

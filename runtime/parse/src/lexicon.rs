@@ -8,7 +8,7 @@ use lingo_core::Predicate;
 use super::Side;
 
 /// Verbs that may open an instruction; the parser returns the one used as the action.
-pub(crate) const VERBS: [&str; 25] = [
+pub const VERBS: [&str; 25] = [
     "put", "place", "move", "pack", "push", "set", "drop", "bring", "position", "slide", "shift",
     "lay", "stick", "get", "carry", "transfer", "relocate", "leave", "insert", "stack", "go",
     "drive", "navigate", "head", "come",
@@ -17,7 +17,7 @@ pub(crate) const VERBS: [&str; 25] = [
 /// Polite openings and wrappers skipped before the verb ("could you put ...", "i'd like you to
 /// put ...", "now, put ..."); several may follow one another ("now please could you put").
 /// These, the closings below and the fillers are the only words the parser drops unread.
-pub(crate) const OPENINGS: [&[&str]; 16] = [
+pub const OPENINGS: [&[&str]; 16] = [
     &["please"],
     &["could", "you"],
     &["can", "you"],
@@ -37,7 +37,7 @@ pub(crate) const OPENINGS: [&[&str]; 16] = [
 ];
 
 /// Polite closings dropped from the end ("..., thanks", "... thank you", "... for me").
-pub(crate) const CLOSINGS: [&[&str]; 9] = [
+pub const CLOSINGS: [&[&str]; 9] = [
     &["and", "thank", "you"],
     &["and", "thanks"],
     &["for", "me"],
@@ -51,14 +51,14 @@ pub(crate) const CLOSINGS: [&[&str]; 9] = [
 
 /// Words the parser refuses rather than misread: negation and alternatives change what the
 /// relations mean, and "under" and "over" have no canonical predicate on a tabletop.
-pub(crate) const UNSUPPORTED: [&str; 8] =
+pub const UNSUPPORTED: [&str; 8] =
     ["not", "never", "don't", "or", "under", "underneath", "beneath", "over"];
 
 /// Verbs (and verb phrases) of a sentence whose subject is the object, read as a placing
 /// action: "the cup belongs next to the plate", "the mug should go left of the tray", and, after
 /// a purpose opener, "so that it sits behind the box". The parser returns the phrase as the
 /// action.
-pub(crate) const COPULAS: [&[&str]; 32] = [
+pub const COPULAS: [&[&str]; 32] = [
     &["belongs"],
     &["belong"],
     &["goes"],
@@ -94,11 +94,11 @@ pub(crate) const COPULAS: [&[&str]; 32] = [
 ];
 
 /// What opens a purpose clause after the object: "put the cup down so that it sits ...".
-pub(crate) const PURPOSE: [&[&str]; 3] = [&["so", "that"], &["so"], &["such", "that"]];
+pub const PURPOSE: [&[&str]; 3] = [&["so", "that"], &["so"], &["such", "that"]];
 
 /// Manner adverbs: read and left out (they say how to move, not where): "put the cup next to
 /// the plate carefully". A reference ends before one.
-pub(crate) const MANNER: [&str; 24] = [
+pub const MANNER: [&str; 24] = [
     "quickly",
     "slowly",
     "carefully",
@@ -126,10 +126,10 @@ pub(crate) const MANNER: [&str; 24] = [
 ];
 
 /// Words that approximate a stated distance ("about 10 cm left of"): read and left out.
-pub(crate) const APPROXIMATELY: [&str; 5] = ["about", "around", "roughly", "approximately", "some"];
+pub const APPROXIMATELY: [&str; 5] = ["about", "around", "roughly", "approximately", "some"];
 
 /// Ordinal words and their position: "the second bowl from the front".
-pub(crate) const ORDINALS: [(&str, u8); 12] = [
+pub const ORDINALS: [(&str, u8); 12] = [
     ("first", 1),
     ("1st", 1),
     ("second", 2),
@@ -145,7 +145,7 @@ pub(crate) const ORDINALS: [(&str, u8); 12] = [
 ];
 
 /// Words for the object furthest to one side: "the rightmost cup", "the front-most bowl".
-pub(crate) const EXTREMES: [(&str, Side); 14] = [
+pub const EXTREMES: [(&str, Side); 14] = [
     ("leftmost", Side::Left),
     ("left-most", Side::Left),
     ("rightmost", Side::Right),
@@ -164,7 +164,7 @@ pub(crate) const EXTREMES: [(&str, Side); 14] = [
 
 /// Side words after "from the" ("the second bowl from the front") or "on the"/"at the" ("the
 /// cup on the left").
-pub(crate) const SIDE_WORDS: [(&str, Side); 7] = [
+pub const SIDE_WORDS: [(&str, Side); 7] = [
     ("left", Side::Left),
     ("right", Side::Right),
     ("front", Side::Front),
@@ -176,7 +176,7 @@ pub(crate) const SIDE_WORDS: [(&str, Side); 7] = [
 
 /// Size words: comparatives and superlatives only ("the larger ring", "the smallest bowl"),
 /// with whether they pick the larger one. "big" and "small" stay in names.
-pub(crate) const SIZES: [(&str, bool); 8] = [
+pub const SIZES: [(&str, bool); 8] = [
     ("larger", true),
     ("largest", true),
     ("bigger", true),
@@ -188,34 +188,34 @@ pub(crate) const SIZES: [(&str, bool); 8] = [
 ];
 
 /// Verbs that may have no object: "move to the front of the table" moves the robot itself.
-pub(crate) const SELF_MOTION_VERBS: [&str; 6] = ["move", "go", "drive", "navigate", "head", "come"];
+pub const SELF_MOTION_VERBS: [&str; 6] = ["move", "go", "drive", "navigate", "head", "come"];
 
 /// The source returned when a self-motion verb has no object (docs/reference/lingo-space.md §6's demonstration).
-pub(crate) const ROBOT: &str = "robot";
+pub const ROBOT: &str = "robot";
 
 /// Articles and determiners dropped from the front of a reference or source phrase.
-pub(crate) const ARTICLES: [&str; 4] = ["the", "a", "an", "some"];
+pub const ARTICLES: [&str; 4] = ["the", "a", "an", "some"];
 
 /// Words that stand for the object already named ("and put it behind the ring").
-pub(crate) const PRONOUNS: [&str; 2] = ["it", "them"];
+pub const PRONOUNS: [&str; 2] = ["it", "them"];
 
 /// Words skipped where they open a clause after a separator ("and then behind ...", ", now
 /// put it ...", "but also near ...").
-pub(crate) const FILLERS: [&str; 4] = ["please", "then", "now", "also"];
+pub const FILLERS: [&str; 4] = ["please", "then", "now", "also"];
 
 /// Words that join two relations like "and" does ("left of the cup but far from the plate",
 /// "near the cup as well as behind the plate"). None of them occurs inside a name, so a
 /// reference always ends before one.
-pub(crate) const CONJUNCTIONS: [&[&str]; 2] = [&["but"], &["as", "well", "as"]];
+pub const CONJUNCTIONS: [&[&str]; 2] = [&["but"], &["as", "well", "as"]];
 
 /// Politeness words that never belong to a name: a reference ends before them, so that a
 /// closing the parser does not drop ("thank you very much") is an error, not part of a name.
-pub(crate) const POLITE: [&str; 3] = ["please", "thanks", "thank"];
+pub const POLITE: [&str; 3] = ["please", "thanks", "thank"];
 
 /// Adverbs that may stand right before a relation phrase ("just behind", "right next to",
 /// "somewhere near"); they modify the relation, not the object, so they are dropped from the
 /// end of the source and skipped after a separator.
-pub(crate) const ADVERBS: [&str; 12] = [
+pub const ADVERBS: [&str; 12] = [
     "just",
     "back",
     "diagonally",
@@ -231,10 +231,10 @@ pub(crate) const ADVERBS: [&str; 12] = [
 ];
 
 /// One relation phrase as tokens, with its predicate.
-pub(crate) type Phrase = (Vec<&'static str>, Predicate);
+pub type Phrase = (Vec<&'static str>, Predicate);
 
 /// Every relation phrase, longest first so that the first match at a position is the longest.
-pub(crate) fn relation_phrases() -> &'static [Phrase] {
+pub fn relation_phrases() -> &'static [Phrase] {
     static PHRASES: OnceLock<Vec<Phrase>> = OnceLock::new();
     PHRASES.get_or_init(build)
 }
@@ -527,7 +527,7 @@ fn compound_diagonals(out: &mut Vec<Phrase>) {
 /// "close", "far", "upper_left"), which is tried with the preposition frames the phrase table
 /// uses ("X of", "to the X of", "in X of", "X to", "X from"). Case, surrounding whitespace and
 /// underscores for hyphens do not matter; anything else is `None`.
-pub(crate) fn canonical_predicate(text: &str) -> Option<Predicate> {
+pub fn canonical_predicate(text: &str) -> Option<Predicate> {
     let norm = text.trim().to_lowercase().replace('_', "-");
     if let Some(p) = Predicate::from_name(&norm) {
         return Some(p);
@@ -569,39 +569,6 @@ mod tests {
             for b in &p[i + 1..] {
                 assert!(a.0 != b.0 || a.1 == b.1, "{:?} maps to two predicates", a.0);
             }
-        }
-    }
-
-    #[test]
-    fn suite_vocabulary_holds_no_parser_keyword() {
-        // A label word that is a one-word relation or a refused word would cut the label in
-        // two, and so would a verb, article or filler right after an "and" inside a label
-        // ("black and blue sneakers" is fine, "hard drive" is fine as no "and" precedes it).
-        let one_word: Vec<&str> =
-            relation_phrases().iter().filter(|(w, _)| w.len() == 1).map(|(w, _)| w[0]).collect();
-        let labels = crate::bench::vocab::all_labels();
-        for label in &labels {
-            let words: Vec<String> = label.to_lowercase().split(' ').map(str::to_string).collect();
-            for (k, w) in words.iter().enumerate() {
-                let w = w.as_str();
-                assert!(
-                    !one_word.contains(&w)
-                        && !UNSUPPORTED.contains(&w)
-                        && !POLITE.contains(&w)
-                        && !CONJUNCTIONS.iter().any(|c| c[0] == w),
-                    "{label}: {w}"
-                );
-                if k > 0 && words[k - 1] == "and" {
-                    assert!(
-                        !VERBS.contains(&w) && !ARTICLES.contains(&w) && !FILLERS.contains(&w),
-                        "{label}: and {w}"
-                    );
-                }
-            }
-        }
-        assert!(labels.iter().any(|l| l.contains(" and ")));
-        for w in crate::bench::vocab::all_instruction_words() {
-            assert!(!one_word.contains(&w) && !UNSUPPORTED.contains(&w), "{w}");
         }
     }
 

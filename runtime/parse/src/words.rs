@@ -8,7 +8,7 @@ use super::lexicon::ARTICLES;
 /// except hyphens and apostrophes inside words (typographic apostrophes become `'`), a decimal
 /// point ("0.5", ".5": a period before a digit) and the slash of a fraction ("1/2"), and
 /// splits on whitespace.
-pub(crate) fn tokenize(text: &str) -> Vec<String> {
+pub fn tokenize(text: &str) -> Vec<String> {
     let mut spaced = String::with_capacity(text.len() + 8);
     let mut chars = text.chars().peekable();
     while let Some(c) = chars.next() {
@@ -24,7 +24,7 @@ pub(crate) fn tokenize(text: &str) -> Vec<String> {
 }
 
 /// Lower-cased words of a phrase, without commas and without leading articles.
-pub(crate) fn words(text: &str) -> Vec<String> {
+pub fn words(text: &str) -> Vec<String> {
     let mut w: Vec<String> = tokenize(text).into_iter().filter(|t| t != ",").collect();
     let skip = w.iter().take_while(|t| ARTICLES.contains(&t.as_str())).count();
     w.drain(..skip);
@@ -32,19 +32,19 @@ pub(crate) fn words(text: &str) -> Vec<String> {
 }
 
 /// Whether two words are the same up to a plural ending (-s, -es).
-pub(crate) fn same_word(a: &str, b: &str) -> bool {
+pub fn same_word(a: &str, b: &str) -> bool {
     let plural =
         |x: &str, y: &str| x.strip_suffix("es") == Some(y) || x.strip_suffix('s') == Some(y);
     a == b || plural(a, b) || plural(b, a)
 }
 
 /// Whether two phrases are the same words (plural endings aside).
-pub(crate) fn same_phrase(a: &[String], b: &[String]) -> bool {
+pub fn same_phrase(a: &[String], b: &[String]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| same_word(x, y))
 }
 
 /// Whether `phrase` occurs in `instruction` as consecutive words (plural endings aside).
-pub(crate) fn occurs_in(phrase: &[String], instruction: &[String]) -> bool {
+pub fn occurs_in(phrase: &[String], instruction: &[String]) -> bool {
     !phrase.is_empty()
         && instruction
             .windows(phrase.len())

@@ -12,18 +12,18 @@ use super::lexicon::{
 };
 use super::phrase::possessives;
 use super::words::tokenize;
-use super::{Parse, ParseError, Parser, Pick, Relation};
+use super::{Parse, ParseError, Pick, Relation};
 
 /// The rules parser; stateless, so one value serves every instruction.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RulesParser;
 
-impl Parser for RulesParser {
-    fn name(&self) -> &'static str {
-        "rules"
-    }
+impl RulesParser {
+    /// The parser's name as the command line spells it.
+    pub const NAME: &'static str = "rules";
 
-    fn parse(&self, instruction: &str) -> Result<Parse, ParseError> {
+    /// Parses one instruction: every word read, or an error that names what was not.
+    pub fn parse(&self, instruction: &str) -> Result<Parse, ParseError> {
         let tokens = possessives(tokenize(instruction));
         let parse = Reader::new(&tokens).instruction()?;
         match self_reference(&parse) {
