@@ -208,6 +208,12 @@ pub enum RuntimeError {
     },
     /// No relation step was given.
     NoSteps,
+    /// A [`crate::FrameView`] whose scale is not a finite positive number, or that takes a box
+    /// beyond f32.
+    BadScale {
+        /// The scale given.
+        scale: f32,
+    },
     /// [`crate::Session::exclude_reference`] named a node the scene lacks, or the scene's only
     /// object.
     BadExclusion {
@@ -371,6 +377,9 @@ impl fmt::Display for RuntimeError {
                 write!(f, "nodes {first} and {second} are both flagged as moved; at most one object moves")
             }
             E::NoSteps => f.write_str("no relation step was given"),
+            E::BadScale { scale } => {
+                write!(f, "the network's view scale {scale} is not a finite positive number, or takes a box beyond f32")
+            }
             E::BadExclusion { node, nodes } if *nodes == 1 => write!(
                 f,
                 "object {node} is the scene's only object: excluding it leaves nothing to refer to"

@@ -59,5 +59,6 @@ pub use pipeline::{
 };
 #[cfg(feature = "estimator")]
 pub use session::{
-    GroundOptions, Grounding, Session, StepEmbeddings, StepRecord, StepScale, goal_search_threaded,
+    FrameView, GroundOptions, Grounding, Session, StepEmbeddings, StepRecord, StepScale,
+    goal_search_threaded,
 };

@@ -166,11 +166,33 @@ pub struct Grounding {
     pub ranking_time: Duration,
 }
 
+/// How the network sees a scene: a position `p` of the caller's frame enters the model frame
+/// at `scale * p + shift` (metres), and the network's lengths come back divided by `scale`.
+/// The pipeline's rule 5 chooses it (docs/guides/runtime.md): a shift that centres the scene
+/// in the model's range, and a scale other than 1 only for a workspace the network would not
+/// see as a table (a yard, a room, a shelf).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameView {
+    /// Lengths times this (1: the scene as it is).
+    pub scale: f32,
+    /// Then shifted by this, metres.
+    pub shift: Vector,
+}
+
+/// `b` with every coordinate times `scale`.
+fn scaled(b: &Aabb, scale: f32) -> Result<Aabb, RuntimeError> {
+    let (lo, hi) = (b.min(), b.max());
+    Aabb::new(Point::new(scale * lo.x, scale * lo.y), Point::new(scale * hi.x, scale * hi.y))
+        .map_err(|_| RuntimeError::BadScale { scale })
+}
+
 /// An incremental grounding session over one scene.
 #[derive(Debug)]
 pub struct Session<'e> {
     estimator: &'e Estimator,
     centres: Vec<Point>,
+    /// The view's scale: the network saw lengths times this, so its lengths are divided by it.
+    scale: f32,
     graph: GraphInputs,
     state: Vec<f32>,
     steps: Vec<StepRecord>,
@@ -212,8 +234,7 @@ impl<'e> Session<'e> {
 
     /// [`Session::from_boxes_shifted`] with each node's geometry (width, depth in model units,
     /// moved flag), which a model with `node_geom` requires and any other refuses
-    /// ([`Estimator::graph_inputs_with_geom`]). The pipeline builds it from the objects' sizes
-    /// and the moved object.
+    /// ([`Estimator::graph_inputs_with_geom`]): [`Session::with_view`] at scale 1.
     pub fn with_geometry(
         estimator: &'e Estimator,
         boxes: &[Aabb],
@@ -221,6 +242,26 @@ impl<'e> Session<'e> {
         shift: Vector,
         node_geom: Option<&[NodeGeom]>,
     ) -> Result<Self, RuntimeError> {
+        Self::with_view(estimator, boxes, features, FrameView { scale: 1.0, shift }, node_geom)
+    }
+
+    /// A session through a [`FrameView`] (node `j` enters the model frame at `scale *
+    /// centre_j + shift`, the edges are built on the boxes scaled by `scale`, and the network's
+    /// lengths are divided by `scale` on the way back, so the mixtures stay in the caller's
+    /// frame), with each node's geometry as [`Session::with_geometry`] takes it (in the view's
+    /// units). The pipeline builds both (rules 5 and 6). A scale of 1 is exactly
+    /// [`Session::with_geometry`].
+    pub fn with_view(
+        estimator: &'e Estimator,
+        boxes: &[Aabb],
+        features: &[f32],
+        view: FrameView,
+        node_geom: Option<&[NodeGeom]>,
+    ) -> Result<Self, RuntimeError> {
+        let FrameView { scale, shift } = view;
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(RuntimeError::BadScale { scale });
+        }
         if boxes.is_empty() {
             return Err(RuntimeError::NoObjects);
         }
@@ -232,9 +273,17 @@ impl<'e> Session<'e> {
         }
         let meta = estimator.metadata();
         let centres: Vec<Point> = boxes.iter().map(Aabb::center).collect();
-        let node_xy: Vec<[f32; 2]> =
-            centres.iter().map(|c| meta.to_model([c.x + shift.x, c.y + shift.y])).collect();
-        let scene_edges = build_edges(boxes).map_err(|_| RuntimeError::TooManyObjects {
+        let node_xy: Vec<[f32; 2]> = centres
+            .iter()
+            .map(|c| meta.to_model([scale * c.x + shift.x, scale * c.y + shift.y]))
+            .collect();
+        // The edges' "near" is the network's: on the boxes as it sees them.
+        let seen: Vec<Aabb> = if scale == 1.0 {
+            boxes.to_vec()
+        } else {
+            boxes.iter().map(|b| scaled(b, scale)).collect::<Result<_, _>>()?
+        };
+        let scene_edges = build_edges(&seen).map_err(|_| RuntimeError::TooManyObjects {
             found: boxes.len(),
             max: lingo_core::MAX_OBJECTS,
         })?;
@@ -248,6 +297,7 @@ impl<'e> Session<'e> {
         Ok(Session {
             estimator,
             centres,
+            scale,
             graph,
             state: estimator.zero_state(),
             steps: Vec::new(),
@@ -341,7 +391,7 @@ impl<'e> Session<'e> {
             &self.state,
             step,
         )?;
-        let mpu = self.estimator.metadata().metres_per_unit;
+        let mpu = self.estimator.metadata().metres_per_unit / self.scale;
         let scaled;
         let converted = if scale == StepScale::ONE {
             &outputs

@@ -79,6 +79,13 @@ pub enum PipelineError {
         /// The supported range's width and depth, metres.
         range: [f32; 2],
     },
+    /// A workspace outside the sizes lingo grounds at any scale ([`resolution::MIN_TABLES`] to
+    /// [`resolution::MAX_TABLES`] of the 1.0 m x 0.5 m table): zero, a few millimetres, or
+    /// kilometres (a likely unit mistake).
+    WorkspaceScale {
+        /// The workspace given.
+        workspace: Aabb,
+    },
     /// The objects spread wider than the model's range on an axis where the workspace does too.
     ObjectsOutOfRange {
         /// The objects' extent (the union of their boxes), scene frame.
@@ -240,6 +247,20 @@ impl std::fmt::Display for PipelineError {
                     size.y,
                     k * rx,
                     k * ry
+                )
+            }
+            PipelineError::WorkspaceScale { workspace } => {
+                let (size, b) = (workspace.size(), resolution::show_box(workspace));
+                write!(
+                    f,
+                    "the workspace {b} is {} x {} m: lingo grounds workspaces from {} to {} times the \
+                     1.0 m x 0.5 m table ({} m to {} m across), scaled onto it; is it in metres?",
+                    size.x,
+                    size.y,
+                    resolution::MIN_TABLES,
+                    resolution::MAX_TABLES,
+                    resolution::MIN_TABLES,
+                    resolution::MAX_TABLES
                 )
             }
             PipelineError::ObjectsOutOfRange { extent, range: [rx, ry] } => {

@@ -457,12 +457,12 @@ impl Pipeline {
         let encode_time = encode_start.elapsed();
 
         let frame = self.resolution(scene, &boxes, options)?;
-        let node_geom = self.geometry(scene, node);
-        let mut session = Session::with_geometry(
+        let node_geom = self.geometry(scene, node, frame.view);
+        let mut session = Session::with_view(
             &self.estimator,
             &boxes,
             &features,
-            frame.shift,
+            frame.view,
             node_geom.as_deref(),
         )?;
         if let Some(i) = node.excluded {

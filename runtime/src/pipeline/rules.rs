@@ -13,7 +13,9 @@ use super::{
     GridReport, Moved, ObjectRef, PipelineError, PlacedStep, PlacementOptions, RelationInput,
     SceneInput,
 };
-use crate::{GroundOptions, Grounding, NodeGeom, RuntimeError, Session, StepEmbeddings, StepScale};
+use crate::{
+    FrameView, GroundOptions, Grounding, NodeGeom, RuntimeError, Session, StepEmbeddings, StepScale,
+};
 
 use super::Pipeline;
 
@@ -27,12 +29,12 @@ pub(super) struct MovedNode {
     pub(super) excluded: Option<usize>,
 }
 
-/// Rule 5's outcome: the grid, its report, and the shift that centres the scene in the
-/// model's range.
+/// Rule 5's outcome: the grid, its report, and the network's view of the scene (the scale
+/// onto the table, the shift that centres it in the model's range).
 pub(super) struct Resolved {
     pub(super) grid: Grid,
     pub(super) report: GridReport,
-    pub(super) shift: Vector,
+    pub(super) view: FrameView,
 }
 
 /// Rule 9's outcome: the mask the goal respects and the ids of its obstacles.
@@ -384,9 +386,9 @@ impl Pipeline {
     ) -> Result<Resolved, PipelineError> {
         let ids: Vec<(u32, Aabb)> =
             scene.objects.iter().zip(boxes).map(|(o, b)| (o.id, *b)).collect();
-        let (grid, report, shift) =
+        let (grid, report, view) =
             resolution::choose(scene.workspace, options.grid, self.estimator.metadata(), &ids)?;
-        Ok(Resolved { grid, report, shift })
+        Ok(Resolved { grid, report, view })
     }
 
     /// **Rule 6, geometry (estimator v2).** A model with `node_geom`
@@ -398,6 +400,7 @@ impl Pipeline {
         &self,
         scene: &SceneInput<'_>,
         moved: MovedNode,
+        view: FrameView,
     ) -> Option<Vec<NodeGeom>> {
         let meta = self.estimator.metadata();
         meta.node_geom.then(|| {
@@ -406,7 +409,8 @@ impl Pipeline {
                 .iter()
                 .enumerate()
                 .map(|(i, o)| {
-                    let [w, h] = meta.size_to_model(o.size);
+                    let [w, h] =
+                        meta.size_to_model([view.scale * o.size[0], view.scale * o.size[1]]);
                     [w, h, if Some(i) == moved.index { 1.0 } else { 0.0 }]
                 })
                 .collect()
@@ -475,7 +479,8 @@ impl Pipeline {
             grid: frame.grid,
             mask: Some(obstacles.mask.clone()),
             top_k: options.top_k,
-            min_separation: options.min_separation,
+            // In metres on the table; a scaled scene's candidates keep their relative spacing.
+            min_separation: options.min_separation / frame.view.scale,
             threads: options.threads,
             entropy: options.entropy,
         };

@@ -18,6 +18,7 @@ impl PipelineError {
             | PipelineError::Geometry(_)
             | PipelineError::BadScore { .. }
             | PipelineError::WorkspaceOutOfRange { .. }
+            | PipelineError::WorkspaceScale { .. }
             | PipelineError::ObjectsOutOfRange { .. }
             | PipelineError::CellsTooCoarse { .. }
             | PipelineError::ZeroDensity { .. } => Status::InvalidScene,
@@ -49,7 +50,8 @@ impl RuntimeError {
         match self {
             RuntimeError::NoObjects
             | RuntimeError::TooManyObjects { .. }
-            | RuntimeError::EdgeIndex { .. } => Status::InvalidScene,
+            | RuntimeError::EdgeIndex { .. }
+            | RuntimeError::BadScale { .. } => Status::InvalidScene,
             _ => Status::GroundingFailed,
         }
     }

@@ -8,4 +8,5 @@ mod geometry;
 mod layout;
 mod parity;
 mod pinning;
+mod scale;
 mod session;
