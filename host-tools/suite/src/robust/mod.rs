@@ -51,6 +51,11 @@ pub enum Variant {
     Crowd,
     /// The workspace `level` metres wide (half as deep) with its corner at the origin.
     Workspace,
+    /// The whole episode drawn `level` times its size (workspace, objects, goal and stated
+    /// distances, about the origin): a shelf at 0.25, a room at 5, yards at 20 and 50. Scored
+    /// in the table's frame (the goal divided by `level`, against the episode as generated),
+    /// so "close" means close in proportion to the scene.
+    Scale,
     /// The whole table moved `level` metres in a random direction.
     Origin,
     /// The table edge cut `level` metres beyond the goal on each side a relation points to
@@ -64,13 +69,14 @@ pub enum Variant {
 
 impl Variant {
     /// Every variant, in the order of the table.
-    pub const ALL: [Variant; 9] = [
+    pub const ALL: [Variant; 10] = [
         Variant::Jitter,
         Variant::Size,
         Variant::Distractors,
         Variant::Synonyms,
         Variant::Crowd,
         Variant::Workspace,
+        Variant::Scale,
         Variant::Origin,
         Variant::Edge,
         Variant::Absent,
@@ -85,6 +91,7 @@ impl Variant {
             Variant::Synonyms => "synonyms",
             Variant::Crowd => "crowd",
             Variant::Workspace => "workspace",
+            Variant::Scale => "scale",
             Variant::Origin => "origin",
             Variant::Edge => "edge",
             Variant::Absent => "absent",
@@ -110,6 +117,7 @@ impl Variant {
             Variant::Synonyms => &[0.0, 0.5, 1.0],
             Variant::Crowd => &[0.0, 12.0, 16.0, 20.0, 24.0],
             Variant::Workspace => &[0.5, 1.0, 2.0, 3.0],
+            Variant::Scale => &[1.0, 0.25, 5.0, 20.0, 50.0],
             Variant::Origin => &[0.0, 0.25, 0.5, 1.0, 2.0],
             Variant::Edge => &[1.0, 0.2, 0.1, 0.05, 0.02, 0.01, 0.0],
             Variant::Absent => &[0.0, 1.0],
@@ -125,6 +133,7 @@ impl Variant {
             Variant::Synonyms => "swap chance per word",
             Variant::Crowd => "objects on the table",
             Variant::Workspace => "workspace width (m)",
+            Variant::Scale => "scene scale (times the table)",
             Variant::Origin => "origin shift (m)",
             Variant::Edge => "strip beyond the goal (m)",
             Variant::Absent => "reference absent (0 present, 1 absent)",
@@ -140,6 +149,7 @@ impl Variant {
             Variant::Distractors | Variant::Crowd => format!("{level}"),
             Variant::Synonyms => format!("p={level}"),
             Variant::Workspace | Variant::Origin => format!("{level} m"),
+            Variant::Scale => format!("x{level}"),
             Variant::Edge if level >= 1.0 => "uncut".into(),
             Variant::Edge => format!("{} cm", level * 100.0),
             Variant::Absent if level > 0.0 => "absent".into(),
@@ -247,6 +257,9 @@ pub struct Perturbed {
     pub truth: Episode,
     /// The episode the grounder is given (real changes and perception noise).
     pub seen: Episode,
+    /// How many times `truth`'s size `seen` is drawn (1 but for [`Variant::Scale`]): a goal
+    /// is scored against `truth` divided by it.
+    pub scale: f32,
 }
 
 /// Applies `variant` at `level` to `ep`. Deterministic in the episode's seed and task.
@@ -257,6 +270,7 @@ pub fn perturb(ep: &Episode, variant: Variant, level: f32) -> Result<Perturbed, 
     let mut rng = Rng::new(ep.seed, &format!("robust-{}-{}", variant.name(), ep.task));
     let mut truth = ep.clone();
     let mut seen_noise: Option<Episode> = None;
+    let mut scale = 1.0;
     match variant {
         Variant::Jitter => seen_noise = Some(jitter_centres(ep, &mut rng, level)),
         Variant::Size => seen_noise = Some(jitter_sizes(ep, &mut rng, level)),
@@ -267,6 +281,11 @@ pub fn perturb(ep: &Episode, variant: Variant, level: f32) -> Result<Perturbed, 
             add_objects(&mut truth, &mut rng, extra);
         }
         Variant::Workspace => resize_workspace(&mut truth, &mut rng, level),
+        Variant::Scale if level > 0.0 => {
+            seen_noise = Some(scaled(ep, level));
+            scale = level;
+        }
+        Variant::Scale => return Err(PerturbError::Level { variant, level }),
         Variant::Origin => {
             let angle = rng.unit() * std::f64::consts::TAU;
             let d = f64::from(level);
@@ -279,7 +298,28 @@ pub fn perturb(ep: &Episode, variant: Variant, level: f32) -> Result<Perturbed, 
     let seen = seen_noise.unwrap_or_else(|| truth.clone());
     truth.scene.validate()?;
     seen.scene.validate()?;
-    Ok(Perturbed { truth, seen })
+    Ok(Perturbed { truth, seen, scale })
+}
+
+/// `ep` drawn `k` times its size about the origin: workspace, objects, goal and the gold
+/// parse's stated distances.
+fn scaled(ep: &Episode, k: f32) -> Episode {
+    let mut out = ep.clone();
+    let ws = workspace(ep);
+    let map = |p: [f32; 2]| [p[0] * k, p[1] * k];
+    for o in &mut out.scene.objects {
+        o.center = map(o.center);
+        o.size = map(o.size);
+    }
+    out.goal = map(ep.goal);
+    out.scene.workspace =
+        Workspace { min: map([ws.min().x, ws.min().y]), max: map([ws.max().x, ws.max().y]) };
+    for s in &mut out.parse {
+        if let Some(d) = &mut s.distance {
+            d.metres *= k;
+        }
+    }
+    out
 }
 
 /// A standard normal draw (Box-Muller; two uniforms per draw, so the stream stays aligned).
@@ -526,6 +566,7 @@ pub fn evaluate(
             let r = match grounder.ground(&p.seen) {
                 Ok(_) if refuse => (0.0, false, false),
                 Ok(goal) => {
+                    let goal = Point::new(goal.x / p.scale, goal.y / p.scale);
                     let s = score_placement(&p.truth, goal);
                     (f64::from(s.score), s.success, false)
                 }
