@@ -24,7 +24,7 @@ pub struct RobustArgs {
     /// A task name, several comma-separated, or `all`.
     #[arg(long, default_value = "all")]
     task: String,
-    /// Variants, comma-separated, or `all`: jitter, size, distractors, synonyms, crowd,
+    /// Variants, comma-separated, or `all`: jitter, size, distractors, synonyms, crowd, scale,
     /// workspace, origin, edge, absent.
     #[arg(long, default_value = "all")]
     variant: String,

@@ -222,8 +222,9 @@ pub fn between(a: &Aabb, b: &Aabb, footprint: Vector) -> Option<(Mixture, Mixtur
 }
 
 /// Whether the place a stated distance names beside the object with `centre` and `size` lies
-/// in `workspace` (a distance that leaves the table is refused): on a side, the footprint's
-/// centre there; as a ring, some point of the ring.
+/// in `workspace` (a distance that leaves the table is refused): on a side, the whole footprint
+/// there (to within lingo-core's `DISTANCE_TOLERANCE`: the goal could not be placed at the
+/// stated gap otherwise); as a ring, some point of the ring.
 pub fn within(
     workspace: &Aabb,
     centre: Point,
@@ -242,7 +243,15 @@ pub fn within(
         return (dx * dx + dy * dy).sqrt() <= r && r <= (far_x * far_x + far_y * far_y).sqrt();
     }
     match side_offset(predicate, size, footprint, distance.metres) {
-        Some(o) => workspace.contains(Point::new(centre.x + o.x, centre.y + o.y)),
+        Some(o) => {
+            let (lo, hi) = (workspace.min(), workspace.max());
+            let (p, half) = (Point::new(centre.x + o.x, centre.y + o.y), footprint / 2.0);
+            let slack = lingo_core::DISTANCE_TOLERANCE;
+            p.x - half.x >= lo.x - slack
+                && p.x + half.x <= hi.x + slack
+                && p.y - half.y >= lo.y - slack
+                && p.y + half.y <= hi.y + slack
+        }
         None => true,
     }
 }

@@ -109,7 +109,10 @@ impl Pipeline {
     }
 
     /// The object `parse` moves, matched to the scene's `labels` as [`Pipeline::match_parse`]
-    /// matches it; `None` for the robot.
+    /// matches it. When the robot moves itself ("move to the left of the car"), it is the
+    /// object labelled "robot" if the scene has one (its footprint is placed, it is no
+    /// reference), else `None` (the goal is a point); two objects labelled "robot" are
+    /// [`PipelineError::AmbiguousMoved`].
     pub fn match_source(
         &self,
         labels: &Labels,
@@ -117,7 +120,14 @@ impl Pipeline {
         matching: Matching,
     ) -> Result<Option<ObjectMatch>, PipelineError> {
         if parse.source == ROBOT {
-            return Ok(None);
+            let mut robots = labels.labelled(ROBOT);
+            return match robots.len() {
+                0 | 1 => Ok(robots.pop()),
+                _ => Err(PipelineError::AmbiguousMoved {
+                    phrase: ROBOT.to_string(),
+                    ids: robots.iter().map(|r| r.id).collect(),
+                }),
+            };
         }
         let q = self.embed(&parse.source, || "the object to move".into())?;
         labels

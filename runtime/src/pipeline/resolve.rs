@@ -314,6 +314,24 @@ impl Labels {
         &self.vectors
     }
 
+    /// The objects labelled exactly `label` (rule 1's normalised labels), as matches of the
+    /// phrase `label` with similarity 1, in object order.
+    pub fn labelled(&self, label: &str) -> Vec<ObjectMatch> {
+        let all: Vec<usize> = (0..self.labels.len()).filter(|&i| self.labels[i] == label).collect();
+        let ties: Vec<u32> = all.iter().map(|&i| self.ids[i]).collect();
+        all.iter()
+            .map(|&index| ObjectMatch {
+                phrase: label.to_string(),
+                id: self.ids[index],
+                index,
+                label: self.labels[index].clone(),
+                similarity: 1.0,
+                ties: ties.clone(),
+                lexicon: None,
+            })
+            .collect()
+    }
+
     /// The object `phrase` names, never the object at index `exclude`.
     pub fn resolve(
         &self,
