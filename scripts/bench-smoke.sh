@@ -41,4 +41,15 @@ echo "== oracle (must be 100 on every task)"
 echo "== rules"
 "$LINGO" bench eval --task all --grounder rules --data "$DIR/a" --quiet --plot "$DIR/rules.png"
 "$LINGO" bench eval --task language --grounder rules --data "$DIR/a" --quiet
+echo "== robustness, scale variant: the oracle's goal scaled back scores 100 at every scale"
+"$LINGO" bench robust --variant scale --grounder oracle --n 2 --quiet --json > "$DIR/scale.json"
+python3 - "$DIR/scale.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["results"]
+bad = [x for x in r if x["score"] != 100.0 or x["failures"] != 0]
+levels = sorted({x["level"] for x in r})
+if bad or levels != [0.25, 1.0, 5.0, 20.0, 50.0]:
+    sys.exit(f"bench-smoke: scale variant: {bad or levels}")
+print(f"scale variant: oracle 100 at x{', x'.join(f'{l:g}' for l in levels)}")
+PY
 echo "bench-smoke: ok"

@@ -38,3 +38,15 @@ echo "check-model: $MODEL is $size bytes"
 # under the gold parse (docs/measurements/benchmark.md has the 200-episode figures).
 "$LINGO" bench eval --task language --grounder lingo --model "$MODEL" --n 20 --quiet \
     --from-text --require-score 95 --max-text-gap 5
+# Any scale (the runtime's rule 5): a shelf, a room and yards score what the table does.
+"$LINGO" bench robust --variant scale --grounder lingo --model "$MODEL" --n 3 --quiet --json \
+    --task left-seen-colors,behind-unseen-colors,close-seen-colors,far-unseen-colors > "${TMPDIR:-/tmp}/check-model-scale.json"
+python3 - "${TMPDIR:-/tmp}/check-model-scale.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["results"]
+table = next(x["score"] for x in r if x["level"] == 1.0)
+low = [x for x in r if x["score"] < 95.0]
+if low:
+    sys.exit(f"check-model: scale variant below 95: {low}")
+print("check-model: scale variant " + ", ".join(f"x{x['level']:g} {x['score']:.1f}" for x in r) + f" (the table: {table:.1f})")
+PY

@@ -162,32 +162,35 @@ fn a_workspace_wider_than_the_models_range_is_grounded_around_its_objects() {
         let (a, b) = (r["goal"][k].as_f64().unwrap(), other["goal"][k].as_f64().unwrap());
         assert!((a - b).abs() < 0.005, "axis {k}: {a} against {b}");
     }
-    // Objects spread wider than the range there: refused, naming their extent.
+    // Objects spread wider than the range there: the scene is scaled onto the table (the
+    // runtime's rule 5), with the cells the table would have.
     let text = std::fs::read_to_string(&big).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["objects"][0]["center"] = serde_json::json!([-0.9, 0.2]);
     v["objects"][1]["center"] = serde_json::json!([1.9, 0.2]);
     let spread = Path::new(&big).with_file_name("spread.json");
     std::fs::write(&spread, v.to_string()).unwrap();
-    refused(
-        &ground(&spread.display().to_string(), &[]),
-        &["the objects span", "the 2 x 1 m the model supports"],
-    );
+    let r = json(&ground(&spread.display().to_string(), &["--json", "--top-k", "0"]));
+    assert_eq!(r["grid"]["cells"][0], 640, "{}", r["grid"]);
 }
 
 #[test]
 fn workspaces_that_cannot_be_right_exit_2_naming_the_workspace_and_the_limit() {
-    let range = "larger than the 8 x 4 m allowed (4 times the 2 x 1 m the model supports";
+    let range = "lingo grounds workspaces from 0.1 to 200 times the 1.0 m x 0.5 m table (0.1 m to 200 m across)";
     // The cases: kilometre-wide and 1e30 m workspaces around the README's objects.
     let km = scene_in("km", [-1e6, -1e6], [1e6, 1e6]);
     refused(
         &ground(&km, &[]),
-        &["[-1000000, -1000000] .. [1000000, 1000000] m", range, "lingo.frame.range"],
+        &["[-1000000, -1000000] .. [1000000, 1000000] m", range, "is it in metres?"],
     );
     let huge = scene_in("huge", [-1e30, -1e30], [1e30, 1e30]);
     refused(&ground(&huge, &["--json"]), &[range]);
+    // A 100 m field around objects of a few centimetres: scaled onto the table, its cells
+    // (15.6 cm) are wider than the objects.
     let field = scene_in("field", [0.0, 0.0], [100.0, 50.0]);
-    refused(&ground(&field, &[]), &["[0, 0] .. [100, 50] m is 100 x 50 m", range]);
+    refused(&ground(&field, &[]), &["[0, 0] .. [100, 50] m", "wider than the smallest object"]);
+    let far = scene_in("far", [0.0, 0.0], [300.0, 150.0]);
+    refused(&ground(&far, &[]), &["[0, 0] .. [300, 150] m is 300 x 150 m", range]);
     // Cells wider than the smallest object (the 2 cm marker, #21).
     let table = scene_in("cells", [0.0, 0.0], [1.0, 0.5]);
     refused(
