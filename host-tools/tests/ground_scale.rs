@@ -2,6 +2,7 @@
 //! with a car and the robot itself, a shelf, and workspaces no scale makes sense of.
 
 #[path = "support/cli.rs"]
+#[allow(dead_code)]
 mod cli;
 #[path = "support/model.rs"]
 #[allow(dead_code)]

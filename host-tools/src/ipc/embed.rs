@@ -29,6 +29,8 @@ pub struct EmbeddedObject {
     pub label: String,
     /// The visual feature, the encoder's dimension (`None` in text mode when the file has none).
     pub feature: Option<Vec<f32>>,
+    /// The detector's confidence, 0 to 1, when the file gives one (`OBJECT_SCORE`).
+    pub score: Option<f32>,
 }
 
 /// A scene file with every object's feature resolved.
@@ -74,6 +76,7 @@ pub fn text_scene(
             size: o.size,
             label: o.label.clone(),
             feature: o.feature.clone(),
+            score: o.score,
         })
         .collect();
     Ok(scene)
@@ -113,6 +116,7 @@ pub fn embed_scene(file: &SceneFile, encoder: &dyn TextEncoder) -> anyhow::Resul
             size: o.size,
             label: o.label.clone(),
             feature: Some(feature),
+            score: o.score,
         });
     }
     Ok(EmbeddedScene {
@@ -132,8 +136,11 @@ impl EmbeddedScene {
         s: &mut SceneGraph,
     ) -> Result<(), FillError> {
         s.begin(sequence, timestamp_ns, self.workspace, &self.encoder_id, self.dim)?;
-        for o in &self.objects {
+        for (i, o) in self.objects.iter().enumerate() {
             s.push_labelled(o.id, o.center, o.size, &o.label, o.feature.as_deref())?;
+            if let Some(score) = o.score {
+                s.set_score(i, score)?;
+            }
         }
         Ok(())
     }

@@ -85,7 +85,7 @@ fn fill(
             size: o.size,
             label: (o.flags & OBJECT_LABEL != 0).then(|| o.label.display()),
             feature: (o.flags & OBJECT_FEATURE != 0).then(|| scene.feature(o)),
-            score: None,
+            score: super::flags_score(o.flags),
         })
         .collect();
     let workspace = Aabb::new(

@@ -107,13 +107,35 @@ pub const OBJECT_FEATURE: u32 = 1;
 /// its model's encoder (text mode).
 pub const OBJECT_LABEL: u32 = 2;
 
+/// Object flag: the detector's confidence is in bits 16..31 of `flags`
+/// ([`OBJECT_SCORE_SHIFT`]), as `round(score * 65535)`; the pipeline makes an object below
+/// `MIN_DETECTION_SCORE` (0.3) an obstacle only (docs/guides/runtime.md, rule 1). Added in
+/// layout 1 without a layout change: the bits were zero, and refused when set, before.
+pub const OBJECT_SCORE: u32 = 4;
+/// Where a detection score starts in [`ObjectEntry::flags`].
+pub const OBJECT_SCORE_SHIFT: u32 = 16;
+
+/// The flag bits a detection `score` (0 to 1) sets, `None` for a score outside 0..=1 or NaN.
+pub fn score_flags(score: f32) -> Option<u32> {
+    (0.0..=1.0).contains(&score).then(|| {
+        let q = (f64::from(score) * 65535.0).round() as u32;
+        OBJECT_SCORE | (q << OBJECT_SCORE_SHIFT)
+    })
+}
+
+/// The detection score an object's flags carry, `None` without one.
+pub fn flags_score(flags: u32) -> Option<f32> {
+    (flags & OBJECT_SCORE != 0).then(|| ((f64::from(flags >> OBJECT_SCORE_SHIFT)) / 65535.0) as f32)
+}
+
 /// One detected object: footprint in scene-frame metres, its visual feature and/or its label.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 pub struct ObjectEntry {
     /// The object's id (unique within the scene).
     pub id: u32,
-    /// `OBJECT_FEATURE` | `OBJECT_LABEL`: at least one.
+    /// `OBJECT_FEATURE` | `OBJECT_LABEL`: at least one; `OBJECT_SCORE` with the score in bits
+    /// 16..31 ([`score_flags`]).
     pub flags: u32,
     /// Footprint centre (x, y), metres.
     pub center: [f32; 2],
@@ -206,6 +228,11 @@ pub enum FillError {
         /// The relation.
         relation: usize,
     },
+    /// A detection score outside 0..=1 or NaN, or an object index past the scene's objects.
+    Score {
+        /// The object's index.
+        object: usize,
+    },
 }
 
 impl fmt::Display for FillError {
@@ -219,6 +246,10 @@ impl fmt::Display for FillError {
                 "relation {relation}: no such relation, or a distance that is not positive, \
                  finite and under {} m",
                 f64::from(RELATION_DISTANCE_MAX) * 1e-4
+            ),
+            FillError::Score { object } => write!(
+                f,
+                "object {object}: no such object, or a detection score outside 0..=1 or NaN"
             ),
         }
     }
@@ -323,6 +354,19 @@ impl SceneGraph {
         let o = &mut self.objects[i];
         o.label = text;
         o.flags |= OBJECT_LABEL;
+        Ok(())
+    }
+
+    /// Sets the detection score of the object appended last (`index` counts from 0), as
+    /// [`score_flags`] encodes it; a score outside 0..=1 or NaN is an error and changes nothing.
+    pub fn set_score(&mut self, index: usize, score: f32) -> Result<(), FillError> {
+        let bad = FillError::Score { object: index };
+        let bits = score_flags(score).ok_or(bad)?;
+        if index >= self.object_count as usize {
+            return Err(bad);
+        }
+        let o = &mut self.objects[index];
+        o.flags = (o.flags & !(OBJECT_SCORE | (u32::MAX << OBJECT_SCORE_SHIFT))) | bits;
         Ok(())
     }
 

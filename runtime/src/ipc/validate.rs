@@ -8,9 +8,9 @@ use std::collections::BTreeSet;
 
 use super::messages::{
     ErrorCode, FixedStr, GroundRequest, MAX_ALTERNATIVES, MAX_FEATURE_DIM, MAX_OBJECTS,
-    MAX_RELATIONS, OBJECT_FEATURE, OBJECT_LABEL, RELATION_DISTANCE, RELATION_DISTANCE_SHIFT,
-    RELATION_EMBEDDED, RELATION_RING, REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN,
-    SOURCE_SIZE_KNOWN, SceneGraph,
+    MAX_RELATIONS, OBJECT_FEATURE, OBJECT_LABEL, OBJECT_SCORE, OBJECT_SCORE_SHIFT,
+    RELATION_DISTANCE, RELATION_DISTANCE_SHIFT, RELATION_EMBEDDED, RELATION_RING,
+    REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
 };
 
 /// Why a payload was refused: the reply's error code and message.
@@ -135,10 +135,17 @@ pub fn check_scene(s: &SceneGraph, model: Option<ModelSpec<'_>>) -> Result<(), R
         if !(lo[0] <= x && x <= hi[0] && lo[1] <= y && y <= hi[1]) {
             return bad(format!("object {id}: its centre ({x}, {y}) lies outside the workspace"));
         }
-        if o.flags & !(OBJECT_FEATURE | OBJECT_LABEL) != 0 {
+        let low = o.flags & ((1 << OBJECT_SCORE_SHIFT) - 1);
+        if low & !(OBJECT_FEATURE | OBJECT_LABEL | OBJECT_SCORE) != 0 {
             return bad(format!("object {id}: unknown flag bits {:#x}", o.flags));
         }
-        if o.flags == 0 {
+        if o.flags & OBJECT_SCORE == 0 && o.flags >> OBJECT_SCORE_SHIFT != 0 {
+            return bad(format!(
+                "object {id}: score bits {:#x} without the OBJECT_SCORE flag",
+                o.flags
+            ));
+        }
+        if low & (OBJECT_FEATURE | OBJECT_LABEL) == 0 {
             return bad(format!("object {id} has neither a feature nor a label"));
         }
         if o.flags & OBJECT_LABEL != 0 {
@@ -245,7 +252,7 @@ fn check_relation_flags(i: usize, flags: u32) -> Result<(), Rejection> {
 #[cfg(test)]
 #[cfg(test)]
 mod tests {
-    use super::super::messages::Zeroed;
+    use super::super::messages::{FillError, Zeroed};
     use super::*;
 
     const MODEL: ModelSpec<'static> = ModelSpec { encoder_id: "enc", dim: 3 };
@@ -370,6 +377,22 @@ mod tests {
         assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidText);
         let mut t = s.clone();
         t.objects[0].flags = 0;
+        assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidScene);
+        // A detection score rides in the high flag bits; stray bits and bad scores are refused.
+        let mut t = s.clone();
+        t.set_score(1, 0.25).unwrap();
+        check_scene(&t, Some(MODEL)).unwrap();
+        let got = super::super::messages::flags_score(t.objects[1].flags).unwrap();
+        assert!((got - 0.25).abs() < 1e-4, "{got}");
+        assert_eq!(super::super::messages::flags_score(t.objects[0].flags), None);
+        for bad in [f32::NAN, -0.1, 1.5] {
+            assert_eq!(t.clone().set_score(0, bad), Err(FillError::Score { object: 0 }));
+        }
+        assert_eq!(t.clone().set_score(2, 0.5), Err(FillError::Score { object: 2 }));
+        t.objects[0].flags |= 1 << 20;
+        assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidScene);
+        let mut t = s.clone();
+        t.objects[0].flags |= 8;
         assert_eq!(code_of(check_scene(&t, None)), ErrorCode::InvalidScene);
 
         let mut r = GroundRequest::boxed_zeroed();

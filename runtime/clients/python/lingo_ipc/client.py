@@ -165,19 +165,21 @@ def _predicate(name: str, p: PredicateLike) -> int:
 
 @dataclass
 class SceneObject:
-    """One detected object: its id, label (text mode), centre and size in metres, and an
-    optional visual feature (then the scene's ``encoder_id`` must name its encoder)."""
+    """One detected object: its id, label (text mode), centre and size in metres, an optional
+    visual feature (then the scene's ``encoder_id`` must name its encoder) and an optional
+    detector score in [0, 1] (below 0.3 the daemon takes the object as an obstacle only)."""
 
     id: int
     center: Point
     size: Point
     label: Optional[str] = None
     feature: Optional[Sequence[float]] = None
+    score: Optional[float] = None
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "SceneObject":
-        """From a scene-file object (``{"id", "label", "center", "size", "feature"?}``)."""
-        return cls(id=m["id"], center=tuple(m["center"]), size=tuple(m["size"]), label=m.get("label"), feature=m.get("feature"))  # type: ignore[arg-type]
+        """From a scene-file object (``{"id", "label", "center", "size", "feature"?, "score"?}``)."""
+        return cls(id=m["id"], center=tuple(m["center"]), size=tuple(m["size"]), label=m.get("label"), feature=m.get("feature"), score=m.get("score"))  # type: ignore[arg-type]
 
 
 def load_scene_file(path: Union[str, "os.PathLike[str]"]) -> Tuple[List[SceneObject], Tuple[Point, Point]]:
@@ -421,7 +423,12 @@ class ScenePublisher:
                 if dim and len(feature) != dim:
                     raise ValueError(f"objects[{i}].feature: {len(feature)} values, the others have {dim}")
                 dim = len(feature)
-            checked.append((oid, center, size, label, feature))
+            score = None
+            if o.score is not None:
+                score = _finite(f"objects[{i}].score", o.score)
+                if not 0.0 <= score <= 1.0:
+                    raise ValueError(f"objects[{i}].score: {score} is not within [0, 1]")
+            checked.append((oid, center, size, label, feature, score))
         enc = b""
         if dim:
             if encoder_id is None:
@@ -438,7 +445,7 @@ class ScenePublisher:
         s.object_count = len(checked)
         s.feature_dim = dim
         _write_str(s.encoder_id, enc)
-        for e, (oid, center, size, label, feature) in zip(s.objects, checked):
+        for e, (oid, center, size, label, feature, score) in zip(s.objects, checked):
             e.id = oid
             e.center[0], e.center[1] = center
             e.size[0], e.size[1] = size
@@ -449,6 +456,8 @@ class ScenePublisher:
             if label is not None:
                 flags |= CONSTANTS["OBJECT_LABEL"]
                 _write_str(e.label, label)
+            if score is not None:
+                flags |= CONSTANTS["OBJECT_SCORE"] | (round(score * 65535) << CONSTANTS["OBJECT_SCORE_SHIFT"])
             e.flags = flags
         del s
         _setup("sending a scene", lambda: sample.assume_init().send())

@@ -9,6 +9,7 @@ scripts/check-python-client.sh, which starts the daemon and passes the paths).
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import math
 import os
@@ -135,6 +136,25 @@ def main(prefix: str, scene_file: str, ground_json: str, ready: str, n: int) -> 
             check(False, f"{what} is refused")
         except L.GroundingError as e:
             check(e.code == code, f"{what} -> {e.code!r}: {e.message!r}")
+    # Detector scores ride in the object flags (OBJECT_SCORE): every object at 0.9 grounds as
+    # before; the moved object at 0.1 is an obstacle only, so nothing is named by its label; a
+    # score outside [0, 1] is refused before anything is sent.
+    seq = scene.publish([dataclasses.replace(o, score=0.9) for o in objects], workspace)
+    scored = client.ground(RELATIONS, source_label=SOURCE, top_k=3, timeout=5.0, min_scene_sequence=seq)
+    check(f32(*scored.goal) == f32(*goal.goal), f"scores of 0.9 give the same goal {scored.goal}")
+    low = [dataclasses.replace(o, score=0.1) if o.label == SOURCE else o for o in objects]
+    seq = scene.publish(low, workspace)
+    try:
+        client.ground(RELATIONS, source_label=SOURCE, timeout=5.0, min_scene_sequence=seq)
+        check(False, "a moved object scored 0.1 is still named")
+    except L.GroundingError as e:
+        check(e.code == L.ErrorCode.UNKNOWN_SOURCE_LABEL, f"a moved object scored 0.1: {e.code!r}: {e.message!r}")
+    try:
+        scene.publish([dataclasses.replace(objects[0], score=1.5)] + list(objects[1:]), workspace)
+        check(False, "a score of 1.5 is published")
+    except ValueError as e:
+        check("within [0, 1]" in str(e), f"a score of 1.5 is refused: {e}")
+    scene.publish(objects, workspace)
     again = client.ground(RELATIONS, source_label=SOURCE, top_k=3, timeout=5.0)
     check(f32(*again.goal) == f32(*goal.goal), "after the bad requests a good one gets the same goal")
     check(goal.entropy is not None and math.isfinite(goal.entropy), f"the reply carries the entropy {goal.entropy}")
