@@ -117,7 +117,8 @@ pub enum EpisodeError {
         /// Its id.
         id: u32,
     },
-    /// The parse and the checks do not pair up.
+    /// The parse and the checks do not pair up (one check per relation, "between A and B"'s
+    /// two parse steps one).
     Steps {
         /// Parse steps.
         parse: usize,
@@ -142,7 +143,8 @@ impl fmt::Display for EpisodeError {
             EpisodeError::Target { id } => write!(f, "target {id} is not an object of the scene"),
             EpisodeError::Steps { parse, checks } => write!(
                 f,
-                "{parse} parse steps but {checks} checks (need the same number, at least one)"
+                "{parse} parse steps but {checks} checks (need one check per relation, a \"between\" \
+                 pair of steps one, and at least one)"
             ),
             EpisodeError::Reference { id } => {
                 write!(f, "reference {id} is not an object of the scene")
@@ -227,7 +229,7 @@ fn parse_line(line: &str) -> Result<Episode, EpisodeError> {
     if ep.scene.object(ep.target).is_none() {
         return Err(EpisodeError::Target { id: ep.target });
     }
-    if ep.parse.len() != ep.checks.len() || ep.checks.is_empty() {
+    if ep.relations_of_parse() != Some(ep.checks.len()) || ep.checks.is_empty() {
         return Err(EpisodeError::Steps { parse: ep.parse.len(), checks: ep.checks.len() });
     }
     for id in ep
@@ -268,6 +270,13 @@ mod tests {
         // A shorter split is a prefix of the longer one: --n changes only the count.
         let short = generate_split(Task::Composite, Split::Test, 3, None).unwrap();
         assert_eq!(&eps[..3], &short[..]);
+        // Every task's split reads back, the language family's "between" pairs included.
+        for task in Task::ALL.into_iter().chain(Task::LANGUAGE) {
+            let eps = generate_split(task, Split::Test, 5, None).unwrap();
+            let path = dir.join(format!("{}.jsonl", task.name()));
+            write(&path, &eps).unwrap();
+            assert_eq!(read(&path).unwrap(), eps, "{}", task.name());
+        }
     }
 
     #[test]

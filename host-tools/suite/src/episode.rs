@@ -136,6 +136,13 @@ impl Episode {
     pub fn depth(&self) -> usize {
         self.checks.len()
     }
+
+    /// The checks the gold parse needs: one per relation, "between A and B" (two parse steps
+    /// in a row, both `Between`) one; `None` when a "between" step has no partner.
+    pub fn relations_of_parse(&self) -> Option<usize> {
+        let between = self.parse.iter().filter(|s| s.predicate == Predicate::Between).count();
+        (between % 2 == 0).then(|| self.parse.len() - between / 2)
+    }
 }
 
 #[cfg(test)]
