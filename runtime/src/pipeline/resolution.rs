@@ -339,8 +339,8 @@ mod tests {
             choose(ws(0.0, 0.0, 8.0, 4.0), Resolution::default(), &meta(), &pair).unwrap();
         assert_eq!(view.scale, 1.0);
         let (g, _, view) =
-            choose(ws(0.0, 0.0, 20.0, 10.0), Resolution::Cells(64, 32), &meta(), &pair).unwrap();
-        assert_eq!((view.scale, g.nx(), g.ny()), (1.0 / 20.0, 64, 32));
+            choose(ws(0.0, 0.0, 20.0, 10.0), Resolution::Cells(1280, 640), &meta(), &pair).unwrap();
+        assert_eq!((view.scale, g.nx(), g.ny()), (1.0 / 20.0, 1280, 640));
         // A shelf 0.2 m x 0.1 m is scaled up 5 times; 0.01 m x 0.005 m is refused.
         let small = [(1, ws(0.02, 0.02, 0.03, 0.03))];
         let (g, _, view) =
