@@ -193,12 +193,13 @@ fn bad_scenes(client: &GroundClient, publisher: &ScenePublisher, scene: &Embedde
             ErrorCode::StaleScene,
             "over the 120.000 s limit",
         ),
-        // The resolution contract (docs/guides/ground.md, "Grid and resolution"): a workspace beyond 4
-        // times the model's frame range, and cells (the test grid's 1.56 cm) wider than an object.
+        // The resolution contract (docs/guides/ground.md, "Grid and resolution"): a workspace
+        // beyond 200 m (a shelf, room or yard within it is scaled onto the table), and cells
+        // (the test grid's 1.56 cm) wider than an object.
         (
             |s| (s.workspace_min, s.workspace_max) = ([-1e6, -1e6], [1e6, 1e6]),
             ErrorCode::InvalidScene,
-            "times the 2 x 1 m the model supports",
+            "lingo grounds workspaces from 0.1 to 200 times",
         ),
         (
             |s| s.objects[0].size = [0.01, 0.01],
