@@ -42,7 +42,12 @@ pub(crate) fn scratch(name: &str) -> PathBuf {
 
 pub(crate) fn write_scene(name: &str, text: &str) -> PathBuf {
     let p = scratch(name);
-    std::fs::write(&p, text).expect("write scene");
+    // Tests of one binary run on threads and may write the same scene at once: write aside
+    // and rename, so that a reader never sees a file half written.
+    let aside =
+        p.with_extension(format!("{:?}.tmp", std::thread::current().id()).replace(['(', ')'], ""));
+    std::fs::write(&aside, text).expect("write scene");
+    std::fs::rename(&aside, &p).expect("rename scene");
     p
 }
 
