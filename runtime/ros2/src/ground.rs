@@ -37,6 +37,22 @@ fn pipeline_refusal(e: PipelineError) -> Refusal {
     Refusal::new(e.status(), e.to_string())
 }
 
+/// A scene's objects as the pipeline takes them: id, footprint, label, detection score.
+fn object_inputs(scene: &Scene) -> Vec<ObjectInput<'_>> {
+    scene
+        .objects
+        .iter()
+        .map(|o| ObjectInput {
+            id: o.id,
+            center: o.center,
+            size: o.size,
+            label: Some(&o.label),
+            feature: None,
+            score: o.score,
+        })
+        .collect()
+}
+
 /// The request's scene checks: its stamp and frame against the latest scene's.
 fn check_scene(req: &Request, scene: &Scene) -> Result<(), Refusal> {
     if let Some(f) = &req.frame_id
@@ -80,18 +96,7 @@ pub fn ground(
         Some(Ok(s)) => s,
     };
     check_scene(req, scene)?;
-    let objects: Vec<ObjectInput<'_>> = scene
-        .objects
-        .iter()
-        .map(|o| ObjectInput {
-            id: o.id,
-            center: o.center,
-            size: o.size,
-            label: Some(&o.label),
-            feature: None,
-            score: o.score,
-        })
-        .collect();
+    let objects = object_inputs(scene);
     let input = SceneInput { workspace, objects: &objects };
     let labels = pipeline.labels(&input).map_err(pipeline_refusal)?;
     // The node's options decide, as the daemon's do (`PlacementOptions::nearest`).
@@ -187,18 +192,7 @@ mod tests {
         assert_eq!((goal.source_id, goal.reference_ids.as_slice()), (Some(1), &[2][..]));
         // The pipeline called directly, the moved object by id: the same bits.
         let same = scene();
-        let objects: Vec<ObjectInput<'_>> = same
-            .objects
-            .iter()
-            .map(|o| ObjectInput {
-                id: o.id,
-                center: o.center,
-                size: o.size,
-                label: Some(&o.label),
-                feature: None,
-                score: None,
-            })
-            .collect();
+        let objects = object_inputs(&same);
         let placed = p
             .ground(
                 &SceneInput { workspace: ws, objects: &objects },
