@@ -8,14 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$PWD"
 runs="${LINGO_ROS2_BENCH_RUNS:-1000}"
-venv=.pydeps/ros2
-req=scripts/ros2/requirements.txt
-if ! cmp -s "$req" "$venv/.requirements" 2>/dev/null; then
-    rm -rf "$venv"
-    python3.11 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$req"
-    cp "$req" "$venv/.requirements"
-fi
+source scripts/ros2/venv.sh
 cargo build --quiet --release -p lingo-ros2 --bin lingo-ros2
 cargo build --quiet --release -p lingo-runtime --features daemon --bin lingo-runtime --example bench_ipc
 out=target/bench-ros2

@@ -5,9 +5,12 @@
 # cyclonedds, all inside a network namespace with only loopback up and a fixed domain id, so no
 # discovery traffic leaves the process group.
 #
+# vision_msgs, which has no wheel, is generated for rclpy from scripts/ros2/msgs/vision_msgs with
+# the rosidl build tools of scripts/ros2/build-requirements.txt (CMake, g++, python3.11's headers).
+#
 # Checks (scripts/ros2/check.py): each message type's CDR bytes against rclpy's
-# serialize_message (cyclonedds for vision_msgs); every goal, from a MarkerArray scene (rclpy) and
-# a Detection3DArray scene (cyclonedds), equal bit for bit to `lingo ground --json` on the same
+# serialize_message (and cyclonedds' for vision_msgs); every goal, from a MarkerArray and a
+# Detection3DArray scene (rclpy) and a Detection3DArray scene (cyclonedds), equal bit for bit to `lingo ground --json` on the same
 # scene file and parse, with its PoseStamped and rviz markers; bad scenes and requests each
 # answered with a status naming the reason while the node serves on; the perception node and
 # lingo-ros2 restarted; then LINGO_ROS2_REQUESTS (1,000) requests in a row, none lost or
@@ -19,16 +22,8 @@ profile="${PROFILE:-debug}"
 flag=(); [ "$profile" = release ] && flag=(--release)
 requests="${LINGO_ROS2_REQUESTS:-1000}"
 
-venv=.pydeps/ros2
-req=scripts/ros2/requirements.txt
-if ! cmp -s "$req" "$venv/.requirements" 2>/dev/null; then
-    echo "-- the ROS 2 Kilted wheels and cyclonedds into $venv"
-    rm -rf "$venv"
-    python3.11 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$req"
-    cp "$req" "$venv/.requirements"
-fi
-py="$root/$venv/bin/python"
+# The venv: $venv and its python $py.
+source scripts/ros2/venv.sh
 
 echo "-- build lingo-ros2 and its CDR samples ($profile)"
 cargo build --quiet "${flag[@]}" -p lingo-ros2 --bin lingo-ros2 --example cdr_samples
@@ -45,7 +40,7 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}" 
 # ROS 2's logging writes under $HOME unless told otherwise.
 export ROS_LOG_DIR="$W/roslog"
 
-echo "-- CDR bytes: lingo-ros2 = rclpy's serialize_message (cyclonedds for vision_msgs)"
+echo "-- CDR bytes: lingo-ros2 = rclpy's serialize_message (and cyclonedds' for vision_msgs)"
 "$bin/examples/cdr_samples" > "$W/cdr.jsonl"
 "$py" scripts/ros2/cdr.py "$W/cdr.jsonl"
 

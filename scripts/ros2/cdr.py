@@ -1,6 +1,6 @@
 """Pins lingo-ros2's CDR bytes: builds the samples of runtime/ros2/examples/cdr_samples.rs
-with rclpy (and vision_msgs with cyclonedds, there being no vision_msgs wheel for rclpy),
-serialises them with rclpy's `serialize_message` (cyclonedds' `serialize`), and compares each
+with rclpy (vision_msgs generated for it by scripts/check-ros2.sh) and vision_msgs also with
+cyclonedds, serialises them with rclpy's `serialize_message` (cyclonedds' `serialize`), and compares each
 body, after the 4-byte encapsulation header, with the bytes lingo-ros2 writes. Fast CDR leaves
 alignment padding uninitialised (its bytes vary from run to run), so a byte may differ only where
 lingo-ros2 wrote a zero, and rclpy must decode lingo-ros2's bytes into a message equal to its
@@ -10,13 +10,15 @@ import json
 import sys
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Vector3
+from geometry_msgs.msg import Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Vector3
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import CompressedImage
 from std_msgs.msg import ColorRGBA, Header, String
 from visualization_msgs.msg import Marker, MarkerArray, MeshFile, UVCoordinate
 
-import vision_msgs as vm
+from vision_msgs.msg import BoundingBox3D, Detection3D, Detection3DArray, ObjectHypothesis, ObjectHypothesisWithPose
+
+import vision_idl as vm
 
 STAMP = (1_700_000_000, 123_456_789)
 QZ, QW = 0.3826834323650898, 0.9238795325112867
@@ -30,7 +32,18 @@ def pose(x, y):
     return Pose(position=Point(x=x, y=y, z=0.025), orientation=Quaternion(x=0.0, y=0.0, z=QZ, w=QW))
 
 
+def detections_rclpy():
+    """The Detection3DArray sample as an rclpy message."""
+    p = pose(0.2, 0.1)
+    hyp = ObjectHypothesisWithPose(hypothesis=ObjectHypothesis(class_id="red cube", score=0.875),
+                                   pose=PoseWithCovariance(pose=p, covariance=[i * 0.5 for i in range(36)]))
+    d = Detection3D(header=header(), results=[hyp],
+                    bbox=BoundingBox3D(center=p, size=Vector3(x=0.05, y=0.04, z=0.03)), id="track-7")
+    return Detection3DArray(header=header(), detections=[d])
+
+
 def detections():
+    """The same sample with cyclonedds' IDL types, serialised."""
     h = vm.Header(stamp=vm.Time(sec=STAMP[0], nanosec=STAMP[1]), frame_id="table")
     p = vm.Pose(position=vm.Point(x=0.2, y=0.1, z=0.025), orientation=vm.Quaternion(x=0.0, y=0.0, z=QZ, w=QW))
     hyp = vm.ObjectHypothesisWithPose(
@@ -61,14 +74,16 @@ def main():
     marker = MarkerArray(markers=marker_array())
     pose_msg = PoseStamped(header=header(), pose=pose(0.3671875, 0.2890625))
     text = String(data='{"id": 1}')
-    theirs = {
-        "vision_msgs/msg/Detection3DArray": ("cyclonedds", detections(), None),
-        "visualization_msgs/msg/MarkerArray": ("rclpy", serialize_message(marker), marker),
-        "geometry_msgs/msg/PoseStamped": ("rclpy", serialize_message(pose_msg), pose_msg),
-        "std_msgs/msg/String": ("rclpy", serialize_message(text), text),
-    }
+    det = detections_rclpy()
+    theirs = [
+        ("vision_msgs/msg/Detection3DArray", "rclpy", serialize_message(det), det),
+        ("vision_msgs/msg/Detection3DArray", "cyclonedds", detections(), None),
+        ("visualization_msgs/msg/MarkerArray", "rclpy", serialize_message(marker), marker),
+        ("geometry_msgs/msg/PoseStamped", "rclpy", serialize_message(pose_msg), pose_msg),
+        ("std_msgs/msg/String", "rclpy", serialize_message(text), text),
+    ]
     bad = 0
-    for ty, (who, b, msg) in theirs.items():
+    for ty, who, b, msg in theirs:
         mine = ours.get(ty, b"")
         body = b[4:]
         differ = [i for i in range(min(len(body), len(mine))) if body[i] != mine[i]]

@@ -14,7 +14,7 @@ import time
 import rclpy
 from geometry_msgs.msg import PoseStamped
 
-from client import Client, Process, detections_spec, fail, markers, qos
+from client import Client, Process, detections, detections_spec, fail, markers, qos
 
 W = sys.argv[1]
 C = json.load(open(os.path.join(W, "config.json")))
@@ -104,6 +104,17 @@ def goals_from_markers(c, node, instructions, stamp):
     if not got or got != sent[-len(got):] or list(got[-1]) != s["goal_bits"]:
         fail(f"a late subscriber did not end with the last goal: got {got}, published {sent}")
     print(f"   a subscriber started after the goals gets the last one (transient-local; {len(got)} of the latest)", flush=True)
+
+
+def goals_from_rclpy_detections(c, instructions, stamp):
+    print("-- Detection3DArray scene from rclpy: the same goals", flush=True)
+    st = c.publish_scene(detections(SCENE, stamp), OK, what="rclpy Detection3DArray")
+    if st.get("objects") not in (None, len(SCENE["objects"])):
+        fail(f"the rclpy Detection3DArray scene's status counts {st.get('objects')} objects: {st}")
+    for ins in instructions:
+        s = c.ask(request(ins, scene_stamp={"sec": stamp[0], "nanosec": stamp[1]}))
+        same_goal(s, ins, "rclpy detections")
+        print(f"   {ins!r}: goal {s['goal']} = lingo ground's", flush=True)
 
 
 def goals_from_detections(c, instructions, stamp):
@@ -300,6 +311,7 @@ def main():
         fail(f"a request before any scene: {s}")
     print(f"   before any scene: {s['status']}: {s['reason']}", flush=True)
     goals_from_markers(c, node, instructions, (100, 5))
+    goals_from_rclpy_detections(c, instructions, (150, 3))
     p = goals_from_detections(c, instructions, (200, 7))
     bad_scenes(c, p, instructions, (200, 7))
     bad_requests(c, instructions, (300, 9))

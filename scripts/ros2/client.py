@@ -1,5 +1,6 @@
 """The rclpy side of scripts/check-ros2.sh and scripts/bench-ros2.sh: a ROS 2 node on Fast DDS
-that publishes MarkerArray scenes and requests to lingo-ros2 and reads its statuses, goals and
+that publishes MarkerArray and Detection3DArray scenes (vision_msgs generated for rclpy by
+scripts/check-ros2.sh) and requests to lingo-ros2 and reads its statuses, goals and
 markers; and the processes around it (lingo-ros2 itself, the cyclonedds perception node),
 started, stopped and restarted by the checks."""
 import json
@@ -17,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
+from vision_msgs.msg import Detection3D, Detection3DArray, ObjectHypothesisWithPose
 from visualization_msgs.msg import Marker, MarkerArray
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -49,6 +51,22 @@ def markers(scene, stamp, frame_id="table", edit=None):
         if edit:
             edit(i, m)
         out.markers.append(m)
+    return out
+
+
+def detections(scene, stamp, frame_id="table", score=0.9):
+    """The scene file's objects as an rclpy Detection3DArray: `class_id` the label, the box's
+    centre and full extents in `bbox`."""
+    out = Detection3DArray()
+    out.header = Header(stamp=Time(sec=stamp[0], nanosec=stamp[1]), frame_id=frame_id)
+    for o in scene["objects"]:
+        d = Detection3D()
+        hyp = ObjectHypothesisWithPose()
+        hyp.hypothesis.class_id, hyp.hypothesis.score = o["label"], score
+        d.results.append(hyp)
+        d.bbox.center.position.x, d.bbox.center.position.y, d.bbox.center.position.z = o["center"][0], o["center"][1], 0.025
+        d.bbox.size.x, d.bbox.size.y, d.bbox.size.z = o["size"][0], o["size"][1], 0.05
+        out.detections.append(d)
     return out
 
 
@@ -104,6 +122,7 @@ class Client(Node):
         self.poses = []
         self.goal_markers = []
         self.scene_pub = self.create_publisher(MarkerArray, "scene_markers", qos(1))
+        self.detections_pub = self.create_publisher(Detection3DArray, "scene", qos(1))
         self.request_pub = self.create_publisher(String, "request", qos(100))
         self.create_subscription(String, "status", self.on_status, qos(1000))
         self.create_subscription(PoseStamped, "goal", self.on_pose, qos(1, latched=True))
@@ -152,16 +171,21 @@ class Client(Node):
                 self.cond.wait(left)
 
     def publish_scene(self, msg, want_code, timeout=20, what="scene"):
-        """Publishes `msg` until lingo-ros2's scene status for its stamp (or any scene status
-        with `want_code` when the message is refused) arrives; returns that status."""
-        stamp = msg.markers[0].header.stamp if msg.markers else None
+        """Publishes `msg` (a MarkerArray on `scene_markers` or a Detection3DArray on `scene`)
+        until lingo-ros2's scene status for its stamp (or any scene status with `want_code` when
+        the message is refused) arrives; returns that status."""
+        if isinstance(msg, Detection3DArray):
+            pub, source, stamp = self.detections_pub, "scene", msg.header.stamp
+        else:
+            pub, source = self.scene_pub, "scene_markers"
+            stamp = msg.markers[0].header.stamp if msg.markers else None
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             since = len(self.statuses)
-            self.scene_pub.publish(msg)
+            pub.publish(msg)
 
             def ok(s):
-                if s["kind"] != "scene" or s["code"] != want_code or s.get("source", "scene_markers") != "scene_markers":
+                if s["kind"] != "scene" or s["code"] != want_code or s.get("source", "scene_markers") != source:
                     return False
                 return want_code != 0 or (s["scene_stamp"]["sec"], s["scene_stamp"]["nanosec"]) == (stamp.sec, stamp.nanosec)
             s = self.wait(ok, 1.0, what, since)

@@ -15,7 +15,7 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-import vision_msgs as vm
+import vision_idl as vm
 
 
 def scene(spec):
