@@ -376,8 +376,9 @@ fn lexicon(
     let sha: String = wn.source_sha256().iter().map(|b| format!("{b:02x}")).collect();
     let comments = [
         "lingo's lexicon: which words name which (runtime/encoders/src/lexicon.rs has the format).".to_string(),
-        "Made by `lingo encoders lexicon` from WordNet 3.0 (Princeton University; models/WORDNET-LICENSE)".to_string(),
-        "and the XKCD colour survey's names (models/xkcd-colour-names.txt, CC0).".to_string(),
+        "Made by `lingo encoders lexicon` from WordNet 3.0 (Princeton University; models/WORDNET-LICENSE),".to_string(),
+        "the XKCD colour survey's names (models/xkcd-colour-names.txt, CC0) and the detector class lists".to_string(),
+        "of models/detector-classes.tsv (COCO, LVIS, Objects365, Open Images; its header names the sources).".to_string(),
         format!("WordNet files sha256 {sha}"),
         format!("roots {}; hypernym depth {}", roots.join(","), lingo_encoders::lexicon::MAX_DEPTH),
     ];

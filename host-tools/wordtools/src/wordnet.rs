@@ -385,6 +385,12 @@ impl WordNet {
         })
     }
 
+    /// The noun synsets of `word` (a lemma, spaces between its words), in sense order; empty
+    /// when WordNet has no such noun.
+    pub fn noun_senses(&self, word: &str) -> &[usize] {
+        self.senses.get(&(Pos::Noun, lemma(word))).map(Vec::as_slice).unwrap_or(&[])
+    }
+
     /// `root` and every synset below it along hyponym pointers.
     pub fn below(&self, root: usize) -> Vec<usize> {
         let mut seen = vec![false; self.synsets.len()];

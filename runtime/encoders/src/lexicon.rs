@@ -171,6 +171,52 @@ impl fmt::Display for LexiconError {
 
 impl std::error::Error for LexiconError {}
 
+/// A label's words as the lexicon's keys spell them: lower case; a parenthesised qualifier
+/// dropped (LVIS's "tape_(sticky_cloth_or_paper)", Open Images' "Drill (Tool)": the head is
+/// what people say); underscores, hyphens, slashes and other punctuation but the apostrophe as
+/// spaces; a CamelCase word split at each lower-to-upper step ("TrafficLight"); single spaces.
+/// The one spelling of a detector's class name for the lexicon's builder and for the
+/// pipeline's label normalisation (which also makes plurals singular).
+pub fn label_words(label: &str) -> String {
+    let mut spaced = String::with_capacity(label.len() + 4);
+    let mut prev_lower = false;
+    let mut depth = 0usize;
+    for c in label.chars() {
+        match c {
+            '(' => {
+                depth += 1;
+                spaced.push(' ');
+                prev_lower = false;
+                continue;
+            }
+            ')' if depth > 0 => {
+                depth -= 1;
+                spaced.push(' ');
+                prev_lower = false;
+                continue;
+            }
+            _ if depth > 0 => continue,
+            _ => {}
+        }
+        if c.is_uppercase() && prev_lower {
+            spaced.push(' ');
+        }
+        prev_lower = c.is_lowercase() || c.is_ascii_digit();
+        if c.is_alphanumeric() || c == '\'' {
+            spaced.extend(c.to_lowercase());
+        } else {
+            spaced.push(' ');
+        }
+    }
+    let words = spaced.split_whitespace().collect::<Vec<_>>().join(" ");
+    // An unclosed parenthesis qualifies nothing, nor does one around the whole label: their
+    // text is kept as words.
+    if (depth > 0 || words.is_empty()) && label.contains('(') {
+        return label_words(&label.replace(['(', ')'], " "));
+    }
+    words
+}
+
 /// Whether `key` may be a key or a name of the lexicon file: one to [`MAX_KEY_WORDS`] non-empty
 /// words joined by single spaces, of lower-case ASCII letters, digits, `-`, `'` and `.` only.
 /// The reader refuses anything else, so the builder (lingo-wordtools) keeps only words that pass.
@@ -406,6 +452,25 @@ mod tests {
         mobile phone\tcellphone:0,phone:2\n\
         scarlet\tred:0\n\
         vessel\tcontainer:1\n";
+
+    #[test]
+    fn label_words_spell_detector_class_names_as_keys() {
+        for (label, words) in [
+            ("Dining_Table", "dining table"),
+            ("TrafficLight", "traffic light"),
+            ("hair drier", "hair drier"),
+            ("tape_(sticky_cloth_or_paper)", "tape"),
+            ("Drill (Tool)", "drill"),
+            ("Barrel/bucket", "barrel bucket"),
+            ("Hot-air balloon", "hot air balloon"),
+            ("(red cube)", "red cube"),
+            ("cap (headwear", "cap headwear"),
+            ("robin's egg", "robin's egg"),
+            ("  ", ""),
+        ] {
+            assert_eq!(label_words(label), words, "{label:?}");
+        }
+    }
 
     #[test]
     fn strict_parse_names_the_line() {

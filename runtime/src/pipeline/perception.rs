@@ -46,27 +46,17 @@ impl Perceived {
     }
 }
 
-/// `label` as matching reads it: lower case; underscores, hyphens and other punctuation but
-/// the apostrophe as spaces; a CamelCase word split at each lower-to-upper step; each word
+/// `label` as matching reads it: lingo-encoders' `lexicon::label_words` (lower case, a
+/// parenthesised qualifier dropped, underscores, hyphens and other punctuation but the
+/// apostrophe as spaces, a CamelCase word split at each lower-to-upper step); each word
 /// that the lexicon does not know but whose singular ("-s", "-es", "-ies" -> "-y") it knows,
 /// singular; single spaces. A label of punctuation alone becomes empty (an error where it is
 /// embedded).
 pub fn normalise_label(label: &str) -> String {
-    let mut spaced = String::with_capacity(label.len() + 4);
-    let mut prev_lower = false;
-    for c in label.chars() {
-        if c.is_uppercase() && prev_lower {
-            spaced.push(' ');
-        }
-        prev_lower = c.is_lowercase() || c.is_ascii_digit();
-        if c.is_alphanumeric() || c == '\'' {
-            spaced.extend(c.to_lowercase());
-        } else {
-            spaced.push(' ');
-        }
-    }
     let lexicon = Lexicon::embedded();
-    let words: Vec<String> = spaced.split_whitespace().map(|w| singular(lexicon, w)).collect();
+    let spaced = lingo_encoders::lexicon::label_words(label);
+    let words: Vec<String> =
+        spaced.split(' ').filter(|w| !w.is_empty()).map(|w| singular(lexicon, w)).collect();
     words.join(" ")
 }
 

@@ -57,6 +57,11 @@
 //!   exactly one colour word names that shape or colour two steps up ("column",
 //!   "a vertical cylindrical structure", names "cylinder"; "lime", "the green acidic fruit",
 //!   names "green"), except that a colour word keeps its own colours.
+//! - **Detector classes** (read last, in `detectors.rs`). The class names that COCO, LVIS,
+//!   Objects365 and Open Images detectors print (models/detector-classes.tsv) are synonyms of
+//!   the everyday names their datasets give them and of their WordNet synset's words
+//!   ("frying_pan": "frypan", "skillet"; "hair drier": "hair dryer", "blow dryer",
+//!   "hairdryer"), for keys no earlier rule made.
 
 use std::collections::{BTreeMap, HashSet};
 
@@ -67,6 +72,7 @@ use crate::wordnet::{Pointer, SenseError, WordNet};
 
 mod colour_names;
 mod definitions;
+pub mod detectors;
 
 /// The basic colour terms of English (Berlin and Kay, *Basic Color Terms*, 1969), with the
 /// spelling "grey". None is a kind of another, so none borrows a colour from a compound it
@@ -85,6 +91,8 @@ type Names<'w> = BTreeMap<&'w str, BTreeMap<&'w str, u8>>;
 /// documentation), keys ascending; deterministic.
 pub fn build(wn: &WordNet, roots: &[String]) -> Result<Vec<Entry>, SenseError> {
     let d = domain(wn, roots)?;
+    // The detectors' classes, before the names that borrow their keys.
+    let detector_groups = detectors::groups(wn);
     let mut names = hypernym_names(wn, &d);
     let mut colour_word = HashSet::new();
     for s in wn.below(wn.sense("color.n.01")?) {
@@ -115,6 +123,9 @@ pub fn build(wn: &WordNet, roots: &[String]) -> Result<Vec<Entry>, SenseError> {
     colour_adjectives(wn, &colour_word, &linked, &mut names)?;
     // Then the definitions: shape adjectives and what glosses say of things.
     definitions::described(wn, roots, &colour_word, &mut names)?;
+    // Last, the detectors' class names, which only new keys take and which inherit what the
+    // known keys of their group name.
+    detectors::name_classes(&detector_groups, &mut names);
     Ok(names
         .into_iter()
         .filter(|(_, list)| !list.is_empty())
