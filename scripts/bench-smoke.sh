@@ -52,4 +52,14 @@ if bad or levels != [0.25, 1.0, 5.0, 20.0, 50.0]:
     sys.exit(f"bench-smoke: scale variant: {bad or levels}")
 print(f"scale variant: oracle 100 at x{', x'.join(f'{l:g}' for l in levels)}")
 PY
+echo "== robustness, detector variant: the labels change, the oracle's goal still scores 100"
+"$LINGO" bench robust --variant detector --grounder oracle --n 2 --quiet --json > "$DIR/detector.json"
+python3 - "$DIR/detector.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["results"]
+bad = [x for x in r if x["score"] != 100.0 or x["failures"] != 0 or x["episodes"] < 20]
+if bad or len(r) != 2:
+    sys.exit(f"bench-smoke: detector variant: {bad or r}")
+print(f"detector variant: oracle 100 on {r[1]['episodes']} episodes")
+PY
 echo "bench-smoke: ok"

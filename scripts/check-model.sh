@@ -50,3 +50,14 @@ if low:
     sys.exit(f"check-model: scale variant below 95: {low}")
 print("check-model: scale variant " + ", ".join(f"x{x['level']:g} {x['score']:.1f}" for x in r) + f" (the table: {table:.1f})")
 PY
+# Detector labels (the lexicon's detector classes, colourless labels): at least 95 on every task.
+"$LINGO" bench robust --variant detector --grounder lingo --model "$MODEL" --n 5 --quiet --json \
+    > "${TMPDIR:-/tmp}/check-model-detector.json"
+python3 - "${TMPDIR:-/tmp}/check-model-detector.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["results"]
+low = [x for x in r if x["score"] < 95.0]
+if low or len(r) != 2:
+    sys.exit(f"check-model: detector variant below 95: {low or r}")
+print("check-model: detector variant " + ", ".join(f"{x['level']:g} {x['score']:.1f} ({x['episodes']} episodes)" for x in r))
+PY

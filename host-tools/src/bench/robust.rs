@@ -25,7 +25,7 @@ pub struct RobustArgs {
     #[arg(long, default_value = "all")]
     task: String,
     /// Variants, comma-separated, or `all`: jitter, size, distractors, synonyms, crowd, scale,
-    /// workspace, origin, edge, absent.
+    /// workspace, origin, edge, absent, detector.
     #[arg(long, default_value = "all")]
     variant: String,
     /// Test episodes per task (the first N of each test split).

@@ -361,6 +361,16 @@ fn eval(
                     p.label, p.phrase
                 );
             }
+            if r.detectors.is_some() {
+                println!("\n{} detector-name misses ({}):", r.id, r.detector_misses.len());
+                for (p, cosine) in &r.detector_misses {
+                    let kind = if p.synonym { "synonym refused" } else { "near miss accepted" };
+                    println!(
+                        "  {:<12} {kind:<19} {:<28} {:<28} cosine {cosine:.3}",
+                        p.detector, p.label, p.phrase
+                    );
+                }
+            }
         }
     }
     Ok(())

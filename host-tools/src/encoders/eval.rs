@@ -231,6 +231,11 @@ pub struct EncoderReport {
     pub latency: Option<Latency>,
     /// Label matching on the held-out pairs.
     pub matching: super::matching::Matching,
+    /// With the lexicon (as the pipeline matches): detector class names against their
+    /// datasets' everyday names and against near-miss classes.
+    pub detectors: Option<super::detector_pairs::DetectorRates>,
+    /// The detector pairs judged wrongly, with their cosine (`--misses`).
+    pub detector_misses: Vec<(super::detector_pairs::DetectorPair, f32)>,
 }
 
 /// Measures retrieval on every pool, the cosine table and (with a budget) latency; with
@@ -263,7 +268,15 @@ pub fn report(
         lingo_runtime::pipeline::DEFAULT_MIN_SIMILARITY,
         lexicon,
     )?;
+    let (detectors, detector_misses) = if lexicon {
+        let (rates, wrong) = super::detector_pairs::measure(encoder)?;
+        (Some(rates), wrong.into_iter().map(|(p, s)| (p, s.cosine)).collect())
+    } else {
+        (None, Vec::new())
+    };
     Ok(EncoderReport {
+        detectors,
+        detector_misses,
         id: if lexicon { format!("{} + lexicon", encoder.id()) } else { encoder.id().to_owned() },
         dim: encoder.dim(),
         retrieval,
@@ -279,6 +292,7 @@ pub fn format_reports(reports: &[EncoderReport], reference: Option<usize>) -> St
     let mut out = String::new();
     write_retrieval(&mut out, reports, reference);
     write_matching(&mut out, reports);
+    write_detectors(&mut out, reports);
     write_cosines(&mut out, reports);
     write_latency(&mut out, reports);
     out
@@ -345,6 +359,33 @@ fn write_matching(out: &mut String, reports: &[EncoderReport]) {
             pct(m.test),
             pct(m.test_at_default)
         );
+    }
+}
+
+/// The detector table (reports measured with the lexicon only): per detector, the synonym
+/// pairs and the near-miss pairs accepted as the pipeline accepts a phrase for a label.
+fn write_detectors(out: &mut String, reports: &[EncoderReport]) {
+    let rows: Vec<_> =
+        reports.iter().filter_map(|r| Some((&r.id, r.detectors.as_ref()?))).collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\nDetector class names (models/detector-classes.tsv) as the pipeline matches them: \
+         accepted synonym pairs / accepted near misses (another class with the same head word)\n"
+    );
+    let _ = writeln!(
+        out,
+        "| encoder | all | lvis | coco | objects365 | open-images |\n|---|---|---|---|---|---|"
+    );
+    for (id, rates) in rows {
+        let _ = write!(out, "| {id} |");
+        for (_, (s, ns), (m, nm)) in rates {
+            let pct = |a: usize, n: usize| 100.0 * a as f64 / n.max(1) as f64;
+            let _ = write!(out, " {:.1}% of {ns} / {:.1}% of {nm} |", pct(*s, *ns), pct(*m, *nm));
+        }
+        let _ = writeln!(out);
     }
 }
 

@@ -3,6 +3,7 @@
 //! the retrofit and the lexicon's builder are lingo-wordtools.
 
 mod cli_impl;
+pub mod detector_pairs;
 pub mod eval;
 pub mod matching;
 pub mod vocab;

@@ -27,7 +27,8 @@
 //! ("mobile phone"); a text with such a compound is also read as its plain words ("black box"
 //! is WordNet's flight recorder, and a box that is black), and the cheapest cover over the
 //! readings wins (the compound reading on a tie). The phrase covers the label when its units
-//! pair one to one with the label's units, each pair linked: the same word; the phrase word
+//! pair one to one with the label's units, the last unit (the head noun) with the last, each
+//! pair linked: the same word; the phrase word
 //! names the label word (`crimson` names `red` at depth 1: a kind of red); or the label word
 //! names the phrase word (`vessel` for `bowl`: the phrase is more general). The cover's cost ranks matches: 0 for the
 //! same word, 1 for a synonym, 1 + depth for a kind of the label word, 3 + depth for a more
@@ -120,8 +121,14 @@ impl fmt::Display for Link {
 pub struct Cover {
     /// One link per label unit, in the label's order.
     pub links: Vec<Link>,
-    /// The sum of the links' costs (lower is closer; 0 only for the same words).
+    /// The sum of the links' costs (lower is closer; 0 only for the same words), plus what
+    /// the matcher adds for `unstated` words.
     pub cost: u32,
+    /// The phrase's words that the label leaves unstated and that the cover therefore does not
+    /// pair (lingo-runtime's colourless labels: "red cup" for a detector's "cup"); empty for a
+    /// cover of every word.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unstated: Vec<String>,
 }
 
 impl fmt::Display for Cover {
@@ -129,10 +136,14 @@ impl fmt::Display for Cover {
         let parts: Vec<String> =
             self.links.iter().filter(|l| l.relation != Naming::Same).map(Link::to_string).collect();
         if parts.is_empty() {
-            f.write_str("the same words")
+            f.write_str("the same words")?;
         } else {
-            write!(f, "lexicon: {}", parts.join("; "))
+            write!(f, "lexicon: {}", parts.join("; "))?;
         }
+        if !self.unstated.is_empty() {
+            write!(f, "; {} not stated by the label", self.unstated.join(", "))?;
+        }
+        Ok(())
     }
 }
 
@@ -368,7 +379,7 @@ impl Lexicon {
     }
 
     /// The cheapest word-by-word cover of `label` by `phrase`, if every unit of each pairs
-    /// with a linked unit of the other, over both texts' readings ([`Lexicon::readings`]; the
+    /// with a linked unit of the other, the last (the head noun) with the last, over both texts' readings ([`Lexicon::readings`]; the
     /// compound reading first, which wins a tie).
     pub fn cover(&self, phrase: &str, label: &str) -> Option<Cover> {
         let mut best: Option<Cover> = None;
@@ -394,7 +405,13 @@ impl Lexicon {
             l.iter().map(|lw| p.iter().map(|pw| self.link(pw, lw)).collect()).collect();
         let mut best: Option<(u32, Vec<usize>)> = None;
         let mut order: Vec<usize> = (0..p.len()).collect();
+        let head = p.len() - 1;
         permute(&mut order, 0, &mut |perm| {
+            // Head noun with head noun: "tote bag" pairs "bag" with "bag", never "tote" with
+            // "bag" and "bag" with "duffel" (each linked, the pairing wrong).
+            if perm[head] != head {
+                return;
+            }
             let mut cost = 0;
             for (i, &j) in perm.iter().enumerate() {
                 match &links[i][j] {
@@ -412,12 +429,12 @@ impl Lexicon {
             .enumerate()
             .map(|(i, &j)| links[i][j].clone().expect("a linked pair"))
             .collect();
-        Some(Cover { links, cost })
+        Some(Cover { links, cost, unstated: Vec::new() })
     }
 }
 
-/// `text`'s lower-case words, the articles dropped.
-fn plain_words(text: &str) -> Vec<String> {
+/// `text`'s lower-case words, the articles dropped: its units with no compound taken as one.
+pub fn plain_words(text: &str) -> Vec<String> {
     text.to_lowercase()
         .split_whitespace()
         .filter(|w| !ARTICLES.contains(w))
@@ -535,7 +552,12 @@ mod tests {
         assert_eq!(lex.cover("blue bowl", "red bowl"), None);
         assert_eq!(lex.cover("red", "red bowl"), None, "every label unit needs a partner");
         assert_eq!(lex.cover("red bowl cup", "red bowl"), None, "and every phrase unit");
-        assert_eq!(lex.cover("bowl scarlet", "red bowl").unwrap().cost, 1, "any order");
+        assert_eq!(
+            lex.cover("grey scarlet bowl", "red gray bowl").unwrap().cost,
+            2,
+            "modifiers in any order"
+        );
+        assert_eq!(lex.cover("bowl scarlet", "red bowl"), None, "the head with the head");
         assert_eq!(lex.units("A Mobile Phone"), ["mobile phone"]);
         assert_eq!(lex.cover("grey mobile phone", "gray phone").unwrap().cost, 4);
         assert_eq!(lex.cover("red bowl", "red bowl").unwrap().to_string(), "the same words");

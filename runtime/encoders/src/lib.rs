@@ -47,6 +47,7 @@
 //! includes that error's message, and its `source()` is the wrapped error's own source, so a
 //! printed chain never says a thing twice.
 
+pub mod detectors;
 mod files;
 mod hash;
 pub mod lexicon;

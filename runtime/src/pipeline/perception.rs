@@ -138,6 +138,9 @@ mod tests {
         assert_eq!(normalise_label("green ring"), "green ring");
         assert_eq!(normalise_label("glass"), "glass", "a known word ending in s stays");
         assert_eq!(normalise_label("_-!"), "", "punctuation alone is empty");
+        assert_eq!(normalise_label("tape_(sticky_cloth_or_paper)"), "tape", "a qualifier dropped");
+        assert_eq!(normalise_label("Drill (Tool)"), "drill");
+        assert_eq!(normalise_label("Barrel/bucket"), "barrel bucket");
     }
 
     fn object(id: u32, x: f32, label: &'static str, score: Option<f32>) -> ObjectInput<'static> {

@@ -6,6 +6,11 @@
 //! cheapest cover, whatever its cosine; one that covers none matches the most similar label,
 //! and matches nothing (a bad-input error) when that similarity is below the threshold.
 //!
+//! A label that names no colour (a detector's class: "cup", "Bowl/Basin") is covered by the
+//! phrase's other words ([`colourless_cover`]: "red cup" names the "cup", at a cost that puts
+//! any label stating the colour first); it does not contradict the colour, it leaves it
+//! unstated.
+//!
 //! **Absent means no** ([`conflict`]): a phrase that covers no label never matches a label its
 //! colour word or its head noun contradicts ("yellow cube" is not the yellow bowl, other
 //! shape, nor the red cube, other colour), however close the cosine; a synonym, a hypernym or
@@ -16,6 +21,7 @@
 use std::cmp::Ordering;
 use std::fmt;
 
+use lingo_encoders::lexicon::plain_words;
 use lingo_encoders::{Cover, EncodeError, Lexicon, TextEncoder, cosine};
 
 /// The default least cosine similarity between a phrase and an object's label (docs/guides/ground.md
@@ -76,6 +82,15 @@ pub enum Conflict {
         /// The label's head noun.
         label: String,
     },
+    /// The heads agree but each names another kind of it: a modifier of the phrase and one of
+    /// the label, both words the lexicon knows and neither a colour, linked to no word of the
+    /// other ("rice cooker" for "induction cooker", "coffee table" for "side table").
+    Kind {
+        /// The phrase's modifier.
+        phrase: String,
+        /// The label's modifier.
+        label: String,
+    },
 }
 
 impl fmt::Display for Conflict {
@@ -83,8 +98,36 @@ impl fmt::Display for Conflict {
         match self {
             Conflict::Colour { .. } => f.write_str("other colour"),
             Conflict::Shape { .. } => f.write_str("other shape"),
+            Conflict::Kind { .. } => f.write_str("other kind"),
         }
     }
+}
+
+/// What a cover costs more for each phrase colour word a colourless label leaves unstated
+/// ([`colourless_cover`]): more than any one link (a synonym costs 1, a kind of the label word
+/// at most 3, a more general word at most 5), so a label that states the colour ranks first.
+pub(crate) const UNSTATED_COLOUR_COST: u32 = 6;
+
+/// A cover of a label that names no colour ("cup", "Bowl/Basin": a detector's class, which
+/// says nothing of colour) by the phrase without its colour words ("red cup" as "cup"), each
+/// left-out colour word costing [`UNSTATED_COLOUR_COST`] and listed in `unstated`. `None` when
+/// the label has a colour word, the phrase has none or nothing else, or the rest does not
+/// cover the label.
+pub(crate) fn colourless_cover(phrase: &str, label: &str) -> Option<Cover> {
+    let lexicon = Lexicon::embedded();
+    let l = lexicon.units(label);
+    if l.is_empty() || l.iter().any(|w| is_colour(lexicon, w)) {
+        return None;
+    }
+    let (colours, rest): (Vec<String>, Vec<String>) =
+        lexicon.units(phrase).into_iter().partition(|w| is_colour(lexicon, w));
+    if colours.is_empty() || rest.is_empty() {
+        return None;
+    }
+    let mut cover = lexicon.cover(&rest.join(" "), label)?;
+    cover.cost += UNSTATED_COLOUR_COST * colours.len() as u32;
+    cover.unstated = colours;
+    Some(cover)
 }
 
 /// Whether `unit` is a colour word ([`COLOURS`]).
@@ -97,7 +140,13 @@ fn is_colour(lexicon: &Lexicon, unit: &str) -> bool {
 /// has a colour word and the phrase word is linked ([`Lexicon::link`]) to no word of the label;
 /// the phrase's head noun (its last unit, not a colour) contradicts when it is linked to no
 /// word of the label and both it and the label's head are words the lexicon knows (a word the
-/// lexicon does not know is left to the cosine). A lexicon cover never conflicts.
+/// lexicon does not know is left to the cosine); and when the heads agree, a modifier of the
+/// phrase and one of the label, neither a colour and each linked to no word of the other,
+/// make them two kinds of one thing ("rice cooker" is not the induction cooker, "ping pong
+/// ball" not the bowling ball; units first, then word by word, so that a compound shows its
+/// modifier). A more general phrase ("ball" for "bowling ball") or a more specific one
+/// ("wedding ring" for "ring") has a modifier on one side only and is no contradiction. A
+/// lexicon cover never conflicts.
 pub fn conflict(phrase: &str, label: &str) -> Option<Conflict> {
     let lexicon = Lexicon::embedded();
     let p = lexicon.units(phrase);
@@ -114,7 +163,35 @@ pub fn conflict(phrase: &str, label: &str) -> Option<Conflict> {
         && !linked(head)
         && lexicon.knows(head)
         && lexicon.knows(label_head);
-    contradicts.then(|| Conflict::Shape { phrase: head.clone(), label: label_head.clone() })
+    if contradicts {
+        return Some(Conflict::Shape { phrase: head.clone(), label: label_head.clone() });
+    }
+    // Siblings: the same head, and a modifier of each that is no colour and is linked to no
+    // word of the other.
+    let either = |a: &str, b: &str| lexicon.link(a, b).is_some();
+    let modifier = |units: &[String], other: &[String]| -> Option<String> {
+        let linked_to_other = |w: &str| other.iter().any(|x| either(w, x));
+        units[..units.len() - 1]
+            .iter()
+            .find(|w| !is_colour(lexicon, w) && !linked_to_other(w))
+            .cloned()
+    };
+    // Word by word, so that a compound ("bowling ball", one unit) shows its modifier too.
+    let (pw, lw) = (plain_words(phrase), plain_words(label));
+    let same_head = |a: &[String], b: &[String]| {
+        let (x, y) = (a.last(), b.last());
+        x.zip(y).is_some_and(|(x, y)| x == y || either(x, y))
+    };
+    for (a, b) in [(&p, &l), (&pw, &lw)] {
+        if a.len() >= 2
+            && b.len() >= 2
+            && same_head(a, b)
+            && let (Some(pm), Some(lm)) = (modifier(a, b), modifier(b, a))
+        {
+            return Some(Conflict::Kind { phrase: pm, label: lm });
+        }
+    }
+    None
 }
 
 /// What a phrase names in the scene.
@@ -163,7 +240,8 @@ pub struct Score {
 impl Score {
     /// Scores `phrase` (encoded as `q`) against `label` (encoded as `v`).
     pub fn of(q: &[f32], phrase: &str, v: &[f32], label: &str) -> Score {
-        let cover = Lexicon::embedded().cover(phrase, label);
+        let cover =
+            Lexicon::embedded().cover(phrase, label).or_else(|| colourless_cover(phrase, label));
         let conflict = if cover.is_some() { None } else { conflict(phrase, label) };
         Score { cover, conflict, cosine: cosine(q, v) }
     }
@@ -579,6 +657,64 @@ mod tests {
         assert_eq!(conflict("chocolate", "chocolate bar"), None);
         assert_eq!(conflict("spoon", "silver spoon"), None);
         assert!(matches!(conflict("blue bowl", "yellow bowl"), Some(Conflict::Colour { .. })));
+    }
+
+    #[test]
+    fn two_kinds_of_one_thing_contradict_and_a_more_general_or_specific_name_does_not() {
+        let kind = |p: &str, l: &str| matches!(conflict(p, l), Some(Conflict::Kind { .. }));
+        assert!(kind("rice cooker", "induction cooker"));
+        assert!(kind("ping pong ball", "bowling ball"), "a compound shows its modifier");
+        assert!(kind("lion figure", "rhino figure"));
+        for (p, l) in
+            [("ball", "bowling ball"), ("wedding ring", "ring"), ("red cup", "porcelain cup")]
+        {
+            assert_eq!(conflict(p, l), None, "{p} for {l}");
+        }
+        let Some(Conflict::Kind { phrase, label }) = conflict("rice cooker", "induction cooker")
+        else {
+            unreachable!()
+        };
+        assert_eq!((phrase.as_str(), label.as_str()), ("rice", "induction"));
+        assert_eq!(Conflict::Kind { phrase, label }.to_string(), "other kind");
+        // Head with head: "tote bag" does not cover "duffel bag" by pairing across.
+        assert_eq!(Lexicon::embedded().cover("tote bag", "duffel bag"), None);
+        assert!(Lexicon::embedded().cover("crimson hexahedron", "red cube").is_some());
+    }
+
+    #[test]
+    fn a_colourless_detector_label_leaves_the_colour_unstated() {
+        let enc = StaticEncoder::embedded_v2().unwrap();
+        // A detector's classes, as rule 1 normalises them: no colour in the labels.
+        let norm = super::super::perception::normalise_label;
+        let (bowl, pan) = (norm("Bowl/Basin"), norm("frying_pan"));
+        let labels =
+            Labels::new(&enc, [(1, "cup"), (2, bowl.as_str()), (3, pan.as_str()), (4, "red cube")])
+                .unwrap();
+        let t = Matching::strict(DEFAULT_MIN_SIMILARITY);
+        for (phrase, id) in [("the red cup", 1), ("the orange bowl", 2), ("the black skillet", 3)] {
+            let m = labels.resolve(&enc, phrase, Role::Reference, None, t).unwrap().unwrap();
+            assert_eq!(m.id, id, "{phrase}");
+            let cover = m.lexicon.as_ref().expect("a cover");
+            assert_eq!(cover.unstated.len(), 1, "{phrase}: {cover:?}");
+            assert!(m.how().contains("not stated by the label"), "{}", m.how());
+        }
+        // A label that states a colour still contradicts another one, and wins over a
+        // colourless one when it states the phrase's.
+        let c = colourless_cover("red cup", "blue cup");
+        assert_eq!(c, None);
+        assert!(matches!(conflict("blue cube", "red cube"), Some(Conflict::Colour { .. })));
+        let both = Labels::new(&enc, [(1, "cube"), (2, "red cube")]).unwrap();
+        assert_eq!(
+            both.resolve(&enc, "red cube", Role::Reference, None, t).unwrap().unwrap().id,
+            2
+        );
+        assert_eq!(
+            both.resolve(&enc, "blue cube", Role::Reference, None, t).unwrap().unwrap().id,
+            1
+        );
+        // Nor does the colour alone cover anything, or another head noun.
+        assert_eq!(colourless_cover("red", "cup"), None);
+        assert_eq!(colourless_cover("red bowl", "cup"), None);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! perception delivers them. Every perturbation rule lives here.
 //!
 //! A perturbed episode is a pair: `seen`, what the grounder is given, and `truth`, what it is
-//! scored against. Perception noise (centre and size jitter, synonym labels) changes `seen`
+//! scored against. Perception noise (centre and size jitter, synonym labels, detector labels)
+//! changes `seen`
 //! only; changes of the world itself (extra objects, a crowded table, another workspace size
 //! or origin, a table edge next to the goal) change both. The gold parse, the checks and the
 //! goal are never perturbed, so the `oracle` grounder (the goal) measures each variant's
@@ -13,7 +14,9 @@
 //! is the jitter at 1 cm doubled; the third distractor joins the first two), so the curves
 //! over a variant's levels compare like with like.
 
+use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::OnceLock;
 
 use indicatif::ProgressBar;
 use lingo_core::{Aabb, Point, Vector};
@@ -65,11 +68,17 @@ pub enum Variant {
     /// seen and real, so that the instruction names an object the scene lacks; success is a
     /// refusal. Level 0 is the same episodes unchanged (refusals there are of present objects).
     Absent,
+    /// Detector labels: at level 1 each object whose label ends in a class of a common
+    /// detector (lingo-encoders' `detectors`: COCO, LVIS, Objects365, Open Images, by the class
+    /// name or one of the dataset's synonyms for it) is seen labelled as one such detector
+    /// prints that class ("frypan" as LVIS's "frying_pan", "red cup" as COCO's "cup"), when no
+    /// other object of the scene ends in the same class; the instruction keeps its words.
+    Detector,
 }
 
 impl Variant {
     /// Every variant, in the order of the table.
-    pub const ALL: [Variant; 10] = [
+    pub const ALL: [Variant; 11] = [
         Variant::Jitter,
         Variant::Size,
         Variant::Distractors,
@@ -80,6 +89,7 @@ impl Variant {
         Variant::Origin,
         Variant::Edge,
         Variant::Absent,
+        Variant::Detector,
     ];
 
     /// The variant's name on the command line and in reports.
@@ -95,6 +105,7 @@ impl Variant {
             Variant::Origin => "origin",
             Variant::Edge => "edge",
             Variant::Absent => "absent",
+            Variant::Detector => "detector",
         }
     }
 
@@ -120,7 +131,7 @@ impl Variant {
             Variant::Scale => &[1.0, 0.25, 5.0, 20.0, 50.0],
             Variant::Origin => &[0.0, 0.25, 0.5, 1.0, 2.0],
             Variant::Edge => &[1.0, 0.2, 0.1, 0.05, 0.02, 0.01, 0.0],
-            Variant::Absent => &[0.0, 1.0],
+            Variant::Absent | Variant::Detector => &[0.0, 1.0],
         }
     }
 
@@ -137,6 +148,7 @@ impl Variant {
             Variant::Origin => "origin shift (m)",
             Variant::Edge => "strip beyond the goal (m)",
             Variant::Absent => "reference absent (0 present, 1 absent)",
+            Variant::Detector => "labels (0 as generated, 1 detector class names)",
         }
     }
 
@@ -154,6 +166,8 @@ impl Variant {
             Variant::Edge => format!("{} cm", level * 100.0),
             Variant::Absent if level > 0.0 => "absent".into(),
             Variant::Absent => "present".into(),
+            Variant::Detector if level > 0.0 => "detector".into(),
+            Variant::Detector => "as generated".into(),
         }
     }
 }
@@ -223,6 +237,7 @@ pub fn applies(variant: Variant, ep: &Episode) -> bool {
     match variant {
         Variant::Edge => ep.parse.iter().any(|p| p.predicate.is_directional()),
         Variant::Absent => absent_shape(ep).is_some(),
+        Variant::Detector => detector_names(ep).iter().any(Option::is_some),
         _ => true,
     }
 }
@@ -294,6 +309,8 @@ pub fn perturb(ep: &Episode, variant: Variant, level: f32) -> Result<Perturbed, 
         Variant::Edge => cut_edges(&mut truth, level),
         Variant::Absent if level > 0.0 => absent_reference(&mut truth, &mut rng),
         Variant::Absent => {}
+        Variant::Detector if level > 0.0 => seen_noise = Some(detector_labels(ep, &mut rng)),
+        Variant::Detector => {}
     }
     let seen = seen_noise.unwrap_or_else(|| truth.clone());
     truth.scene.validate()?;
@@ -354,6 +371,72 @@ fn jitter_sizes(ep: &Episode, rng: &mut Rng, rel: f32) -> Episode {
     for o in &mut seen.scene.objects {
         for s in &mut o.size {
             *s *= (1.0 + rel * normal(rng)).max(MIN_SIZE_FRACTION);
+        }
+    }
+    seen
+}
+
+/// A detector and a class name as it prints it.
+type Printed = (&'static str, &'static str);
+
+/// The detectors' classes by key (lingo-encoders' `lexicon::label_words` of a class name or of
+/// one of its dataset's other names for it), each with the (detector, class name as printed)
+/// pairs that name it, in the list's order.
+fn detector_classes() -> &'static BTreeMap<String, Vec<Printed>> {
+    static CLASSES: OnceLock<BTreeMap<String, Vec<Printed>>> = OnceLock::new();
+    CLASSES.get_or_init(|| {
+        let mut out: BTreeMap<String, Vec<Printed>> = BTreeMap::new();
+        let list = lingo_encoders::detectors::classes()
+            .expect("models/detector-classes.tsv is well formed (lingo-encoders' tests read it)");
+        for c in list {
+            for name in std::iter::once(c.name).chain(c.others.iter().copied()) {
+                let key = lingo_encoders::lexicon::label_words(name);
+                let names = out.entry(key).or_default();
+                if !names.contains(&(c.detector, c.name)) {
+                    names.push((c.detector, c.name));
+                }
+            }
+        }
+        out
+    })
+}
+
+/// Per object of `ep`: the detector class its label ends in (the longest run of its last
+/// words that is a class key), unless another object's label ends in the same class, with the
+/// names the detectors print for it.
+fn detector_names(ep: &Episode) -> Vec<Option<&'static [Printed]>> {
+    let classes = detector_classes();
+    let keyed: Vec<Option<(&String, &Vec<Printed>)>> = ep
+        .scene
+        .objects
+        .iter()
+        .map(|o| {
+            let words = lingo_encoders::lexicon::label_words(&o.label);
+            let words: Vec<&str> = words.split(' ').collect();
+            (0..words.len()).find_map(|start| classes.get_key_value(&words[start..].join(" ")))
+        })
+        .collect();
+    keyed
+        .iter()
+        .map(|k| {
+            let (key, names) = (*k)?;
+            let alone =
+                keyed.iter().filter(|o| o.map(|(other, _)| other) == Some(key)).count() == 1;
+            alone.then_some(names.as_slice())
+        })
+        .collect()
+}
+
+/// Seen labels as a detector prints them (see [`Variant::Detector`]): for each object with a
+/// detector class, one of the detectors that list it, drawn, and the class name it prints.
+fn detector_labels(ep: &Episode, rng: &mut Rng) -> Episode {
+    let mut seen = ep.clone();
+    for (o, names) in seen.scene.objects.iter_mut().zip(detector_names(ep)) {
+        // A draw for every object, so that the draws do not depend on which objects change.
+        let pick = rng.unit();
+        if let Some(names) = names {
+            let i = ((pick * names.len() as f64) as usize).min(names.len() - 1);
+            o.label = names[i].1.to_string();
         }
     }
     seen

@@ -284,3 +284,58 @@ fn the_absent_variant_leaves_the_instructions_shape_on_no_object() {
     let r = evaluate(Variant::Absent, 1.0, &pairs, &Oracle, &ProgressBar::hidden());
     assert_eq!((r.success, r.failures), (0.0, 0));
 }
+
+#[test]
+fn the_detector_variant_prints_the_detectors_class_names_for_lone_classes() {
+    let eps = episodes(3);
+    let printed: std::collections::HashSet<&str> =
+        lingo_encoders::detectors::classes().unwrap().into_iter().map(|c| c.name).collect();
+    let (mut changed, mut renamed) = (0, 0);
+    for ep in eps.iter().filter(|e| applies(Variant::Detector, e)) {
+        let clean = perturb(ep, Variant::Detector, 0.0).unwrap();
+        assert_eq!(clean.seen, *ep, "level 0 is the episode unchanged");
+        let p = perturb(ep, Variant::Detector, 1.0).unwrap();
+        assert_eq!(p.truth, *ep, "perception noise: the truth is the episode");
+        assert_eq!(boxes(&p.seen), boxes(ep), "only labels change");
+        assert_eq!((&p.seen.instruction, &p.seen.parse), (&ep.instruction, &ep.parse));
+        for ((seen, was), names) in
+            p.seen.scene.objects.iter().zip(&ep.scene.objects).zip(detector_names(ep))
+        {
+            match names {
+                Some(_) => {
+                    assert!(
+                        printed.contains(seen.label.as_str()),
+                        "{} as {}",
+                        was.label,
+                        seen.label
+                    );
+                    changed += 1;
+                    renamed +=
+                        usize::from(lingo_encoders::lexicon::label_words(&seen.label) != was.label);
+                }
+                None => assert_eq!(seen.label, was.label),
+            }
+        }
+    }
+    assert!(changed >= 100 && renamed >= 50, "{changed} labels changed, {renamed} renamed");
+    // A class two objects end in is left alone: neither could be told from the other.
+    let mut two = eps.iter().find(|e| applies(Variant::Detector, e)).unwrap().clone();
+    let first = detector_names(&two).iter().position(Option::is_some).unwrap();
+    let copy = two.scene.objects[first].label.clone();
+    let other = (0..two.scene.objects.len()).find(|&i| i != first).unwrap();
+    two.scene.objects[other].label = copy;
+    assert!(detector_names(&two)[first].is_none() && detector_names(&two)[other].is_none());
+    // Labels of the packing tasks become the detectors' names for them.
+    let frypan = Episode {
+        scene: crate::scene_file::SceneFile {
+            objects: vec![SceneObjectEntry { label: "frypan".into(), ..ep_object(&eps[0]) }],
+            ..eps[0].scene.clone()
+        },
+        ..eps[0].clone()
+    };
+    assert_eq!(detector_names(&frypan)[0], Some(&[("lvis", "frying_pan")][..]));
+}
+
+fn ep_object(ep: &Episode) -> SceneObjectEntry {
+    ep.scene.objects[0].clone()
+}

@@ -1,7 +1,7 @@
 //! The lexicon's detector rule (module docs of [`super`], "Detector classes"): the class names
 //! that the common object detectors print (COCO, LVIS, Objects365, Open Images;
-//! models/detector-classes.tsv, made by scripts/detector-classes.py from the datasets' published
-//! category lists) name the everyday names those datasets give them, so that a scene labelled
+//! lingo-encoders' `detectors`: models/detector-classes.tsv, made by scripts/detector-classes.py
+//! from the datasets' published category lists) name the everyday names those datasets give them, so that a scene labelled
 //! by a detector ("frying_pan", "Hair drier", "Dining Table") matches what people say
 //! ("frypan", "hairdryer", "table").
 //!
@@ -26,61 +26,11 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
+use lingo_encoders::detectors::classes;
 use lingo_encoders::lexicon::{label_words, well_formed};
 
 use super::offer;
 use crate::wordnet::WordNet;
-
-/// The class list, compiled in (its header says how it was made).
-const CLASSES: &str = include_str!("../../../../models/detector-classes.tsv");
-
-/// The detectors of the list, in its order.
-pub const DETECTORS: [&str; 4] = ["lvis", "coco", "objects365", "open-images"];
-
-/// One class of a detector, as the list gives it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Class {
-    /// One of [`DETECTORS`].
-    pub detector: &'static str,
-    /// The class name exactly as the detector prints it.
-    pub name: &'static str,
-    /// Its WordNet 3.0 synset (LVIS only).
-    pub synset: Option<&'static str>,
-    /// Its other names: LVIS's synonyms, Objects365's alternatives.
-    pub others: Vec<&'static str>,
-}
-
-/// The compiled-in class list, read strictly (a malformed line is an error naming it).
-pub fn classes() -> Result<Vec<Class>, String> {
-    let mut out = Vec::new();
-    for (i, line) in CLASSES.lines().enumerate() {
-        if line.starts_with('#') {
-            continue;
-        }
-        let bad =
-            |why: &str| format!("models/detector-classes.tsv line {}: {why}: {line:?}", i + 1);
-        let [detector, name, synset, others] = line.split('\t').collect::<Vec<_>>()[..] else {
-            return Err(bad("not four tab-separated fields"));
-        };
-        let detector =
-            DETECTORS.iter().copied().find(|d| *d == detector).ok_or_else(|| bad("detector"))?;
-        if name.trim().is_empty() || name.trim() != name {
-            return Err(bad("class name"));
-        }
-        let synset = match (detector, synset) {
-            ("lvis", s) if s != "-" && s.contains(".n.") => Some(s),
-            (d, "-") if d != "lvis" => None,
-            _ => return Err(bad("synset")),
-        };
-        let others: Vec<&str> =
-            if others.is_empty() { Vec::new() } else { others.split(',').collect() };
-        if others.iter().any(|o| o.trim().is_empty()) {
-            return Err(bad("an empty other name"));
-        }
-        out.push(Class { detector, name, synset, others });
-    }
-    Ok(out)
-}
 
 /// The groups of synonym keys and the classes of alternatives, made from the list and
 /// WordNet; owned, so that the lexicon's names can borrow them.
@@ -201,24 +151,6 @@ pub(super) fn name_classes<'w>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_class_list_parses_with_every_detector_and_its_count() {
-        let classes = classes().unwrap();
-        let count = |d: &str| classes.iter().filter(|c| c.detector == d).count();
-        assert_eq!(
-            (count("lvis"), count("coco"), count("objects365"), count("open-images")),
-            (1203, 80, 365, 601)
-        );
-        let pan = classes.iter().find(|c| c.name == "frying_pan").unwrap();
-        assert_eq!(
-            (pan.synset, &pan.others[..]),
-            (Some("frying_pan.n.01"), &["frypan", "skillet"][..])
-        );
-        assert!(classes.iter().any(|c| c.detector == "coco" && c.name == "hair drier"));
-        let barrel = classes.iter().find(|c| c.name == "Barrel/bucket").unwrap();
-        assert_eq!(barrel.others, ["Barrel", "bucket"]);
-    }
 
     #[test]
     fn closed_compounds_are_two_words_of_letters() {
