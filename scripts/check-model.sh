@@ -22,6 +22,10 @@ fi
 # (fitted for another model file) fails the evaluation below with a message naming it.
 CALIBRATION="${MODEL%.onnx}.calibration.json"
 [ -f "$CALIBRATION" ] || { echo "check-model: no calibration at $CALIBRATION (make it with lingo bench calibrate)" >&2; exit 1; }
+# The success probability's model beside it (docs/guides/runtime.md, "Confidence"), checked on
+# fresh episodes at the end.
+CONFIDENCE="${MODEL%.onnx}.confidence.json"
+[ -f "$CONFIDENCE" ] || { echo "check-model: no confidence model at $CONFIDENCE (make it with lingo bench confidence --fit)" >&2; exit 1; }
 
 # The limit: at most 16 MB.
 size=$(stat -c %s "$MODEL")
@@ -61,3 +65,7 @@ if low or len(r) != 2:
     sys.exit(f"check-model: detector variant below 95: {low or r}")
 print("check-model: detector variant " + ", ".join(f"{x['level']:g} {x['score']:.1f} ({x['episodes']} episodes)" for x in r))
 PY
+# The success probability: calibrated on fresh test episodes (the first 4 per task, as generated
+# and perturbed; docs/measurements/benchmark.md has the 40-episode figures).
+"$LINGO" bench confidence --model "$MODEL" --check 4 --max-ece 0.05 --quiet
+

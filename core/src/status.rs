@@ -45,6 +45,9 @@ pub enum Class {
     Misuse,
     /// A failure the code cannot name; never returned by a correct build (exit status 1).
     Internal,
+    /// A goal was found, but its success probability is below what the caller asked for: ask
+    /// before acting (exit status 3).
+    Unsure,
 }
 
 impl Class {
@@ -54,6 +57,7 @@ impl Class {
             Class::Success => 0,
             Class::BadInput | Class::Misuse => 2,
             Class::Failure | Class::Internal => 1,
+            Class::Unsure => 3,
         }
     }
 }
@@ -146,6 +150,10 @@ pub enum Status {
     /// The serial device gave no valid reply to a request within its timeout, every retry
     /// included (lingo-runtime's driver).
     DeviceTimeout,
+    // Appended (issue 36): a goal the caller would not act on.
+    /// The goal's success probability is below the least the caller asked for (`lingo ground
+    /// --min-confidence`).
+    LowConfidence,
 }
 
 /// One row of the table.
@@ -186,7 +194,7 @@ pub const SERIAL_WIRE_BYTES: (u8, u8) = (48, 64);
 /// error codes, 48..=63 the serial link's reports (`wire::serial`). The C ABI's codes 1..=47 are
 /// the wire format's bytes (a C caller reads one table); 64 and up are misuse of the C call
 /// itself.
-pub const TABLE: [Row; 39] = [
+pub const TABLE: [Row; 40] = [
     row(Status::Ok, "ok", Class::Success, None, Some(0), Some(0)),
     row(Status::NoSteps, "no-steps", BadInput, Some(1), None, Some(1)),
     row(Status::EmptyStep, "empty-step", BadInput, Some(2), None, Some(2)),
@@ -226,6 +234,7 @@ pub const TABLE: [Row; 39] = [
     row(Status::DeviceReset, "device-reset", Failure, Some(51), None, None),
     row(Status::DeviceUnreachable, "device-unreachable", Failure, None, None, None),
     row(Status::DeviceTimeout, "device-timeout", Failure, None, None, None),
+    row(Status::LowConfidence, "low-confidence", Class::Unsure, None, None, None),
 ];
 
 // The table's invariants, checked when lingo-core compiles: rows in variant order, and no

@@ -10,6 +10,7 @@ fn class_name(c: Class) -> &'static str {
         Class::Failure => "failure",
         Class::Misuse => "misuse",
         Class::Internal => "internal",
+        Class::Unsure => "unsure",
         _ => "unknown",
     }
 }
@@ -53,8 +54,9 @@ fn status_codes_doc_is_the_table() {
 fn the_serial_rows_are_appended_with_their_numbers() {
     // Issue 38 appended these rows after `internal`; the numbers of every earlier row are
     // unchanged (the page test above pins them all).
+    let at = TABLE.iter().position(|r| r.name == "internal").unwrap() + 1;
     let tail: Vec<(&str, Option<u8>)> =
-        TABLE[TABLE.len() - 6..].iter().map(|r| (r.name, r.wire)).collect();
+        TABLE[at..at + 6].iter().map(|r| (r.name, r.wire)).collect();
     assert_eq!(
         tail,
         [
@@ -66,5 +68,6 @@ fn the_serial_rows_are_appended_with_their_numbers() {
             ("device-timeout", None),
         ]
     );
-    assert_eq!(TABLE[TABLE.len() - 7].name, "internal");
+    // Then issue 36's low-confidence, a tool's refusal only.
+    assert_eq!(TABLE[at + 6..].iter().map(|r| r.name).collect::<Vec<_>>(), ["low-confidence"]);
 }

@@ -1,5 +1,6 @@
 //! The one classification of every `lingo` subcommand's errors: bad input exits 2, a failure
-//! of a service or the machine exits 1, each with one `error: ...` line on stderr
+//! of a service or the machine exits 1, a goal below the success probability asked for exits
+//! 3, each with one `error: ...` line on stderr
 //! (docs/guides/ground.md, "Exit status and errors").
 
 use std::fmt;
@@ -21,6 +22,8 @@ pub enum CliError {
     BadInput(String),
     /// Something that is not the caller's input failed.
     Failure(String),
+    /// A goal was found, but less likely to succeed than the caller asked (exit status 3).
+    Unsure(String),
 }
 
 impl CliError {
@@ -29,6 +32,7 @@ impl CliError {
         match self {
             CliError::BadInput(_) => Class::BadInput,
             CliError::Failure(_) => Class::Failure,
+            CliError::Unsure(_) => Class::Unsure,
         }
     }
 
@@ -80,7 +84,7 @@ pub fn exit(result: anyhow::Result<()>) -> std::process::ExitCode {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::BadInput(m) | CliError::Failure(m) => f.write_str(m),
+            CliError::BadInput(m) | CliError::Failure(m) | CliError::Unsure(m) => f.write_str(m),
         }
     }
 }

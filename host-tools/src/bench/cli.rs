@@ -32,6 +32,9 @@ enum BenchCommand {
     /// Fits the model's calibration (factors per predicate on its angle, distance and spread) on
     /// held-out validation episodes and writes it beside the model.
     Calibrate(super::calibrate::CalibrateArgs),
+    /// Fits the success probability of every goal (features of the placement, logistic) on
+    /// generated episodes, or checks the file beside the model, on fresh test episodes.
+    Confidence(super::confidence::ConfidenceArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -144,6 +147,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
         BenchCommand::Eval(a) => eval(a),
         BenchCommand::Robust(a) => super::robust::robust(a),
         BenchCommand::Calibrate(a) => super::calibrate::calibrate(a),
+        BenchCommand::Confidence(a) => super::confidence::confidence(a),
     })
 }
 

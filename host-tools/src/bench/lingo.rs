@@ -60,12 +60,26 @@ impl Lingo {
     }
 }
 
-impl Grounder for Lingo {
-    fn name(&self) -> &str {
-        "lingo"
+impl Lingo {
+    /// The same grounder with what a front end asks for besides the goal: three ranked
+    /// candidates 5 cm apart and the entropy (the library's default), which the success
+    /// probability's features need (`lingo bench confidence`).
+    pub fn with_alternatives(mut self) -> Self {
+        let d = PlacementOptions::default();
+        self.options.top_k = d.top_k;
+        self.options.min_separation = d.min_separation;
+        self.options.entropy = d.entropy;
+        self
     }
 
-    fn ground(&self, ep: &Episode) -> Result<Point, GroundError> {
+    /// The pipeline, to read or replace its success probability's model.
+    pub fn pipeline_mut(&mut self) -> &mut Pipeline {
+        &mut self.pipeline
+    }
+
+    /// `ep` grounded on its gold parse, the whole placement, and whether a step's mixture is
+    /// the instruction's own (a stated distance or "between").
+    pub fn placement(&self, ep: &Episode) -> Result<(lingo_runtime::Placement, bool), GroundError> {
         let objects = crate::ground::object_inputs(&ep.scene);
         let relations: Vec<RelationInput<'_>> = ep
             .parse
@@ -83,7 +97,17 @@ impl Grounder for Lingo {
             .pipeline
             .ground(&scene, &moved, &relations, &self.options)
             .map_err(|e| GroundError::Pipeline(Box::new(e)))?;
-        Ok(placed.grounding.goal.point)
+        Ok((placed, lingo_runtime::pipeline::confidence::stated(&relations)))
+    }
+}
+
+impl Grounder for Lingo {
+    fn name(&self) -> &str {
+        "lingo"
+    }
+
+    fn ground(&self, ep: &Episode) -> Result<Point, GroundError> {
+        Ok(self.placement(ep)?.0.grounding.goal.point)
     }
 }
 

@@ -5,6 +5,7 @@
 pub mod calibrate;
 pub mod cli;
 mod common;
+pub mod confidence;
 pub mod lingo;
 pub mod plot;
 pub mod robust;

@@ -175,6 +175,80 @@ pub fn plot_robustness(path: &Path, results: &[LevelResult]) -> anyhow::Result<(
     Ok(())
 }
 
+/// The reliability diagram of the success probability: per bin of predicted probability, the
+/// share of episodes that succeeded, for the fresh episodes (and the fitting ones when given),
+/// against the diagonal of perfect calibration; points sized by how many episodes a bin holds.
+pub fn plot_reliability(
+    path: &Path,
+    fit: Option<&[lingo_runtime::pipeline::confidence::Bin]>,
+    check: &[lingo_runtime::pipeline::confidence::Bin],
+    ece: f64,
+) -> anyhow::Result<()> {
+    register()?;
+    let err = |e: DrawingAreaErrorKind<_>| anyhow!("plot {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (640, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Success probability: reliability (fresh episodes, ECE {ece:.3})"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("predicted probability of success")
+        .y_desc("share of goals that succeeded")
+        .x_labels(11)
+        .y_labels(11)
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(150, 150, 150).to_rgba();
+    chart
+        .draw_series(LineSeries::new(vec![(0.0, 0.0), (1.0, 1.0)], grey.stroke_width(2)))
+        .map_err(err)?
+        .label("perfect calibration")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+    let total: usize = check.iter().map(|b| b.count).sum::<usize>().max(1);
+    let sets = [("fresh episodes", Some(check), PALETTE[1]), ("fitting episodes", fit, PALETTE[0])];
+    for (name, bins, color) in sets {
+        let Some(bins) = bins else { continue };
+        let color = color.to_rgba();
+        let pts: Vec<(f64, f64, usize)> = bins
+            .iter()
+            .filter(|b| b.count > 0)
+            .map(|b| (b.confidence, b.accuracy, b.count))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
+        chart
+            .draw_series(pts.iter().map(|&(x, y, n)| {
+                let r = 3 + (12.0 * (n as f64 / total as f64).sqrt()) as i32;
+                Circle::new((x, y), r, color.filled())
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

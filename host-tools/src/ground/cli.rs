@@ -73,6 +73,10 @@ pub struct GroundArgs {
     /// Check every relation at the goal and each candidate with lingo-core's checkers.
     #[arg(long)]
     pub explain: bool,
+    /// Refuse a goal whose success probability (the model's `<stem>.confidence.json`) is
+    /// below P, 0 to 1, with exit status 3: ask before acting.
+    #[arg(long, value_name = "P", value_parser = parse_probability)]
+    pub min_confidence: Option<f32>,
     /// A skill-set file (default: the built-in set of docs/guides/ground.md).
     #[arg(long, value_name = "FILE")]
     pub skills: Option<PathBuf>,
@@ -99,6 +103,14 @@ pub struct GroundArgs {
 }
 
 /// `--grid NXxNY`: two positive cell counts.
+/// A probability of the command line: a finite number from 0 to 1.
+fn parse_probability(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("{s:?} is not a probability from 0 to 1")),
+    }
+}
+
 fn parse_grid(s: &str) -> Result<(u16, u16), String> {
     let (x, y) =
         s.split_once(['x', 'X']).ok_or_else(|| format!("{s:?} is not NXxNY, e.g. 640x320"))?;
@@ -170,6 +182,9 @@ struct Report<'a> {
     merged: &'a [lingo_runtime::pipeline::Merged],
     log_density: f32,
     entropy: Option<f32>,
+    /// The probability that the goal satisfies the instruction (no confidence file: absent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    confidence: Option<f32>,
     top_k: Vec<RankedOut>,
     mask: MaskOut<'a>,
     grid: GridOut,
@@ -205,6 +220,13 @@ pub fn run(args: GroundArgs) -> ExitCode {
                 if let Ok(text) = serde_json::to_string(&out) {
                     println!("{text}");
                 }
+            }
+            if let (Refusal::LowConfidence { confidence, min_confidence }, true) = (&r, args.json) {
+                let out = serde_json::json!({
+                    "low_confidence": {"confidence": confidence, "min_confidence": min_confidence},
+                    "message": r.to_string(),
+                });
+                println!("{out}");
             }
             let e = GroundError::from(r);
             lingo_runtime::cli::fail(e.class(), &e)
@@ -281,6 +303,25 @@ fn execute(args: &GroundArgs) -> Result<String, Refusal> {
         ..lingo_runtime::PlacementOptions::default()
     };
     let mut g = ground(&loaded, &scene, parse, &skills, &config)?;
+    if let Some(min_confidence) = args.min_confidence {
+        match g.confidence {
+            None => {
+                return Err(GroundError::bad(format!(
+                    "--min-confidence needs the goal's success probability: {} has no {} beside it \
+                     (fit one with `lingo bench confidence --fit`), or --top-k is 0",
+                    path.display(),
+                    lingo_runtime::pipeline::confidence_path(&path)
+                        .file_name()
+                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+                ))
+                .into());
+            }
+            Some(confidence) if confidence < min_confidence => {
+                return Err(Refusal::LowConfidence { confidence, min_confidence });
+            }
+            Some(_) => {}
+        }
+    }
     g.timings.parse = parse_ms;
     g.timings.load = loaded.load_time().as_secs_f64() * 1e3;
     let candidates = if args.explain {
@@ -336,6 +377,7 @@ fn report<'a>(
         picks: &g.picks,
         log_density: goal.log_density,
         entropy: g.grounding.entropy,
+        confidence: g.confidence,
         top_k: g
             .grounding
             .alternatives
@@ -422,6 +464,11 @@ fn text(g: &Grounded, parser: &str, candidates: Option<&[Candidate]>, args: &Gro
     }
     if let Some(h) = g.grounding.entropy {
         out.push_str(&format!("entropy: {h:.3} nats\n"));
+    }
+    if let Some(c) = g.confidence {
+        out.push_str(&format!(
+            "confidence: {c:.3} (the probability that the goal satisfies the instruction)\n"
+        ));
     }
     if let Some(c) = candidates {
         out.push_str(&explain::table(c));

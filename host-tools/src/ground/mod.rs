@@ -51,6 +51,13 @@ impl From<PipelineError> for GroundError {
 pub enum Refusal {
     /// The source or a reference names no object (bad input, exit 2).
     NoMatch(Box<NoMatch>),
+    /// The goal's success probability is below `--min-confidence` (exit 3).
+    LowConfidence {
+        /// The goal's success probability.
+        confidence: f32,
+        /// The least asked for.
+        min_confidence: f32,
+    },
     /// Any other error.
     Error(GroundError),
 }
@@ -59,6 +66,11 @@ impl std::fmt::Display for Refusal {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Refusal::NoMatch(m) => m.fmt(f),
+            Refusal::LowConfidence { confidence, min_confidence } => write!(
+                f,
+                "the goal's success probability is {confidence:.3}, below --min-confidence \
+                 {min_confidence}: ask before acting"
+            ),
             Refusal::Error(e) => e.fmt(f),
         }
     }
@@ -85,6 +97,7 @@ impl From<Refusal> for GroundError {
     fn from(r: Refusal) -> Self {
         match r {
             Refusal::NoMatch(m) => GroundError::bad(m),
+            r @ Refusal::LowConfidence { .. } => CliError::Unsure(r.to_string()),
             Refusal::Error(e) => e,
         }
     }
@@ -165,6 +178,9 @@ pub struct Grounded {
     pub timings: Timings,
     /// Duplicate boxes merged before grounding (pipeline rule 1).
     pub merged: Vec<Merged>,
+    /// The probability that the goal satisfies the instruction, when the model has a
+    /// confidence file and candidates and the entropy were computed.
+    pub confidence: Option<f32>,
 }
 
 /// `m` with the object at node `index` in its place (the one a pick or the attention chose
@@ -291,6 +307,7 @@ pub fn ground(
         steps,
         timings,
         merged: placed.merged,
+        confidence: placed.confidence,
     })
 }
 

@@ -212,6 +212,7 @@ fn reply_json(reply: &GroundReply, parse: Option<&crate::parse::Parse>) -> serde
         "compute_us": reply.compute_us,
         "source_id": (reply.flags & REPLY_SOURCE != 0).then_some(reply.source_id),
         "contained": reply.flags & REPLY_CONTAINED != 0,
+        "confidence": lingo_runtime::ipc::reply_confidence(reply.flags),
     });
     if let Some(p) = parse {
         v["parse"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);
@@ -226,8 +227,10 @@ fn entropy(reply: &GroundReply) -> Option<f32> {
 
 fn reply_line(reply: &GroundReply) -> String {
     let entropy = entropy(reply).map_or_else(|| "-".to_string(), |h| format!("{h:.3}"));
+    let confidence = lingo_runtime::ipc::reply_confidence(reply.flags)
+        .map_or_else(String::new, |c| format!(" confidence {c:.3}"));
     format!(
-        "goal ({:.4}, {:.4}) log-density {:.3} entropy {entropy} request {} scene {}",
+        "goal ({:.4}, {:.4}) log-density {:.3} entropy {entropy}{confidence} request {} scene {}",
         reply.goal[0],
         reply.goal[1],
         reply.log_density,

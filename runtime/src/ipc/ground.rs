@@ -13,7 +13,7 @@ use super::messages::{
     AlternativeEntry, ErrorCode, GroundReply, GroundRequest, MAX_ALTERNATIVES, OBJECT_FEATURE,
     OBJECT_LABEL, RELATION_EMBEDDED, REPLY_CONTAINED, REPLY_NO_ENTROPY, REPLY_SOURCE,
     REQUEST_NO_ENTROPY, SOURCE_ID_KNOWN, SOURCE_LABEL_KNOWN, SOURCE_SIZE_KNOWN, SceneGraph,
-    flags_distance,
+    confidence_flags, flags_distance,
 };
 use super::validate::{ModelSpec, Rejection, check_request, check_scene};
 use crate::pipeline::{
@@ -204,6 +204,9 @@ fn write_reply(placed: &Placement, objects: &[ObjectInput<'_>], out: &mut Ground
     }
     if g.entropy.is_none() {
         out.flags |= REPLY_NO_ENTROPY;
+    }
+    if let Some(bits) = placed.confidence.and_then(confidence_flags) {
+        out.flags |= bits;
     }
 }
 

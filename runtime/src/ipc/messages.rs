@@ -734,7 +734,9 @@ pub struct GroundReply {
     pub message: FixedStr<MESSAGE_LEN>,
     /// The moved object's id, when `REPLY_SOURCE` (a label in the request resolved to it).
     pub source_id: u32,
-    /// `REPLY_SOURCE` | `REPLY_CONTAINED` | `REPLY_NO_ENTROPY`, or 0.
+    /// `REPLY_SOURCE` | `REPLY_CONTAINED` | `REPLY_NO_ENTROPY` | `REPLY_CONFIDENCE`, or 0;
+    /// with `REPLY_CONFIDENCE`, the goal's success probability in bits 16..31
+    /// ([`REPLY_CONFIDENCE_SHIFT`], [`reply_confidence`]).
     pub flags: u32,
     /// Reserved, zero (keeps the layout free of padding).
     pub reserved: u32,
@@ -746,6 +748,27 @@ pub const REPLY_SOURCE: u32 = 1;
 pub const REPLY_CONTAINED: u32 = 2;
 /// Reply flag: the request asked for no entropy (`REQUEST_NO_ENTROPY`); `entropy` is NaN.
 pub const REPLY_NO_ENTROPY: u32 = 4;
+/// Reply flag: the goal's success probability (lingo-runtime's `Placement::confidence`) is in
+/// bits 16..31 of `flags` ([`REPLY_CONFIDENCE_SHIFT`]), as `round(p * 65535)`; absent when
+/// the daemon's model has no confidence file or the request asked for no entropy or no
+/// alternatives. Added in layout 1 without a layout change: the bits were zero before.
+pub const REPLY_CONFIDENCE: u32 = 8;
+/// Where the success probability starts in [`GroundReply::flags`].
+pub const REPLY_CONFIDENCE_SHIFT: u32 = 16;
+
+/// The flag bits a success probability `p` (0 to 1) sets, `None` outside 0..=1 or NaN.
+pub fn confidence_flags(p: f32) -> Option<u32> {
+    (0.0..=1.0).contains(&p).then(|| {
+        let q = (f64::from(p) * 65535.0).round() as u32;
+        REPLY_CONFIDENCE | (q << REPLY_CONFIDENCE_SHIFT)
+    })
+}
+
+/// The success probability a reply's flags carry, `None` without one.
+pub fn reply_confidence(flags: u32) -> Option<f32> {
+    (flags & REPLY_CONFIDENCE != 0)
+        .then(|| (f64::from(flags >> REPLY_CONFIDENCE_SHIFT) / 65535.0) as f32)
+}
 
 // SAFETY: #[repr(C)] integers, floats and arrays of them, no padding (`layouts_have_the_documented_sizes_and_no_padding`
 // and the descriptor tests, messages/tests.rs and layout.rs).

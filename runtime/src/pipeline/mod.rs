@@ -27,6 +27,7 @@
 
 mod cache;
 pub mod calibration;
+pub mod confidence;
 mod error;
 pub mod language;
 mod parsed;
@@ -44,6 +45,7 @@ use lingo_encoders::{EncodeError, TextEncoder, load_by_id};
 
 pub use cache::EmbeddingCache;
 pub use calibration::{Calibration, calibration_path};
+pub use confidence::{ConfidenceModel, Features, confidence_path};
 pub use error::{LoadError, PipelineError};
 pub use language::{Pick, PickError, Side, StatedDistance};
 pub use parsed::{ParseInputs, ParseMatch, moved_input, pick_input};
@@ -262,6 +264,9 @@ pub struct Placement {
     pub encode_time: Duration,
     /// Duplicate boxes merged before grounding (rule 1).
     pub merged: Vec<Merged>,
+    /// The probability that the goal satisfies the instruction (pipeline/confidence.rs), when
+    /// the model has a confidence file and the placement has ranked alternatives and entropy.
+    pub confidence: Option<f32>,
 }
 
 /// The estimator with the encoder its metadata names, and an embedding cache.
@@ -271,6 +276,7 @@ pub struct Pipeline {
     cache: EmbeddingCache,
     load_time: Duration,
     calibration: Calibration,
+    confidence: Option<ConfidenceModel>,
 }
 
 impl std::fmt::Debug for Pipeline {
@@ -327,6 +333,22 @@ impl Pipeline {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(cal_fail(format!("cannot read the calibration: {e}"))),
         }
+        // The success probability's model beside the model, when there is one.
+        let conf_path = confidence_path(path);
+        let conf_fail = |m: String| LoadError {
+            message: format!("{}: {m}", conf_path.display()),
+            not_found: false,
+        };
+        match std::fs::read_to_string(&conf_path) {
+            Ok(text) => {
+                p.confidence = Some(
+                    ConfidenceModel::parse(&text, &calibration::sha256_hex(&bytes))
+                        .map_err(conf_fail)?,
+                )
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(conf_fail(format!("cannot read the confidence model: {e}"))),
+        }
         p.load_time = start.elapsed();
         Ok(p)
     }
@@ -353,6 +375,7 @@ impl Pipeline {
             cache: EmbeddingCache::default(),
             load_time: Duration::ZERO,
             calibration: Calibration::IDENTITY,
+            confidence: None,
         })
     }
 
@@ -360,6 +383,17 @@ impl Pipeline {
     /// read, or [`Calibration::IDENTITY`] when there was none.
     pub fn calibration(&self) -> &Calibration {
         &self.calibration
+    }
+
+    /// The success probability's model ([`confidence`]): the file beside the model that
+    /// [`Pipeline::load`] read, if any.
+    pub fn confidence_model(&self) -> Option<&ConfidenceModel> {
+        self.confidence.as_ref()
+    }
+
+    /// Replaces the success probability's model (`lingo bench confidence --fit` fits one).
+    pub fn set_confidence_model(&mut self, model: Option<ConfidenceModel>) {
+        self.confidence = model;
     }
 
     /// Replaces the calibration (`lingo bench calibrate` tries candidates this way).
@@ -482,7 +516,7 @@ impl Pipeline {
             scene.workspace,
             options,
         )?;
-        Ok(Placement {
+        let mut placement = Placement {
             grounding: searched.grounding,
             grid: searched.grid,
             resolution: frame.report,
@@ -494,6 +528,12 @@ impl Pipeline {
             picks,
             encode_time,
             merged: perceived.merged,
-        })
+            confidence: None,
+        };
+        if let Some(model) = &self.confidence {
+            placement.confidence = Features::of(&placement, confidence::stated(relations))
+                .map(|f| model.predict(&f) as f32);
+        }
+        Ok(placement)
     }
 }

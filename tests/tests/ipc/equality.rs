@@ -134,7 +134,8 @@ impl Asker<'_> {
     }
 }
 
-/// The reply equals the report to the bit: goal, log-density, entropy, candidates.
+/// The reply equals the report to the bit: goal, log-density, entropy, candidates; and the
+/// success probability to the reply's 16 bits.
 fn assert_same(what: &str, report: &serde_json::Value, reply: &GroundReply) {
     let goal = &report["goal"];
     assert_eq!(
@@ -151,6 +152,13 @@ fn assert_same(what: &str, report: &serde_json::Value, reply: &GroundReply) {
         assert_eq!([f32_of(&t["point"][0]), f32_of(&t["point"][1])], a.xy, "{what}");
         assert_eq!(f32_of(&t["mass_share"]).to_bits(), a.mass_share.to_bits(), "{what}");
     }
+    // The success probability: the same placement's, quantised to 16 bits in the reply.
+    let confidence = f32_of(&report["confidence"]);
+    let carried = lingo_runtime::ipc::reply_confidence(reply.flags).expect("a reply confidence");
+    assert!(
+        (confidence - carried).abs() <= 0.5 / 65535.0 + 1e-7,
+        "{what}: {confidence} vs {carried}"
+    );
 }
 
 /// The cases compared: the README example, then PER_TASK test episodes of every task, each

@@ -216,6 +216,9 @@ class Goal:
     compute_us: int
     source_id: Optional[int]
     contained: bool
+    #: The probability that the goal satisfies the instruction (``REPLY_CONFIDENCE``), or None
+    #: when the daemon's model has no confidence file or the request asked for no entropy.
+    confidence: Optional[float] = None
     raw: Any = field(repr=False, default=None)
 
     @classmethod
@@ -236,6 +239,9 @@ class Goal:
             compute_us=r.compute_us,
             source_id=r.source_id if r.flags & CONSTANTS["REPLY_SOURCE"] else None,
             contained=bool(r.flags & CONSTANTS["REPLY_CONTAINED"]),
+            confidence=(r.flags >> CONSTANTS["REPLY_CONFIDENCE_SHIFT"]) / 65535.0
+            if r.flags & CONSTANTS["REPLY_CONFIDENCE"]
+            else None,
             raw=r,
         )
 

@@ -161,6 +161,10 @@ def main(prefix: str, scene_file: str, ground_json: str, ready: str, n: int) -> 
     only = client.ground(RELATIONS, source_label=SOURCE, top_k=0, entropy=False, timeout=5.0)
     check(f32(*only.goal) == f32(*goal.goal) and only.entropy is None and not only.alternatives,
           f"entropy=False, top_k=0: the goal alone, the same goal (entropy {only.entropy})")
+    # The shipped model's confidence file: every full reply carries the success probability.
+    check(goal.confidence is not None and 0.0 < goal.confidence < 1.0,
+          f"the reply carries the goal's success probability {goal.confidence}")
+    check(only.confidence is None, f"without alternatives and entropy, no success probability ({only.confidence})")
 
     # 3. A mirror with error/step_count swapped computes another name and cannot connect.
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
