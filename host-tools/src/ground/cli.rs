@@ -103,6 +103,27 @@ pub struct GroundArgs {
 }
 
 /// `--grid NXxNY`: two positive cell counts.
+/// `--min-confidence`: a goal below it is refused (exit 3); without a success probability
+/// (no confidence file beside the model, or `--top-k 0`) the flag is bad input.
+fn min_confidence(args: &GroundArgs, g: &Grounded, path: &std::path::Path) -> Result<(), Refusal> {
+    let Some(min_confidence) = args.min_confidence else { return Ok(()) };
+    match g.confidence {
+        None => Err(GroundError::bad(format!(
+            "--min-confidence needs the goal's success probability: {} has no {} beside it \
+             (fit one with `lingo bench confidence --fit`), or --top-k is 0",
+            path.display(),
+            lingo_runtime::pipeline::confidence_path(path)
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        ))
+        .into()),
+        Some(confidence) if confidence < min_confidence => {
+            Err(Refusal::LowConfidence { confidence, min_confidence })
+        }
+        Some(_) => Ok(()),
+    }
+}
+
 /// A probability of the command line: a finite number from 0 to 1.
 fn parse_probability(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
@@ -303,25 +324,7 @@ fn execute(args: &GroundArgs) -> Result<String, Refusal> {
         ..lingo_runtime::PlacementOptions::default()
     };
     let mut g = ground(&loaded, &scene, parse, &skills, &config)?;
-    if let Some(min_confidence) = args.min_confidence {
-        match g.confidence {
-            None => {
-                return Err(GroundError::bad(format!(
-                    "--min-confidence needs the goal's success probability: {} has no {} beside it \
-                     (fit one with `lingo bench confidence --fit`), or --top-k is 0",
-                    path.display(),
-                    lingo_runtime::pipeline::confidence_path(&path)
-                        .file_name()
-                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
-                ))
-                .into());
-            }
-            Some(confidence) if confidence < min_confidence => {
-                return Err(Refusal::LowConfidence { confidence, min_confidence });
-            }
-            Some(_) => {}
-        }
-    }
+    min_confidence(args, &g, &path)?;
     g.timings.parse = parse_ms;
     g.timings.load = loaded.load_time().as_secs_f64() * 1e3;
     let candidates = if args.explain {

@@ -101,6 +101,11 @@ pub unsafe trait Zeroed: Sized {
     }
 }
 
+mod bits;
+pub use bits::{
+    confidence_flags, distance_flags, flags_distance, flags_score, reply_confidence, score_flags,
+};
+
 /// Object flag: `feature` holds the object's visual feature (`feature_dim` values).
 pub const OBJECT_FEATURE: u32 = 1;
 /// Object flag: `label` holds the object's label; without a feature the daemon embeds it with
@@ -114,19 +119,6 @@ pub const OBJECT_LABEL: u32 = 2;
 pub const OBJECT_SCORE: u32 = 4;
 /// Where a detection score starts in [`ObjectEntry::flags`].
 pub const OBJECT_SCORE_SHIFT: u32 = 16;
-
-/// The flag bits a detection `score` (0 to 1) sets, `None` for a score outside 0..=1 or NaN.
-pub fn score_flags(score: f32) -> Option<u32> {
-    (0.0..=1.0).contains(&score).then(|| {
-        let q = (f64::from(score) * 65535.0).round() as u32;
-        OBJECT_SCORE | (q << OBJECT_SCORE_SHIFT)
-    })
-}
-
-/// The detection score an object's flags carry, `None` without one.
-pub fn flags_score(flags: u32) -> Option<f32> {
-    (flags & OBJECT_SCORE != 0).then(|| ((f64::from(flags >> OBJECT_SCORE_SHIFT)) / 65535.0) as f32)
-}
 
 /// One detected object: footprint in scene-frame metres, its visual feature and/or its label.
 #[repr(C)]
@@ -402,25 +394,6 @@ pub const RELATION_RING: u32 = 4;
 pub const RELATION_DISTANCE_SHIFT: u32 = 8;
 /// The largest stated distance a relation entry carries, tenths of a millimetre.
 pub const RELATION_DISTANCE_MAX: u32 = (1 << (32 - RELATION_DISTANCE_SHIFT)) - 1;
-
-/// The flag bits a stated distance of `metres` sets (`ring` for "from"), rounded to a tenth
-/// of a millimetre; `None` when it is not a positive, finite distance the bits can hold.
-pub fn distance_flags(metres: f32, ring: bool) -> Option<u32> {
-    let tenths = (f64::from(metres) * 1e4).round();
-    if !(tenths >= 1.0 && tenths <= f64::from(RELATION_DISTANCE_MAX)) {
-        return None;
-    }
-    let ring = if ring { RELATION_RING } else { 0 };
-    Some(RELATION_DISTANCE | ring | ((tenths as u32) << RELATION_DISTANCE_SHIFT))
-}
-
-/// The stated distance a relation's flags carry: (metres, ring), or `None` without one.
-pub fn flags_distance(flags: u32) -> Option<(f32, bool)> {
-    (flags & RELATION_DISTANCE != 0).then(|| {
-        let tenths = flags >> RELATION_DISTANCE_SHIFT;
-        ((f64::from(tenths) * 1e-4) as f32, flags & RELATION_RING != 0)
-    })
-}
 
 /// One (reference, predicate) pair, embedded by the client or in text.
 #[repr(C)]
@@ -755,20 +728,6 @@ pub const REPLY_NO_ENTROPY: u32 = 4;
 pub const REPLY_CONFIDENCE: u32 = 8;
 /// Where the success probability starts in [`GroundReply::flags`].
 pub const REPLY_CONFIDENCE_SHIFT: u32 = 16;
-
-/// The flag bits a success probability `p` (0 to 1) sets, `None` outside 0..=1 or NaN.
-pub fn confidence_flags(p: f32) -> Option<u32> {
-    (0.0..=1.0).contains(&p).then(|| {
-        let q = (f64::from(p) * 65535.0).round() as u32;
-        REPLY_CONFIDENCE | (q << REPLY_CONFIDENCE_SHIFT)
-    })
-}
-
-/// The success probability a reply's flags carry, `None` without one.
-pub fn reply_confidence(flags: u32) -> Option<f32> {
-    (flags & REPLY_CONFIDENCE != 0)
-        .then(|| (f64::from(flags >> REPLY_CONFIDENCE_SHIFT) / 65535.0) as f32)
-}
 
 // SAFETY: #[repr(C)] integers, floats and arrays of them, no padding (`layouts_have_the_documented_sizes_and_no_padding`
 // and the descriptor tests, messages/tests.rs and layout.rs).
