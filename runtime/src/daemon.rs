@@ -55,6 +55,11 @@ pub struct ServeArgs {
     /// the same bits for every count.
     #[arg(long)]
     pub search_threads: Option<usize>,
+    /// Absent means no (pipeline rule 3): refuse a reference or a moved object's label that
+    /// names no object (a contradicting colour, head noun or kind), with `invalid-request` or
+    /// `unknown-source-label`, instead of taking the nearest (the default, as the library's).
+    #[arg(long)]
+    pub absent_means_no: bool,
     /// error, warn, info (default) or debug.
     #[arg(long)]
     pub log_level: Option<LogLevel>,
@@ -79,6 +84,8 @@ pub struct ConfigFile {
     pub min_separation: Option<f32>,
     /// Threads for the goal search, 0 for one per core.
     pub search_threads: Option<usize>,
+    /// Absent means no (`--absent-means-no`).
+    pub absent_means_no: Option<bool>,
     /// Log level.
     pub log_level: Option<String>,
     /// Dead-node cleanup interval, milliseconds.
@@ -184,7 +191,13 @@ impl Settings {
                 .clone()
                 .or(file.service_prefix.clone())
                 .unwrap_or_else(|| DEFAULT_PREFIX.into()),
-            ground: ServiceConfig { staleness, grid, min_separation, search_threads },
+            ground: ServiceConfig {
+                staleness,
+                grid,
+                min_separation,
+                search_threads,
+                absent_means_no: args.absent_means_no || file.absent_means_no.unwrap_or(false),
+            },
             log_level,
             housekeeping: Duration::from_millis(file.housekeeping_ms.unwrap_or(1000).max(10)),
         })
@@ -346,6 +359,11 @@ mod tests {
             Settings::resolve(&ServeArgs::default(), &two).unwrap().ground.search_threads,
             2
         );
+        assert!(!Settings::resolve(&ServeArgs::default(), &none).unwrap().ground.absent_means_no);
+        let strict = ConfigFile::parse("absent_means_no = true", false).unwrap();
+        assert!(Settings::resolve(&ServeArgs::default(), &strict).unwrap().ground.absent_means_no);
+        let flag = ServeArgs { absent_means_no: true, ..ServeArgs::default() };
+        assert!(Settings::resolve(&flag, &none).unwrap().ground.absent_means_no);
         let flag = ServeArgs { search_threads: Some(1), ..ServeArgs::default() };
         assert_eq!(Settings::resolve(&flag, &two).unwrap().ground.search_threads, 1);
         let many = ConfigFile::parse("search_threads = 65", false).unwrap();

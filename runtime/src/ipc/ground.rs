@@ -33,6 +33,9 @@ pub struct ServiceConfig {
     /// Threads for the goal search's mass pass, 0 for one per core (the replies' bits do not
     /// depend on it).
     pub search_threads: usize,
+    /// Absent means no (pipeline rule 3, `PlacementOptions::nearest` off): a reference or a
+    /// moved object's label that names no object is refused, not matched to the nearest.
+    pub absent_means_no: bool,
 }
 
 impl Default for ServiceConfig {
@@ -45,6 +48,7 @@ impl Default for ServiceConfig {
             grid: p.grid,
             min_separation: p.min_separation,
             search_threads: p.threads,
+            absent_means_no: !p.nearest,
         }
     }
 }
@@ -100,6 +104,7 @@ fn fill(
         min_separation: config.min_separation,
         threads: config.search_threads,
         entropy: req.options & REQUEST_NO_ENTROPY == 0,
+        nearest: !config.absent_means_no,
         ..PlacementOptions::default()
     };
     let scene_input = SceneInput { workspace, objects: &objects };
@@ -317,9 +322,41 @@ mod tests {
         req: &GroundRequest,
         now: u64,
     ) -> (Result<(), Rejection>, Box<GroundReply>) {
+        run_with(p, scene, req, now, &config())
+    }
+
+    fn run_with(
+        p: &Pipeline,
+        scene: Option<&SceneGraph>,
+        req: &GroundRequest,
+        now: u64,
+        config: &ServiceConfig,
+    ) -> (Result<(), Rejection>, Box<GroundReply>) {
         let mut out = GroundReply::boxed_zeroed();
-        let r = ground_request(p, scene, req, &config(), now, &mut out);
+        let r = ground_request(p, scene, req, config, now, &mut out);
         (r, out)
+    }
+
+    #[test]
+    fn absent_means_no_refuses_a_reference_that_names_no_object_when_asked() {
+        let now = 1_000_000_000_000;
+        let p = pipeline();
+        let mut q = GroundRequest::boxed_zeroed();
+        q.begin(9, "", 0).unwrap();
+        q.push_text_relation("yellow cube", Predicate::Left).unwrap();
+        q.set_source_label("red cube").unwrap();
+        let s = scene(now, true);
+        // The default takes the nearest object, as the library does.
+        let (r, _) = run(&p, Some(&s), &q, now);
+        r.unwrap();
+        let strict = ServiceConfig { absent_means_no: true, ..config() };
+        let (r, out) = run_with(&p, Some(&s), &q, now, &strict);
+        assert_eq!(r.unwrap_err().code, ErrorCode::InvalidRequest);
+        let m = out.message.display().to_string();
+        assert!(m.contains("no yellow cube; nearest: "), "{m}");
+        // A present one still grounds.
+        let (r, _) = run_with(&p, Some(&s), &request(true), now, &strict);
+        r.unwrap();
     }
 
     #[test]
