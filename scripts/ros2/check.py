@@ -35,7 +35,8 @@ def request(instruction, **extra):
 
 
 def same_goal(s, instruction, what):
-    """The status's goal, candidates, density and entropy equal lingo ground's, bit for bit."""
+    """The status's goal, candidates, density, entropy and success probability equal lingo
+    ground's, bit for bit."""
     ref = REFS[instruction]
     if s["code"] != OK:
         fail(f"{what}: {s}")
@@ -48,6 +49,8 @@ def same_goal(s, instruction, what):
                   (bits(a["mass_share"]), bits(b["mass_share"]))]
     if len(s["top_k"]) != len(ref["top_k"]) or any(a != b for a, b in pairs):
         fail(f"{what}: candidates, density or entropy differ from lingo ground's: {s} vs {ref['top_k']}")
+    if s.get("confidence") is None or bits(s["confidence"]) != bits(ref["confidence"]):
+        fail(f"{what}: success probability {s.get('confidence')} != lingo ground's {ref.get('confidence')}")
 
 
 def start_node(log="node.log"):

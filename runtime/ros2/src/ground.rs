@@ -31,6 +31,9 @@ pub struct Goal {
     pub source_id: Option<u32>,
     /// The object each relation's reference was matched to, in order.
     pub reference_ids: Vec<u32>,
+    /// The probability that the goal satisfies the instruction (the model's confidence file;
+    /// lingo-runtime's `Placement::confidence`).
+    pub confidence: Option<f32>,
 }
 
 fn pipeline_refusal(e: PipelineError) -> Refusal {
@@ -135,6 +138,7 @@ pub fn ground(
             .collect(),
         source_id,
         reference_ids,
+        confidence: placed.confidence,
     })
 }
 

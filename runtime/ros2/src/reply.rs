@@ -70,6 +70,7 @@ pub fn goal_status(id: u64, scene: &Scene, goal: &Goal, compute_ms: f64) -> Stri
         "goal_bits": [bits(goal.point[0]), bits(goal.point[1])],
         "log_density": goal.log_density,
         "entropy": goal.entropy,
+        "confidence": goal.confidence,
         "top_k": candidates,
         "source_id": goal.source_id,
         "reference_ids": goal.reference_ids,
