@@ -26,6 +26,27 @@ use crate::StepScale;
 pub use lingo_encoders::sha256_hex;
 use serde::{Deserialize, Serialize};
 
+/// The header every file fitted for one model carries (a calibration, a confidence model): its
+/// format tag must be `format.1` and the model file's SHA-256 `sha.1`; otherwise the error says
+/// which, and for another model how to refit (`refit`, the command).
+pub(crate) fn check_fitted(
+    format: (&str, &str),
+    sha: (&str, &str),
+    refit: &str,
+) -> Result<(), String> {
+    if format.0 != format.1 {
+        return Err(format!("format is '{}', expected '{}'", format.0, format.1));
+    }
+    if sha.0 != sha.1 {
+        return Err(format!(
+            "it was fitted for the model with sha256 {}, not this one ({}); refit it with `{refit}` \
+             or remove it",
+            sha.0, sha.1
+        ));
+    }
+    Ok(())
+}
+
 /// The format tag of a calibration file.
 pub const CALIBRATION_FORMAT: &str = "lingo-calibration/1";
 
@@ -128,16 +149,11 @@ impl Calibration {
     pub fn parse(text: &str, model_sha256: &str) -> Result<Self, String> {
         let file: File =
             serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
-        if file.format != CALIBRATION_FORMAT {
-            return Err(format!("format is '{}', expected '{CALIBRATION_FORMAT}'", file.format));
-        }
-        if file.model_sha256 != model_sha256 {
-            return Err(format!(
-                "it was fitted for the model with sha256 {}, not this one ({model_sha256}); refit it with \
-                 `lingo bench calibrate` or remove it",
-                file.model_sha256
-            ));
-        }
+        check_fitted(
+            (&file.format, CALIBRATION_FORMAT),
+            (&file.model_sha256, model_sha256),
+            "lingo bench calibrate",
+        )?;
         let mut out = Self::IDENTITY;
         let predicate = |map: &str, name: &str| {
             Predicate::from_name(name).ok_or_else(|| {

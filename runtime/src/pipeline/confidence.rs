@@ -124,16 +124,11 @@ impl ConfidenceModel {
     pub fn parse(text: &str, model_sha256: &str) -> Result<Self, String> {
         let file: File =
             serde_json::from_str(text).map_err(|e| format!("not a confidence file: {e}"))?;
-        if file.format != CONFIDENCE_FORMAT {
-            return Err(format!("format is '{}', expected '{CONFIDENCE_FORMAT}'", file.format));
-        }
-        if file.model_sha256 != model_sha256 {
-            return Err(format!(
-                "it was fitted for the model with sha256 {}, not this one ({model_sha256}); refit it with \
-                 `lingo bench confidence --fit` or remove it",
-                file.model_sha256
-            ));
-        }
+        super::calibration::check_fitted(
+            (&file.format, CONFIDENCE_FORMAT),
+            (&file.model_sha256, model_sha256),
+            "lingo bench confidence --fit",
+        )?;
         if file.features != FEATURES {
             return Err(format!("its features are {:?}, expected {:?}", file.features, FEATURES));
         }

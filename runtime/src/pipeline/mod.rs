@@ -269,6 +269,23 @@ pub struct Placement {
     pub confidence: Option<f32>,
 }
 
+/// A file fitted for the model that lies beside it (its calibration, its confidence model),
+/// parsed by `parse`: `None` when there is none; an unreadable or refused file is a load error
+/// naming it.
+fn fitted_beside<T>(
+    file: &Path,
+    what: &str,
+    parse: impl FnOnce(&str) -> Result<T, String>,
+) -> Result<Option<T>, LoadError> {
+    let fail =
+        |m: String| LoadError { message: format!("{}: {m}", file.display()), not_found: false };
+    match std::fs::read_to_string(file) {
+        Ok(text) => parse(&text).map(Some).map_err(fail),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(fail(format!("cannot read the {what}: {e}"))),
+    }
+}
+
 /// The estimator with the encoder its metadata names, and an embedding cache.
 pub struct Pipeline {
     estimator: Estimator,
@@ -319,36 +336,17 @@ impl Pipeline {
         let estimator = Estimator::from_bytes(&bytes, EncoderSpec { id: &id, dim })
             .map_err(|e| fail(e.to_string()))?;
         let mut p = Pipeline::new(estimator, encoder).map_err(|e| fail(e.to_string()))?;
+        let sha = calibration::sha256_hex(&bytes);
         // Rule 7: the calibration beside the model, when there is one.
-        let cal_path = calibration_path(path);
-        let cal_fail = |m: String| LoadError {
-            message: format!("{}: {m}", cal_path.display()),
-            not_found: false,
-        };
-        match std::fs::read_to_string(&cal_path) {
-            Ok(text) => {
-                p.calibration =
-                    Calibration::parse(&text, &calibration::sha256_hex(&bytes)).map_err(cal_fail)?
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(cal_fail(format!("cannot read the calibration: {e}"))),
+        if let Some(c) =
+            fitted_beside(&calibration_path(path), "calibration", |t| Calibration::parse(t, &sha))?
+        {
+            p.calibration = c;
         }
         // The success probability's model beside the model, when there is one.
-        let conf_path = confidence_path(path);
-        let conf_fail = |m: String| LoadError {
-            message: format!("{}: {m}", conf_path.display()),
-            not_found: false,
-        };
-        match std::fs::read_to_string(&conf_path) {
-            Ok(text) => {
-                p.confidence = Some(
-                    ConfidenceModel::parse(&text, &calibration::sha256_hex(&bytes))
-                        .map_err(conf_fail)?,
-                )
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(conf_fail(format!("cannot read the confidence model: {e}"))),
-        }
+        p.confidence = fitted_beside(&confidence_path(path), "confidence model", |t| {
+            ConfidenceModel::parse(t, &sha)
+        })?;
         p.load_time = start.elapsed();
         Ok(p)
     }
