@@ -141,8 +141,8 @@ fn summary(model: &ConfidenceModel, samples: &[(Features, bool)]) -> Measured {
 
 /// Runs `lingo bench confidence`.
 pub fn confidence(a: ConfidenceArgs) -> anyhow::Result<()> {
-    if (10_001..=20_000).contains(&a.seed) || (10_001..=20_000).contains(&(a.seed + u64::from(a.n)))
-    {
+    // The fitting episodes take seeds seed .. seed + n - 1 (the test generator's step is 1).
+    if a.fit && a.seed <= 20_000 && a.seed.saturating_add(u64::from(a.n)) > 10_001 {
         bail!(
             "--seed {}: the fitting episodes would overlap the test splits' seeds 10001 to 20000",
             a.seed

@@ -72,11 +72,6 @@ impl Lingo {
         self
     }
 
-    /// The pipeline, to read or replace its success probability's model.
-    pub fn pipeline_mut(&mut self) -> &mut Pipeline {
-        &mut self.pipeline
-    }
-
     /// `ep` grounded on its gold parse, the whole placement, and whether a step's mixture is
     /// the instruction's own (a stated distance or "between").
     pub fn placement(&self, ep: &Episode) -> Result<(lingo_runtime::Placement, bool), GroundError> {

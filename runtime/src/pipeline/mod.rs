@@ -383,17 +383,6 @@ impl Pipeline {
         &self.calibration
     }
 
-    /// The success probability's model ([`confidence`]): the file beside the model that
-    /// [`Pipeline::load`] read, if any.
-    pub fn confidence_model(&self) -> Option<&ConfidenceModel> {
-        self.confidence.as_ref()
-    }
-
-    /// Replaces the success probability's model (`lingo bench confidence --fit` fits one).
-    pub fn set_confidence_model(&mut self, model: Option<ConfidenceModel>) {
-        self.confidence = model;
-    }
-
     /// Replaces the calibration (`lingo bench calibrate` tries candidates this way).
     pub fn set_calibration(&mut self, calibration: Calibration) {
         self.calibration = calibration;
